@@ -1,0 +1,140 @@
+//! Scene files (behind the `std` feature): glTF 2.0 binary (`.glb`, what
+//! Habitat scenes use), Wavefront OBJ import, and homeseek's JSON semantic
+//! sidecar (`<name>.semantic.json`, see [`semantic`]).
+//!
+//! The byte-level functions ([`glb::export_glb`], [`glb::import_glb`],
+//! [`obj::import_obj`], [`semantic::to_json`], [`semantic::apply`]) do no I/O;
+//! [`save_scene`] and [`load_scene`] wrap them with files. Every loader checks
+//! sizes against [`LoadLimits`] before it allocates, so a corrupt or hostile
+//! file fails with an error that names it and the problem, in bounded memory.
+
+pub mod glb;
+pub mod obj;
+pub mod semantic;
+
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::string::String;
+
+use crate::mesh::TriMesh;
+use crate::scene::Scene;
+
+/// A file that could not be read or written: which one, and what is wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{source_name}: {problem}")]
+pub struct FormatError {
+    /// The file (or `"<bytes>"` for in-memory input).
+    pub source_name: String,
+    /// What is wrong with it.
+    pub problem: String,
+}
+
+impl FormatError {
+    pub(crate) fn new(source_name: impl Into<String>, problem: impl Into<String>) -> Self {
+        FormatError { source_name: source_name.into(), problem: problem.into() }
+    }
+
+    fn at(mut self, path: &Path) -> Self {
+        self.source_name = path.display().to_string();
+        self
+    }
+}
+
+/// Size limits applied while loading, so hostile input cannot exhaust memory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LoadLimits {
+    /// Largest file read, in bytes.
+    pub max_file_bytes: u64,
+    /// Most vertices a mesh may have.
+    pub max_vertices: usize,
+    /// Most triangles a mesh may have.
+    pub max_triangles: usize,
+}
+
+impl Default for LoadLimits {
+    /// 2 GiB files, 64 M vertices, 64 M triangles: far above any indoor scan
+    /// (an MP3D house is about 1 M triangles).
+    fn default() -> Self {
+        LoadLimits { max_file_bytes: 2 << 30, max_vertices: 64 << 20, max_triangles: 64 << 20 }
+    }
+}
+
+/// A mesh read from a file, with the name of each node (glTF) or object
+/// (OBJ) and the triangles it contributed, for the sidecar to refer to.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ImportedMesh {
+    /// All triangles, in file order.
+    pub mesh: TriMesh,
+    /// `(name, triangle range)` per node or OBJ object, in file order.
+    pub parts: Vec<(String, Range<usize>)>,
+}
+
+/// Reads a whole file after checking its size against the limit.
+pub(crate) fn read_limited(path: &Path, limits: &LoadLimits) -> Result<Vec<u8>, FormatError> {
+    let name = path.display().to_string();
+    let meta = std::fs::metadata(path).map_err(|e| FormatError::new(&name, format!("cannot read: {e}")))?;
+    if meta.len() > limits.max_file_bytes {
+        return Err(FormatError::new(
+            &name,
+            format!("is {} bytes, over the {}-byte limit", meta.len(), limits.max_file_bytes),
+        ));
+    }
+    std::fs::read(path).map_err(|e| FormatError::new(&name, format!("cannot read: {e}")))
+}
+
+/// The sidecar path for a scene file: `dir/name.glb` → `dir/name.semantic.json`.
+pub fn sidecar_path(scene_file: &Path) -> PathBuf {
+    let stem = scene_file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    scene_file.with_file_name(format!("{stem}.semantic.json"))
+}
+
+/// Writes `dir/<name>.glb` and `dir/<name>.semantic.json`; returns both paths.
+pub fn save_scene(scene: &Scene, dir: &Path) -> Result<(PathBuf, PathBuf), FormatError> {
+    let io = |p: &Path, e: std::io::Error| FormatError::new(p.display().to_string(), format!("cannot write: {e}"));
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    let glb_path = dir.join(format!("{}.glb", scene.name));
+    let json_path = sidecar_path(&glb_path);
+    std::fs::write(&glb_path, glb::export_glb(scene)).map_err(|e| io(&glb_path, e))?;
+    std::fs::write(&json_path, semantic::to_json(scene)).map_err(|e| io(&json_path, e))?;
+    Ok((glb_path, json_path))
+}
+
+/// Loads a `.glb`, `.gltf` or `.obj` scene, with its semantic sidecar when
+/// `<stem>.semantic.json` exists beside it (or at `sidecar`, when given).
+/// Without a sidecar the scene has geometry and per-triangle instance ids
+/// (from the file's `extras`) but no rooms or objects.
+pub fn load_scene(path: &Path, sidecar: Option<&Path>, limits: &LoadLimits) -> Result<Scene, FormatError> {
+    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    let bytes = read_limited(path, limits)?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let imported = match ext.as_str() {
+        "glb" | "gltf" => {
+            let resolve = |uri: &str| -> Result<Vec<u8>, String> {
+                if uri.contains("..") || uri.starts_with('/') || uri.contains(':') {
+                    return Err(format!("refuses buffer URI {uri:?} (only plain relative file names)"));
+                }
+                read_limited(&dir.join(uri), limits).map_err(|e| e.to_string())
+            };
+            glb::import_gltf(&bytes, &resolve, limits)
+        }
+        "obj" => {
+            let load_mtl = |name: &str| -> Option<Vec<u8>> {
+                if name.contains("..") || name.starts_with('/') {
+                    return None;
+                }
+                read_limited(&dir.join(name), limits).ok()
+            };
+            obj::import_obj(&bytes, &load_mtl, limits)
+        }
+        _ => Err(FormatError::new("", format!("unknown scene format {ext:?} (expected .glb, .gltf or .obj)"))),
+    }
+    .map_err(|e| e.at(path))?;
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let side = sidecar.map(Path::to_path_buf).unwrap_or_else(|| sidecar_path(path));
+    if sidecar.is_some() || side.exists() {
+        let json = read_limited(&side, limits)?;
+        semantic::apply(&json, imported).map_err(|e| e.at(&side))
+    } else {
+        Ok(Scene { name: stem, mesh: imported.mesh, ..Scene::default() })
+    }
+}

@@ -1,0 +1,828 @@
+//! Procedural homes: homeseek's embedded dataset.
+//!
+//! [`generate_home`] turns parameters and a seed into a furnished, semantically
+//! annotated [`Scene`]. The same parameters and seed give the same scene, bit
+//! for bit, on every target.
+//!
+//! How a home is made:
+//! 1. **Floor plan** ([`floorplan`]): `rooms` typed rooms tile a rectangle by
+//!    recursive area-balanced splits; doors join them along a random spanning
+//!    tree of the adjacency graph (plus a few loops), so every room is reachable.
+//! 2. **Architecture**: a floor and ceiling slab per room, walls on every room
+//!    boundary with door gaps, lintels and door frames.
+//! 3. **Furniture** with semantic priors per room kind (beds in bedrooms,
+//!    toilets in bathrooms, ...), placed against walls, in corners, free, on
+//!    walls, around tables or on receptacle surfaces. Every placement is
+//!    accepted only if it stays inside its room, touches no other object,
+//!    leaves door approaches clear, keeps the free floor one connected piece
+//!    and leaves walkable floor within 1 m of every object (checked on a
+//!    conservative [`walkable::WalkGrid`]).
+//! 4. **Small pickable objects** (mugs, cans, books, ...) on receptacles, for
+//!    Pick-and-Place.
+//!
+//! Homes have a single level; the scene model supports several, but stairs are
+//! not generated yet.
+
+pub mod floorplan;
+mod furniture;
+mod sampler;
+mod shapes;
+pub mod walkable;
+
+use alloc::format;
+use alloc::string::String;
+use alloc::vec::Vec;
+
+use floorplan::{Axis, FloorPlan, PlanParams, Rect};
+use furniture::Item;
+use rand_core::{Rng, SeedableRng};
+use sampler::Sampler;
+use shapes::{Parts, Quarter, rgb};
+use walkable::WalkGrid;
+
+use crate::aabb::Aabb;
+use crate::category::{ObjectCategory, RoomCategory};
+use crate::error::GeometryError;
+use crate::math::{Point3, Vector3};
+use crate::mesh::{Rgba, TriMesh};
+use crate::obb::Obb;
+use crate::scene::{Level, Room, Scene, SceneObject, Support, Surface};
+
+/// Parameters of a procedural home.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HomeParams {
+    /// Number of rooms, 3 to 12.
+    pub rooms: usize,
+    /// Scales every room's side (0.7 to 1.6; 1.0 gives typical room areas).
+    pub size_scale: f32,
+    /// How much optional furniture and how many small objects, 0 to 1.
+    pub clutter: f32,
+    /// Floor-to-ceiling height in metres (2.3 to 4).
+    pub ceiling_height: f32,
+    /// Wall thickness in metres (0.05 to 0.3).
+    pub wall_thickness: f32,
+    /// Rough door opening width in metres (0.8 to 1.6); the frame takes 5 cm a side.
+    pub door_width: f32,
+    /// Door opening height in metres.
+    pub door_height: f32,
+}
+
+impl Default for HomeParams {
+    fn default() -> Self {
+        HomeParams {
+            rooms: 6,
+            size_scale: 1.0,
+            clutter: 0.5,
+            ceiling_height: 2.7,
+            wall_thickness: 0.1,
+            door_width: 1.0,
+            door_height: 2.1,
+        }
+    }
+}
+
+impl HomeParams {
+    /// Checks every parameter's range.
+    pub fn validate(&self) -> Result<(), GeometryError> {
+        let bad = |m: String| Err(GeometryError::InvalidParams(m));
+        let within = |v: f32, lo: f32, hi: f32| v.is_finite() && v >= lo && v <= hi;
+        if !(3..=12).contains(&self.rooms) {
+            return bad(format!("rooms must be 3 to 12, got {}", self.rooms));
+        }
+        if !within(self.size_scale, 0.7, 1.6) {
+            return bad(format!("size_scale must be 0.7 to 1.6, got {}", self.size_scale));
+        }
+        if !within(self.clutter, 0.0, 1.0) {
+            return bad(format!("clutter must be 0 to 1, got {}", self.clutter));
+        }
+        if !within(self.ceiling_height, 2.3, 4.0) {
+            return bad(format!("ceiling_height must be 2.3 to 4 m, got {}", self.ceiling_height));
+        }
+        if !within(self.wall_thickness, 0.05, 0.3) {
+            return bad(format!("wall_thickness must be 0.05 to 0.3 m, got {}", self.wall_thickness));
+        }
+        if !within(self.door_width, 0.8, 1.6) {
+            return bad(format!("door_width must be 0.8 to 1.6 m, got {}", self.door_width));
+        }
+        if !within(self.door_height, 1.9, self.ceiling_height - 0.1) {
+            return bad(format!(
+                "door_height must be 1.9 m to 10 cm under the ceiling, got {}",
+                self.door_height
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Generates the home for `seed`, named `home_<seed>`.
+///
+/// ```
+/// use homeseek_geometry::procgen::{generate_home, HomeParams};
+/// let a = generate_home(&HomeParams::default(), 11).unwrap();
+/// let b = generate_home(&HomeParams::default(), 11).unwrap();
+/// assert_eq!(a, b); // deterministic
+/// assert_eq!(a.name, "home_000011");
+/// ```
+pub fn generate_home(params: &HomeParams, seed: u64) -> Result<Scene, GeometryError> {
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+    let mut scene = generate_home_with_rng(params, &mut rng).map_err(|e| match e {
+        GeometryError::GenerationFailed { reason, .. } => GeometryError::GenerationFailed { seed, reason },
+        e => e,
+    })?;
+    scene.name = format!("home_{seed:06}");
+    Ok(scene)
+}
+
+/// Generates a home drawing randomness from `rng` (named `home`).
+pub fn generate_home_with_rng<R: Rng + ?Sized>(params: &HomeParams, rng: &mut R) -> Result<Scene, GeometryError> {
+    params.validate()?;
+    let mut s = Sampler::new(rng);
+    let plan_params = PlanParams {
+        rooms: params.rooms,
+        size_scale: params.size_scale,
+        wall_thickness: params.wall_thickness,
+        door_width: params.door_width,
+    };
+    let mut last = String::from("no floor plan met the room shape limits");
+    for _ in 0..8 {
+        let Some(plan) = floorplan::plan(&plan_params, &mut s) else {
+            continue;
+        };
+        let mut b = Builder::new(params, &plan);
+        b.architecture(&plan);
+        match b.furnish_all(&plan, &mut s) {
+            Ok(()) => return Ok(b.finish()),
+            Err(reason) => last = reason,
+        }
+    }
+    Err(GeometryError::GenerationFailed { seed: 0, reason: last })
+}
+
+/// A side of a rectangle: `N` is the minimum-z side, `S` maximum z, `W`
+/// minimum x, `E` maximum x.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Side {
+    N,
+    S,
+    W,
+    E,
+}
+
+impl Side {
+    const ALL: [Side; 4] = [Side::N, Side::S, Side::W, Side::E];
+    /// The turn that makes an object on this side face across the rectangle.
+    fn facing_turn(self) -> Quarter {
+        match self {
+            Side::N => Quarter(0),
+            Side::S => Quarter(2),
+            Side::W => Quarter(1),
+            Side::E => Quarter(3),
+        }
+    }
+    fn opposite(self) -> Side {
+        match self {
+            Side::N => Side::S,
+            Side::S => Side::N,
+            Side::W => Side::E,
+            Side::E => Side::W,
+        }
+    }
+}
+
+/// Where an object may go.
+#[derive(Clone, Copy)]
+enum Mode {
+    /// Back against a wall of the room, facing in.
+    Wall,
+    /// Against a wall at one of its ends (a corner).
+    Corner,
+    /// Anywhere on the floor.
+    Free,
+    /// Hung on a wall with its bottom at a height in the range.
+    WallMounted(f32, f32),
+    /// Beside an object that stands against a wall, on the same wall.
+    Beside(Placed),
+    /// Next to one of the given sides of an object, facing it.
+    Around(Placed, [Option<Side>; 4]),
+    /// On a surface of a receptacle, with an optional fixed turn.
+    On(Placed, Option<Quarter>),
+}
+
+/// What the placement logic remembers of an object.
+#[derive(Clone, Copy, Debug)]
+struct Placed {
+    id: u32,
+    aabb: Aabb,
+    wall: Option<Side>,
+    turn: Quarter,
+    index: usize,
+}
+
+struct RoomCtx {
+    index: usize,
+    category: RoomCategory,
+    interior: Rect,
+    door_zones: Vec<Rect>,
+}
+
+const GAP: f32 = 0.01;
+/// Obstacles lower than this block walking (Habitat's default agent height).
+const AGENT_HEIGHT: f32 = 1.5;
+/// Cell size and clearance of the generator's walkability grid.
+const GRID_CELL: f32 = 0.1;
+const CLEARANCE: f32 = 0.2;
+/// Every object keeps walkable floor within this distance (ObjectNav's 1 m).
+const REACH: f32 = 1.0;
+
+struct Builder<'p> {
+    params: &'p HomeParams,
+    mesh: TriMesh,
+    objects: Vec<SceneObject>,
+    placed: Vec<Placed>,
+    rooms: Vec<Room>,
+    grid: WalkGrid,
+    wall_color: Rgba,
+}
+
+struct Snapshot {
+    vertices: usize,
+    triangles: usize,
+    objects: usize,
+    placed: usize,
+    grid: WalkGrid,
+}
+
+impl<'p> Builder<'p> {
+    fn new(params: &'p HomeParams, plan: &FloorPlan) -> Self {
+        let bounds = plan.rooms.iter().fold(
+            Rect { x0: f32::INFINITY, z0: f32::INFINITY, x1: f32::NEG_INFINITY, z1: f32::NEG_INFINITY },
+            |a, (_, r)| Rect { x0: a.x0.min(r.x0), z0: a.z0.min(r.z0), x1: a.x1.max(r.x1), z1: a.z1.max(r.z1) },
+        );
+        let mut grid = WalkGrid::new(bounds, GRID_CELL, CLEARANCE);
+        for (_, r) in &plan.rooms {
+            grid.add_floor(r);
+        }
+        Builder {
+            params,
+            mesh: TriMesh::new(),
+            objects: Vec::new(),
+            placed: Vec::new(),
+            rooms: Vec::new(),
+            grid,
+            wall_color: rgb(236, 232, 222),
+        }
+    }
+
+    fn next_id(&self) -> u32 {
+        self.objects.len() as u32 + 1
+    }
+
+    /// Adds an object's mesh (already in world space) and its semantics.
+    #[allow(clippy::too_many_arguments)]
+    fn add_object(
+        &mut self,
+        mesh: TriMesh,
+        category: ObjectCategory,
+        obb: Obb,
+        room: Option<u32>,
+        support: Support,
+        pickable: bool,
+        surfaces: Vec<Surface>,
+    ) -> u32 {
+        let id = self.next_id();
+        let first = self.mesh.num_triangles();
+        let mut mesh = mesh;
+        mesh.triangle_instances.fill(id);
+        self.mesh.append(&mesh);
+        let triangles = first..self.mesh.num_triangles();
+        let aabb = self.mesh.triangles_aabb(triangles.clone());
+        let receptacle = !surfaces.is_empty();
+        self.objects.push(SceneObject {
+            instance_id: id,
+            category,
+            aabb,
+            obb,
+            room,
+            level: 0,
+            pickable,
+            receptacle,
+            support,
+            surfaces,
+            triangles,
+        });
+        id
+    }
+
+    fn slab(&mut self, min: [f32; 3], max: [f32; 3], color: Rgba, category: ObjectCategory, room: Option<u32>) -> u32 {
+        let mut p = Parts::new();
+        p.cuboid(min, max, color);
+        let aabb = Aabb::new(Point3::from(min), Point3::from(max));
+        self.add_object(p.mesh, category, Obb::from_aabb(&aabb), room, Support::Unknown, false, Vec::new())
+    }
+
+    fn architecture(&mut self, plan: &FloorPlan) {
+        let h = self.params.ceiling_height;
+        let t = self.params.wall_thickness;
+        for (i, (cat, r)) in plan.rooms.iter().enumerate() {
+            self.rooms.push(Room {
+                id: i as u32,
+                category: *cat,
+                level: 0,
+                aabb: Aabb::new(Point3::new(r.x0, 0.0, r.z0), Point3::new(r.x1, h, r.z1)),
+            });
+            let floor = match cat {
+                RoomCategory::Bathroom => rgb(200, 205, 210),
+                RoomCategory::Kitchen => rgb(185, 175, 160),
+                RoomCategory::Bedroom => rgb(165, 140, 125),
+                _ => rgb(176, 130, 88),
+            };
+            self.slab([r.x0, -0.05, r.z0], [r.x1, 0.0, r.z1], floor, ObjectCategory::Floor, Some(i as u32));
+            self.slab([r.x0, h, r.z0], [r.x1, h + 0.05, r.z1], rgb(250, 250, 248), ObjectCategory::Ceiling, Some(i as u32));
+        }
+        let wall = self.wall_color;
+        for wp in &plan.walls {
+            let lo = if wp.closed_lo { wp.lo - t * 0.5 } else { wp.lo };
+            let hi = if wp.closed_hi { wp.hi + t * 0.5 } else { wp.hi };
+            if hi - lo < 1e-4 {
+                continue;
+            }
+            let (min, max) = along(wp.axis, wp.at, t, lo, hi, 0.0, h);
+            self.slab(min, max, wall, ObjectCategory::Wall, None);
+            self.grid.stamp(&Rect { x0: min[0], z0: min[2], x1: max[0], z1: max[2] }, 1);
+        }
+        let dh = self.params.door_height;
+        for d in &plan.doors {
+            let (min, max) = along(d.axis, d.at, t, d.lo(), d.hi(), dh, h);
+            self.slab(min, max, wall, ObjectCategory::Wall, None);
+            // The frame: two jambs and a head, inside the wall's thickness.
+            let frame = rgb(245, 245, 245);
+            let mut p = Parts::new();
+            let j = 0.05;
+            for (lo, hi) in [(d.lo(), d.lo() + j), (d.hi() - j, d.hi())] {
+                let (min, max) = along(d.axis, d.at, t, lo, hi, 0.0, dh);
+                p.cuboid(min, max, frame);
+            }
+            let (min, max) = along(d.axis, d.at, t, d.lo() + j, d.hi() - j, dh - j, dh);
+            p.cuboid(min, max, frame);
+            let (min, max) = along(d.axis, d.at, t, d.lo(), d.hi(), 0.0, dh);
+            let aabb = Aabb::new(Point3::from(min), Point3::from(max));
+            self.add_object(p.mesh, ObjectCategory::Door, Obb::from_aabb(&aabb), None, Support::Unknown, false, Vec::new());
+            for (lo, hi) in [(d.lo(), d.lo() + j), (d.hi() - j, d.hi())] {
+                let (min, max) = along(d.axis, d.at, t, lo, hi, 0.0, dh);
+                self.grid.stamp(&Rect { x0: min[0], z0: min[2], x1: max[0], z1: max[2] }, 1);
+            }
+        }
+    }
+
+    fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            vertices: self.mesh.num_vertices(),
+            triangles: self.mesh.num_triangles(),
+            objects: self.objects.len(),
+            placed: self.placed.len(),
+            grid: self.grid.clone(),
+        }
+    }
+
+    fn restore(&mut self, s: Snapshot) {
+        self.mesh.positions.truncate(s.vertices);
+        self.mesh.colors.truncate(s.vertices);
+        self.mesh.triangles.truncate(s.triangles);
+        self.mesh.triangle_instances.truncate(s.triangles);
+        self.objects.truncate(s.objects);
+        self.placed.truncate(s.placed);
+        self.grid = s.grid;
+    }
+
+    fn furnish_all<R: Rng + ?Sized>(&mut self, plan: &FloorPlan, s: &mut Sampler<'_, R>) -> Result<(), String> {
+        let t = self.params.wall_thickness;
+        for (i, (cat, r)) in plan.rooms.iter().enumerate() {
+            let interior = r.shrunk(t * 0.5);
+            let door_zones = plan
+                .doors
+                .iter()
+                .filter(|d| d.rooms.contains(&i))
+                .map(|d| {
+                    let (lo, hi) = (d.lo() - 0.1, d.hi() + 0.1);
+                    let (a, b) = (d.at - t * 0.5 - 0.9, d.at + t * 0.5 + 0.9);
+                    match d.axis {
+                        Axis::X => Rect { x0: a, z0: lo, x1: b, z1: hi },
+                        Axis::Z => Rect { x0: lo, z0: a, x1: hi, z1: b },
+                    }
+                })
+                .collect();
+            let ctx = RoomCtx { index: i, category: *cat, interior, door_zones };
+            let mut ok = false;
+            for _ in 0..6 {
+                let snap = self.snapshot();
+                if self.furnish_room(&ctx, s) {
+                    ok = true;
+                    break;
+                }
+                self.restore(snap);
+            }
+            if !ok {
+                return Err(format!("could not furnish the {} ({:.1} m²)", cat, r.area()));
+            }
+        }
+        Ok(())
+    }
+
+    /// Re-centres an item's mesh so its bounds are centred on the origin with
+    /// the bottom at `y = 0`; sizes then come from the real mesh.
+    fn normalize(item: &mut Item) {
+        let b = item.parts.mesh.aabb();
+        let c = b.center();
+        let off = Vector3::new(-c.x, -b.min.y, -c.z);
+        for p in &mut item.parts.mesh.positions {
+            *p += off;
+        }
+        for sf in &mut item.surfaces {
+            sf[0] += off.x;
+            sf[2] += off.x;
+            sf[1] += off.z;
+            sf[3] += off.z;
+            sf[4] += off.y;
+        }
+        let e = b.extents();
+        (item.w, item.h, item.d) = (e.x, e.y, e.z);
+    }
+
+    /// Tries to place `item` by `mode`; returns what was placed.
+    fn place<R: Rng + ?Sized>(&mut self, mut item: Item, mode: Mode, room: &RoomCtx, tries: usize, s: &mut Sampler<'_, R>) -> Option<Placed> {
+        Self::normalize(&mut item);
+        let iv = room.interior;
+        for _ in 0..tries {
+            let Some((turn, at, wall)) = self.candidate(&item, mode, iv, s) else {
+                continue;
+            };
+            let (fx, fz) = turn.footprint(item.w, item.d);
+            let aabb = Aabb::new(
+                Point3::new(at[0] - fx * 0.5, at[1], at[2] - fz * 0.5),
+                Point3::new(at[0] + fx * 0.5, at[1] + item.h, at[2] + fz * 0.5),
+            );
+            let foot = Rect { x0: aabb.min.x, z0: aabb.min.z, x1: aabb.max.x, z1: aabb.max.z };
+            let inside = foot.x0 >= iv.x0 - 1e-4 && foot.x1 <= iv.x1 + 1e-4 && foot.z0 >= iv.z0 - 1e-4 && foot.z1 <= iv.z1 + 1e-4;
+            if !inside || aabb.max.y > self.params.ceiling_height - 0.05 {
+                continue;
+            }
+            let on = match mode {
+                Mode::On(p, _) => Some(p.id),
+                _ => None,
+            };
+            if on.is_none() && room.door_zones.iter().any(|z| z.overlaps(&foot, 1e-4)) {
+                continue;
+            }
+            if self.placed.iter().any(|p| Some(p.id) != on && p.aabb.penetration(&aabb) > 1e-4) {
+                continue;
+            }
+            let blocks = aabb.min.y < AGENT_HEIGHT && aabb.max.y > 0.02;
+            if blocks {
+                self.grid.stamp(&foot, 1);
+            }
+            let walkable = (!blocks || self.grid.report().components == 1)
+                && self.grid.free_near(&foot, REACH)
+                && (!blocks || self.placed.iter().all(|p| self.grid.free_near(&rect_of(&p.aabb), REACH)));
+            if !walkable {
+                if blocks {
+                    self.grid.stamp(&foot, -1);
+                }
+                continue;
+            }
+            let surfaces = item
+                .surfaces
+                .iter()
+                .map(|sf| {
+                    let (ax, az) = turn.apply(sf[0], sf[1]);
+                    let (bx, bz) = turn.apply(sf[2], sf[3]);
+                    let y = at[1] + sf[4];
+                    Surface {
+                        aabb: Aabb::new(
+                            Point3::new(ax.min(bx) + at[0], y, az.min(bz) + at[2]),
+                            Point3::new(ax.max(bx) + at[0], y, az.max(bz) + at[2]),
+                        ),
+                    }
+                })
+                .collect();
+            let support = match (mode, on) {
+                (_, Some(p)) => Support::Object(p),
+                (Mode::WallMounted(..), _) => Support::Wall,
+                _ => Support::Floor,
+            };
+            let obb = Obb {
+                center: aabb.center(),
+                half_extents: Vector3::new(item.w, item.h, item.d) * 0.5,
+                rotation: crate::math::yaw_rotation(turn.yaw()),
+            };
+            let (category, pickable) = (item.category, item.pickable);
+            let mesh = item.parts.place(turn, at, 0);
+            let id = self.add_object(mesh, category, obb, Some(room.index as u32), support, pickable, surfaces);
+            let placed = Placed { id, aabb: self.objects[id as usize - 1].aabb, wall, turn, index: id as usize - 1 };
+            self.placed.push(placed);
+            return Some(placed);
+        }
+        None
+    }
+
+    /// A candidate `(turn, position of the footprint centre at the bottom, wall side)`.
+    fn candidate<R: Rng + ?Sized>(&self, item: &Item, mode: Mode, iv: Rect, s: &mut Sampler<'_, R>) -> Option<(Quarter, [f32; 3], Option<Side>)> {
+        let against = |side: Side, gap: f32, s: &mut Sampler<'_, R>, corner: bool| {
+            let turn = side.facing_turn();
+            let (fx, fz) = turn.footprint(item.w, item.d);
+            let along = |lo: f32, hi: f32, half: f32, s: &mut Sampler<'_, R>| {
+                let (a, b) = (lo + half + GAP, hi - half - GAP);
+                if corner {
+                    if s.chance(0.5) { a } else { b }
+                } else {
+                    s.range(a, b)
+                }
+            };
+            let (x, z) = match side {
+                Side::N => (along(iv.x0, iv.x1, fx * 0.5, s), iv.z0 + gap + fz * 0.5),
+                Side::S => (along(iv.x0, iv.x1, fx * 0.5, s), iv.z1 - gap - fz * 0.5),
+                Side::W => (iv.x0 + gap + fx * 0.5, along(iv.z0, iv.z1, fz * 0.5, s)),
+                Side::E => (iv.x1 - gap - fx * 0.5, along(iv.z0, iv.z1, fz * 0.5, s)),
+            };
+            (turn, x, z)
+        };
+        match mode {
+            Mode::Wall | Mode::Corner => {
+                let side = *s.pick(&Side::ALL);
+                let (turn, x, z) = against(side, GAP, s, matches!(mode, Mode::Corner));
+                Some((turn, [x, 0.0, z], Some(side)))
+            }
+            Mode::WallMounted(lo, hi) => {
+                let side = *s.pick(&Side::ALL);
+                let (turn, x, z) = against(side, 0.002, s, false);
+                Some((turn, [x, s.range(lo, hi), z], Some(side)))
+            }
+            Mode::Free => {
+                let turn = Quarter(s.index(4) as u8);
+                let (fx, fz) = turn.footprint(item.w, item.d);
+                let x = s.range(iv.x0 + fx * 0.5 + 0.3, iv.x1 - fx * 0.5 - 0.3);
+                let z = s.range(iv.z0 + fz * 0.5 + 0.3, iv.z1 - fz * 0.5 - 0.3);
+                Some((turn, [x, 0.0, z], None))
+            }
+            Mode::Beside(anchor) => {
+                let side = anchor.wall?;
+                let turn = side.facing_turn();
+                let (fx, fz) = turn.footprint(item.w, item.d);
+                let a = anchor.aabb;
+                let before = s.chance(0.5);
+                let (x, z) = match side {
+                    Side::N | Side::S => {
+                        let x = if before { a.min.x - GAP - fx * 0.5 } else { a.max.x + GAP + fx * 0.5 };
+                        let z = if side == Side::N { iv.z0 + GAP + fz * 0.5 } else { iv.z1 - GAP - fz * 0.5 };
+                        (x, z)
+                    }
+                    Side::W | Side::E => {
+                        let z = if before { a.min.z - GAP - fz * 0.5 } else { a.max.z + GAP + fz * 0.5 };
+                        let x = if side == Side::W { iv.x0 + GAP + fx * 0.5 } else { iv.x1 - GAP - fx * 0.5 };
+                        (x, z)
+                    }
+                };
+                Some((turn, [x, 0.0, z], Some(side)))
+            }
+            Mode::Around(target, sides) => {
+                let options: Vec<Side> = sides.iter().flatten().copied().collect();
+                let side = *s.pick(&options);
+                let turn = side.facing_turn();
+                let (fx, fz) = turn.footprint(item.w, item.d);
+                let a = target.aabb;
+                let gap = 0.05;
+                let (x, z) = match side {
+                    Side::N => (s.range(a.min.x + fx * 0.5, a.max.x - fx * 0.5), a.min.z - gap - fz * 0.5),
+                    Side::S => (s.range(a.min.x + fx * 0.5, a.max.x - fx * 0.5), a.max.z + gap + fz * 0.5),
+                    Side::W => (a.min.x - gap - fx * 0.5, s.range(a.min.z + fz * 0.5, a.max.z - fz * 0.5)),
+                    Side::E => (a.max.x + gap + fx * 0.5, s.range(a.min.z + fz * 0.5, a.max.z - fz * 0.5)),
+                };
+                Some((turn, [x, 0.0, z], None))
+            }
+            Mode::On(parent, fixed) => {
+                let surfaces = &self.objects[parent.index].surfaces;
+                if surfaces.is_empty() {
+                    return None;
+                }
+                let sf = s.pick(surfaces).aabb;
+                let turn = fixed.unwrap_or_else(|| Quarter(s.index(4) as u8));
+                let (fx, fz) = turn.footprint(item.w, item.d);
+                if fx > sf.max.x - sf.min.x || fz > sf.max.z - sf.min.z {
+                    return None;
+                }
+                let x = s.range(sf.min.x + fx * 0.5, sf.max.x - fx * 0.5);
+                let z = s.range(sf.min.z + fz * 0.5, sf.max.z - fz * 0.5);
+                Some((turn, [x, sf.max.y, z], None))
+            }
+        }
+    }
+
+    /// Furnishes one room; false when a required piece did not fit.
+    fn furnish_room<R: Rng + ?Sized>(&mut self, room: &RoomCtx, s: &mut Sampler<'_, R>) -> bool {
+        use furniture as f;
+        let m = 0.5 + self.params.clutter;
+        let p = |base: f32| (base * m).min(1.0);
+        let iv = room.interior;
+        let long = iv.width().max(iv.depth());
+        let short = iv.width().min(iv.depth());
+        macro_rules! maybe {
+            ($prob:expr, $item:expr, $mode:expr) => {
+                if s.chance(p($prob)) {
+                    let it = $item;
+                    self.place(it, $mode, room, 40, s)
+                } else {
+                    None
+                }
+            };
+        }
+        macro_rules! need {
+            ($item:expr, $mode:expr) => {{
+                let it = $item;
+                match self.place(it, $mode, room, 80, s) {
+                    Some(x) => x,
+                    None => return false,
+                }
+            }};
+        }
+        match room.category {
+            RoomCategory::LivingRoom => {
+                let sofa = need!(f::sofa(s, false), Mode::Wall);
+                for _ in 0..s.int(1, 3) {
+                    let c = f::cushion(s);
+                    self.place(c, Mode::On(sofa, Some(sofa.turn)), room, 10, s);
+                }
+                let (w, d, h) = (s.range(1.1, 1.6), s.range(0.4, 0.45), s.range(0.45, 0.55));
+                if let Some(stand) = maybe!(0.85, f::cabinet(s, w, d, h), Mode::Wall) {
+                    let tw = s.range(0.8, 1.2).min(w - 0.1);
+                    let tv = f::tv_monitor(s, tw);
+                    self.place(tv, Mode::On(stand, Some(stand.turn)), room, 10, s);
+                }
+                let (w, d, h) = (s.range(0.9, 1.2), s.range(0.5, 0.7), s.range(0.42, 0.48));
+                maybe!(0.8, f::table(s, w, d, h), Mode::Free);
+                maybe!(0.5, f::sofa(s, true), if s.chance(0.5) { Mode::Wall } else { Mode::Free });
+                maybe!(0.45, f::fireplace(s), Mode::Wall);
+                for _ in 0..2 {
+                    maybe!(0.6, f::plant(s), Mode::Corner);
+                }
+                for _ in 0..s.int(1, 2) {
+                    maybe!(0.9, f::picture(s), Mode::WallMounted(1.2, 1.5));
+                }
+            }
+            RoomCategory::DiningRoom => {
+                let (w, d) = (s.range(1.3, 2.0).min(long - 1.8), s.range(0.8, 1.0));
+                let th = s.range(0.74, 0.78);
+                let table = need!(f::table(s, w, d, th), Mode::Free);
+                let mut chairs = 0;
+                for _ in 0..s.int(2, 6) {
+                    let c = f::chair(s);
+                    chairs += self.place(c, Mode::Around(table, [Some(Side::N), Some(Side::S), Some(Side::W), Some(Side::E)]), room, 20, s).is_some() as usize;
+                }
+                if chairs == 0 {
+                    return false;
+                }
+                let (w, d, h) = (s.range(1.2, 1.8), s.range(0.42, 0.48), s.range(0.8, 0.9));
+                maybe!(0.6, f::cabinet(s, w, d, h), Mode::Wall);
+                maybe!(0.5, f::plant(s), Mode::Corner);
+                for _ in 0..s.int(0, 2) {
+                    maybe!(0.9, f::picture(s), Mode::WallMounted(1.2, 1.5));
+                }
+            }
+            RoomCategory::Kitchen => {
+                let sink = need!(f::sink(s, true), Mode::Wall);
+                let w = s.range(1.2, 2.4).min(long - 1.0).max(0.8);
+                let it = f::counter(s, w);
+                let counter = match self.place(it, Mode::Beside(sink), room, 10, s) {
+                    Some(c) => c,
+                    None => need!(f::counter(s, w.min(1.4)), Mode::Wall),
+                };
+                let w2 = s.range(0.9, 1.8);
+                maybe!(0.5, f::counter(s, w2), Mode::Wall);
+                let (w, h) = (s.range(0.6, 0.9), s.range(1.9, 2.1));
+                maybe!(0.6, f::cabinet(s, w, 0.6, h), Mode::Wall);
+                if s.chance(p(0.6)) {
+                    let front = counter.wall.map(Side::opposite);
+                    for _ in 0..s.int(1, 3) {
+                        let st = f::stool(s);
+                        self.place(st, Mode::Around(counter, [front, None, None, None]), room, 15, s);
+                    }
+                }
+                let e = s.range(0.7, 0.95);
+                if let Some(t) = maybe!(0.3, f::table(s, e, e, 0.75), Mode::Free) {
+                    for _ in 0..s.int(1, 2) {
+                        let c = f::chair(s);
+                        self.place(c, Mode::Around(t, [Some(Side::N), Some(Side::S), Some(Side::W), Some(Side::E)]), room, 15, s);
+                    }
+                }
+                maybe!(0.3, f::plant(s), Mode::Corner);
+            }
+            RoomCategory::Bedroom => {
+                let double = s.chance(0.6) && short > 2.9;
+                let bed = need!(f::bed(s, double), Mode::Wall);
+                let chest = need!(f::chest_of_drawers(s), Mode::Wall);
+                let (w, h) = (s.range(1.0, 1.6), s.range(1.9, 2.1));
+                maybe!(0.6, f::cabinet(s, w, 0.6, h), Mode::Wall);
+                let host = if s.chance(0.6) { bed } else { chest };
+                maybe!(0.6, f::clothes(s), Mode::On(host, None));
+                maybe!(0.4, f::cushion(s), Mode::On(bed, Some(bed.turn)));
+                let tw = s.range(0.5, 0.8);
+                maybe!(0.25, f::tv_monitor(s, tw), Mode::On(chest, Some(chest.turn)));
+                for _ in 0..s.int(0, 2) {
+                    maybe!(0.9, f::picture(s), Mode::WallMounted(1.2, 1.5));
+                }
+                maybe!(0.4, f::plant(s), Mode::Corner);
+                maybe!(0.25, f::sofa(s, true), Mode::Wall);
+                maybe!(0.12, f::gym_equipment(s), Mode::Free);
+            }
+            RoomCategory::Bathroom => {
+                need!(f::toilet(s), Mode::Wall);
+                need!(f::sink(s, false), Mode::Wall);
+                let tub_w = s.range(1.5, 1.7).min(long - 0.1);
+                let want_tub = long >= 2.0 && s.chance(0.6);
+                let tub = if want_tub { self.place(f::bathtub(s, tub_w), Mode::Wall, room, 60, s) } else { None };
+                let shower = if tub.is_none() || s.chance(p(0.25)) {
+                    let sh = f::shower(s);
+                    self.place(sh, Mode::Corner, room, 60, s)
+                } else {
+                    None
+                };
+                if tub.is_none() && shower.is_none() {
+                    return false;
+                }
+                need!(f::towel(s), Mode::WallMounted(0.6, 0.9));
+                maybe!(0.5, f::towel(s), Mode::WallMounted(0.6, 0.9));
+                let w = s.range(0.4, 0.6);
+                maybe!(0.3, f::cabinet(s, w, 0.25, 0.6), Mode::WallMounted(1.4, 1.5));
+                maybe!(0.2, f::plant(s), Mode::Corner);
+            }
+            RoomCategory::Office => {
+                let (w, d) = (s.range(1.1, 1.6), s.range(0.6, 0.75));
+                let desk = need!(f::table(s, w, d, 0.75), Mode::Wall);
+                let front = desk.wall.map(Side::opposite);
+                maybe!(0.95, f::chair(s), Mode::Around(desk, [front, None, None, None]));
+                let tw = s.range(0.5, 0.7);
+                maybe!(0.8, f::tv_monitor(s, tw), Mode::On(desk, Some(desk.turn)));
+                let (w, d, h) = (s.range(0.8, 1.2), s.range(0.35, 0.45), s.range(1.8, 2.0));
+                maybe!(0.7, f::cabinet(s, w, d, h), Mode::Wall);
+                maybe!(0.35, f::gym_equipment(s), Mode::Free);
+                maybe!(0.5, f::plant(s), Mode::Corner);
+                for _ in 0..s.int(0, 2) {
+                    maybe!(0.9, f::picture(s), Mode::WallMounted(1.2, 1.5));
+                }
+                maybe!(0.3, f::sofa(s, true), Mode::Wall);
+            }
+            RoomCategory::Hallway => {
+                for _ in 0..s.int(1, 3) {
+                    maybe!(0.9, f::picture(s), Mode::WallMounted(1.2, 1.5));
+                }
+                maybe!(0.4, f::plant(s), Mode::Corner);
+                maybe!(0.5, f::bench(s), Mode::Wall);
+                let (w, h) = (s.range(0.6, 1.0), s.range(0.8, 1.0));
+                maybe!(0.4, f::cabinet(s, w, 0.35, h), Mode::Wall);
+                maybe!(0.15, f::chest_of_drawers(s), Mode::Wall);
+            }
+            _ => {}
+        }
+        // Small pickable objects on this room's receptacles.
+        let hosts: Vec<Placed> = self
+            .placed
+            .iter()
+            .filter(|pl| {
+                let o = &self.objects[pl.index];
+                o.room == Some(room.index as u32)
+                    && o.receptacle
+                    && !matches!(o.category, ObjectCategory::Sofa | ObjectCategory::Seating)
+            })
+            .copied()
+            .collect();
+        let most = libm::ceilf(self.params.clutter * 3.0) as usize;
+        for host in hosts {
+            for _ in 0..s.int(0, most) {
+                let it = f::pickable(s);
+                self.place(it, Mode::On(host, None), room, 10, s);
+            }
+        }
+        true
+    }
+
+    fn finish(self) -> Scene {
+        Scene {
+            name: String::from("home"),
+            mesh: self.mesh,
+            levels: alloc::vec![Level { index: 0, floor_y: 0.0, ceiling_y: self.params.ceiling_height }],
+            rooms: self.rooms,
+            objects: self.objects,
+        }
+    }
+}
+
+fn rect_of(a: &Aabb) -> Rect {
+    Rect { x0: a.min.x, z0: a.min.z, x1: a.max.x, z1: a.max.z }
+}
+
+/// The box of a wall-line piece: thickness `t` across the line at `at`,
+/// `[lo, hi]` along it and `[y0, y1]` in height.
+fn along(axis: Axis, at: f32, t: f32, lo: f32, hi: f32, y0: f32, y1: f32) -> ([f32; 3], [f32; 3]) {
+    match axis {
+        Axis::X => ([at - t * 0.5, y0, lo], [at + t * 0.5, y1, hi]),
+        Axis::Z => ([lo, y0, at - t * 0.5], [hi, y1, at + t * 0.5]),
+    }
+}

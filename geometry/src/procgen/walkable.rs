@@ -1,0 +1,199 @@
+//! A conservative top-down occupancy grid: "can an agent walk here".
+//!
+//! The generator uses it to keep every home navigable while it places
+//! furniture, and tests use [`WalkGrid::from_scene`] to check the finished
+//! scene independently of how it was made. It is deliberately simpler and
+//! more pessimistic than a navmesh: obstacles are box footprints grown by the
+//! agent's clearance, and a cell is blocked when it touches one.
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use super::floorplan::Rect;
+use crate::category::ObjectCategory;
+use crate::scene::Scene;
+
+/// The occupancy grid of one level.
+#[derive(Clone, Debug)]
+pub struct WalkGrid {
+    x0: f32,
+    z0: f32,
+    cell: f32,
+    nx: usize,
+    nz: usize,
+    clearance: f32,
+    floor: Vec<bool>,
+    blocked: Vec<u16>,
+}
+
+/// What [`WalkGrid::report`] found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WalkReport {
+    /// Free (walkable) cells.
+    pub free_cells: usize,
+    /// Connected pieces of free space (4-neighbourhood). 1 means one island.
+    pub components: usize,
+    /// Cells in the largest piece.
+    pub largest_component: usize,
+}
+
+impl WalkGrid {
+    /// An empty grid over `bounds` (no floor yet) with square cells of `cell`
+    /// metres; obstacles will be grown by `clearance` metres.
+    pub fn new(bounds: Rect, cell: f32, clearance: f32) -> Self {
+        let nx = ((bounds.width() / cell).ceil() as usize).max(1) + 2;
+        let nz = ((bounds.depth() / cell).ceil() as usize).max(1) + 2;
+        WalkGrid {
+            x0: bounds.x0 - cell,
+            z0: bounds.z0 - cell,
+            cell,
+            nx,
+            nz,
+            clearance,
+            floor: vec![false; nx * nz],
+            blocked: vec![0; nx * nz],
+        }
+    }
+
+    /// Builds the grid of a finished scene's level 0 at height `[0, agent_height)`:
+    /// floors are the footprints of `floor` objects; every other non-ceiling
+    /// object whose box reaches into that height band is an obstacle.
+    pub fn from_scene(scene: &Scene, cell: f32, clearance: f32, agent_height: f32) -> Self {
+        let foot = |o: &crate::scene::SceneObject| Rect {
+            x0: o.aabb.min.x,
+            z0: o.aabb.min.z,
+            x1: o.aabb.max.x,
+            z1: o.aabb.max.z,
+        };
+        let b = scene.mesh.aabb();
+        let mut g = WalkGrid::new(Rect { x0: b.min.x, z0: b.min.z, x1: b.max.x, z1: b.max.z }, cell, clearance);
+        for o in scene.objects_of(ObjectCategory::Floor) {
+            g.add_floor(&foot(o));
+        }
+        for o in &scene.objects {
+            if matches!(o.category, ObjectCategory::Floor | ObjectCategory::Ceiling) {
+                continue;
+            }
+            if o.aabb.min.y < agent_height && o.aabb.max.y > 0.02 {
+                g.stamp(&foot(o), 1);
+            }
+        }
+        g
+    }
+
+    fn idx(&self, ix: usize, iz: usize) -> usize {
+        iz * self.nx + ix
+    }
+
+    fn cell_center(&self, ix: usize, iz: usize) -> (f32, f32) {
+        (
+            self.x0 + (ix as f32 + 0.5) * self.cell,
+            self.z0 + (iz as f32 + 0.5) * self.cell,
+        )
+    }
+
+    /// Cell index range `[lo, hi)` whose cells overlap `[a, b]` (open overlap).
+    fn span(&self, a: f32, b: f32, origin: f32, n: usize) -> (usize, usize) {
+        let lo = ((a - origin) / self.cell).floor().max(0.0) as usize;
+        let hi = (((b - origin) / self.cell).ceil().max(0.0) as usize).min(n);
+        (lo.min(n), hi)
+    }
+
+    /// Marks cells whose centre lies in `r` as floor.
+    pub fn add_floor(&mut self, r: &Rect) {
+        let (x_lo, x_hi) = self.span(r.x0, r.x1, self.x0, self.nx);
+        let (z_lo, z_hi) = self.span(r.z0, r.z1, self.z0, self.nz);
+        for iz in z_lo..z_hi {
+            for ix in x_lo..x_hi {
+                let (cx, cz) = self.cell_center(ix, iz);
+                if cx >= r.x0 && cx <= r.x1 && cz >= r.z0 && cz <= r.z1 {
+                    let i = self.idx(ix, iz);
+                    self.floor[i] = true;
+                }
+            }
+        }
+    }
+
+    /// Adds (`delta = 1`) or removes (`delta = -1`) an obstacle footprint,
+    /// grown by the clearance; every cell it touches is blocked.
+    pub fn stamp(&mut self, r: &Rect, delta: i32) {
+        let c = self.clearance;
+        let (x_lo, x_hi) = self.span(r.x0 - c, r.x1 + c, self.x0, self.nx);
+        let (z_lo, z_hi) = self.span(r.z0 - c, r.z1 + c, self.z0, self.nz);
+        for iz in z_lo..z_hi {
+            for ix in x_lo..x_hi {
+                let i = self.idx(ix, iz);
+                self.blocked[i] = (self.blocked[i] as i32 + delta).max(0) as u16;
+            }
+        }
+    }
+
+    /// True when the cell is floor and touches no obstacle.
+    pub fn is_free_cell(&self, ix: usize, iz: usize) -> bool {
+        let i = self.idx(ix, iz);
+        self.floor[i] && self.blocked[i] == 0
+    }
+
+    /// Counts free cells and their connected pieces.
+    pub fn report(&self) -> WalkReport {
+        let mut seen = vec![false; self.floor.len()];
+        let mut stack = Vec::new();
+        let (mut free, mut comps, mut largest) = (0, 0, 0);
+        for start in 0..self.floor.len() {
+            if seen[start] || !self.is_free_cell(start % self.nx, start / self.nx) {
+                continue;
+            }
+            comps += 1;
+            let mut size = 0;
+            seen[start] = true;
+            stack.push(start);
+            while let Some(i) = stack.pop() {
+                size += 1;
+                let (ix, iz) = (i % self.nx, i / self.nx);
+                let mut visit = |jx: usize, jz: usize| {
+                    let j = jz * self.nx + jx;
+                    if !seen[j] && self.is_free_cell(jx, jz) {
+                        seen[j] = true;
+                        stack.push(j);
+                    }
+                };
+                if ix > 0 {
+                    visit(ix - 1, iz);
+                }
+                if ix + 1 < self.nx {
+                    visit(ix + 1, iz);
+                }
+                if iz > 0 {
+                    visit(ix, iz - 1);
+                }
+                if iz + 1 < self.nz {
+                    visit(ix, iz + 1);
+                }
+            }
+            free += size;
+            largest = largest.max(size);
+        }
+        WalkReport { free_cells: free, components: comps, largest_component: largest }
+    }
+
+    /// True when some free cell's centre lies within `dist` (on the floor
+    /// plane) of the rectangle `r`.
+    pub fn free_near(&self, r: &Rect, dist: f32) -> bool {
+        let (x_lo, x_hi) = self.span(r.x0 - dist, r.x1 + dist, self.x0, self.nx);
+        let (z_lo, z_hi) = self.span(r.z0 - dist, r.z1 + dist, self.z0, self.nz);
+        for iz in z_lo..z_hi {
+            for ix in x_lo..x_hi {
+                if !self.is_free_cell(ix, iz) {
+                    continue;
+                }
+                let (cx, cz) = self.cell_center(ix, iz);
+                let dx = (r.x0 - cx).max(cx - r.x1).max(0.0);
+                let dz = (r.z0 - cz).max(cz - r.z1).max(0.0);
+                if dx * dx + dz * dz <= dist * dist {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+}
