@@ -203,28 +203,30 @@ pub(crate) struct PlanParams {
 /// Lays out rooms, doors and walls, or `None` when no valid layout was found.
 pub(crate) fn plan<R: Rng + ?Sized>(p: &PlanParams, s: &mut Sampler<'_, R>) -> Option<FloorPlan> {
     let program = room_program(p.rooms);
-    let scale2 = p.size_scale * p.size_scale;
-    let mut targets: Vec<(RoomCategory, f32)> = program
-        .iter()
-        .map(|&c| {
-            let (lo, hi, _, _) = room_shape(c);
-            (c, s.range(lo, hi) * scale2)
-        })
-        .collect();
-    let total: f32 = targets.iter().map(|t| t.1).sum();
-    let aspect = s.range(1.0, 1.6);
-    let w = libm::sqrtf(total * aspect);
-    let d = total / w;
-    let house = Rect { x0: -w * 0.5, z0: -d * 0.5, x1: w * 0.5, z1: d * 0.5 };
     let min_shared = p.door_width + p.wall_thickness + 0.3;
-
-    // Search orderings; keep the first that meets the shape limits and whose
-    // door graph is connected. Later tries relax the limits a little.
-    for attempt in 0..400 {
+    // Search areas, house proportions and orderings; keep the first layout
+    // that meets the shape limits and whose door graph is connected. Later
+    // tries relax the limits a little.
+    for attempt in 0..600 {
+        // Rooms scale with the house but never below a usable size (the
+        // smallest side that furniture and a door approach need).
+        let mut targets: Vec<(RoomCategory, f32)> = program
+            .iter()
+            .map(|&c| {
+                let (lo, hi, side, _) = room_shape(c);
+                let scale = p.size_scale * p.size_scale;
+                (c, (s.range(lo, hi) * scale).max(side * side * 1.3))
+            })
+            .collect();
+        let total: f32 = targets.iter().map(|t| t.1).sum();
+        let aspect = s.range(1.0, 1.6);
+        let w = libm::sqrtf(total * aspect);
+        let d = total / w;
+        let house = Rect { x0: -w * 0.5, z0: -d * 0.5, x1: w * 0.5, z1: d * 0.5 };
         s.shuffle(&mut targets);
         let mut rooms = Vec::with_capacity(targets.len());
         partition(house, &targets, &mut rooms);
-        let slack = if attempt < 250 { 1.0 } else { 0.85 };
+        let slack = if attempt < 300 { 1.0 } else { 0.85 };
         if rooms.iter().any(|(c, r)| shape_penalty(*c, r, slack) > 0.0) {
             continue;
         }

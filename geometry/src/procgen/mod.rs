@@ -228,11 +228,15 @@ struct RoomCtx {
 const GAP: f32 = 0.01;
 /// Obstacles lower than this block walking (Habitat's default agent height).
 const AGENT_HEIGHT: f32 = 1.5;
-/// Cell size and clearance of the generator's walkability grid.
+/// Cell size and clearance of the generator's walkability grid. The
+/// clearance exceeds ObjectNav's 0.18 m agent radius by more than half a
+/// cell, so any other discretisation at that radius agrees on what is
+/// connected (a borderline gap accepted here would be closed there).
 const GRID_CELL: f32 = 0.1;
-const CLEARANCE: f32 = 0.2;
-/// Every object keeps walkable floor within this distance (ObjectNav's 1 m).
-const REACH: f32 = 1.0;
+const CLEARANCE: f32 = 0.25;
+/// Every object keeps walkable floor within this distance: ObjectNav's 1 m
+/// view-point radius, less a cell of margin for discretisation.
+const REACH: f32 = 0.9;
 
 struct Builder<'p> {
     params: &'p HomeParams,

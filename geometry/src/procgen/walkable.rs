@@ -33,8 +33,8 @@ pub struct WalkReport {
     pub free_cells: usize,
     /// Connected pieces of free space (4-neighbourhood). 1 means one island.
     pub components: usize,
-    /// Cells in the largest piece.
-    pub largest_component: usize,
+    /// Cells in each piece, largest first.
+    pub component_sizes: Vec<usize>,
 }
 
 impl WalkGrid {
@@ -55,30 +55,32 @@ impl WalkGrid {
         }
     }
 
-    /// Builds the grid of a finished scene's level 0 at height `[0, agent_height)`:
-    /// floors are the footprints of `floor` objects; every other non-ceiling
-    /// object whose box reaches into that height band is an obstacle.
+    /// Builds the grid of a finished scene's level 0 from its triangles:
+    /// floors are the footprints of `floor` objects; every other triangle
+    /// (ceilings aside) whose height range reaches into `(0.02, agent_height)`
+    /// blocks its footprint. Working from triangles rather than object boxes
+    /// keeps door openings open (a door frame's box spans its opening).
     pub fn from_scene(scene: &Scene, cell: f32, clearance: f32, agent_height: f32) -> Self {
-        let foot = |o: &crate::scene::SceneObject| Rect {
-            x0: o.aabb.min.x,
-            z0: o.aabb.min.z,
-            x1: o.aabb.max.x,
-            z1: o.aabb.max.z,
-        };
         let b = scene.mesh.aabb();
         let mut g = WalkGrid::new(Rect { x0: b.min.x, z0: b.min.z, x1: b.max.x, z1: b.max.z }, cell, clearance);
         for o in scene.objects_of(ObjectCategory::Floor) {
-            g.add_floor(&foot(o));
+            g.add_floor(&Rect { x0: o.aabb.min.x, z0: o.aabb.min.z, x1: o.aabb.max.x, z1: o.aabb.max.z });
         }
-        for o in &scene.objects {
-            if matches!(o.category, ObjectCategory::Floor | ObjectCategory::Ceiling) {
+        for (t, &id) in scene.mesh.triangle_instances.iter().enumerate() {
+            if matches!(scene.category_of(id), Some(ObjectCategory::Floor | ObjectCategory::Ceiling)) {
                 continue;
             }
-            if o.aabb.min.y < agent_height && o.aabb.max.y > 0.02 {
-                g.stamp(&foot(o), 1);
+            let tb = crate::aabb::Aabb::from_points(scene.mesh.triangle(t).iter());
+            if tb.min.y < agent_height && tb.max.y > 0.02 {
+                g.stamp(&Rect { x0: tb.min.x, z0: tb.min.z, x1: tb.max.x, z1: tb.max.z }, 1);
             }
         }
         g
+    }
+
+    /// Number of cells along x and z.
+    pub fn size(&self) -> (usize, usize) {
+        (self.nx, self.nz)
     }
 
     fn idx(&self, ix: usize, iz: usize) -> usize {
@@ -136,24 +138,45 @@ impl WalkGrid {
 
     /// Counts free cells and their connected pieces.
     pub fn report(&self) -> WalkReport {
-        let mut seen = vec![false; self.floor.len()];
+        let (report, _) = self.label();
+        report
+    }
+
+    /// Keeps only the largest connected piece of free floor (the rest stops
+    /// being floor), so queries like [`WalkGrid::free_near`] ask "reachable".
+    pub fn keep_largest_component(&mut self) {
+        let (_, labels) = self.label();
+        let mut counts = alloc::collections::BTreeMap::new();
+        for &l in labels.iter().flatten() {
+            *counts.entry(l).or_insert(0usize) += 1;
+        }
+        let best = counts.iter().max_by_key(|(l, c)| (**c, core::cmp::Reverse(**l))).map(|(l, _)| *l);
+        for (i, l) in labels.iter().enumerate() {
+            if *l != best || l.is_none() {
+                self.floor[i] = false;
+            }
+        }
+    }
+
+    fn label(&self) -> (WalkReport, Vec<Option<u32>>) {
+        let mut labels: Vec<Option<u32>> = vec![None; self.floor.len()];
         let mut stack = Vec::new();
-        let (mut free, mut comps, mut largest) = (0, 0, 0);
+        let (mut free, mut sizes) = (0, Vec::new());
         for start in 0..self.floor.len() {
-            if seen[start] || !self.is_free_cell(start % self.nx, start / self.nx) {
+            if labels[start].is_some() || !self.is_free_cell(start % self.nx, start / self.nx) {
                 continue;
             }
-            comps += 1;
+            let label = sizes.len() as u32;
             let mut size = 0;
-            seen[start] = true;
+            labels[start] = Some(label);
             stack.push(start);
             while let Some(i) = stack.pop() {
                 size += 1;
                 let (ix, iz) = (i % self.nx, i / self.nx);
                 let mut visit = |jx: usize, jz: usize| {
                     let j = jz * self.nx + jx;
-                    if !seen[j] && self.is_free_cell(jx, jz) {
-                        seen[j] = true;
+                    if labels[j].is_none() && self.is_free_cell(jx, jz) {
+                        labels[j] = Some(label);
                         stack.push(j);
                     }
                 };
@@ -171,9 +194,11 @@ impl WalkGrid {
                 }
             }
             free += size;
-            largest = largest.max(size);
+            sizes.push(size);
         }
-        WalkReport { free_cells: free, components: comps, largest_component: largest }
+        let components = sizes.len();
+        sizes.sort_unstable_by(|a, b| b.cmp(a));
+        (WalkReport { free_cells: free, components, component_sizes: sizes }, labels)
     }
 
     /// True when some free cell's centre lies within `dist` (on the floor
