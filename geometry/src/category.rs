@@ -153,7 +153,13 @@ impl ObjectCategory {
     pub fn from_name(name: &str) -> Result<Self, GeometryError> {
         let norm = |s: &str| {
             s.chars()
-                .map(|c| if c == ' ' || c == '-' { '_' } else { c.to_ascii_lowercase() })
+                .map(|c| {
+                    if c == ' ' || c == '-' {
+                        '_'
+                    } else {
+                        c.to_ascii_lowercase()
+                    }
+                })
                 .collect::<alloc::string::String>()
         };
         let n = norm(name);
@@ -260,7 +266,13 @@ impl RoomCategory {
     pub fn from_name(name: &str) -> Result<Self, GeometryError> {
         let n: alloc::string::String = name
             .chars()
-            .map(|c| if c == ' ' || c == '-' { '_' } else { c.to_ascii_lowercase() })
+            .map(|c| {
+                if c == ' ' || c == '-' {
+                    '_'
+                } else {
+                    c.to_ascii_lowercase()
+                }
+            })
             .collect();
         RoomCategory::ALL
             .iter()
@@ -387,6 +399,9 @@ mod tests {
         for &r in RoomCategory::ALL {
             assert_eq!(RoomCategory::from_name(r.name()).unwrap(), r);
         }
-        assert_eq!(RoomCategory::from_name("Living Room").unwrap(), RoomCategory::LivingRoom);
+        assert_eq!(
+            RoomCategory::from_name("Living Room").unwrap(),
+            RoomCategory::LivingRoom
+        );
     }
 }

@@ -182,7 +182,10 @@ impl TriMesh {
                     uv.len()
                 )));
             }
-            if let Some(i) = uv.iter().position(|t| !t[0].is_finite() || !t[1].is_finite()) {
+            if let Some(i) = uv
+                .iter()
+                .position(|t| !t[0].is_finite() || !t[1].is_finite())
+            {
                 return Err(GeometryError::InvalidMesh(alloc::format!(
                     "texture coordinate {i} is not finite"
                 )));

@@ -72,11 +72,15 @@ impl RayCaster {
             return Err(GeometryError::NotFinite { what: "ray origin" });
         }
         let len = direction.norm();
-        if !is_finite_vector(direction) || !(len > 0.0) || !len.is_finite() {
-            return Err(GeometryError::NotFinite { what: "ray direction (or it is zero)" });
+        if !is_finite_vector(direction) || len <= 0.0 || !len.is_finite() {
+            return Err(GeometryError::NotFinite {
+                what: "ray direction (or it is zero)",
+            });
         }
         if max_distance.is_nan() {
-            return Err(GeometryError::NotFinite { what: "ray max distance" });
+            return Err(GeometryError::NotFinite {
+                what: "ray max distance",
+            });
         }
         let Some(bvh) = &self.bvh else {
             return Ok(None);

@@ -221,14 +221,21 @@ impl Scene {
                 return bad(format!("level {i} has index {}", l.index));
             }
             if !(l.floor_y.is_finite() && l.ceiling_y.is_finite() && l.floor_y < l.ceiling_y) {
-                return bad(format!("level {i} floor {} / ceiling {} is not a valid storey", l.floor_y, l.ceiling_y));
+                return bad(format!(
+                    "level {i} floor {} / ceiling {} is not a valid storey",
+                    l.floor_y, l.ceiling_y
+                ));
             }
         }
-        let finite_box = |b: &Aabb| is_finite_point(&b.min) && is_finite_point(&b.max) && !b.is_empty();
+        let finite_box =
+            |b: &Aabb| is_finite_point(&b.min) && is_finite_point(&b.max) && !b.is_empty();
         let mut room_ids = Vec::new();
         for r in &self.rooms {
             if r.level as usize >= self.levels.len() {
-                return bad(format!("room {} is on level {} which does not exist", r.id, r.level));
+                return bad(format!(
+                    "room {} is on level {} which does not exist",
+                    r.id, r.level
+                ));
             }
             if !finite_box(&r.aabb) {
                 return bad(format!("room {} has an empty or non-finite box", r.id));
@@ -244,14 +251,22 @@ impl Scene {
         for o in &self.objects {
             let id = o.instance_id;
             if id == NO_INSTANCE {
-                return bad(format!("a {} object has instance id 0, which means 'no object'", o.category));
+                return bad(format!(
+                    "a {} object has instance id 0, which means 'no object'",
+                    o.category
+                ));
             }
             if prev.is_some_and(|p| p >= id) {
-                return bad(format!("objects are not sorted by unique instance id at {id}"));
+                return bad(format!(
+                    "objects are not sorted by unique instance id at {id}"
+                ));
             }
             prev = Some(id);
             if !finite_box(&o.aabb) || !is_finite_point(&o.obb.center) {
-                return bad(format!("object {id} ({}) has an empty or non-finite box", o.category));
+                return bad(format!(
+                    "object {id} ({}) has an empty or non-finite box",
+                    o.category
+                ));
             }
             if let Some(r) = o.room
                 && room_ids.binary_search(&r).is_err()
@@ -259,17 +274,29 @@ impl Scene {
                 return bad(format!("object {id} is in room {r} which does not exist"));
             }
             if o.level as usize >= self.levels.len().max(1) {
-                return bad(format!("object {id} is on level {} which does not exist", o.level));
+                return bad(format!(
+                    "object {id} is on level {} which does not exist",
+                    o.level
+                ));
             }
             if let Support::Object(s) = o.support
                 && self.object(s).is_none()
             {
-                return bad(format!("object {id} rests on object {s} which does not exist"));
+                return bad(format!(
+                    "object {id} rests on object {s} which does not exist"
+                ));
             }
             if o.triangles.start > o.triangles.end || o.triangles.end > n {
-                return bad(format!("object {id} names triangles {:?} but the mesh has {n}", o.triangles));
+                return bad(format!(
+                    "object {id} names triangles {:?} but the mesh has {n}",
+                    o.triangles
+                ));
             }
-            if let Some(t) = o.triangles.clone().find(|&t| self.mesh.triangle_instances[t] != id) {
+            if let Some(t) = o
+                .triangles
+                .clone()
+                .find(|&t| self.mesh.triangle_instances[t] != id)
+            {
                 return bad(format!(
                     "triangle {t} lies in object {id}'s range but carries instance {}",
                     self.mesh.triangle_instances[t]

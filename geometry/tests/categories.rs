@@ -6,11 +6,27 @@ use homeseek_geometry::{GIBSON_OBJECTNAV, HM3D_OBJECTNAV, MP3D_OBJECTNAV, Object
 /// `(task id, name, mpcat40)` exactly as MP3D's `category_to_task_category_id`
 /// and `category_to_mp3d_category_id` give them.
 const MP3D: [(u32, &str, u32); 21] = [
-    (0, "chair", 3), (1, "table", 5), (2, "picture", 6), (3, "cabinet", 7), (4, "cushion", 8),
-    (5, "sofa", 10), (6, "bed", 11), (7, "chest_of_drawers", 13), (8, "plant", 14), (9, "sink", 15),
-    (10, "toilet", 18), (11, "stool", 19), (12, "towel", 20), (13, "tv_monitor", 22), (14, "shower", 23),
-    (15, "bathtub", 25), (16, "counter", 26), (17, "fireplace", 27), (18, "gym_equipment", 33),
-    (19, "seating", 34), (20, "clothes", 38),
+    (0, "chair", 3),
+    (1, "table", 5),
+    (2, "picture", 6),
+    (3, "cabinet", 7),
+    (4, "cushion", 8),
+    (5, "sofa", 10),
+    (6, "bed", 11),
+    (7, "chest_of_drawers", 13),
+    (8, "plant", 14),
+    (9, "sink", 15),
+    (10, "toilet", 18),
+    (11, "stool", 19),
+    (12, "towel", 20),
+    (13, "tv_monitor", 22),
+    (14, "shower", 23),
+    (15, "bathtub", 25),
+    (16, "counter", 26),
+    (17, "fireplace", 27),
+    (18, "gym_equipment", 33),
+    (19, "seating", 34),
+    (20, "clothes", 38),
 ];
 
 #[test]
@@ -30,8 +46,14 @@ fn mp3d_table_is_habitats() {
 fn hm3d_and_gibson_tables() {
     let hm3d = ["chair", "bed", "plant", "toilet", "tv_monitor", "sofa"];
     for (i, n) in hm3d.iter().enumerate() {
-        assert_eq!(HM3D_OBJECTNAV.category_by_dataset_name(n).unwrap(), ObjectCategory::from_name(n).unwrap());
-        assert_eq!(HM3D_OBJECTNAV.task_id(ObjectCategory::from_name(n).unwrap()), Some(i as u32));
+        assert_eq!(
+            HM3D_OBJECTNAV.category_by_dataset_name(n).unwrap(),
+            ObjectCategory::from_name(n).unwrap()
+        );
+        assert_eq!(
+            HM3D_OBJECTNAV.task_id(ObjectCategory::from_name(n).unwrap()),
+            Some(i as u32)
+        );
     }
     let gibson = [
         ("chair", ObjectCategory::Chair),
@@ -52,16 +74,29 @@ fn hm3d_and_gibson_tables() {
 /// MP3D table too, so the two cannot drift apart.
 #[test]
 fn mp3d_table_matches_the_reference_notes() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/habitat.md");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/habitat.md");
     let Ok(text) = std::fs::read_to_string(&path) else {
-        eprintln!("{} not present; the literal golden table above still ran", path.display());
+        eprintln!(
+            "{} not present; the literal golden table above still ran",
+            path.display()
+        );
         return;
     };
-    let start = text.find("**MP3D, 21 categories**").expect("the MP3D table heading");
+    let start = text
+        .find("**MP3D, 21 categories**")
+        .expect("the MP3D table heading");
     let mut rows = Vec::new();
-    for line in text[start..].lines().skip(1).take_while(|l| !l.starts_with("* ")) {
+    for line in text[start..]
+        .lines()
+        .skip(1)
+        .take_while(|l| !l.starts_with("* "))
+    {
         let cells: Vec<&str> = line.split('|').map(str::trim).collect();
-        for chunk in [&cells[1..cells.len().min(4)], cells.get(5..8).unwrap_or(&[])] {
+        for chunk in [
+            &cells[1..cells.len().min(4)],
+            cells.get(5..8).unwrap_or(&[]),
+        ] {
             if let [id, name, mpcat] = chunk
                 && let (Ok(id), Ok(mpcat)) = (id.parse::<u32>(), mpcat.parse::<u32>())
             {

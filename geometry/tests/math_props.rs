@@ -14,7 +14,10 @@ fn aabb() -> impl Strategy<Value = Aabb> {
 
 fn pose() -> impl Strategy<Value = Pose> {
     (point(), -3.2f32..3.2, -1.5f32..1.5, -3.2f32..3.2).prop_map(|(t, yaw, pitch, roll)| {
-        Pose::from_parts(t.coords.into(), nalgebra::UnitQuaternion::from_euler_angles(roll, pitch, yaw))
+        Pose::from_parts(
+            t.coords.into(),
+            nalgebra::UnitQuaternion::from_euler_angles(roll, pitch, yaw),
+        )
     })
 }
 
@@ -67,14 +70,14 @@ proptest! {
     }
 
     #[test]
-    fn yaw_round_trips(yaw in -3.14f32..3.14) {
+    fn yaw_round_trips(yaw in -3.1f32..3.1) {
         prop_assert!((yaw_of(&yaw_rotation(yaw)) - yaw).abs() < 1e-5);
         let q = yaw_rotation(yaw);
         prop_assert_eq!(quat_from_xyzw(quat_to_xyzw(&q)).unwrap(), q);
     }
 
     #[test]
-    fn obb_holds_its_corners_and_its_aabb_holds_it(c in point(), h in (0.01f32..5.0, 0.01f32..5.0, 0.01f32..5.0), yaw in -3.14f32..3.14) {
+    fn obb_holds_its_corners_and_its_aabb_holds_it(c in point(), h in (0.01f32..5.0, 0.01f32..5.0, 0.01f32..5.0), yaw in -3.1f32..3.1) {
         let b = Obb::new(c, Vector3::new(h.0, h.1, h.2), yaw);
         let bb = b.aabb().expanded(1e-4);
         for k in b.corners() {

@@ -6,7 +6,11 @@ use proptest::prelude::*;
 /// Möller–Trumbore, both sides: the ray parameter of the hit, if any.
 fn ray_triangle(o: &Point3, d: &Vector3, [a, b, c]: [Point3; 3]) -> Option<f64> {
     let (o, d) = (o.coords.cast::<f64>(), d.cast::<f64>());
-    let (a, b, c) = (a.coords.cast::<f64>(), b.coords.cast::<f64>(), c.coords.cast::<f64>());
+    let (a, b, c) = (
+        a.coords.cast::<f64>(),
+        b.coords.cast::<f64>(),
+        c.coords.cast::<f64>(),
+    );
     let (e1, e2) = (b - a, c - a);
     let p = d.cross(&e2);
     let det = e1.dot(&p);
@@ -23,7 +27,10 @@ fn ray_triangle(o: &Point3, d: &Vector3, [a, b, c]: [Point3; 3]) -> Option<f64> 
 
 fn mesh() -> impl Strategy<Value = TriMesh> {
     prop::collection::vec(
-        (prop::array::uniform3((-5.0f32..5.0, -5.0f32..5.0, -5.0f32..5.0)), 1u32..50),
+        (
+            prop::array::uniform3((-5.0f32..5.0, -5.0f32..5.0, -5.0f32..5.0)),
+            1u32..50,
+        ),
         1..60,
     )
     .prop_map(|tris| {
@@ -84,7 +91,17 @@ proptest! {
 fn bad_rays_are_errors_and_empty_meshes_never_hit() {
     let c = RayCaster::new(&TriMesh::new());
     assert_eq!(c.cast(&Point3::origin(), &Vector3::y(), 1.0).unwrap(), None);
-    assert!(c.cast(&Point3::new(f32::NAN, 0.0, 0.0), &Vector3::y(), 1.0).is_err());
+    assert!(
+        c.cast(&Point3::new(f32::NAN, 0.0, 0.0), &Vector3::y(), 1.0)
+            .is_err()
+    );
     assert!(c.cast(&Point3::origin(), &Vector3::zeros(), 1.0).is_err());
-    assert!(c.cast(&Point3::origin(), &Vector3::new(f32::INFINITY, 0.0, 0.0), 1.0).is_err());
+    assert!(
+        c.cast(
+            &Point3::origin(),
+            &Vector3::new(f32::INFINITY, 0.0, 0.0),
+            1.0
+        )
+        .is_err()
+    );
 }

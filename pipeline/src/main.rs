@@ -1,1 +1,42 @@
-fn main(){}
+//! `homeseek`: the command-line front end of the homeseek workspace.
+//!
+//! Every subcommand prints a human summary, or one JSON document with
+//! `--json`; long work shows a progress bar on stderr.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod scene;
+
+#[derive(Parser)]
+#[command(
+    name = "homeseek",
+    version,
+    about = "Simulate indoor homes, collect demonstrations, train and evaluate embodied agents."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Generate, inspect and convert scenes.
+    #[command(subcommand)]
+    Scene(scene::SceneCommand),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Scene(c) => scene::run(c),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

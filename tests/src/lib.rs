@@ -1,1 +1,4 @@
-//! x
+//! # homeseek-tests
+//!
+//! Cross-crate integration tests live in `tests/tests/`; this library is
+//! empty. See README.md.

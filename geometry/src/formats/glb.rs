@@ -20,6 +20,10 @@ use crate::scene::Scene;
 
 const SRC: &str = "<glb>";
 
+/// What makes two primitives share vertices: the node (its transform) and
+/// the position, colour and UV accessors (or the material, without colours).
+type VertexSource = (usize, usize, Option<usize>, Option<usize>, Option<usize>);
+
 /// Serialises the scene's mesh as a GLB file.
 pub fn export_glb(scene: &Scene) -> Vec<u8> {
     use serde_json::json;
@@ -28,17 +32,24 @@ pub fn export_glb(scene: &Scene) -> Vec<u8> {
     let mut views = Vec::new();
     let mut accessors = Vec::new();
     let mut push_view = |bin: &mut Vec<u8>, data: &[u8], target: u32| {
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         let offset = bin.len();
         bin.extend_from_slice(data);
-        views.push(json!({"buffer": 0, "byteOffset": offset, "byteLength": data.len(), "target": target}));
+        views.push(
+            json!({"buffer": 0, "byteOffset": offset, "byteLength": data.len(), "target": target}),
+        );
         views.len() - 1
     };
     let mut primitives = Vec::new();
     if !m.is_empty() {
-        let pos: Vec<u8> = m.positions.iter().flat_map(|p| [p.x, p.y, p.z]).flat_map(f32::to_le_bytes).collect();
+        let pos: Vec<u8> = m
+            .positions
+            .iter()
+            .flat_map(|p| [p.x, p.y, p.z])
+            .flat_map(f32::to_le_bytes)
+            .collect();
         let b = m.aabb();
         let v = push_view(&mut bin, &pos, 34962);
         accessors.push(json!({"bufferView": v, "componentType": 5126, "count": m.num_vertices(), "type": "VEC3",
@@ -53,7 +64,12 @@ pub fn export_glb(scene: &Scene) -> Vec<u8> {
             accessors.push(json!({"bufferView": v, "componentType": 5126, "count": m.num_vertices(), "type": "VEC2"}));
             attributes["TEXCOORD_0"] = json!(accessors.len() - 1);
         }
-        let idx: Vec<u8> = m.triangles.iter().flatten().flat_map(|i| i.to_le_bytes()).collect();
+        let idx: Vec<u8> = m
+            .triangles
+            .iter()
+            .flatten()
+            .flat_map(|i| i.to_le_bytes())
+            .collect();
         let iv = push_view(&mut bin, &idx, 34963);
         let mut start = 0;
         while start < m.num_triangles() {
@@ -62,14 +78,18 @@ pub fn export_glb(scene: &Scene) -> Vec<u8> {
             while end < m.num_triangles() && m.triangle_instances[end] == id {
                 end += 1;
             }
-            accessors.push(json!({"bufferView": iv, "byteOffset": start * 12, "componentType": 5125,
-                "count": (end - start) * 3, "type": "SCALAR"}));
-            primitives.push(json!({"attributes": attributes, "indices": accessors.len() - 1, "mode": 4,
-                "material": 0, "extras": {"homeseek_instance_id": id}}));
+            accessors.push(
+                json!({"bufferView": iv, "byteOffset": start * 12, "componentType": 5125,
+                "count": (end - start) * 3, "type": "SCALAR"}),
+            );
+            primitives.push(
+                json!({"attributes": attributes, "indices": accessors.len() - 1, "mode": 4,
+                "material": 0, "extras": {"homeseek_instance_id": id}}),
+            );
             start = end;
         }
     }
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let mut doc = json!({
@@ -87,7 +107,7 @@ pub fn export_glb(scene: &Scene) -> Vec<u8> {
         doc["buffers"] = json!([{"byteLength": bin.len()}]);
     }
     let mut text = serde_json::to_vec(&doc).expect("a JSON value always serialises");
-    while text.len() % 4 != 0 {
+    while !text.len().is_multiple_of(4) {
         text.push(b' ');
     }
     let total = 12 + 8 + text.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
@@ -108,20 +128,37 @@ pub fn export_glb(scene: &Scene) -> Vec<u8> {
 
 /// Reads a GLB (or JSON glTF whose buffers `resolve` can fetch).
 pub fn import_glb(bytes: &[u8], limits: &LoadLimits) -> Result<ImportedMesh, FormatError> {
-    import_gltf(bytes, &|uri: &str| Err(format!("external buffer {uri:?} cannot be fetched from in-memory bytes")), limits)
+    import_gltf(
+        bytes,
+        &|uri: &str| {
+            Err(format!(
+                "external buffer {uri:?} cannot be fetched from in-memory bytes"
+            ))
+        },
+        limits,
+    )
 }
 
 fn instance_from_extras(extras: &gltf::json::Extras) -> Option<u32> {
     let raw = extras.as_ref()?;
     let v: serde_json::Value = serde_json::from_str(raw.get()).ok()?;
-    v.get("homeseek_instance_id")?.as_u64().and_then(|i| u32::try_from(i).ok())
+    v.get("homeseek_instance_id")?
+        .as_u64()
+        .and_then(|i| u32::try_from(i).ok())
 }
 
 /// Checks that an accessor's bytes lie inside its buffer before anything reads them.
-fn check_accessor(a: &gltf::Accessor<'_>, buffers: &[Vec<u8>], what: &str) -> Result<(), FormatError> {
+fn check_accessor(
+    a: &gltf::Accessor<'_>,
+    buffers: &[Vec<u8>],
+    what: &str,
+) -> Result<(), FormatError> {
     let err = |m: String| Err(FormatError::new(SRC, m));
     if a.sparse().is_some() {
-        return err(format!("{what} accessor {} is sparse, which homeseek does not read", a.index()));
+        return err(format!(
+            "{what} accessor {} is sparse, which homeseek does not read",
+            a.index()
+        ));
     }
     let Some(view) = a.view() else {
         return err(format!("{what} accessor {} has no buffer view", a.index()));
@@ -129,7 +166,11 @@ fn check_accessor(a: &gltf::Accessor<'_>, buffers: &[Vec<u8>], what: &str) -> Re
     let buf = &buffers[view.buffer().index()];
     let view_end = view.offset().checked_add(view.length());
     if view_end.is_none_or(|e| e > buf.len()) {
-        return err(format!("buffer view {} runs past the end of its {}-byte buffer", view.index(), buf.len()));
+        return err(format!(
+            "buffer view {} runs past the end of its {}-byte buffer",
+            view.index(),
+            buf.len()
+        ));
     }
     let elem = a.size();
     let stride = view.stride().unwrap_or(elem).max(elem);
@@ -157,30 +198,48 @@ pub fn import_gltf(
     limits: &LoadLimits,
 ) -> Result<ImportedMesh, FormatError> {
     let err = |m: String| FormatError::new(SRC, m);
-    let g = gltf::Gltf::from_slice(bytes).map_err(|e| err(format!("not a valid glTF 2.0 file: {e}")))?;
+    let g = gltf::Gltf::from_slice(bytes)
+        .map_err(|e| err(format!("not a valid glTF 2.0 file: {e}")))?;
     let mut buffers = Vec::new();
     for b in g.document.buffers() {
         let data = match b.source() {
-            gltf::buffer::Source::Bin => g.blob.clone().ok_or_else(|| err("buffer 0 refers to a missing BIN chunk".into()))?,
+            gltf::buffer::Source::Bin => g
+                .blob
+                .clone()
+                .ok_or_else(|| err("buffer 0 refers to a missing BIN chunk".into()))?,
             gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
-                return Err(err("embedded data: URIs are not supported; convert to .glb".into()));
+                return Err(err(
+                    "embedded data: URIs are not supported; convert to .glb".into(),
+                ));
             }
             gltf::buffer::Source::Uri(uri) => resolve(uri).map_err(err)?,
         };
         if data.len() < b.length() {
-            return Err(err(format!("buffer {} declares {} bytes but has {}", b.index(), b.length(), data.len())));
+            return Err(err(format!(
+                "buffer {} declares {} bytes but has {}",
+                b.index(),
+                b.length(),
+                data.len()
+            )));
         }
         buffers.push(data);
     }
     let mut out = ImportedMesh::default();
     let mut uvs: Vec<Option<[f32; 2]>> = Vec::new();
-    let mut shared: HashMap<(usize, usize, Option<usize>, Option<usize>, Option<usize>), u32> = HashMap::new();
-    let roots: Vec<gltf::Node<'_>> = match g.document.default_scene().or_else(|| g.document.scenes().next()) {
+    let mut shared: HashMap<VertexSource, u32> = HashMap::new();
+    let roots: Vec<gltf::Node<'_>> = match g
+        .document
+        .default_scene()
+        .or_else(|| g.document.scenes().next())
+    {
         Some(s) => s.nodes().collect(),
         None => g.document.nodes().collect(),
     };
-    let mut stack: Vec<(gltf::Node<'_>, nalgebra::Matrix4<f32>, usize)> =
-        roots.into_iter().rev().map(|n| (n, nalgebra::Matrix4::identity(), 0)).collect();
+    let mut stack: Vec<(gltf::Node<'_>, nalgebra::Matrix4<f32>, usize)> = roots
+        .into_iter()
+        .rev()
+        .map(|n| (n, nalgebra::Matrix4::identity(), 0))
+        .collect();
     while let Some((node, parent, depth)) = stack.pop() {
         if depth > 64 {
             return Err(err("node hierarchy is deeper than 64 levels".into()));
@@ -188,7 +247,10 @@ pub fn import_gltf(
         let local = nalgebra::Matrix4::from_column_slice(node.transform().matrix().as_flattened());
         let world = parent * local;
         if !world.iter().all(|v| v.is_finite()) {
-            return Err(err(format!("node {} has a non-finite transform", node.index())));
+            return Err(err(format!(
+                "node {} has a non-finite transform",
+                node.index()
+            )));
         }
         let identity = world == nalgebra::Matrix4::identity();
         let first = out.mesh.num_triangles();
@@ -196,12 +258,19 @@ pub fn import_gltf(
             for prim in mesh.primitives() {
                 use gltf::mesh::Mode;
                 let mode = prim.mode();
-                if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+                if !matches!(
+                    mode,
+                    Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+                ) {
                     continue;
                 }
-                let pos_acc = prim
-                    .get(&gltf::Semantic::Positions)
-                    .ok_or_else(|| err(format!("mesh {} primitive {} has no POSITION", mesh.index(), prim.index())))?;
+                let pos_acc = prim.get(&gltf::Semantic::Positions).ok_or_else(|| {
+                    err(format!(
+                        "mesh {} primitive {} has no POSITION",
+                        mesh.index(),
+                        prim.index()
+                    ))
+                })?;
                 check_accessor(&pos_acc, &buffers, "POSITION")?;
                 let col_acc = prim.get(&gltf::Semantic::Colors(0));
                 if let Some(a) = &col_acc {
@@ -228,21 +297,34 @@ pub fn import_gltf(
                     pos_acc.index(),
                     col_acc.as_ref().map(|a| a.index()),
                     uv_acc.as_ref().map(|a| a.index()),
-                    if col_acc.is_none() { prim.material().index() } else { None },
+                    if col_acc.is_none() {
+                        prim.material().index()
+                    } else {
+                        None
+                    },
                 );
                 let base = match shared.get(&key) {
                     Some(&b) => b,
                     None => {
                         let b = out.mesh.num_vertices() as u32;
-                        let positions = reader.read_positions().ok_or_else(|| err("unreadable POSITION".into()))?;
+                        let positions = reader
+                            .read_positions()
+                            .ok_or_else(|| err("unreadable POSITION".into()))?;
                         for p in positions {
                             let p = Point3::from(p);
-                            let p = if identity { p } else { world.transform_point(&p) };
+                            let p = if identity {
+                                p
+                            } else {
+                                world.transform_point(&p)
+                            };
                             out.mesh.positions.push(p);
                         }
                         match reader.read_colors(0) {
                             Some(c) => out.mesh.colors.extend(c.into_rgba_u8()),
-                            None => out.mesh.colors.extend(std::iter::repeat_n(material_color, nv)),
+                            None => out
+                                .mesh
+                                .colors
+                                .extend(std::iter::repeat_n(material_color, nv)),
                         }
                         if out.mesh.colors.len() != out.mesh.positions.len() {
                             return Err(err("COLOR_0 and POSITION counts differ".into()));
@@ -265,9 +347,17 @@ pub fn import_gltf(
                 let tris: Vec<[u32; 3]> = match mode {
                     Mode::Triangles => idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
                     Mode::TriangleStrip => (2..idx.len())
-                        .map(|i| if i % 2 == 0 { [idx[i - 2], idx[i - 1], idx[i]] } else { [idx[i - 1], idx[i - 2], idx[i]] })
+                        .map(|i| {
+                            if i % 2 == 0 {
+                                [idx[i - 2], idx[i - 1], idx[i]]
+                            } else {
+                                [idx[i - 1], idx[i - 2], idx[i]]
+                            }
+                        })
                         .collect(),
-                    _ => (2..idx.len()).map(|i| [idx[0], idx[i - 1], idx[i]]).collect(),
+                    _ => (2..idx.len())
+                        .map(|i| [idx[0], idx[i - 1], idx[i]])
+                        .collect(),
                 };
                 if out.mesh.num_triangles() + tris.len() > limits.max_triangles {
                     return Err(err(format!("more than {} triangles", limits.max_triangles)));
@@ -279,7 +369,9 @@ pub fn import_gltf(
                         prim.index()
                     )));
                 }
-                let instance = instance_from_extras(prim.extras()).or_else(|| instance_from_extras(node.extras())).unwrap_or(0);
+                let instance = instance_from_extras(prim.extras())
+                    .or_else(|| instance_from_extras(node.extras()))
+                    .unwrap_or(0);
                 for t in tris {
                     out.mesh.push_triangle(t.map(|i| i + base), instance);
                 }
@@ -287,7 +379,12 @@ pub fn import_gltf(
         }
         let range: Range<usize> = first..out.mesh.num_triangles();
         if !range.is_empty() {
-            out.parts.push((node.name().map(String::from).unwrap_or_else(|| format!("node_{}", node.index())), range));
+            out.parts.push((
+                node.name()
+                    .map(String::from)
+                    .unwrap_or_else(|| format!("node_{}", node.index())),
+                range,
+            ));
         }
         for child in node.children().collect::<Vec<_>>().into_iter().rev() {
             stack.push((child, world, depth + 1));
@@ -301,6 +398,8 @@ pub fn import_gltf(
 
 /// Final checks shared by the importers: finite positions, valid indices.
 pub(crate) fn finish(out: ImportedMesh, src: &str) -> Result<ImportedMesh, FormatError> {
-    out.mesh.validate().map_err(|e| FormatError::new(src, e.to_string()))?;
+    out.mesh
+        .validate()
+        .map_err(|e| FormatError::new(src, e.to_string()))?;
     Ok(out)
 }

@@ -31,7 +31,10 @@ pub struct FormatError {
 
 impl FormatError {
     pub(crate) fn new(source_name: impl Into<String>, problem: impl Into<String>) -> Self {
-        FormatError { source_name: source_name.into(), problem: problem.into() }
+        FormatError {
+            source_name: source_name.into(),
+            problem: problem.into(),
+        }
     }
 
     fn at(mut self, path: &Path) -> Self {
@@ -55,7 +58,11 @@ impl Default for LoadLimits {
     /// 2 GiB files, 64 M vertices, 64 M triangles: far above any indoor scan
     /// (an MP3D house is about 1 M triangles).
     fn default() -> Self {
-        LoadLimits { max_file_bytes: 2 << 30, max_vertices: 64 << 20, max_triangles: 64 << 20 }
+        LoadLimits {
+            max_file_bytes: 2 << 30,
+            max_vertices: 64 << 20,
+            max_triangles: 64 << 20,
+        }
     }
 }
 
@@ -72,11 +79,16 @@ pub struct ImportedMesh {
 /// Reads a whole file after checking its size against the limit.
 pub(crate) fn read_limited(path: &Path, limits: &LoadLimits) -> Result<Vec<u8>, FormatError> {
     let name = path.display().to_string();
-    let meta = std::fs::metadata(path).map_err(|e| FormatError::new(&name, format!("cannot read: {e}")))?;
+    let meta = std::fs::metadata(path)
+        .map_err(|e| FormatError::new(&name, format!("cannot read: {e}")))?;
     if meta.len() > limits.max_file_bytes {
         return Err(FormatError::new(
             &name,
-            format!("is {} bytes, over the {}-byte limit", meta.len(), limits.max_file_bytes),
+            format!(
+                "is {} bytes, over the {}-byte limit",
+                meta.len(),
+                limits.max_file_bytes
+            ),
         ));
     }
     std::fs::read(path).map_err(|e| FormatError::new(&name, format!("cannot read: {e}")))
@@ -84,13 +96,18 @@ pub(crate) fn read_limited(path: &Path, limits: &LoadLimits) -> Result<Vec<u8>, 
 
 /// The sidecar path for a scene file: `dir/name.glb` → `dir/name.semantic.json`.
 pub fn sidecar_path(scene_file: &Path) -> PathBuf {
-    let stem = scene_file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = scene_file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     scene_file.with_file_name(format!("{stem}.semantic.json"))
 }
 
 /// Writes `dir/<name>.glb` and `dir/<name>.semantic.json`; returns both paths.
 pub fn save_scene(scene: &Scene, dir: &Path) -> Result<(PathBuf, PathBuf), FormatError> {
-    let io = |p: &Path, e: std::io::Error| FormatError::new(p.display().to_string(), format!("cannot write: {e}"));
+    let io = |p: &Path, e: std::io::Error| {
+        FormatError::new(p.display().to_string(), format!("cannot write: {e}"))
+    };
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     let glb_path = dir.join(format!("{}.glb", scene.name));
     let json_path = sidecar_path(&glb_path);
@@ -103,15 +120,24 @@ pub fn save_scene(scene: &Scene, dir: &Path) -> Result<(PathBuf, PathBuf), Forma
 /// `<stem>.semantic.json` exists beside it (or at `sidecar`, when given).
 /// Without a sidecar the scene has geometry and per-triangle instance ids
 /// (from the file's `extras`) but no rooms or objects.
-pub fn load_scene(path: &Path, sidecar: Option<&Path>, limits: &LoadLimits) -> Result<Scene, FormatError> {
-    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+pub fn load_scene(
+    path: &Path,
+    sidecar: Option<&Path>,
+    limits: &LoadLimits,
+) -> Result<Scene, FormatError> {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
     let bytes = read_limited(path, limits)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let imported = match ext.as_str() {
         "glb" | "gltf" => {
             let resolve = |uri: &str| -> Result<Vec<u8>, String> {
                 if uri.contains("..") || uri.starts_with('/') || uri.contains(':') {
-                    return Err(format!("refuses buffer URI {uri:?} (only plain relative file names)"));
+                    return Err(format!(
+                        "refuses buffer URI {uri:?} (only plain relative file names)"
+                    ));
                 }
                 read_limited(&dir.join(uri), limits).map_err(|e| e.to_string())
             };
@@ -126,15 +152,27 @@ pub fn load_scene(path: &Path, sidecar: Option<&Path>, limits: &LoadLimits) -> R
             };
             obj::import_obj(&bytes, &load_mtl, limits)
         }
-        _ => Err(FormatError::new("", format!("unknown scene format {ext:?} (expected .glb, .gltf or .obj)"))),
+        _ => Err(FormatError::new(
+            "",
+            format!("unknown scene format {ext:?} (expected .glb, .gltf or .obj)"),
+        )),
     }
     .map_err(|e| e.at(path))?;
-    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let side = sidecar.map(Path::to_path_buf).unwrap_or_else(|| sidecar_path(path));
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let side = sidecar
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| sidecar_path(path));
     if sidecar.is_some() || side.exists() {
         let json = read_limited(&side, limits)?;
         semantic::apply(&json, imported).map_err(|e| e.at(&side))
     } else {
-        Ok(Scene { name: stem, mesh: imported.mesh, ..Scene::default() })
+        Ok(Scene {
+            name: stem,
+            mesh: imported.mesh,
+            ..Scene::default()
+        })
     }
 }

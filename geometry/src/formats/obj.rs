@@ -30,9 +30,16 @@ pub fn import_obj(
     // OBJ lines cost at least 8 bytes per vertex ("v 0 0 0\n"): a cheap
     // upper bound before tobj allocates anything.
     if bytes.len() / 8 > limits.max_vertices.saturating_mul(4) {
-        return Err(err(format!("too large for the {}-vertex limit", limits.max_vertices)));
+        return Err(err(format!(
+            "too large for the {}-vertex limit",
+            limits.max_vertices
+        )));
     }
-    let opts = tobj::LoadOptions { single_index: true, triangulate: true, ..Default::default() };
+    let opts = tobj::LoadOptions {
+        single_index: true,
+        triangulate: true,
+        ..Default::default()
+    };
     let (models, materials) = tobj::load_obj_buf(&mut BufReader::new(bytes), &opts, |p| {
         let name = p.to_string_lossy();
         match load_mtl(&name) {
@@ -46,7 +53,10 @@ pub fn import_obj(
     for m in models {
         let mesh = &m.mesh;
         if mesh.positions.len() % 3 != 0 || mesh.indices.len() % 3 != 0 {
-            return Err(err(format!("object {:?} has a partial vertex or face", m.name)));
+            return Err(err(format!(
+                "object {:?} has a partial vertex or face",
+                m.name
+            )));
         }
         let nv = mesh.positions.len() / 3;
         if out.mesh.num_vertices() + nv > limits.max_vertices {
@@ -75,11 +85,16 @@ pub fn import_obj(
         let first = out.mesh.num_triangles();
         for t in mesh.indices.chunks_exact(3) {
             if let Some(bad) = t.iter().find(|&&i| i as usize >= nv) {
-                return Err(err(format!("object {:?} uses vertex {bad} but has {nv}", m.name)));
+                return Err(err(format!(
+                    "object {:?} uses vertex {bad} but has {nv}",
+                    m.name
+                )));
             }
-            out.mesh.push_triangle([t[0] + base, t[1] + base, t[2] + base], 0);
+            out.mesh
+                .push_triangle([t[0] + base, t[1] + base, t[2] + base], 0);
         }
-        out.parts.push((m.name.clone(), first..out.mesh.num_triangles()));
+        out.parts
+            .push((m.name.clone(), first..out.mesh.num_triangles()));
     }
     super::glb::finish(out, SRC)
 }

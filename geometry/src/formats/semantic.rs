@@ -131,13 +131,19 @@ fn unknown_support() -> SupportDto {
 }
 
 fn aabb_dto(b: &Aabb) -> AabbDto {
-    AabbDto { min: b.min.into(), max: b.max.into() }
+    AabbDto {
+        min: b.min.into(),
+        max: b.max.into(),
+    }
 }
 
 fn aabb_of(d: &AabbDto, what: &str) -> Result<Aabb, FormatError> {
     let b = Aabb::new(Point3::from(d.min), Point3::from(d.max));
     if !d.min.iter().chain(&d.max).all(|v| v.is_finite()) || b.is_empty() {
-        return Err(FormatError::new(SRC, format!("{what} has a non-finite or inverted box")));
+        return Err(FormatError::new(
+            SRC,
+            format!("{what} has a non-finite or inverted box"),
+        ));
     }
     Ok(b)
 }
@@ -148,11 +154,24 @@ pub fn to_json(scene: &Scene) -> String {
         format: FORMAT.into(),
         version: VERSION,
         name: scene.name.clone(),
-        levels: scene.levels.iter().map(|l| LevelDto { index: l.index, floor_y: l.floor_y, ceiling_y: l.ceiling_y }).collect(),
+        levels: scene
+            .levels
+            .iter()
+            .map(|l| LevelDto {
+                index: l.index,
+                floor_y: l.floor_y,
+                ceiling_y: l.ceiling_y,
+            })
+            .collect(),
         rooms: scene
             .rooms
             .iter()
-            .map(|r| RoomDto { id: r.id, category: r.category.name().into(), level: r.level, aabb: aabb_dto(&r.aabb) })
+            .map(|r| RoomDto {
+                id: r.id,
+                category: r.category.name().into(),
+                level: r.level,
+                aabb: aabb_dto(&r.aabb),
+            })
             .collect(),
         objects: scene
             .objects
@@ -178,7 +197,10 @@ pub fn to_json(scene: &Scene) -> String {
                     Support::Object(id) => SupportDto::Object { instance_id: id },
                 },
                 surfaces: o.surfaces.iter().map(|s| aabb_dto(&s.aabb)).collect(),
-                triangles: Some(RangeDto { first: o.triangles.start, count: o.triangles.len() }),
+                triangles: Some(RangeDto {
+                    first: o.triangles.start,
+                    count: o.triangles.len(),
+                }),
                 node: None,
             })
             .collect(),
@@ -189,40 +211,81 @@ pub fn to_json(scene: &Scene) -> String {
 /// Combines an imported mesh with its sidecar into a validated [`Scene`].
 pub fn apply(json: &[u8], imported: ImportedMesh) -> Result<Scene, FormatError> {
     let err = |m: String| FormatError::new(SRC, m);
-    let file: File = serde_json::from_slice(json).map_err(|e| err(format!("not a valid sidecar: {e}")))?;
+    let file: File =
+        serde_json::from_slice(json).map_err(|e| err(format!("not a valid sidecar: {e}")))?;
     if file.format != FORMAT {
-        return Err(err(format!("format is {:?}, expected {FORMAT:?}", file.format)));
+        return Err(err(format!(
+            "format is {:?}, expected {FORMAT:?}",
+            file.format
+        )));
     }
     if file.version != VERSION {
-        return Err(err(format!("schema version {} is not supported (this build reads {VERSION})", file.version)));
+        return Err(err(format!(
+            "schema version {} is not supported (this build reads {VERSION})",
+            file.version
+        )));
     }
     let ImportedMesh { mut mesh, parts } = imported;
-    let levels = file.levels.iter().map(|l| Level { index: l.index, floor_y: l.floor_y, ceiling_y: l.ceiling_y }).collect();
+    let levels = file
+        .levels
+        .iter()
+        .map(|l| Level {
+            index: l.index,
+            floor_y: l.floor_y,
+            ceiling_y: l.ceiling_y,
+        })
+        .collect();
     let mut rooms = Vec::with_capacity(file.rooms.len());
     for r in &file.rooms {
-        let category = RoomCategory::from_name(&r.category).map_err(|e| err(format!("room {}: {e}", r.id)))?;
-        rooms.push(Room { id: r.id, category, level: r.level, aabb: aabb_of(&r.aabb, &format!("room {}", r.id))? });
+        let category =
+            RoomCategory::from_name(&r.category).map_err(|e| err(format!("room {}: {e}", r.id)))?;
+        rooms.push(Room {
+            id: r.id,
+            category,
+            level: r.level,
+            aabb: aabb_of(&r.aabb, &format!("room {}", r.id))?,
+        });
     }
     let n = mesh.num_triangles();
     let mut objects = Vec::with_capacity(file.objects.len());
     for o in file.objects {
         let id = o.instance_id;
         let what = format!("object {id}");
-        let category = ObjectCategory::from_name(&o.category).map_err(|e| err(format!("{what}: {e}")))?;
+        let category =
+            ObjectCategory::from_name(&o.category).map_err(|e| err(format!("{what}: {e}")))?;
         if let Some(m) = o.mpcat40
             && m != category.mpcat40_index()
         {
-            return Err(err(format!("{what}: mpcat40 {m} does not match category {category} ({})", category.mpcat40_index())));
+            return Err(err(format!(
+                "{what}: mpcat40 {m} does not match category {category} ({})",
+                category.mpcat40_index()
+            )));
         }
-        let rotation = quat_from_xyzw(o.obb.rotation).ok_or_else(|| err(format!("{what}: obb rotation is not a unit quaternion")))?;
-        let obb = Obb { center: Point3::from(o.obb.center), half_extents: Vector3::from(o.obb.half_extents), rotation };
-        if !o.obb.center.iter().chain(&o.obb.half_extents).all(|v| v.is_finite()) {
+        let rotation = quat_from_xyzw(o.obb.rotation)
+            .ok_or_else(|| err(format!("{what}: obb rotation is not a unit quaternion")))?;
+        let obb = Obb {
+            center: Point3::from(o.obb.center),
+            half_extents: Vector3::from(o.obb.half_extents),
+            rotation,
+        };
+        if !o
+            .obb
+            .center
+            .iter()
+            .chain(&o.obb.half_extents)
+            .all(|v| v.is_finite())
+        {
             return Err(err(format!("{what}: obb is not finite")));
         }
         let triangles = match (&o.triangles, &o.node) {
             (Some(r), _) => {
                 let end = r.first.checked_add(r.count).filter(|&e| e <= n);
-                let end = end.ok_or_else(|| err(format!("{what}: triangles {}+{} exceed the mesh's {n}", r.first, r.count)))?;
+                let end = end.ok_or_else(|| {
+                    err(format!(
+                        "{what}: triangles {}+{} exceed the mesh's {n}",
+                        r.first, r.count
+                    ))
+                })?;
                 r.first..end
             }
             (None, Some(node)) => parts
@@ -258,7 +321,13 @@ pub fn apply(json: &[u8], imported: ImportedMesh) -> Result<Scene, FormatError> 
         });
     }
     objects.sort_by_key(|o| o.instance_id);
-    let scene = Scene { name: file.name, mesh, levels, rooms, objects };
+    let scene = Scene {
+        name: file.name,
+        mesh,
+        levels,
+        rooms,
+        objects,
+    };
     scene.validate().map_err(|e| err(e.to_string()))?;
     Ok(scene)
 }

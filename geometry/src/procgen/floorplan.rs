@@ -40,7 +40,12 @@ impl Rect {
     }
     /// Shrunk by `m` on every side.
     pub fn shrunk(&self, m: f32) -> Rect {
-        Rect { x0: self.x0 + m, z0: self.z0 + m, x1: self.x1 - m, z1: self.z1 - m }
+        Rect {
+            x0: self.x0 + m,
+            z0: self.z0 + m,
+            x1: self.x1 - m,
+            z1: self.z1 - m,
+        }
     }
     /// True when the open interiors overlap by more than `eps`.
     pub fn overlaps(&self, o: &Rect, eps: f32) -> bool {
@@ -176,15 +181,46 @@ pub(crate) fn adjacencies(rooms: &[(RoomCategory, Rect)]) -> Vec<Adjacency> {
         for b in a + 1..rooms.len() {
             let (ra, rb) = (rooms[a].1, rooms[b].1);
             for (axis, at, lo, hi) in [
-                (Axis::X, ra.x1, ra.z0.max(rb.z0), ra.z1.min(rb.z1), (ra.x1 - rb.x0).abs()),
-                (Axis::X, ra.x0, ra.z0.max(rb.z0), ra.z1.min(rb.z1), (ra.x0 - rb.x1).abs()),
-                (Axis::Z, ra.z1, ra.x0.max(rb.x0), ra.x1.min(rb.x1), (ra.z1 - rb.z0).abs()),
-                (Axis::Z, ra.z0, ra.x0.max(rb.x0), ra.x1.min(rb.x1), (ra.z0 - rb.z1).abs()),
+                (
+                    Axis::X,
+                    ra.x1,
+                    ra.z0.max(rb.z0),
+                    ra.z1.min(rb.z1),
+                    (ra.x1 - rb.x0).abs(),
+                ),
+                (
+                    Axis::X,
+                    ra.x0,
+                    ra.z0.max(rb.z0),
+                    ra.z1.min(rb.z1),
+                    (ra.x0 - rb.x1).abs(),
+                ),
+                (
+                    Axis::Z,
+                    ra.z1,
+                    ra.x0.max(rb.x0),
+                    ra.x1.min(rb.x1),
+                    (ra.z1 - rb.z0).abs(),
+                ),
+                (
+                    Axis::Z,
+                    ra.z0,
+                    ra.x0.max(rb.x0),
+                    ra.x1.min(rb.x1),
+                    (ra.z0 - rb.z1).abs(),
+                ),
             ]
             .map(|(axis, at, lo, hi, gap)| (axis, if gap < EPS { at } else { f32::NAN }, lo, hi))
             {
                 if at.is_finite() && hi - lo > EPS {
-                    out.push(Adjacency { a, b, axis, at, lo, hi });
+                    out.push(Adjacency {
+                        a,
+                        b,
+                        axis,
+                        at,
+                        lo,
+                        hi,
+                    });
                 }
             }
         }
@@ -222,7 +258,12 @@ pub(crate) fn plan<R: Rng + ?Sized>(p: &PlanParams, s: &mut Sampler<'_, R>) -> O
         let aspect = s.range(1.0, 1.6);
         let w = libm::sqrtf(total * aspect);
         let d = total / w;
-        let house = Rect { x0: -w * 0.5, z0: -d * 0.5, x1: w * 0.5, z1: d * 0.5 };
+        let house = Rect {
+            x0: -w * 0.5,
+            z0: -d * 0.5,
+            x1: w * 0.5,
+            z1: d * 0.5,
+        };
         s.shuffle(&mut targets);
         let mut rooms = Vec::with_capacity(targets.len());
         partition(house, &targets, &mut rooms);
@@ -238,7 +279,11 @@ pub(crate) fn plan<R: Rng + ?Sized>(p: &PlanParams, s: &mut Sampler<'_, R>) -> O
             continue;
         };
         let walls = wall_pieces(&rooms, &doors);
-        return Some(FloorPlan { rooms, doors, walls });
+        return Some(FloorPlan {
+            rooms,
+            doors,
+            walls,
+        });
     }
     None
 }
@@ -313,7 +358,13 @@ fn choose_doors<R: Rng + ?Sized>(
 fn make_door<R: Rng + ?Sized>(a: &Adjacency, p: &PlanParams, s: &mut Sampler<'_, R>) -> Door {
     let margin = p.wall_thickness * 0.5 + 0.15 + p.door_width * 0.5;
     let center = s.range(a.lo + margin, a.hi - margin);
-    Door { rooms: [a.a, a.b], axis: a.axis, at: a.at, center, width: p.door_width }
+    Door {
+        rooms: [a.a, a.b],
+        axis: a.axis,
+        at: a.at,
+        center,
+        width: p.door_width,
+    }
 }
 
 /// Every wall line's pieces: the union of the room sides on that line, minus
@@ -321,9 +372,14 @@ fn make_door<R: Rng + ?Sized>(a: &Adjacency, p: &PlanParams, s: &mut Sampler<'_,
 /// T-junctions close.
 fn wall_pieces(rooms: &[(RoomCategory, Rect)], doors: &[Door]) -> Vec<WallPiece> {
     const EPS: f32 = 1e-4;
-    let mut lines: Vec<(Axis, f32, Vec<(f32, f32)>)> = Vec::new();
+    // (axis, coordinate, intervals along the line)
+    type Line = (Axis, f32, Vec<(f32, f32)>);
+    let mut lines: Vec<Line> = Vec::new();
     let mut add = |axis: Axis, at: f32, lo: f32, hi: f32| {
-        if let Some(l) = lines.iter_mut().find(|l| l.0 == axis && (l.1 - at).abs() < EPS) {
+        if let Some(l) = lines
+            .iter_mut()
+            .find(|l| l.0 == axis && (l.1 - at).abs() < EPS)
+        {
             l.2.push((lo, hi));
         } else {
             lines.push((axis, at, vec![(lo, hi)]));
@@ -349,7 +405,9 @@ fn wall_pieces(rooms: &[(RoomCategory, Rect)], doors: &[Door]) -> Vec<WallPiece>
             // Cut the door gaps out of [lo, hi]; `true` marks a real end.
             let mut gaps: Vec<&Door> = doors
                 .iter()
-                .filter(|d| d.axis == axis && (d.at - at).abs() < EPS && d.center > lo && d.center < hi)
+                .filter(|d| {
+                    d.axis == axis && (d.at - at).abs() < EPS && d.center > lo && d.center < hi
+                })
                 .collect();
             gaps.sort_by(|a, b| a.center.total_cmp(&b.center));
             let mut start = (lo, true);

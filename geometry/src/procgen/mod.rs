@@ -90,19 +90,31 @@ impl HomeParams {
             return bad(format!("rooms must be 3 to 12, got {}", self.rooms));
         }
         if !within(self.size_scale, 0.7, 1.6) {
-            return bad(format!("size_scale must be 0.7 to 1.6, got {}", self.size_scale));
+            return bad(format!(
+                "size_scale must be 0.7 to 1.6, got {}",
+                self.size_scale
+            ));
         }
         if !within(self.clutter, 0.0, 1.0) {
             return bad(format!("clutter must be 0 to 1, got {}", self.clutter));
         }
         if !within(self.ceiling_height, 2.3, 4.0) {
-            return bad(format!("ceiling_height must be 2.3 to 4 m, got {}", self.ceiling_height));
+            return bad(format!(
+                "ceiling_height must be 2.3 to 4 m, got {}",
+                self.ceiling_height
+            ));
         }
         if !within(self.wall_thickness, 0.05, 0.3) {
-            return bad(format!("wall_thickness must be 0.05 to 0.3 m, got {}", self.wall_thickness));
+            return bad(format!(
+                "wall_thickness must be 0.05 to 0.3 m, got {}",
+                self.wall_thickness
+            ));
         }
         if !within(self.door_width, 0.8, 1.6) {
-            return bad(format!("door_width must be 0.8 to 1.6 m, got {}", self.door_width));
+            return bad(format!(
+                "door_width must be 0.8 to 1.6 m, got {}",
+                self.door_width
+            ));
         }
         if !within(self.door_height, 1.9, self.ceiling_height - 0.1) {
             return bad(format!(
@@ -126,7 +138,9 @@ impl HomeParams {
 pub fn generate_home(params: &HomeParams, seed: u64) -> Result<Scene, GeometryError> {
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
     let mut scene = generate_home_with_rng(params, &mut rng).map_err(|e| match e {
-        GeometryError::GenerationFailed { reason, .. } => GeometryError::GenerationFailed { seed, reason },
+        GeometryError::GenerationFailed { reason, .. } => {
+            GeometryError::GenerationFailed { seed, reason }
+        }
         e => e,
     })?;
     scene.name = format!("home_{seed:06}");
@@ -134,7 +148,10 @@ pub fn generate_home(params: &HomeParams, seed: u64) -> Result<Scene, GeometryEr
 }
 
 /// Generates a home drawing randomness from `rng` (named `home`).
-pub fn generate_home_with_rng<R: Rng + ?Sized>(params: &HomeParams, rng: &mut R) -> Result<Scene, GeometryError> {
+pub fn generate_home_with_rng<R: Rng + ?Sized>(
+    params: &HomeParams,
+    rng: &mut R,
+) -> Result<Scene, GeometryError> {
     params.validate()?;
     let mut s = Sampler::new(rng);
     let plan_params = PlanParams {
@@ -155,7 +172,10 @@ pub fn generate_home_with_rng<R: Rng + ?Sized>(params: &HomeParams, rng: &mut R)
             Err(reason) => last = reason,
         }
     }
-    Err(GeometryError::GenerationFailed { seed: 0, reason: last })
+    Err(GeometryError::GenerationFailed {
+        seed: 0,
+        reason: last,
+    })
 }
 
 /// A side of a rectangle: `N` is the minimum-z side, `S` maximum z, `W`
@@ -259,8 +279,18 @@ struct Snapshot {
 impl<'p> Builder<'p> {
     fn new(params: &'p HomeParams, plan: &FloorPlan) -> Self {
         let bounds = plan.rooms.iter().fold(
-            Rect { x0: f32::INFINITY, z0: f32::INFINITY, x1: f32::NEG_INFINITY, z1: f32::NEG_INFINITY },
-            |a, (_, r)| Rect { x0: a.x0.min(r.x0), z0: a.z0.min(r.z0), x1: a.x1.max(r.x1), z1: a.z1.max(r.z1) },
+            Rect {
+                x0: f32::INFINITY,
+                z0: f32::INFINITY,
+                x1: f32::NEG_INFINITY,
+                z1: f32::NEG_INFINITY,
+            },
+            |a, (_, r)| Rect {
+                x0: a.x0.min(r.x0),
+                z0: a.z0.min(r.z0),
+                x1: a.x1.max(r.x1),
+                z1: a.z1.max(r.z1),
+            },
         );
         let mut grid = WalkGrid::new(bounds, GRID_CELL, CLEARANCE);
         for (_, r) in &plan.rooms {
@@ -317,11 +347,26 @@ impl<'p> Builder<'p> {
         id
     }
 
-    fn slab(&mut self, min: [f32; 3], max: [f32; 3], color: Rgba, category: ObjectCategory, room: Option<u32>) -> u32 {
+    fn slab(
+        &mut self,
+        min: [f32; 3],
+        max: [f32; 3],
+        color: Rgba,
+        category: ObjectCategory,
+        room: Option<u32>,
+    ) -> u32 {
         let mut p = Parts::new();
         p.cuboid(min, max, color);
         let aabb = Aabb::new(Point3::from(min), Point3::from(max));
-        self.add_object(p.mesh, category, Obb::from_aabb(&aabb), room, Support::Unknown, false, Vec::new())
+        self.add_object(
+            p.mesh,
+            category,
+            Obb::from_aabb(&aabb),
+            room,
+            Support::Unknown,
+            false,
+            Vec::new(),
+        )
     }
 
     fn architecture(&mut self, plan: &FloorPlan) {
@@ -340,8 +385,20 @@ impl<'p> Builder<'p> {
                 RoomCategory::Bedroom => rgb(165, 140, 125),
                 _ => rgb(176, 130, 88),
             };
-            self.slab([r.x0, -0.05, r.z0], [r.x1, 0.0, r.z1], floor, ObjectCategory::Floor, Some(i as u32));
-            self.slab([r.x0, h, r.z0], [r.x1, h + 0.05, r.z1], rgb(250, 250, 248), ObjectCategory::Ceiling, Some(i as u32));
+            self.slab(
+                [r.x0, -0.05, r.z0],
+                [r.x1, 0.0, r.z1],
+                floor,
+                ObjectCategory::Floor,
+                Some(i as u32),
+            );
+            self.slab(
+                [r.x0, h, r.z0],
+                [r.x1, h + 0.05, r.z1],
+                rgb(250, 250, 248),
+                ObjectCategory::Ceiling,
+                Some(i as u32),
+            );
         }
         let wall = self.wall_color;
         for wp in &plan.walls {
@@ -352,7 +409,15 @@ impl<'p> Builder<'p> {
             }
             let (min, max) = along(wp.axis, wp.at, t, lo, hi, 0.0, h);
             self.slab(min, max, wall, ObjectCategory::Wall, None);
-            self.grid.stamp(&Rect { x0: min[0], z0: min[2], x1: max[0], z1: max[2] }, 1);
+            self.grid.stamp(
+                &Rect {
+                    x0: min[0],
+                    z0: min[2],
+                    x1: max[0],
+                    z1: max[2],
+                },
+                1,
+            );
         }
         let dh = self.params.door_height;
         for d in &plan.doors {
@@ -370,10 +435,26 @@ impl<'p> Builder<'p> {
             p.cuboid(min, max, frame);
             let (min, max) = along(d.axis, d.at, t, d.lo(), d.hi(), 0.0, dh);
             let aabb = Aabb::new(Point3::from(min), Point3::from(max));
-            self.add_object(p.mesh, ObjectCategory::Door, Obb::from_aabb(&aabb), None, Support::Unknown, false, Vec::new());
+            self.add_object(
+                p.mesh,
+                ObjectCategory::Door,
+                Obb::from_aabb(&aabb),
+                None,
+                Support::Unknown,
+                false,
+                Vec::new(),
+            );
             for (lo, hi) in [(d.lo(), d.lo() + j), (d.hi() - j, d.hi())] {
                 let (min, max) = along(d.axis, d.at, t, lo, hi, 0.0, dh);
-                self.grid.stamp(&Rect { x0: min[0], z0: min[2], x1: max[0], z1: max[2] }, 1);
+                self.grid.stamp(
+                    &Rect {
+                        x0: min[0],
+                        z0: min[2],
+                        x1: max[0],
+                        z1: max[2],
+                    },
+                    1,
+                );
             }
         }
     }
@@ -398,7 +479,11 @@ impl<'p> Builder<'p> {
         self.grid = s.grid;
     }
 
-    fn furnish_all<R: Rng + ?Sized>(&mut self, plan: &FloorPlan, s: &mut Sampler<'_, R>) -> Result<(), String> {
+    fn furnish_all<R: Rng + ?Sized>(
+        &mut self,
+        plan: &FloorPlan,
+        s: &mut Sampler<'_, R>,
+    ) -> Result<(), String> {
         let t = self.params.wall_thickness;
         for (i, (cat, r)) in plan.rooms.iter().enumerate() {
             let interior = r.shrunk(t * 0.5);
@@ -410,12 +495,27 @@ impl<'p> Builder<'p> {
                     let (lo, hi) = (d.lo() - 0.1, d.hi() + 0.1);
                     let (a, b) = (d.at - t * 0.5 - 0.9, d.at + t * 0.5 + 0.9);
                     match d.axis {
-                        Axis::X => Rect { x0: a, z0: lo, x1: b, z1: hi },
-                        Axis::Z => Rect { x0: lo, z0: a, x1: hi, z1: b },
+                        Axis::X => Rect {
+                            x0: a,
+                            z0: lo,
+                            x1: b,
+                            z1: hi,
+                        },
+                        Axis::Z => Rect {
+                            x0: lo,
+                            z0: a,
+                            x1: hi,
+                            z1: b,
+                        },
                     }
                 })
                 .collect();
-            let ctx = RoomCtx { index: i, category: *cat, interior, door_zones };
+            let ctx = RoomCtx {
+                index: i,
+                category: *cat,
+                interior,
+                door_zones,
+            };
             let mut ok = false;
             for _ in 0..6 {
                 let snap = self.snapshot();
@@ -426,7 +526,11 @@ impl<'p> Builder<'p> {
                 self.restore(snap);
             }
             if !ok {
-                return Err(format!("could not furnish the {} ({:.1} m²)", cat, r.area()));
+                return Err(format!(
+                    "could not furnish the {} ({:.1} m²)",
+                    cat,
+                    r.area()
+                ));
             }
         }
         Ok(())
@@ -453,7 +557,14 @@ impl<'p> Builder<'p> {
     }
 
     /// Tries to place `item` by `mode`; returns what was placed.
-    fn place<R: Rng + ?Sized>(&mut self, mut item: Item, mode: Mode, room: &RoomCtx, tries: usize, s: &mut Sampler<'_, R>) -> Option<Placed> {
+    fn place<R: Rng + ?Sized>(
+        &mut self,
+        mut item: Item,
+        mode: Mode,
+        room: &RoomCtx,
+        tries: usize,
+        s: &mut Sampler<'_, R>,
+    ) -> Option<Placed> {
         Self::normalize(&mut item);
         let iv = room.interior;
         for _ in 0..tries {
@@ -465,8 +576,16 @@ impl<'p> Builder<'p> {
                 Point3::new(at[0] - fx * 0.5, at[1], at[2] - fz * 0.5),
                 Point3::new(at[0] + fx * 0.5, at[1] + item.h, at[2] + fz * 0.5),
             );
-            let foot = Rect { x0: aabb.min.x, z0: aabb.min.z, x1: aabb.max.x, z1: aabb.max.z };
-            let inside = foot.x0 >= iv.x0 - 1e-4 && foot.x1 <= iv.x1 + 1e-4 && foot.z0 >= iv.z0 - 1e-4 && foot.z1 <= iv.z1 + 1e-4;
+            let foot = Rect {
+                x0: aabb.min.x,
+                z0: aabb.min.z,
+                x1: aabb.max.x,
+                z1: aabb.max.z,
+            };
+            let inside = foot.x0 >= iv.x0 - 1e-4
+                && foot.x1 <= iv.x1 + 1e-4
+                && foot.z0 >= iv.z0 - 1e-4
+                && foot.z1 <= iv.z1 + 1e-4;
             if !inside || aabb.max.y > self.params.ceiling_height - 0.05 {
                 continue;
             }
@@ -477,7 +596,11 @@ impl<'p> Builder<'p> {
             if on.is_none() && room.door_zones.iter().any(|z| z.overlaps(&foot, 1e-4)) {
                 continue;
             }
-            if self.placed.iter().any(|p| Some(p.id) != on && p.aabb.penetration(&aabb) > 1e-4) {
+            if self
+                .placed
+                .iter()
+                .any(|p| Some(p.id) != on && p.aabb.penetration(&aabb) > 1e-4)
+            {
                 continue;
             }
             let blocks = aabb.min.y < AGENT_HEIGHT && aabb.max.y > 0.02;
@@ -486,7 +609,11 @@ impl<'p> Builder<'p> {
             }
             let walkable = (!blocks || self.grid.report().components == 1)
                 && self.grid.free_near(&foot, REACH)
-                && (!blocks || self.placed.iter().all(|p| self.grid.free_near(&rect_of(&p.aabb), REACH)));
+                && (!blocks
+                    || self
+                        .placed
+                        .iter()
+                        .all(|p| self.grid.free_near(&rect_of(&p.aabb), REACH)));
             if !walkable {
                 if blocks {
                     self.grid.stamp(&foot, -1);
@@ -520,8 +647,22 @@ impl<'p> Builder<'p> {
             };
             let (category, pickable) = (item.category, item.pickable);
             let mesh = item.parts.place(turn, at, 0);
-            let id = self.add_object(mesh, category, obb, Some(room.index as u32), support, pickable, surfaces);
-            let placed = Placed { id, aabb: self.objects[id as usize - 1].aabb, wall, turn, index: id as usize - 1 };
+            let id = self.add_object(
+                mesh,
+                category,
+                obb,
+                Some(room.index as u32),
+                support,
+                pickable,
+                surfaces,
+            );
+            let placed = Placed {
+                id,
+                aabb: self.objects[id as usize - 1].aabb,
+                wall,
+                turn,
+                index: id as usize - 1,
+            };
             self.placed.push(placed);
             return Some(placed);
         }
@@ -529,7 +670,13 @@ impl<'p> Builder<'p> {
     }
 
     /// A candidate `(turn, position of the footprint centre at the bottom, wall side)`.
-    fn candidate<R: Rng + ?Sized>(&self, item: &Item, mode: Mode, iv: Rect, s: &mut Sampler<'_, R>) -> Option<(Quarter, [f32; 3], Option<Side>)> {
+    fn candidate<R: Rng + ?Sized>(
+        &self,
+        item: &Item,
+        mode: Mode,
+        iv: Rect,
+        s: &mut Sampler<'_, R>,
+    ) -> Option<(Quarter, [f32; 3], Option<Side>)> {
         let against = |side: Side, gap: f32, s: &mut Sampler<'_, R>, corner: bool| {
             let turn = side.facing_turn();
             let (fx, fz) = turn.footprint(item.w, item.d);
@@ -575,13 +722,29 @@ impl<'p> Builder<'p> {
                 let before = s.chance(0.5);
                 let (x, z) = match side {
                     Side::N | Side::S => {
-                        let x = if before { a.min.x - GAP - fx * 0.5 } else { a.max.x + GAP + fx * 0.5 };
-                        let z = if side == Side::N { iv.z0 + GAP + fz * 0.5 } else { iv.z1 - GAP - fz * 0.5 };
+                        let x = if before {
+                            a.min.x - GAP - fx * 0.5
+                        } else {
+                            a.max.x + GAP + fx * 0.5
+                        };
+                        let z = if side == Side::N {
+                            iv.z0 + GAP + fz * 0.5
+                        } else {
+                            iv.z1 - GAP - fz * 0.5
+                        };
                         (x, z)
                     }
                     Side::W | Side::E => {
-                        let z = if before { a.min.z - GAP - fz * 0.5 } else { a.max.z + GAP + fz * 0.5 };
-                        let x = if side == Side::W { iv.x0 + GAP + fx * 0.5 } else { iv.x1 - GAP - fx * 0.5 };
+                        let z = if before {
+                            a.min.z - GAP - fz * 0.5
+                        } else {
+                            a.max.z + GAP + fz * 0.5
+                        };
+                        let x = if side == Side::W {
+                            iv.x0 + GAP + fx * 0.5
+                        } else {
+                            iv.x1 - GAP - fx * 0.5
+                        };
                         (x, z)
                     }
                 };
@@ -595,10 +758,22 @@ impl<'p> Builder<'p> {
                 let a = target.aabb;
                 let gap = 0.05;
                 let (x, z) = match side {
-                    Side::N => (s.range(a.min.x + fx * 0.5, a.max.x - fx * 0.5), a.min.z - gap - fz * 0.5),
-                    Side::S => (s.range(a.min.x + fx * 0.5, a.max.x - fx * 0.5), a.max.z + gap + fz * 0.5),
-                    Side::W => (a.min.x - gap - fx * 0.5, s.range(a.min.z + fz * 0.5, a.max.z - fz * 0.5)),
-                    Side::E => (a.max.x + gap + fx * 0.5, s.range(a.min.z + fz * 0.5, a.max.z - fz * 0.5)),
+                    Side::N => (
+                        s.range(a.min.x + fx * 0.5, a.max.x - fx * 0.5),
+                        a.min.z - gap - fz * 0.5,
+                    ),
+                    Side::S => (
+                        s.range(a.min.x + fx * 0.5, a.max.x - fx * 0.5),
+                        a.max.z + gap + fz * 0.5,
+                    ),
+                    Side::W => (
+                        a.min.x - gap - fx * 0.5,
+                        s.range(a.min.z + fz * 0.5, a.max.z - fz * 0.5),
+                    ),
+                    Side::E => (
+                        a.max.x + gap + fx * 0.5,
+                        s.range(a.min.z + fz * 0.5, a.max.z - fz * 0.5),
+                    ),
                 };
                 Some((turn, [x, 0.0, z], None))
             }
@@ -662,7 +837,15 @@ impl<'p> Builder<'p> {
                 }
                 let (w, d, h) = (s.range(0.9, 1.2), s.range(0.5, 0.7), s.range(0.42, 0.48));
                 maybe!(0.8, f::table(s, w, d, h), Mode::Free);
-                maybe!(0.5, f::sofa(s, true), if s.chance(0.5) { Mode::Wall } else { Mode::Free });
+                maybe!(
+                    0.5,
+                    f::sofa(s, true),
+                    if s.chance(0.5) {
+                        Mode::Wall
+                    } else {
+                        Mode::Free
+                    }
+                );
                 maybe!(0.45, f::fireplace(s), Mode::Wall);
                 for _ in 0..2 {
                     maybe!(0.6, f::plant(s), Mode::Corner);
@@ -678,7 +861,18 @@ impl<'p> Builder<'p> {
                 let mut chairs = 0;
                 for _ in 0..s.int(2, 6) {
                     let c = f::chair(s);
-                    chairs += self.place(c, Mode::Around(table, [Some(Side::N), Some(Side::S), Some(Side::W), Some(Side::E)]), room, 20, s).is_some() as usize;
+                    chairs += self
+                        .place(
+                            c,
+                            Mode::Around(
+                                table,
+                                [Some(Side::N), Some(Side::S), Some(Side::W), Some(Side::E)],
+                            ),
+                            room,
+                            20,
+                            s,
+                        )
+                        .is_some() as usize;
                 }
                 if chairs == 0 {
                     return false;
@@ -706,14 +900,29 @@ impl<'p> Builder<'p> {
                     let front = counter.wall.map(Side::opposite);
                     for _ in 0..s.int(1, 3) {
                         let st = f::stool(s);
-                        self.place(st, Mode::Around(counter, [front, None, None, None]), room, 15, s);
+                        self.place(
+                            st,
+                            Mode::Around(counter, [front, None, None, None]),
+                            room,
+                            15,
+                            s,
+                        );
                     }
                 }
                 let e = s.range(0.7, 0.95);
                 if let Some(t) = maybe!(0.3, f::table(s, e, e, 0.75), Mode::Free) {
                     for _ in 0..s.int(1, 2) {
                         let c = f::chair(s);
-                        self.place(c, Mode::Around(t, [Some(Side::N), Some(Side::S), Some(Side::W), Some(Side::E)]), room, 15, s);
+                        self.place(
+                            c,
+                            Mode::Around(
+                                t,
+                                [Some(Side::N), Some(Side::S), Some(Side::W), Some(Side::E)],
+                            ),
+                            room,
+                            15,
+                            s,
+                        );
                     }
                 }
                 maybe!(0.3, f::plant(s), Mode::Corner);
@@ -728,7 +937,11 @@ impl<'p> Builder<'p> {
                 maybe!(0.6, f::clothes(s), Mode::On(host, None));
                 maybe!(0.4, f::cushion(s), Mode::On(bed, Some(bed.turn)));
                 let tw = s.range(0.5, 0.8);
-                maybe!(0.25, f::tv_monitor(s, tw), Mode::On(chest, Some(chest.turn)));
+                maybe!(
+                    0.25,
+                    f::tv_monitor(s, tw),
+                    Mode::On(chest, Some(chest.turn))
+                );
                 for _ in 0..s.int(0, 2) {
                     maybe!(0.9, f::picture(s), Mode::WallMounted(1.2, 1.5));
                 }
@@ -741,7 +954,11 @@ impl<'p> Builder<'p> {
                 need!(f::sink(s, false), Mode::Wall);
                 let tub_w = s.range(1.5, 1.7).min(long - 0.1);
                 let want_tub = long >= 2.0 && s.chance(0.6);
-                let tub = if want_tub { self.place(f::bathtub(s, tub_w), Mode::Wall, room, 60, s) } else { None };
+                let tub = if want_tub {
+                    self.place(f::bathtub(s, tub_w), Mode::Wall, room, 60, s)
+                } else {
+                    None
+                };
                 let shower = if tub.is_none() || s.chance(p(0.25)) {
                     let sh = f::shower(s);
                     self.place(sh, Mode::Corner, room, 60, s)
@@ -754,14 +971,22 @@ impl<'p> Builder<'p> {
                 need!(f::towel(s), Mode::WallMounted(0.6, 0.9));
                 maybe!(0.5, f::towel(s), Mode::WallMounted(0.6, 0.9));
                 let w = s.range(0.4, 0.6);
-                maybe!(0.3, f::cabinet(s, w, 0.25, 0.6), Mode::WallMounted(1.4, 1.5));
+                maybe!(
+                    0.3,
+                    f::cabinet(s, w, 0.25, 0.6),
+                    Mode::WallMounted(1.4, 1.5)
+                );
                 maybe!(0.2, f::plant(s), Mode::Corner);
             }
             RoomCategory::Office => {
                 let (w, d) = (s.range(1.1, 1.6), s.range(0.6, 0.75));
                 let desk = need!(f::table(s, w, d, 0.75), Mode::Wall);
                 let front = desk.wall.map(Side::opposite);
-                maybe!(0.95, f::chair(s), Mode::Around(desk, [front, None, None, None]));
+                maybe!(
+                    0.95,
+                    f::chair(s),
+                    Mode::Around(desk, [front, None, None, None])
+                );
                 let tw = s.range(0.5, 0.7);
                 maybe!(0.8, f::tv_monitor(s, tw), Mode::On(desk, Some(desk.turn)));
                 let (w, d, h) = (s.range(0.8, 1.2), s.range(0.35, 0.45), s.range(1.8, 2.0));
@@ -811,7 +1036,11 @@ impl<'p> Builder<'p> {
         Scene {
             name: String::from("home"),
             mesh: self.mesh,
-            levels: alloc::vec![Level { index: 0, floor_y: 0.0, ceiling_y: self.params.ceiling_height }],
+            levels: alloc::vec![Level {
+                index: 0,
+                floor_y: 0.0,
+                ceiling_y: self.params.ceiling_height
+            }],
             rooms: self.rooms,
             objects: self.objects,
         }
@@ -819,7 +1048,12 @@ impl<'p> Builder<'p> {
 }
 
 fn rect_of(a: &Aabb) -> Rect {
-    Rect { x0: a.min.x, z0: a.min.z, x1: a.max.x, z1: a.max.z }
+    Rect {
+        x0: a.min.x,
+        z0: a.min.z,
+        x1: a.max.x,
+        z1: a.max.z,
+    }
 }
 
 /// The box of a wall-line piece: thickness `t` across the line at `at`,

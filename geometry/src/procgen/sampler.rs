@@ -22,7 +22,11 @@ impl<'a, R: Rng + ?Sized> Sampler<'a, R> {
 
     /// Uniform in `[lo, hi)` (returns `lo` when `hi <= lo`).
     pub(crate) fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        if hi <= lo { lo } else { lo + (hi - lo) * self.unit() }
+        if hi <= lo {
+            lo
+        } else {
+            lo + (hi - lo) * self.unit()
+        }
     }
 
     /// Uniform integer in `0..n` (`n > 0`), by widening multiplication.

@@ -31,7 +31,11 @@ impl Quarter {
 
     /// Footprint extents `(along x, along z)` of a local `w × d` footprint.
     pub(crate) fn footprint(self, w: f32, d: f32) -> (f32, f32) {
-        if self.0 % 2 == 0 { (w, d) } else { (d, w) }
+        if self.0.is_multiple_of(2) {
+            (w, d)
+        } else {
+            (d, w)
+        }
     }
 }
 
@@ -78,7 +82,17 @@ impl Parts {
     }
 
     /// A box given by its footprint centre, size and vertical range.
-    pub(crate) fn block(&mut self, cx: f32, cz: f32, w: f32, d: f32, y0: f32, y1: f32, color: Rgba) {
+    #[allow(clippy::too_many_arguments)] // plain numbers read best at the many call sites
+    pub(crate) fn block(
+        &mut self,
+        cx: f32,
+        cz: f32,
+        w: f32,
+        d: f32,
+        y0: f32,
+        y1: f32,
+        color: Rgba,
+    ) {
         self.cuboid(
             [cx - w * 0.5, y0, cz - d * 0.5],
             [cx + w * 0.5, y1, cz + d * 0.5],
@@ -87,7 +101,17 @@ impl Parts {
     }
 
     /// A vertical cylinder (prism with `segments` sides) with both caps.
-    pub(crate) fn cylinder(&mut self, cx: f32, cz: f32, r: f32, y0: f32, y1: f32, segments: u32, color: Rgba) {
+    #[allow(clippy::too_many_arguments)] // as `block`
+    pub(crate) fn cylinder(
+        &mut self,
+        cx: f32,
+        cz: f32,
+        r: f32,
+        y0: f32,
+        y1: f32,
+        segments: u32,
+        color: Rgba,
+    ) {
         let m = &mut self.mesh;
         let base = m.num_vertices() as u32;
         for i in 0..segments {
@@ -100,7 +124,12 @@ impl Parts {
         let tc = m.push_vertex(Point3::new(cx, y1, cz), color);
         for i in 0..segments {
             let j = (i + 1) % segments;
-            let (b0, t0, b1, t1) = (base + 2 * i, base + 2 * i + 1, base + 2 * j, base + 2 * j + 1);
+            let (b0, t0, b1, t1) = (
+                base + 2 * i,
+                base + 2 * i + 1,
+                base + 2 * j,
+                base + 2 * j + 1,
+            );
             // Angle grows counter-clockwise seen from above (toward -z).
             m.push_triangle([b0, b1, t1], 0);
             m.push_triangle([b0, t1, t0], 0);
@@ -120,7 +149,10 @@ impl Parts {
             for i in 0..segments {
                 let a = i as f32 / segments as f32 * core::f32::consts::TAU;
                 let (s, co) = (libm::sinf(a), libm::cosf(a));
-                m.push_vertex(Point3::new(c[0] + r * sp * co, c[1] + r * cp, c[2] - r * sp * s), color);
+                m.push_vertex(
+                    Point3::new(c[0] + r * sp * co, c[1] + r * cp, c[2] - r * sp * s),
+                    color,
+                );
             }
         }
         let bottom = m.push_vertex(Point3::new(c[0], c[1] - r, c[2]), color);
@@ -166,7 +198,8 @@ pub(crate) fn outward_fraction(m: &TriMesh) -> f32 {
         .filter(|&i| {
             let [a, b, cc] = m.triangle(i);
             let centroid = Point3::from((a.coords + b.coords + cc.coords) / 3.0);
-            m.face_normal(i).is_some_and(|nrm| nrm.dot(&(centroid - c)) > 0.0)
+            m.face_normal(i)
+                .is_some_and(|nrm| nrm.dot(&(centroid - c)) > 0.0)
         })
         .count();
     n as f32 / m.num_triangles() as f32

@@ -41,8 +41,8 @@ impl WalkGrid {
     /// An empty grid over `bounds` (no floor yet) with square cells of `cell`
     /// metres; obstacles will be grown by `clearance` metres.
     pub fn new(bounds: Rect, cell: f32, clearance: f32) -> Self {
-        let nx = ((bounds.width() / cell).ceil() as usize).max(1) + 2;
-        let nz = ((bounds.depth() / cell).ceil() as usize).max(1) + 2;
+        let nx = (libm::ceilf(bounds.width() / cell) as usize).max(1) + 2;
+        let nz = (libm::ceilf(bounds.depth() / cell) as usize).max(1) + 2;
         WalkGrid {
             x0: bounds.x0 - cell,
             z0: bounds.z0 - cell,
@@ -62,17 +62,42 @@ impl WalkGrid {
     /// keeps door openings open (a door frame's box spans its opening).
     pub fn from_scene(scene: &Scene, cell: f32, clearance: f32, agent_height: f32) -> Self {
         let b = scene.mesh.aabb();
-        let mut g = WalkGrid::new(Rect { x0: b.min.x, z0: b.min.z, x1: b.max.x, z1: b.max.z }, cell, clearance);
+        let mut g = WalkGrid::new(
+            Rect {
+                x0: b.min.x,
+                z0: b.min.z,
+                x1: b.max.x,
+                z1: b.max.z,
+            },
+            cell,
+            clearance,
+        );
         for o in scene.objects_of(ObjectCategory::Floor) {
-            g.add_floor(&Rect { x0: o.aabb.min.x, z0: o.aabb.min.z, x1: o.aabb.max.x, z1: o.aabb.max.z });
+            g.add_floor(&Rect {
+                x0: o.aabb.min.x,
+                z0: o.aabb.min.z,
+                x1: o.aabb.max.x,
+                z1: o.aabb.max.z,
+            });
         }
         for (t, &id) in scene.mesh.triangle_instances.iter().enumerate() {
-            if matches!(scene.category_of(id), Some(ObjectCategory::Floor | ObjectCategory::Ceiling)) {
+            if matches!(
+                scene.category_of(id),
+                Some(ObjectCategory::Floor | ObjectCategory::Ceiling)
+            ) {
                 continue;
             }
             let tb = crate::aabb::Aabb::from_points(scene.mesh.triangle(t).iter());
             if tb.min.y < agent_height && tb.max.y > 0.02 {
-                g.stamp(&Rect { x0: tb.min.x, z0: tb.min.z, x1: tb.max.x, z1: tb.max.z }, 1);
+                g.stamp(
+                    &Rect {
+                        x0: tb.min.x,
+                        z0: tb.min.z,
+                        x1: tb.max.x,
+                        z1: tb.max.z,
+                    },
+                    1,
+                );
             }
         }
         g
@@ -96,8 +121,8 @@ impl WalkGrid {
 
     /// Cell index range `[lo, hi)` whose cells overlap `[a, b]` (open overlap).
     fn span(&self, a: f32, b: f32, origin: f32, n: usize) -> (usize, usize) {
-        let lo = ((a - origin) / self.cell).floor().max(0.0) as usize;
-        let hi = (((b - origin) / self.cell).ceil().max(0.0) as usize).min(n);
+        let lo = libm::floorf((a - origin) / self.cell).max(0.0) as usize;
+        let hi = (libm::ceilf((b - origin) / self.cell).max(0.0) as usize).min(n);
         (lo.min(n), hi)
     }
 
@@ -150,7 +175,10 @@ impl WalkGrid {
         for &l in labels.iter().flatten() {
             *counts.entry(l).or_insert(0usize) += 1;
         }
-        let best = counts.iter().max_by_key(|(l, c)| (**c, core::cmp::Reverse(**l))).map(|(l, _)| *l);
+        let best = counts
+            .iter()
+            .max_by_key(|(l, c)| (**c, core::cmp::Reverse(**l)))
+            .map(|(l, _)| *l);
         for (i, l) in labels.iter().enumerate() {
             if *l != best || l.is_none() {
                 self.floor[i] = false;
@@ -198,7 +226,14 @@ impl WalkGrid {
         }
         let components = sizes.len();
         sizes.sort_unstable_by(|a, b| b.cmp(a));
-        (WalkReport { free_cells: free, components, component_sizes: sizes }, labels)
+        (
+            WalkReport {
+                free_cells: free,
+                components,
+                component_sizes: sizes,
+            },
+            labels,
+        )
     }
 
     /// True when some free cell's centre lies within `dist` (on the floor

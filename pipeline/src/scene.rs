@@ -1,0 +1,287 @@
+//! `homeseek scene gen|info|import`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand};
+use homeseek_geometry::formats::{LoadLimits, load_scene, save_scene};
+use homeseek_geometry::procgen::{HomeParams, generate_home};
+use homeseek_geometry::{Aabb, Scene};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+
+/// Where generated homes go by default (Habitat's `data/scene_datasets` layout).
+pub const DEFAULT_SCENES_DIR: &str = "data/scene_datasets/homeseek";
+
+#[derive(Subcommand)]
+pub enum SceneCommand {
+    /// Generate procedural homes as `<out>/<name>.glb` + `<name>.semantic.json`.
+    Gen(GenArgs),
+    /// Print a scene's triangles, rooms and objects per category.
+    Info(InfoArgs),
+    /// Convert a .glb/.gltf/.obj scene (with an optional sidecar) into homeseek's files.
+    Import(ImportArgs),
+}
+
+#[derive(Args)]
+pub struct GenArgs {
+    /// Seed of the first home; home k uses seed + k.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Rooms per home: a number (3-12) or a range like 3-12 (picked per seed).
+    #[arg(long, default_value = "6")]
+    rooms: String,
+    /// How many homes.
+    #[arg(long, default_value_t = 1)]
+    count: u64,
+    /// Optional furniture and small objects, 0-1.
+    #[arg(long, default_value_t = 0.5)]
+    clutter: f32,
+    /// Room size scale, 0.7-1.6.
+    #[arg(long, default_value_t = 1.0)]
+    size: f32,
+    /// Output directory.
+    #[arg(long, default_value = DEFAULT_SCENES_DIR)]
+    out: PathBuf,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+pub struct InfoArgs {
+    /// The scene file (.glb, .gltf or .obj; its .semantic.json is read when present).
+    file: PathBuf,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+pub struct ImportArgs {
+    /// The scene file (.glb, .gltf or .obj).
+    file: PathBuf,
+    /// The semantic sidecar (default: <stem>.semantic.json beside the file, if any).
+    #[arg(long)]
+    semantic: Option<PathBuf>,
+    /// Output directory.
+    #[arg(long, default_value = DEFAULT_SCENES_DIR)]
+    out: PathBuf,
+    /// Name of the written scene (default: the file's stem).
+    #[arg(long)]
+    name: Option<String>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// What `scene info` and `scene gen --json` print for a scene.
+#[derive(Serialize)]
+struct SceneReport {
+    name: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    file: Option<PathBuf>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sidecar: Option<PathBuf>,
+    triangles: usize,
+    vertices: usize,
+    levels: usize,
+    bounds: Bounds,
+    rooms: BTreeMap<String, usize>,
+    objects: BTreeMap<String, usize>,
+    pickable: usize,
+    receptacles: usize,
+}
+
+#[derive(Serialize)]
+struct Bounds {
+    min: [f32; 3],
+    max: [f32; 3],
+}
+
+impl SceneReport {
+    fn new(scene: &Scene, file: Option<PathBuf>, sidecar: Option<PathBuf>) -> Self {
+        let s = scene.summary();
+        let b: Aabb = s.bounds;
+        SceneReport {
+            name: s.name,
+            file,
+            sidecar,
+            triangles: s.triangles,
+            vertices: s.vertices,
+            levels: s.levels,
+            bounds: Bounds {
+                min: b.min.into(),
+                max: b.max.into(),
+            },
+            rooms: s
+                .rooms
+                .iter()
+                .map(|(k, v)| (k.name().to_string(), *v))
+                .collect(),
+            objects: s
+                .objects
+                .iter()
+                .map(|(k, v)| (k.name().to_string(), *v))
+                .collect(),
+            pickable: s.pickable,
+            receptacles: s.receptacles,
+        }
+    }
+
+    fn print_text(&self) {
+        println!("{}", self.name);
+        if let Some(f) = &self.file {
+            println!("  file        {}", f.display());
+        }
+        if let Some(f) = &self.sidecar {
+            println!("  semantics   {}", f.display());
+        }
+        println!(
+            "  triangles   {}  (vertices {})",
+            self.triangles, self.vertices
+        );
+        let (a, b) = (self.bounds.min, self.bounds.max);
+        println!(
+            "  bounds      [{:.2}, {:.2}, {:.2}] .. [{:.2}, {:.2}, {:.2}]  ({:.1} x {:.1} m)",
+            a[0],
+            a[1],
+            a[2],
+            b[0],
+            b[1],
+            b[2],
+            b[0] - a[0],
+            b[2] - a[2]
+        );
+        println!("  levels      {}", self.levels);
+        let list = |m: &BTreeMap<String, usize>| {
+            m.iter()
+                .map(|(k, v)| format!("{k} {v}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        println!(
+            "  rooms       {}  ({})",
+            self.rooms.values().sum::<usize>(),
+            list(&self.rooms)
+        );
+        println!(
+            "  objects     {}  ({})",
+            self.objects.values().sum::<usize>(),
+            list(&self.objects)
+        );
+        println!(
+            "  pickable    {}, receptacles {}",
+            self.pickable, self.receptacles
+        );
+    }
+}
+
+/// Parses `--rooms`: `N` or `A-B`.
+fn parse_rooms(s: &str) -> Result<(usize, usize)> {
+    let parse = |t: &str| {
+        t.trim()
+            .parse::<usize>()
+            .with_context(|| format!("--rooms {s:?}: {t:?} is not a number"))
+    };
+    let (a, b) = match s.split_once('-') {
+        Some((a, b)) => (parse(a)?, parse(b)?),
+        None => {
+            let n = parse(s)?;
+            (n, n)
+        }
+    };
+    if a > b || a < 3 || b > 12 {
+        bail!("--rooms {s:?}: rooms must lie in 3-12 (a number, or a range like 3-12)");
+    }
+    Ok((a, b))
+}
+
+fn progress(count: u64, json: bool) -> ProgressBar {
+    if json || count < 2 {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(count);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} homes  {elapsed} (eta {eta})")
+            .expect("valid progress template"),
+    );
+    bar
+}
+
+fn gen_homes(a: GenArgs) -> Result<()> {
+    let (lo, hi) = parse_rooms(&a.rooms)?;
+    let bar = progress(a.count, a.json);
+    let mut reports = Vec::new();
+    for k in 0..a.count {
+        let seed = a
+            .seed
+            .checked_add(k)
+            .context("--seed + --count overflows")?;
+        let rooms = lo + (seed % (hi - lo + 1) as u64) as usize;
+        let params = HomeParams {
+            rooms,
+            clutter: a.clutter,
+            size_scale: a.size,
+            ..HomeParams::default()
+        };
+        let scene = generate_home(&params, seed)?;
+        let (glb, json) = save_scene(&scene, &a.out)?;
+        let report = SceneReport::new(&scene, Some(glb), Some(json));
+        if !a.json {
+            bar.suspend(|| report.print_text());
+        }
+        reports.push(report);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&reports)?);
+    }
+    Ok(())
+}
+
+fn info(a: InfoArgs) -> Result<()> {
+    let scene = load_scene(&a.file, None, &LoadLimits::default())?;
+    let side = homeseek_geometry::formats::sidecar_path(&a.file);
+    let report = SceneReport::new(&scene, Some(a.file.clone()), side.exists().then_some(side));
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        report.print_text();
+    }
+    Ok(())
+}
+
+fn import(a: ImportArgs) -> Result<()> {
+    let mut scene = load_scene(&a.file, a.semantic.as_deref(), &LoadLimits::default())?;
+    if let Some(n) = a.name {
+        scene.name = n;
+    }
+    if scene.name.is_empty()
+        || scene.name.contains(['/', '\\'])
+        || Path::new(&scene.name).is_absolute()
+    {
+        bail!(
+            "scene name {:?} cannot be a file name (use --name)",
+            scene.name
+        );
+    }
+    let (glb, json) = save_scene(&scene, &a.out)?;
+    let report = SceneReport::new(&scene, Some(glb), Some(json));
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        report.print_text();
+    }
+    Ok(())
+}
+
+pub fn run(c: SceneCommand) -> Result<()> {
+    match c {
+        SceneCommand::Gen(a) => gen_homes(a),
+        SceneCommand::Info(a) => info(a),
+        SceneCommand::Import(a) => import(a),
+    }
+}

@@ -1,0 +1,131 @@
+//! The `homeseek scene` commands, run as a user would.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn homeseek(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_homeseek"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("homeseek-cli-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn gen_then_info_agree() {
+    let dir = temp_dir("gen");
+    let d = dir.to_str().unwrap();
+    let (ok, out, err) = homeseek(&[
+        "scene", "gen", "--seed", "3", "--count", "2", "--rooms", "4-9", "--out", d, "--json",
+    ]);
+    assert!(ok, "{err}");
+    let homes: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(homes.as_array().unwrap().len(), 2);
+    let first = &homes[0];
+    assert_eq!(first["name"], "home_000003");
+    let glb = dir.join("home_000003.glb");
+    assert!(
+        glb.exists()
+            && dir.join("home_000003.semantic.json").exists()
+            && dir.join("home_000004.glb").exists()
+    );
+    // Rooms follow the range deterministically: 4 + seed % 6.
+    let rooms: u64 = first["rooms"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|v| v.as_u64().unwrap())
+        .sum();
+    assert_eq!(rooms, 7, "seed 3 in 4-9 gives 4 + 3 % 6 rooms");
+    let (ok, out, err) = homeseek(&["scene", "info", glb.to_str().unwrap(), "--json"]);
+    assert!(ok, "{err}");
+    let info: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for k in [
+        "triangles",
+        "vertices",
+        "rooms",
+        "objects",
+        "pickable",
+        "receptacles",
+    ] {
+        assert_eq!(info[k], first[k], "{k}");
+    }
+    assert!(info["objects"]["wall"].as_u64().unwrap() > 4);
+    // Text output names the counts too.
+    let (ok, out, _) = homeseek(&["scene", "info", glb.to_str().unwrap()]);
+    assert!(ok && out.contains("triangles") && out.contains("rooms") && out.contains("wall"));
+}
+
+#[test]
+fn import_converts_obj_with_its_sidecar() {
+    let dir = temp_dir("import");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("box.obj"),
+        "o crate\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("box.semantic.json"),
+        r#"{"format": "homeseek.semantic", "version": 1, "name": "box", "levels": [{"index": 0, "floor_y": 0, "ceiling_y": 2}],
+            "objects": [{"instance_id": 5, "category": "box", "aabb": {"min": [0,0,0], "max": [1,1,0]},
+            "obb": {"center": [0.5,0.5,0], "half_extents": [0.5,0.5,0], "rotation": [0,0,0,1]}, "pickable": true, "node": "crate"}]}"#,
+    )
+    .unwrap();
+    let out_dir = dir.join("out");
+    let (ok, out, err) = homeseek(&[
+        "scene",
+        "import",
+        dir.join("box.obj").to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["objects"]["box"], 1);
+    assert_eq!(v["pickable"], 1);
+    let (ok, out, _) = homeseek(&[
+        "scene",
+        "info",
+        out_dir.join("box.glb").to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(ok);
+    assert_eq!(
+        serde_json::from_str::<serde_json::Value>(&out).unwrap()["objects"]["box"],
+        1
+    );
+}
+
+#[test]
+fn bad_input_is_a_clear_error() {
+    let (ok, _, err) = homeseek(&["scene", "gen", "--rooms", "2", "--out", "/tmp/unused"]);
+    assert!(!ok && err.contains("rooms must lie in 3-12"), "{err}");
+    let (ok, _, err) = homeseek(&["scene", "gen", "--clutter", "7", "--out", "/tmp/unused"]);
+    assert!(!ok && err.contains("clutter must be 0 to 1"), "{err}");
+    let (ok, _, err) = homeseek(&["scene", "info", "/nonexistent/house.glb"]);
+    assert!(
+        !ok && err.contains("/nonexistent/house.glb") && err.contains("cannot read"),
+        "{err}"
+    );
+    let dir = temp_dir("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("broken.glb");
+    std::fs::write(&f, b"glTF\x02\0\0\0garbage").unwrap();
+    let (ok, _, err) = homeseek(&["scene", "info", f.to_str().unwrap()]);
+    assert!(
+        !ok && err.contains("broken.glb") && err.contains("not a valid glTF"),
+        "{err}"
+    );
+}
