@@ -212,6 +212,54 @@ impl Scene {
         Ok(())
     }
 
+    /// A 64-bit FNV-1a hash of everything in the scene, bit for bit: mesh,
+    /// semantics and name. Equal scenes give equal fingerprints; homeseek uses
+    /// it to check that a seed makes the same home on every target.
+    pub fn fingerprint(&self) -> u64 {
+        let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+        h.bytes(self.name.as_bytes());
+        let m = &self.mesh;
+        for p in &m.positions {
+            h.f32s(&[p.x, p.y, p.z]);
+        }
+        for c in &m.colors {
+            h.bytes(c);
+        }
+        for uv in m.uvs.iter().flatten() {
+            h.f32s(uv);
+        }
+        for (t, id) in m.triangles.iter().zip(&m.triangle_instances) {
+            h.u32s(t);
+            h.u32s(&[*id]);
+        }
+        for l in &self.levels {
+            h.u32s(&[l.index]);
+            h.f32s(&[l.floor_y, l.ceiling_y]);
+        }
+        for r in &self.rooms {
+            h.u32s(&[r.id, r.category as u32, r.level]);
+            h.aabb(&r.aabb);
+        }
+        for o in &self.objects {
+            h.u32s(&[o.instance_id, o.category as u32, o.room.map_or(u32::MAX, |r| r), o.level]);
+            h.u32s(&[o.pickable as u32, o.receptacle as u32, o.triangles.start as u32, o.triangles.end as u32]);
+            h.u32s(&[match o.support {
+                Support::Unknown => u32::MAX,
+                Support::Floor => u32::MAX - 1,
+                Support::Wall => u32::MAX - 2,
+                Support::Object(id) => id,
+            }]);
+            h.aabb(&o.aabb);
+            h.f32s(&[o.obb.center.x, o.obb.center.y, o.obb.center.z]);
+            h.f32s(o.obb.half_extents.as_slice());
+            h.f32s(o.obb.rotation.coords.as_slice());
+            for s in &o.surfaces {
+                h.aabb(&s.aabb);
+            }
+        }
+        h.0
+    }
+
     /// Checks every invariant listed on [`Scene`].
     pub fn validate(&self) -> Result<(), GeometryError> {
         let bad = |m: String| Err(GeometryError::InvalidScene(m));
@@ -304,5 +352,29 @@ impl Scene {
             }
         }
         Ok(())
+    }
+}
+
+/// FNV-1a, 64-bit: small, portable and stable across versions.
+struct Fnv(u64);
+
+impl Fnv {
+    fn bytes(&mut self, b: &[u8]) {
+        for &x in b {
+            self.0 = (self.0 ^ x as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    fn u32s(&mut self, v: &[u32]) {
+        for x in v {
+            self.bytes(&x.to_le_bytes());
+        }
+    }
+    fn f32s(&mut self, v: &[f32]) {
+        for x in v {
+            self.bytes(&x.to_bits().to_le_bytes());
+        }
+    }
+    fn aabb(&mut self, b: &Aabb) {
+        self.f32s(&[b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z]);
     }
 }
