@@ -55,7 +55,10 @@ fn brute_force(scene: &Scene, o: &Point3, d: &Vector3) -> Option<f32> {
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("procgen");
     for rooms in [6, 12] {
-        let params = HomeParams { rooms, ..HomeParams::default() };
+        let params = HomeParams {
+            rooms,
+            ..HomeParams::default()
+        };
         let mut seed = 0;
         g.bench_function(format!("generate_home_{rooms}_rooms"), |b| {
             b.iter(|| {
@@ -66,29 +69,50 @@ fn bench(c: &mut Criterion) {
     }
     g.finish();
 
-    let scene = generate_home(&HomeParams { rooms: 12, ..HomeParams::default() }, 7).unwrap();
+    let scene = generate_home(
+        &HomeParams {
+            rooms: 12,
+            ..HomeParams::default()
+        },
+        7,
+    )
+    .unwrap();
     let caster = RayCaster::new(&scene.mesh);
     let many = rays(&scene, 10_000);
     let mut g = c.benchmark_group("raycast_12_rooms");
     g.throughput(Throughput::Elements(many.len() as u64));
     g.bench_function("bvh", |b| {
-        b.iter(|| many.iter().filter(|(o, d)| caster.cast(o, d, 50.0).unwrap().is_some()).count())
+        b.iter(|| {
+            many.iter()
+                .filter(|(o, d)| caster.cast(o, d, 50.0).unwrap().is_some())
+                .count()
+        })
     });
     let few = &many[..200];
     g.throughput(Throughput::Elements(few.len() as u64));
     g.bench_function("brute_force_baseline", |b| {
-        b.iter(|| few.iter().filter(|(o, d)| brute_force(&scene, o, d).is_some()).count())
+        b.iter(|| {
+            few.iter()
+                .filter(|(o, d)| brute_force(&scene, o, d).is_some())
+                .count()
+        })
     });
     g.finish();
     let mut g = c.benchmark_group("bvh_12_rooms");
-    g.bench_function("build", |b| b.iter(|| black_box(RayCaster::new(&scene.mesh))));
+    g.bench_function("build", |b| {
+        b.iter(|| black_box(RayCaster::new(&scene.mesh)))
+    });
     g.finish();
 
     let bytes = glb::export_glb(&scene);
     let mut g = c.benchmark_group("formats_12_rooms");
     g.throughput(Throughput::Bytes(bytes.len() as u64));
-    g.bench_function("export_glb", |b| b.iter(|| black_box(glb::export_glb(&scene))));
-    g.bench_function("import_glb", |b| b.iter(|| black_box(glb::import_glb(&bytes, &LoadLimits::default()).unwrap())));
+    g.bench_function("export_glb", |b| {
+        b.iter(|| black_box(glb::export_glb(&scene)))
+    });
+    g.bench_function("import_glb", |b| {
+        b.iter(|| black_box(glb::import_glb(&bytes, &LoadLimits::default()).unwrap()))
+    });
     g.finish();
 }
 

@@ -241,8 +241,18 @@ impl Scene {
             h.aabb(&r.aabb);
         }
         for o in &self.objects {
-            h.u32s(&[o.instance_id, o.category as u32, o.room.map_or(u32::MAX, |r| r), o.level]);
-            h.u32s(&[o.pickable as u32, o.receptacle as u32, o.triangles.start as u32, o.triangles.end as u32]);
+            h.u32s(&[
+                o.instance_id,
+                o.category as u32,
+                o.room.map_or(u32::MAX, |r| r),
+                o.level,
+            ]);
+            h.u32s(&[
+                o.pickable as u32,
+                o.receptacle as u32,
+                o.triangles.start as u32,
+                o.triangles.end as u32,
+            ]);
             h.u32s(&[match o.support {
                 Support::Unknown => u32::MAX,
                 Support::Floor => u32::MAX - 1,

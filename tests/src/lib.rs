@@ -12,6 +12,9 @@ use homeseek_geometry::procgen::{HomeParams, generate_home};
 #[allow(unsafe_code)] // `no_mangle` is the only way to export a plain wasm function
 #[unsafe(no_mangle)]
 pub extern "C" fn homeseek_home_fingerprint(seed: u64, rooms: u32) -> u64 {
-    let params = HomeParams { rooms: rooms as usize, ..HomeParams::default() };
+    let params = HomeParams {
+        rooms: rooms as usize,
+        ..HomeParams::default()
+    };
     generate_home(&params, seed).map_or(0, |s| s.fingerprint())
 }

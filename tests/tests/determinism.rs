@@ -18,11 +18,18 @@ pub const GOLDEN: [(u64, u32, u64); 4] = [
 
 #[test]
 fn native_fingerprints_match_the_golden_values() {
-    let got: Vec<(u64, u32, u64)> = GOLDEN.iter().map(|&(s, r, _)| (s, r, homeseek_home_fingerprint(s, r))).collect();
+    let got: Vec<(u64, u32, u64)> = GOLDEN
+        .iter()
+        .map(|&(s, r, _)| (s, r, homeseek_home_fingerprint(s, r)))
+        .collect();
     println!("{got:?}");
     assert_eq!(got, GOLDEN.to_vec());
-    let json = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/wasm/golden.json")).unwrap();
+    let json =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/wasm/golden.json")).unwrap();
     for (s, r, f) in GOLDEN {
-        assert!(json.contains(&format!("[{s}, {r}, \"{f}\"]")), "wasm/golden.json lacks {s} {r} {f}");
+        assert!(
+            json.contains(&format!("[{s}, {r}, \"{f}\"]")),
+            "wasm/golden.json lacks {s} {r} {f}"
+        );
     }
 }
