@@ -166,7 +166,7 @@ fn check_invariants(scene: &Scene, rooms: usize) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
     #[test]
     fn homes_hold_their_invariants(seed in any::<u64>(), rooms in 3usize..=12, clutter in 0.0f32..=1.0, size in 0.8f32..1.4) {
         let params = HomeParams { rooms, clutter, size_scale: size, ..HomeParams::default() };

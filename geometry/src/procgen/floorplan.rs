@@ -139,6 +139,15 @@ fn room_shape(c: RoomCategory) -> (f32, f32, f32, f32) {
     }
 }
 
+/// The smallest area a room kind's required furniture reliably fits in.
+fn min_area(c: RoomCategory) -> f32 {
+    match c {
+        RoomCategory::Bathroom => 6.0,
+        RoomCategory::Bedroom => 10.5,
+        _ => 0.0,
+    }
+}
+
 fn partition(rect: Rect, rooms: &[(RoomCategory, f32)], out: &mut Vec<(RoomCategory, Rect)>) {
     if rooms.len() == 1 {
         out.push((rooms[0].0, rect));
@@ -251,7 +260,12 @@ pub(crate) fn plan<R: Rng + ?Sized>(p: &PlanParams, s: &mut Sampler<'_, R>) -> O
             .map(|&c| {
                 let (lo, hi, side, _) = room_shape(c);
                 let scale = p.size_scale * p.size_scale;
-                (c, (s.range(lo, hi) * scale).max(side * side * 1.3))
+                (
+                    c,
+                    (s.range(lo, hi) * scale)
+                        .max(side * side * 1.3)
+                        .max(min_area(c)),
+                )
             })
             .collect();
         let total: f32 = targets.iter().map(|t| t.1).sum();

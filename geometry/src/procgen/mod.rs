@@ -161,7 +161,7 @@ pub fn generate_home_with_rng<R: Rng + ?Sized>(
         door_width: params.door_width,
     };
     let mut last = String::from("no floor plan met the room shape limits");
-    for _ in 0..8 {
+    for _ in 0..16 {
         let Some(plan) = floorplan::plan(&plan_params, &mut s) else {
             continue;
         };
@@ -517,7 +517,7 @@ impl<'p> Builder<'p> {
                 door_zones,
             };
             let mut ok = false;
-            for _ in 0..6 {
+            for _ in 0..10 {
                 let snap = self.snapshot();
                 if self.furnish_room(&ctx, s) {
                     ok = true;
@@ -816,7 +816,7 @@ impl<'p> Builder<'p> {
         macro_rules! need {
             ($item:expr, $mode:expr) => {{
                 let it = $item;
-                match self.place(it, $mode, room, 80, s) {
+                match self.place(it, $mode, room, 120, s) {
                     Some(x) => x,
                     None => return false,
                 }
@@ -950,8 +950,7 @@ impl<'p> Builder<'p> {
                 maybe!(0.12, f::gym_equipment(s), Mode::Free);
             }
             RoomCategory::Bathroom => {
-                need!(f::toilet(s), Mode::Wall);
-                need!(f::sink(s, false), Mode::Wall);
+                // The big fixtures first: they have the fewest places to go.
                 let tub_w = s.range(1.5, 1.7).min(long - 0.1);
                 let want_tub = long >= 2.0 && s.chance(0.6);
                 let tub = if want_tub {
@@ -961,15 +960,18 @@ impl<'p> Builder<'p> {
                 };
                 let shower = if tub.is_none() || s.chance(p(0.25)) {
                     let sh = f::shower(s);
-                    self.place(sh, Mode::Corner, room, 60, s)
+                    self.place(sh, Mode::Corner, room, 80, s)
                 } else {
                     None
                 };
                 if tub.is_none() && shower.is_none() {
                     return false;
                 }
-                need!(f::towel(s), Mode::WallMounted(0.6, 0.9));
-                maybe!(0.5, f::towel(s), Mode::WallMounted(0.6, 0.9));
+                need!(f::toilet(s), Mode::Wall);
+                need!(f::sink(s, false), Mode::Wall);
+                // Towel rails hang above the fixtures.
+                need!(f::towel(s), Mode::WallMounted(1.1, 1.2));
+                maybe!(0.5, f::towel(s), Mode::WallMounted(1.1, 1.2));
                 let w = s.range(0.4, 0.6);
                 maybe!(
                     0.3,
