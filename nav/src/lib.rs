@@ -1,4 +1,31 @@
 //! # homeseek-nav
 //!
-//! Navmesh build, exact geodesic paths, `try_step`, islands and the greedy
-//! follower (`no_std` + `alloc`). Its issue has not landed yet: see README.md.
+//! Navigation on homeseek scenes, `no_std` + `alloc`: a navmesh built with
+//! Habitat's Recast settings (through the pure-Rust `rerecast` port, checked
+//! by its authors against the C++ output), its islands, and the point
+//! queries Habitat's `PathFinder` offers (`snap_point`, `is_navigable`,
+//! random points, island radius, distance to obstacles).
+//!
+//! ```
+//! use homeseek_geometry::procgen::{generate_home, HomeParams};
+//! use homeseek_nav::{NavMesh, NavMeshSettings};
+//! let scene = generate_home(&HomeParams::default(), 2).unwrap();
+//! let nav = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
+//! let room = scene.rooms[0].aabb.center();
+//! let on_floor = nav.snap_point(&room).unwrap();
+//! println!("{} islands, {:.1} m² walkable", nav.islands().len(), nav.navigable_area());
+//! # let _ = on_floor;
+//! ```
+#![no_std]
+
+extern crate alloc;
+
+pub mod error;
+pub mod navmesh;
+pub mod query;
+pub mod settings;
+
+pub use error::NavError;
+pub use navmesh::{Island, NavMesh, Polygon};
+pub use query::{NavPoint, PROJECTION_EXTENTS};
+pub use settings::NavMeshSettings;

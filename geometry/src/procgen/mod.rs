@@ -254,6 +254,10 @@ const AGENT_HEIGHT: f32 = 1.5;
 /// connected (a borderline gap accepted here would be closed there).
 const GRID_CELL: f32 = 0.1;
 const CLEARANCE: f32 = 0.25;
+/// The ObjectNav agent radius: at it, floor unreachable from the main piece
+/// (pockets behind furniture) must stay under `MAX_POCKET_CELLS`.
+const POCKET_CLEARANCE: f32 = 0.18;
+const MAX_POCKET_CELLS: usize = 50;
 /// Every object keeps walkable floor within this distance: ObjectNav's 1 m
 /// view-point radius, less a cell of margin for discretisation.
 const REACH: f32 = 0.9;
@@ -265,6 +269,7 @@ struct Builder<'p> {
     placed: Vec<Placed>,
     rooms: Vec<Room>,
     grid: WalkGrid,
+    pockets: WalkGrid,
     wall_color: Rgba,
 }
 
@@ -274,6 +279,7 @@ struct Snapshot {
     objects: usize,
     placed: usize,
     grid: WalkGrid,
+    pockets: WalkGrid,
 }
 
 impl<'p> Builder<'p> {
@@ -293,8 +299,10 @@ impl<'p> Builder<'p> {
             },
         );
         let mut grid = WalkGrid::new(bounds, GRID_CELL, CLEARANCE);
+        let mut pockets = WalkGrid::new(bounds, GRID_CELL, POCKET_CLEARANCE);
         for (_, r) in &plan.rooms {
             grid.add_floor(r);
+            pockets.add_floor(r);
         }
         Builder {
             params,
@@ -303,6 +311,7 @@ impl<'p> Builder<'p> {
             placed: Vec::new(),
             rooms: Vec::new(),
             grid,
+            pockets,
             wall_color: rgb(236, 232, 222),
         }
     }
@@ -392,12 +401,20 @@ impl<'p> Builder<'p> {
                 ObjectCategory::Floor,
                 Some(i as u32),
             );
-            self.slab(
-                [r.x0, h, r.z0],
-                [r.x1, h + 0.05, r.z1],
-                rgb(250, 250, 248),
+            // The ceiling is a single surface facing down, as in scanned
+            // homes: a slab's top would be a walkable roof to Recast.
+            let mut p = Parts::new();
+            p.ceiling([r.x0, h, r.z0], [r.x1, h, r.z1], rgb(250, 250, 248));
+            let aabb = Aabb::new(Point3::new(r.x0, h, r.z0), Point3::new(r.x1, h, r.z1));
+            let obb = Obb::from_aabb(&aabb);
+            self.add_object(
+                p.mesh,
                 ObjectCategory::Ceiling,
+                obb,
                 Some(i as u32),
+                Support::Unknown,
+                false,
+                Vec::new(),
             );
         }
         let wall = self.wall_color;
@@ -409,7 +426,7 @@ impl<'p> Builder<'p> {
             }
             let (min, max) = along(wp.axis, wp.at, t, lo, hi, 0.0, h);
             self.slab(min, max, wall, ObjectCategory::Wall, None);
-            self.grid.stamp(
+            self.stamp(
                 &Rect {
                     x0: min[0],
                     z0: min[2],
@@ -446,7 +463,7 @@ impl<'p> Builder<'p> {
             );
             for (lo, hi) in [(d.lo(), d.lo() + j), (d.hi() - j, d.hi())] {
                 let (min, max) = along(d.axis, d.at, t, lo, hi, 0.0, dh);
-                self.grid.stamp(
+                self.stamp(
                     &Rect {
                         x0: min[0],
                         z0: min[2],
@@ -459,6 +476,12 @@ impl<'p> Builder<'p> {
         }
     }
 
+    /// Adds or removes an obstacle footprint on both walkability grids.
+    fn stamp(&mut self, r: &Rect, delta: i32) {
+        self.grid.stamp(r, delta);
+        self.pockets.stamp(r, delta);
+    }
+
     fn snapshot(&self) -> Snapshot {
         Snapshot {
             vertices: self.mesh.num_vertices(),
@@ -466,6 +489,7 @@ impl<'p> Builder<'p> {
             objects: self.objects.len(),
             placed: self.placed.len(),
             grid: self.grid.clone(),
+            pockets: self.pockets.clone(),
         }
     }
 
@@ -477,6 +501,7 @@ impl<'p> Builder<'p> {
         self.objects.truncate(s.objects);
         self.placed.truncate(s.placed);
         self.grid = s.grid;
+        self.pockets = s.pockets;
     }
 
     fn furnish_all<R: Rng + ?Sized>(
@@ -605,7 +630,7 @@ impl<'p> Builder<'p> {
             }
             let blocks = aabb.min.y < AGENT_HEIGHT && aabb.max.y > 0.02;
             if blocks {
-                self.grid.stamp(&foot, 1);
+                self.stamp(&foot, 1);
             }
             let walkable = (!blocks || self.grid.report().components == 1)
                 && self.grid.free_near(&foot, REACH)
@@ -613,10 +638,18 @@ impl<'p> Builder<'p> {
                     || self
                         .placed
                         .iter()
-                        .all(|p| self.grid.free_near(&rect_of(&p.aabb), REACH)));
+                        .all(|p| self.grid.free_near(&rect_of(&p.aabb), REACH)))
+                && (!blocks
+                    || self
+                        .pockets
+                        .report()
+                        .component_sizes
+                        .iter()
+                        .skip(1)
+                        .all(|&c| c < MAX_POCKET_CELLS));
             if !walkable {
                 if blocks {
-                    self.grid.stamp(&foot, -1);
+                    self.stamp(&foot, -1);
                 }
                 continue;
             }

@@ -81,6 +81,18 @@ impl Parts {
         }
     }
 
+    /// A horizontal rectangle at `min.y` seen from below (its normal is -Y).
+    pub(crate) fn ceiling(&mut self, min: [f32; 3], max: [f32; 3], color: Rgba) {
+        let m = &mut self.mesh;
+        let y = min[1];
+        let a = m.push_vertex(Point3::new(min[0], y, min[2]), color);
+        let b = m.push_vertex(Point3::new(max[0], y, min[2]), color);
+        let c = m.push_vertex(Point3::new(max[0], y, max[2]), color);
+        let d = m.push_vertex(Point3::new(min[0], y, max[2]), color);
+        m.push_triangle([a, b, c], 0);
+        m.push_triangle([a, c, d], 0);
+    }
+
     /// A box given by its footprint centre, size and vertical range.
     #[allow(clippy::too_many_arguments)] // plain numbers read best at the many call sites
     pub(crate) fn block(
@@ -223,6 +235,13 @@ mod tests {
         let mut p = Parts::new();
         p.sphere([0.0; 3], 1.0, 6, 10, rgb(1, 2, 3));
         assert_eq!(outward_fraction(&p.mesh), 1.0);
+    }
+
+    #[test]
+    fn ceilings_face_down() {
+        let mut p = Parts::new();
+        p.ceiling([0.0, 2.0, 0.0], [1.0, 2.0, 1.0], rgb(1, 2, 3));
+        assert!((0..2).all(|i| p.mesh.face_normal(i).unwrap().y == -1.0));
     }
 
     #[test]

@@ -43,9 +43,11 @@ impl WalkGrid {
     pub fn new(bounds: Rect, cell: f32, clearance: f32) -> Self {
         let nx = (libm::ceilf(bounds.width() / cell) as usize).max(1) + 2;
         let nz = (libm::ceilf(bounds.depth() / cell) as usize).max(1) + 2;
+        // Cells sit on one world lattice (multiples of `cell`), so two grids
+        // of the same cell size over different bounds agree cell for cell.
         WalkGrid {
-            x0: bounds.x0 - cell,
-            z0: bounds.z0 - cell,
+            x0: libm::floorf(bounds.x0 / cell) * cell - cell,
+            z0: libm::floorf(bounds.z0 / cell) * cell - cell,
             cell,
             nx,
             nz,

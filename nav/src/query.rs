@@ -1,0 +1,306 @@
+//! Point queries: projection onto the navmesh, navigability, islands,
+//! random points and distance to walls.
+
+use alloc::vec::Vec;
+
+use homeseek_geometry::{Point3, Vector2, math::is_finite_point};
+use rand_core::Rng;
+
+use crate::error::NavError;
+use crate::navmesh::NavMesh;
+
+/// A point on the navmesh and the polygon it lies in.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NavPoint {
+    /// The point, on the walkable surface.
+    pub point: Point3,
+    /// Index of its polygon.
+    pub polygon: u32,
+}
+
+/// Half-extents of the box searched around a point when projecting it
+/// (Detour's `findNearestPoly` extents in Habitat: 2 m, 4 m, 2 m).
+pub const PROJECTION_EXTENTS: [f32; 3] = [2.0, 4.0, 2.0];
+
+fn xz(p: &Point3) -> Vector2 {
+    Vector2::new(p.x, p.z)
+}
+
+fn cross2(a: Vector2, b: Vector2) -> f32 {
+    a.x * b.y - a.y * b.x
+}
+
+/// The closest point to `p` of the segment `[a, b]` (on the floor plane).
+fn closest_on_segment(p: Vector2, a: Vector2, b: Vector2) -> Vector2 {
+    let d = b - a;
+    let len2 = d.norm_squared();
+    if len2 <= 0.0 {
+        return a;
+    }
+    a + d * ((p - a).dot(&d) / len2).clamp(0.0, 1.0)
+}
+
+impl NavMesh {
+    fn check(p: &Point3) -> Result<(), NavError> {
+        if is_finite_point(p) {
+            Ok(())
+        } else {
+            Err(NavError::NotFinite { what: "point" })
+        }
+    }
+
+    /// True when `(x, z)` lies inside polygon `poly` on the floor plane.
+    pub(crate) fn contains_xz(&self, poly: u32, p: Vector2) -> bool {
+        let vs = &self.polygons[poly as usize].vertices;
+        let (mut pos, mut neg) = (false, false);
+        for i in 0..vs.len() {
+            let a = xz(&self.vertices[vs[i] as usize]);
+            let b = xz(&self.vertices[vs[(i + 1) % vs.len()] as usize]);
+            let c = cross2(b - a, p - a);
+            pos |= c > 1e-7;
+            neg |= c < -1e-7;
+        }
+        !(pos && neg)
+    }
+
+    /// The closest point of polygon `poly` to `p` on the floor plane.
+    pub(crate) fn closest_xz(&self, poly: u32, p: Vector2) -> Vector2 {
+        if self.contains_xz(poly, p) {
+            return p;
+        }
+        let vs = &self.polygons[poly as usize].vertices;
+        (0..vs.len())
+            .map(|i| {
+                closest_on_segment(
+                    p,
+                    xz(&self.vertices[vs[i] as usize]),
+                    xz(&self.vertices[vs[(i + 1) % vs.len()] as usize]),
+                )
+            })
+            .min_by(|a, b| (a - p).norm_squared().total_cmp(&(b - p).norm_squared()))
+            .unwrap_or(p)
+    }
+
+    /// The surface height of polygon `poly` at `(x, z)`, from its detail
+    /// triangles (the nearest one when `(x, z)` falls between them).
+    pub fn height_at(&self, poly: u32, x: f32, z: f32) -> f32 {
+        let p = Vector2::new(x, z);
+        let r = &self.polygons[poly as usize].detail;
+        let mut best = (f32::INFINITY, self.polygons[poly as usize].aabb.min.y);
+        for t in &self.detail[r.start as usize..r.end as usize] {
+            let (a, b, c) = (xz(&t[0]), xz(&t[1]), xz(&t[2]));
+            let det = cross2(b - a, c - a);
+            if det.abs() < 1e-12 {
+                continue;
+            }
+            let u = cross2(p - a, c - a) / det;
+            let v = cross2(b - a, p - a) / det;
+            let w = 1.0 - u - v;
+            // Distance outside the triangle in barycentric terms: 0 inside.
+            let out = (-u).max(0.0) + (-v).max(0.0) + (-w).max(0.0);
+            if out < best.0 {
+                let (u, v, w) = (u.clamp(0.0, 1.0), v.clamp(0.0, 1.0), w.clamp(0.0, 1.0));
+                let s = u + v + w;
+                best = (out, (t[0].y * w + t[1].y * u + t[2].y * v) / s);
+                if out == 0.0 {
+                    break;
+                }
+            }
+        }
+        best.1
+    }
+
+    /// Projects `p` onto the navmesh as Habitat does (Detour's
+    /// `findNearestPoly` in a 2 x 4 x 2 m box): polygons under `p` are
+    /// scored by `max(0, |dy| - max_climb)`, others by 3-D distance to their
+    /// closest point. `None` when nothing walkable is in the box.
+    pub fn project(&self, p: &Point3) -> Result<Option<NavPoint>, NavError> {
+        Self::check(p)?;
+        let [ex, ey, ez] = PROJECTION_EXTENTS;
+        let (xs, zs) = self.index.span(p.x - ex, p.x + ex, p.z - ez, p.z + ez);
+        let climb = self.settings.walkable_climb_cells() as f32 * self.settings.cell_height;
+        let mut best: Option<(f32, NavPoint)> = None;
+        let mut seen = Vec::new();
+        for iz in zs {
+            for ix in xs.clone() {
+                for &poly in &self.index.bins[iz * self.index.nx + ix] {
+                    if seen.contains(&poly) {
+                        continue;
+                    }
+                    seen.push(poly);
+                    let b = &self.polygons[poly as usize].aabb;
+                    if b.min.x > p.x + ex
+                        || b.max.x < p.x - ex
+                        || b.min.z > p.z + ez
+                        || b.max.z < p.z - ez
+                        || b.min.y > p.y + ey
+                        || b.max.y < p.y - ey
+                    {
+                        continue;
+                    }
+                    let q = self.closest_xz(poly, xz(p));
+                    let y = self.height_at(poly, q.x, q.y);
+                    let point = Point3::new(q.x, y, q.y);
+                    let inside = (q - xz(p)).norm_squared() == 0.0;
+                    let d = if inside {
+                        ((p.y - y).abs() - climb).max(0.0)
+                    } else {
+                        (point - p).norm()
+                    };
+                    if best.as_ref().is_none_or(|(bd, _)| d < *bd) {
+                        best = Some((
+                            d,
+                            NavPoint {
+                                point,
+                                polygon: poly,
+                            },
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(best.map(|b| b.1))
+    }
+
+    /// The projected point (Habitat's `snap_point`), `None` when `p` cannot be
+    /// projected.
+    pub fn snap_point(&self, p: &Point3) -> Result<Option<Point3>, NavError> {
+        Ok(self.project(p)?.map(|n| n.point))
+    }
+
+    /// Habitat's `is_navigable`: `p` projects, within `max_y_delta` vertically
+    /// and 1 cm horizontally of the surface.
+    pub fn is_navigable(&self, p: &Point3, max_y_delta: f32) -> Result<bool, NavError> {
+        Ok(self.project(p)?.is_some_and(|n| {
+            (n.point.y - p.y).abs() <= max_y_delta && (xz(&n.point) - xz(p)).norm() <= 0.01
+        }))
+    }
+
+    /// The island `p` projects onto.
+    pub fn island_of(&self, p: &Point3) -> Result<Option<u32>, NavError> {
+        Ok(self
+            .project(p)?
+            .map(|n| self.polygons[n.polygon as usize].island))
+    }
+
+    /// The radius of the island `p` projects onto (0 when it does not project,
+    /// as in Habitat).
+    pub fn island_radius_at(&self, p: &Point3) -> Result<f32, NavError> {
+        Ok(self
+            .island_of(p)?
+            .map_or(0.0, |i| self.islands[i as usize].radius))
+    }
+
+    /// A point drawn uniformly by area from the navmesh, or from one island.
+    pub fn random_navigable_point<R: Rng + ?Sized>(
+        &self,
+        rng: &mut R,
+        island: Option<u32>,
+    ) -> Result<NavPoint, NavError> {
+        if let Some(i) = island {
+            self.island(i)?;
+        }
+        let total: f32 = self
+            .polygons
+            .iter()
+            .filter(|p| island.is_none_or(|i| p.island == i))
+            .map(|p| p.area)
+            .sum();
+        let unit = |rng: &mut R| (rng.next_u32() >> 8) as f32 * (1.0 / 16_777_216.0);
+        let mut target = unit(rng) * total;
+        let mut chosen = None;
+        'outer: for (pi, p) in self.polygons.iter().enumerate() {
+            if island.is_some_and(|i| p.island != i) {
+                continue;
+            }
+            for t in &self.detail[p.detail.start as usize..p.detail.end as usize] {
+                let a = 0.5 * (t[1] - t[0]).cross(&(t[2] - t[0])).norm();
+                chosen = Some((pi as u32, *t));
+                if target < a {
+                    break 'outer;
+                }
+                target -= a;
+            }
+        }
+        let (poly, t) = chosen.ok_or(NavError::NoSuchIsland {
+            island: island.unwrap_or(0),
+            count: self.islands.len(),
+        })?;
+        let (mut u, mut v) = (unit(rng), unit(rng));
+        if u + v > 1.0 {
+            (u, v) = (1.0 - u, 1.0 - v);
+        }
+        let point = t[0] + (t[1] - t[0]) * u + (t[2] - t[0]) * v;
+        Ok(NavPoint {
+            point,
+            polygon: poly,
+        })
+    }
+
+    /// A random navigable point within `radius` (on the floor plane) of
+    /// `center`, on `center`'s island unless `island` says otherwise, by
+    /// rejection sampling (`max_tries` draws). `None` when none was found.
+    pub fn random_point_near<R: Rng + ?Sized>(
+        &self,
+        rng: &mut R,
+        center: &Point3,
+        radius: f32,
+        max_tries: usize,
+        island: Option<u32>,
+    ) -> Result<Option<NavPoint>, NavError> {
+        Self::check(center)?;
+        let island = match island {
+            Some(i) => Some(i),
+            None => self.island_of(center)?,
+        };
+        for _ in 0..max_tries {
+            let p = self.random_navigable_point(rng, island)?;
+            if (xz(&p.point) - xz(center)).norm() < radius {
+                return Ok(Some(p));
+            }
+        }
+        Ok(None)
+    }
+
+    /// Distance on the floor plane from `p`'s projection to the nearest wall
+    /// (a polygon edge with no neighbour), capped at `max_radius`; infinite
+    /// when `p` does not project (as Habitat's `distance_to_closest_obstacle`).
+    pub fn distance_to_closest_obstacle(
+        &self,
+        p: &Point3,
+        max_radius: f32,
+    ) -> Result<f32, NavError> {
+        let Some(n) = self.project(p)? else {
+            return Ok(f32::INFINITY);
+        };
+        let q = xz(&n.point);
+        let (xs, zs) = self.index.span(
+            q.x - max_radius,
+            q.x + max_radius,
+            q.y - max_radius,
+            q.y + max_radius,
+        );
+        let mut best = max_radius;
+        let island = self.polygons[n.polygon as usize].island;
+        for iz in zs {
+            for ix in xs.clone() {
+                for &poly in &self.index.bins[iz * self.index.nx + ix] {
+                    let pg = &self.polygons[poly as usize];
+                    if pg.island != island || (pg.aabb.min.y - n.point.y).abs() > 2.0 {
+                        continue;
+                    }
+                    for (i, nb) in pg.neighbours.iter().enumerate() {
+                        if nb.is_some() {
+                            continue;
+                        }
+                        let a = xz(&self.vertices[pg.vertices[i] as usize]);
+                        let b =
+                            xz(&self.vertices[pg.vertices[(i + 1) % pg.vertices.len()] as usize]);
+                        best = best.min((closest_on_segment(q, a, b) - q).norm());
+                    }
+                }
+            }
+        }
+        Ok(best)
+    }
+}
