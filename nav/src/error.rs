@@ -38,6 +38,12 @@ pub enum NavError {
         /// What the input was (for example `"point"`).
         what: &'static str,
     },
+    /// A query this build does not support yet (the message says which).
+    #[error("not supported: {what}")]
+    Unsupported {
+        /// What was asked.
+        what: &'static str,
+    },
     /// An island index that does not exist.
     #[error("island {island} does not exist (the navmesh has {count})")]
     NoSuchIsland {

@@ -21,11 +21,13 @@
 extern crate alloc;
 
 pub mod error;
+pub mod geodesic;
 pub mod navmesh;
 pub mod query;
 pub mod settings;
 
 pub use error::NavError;
+pub use geodesic::{GeodesicPath, MultiGoalPath};
 pub use navmesh::{Island, NavMesh, Polygon};
 pub use query::{NavPoint, PROJECTION_EXTENTS};
 pub use settings::NavMeshSettings;

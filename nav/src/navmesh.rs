@@ -55,6 +55,7 @@ pub struct NavMesh {
     pub(crate) islands: Vec<Island>,
     pub(crate) index: GridIndex,
     pub(crate) bounds: Aabb,
+    pub(crate) visibility: crate::geodesic::Visibility,
 }
 
 /// Polygons binned on a uniform floor-plane grid, for point location.
@@ -158,12 +159,7 @@ impl NavMesh {
             return Err(no_walkable);
         }
         let aabb = tm.compute_aabb().ok_or(NavError::EmptyScene)?;
-        let (cs, ch) = (settings.cell_size, settings.cell_height);
-        let (h, climb, radius) = (
-            settings.walkable_height_cells(),
-            settings.walkable_climb_cells(),
-            settings.walkable_radius_cells(),
-        );
+        let cs = settings.cell_size;
         let cells = ((aabb.max.x - aabb.min.x) / cs) * ((aabb.max.z - aabb.min.z) / cs);
         if !(cells.is_finite() && cells < 1.0e8) {
             return Err(NavError::InvalidMesh(alloc::format!(
@@ -172,6 +168,57 @@ impl NavMesh {
                 aabb.max.z - aabb.min.z
             )));
         }
+        // rerecast fails the whole build when one contour cannot be
+        // triangulated (a region pinched to a sliver a cell or two wide),
+        // where C++ Recast logs it and goes on. Such contours depend on the
+        // voxel phase, so retry with the grid's origin shifted by a fraction
+        // of a cell: everywhere else the navmesh changes by less than a cell.
+        let mut last = None;
+        let mut built = None;
+        for shift in [0.0, 0.5, 0.25, 0.75] {
+            let mut aabb = aabb;
+            aabb.min.x -= shift * cs;
+            aabb.min.z -= shift * cs;
+            match Self::recast(&tm, settings, aabb) {
+                Ok(b) => {
+                    built = Some(b);
+                    break;
+                }
+                Err(
+                    e @ NavError::Build {
+                        stage: "polygon mesh",
+                        ..
+                    },
+                ) => last = Some(e),
+                Err(e) => return Err(e),
+            }
+        }
+        let (poly, detail) = match (built, last) {
+            (Some(b), _) => b,
+            (None, Some(e)) => return Err(e),
+            (None, None) => unreachable!("the loop runs at least once"),
+        };
+        let mut nav = Self::from_recast(&poly, &detail, *settings);
+        nav.settle_on_surface(mesh);
+        nav.build_visibility();
+        if nav.polygons.is_empty() {
+            return Err(no_walkable);
+        }
+        Ok(nav)
+    }
+
+    /// Recast from the heightfield to the detail mesh, for one grid origin.
+    fn recast(
+        tm: &rerecast::TriMesh,
+        settings: &NavMeshSettings,
+        aabb: rerecast::Aabb3d,
+    ) -> Result<(PolygonNavmesh, DetailNavmesh), NavError> {
+        let (cs, ch) = (settings.cell_size, settings.cell_height);
+        let (h, climb, radius) = (
+            settings.walkable_height_cells(),
+            settings.walkable_climb_cells(),
+            settings.walkable_radius_cells(),
+        );
         let mut hf = HeightfieldBuilder {
             aabb,
             cell_size: cs,
@@ -179,7 +226,7 @@ impl NavMesh {
         }
         .build()
         .map_err(stage("heightfield"))?;
-        hf.rasterize_triangles(&tm, climb)
+        hf.rasterize_triangles(tm, climb)
             .map_err(stage("rasterize"))?;
         hf.filter_low_hanging_walkable_obstacles(climb);
         hf.filter_ledge_spans(h, climb);
@@ -212,12 +259,7 @@ impl NavMesh {
         };
         let detail = DetailNavmesh::new(&poly, &chf, sample, ch * settings.detail_sample_max_error)
             .map_err(stage("detail mesh"))?;
-        let mut nav = Self::from_recast(&poly, &detail, *settings);
-        nav.settle_on_surface(mesh);
-        if nav.polygons.is_empty() {
-            return Err(no_walkable);
-        }
-        Ok(nav)
+        Ok((poly, detail))
     }
 
     fn from_recast(
@@ -313,6 +355,7 @@ impl NavMesh {
             islands,
             index,
             bounds,
+            visibility: Default::default(),
         }
     }
 

@@ -1,0 +1,467 @@
+//! Exact geodesic (shortest) paths on the navmesh.
+//!
+//! Habitat's geodesic is Detour's: A* over polygons scored at edge
+//! midpoints, then a funnel string-pull of the chosen corridor, which can be
+//! longer than the true shortest path (habitat-sim #1446). homeseek computes
+//! the shortest path itself. On an island whose polygons do not overlap on
+//! the floor plane (every single-storey home), the walkable area is a
+//! polygonal domain, and a Euclidean shortest path in such a domain is a
+//! polyline that bends only at *reflex corners* of its boundary. So:
+//!
+//! * at build time the reflex corners of each island are found, and the
+//!   visibility graph between them (pairs joined by a segment that stays in
+//!   the walkable area) is computed with an exact segment-in-domain test;
+//! * a query connects the start and the goal(s) to the corners they see and
+//!   runs A* (Dijkstra for several goals) over that graph.
+//!
+//! Lengths are measured in 3-D along the path's corners, whose heights come
+//! from the navmesh surface, as Habitat measures its straight paths. The
+//! path is the shortest on the floor plane; on a single storey the two agree.
+
+use alloc::collections::BinaryHeap;
+use alloc::vec;
+use alloc::vec::Vec;
+use core::cmp::Ordering;
+
+use homeseek_geometry::{Point3, Vector2};
+
+use crate::error::NavError;
+use crate::navmesh::NavMesh;
+
+/// Distances below this (metres) count as touching.
+const EPS: f32 = 1e-5;
+
+/// A shortest path: its corners from start to end, and its length.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GeodesicPath {
+    /// Start, the corners it bends at, end: all on the navmesh.
+    pub points: Vec<Point3>,
+    /// Length in metres (3-D, along `points`).
+    pub length: f32,
+}
+
+/// A shortest path to the nearest of several goals.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MultiGoalPath {
+    /// The path to the nearest goal.
+    pub path: GeodesicPath,
+    /// Index of that goal in the list given.
+    pub goal: usize,
+}
+
+/// The visibility structure of the navmesh, built with it.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub(crate) struct Visibility {
+    /// Boundary edges (walls) on the floor plane, with their island.
+    pub(crate) walls: Vec<(Vector2, Vector2, u32)>,
+    /// Wall indices binned on the navmesh's grid index.
+    pub(crate) wall_bins: Vec<Vec<u32>>,
+    /// Reflex corners: navmesh vertex index and island.
+    pub(crate) corners: Vec<(u32, u32)>,
+    /// Visibility graph between corners: `(corner, floor-plane distance)`.
+    pub(crate) graph: Vec<Vec<(u32, f32)>>,
+    /// Islands whose polygons overlap on the floor plane (several storeys):
+    /// the floor-plane method does not apply to them.
+    pub(crate) layered: Vec<bool>,
+}
+
+fn xz(p: &Point3) -> Vector2 {
+    Vector2::new(p.x, p.z)
+}
+
+fn cross(a: Vector2, b: Vector2) -> f32 {
+    a.x * b.y - a.y * b.x
+}
+
+#[derive(PartialEq)]
+struct Entry(f32, u32);
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Entry {
+    fn cmp(&self, o: &Self) -> Ordering {
+        // Min-heap on the key, ties broken by index for determinism.
+        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+    }
+}
+
+impl NavMesh {
+    /// Builds the wall list, reflex corners and corner visibility graph.
+    pub(crate) fn build_visibility(&mut self) {
+        let mut vis = Visibility::default();
+        let n_islands = self.islands.len();
+        // Walls and, per vertex, the interior angle summed over its polygons.
+        let mut angle = vec![0.0f32; self.vertices.len()];
+        let mut on_wall = vec![false; self.vertices.len()];
+        for p in &self.polygons {
+            let k = p.vertices.len();
+            for i in 0..k {
+                let (prev, cur, next) = (
+                    p.vertices[(i + k - 1) % k],
+                    p.vertices[i],
+                    p.vertices[(i + 1) % k],
+                );
+                let v = xz(&self.vertices[cur as usize]);
+                let (a, b) = (
+                    xz(&self.vertices[prev as usize]) - v,
+                    xz(&self.vertices[next as usize]) - v,
+                );
+                angle[cur as usize] += libm::atan2f(cross(a, b).abs(), a.dot(&b));
+                if p.neighbours[i].is_none() {
+                    vis.walls
+                        .push((v, xz(&self.vertices[next as usize]), p.island));
+                    on_wall[cur as usize] = true;
+                    on_wall[next as usize] = true;
+                }
+            }
+        }
+        vis.wall_bins = vec![Vec::new(); self.index.bins.len()];
+        for (w, (a, b, _)) in vis.walls.iter().enumerate() {
+            let (xs, zs) = self
+                .index
+                .span(a.x.min(b.x), a.x.max(b.x), a.y.min(b.y), a.y.max(b.y));
+            for iz in zs {
+                for ix in xs.clone() {
+                    vis.wall_bins[iz * self.index.nx + ix].push(w as u32);
+                }
+            }
+        }
+        // A vertex is a reflex corner when it is on a wall and the walkable
+        // angle around it exceeds a half turn. Islands are taken from the
+        // polygons that use the vertex.
+        let mut island_of_vertex = vec![u32::MAX; self.vertices.len()];
+        for p in &self.polygons {
+            for &v in &p.vertices {
+                island_of_vertex[v as usize] = p.island;
+            }
+        }
+        for v in 0..self.vertices.len() {
+            if on_wall[v]
+                && angle[v] > core::f32::consts::PI + 1e-3
+                && island_of_vertex[v] != u32::MAX
+            {
+                vis.corners.push((v as u32, island_of_vertex[v]));
+            }
+        }
+        vis.layered = (0..n_islands as u32)
+            .map(|i| self.island_overlaps(i))
+            .collect();
+        self.visibility = vis;
+        // Corner-to-corner visibility, once per unordered pair.
+        let n = self.visibility.corners.len();
+        let mut graph = vec![Vec::new(); n];
+        for i in 0..n {
+            let (vi, ii) = self.visibility.corners[i];
+            if self.visibility.layered[ii as usize] {
+                continue;
+            }
+            let pi = xz(&self.vertices[vi as usize]);
+            for j in i + 1..n {
+                let (vj, ij) = self.visibility.corners[j];
+                if ij != ii {
+                    continue;
+                }
+                let pj = xz(&self.vertices[vj as usize]);
+                if self.sees(pi, pj, ii) {
+                    let d = (pj - pi).norm();
+                    graph[i].push((j as u32, d));
+                    graph[j].push((i as u32, d));
+                }
+            }
+        }
+        self.visibility.graph = graph;
+    }
+
+    /// True when two polygons of the island overlap on the floor plane.
+    fn island_overlaps(&self, island: u32) -> bool {
+        for (bi, bin) in self.index.bins.iter().enumerate() {
+            let _ = bi;
+            for (k, &a) in bin.iter().enumerate() {
+                let pa = &self.polygons[a as usize];
+                if pa.island != island {
+                    continue;
+                }
+                for &b in &bin[k + 1..] {
+                    let pb = &self.polygons[b as usize];
+                    if pb.island == island && self.polygons_overlap(a, b) {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+
+    /// True when the interiors of two convex polygons overlap on the floor
+    /// plane (separating-axis test over both polygons' edges).
+    fn polygons_overlap(&self, a: u32, b: u32) -> bool {
+        let pts = |p: u32| -> Vec<Vector2> {
+            self.polygons[p as usize]
+                .vertices
+                .iter()
+                .map(|&v| xz(&self.vertices[v as usize]))
+                .collect()
+        };
+        let (pa, pb) = (pts(a), pts(b));
+        for poly in [&pa, &pb] {
+            for i in 0..poly.len() {
+                let e = poly[(i + 1) % poly.len()] - poly[i];
+                let axis = Vector2::new(-e.y, e.x);
+                let proj = |q: &[Vector2]| {
+                    q.iter()
+                        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), p| {
+                            (lo.min(axis.dot(p)), hi.max(axis.dot(p)))
+                        })
+                };
+                let (a0, a1) = proj(&pa);
+                let (b0, b1) = proj(&pb);
+                let tol = EPS * axis.norm();
+                if a1 <= b0 + tol || b1 <= a0 + tol {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// True when the floor-plane point lies in a polygon of the island.
+    fn inside_island(&self, p: Vector2, island: u32) -> bool {
+        let (xs, zs) = self.index.span(p.x, p.x, p.y, p.y);
+        for iz in zs {
+            for ix in xs.clone() {
+                for &poly in &self.index.bins[iz * self.index.nx + ix] {
+                    if self.polygons[poly as usize].island == island
+                        && self.contains_xz_tol(poly, p)
+                    {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+
+    /// Point-in-convex-polygon with `EPS` tolerance outward.
+    fn contains_xz_tol(&self, poly: u32, p: Vector2) -> bool {
+        let vs = &self.polygons[poly as usize].vertices;
+        let (mut pos, mut neg) = (false, false);
+        for i in 0..vs.len() {
+            let a = xz(&self.vertices[vs[i] as usize]);
+            let b = xz(&self.vertices[vs[(i + 1) % vs.len()] as usize]);
+            let len = (b - a).norm().max(1e-12);
+            let d = cross(b - a, p - a) / len;
+            pos |= d > EPS;
+            neg |= d < -EPS;
+        }
+        !(pos && neg)
+    }
+
+    /// True when the segment `a → b` lies in the island's walkable area.
+    ///
+    /// Exact up to `EPS`: the segment must cross no wall properly, and every
+    /// piece between the points where it touches walls must lie inside (its
+    /// midpoint is tested), which handles paths grazing corners and running
+    /// along walls.
+    pub(crate) fn sees(&self, a: Vector2, b: Vector2, island: u32) -> bool {
+        let ab = b - a;
+        let len = ab.norm();
+        if len < EPS {
+            return self.inside_island(a, island);
+        }
+        let mut touches: Vec<f32> = vec![0.0, 1.0];
+        let (xs, zs) = self
+            .index
+            .span(a.x.min(b.x), a.x.max(b.x), a.y.min(b.y), a.y.max(b.y));
+        let mut seen: Vec<u32> = Vec::new();
+        for iz in zs {
+            for ix in xs.clone() {
+                for &w in &self.visibility.wall_bins[iz * self.index.nx + ix] {
+                    let (c, d, wi) = self.visibility.walls[w as usize];
+                    if wi != island || seen.contains(&w) {
+                        continue;
+                    }
+                    seen.push(w);
+                    let cd = d - c;
+                    let cl = cd.norm().max(1e-12);
+                    // Signed distances of c, d from line ab and of a, b from line cd.
+                    let (dc, dd) = (cross(ab, c - a) / len, cross(ab, d - a) / len);
+                    if (dc > EPS && dd > EPS) || (dc < -EPS && dd < -EPS) {
+                        continue;
+                    }
+                    let (da, db) = (cross(cd, a - c) / cl, cross(cd, b - c) / cl);
+                    if (da > EPS && db > EPS) || (da < -EPS && db < -EPS) {
+                        continue;
+                    }
+                    if dc.abs() > EPS && dd.abs() > EPS && da.abs() > EPS && db.abs() > EPS {
+                        return false; // a proper crossing
+                    }
+                    for (q, dq) in [(c, dc), (d, dd)] {
+                        if dq.abs() <= EPS {
+                            touches.push(((q - a).dot(&ab) / (len * len)).clamp(0.0, 1.0));
+                        }
+                    }
+                    if dc.abs() > EPS && dd.abs() > EPS {
+                        // The wall's interior touches the segment at one point.
+                        let t = dc / (dc - dd);
+                        let x = c + cd * t;
+                        touches.push(((x - a).dot(&ab) / (len * len)).clamp(0.0, 1.0));
+                    }
+                }
+            }
+        }
+        touches.sort_by(f32::total_cmp);
+        touches.dedup_by(|x, y| (*x - *y).abs() * len < EPS);
+        touches.windows(2).all(|w| {
+            let m = a + ab * ((w[0] + w[1]) * 0.5);
+            self.inside_island(m, island)
+        })
+    }
+
+    fn surface_point(&self, p: Vector2, near_y: f32) -> Point3 {
+        let probe = Point3::new(p.x, near_y, p.y);
+        match self.project(&probe) {
+            Ok(Some(n)) => Point3::new(p.x, n.point.y, p.y),
+            _ => probe,
+        }
+    }
+
+    /// The exact shortest path from `start` to `end`, both projected onto
+    /// the navmesh first (as Habitat does). `Ok(None)` when either does not
+    /// project or they lie on different islands (Habitat's infinite distance).
+    ///
+    /// ```
+    /// use homeseek_geometry::{procgen::{generate_home, HomeParams}, Point3};
+    /// use homeseek_nav::{NavMesh, NavMeshSettings};
+    /// let scene = generate_home(&HomeParams::default(), 4).unwrap();
+    /// let nav = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
+    /// let (a, b) = (scene.rooms[0].aabb.center(), scene.rooms[1].aabb.center());
+    /// if let Some(path) = nav.find_path(&a, &b).unwrap() {
+    ///     assert!(path.length >= (path.points[0] - path.points[path.points.len() - 1]).norm() - 1e-4);
+    /// }
+    /// ```
+    pub fn find_path(
+        &self,
+        start: &Point3,
+        end: &Point3,
+    ) -> Result<Option<GeodesicPath>, NavError> {
+        Ok(self
+            .find_path_to_any(start, core::slice::from_ref(end))?
+            .map(|m| m.path))
+    }
+
+    /// The exact shortest path from `start` to the nearest of `goals` (each
+    /// projected; goals that do not project are skipped, as in current
+    /// Habitat). `Ok(None)` when no goal is reachable.
+    pub fn find_path_to_any(
+        &self,
+        start: &Point3,
+        goals: &[Point3],
+    ) -> Result<Option<MultiGoalPath>, NavError> {
+        let Some(s) = self.project(start)? else {
+            return Ok(None);
+        };
+        let island = self.polygons[s.polygon as usize].island;
+        let mut targets: Vec<(usize, Point3)> = Vec::new();
+        for (i, g) in goals.iter().enumerate() {
+            if let Some(p) = self.project(g)?
+                && self.polygons[p.polygon as usize].island == island
+            {
+                targets.push((i, p.point));
+            }
+        }
+        if targets.is_empty() {
+            return Ok(None);
+        }
+        if self.visibility.layered[island as usize] {
+            return Err(NavError::Unsupported {
+                what: "exact geodesics on an island with several storeys",
+            });
+        }
+        Ok(Some(self.search(s.point, &targets, island)))
+    }
+
+    /// Dijkstra over {start} ∪ corners ∪ goals on the floor plane.
+    fn search(&self, start: Point3, targets: &[(usize, Point3)], island: u32) -> MultiGoalPath {
+        let s2 = xz(&start);
+        // Direct lines first: the best directly visible goal bounds the search.
+        let mut best: Option<(f32, usize, Option<u32>)> = None; // (length, target, last corner)
+        for (k, (_, g)) in targets.iter().enumerate() {
+            let d = (xz(g) - s2).norm();
+            if best.is_none_or(|b| d < b.0) && self.sees(s2, xz(g), island) {
+                best = Some((d, k, None));
+            }
+        }
+        let corners = &self.visibility.corners;
+        let n = corners.len();
+        // Which goals each corner sees, found lazily per corner settled.
+        let mut dist = vec![f32::INFINITY; n];
+        let mut prev = vec![u32::MAX; n];
+        let mut heap = BinaryHeap::new();
+        for (c, &(v, ci)) in corners.iter().enumerate() {
+            if ci != island {
+                continue;
+            }
+            let p = xz(&self.vertices[v as usize]);
+            let d = (p - s2).norm();
+            if best.is_some_and(|b| d >= b.0) {
+                continue;
+            }
+            if self.sees(s2, p, island) {
+                dist[c] = d;
+                heap.push(Entry(d, c as u32));
+            }
+        }
+        let mut done = vec![false; n];
+        while let Some(Entry(d, c)) = heap.pop() {
+            let c = c as usize;
+            if done[c] || d > dist[c] {
+                continue;
+            }
+            if best.is_some_and(|b| d >= b.0) {
+                break;
+            }
+            done[c] = true;
+            let p = xz(&self.vertices[corners[c].0 as usize]);
+            for (k, (_, g)) in targets.iter().enumerate() {
+                let total = d + (xz(g) - p).norm();
+                if best.is_none_or(|b| total < b.0) && self.sees(p, xz(g), island) {
+                    best = Some((total, k, Some(c as u32)));
+                }
+            }
+            for &(m, w) in &self.visibility.graph[c] {
+                let nd = d + w;
+                if nd < dist[m as usize] {
+                    dist[m as usize] = nd;
+                    prev[m as usize] = c as u32;
+                    heap.push(Entry(nd, m));
+                }
+            }
+        }
+        let (_, k, last) = best.expect("a goal on the start's island is always reachable");
+        let (goal_index, goal) = targets[k];
+        let mut chain = Vec::new();
+        let mut c = last;
+        while let Some(ci) = c {
+            chain.push(self.vertices[corners[ci as usize].0 as usize]);
+            c = (prev[ci as usize] != u32::MAX).then_some(prev[ci as usize]);
+        }
+        chain.reverse();
+        let mut points = Vec::with_capacity(chain.len() + 2);
+        points.push(start);
+        points.extend(chain.into_iter().map(|p| self.surface_point(xz(&p), p.y)));
+        points.push(goal);
+        let length = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+        MultiGoalPath {
+            path: GeodesicPath { points, length },
+            goal: goal_index,
+        }
+    }
+
+    /// Number of reflex corners (visibility-graph nodes).
+    pub fn corner_count(&self) -> usize {
+        self.visibility.corners.len()
+    }
+}

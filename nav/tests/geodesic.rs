@@ -1,0 +1,276 @@
+//! Exact geodesics: equal to a brute-force visibility-graph oracle on random
+//! layouts, and metric properties on procedural homes.
+
+use homeseek_geometry::procgen::{HomeParams, generate_home};
+use homeseek_geometry::{Point3, TriMesh, Vector2};
+use homeseek_nav::{NavError, NavMesh, NavMeshSettings};
+use proptest::prelude::*;
+use rand_core::SeedableRng;
+
+fn quad_floor(m: &mut TriMesh, w: f32, d: f32) {
+    let c = [200, 200, 200, 255];
+    let v = [(0.0, 0.0), (w, 0.0), (w, d), (0.0, d)]
+        .map(|(x, z)| m.push_vertex(Point3::new(x, 0.0, z), c));
+    m.push_triangle([v[0], v[2], v[1]], 1);
+    m.push_triangle([v[0], v[3], v[2]], 1);
+}
+
+fn cuboid(m: &mut TriMesh, min: [f32; 3], max: [f32; 3]) {
+    let c = [90, 90, 90, 255];
+    let base = m.num_vertices() as u32;
+    for i in 0..8 {
+        m.push_vertex(
+            Point3::new(
+                if i & 1 == 0 { min[0] } else { max[0] },
+                if i & 2 == 0 { min[1] } else { max[1] },
+                if i & 4 == 0 { min[2] } else { max[2] },
+            ),
+            c,
+        );
+    }
+    for f in [
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+    ] {
+        m.push_triangle([base + f[0], base + f[1], base + f[2]], 2);
+        m.push_triangle([base + f[0], base + f[2], base + f[3]], 2);
+    }
+}
+
+fn xz(p: &Point3) -> Vector2 {
+    Vector2::new(p.x, p.z)
+}
+
+/// The oracle: Dijkstra over every wall vertex of the island, with
+/// visibility decided by brute force (no proper crossing with any wall, and
+/// points every 5 mm inside some polygon), sharing no code with the library
+/// beyond the navmesh itself.
+fn oracle(nav: &NavMesh, a: Point3, b: Point3, island: u32) -> f32 {
+    let polys: Vec<Vec<Vector2>> = nav
+        .polygons()
+        .iter()
+        .filter(|p| p.island == island)
+        .map(|p| {
+            p.vertices
+                .iter()
+                .map(|&v| xz(&nav.vertices()[v as usize]))
+                .collect()
+        })
+        .collect();
+    let mut walls = Vec::new();
+    let mut nodes = vec![xz(&a), xz(&b)];
+    for p in nav.polygons().iter().filter(|p| p.island == island) {
+        for i in 0..p.vertices.len() {
+            if p.neighbours[i].is_none() {
+                let (u, v) = (p.vertices[i], p.vertices[(i + 1) % p.vertices.len()]);
+                walls.push((
+                    xz(&nav.vertices()[u as usize]),
+                    xz(&nav.vertices()[v as usize]),
+                ));
+                nodes.push(xz(&nav.vertices()[u as usize]));
+            }
+        }
+    }
+    let cross = |a: Vector2, b: Vector2| a.x * b.y - a.y * b.x;
+    let inside = |p: Vector2| {
+        polys.iter().any(|poly| {
+            let n = poly.len();
+            let s: Vec<f32> = (0..n)
+                .map(|i| {
+                    cross(poly[(i + 1) % n] - poly[i], p - poly[i])
+                        / (poly[(i + 1) % n] - poly[i]).norm()
+                })
+                .collect();
+            s.iter().all(|&x| x >= -2e-5) || s.iter().all(|&x| x <= 2e-5)
+        })
+    };
+    let sees = |p: Vector2, q: Vector2| {
+        for &(c, d) in &walls {
+            let (d1, d2) = (cross(q - p, c - p), cross(q - p, d - p));
+            let (d3, d4) = (cross(d - c, p - c), cross(d - c, q - c));
+            let tol = 1e-5 * (q - p).norm().max(1e-6);
+            let tol2 = 1e-5 * (d - c).norm().max(1e-6);
+            if ((d1 > tol && d2 < -tol) || (d1 < -tol && d2 > tol))
+                && ((d3 > tol2 && d4 < -tol2) || (d3 < -tol2 && d4 > tol2))
+            {
+                return false;
+            }
+        }
+        let steps = ((q - p).norm() / 0.005).ceil().max(1.0) as usize;
+        (0..=steps).all(|k| inside(p + (q - p) * (k as f32 / steps as f32)))
+    };
+    let n = nodes.len();
+    let mut dist = vec![f32::INFINITY; n];
+    let mut done = vec![false; n];
+    dist[0] = 0.0;
+    for _ in 0..n {
+        let Some(u) = (0..n)
+            .filter(|&i| !done[i])
+            .min_by(|&i, &j| dist[i].total_cmp(&dist[j]))
+        else {
+            break;
+        };
+        if dist[u].is_infinite() {
+            break;
+        }
+        done[u] = true;
+        for v in 0..n {
+            if !done[v] && sees(nodes[u], nodes[v]) {
+                dist[v] = dist[v].min(dist[u] + (nodes[v] - nodes[u]).norm());
+            }
+        }
+    }
+    dist[1]
+}
+
+/// Random box obstacles on a 7 × 7 m floor.
+fn layout() -> impl Strategy<Value = Vec<[f32; 4]>> {
+    prop::collection::vec(
+        (0.5f32..6.0, 0.5f32..6.0, 0.3f32..2.0, 0.3f32..2.0)
+            .prop_map(|(x, z, w, d)| [x, z, (x + w).min(6.5), (z + d).min(6.5)]),
+        1..5,
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #[test]
+    fn geodesics_equal_the_brute_force_oracle(boxes in layout(), seed in any::<u64>()) {
+        let mut m = TriMesh::new();
+        quad_floor(&mut m, 7.0, 7.0);
+        for b in &boxes {
+            cuboid(&mut m, [b[0], 0.0, b[1]], [b[2], 1.0, b[3]]);
+        }
+        let built = NavMesh::build(&m, &NavMeshSettings::objectnav());
+        // rerecast cannot triangulate some regions pinched to channels a few
+        // cells wide (about 6% of boxes set 0.3-0.7 m from an edge); such
+        // layouts are rejected here, and proptest fails if they become common.
+        prop_assume!(!matches!(built, Err(NavError::Build { stage: "polygon mesh", .. })));
+        let nav = match built {
+            Ok(n) => n,
+            Err(NavError::NoWalkableSurface { .. }) => return Ok(()),
+            Err(e) => panic!("{e}"),
+        };
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+        for _ in 0..6 {
+            let a = nav.random_navigable_point(&mut rng, Some(0)).unwrap().point;
+            let b = nav.random_navigable_point(&mut rng, Some(0)).unwrap().point;
+            let path = nav.find_path(&a, &b).unwrap().unwrap();
+            let want = oracle(&nav, a, b, 0);
+            prop_assert!((path.length - want).abs() <= 1e-4 * want.max(1.0), "ours {} oracle {}", path.length, want);
+            // The path stays on the navmesh.
+            for w in path.points.windows(2) {
+                for k in 0..=20 {
+                    let p = w[0] + (w[1] - w[0]) * (k as f32 / 20.0);
+                    prop_assert!(nav.project(&p).unwrap().is_some_and(|q| (xz(&q.point) - xz(&p)).norm() < 1e-3), "{p:?} off the mesh");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn around_a_wall_with_a_gap() {
+    // A 10 × 10 m floor split by a wall with a 1.5 m gap at one end.
+    let mut m = TriMesh::new();
+    quad_floor(&mut m, 10.0, 10.0);
+    cuboid(&mut m, [0.0, 0.0, 4.9], [8.5, 2.0, 5.1]);
+    let nav = NavMesh::build(&m, &NavMeshSettings::objectnav()).unwrap();
+    let (a, b) = (Point3::new(2.0, 0.0, 2.0), Point3::new(2.0, 0.0, 8.0));
+    let path = nav.find_path(&a, &b).unwrap().unwrap();
+    // Around the wall's end (8.5, 5.0) pushed out by the 0.2 m erosion, plus half the wall:
+    // two straight legs via about (8.7, 4.7) and (8.7, 5.3).
+    let corner = ((8.7f32 - 2.0).powi(2) + (4.7f32 - 2.0).powi(2)).sqrt();
+    let analytic = 2.0 * corner + 0.6;
+    assert!(
+        path.length > 12.0 && (path.length - analytic).abs() < 0.1,
+        "{} vs {analytic}",
+        path.length
+    );
+    assert!(path.points.len() >= 3, "{:?}", path.points);
+    // A straight line where nothing is in the way, and symmetry.
+    let direct = nav
+        .find_path(&a, &Point3::new(6.0, 0.0, 3.0))
+        .unwrap()
+        .unwrap();
+    assert!((direct.length - (4.0f32.powi(2) + 1.0).sqrt()).abs() < 1e-4);
+    assert_eq!(direct.points.len(), 2);
+    let back = nav.find_path(&b, &a).unwrap().unwrap();
+    assert!((back.length - path.length).abs() < 1e-4);
+}
+
+#[test]
+fn homes_satisfy_metric_properties_and_multi_goal_is_the_minimum() {
+    for seed in 0..6u64 {
+        let scene = generate_home(
+            &HomeParams {
+                rooms: 4 + seed as usize,
+                ..HomeParams::default()
+            },
+            seed,
+        )
+        .unwrap();
+        let nav = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+        let pts: Vec<Point3> = (0..8)
+            .map(|_| nav.random_navigable_point(&mut rng, Some(0)).unwrap().point)
+            .collect();
+        let d = |a: &Point3, b: &Point3| nav.find_path(a, b).unwrap().unwrap().length;
+        for a in &pts {
+            for b in &pts {
+                let ab = d(a, b);
+                assert!(ab >= (a - b).norm() - 1e-4, "shorter than a straight line");
+                assert!((ab - d(b, a)).abs() < 1e-3 * ab.max(1.0), "asymmetric");
+                for c in &pts[..3] {
+                    assert!(d(a, c) <= ab + d(b, c) + 1e-3, "triangle inequality");
+                }
+            }
+            let multi = nav.find_path_to_any(a, &pts[4..]).unwrap().unwrap();
+            let singles: Vec<f32> = pts[4..].iter().map(|g| d(a, g)).collect();
+            let min = singles.iter().copied().fold(f32::INFINITY, f32::min);
+            assert!(
+                (multi.path.length - min).abs() < 1e-4 * min.max(1.0),
+                "{} vs {min}",
+                multi.path.length
+            );
+            assert!((singles[multi.goal] - min).abs() < 1e-4 * min.max(1.0));
+        }
+    }
+}
+
+#[test]
+fn unreachable_and_bad_queries() {
+    let mut m = TriMesh::new();
+    quad_floor(&mut m, 4.0, 4.0);
+    // A second floor far away: another island.
+    let c = [200, 200, 200, 255];
+    let v = [(20.0, 0.0), (24.0, 0.0), (24.0, 4.0), (20.0, 4.0)]
+        .map(|(x, z)| m.push_vertex(Point3::new(x, 0.0, z), c));
+    m.push_triangle([v[0], v[2], v[1]], 1);
+    m.push_triangle([v[0], v[3], v[2]], 1);
+    let nav = NavMesh::build(&m, &NavMeshSettings::objectnav()).unwrap();
+    assert_eq!(nav.islands().len(), 2);
+    let (a, b) = (Point3::new(2.0, 0.0, 2.0), Point3::new(22.0, 0.0, 2.0));
+    assert_eq!(nav.find_path(&a, &b).unwrap(), None, "different islands");
+    assert_eq!(
+        nav.find_path(&a, &Point3::new(60.0, 0.0, 60.0)).unwrap(),
+        None,
+        "goal off the mesh"
+    );
+    assert!(nav.find_path(&Point3::new(f32::NAN, 0.0, 0.0), &b).is_err());
+    // Unprojectable goals are skipped; the reachable one wins.
+    let multi = nav
+        .find_path_to_any(
+            &a,
+            &[Point3::new(60.0, 0.0, 60.0), b, Point3::new(3.0, 0.0, 3.0)],
+        )
+        .unwrap()
+        .unwrap();
+    assert_eq!(multi.goal, 2);
+    let zero = nav.find_path(&a, &a).unwrap().unwrap();
+    assert_eq!(zero.length, 0.0);
+}
