@@ -58,12 +58,29 @@ pub(crate) struct Visibility {
     pub(crate) wall_bins: Vec<Vec<u32>>,
     /// Reflex corners: navmesh vertex index and island.
     pub(crate) corners: Vec<(u32, u32)>,
+    /// The directions of a corner's two walls, from the corner (`None` where
+    /// more than two walls meet, which disables the tautness filter there).
+    pub(crate) corner_walls: Vec<Option<[Vector2; 2]>>,
+    /// Pinch points: vertices where polygons meet only at the vertex (no
+    /// shared edge joins them around it). Walking through one would squeeze
+    /// the agent through zero width, so no path may pass through them
+    /// (Detour, which links polygons by edges, never does either).
+    pub(crate) pinches: Vec<Vector2>,
     /// Visibility graph between corners: `(corner, floor-plane distance)`.
     pub(crate) graph: Vec<Vec<(u32, f32)>>,
     /// Islands whose polygons overlap on the floor plane (several storeys):
     /// the floor-plane method does not apply to them.
     pub(crate) layered: Vec<bool>,
+    /// All-pairs geodesic distances between corners (row-major, `n × n`,
+    /// infinite across islands), when there are at most `ALL_PAIRS_LIMIT`.
+    pub(crate) dist: Vec<f32>,
+    /// `next[i * n + j]`: the corner after `i` on the shortest way to `j`.
+    pub(crate) next: Vec<u32>,
 }
+
+/// Most corners for which all-pairs distances are kept (16 MB at the limit);
+/// larger meshes fall back to a Dijkstra per query.
+pub const ALL_PAIRS_LIMIT: usize = 1024;
 
 fn xz(p: &Point3) -> Vector2 {
     Vector2::new(p.x, p.z)
@@ -149,6 +166,29 @@ impl NavMesh {
         vis.layered = (0..n_islands as u32)
             .map(|i| self.island_overlaps(i))
             .collect();
+        vis.corner_walls = vis
+            .corners
+            .iter()
+            .map(|&(v, island)| {
+                let p = xz(&self.vertices[v as usize]);
+                let dirs: Vec<Vector2> = vis
+                    .walls
+                    .iter()
+                    .filter(|w| w.2 == island)
+                    .filter_map(|&(a, b, _)| {
+                        if (a - p).norm() < EPS {
+                            Some(b - p)
+                        } else if (b - p).norm() < EPS {
+                            Some(a - p)
+                        } else {
+                            None
+                        }
+                    })
+                    .collect();
+                (dirs.len() == 2).then(|| [dirs[0], dirs[1]])
+            })
+            .collect();
+        vis.pinches = self.pinch_points();
         self.visibility = vis;
         // Corner-to-corner visibility, once per unordered pair.
         let n = self.visibility.corners.len();
@@ -173,6 +213,44 @@ impl NavMesh {
             }
         }
         self.visibility.graph = graph;
+        if n <= ALL_PAIRS_LIMIT {
+            self.all_pairs();
+        }
+    }
+
+    /// Dijkstra from every corner over the visibility graph.
+    fn all_pairs(&mut self) {
+        let n = self.visibility.corners.len();
+        let mut dist = vec![f32::INFINITY; n * n];
+        let mut next = vec![u32::MAX; n * n];
+        let graph = &self.visibility.graph;
+        let mut heap = BinaryHeap::new();
+        let mut first = vec![u32::MAX; n];
+        for src in 0..n {
+            let row = &mut dist[src * n..(src + 1) * n];
+            row[src] = 0.0;
+            first.fill(u32::MAX);
+            first[src] = src as u32;
+            heap.push(Entry(0.0, src as u32));
+            while let Some(Entry(d, c)) = heap.pop() {
+                let c = c as usize;
+                if d > row[c] {
+                    continue;
+                }
+                for &(m, w) in &graph[c] {
+                    let nd = d + w;
+                    if nd < row[m as usize] {
+                        row[m as usize] = nd;
+                        // The first hop out of `src` on the way to `m`.
+                        first[m as usize] = if c == src { m } else { first[c] };
+                        heap.push(Entry(nd, m));
+                    }
+                }
+            }
+            next[src * n..(src + 1) * n].copy_from_slice(&first);
+        }
+        self.visibility.dist = dist;
+        self.visibility.next = next;
     }
 
     /// True when two polygons of the island overlap on the floor plane.
@@ -227,6 +305,68 @@ impl NavMesh {
         true
     }
 
+    /// Vertices whose incident polygons fall into more than one group when
+    /// joined only across edges that contain the vertex.
+    fn pinch_points(&self) -> Vec<Vector2> {
+        let mut around: Vec<Vec<u32>> = vec![Vec::new(); self.vertices.len()];
+        for (pi, p) in self.polygons.iter().enumerate() {
+            for &v in &p.vertices {
+                around[v as usize].push(pi as u32);
+            }
+        }
+        let mut out = Vec::new();
+        for (v, polys) in around.iter().enumerate() {
+            if polys.len() < 2 {
+                continue;
+            }
+            // Flood from the first polygon across edges through `v`.
+            let mut reached = vec![polys[0]];
+            let mut k = 0;
+            while k < reached.len() {
+                let p = &self.polygons[reached[k] as usize];
+                k += 1;
+                let n = p.vertices.len();
+                for i in 0..n {
+                    let (a, b) = (p.vertices[i], p.vertices[(i + 1) % n]);
+                    if (a as usize == v || b as usize == v)
+                        && let Some(nb) = p.neighbours[i]
+                        && polys.contains(&nb)
+                        && !reached.contains(&nb)
+                    {
+                        reached.push(nb);
+                    }
+                }
+            }
+            if reached.len() < polys.len() {
+                out.push(xz(&self.vertices[v]));
+            }
+        }
+        out
+    }
+
+    /// True when a shortest path from `p` can bend around corner `c`: both of
+    /// the corner's walls lie on one side of the line through `p` and the
+    /// corner. (A path that would go straight into the corner's wedge never
+    /// turns there.) Exact, and it removes most candidates before any
+    /// visibility test.
+    fn taut(&self, c: usize, p: Vector2) -> bool {
+        let Some([w1, w2]) = self.visibility.corner_walls[c] else {
+            return true;
+        };
+        let v = xz(&self.vertices[self.visibility.corners[c].0 as usize]) - p;
+        let vl = v.norm();
+        if vl < EPS {
+            return true;
+        }
+        // Sines of the angles to each wall; near-collinear counts as taut, so
+        // rounding can only keep a candidate, never drop one.
+        let (s1, s2) = (
+            cross(v, w1) / (vl * w1.norm()),
+            cross(v, w2) / (vl * w2.norm()),
+        );
+        s1 * s2 >= 0.0 || s1.abs() < 1e-4 || s2.abs() < 1e-4
+    }
+
     /// True when the floor-plane point lies in a polygon of the island.
     fn inside_island(&self, p: Vector2, island: u32) -> bool {
         let (xs, zs) = self.index.span(p.x, p.x, p.y, p.y);
@@ -272,18 +412,37 @@ impl NavMesh {
             return self.inside_island(a, island);
         }
         let mut touches: Vec<f32> = vec![0.0, 1.0];
-        let (xs, zs) = self
-            .index
-            .span(a.x.min(b.x), a.x.max(b.x), a.y.min(b.y), a.y.max(b.y));
-        let mut seen: Vec<u32> = Vec::new();
+        let walls = &self.visibility.walls;
+        let mut seen = vec![0u64; walls.len().div_ceil(64)];
+        let g = &self.index;
+        // Visit only the bins the segment crosses: row by row, the x-range of
+        // the segment within the row's z-band (with a touch of margin).
+        let (_, zs) = g.span(a.x.min(b.x), a.x.max(b.x), a.y.min(b.y), a.y.max(b.y));
         for iz in zs {
-            for ix in xs.clone() {
-                for &w in &self.visibility.wall_bins[iz * self.index.nx + ix] {
-                    let (c, d, wi) = self.visibility.walls[w as usize];
-                    if wi != island || seen.contains(&w) {
+            let (z0, z1) = (
+                g.z0 + iz as f32 * g.cell - EPS,
+                g.z0 + (iz + 1) as f32 * g.cell + EPS,
+            );
+            let (t0, t1) = if ab.y.abs() < 1e-12 {
+                (0.0f32, 1.0f32)
+            } else {
+                let (u, v) = ((z0 - a.y) / ab.y, (z1 - a.y) / ab.y);
+                (u.min(v).max(0.0), u.max(v).min(1.0))
+            };
+            if t0 > t1 {
+                continue;
+            }
+            let (xa, xb) = (a.x + ab.x * t0, a.x + ab.x * t1);
+            let (xs, _) = g.span(a.x.min(b.x), a.x.max(b.x), z0, z0);
+            let _ = (xa, xb);
+            for ix in xs {
+                for &w in &self.visibility.wall_bins[iz * g.nx + ix] {
+                    let (c, d, wi) = walls[w as usize];
+                    let (word, bit) = (w as usize / 64, 1u64 << (w % 64));
+                    if wi != island || seen[word] & bit != 0 {
                         continue;
                     }
-                    seen.push(w);
+                    seen[word] |= bit;
                     let cd = d - c;
                     let cl = cd.norm().max(1e-12);
                     // Signed distances of c, d from line ab and of a, b from line cd.
@@ -310,6 +469,12 @@ impl NavMesh {
                         touches.push(((x - a).dot(&ab) / (len * len)).clamp(0.0, 1.0));
                     }
                 }
+            }
+        }
+        for &q in &self.visibility.pinches {
+            let t = (q - a).dot(&ab) / (len * len);
+            if t * len > EPS && (1.0 - t) * len > EPS && cross(ab, q - a).abs() / len <= EPS {
+                return false;
             }
         }
         touches.sort_by(f32::total_cmp);
@@ -380,7 +545,113 @@ impl NavMesh {
                 what: "exact geodesics on an island with several storeys",
             });
         }
-        Ok(Some(self.search(s.point, &targets, island)))
+        if self.visibility.dist.is_empty() && !self.visibility.corners.is_empty() {
+            return Ok(Some(self.search(s.point, &targets, island)));
+        }
+        // Goals in order of straight-line distance; each exact search is cut
+        // off at the best length so far, so far goals cost almost nothing.
+        targets.sort_by(|x, y| (x.1 - s.point).norm().total_cmp(&(y.1 - s.point).norm()));
+        // (length, goal index, goal point, first and last corner)
+        type Best = (f32, usize, Point3, Option<(u32, u32)>);
+        let mut best: Option<Best> = None;
+        for &(gi, g) in &targets {
+            let cutoff = best.map_or(f32::INFINITY, |b| b.0);
+            if (xz(&g) - xz(&s.point)).norm() >= cutoff {
+                break;
+            }
+            if let Some((d, via)) = self.pair_distance(xz(&s.point), xz(&g), island, cutoff) {
+                best = Some((d, gi, g, via));
+            }
+        }
+        let (_, gi, g, via) = best.expect("a goal on the start's island is always reachable");
+        let mut points = vec![s.point];
+        if let Some((i, j)) = via {
+            let n = self.visibility.corners.len();
+            let mut c = i as usize;
+            loop {
+                let v = self.vertices[self.visibility.corners[c].0 as usize];
+                points.push(self.surface_point(xz(&v), v.y));
+                if c == j as usize {
+                    break;
+                }
+                c = self.visibility.next[c * n + j as usize] as usize;
+            }
+        }
+        points.push(g);
+        let length = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+        Ok(Some(MultiGoalPath {
+            path: GeodesicPath { points, length },
+            goal: gi,
+        }))
+    }
+
+    /// The exact floor-plane distance from `a` to `b` on `island` if it is
+    /// below `cutoff`, with the first and last corner passed (none when `b`
+    /// is in sight). Uses the all-pairs table: taut corners `i` are tried in
+    /// order of the exact lower bound `|a c_i| + |c_i b|`, and for each, taut
+    /// corners `j` in order of `d(i, j) + |c_j b|`; the search stops as soon
+    /// as no bound can beat the best, so a query tests few segments.
+    fn pair_distance(
+        &self,
+        a: Vector2,
+        b: Vector2,
+        island: u32,
+        cutoff: f32,
+    ) -> Option<(f32, Option<(u32, u32)>)> {
+        let direct = (b - a).norm();
+        if direct >= cutoff {
+            return None;
+        }
+        if self.sees(a, b, island) {
+            return Some((direct, None));
+        }
+        let vis = &self.visibility;
+        let n = vis.corners.len();
+        let pos = |c: usize| xz(&self.vertices[vis.corners[c].0 as usize]);
+        let mut order: Vec<(f32, u32)> = (0..n)
+            .filter(|&c| vis.corners[c].1 == island && self.taut(c, a))
+            .map(|c| ((pos(c) - a).norm() + (b - pos(c)).norm(), c as u32))
+            .collect();
+        order.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let ends: Vec<u32> = (0..n)
+            .filter(|&j| vis.corners[j].1 == island && self.taut(j, b))
+            .map(|j| j as u32)
+            .collect();
+        let mut seen_from_b: Vec<u8> = vec![0; n]; // 0 unknown, 1 seen, 2 hidden
+        let mut best = (cutoff, None);
+        let mut inner: Vec<(f32, u32)> = Vec::with_capacity(ends.len());
+        for &(bound, i) in &order {
+            if bound >= best.0 {
+                break;
+            }
+            let i = i as usize;
+            let ai = (pos(i) - a).norm();
+            if !self.sees(a, pos(i), island) {
+                continue;
+            }
+            inner.clear();
+            inner.extend(ends.iter().map(|&j| {
+                (
+                    vis.dist[i * n + j as usize] + (b - pos(j as usize)).norm(),
+                    j,
+                )
+            }));
+            inner.sort_by(|x, y| x.0.total_cmp(&y.0));
+            for &(rest, j) in &inner {
+                if ai + rest >= best.0 {
+                    break;
+                }
+                let j = j as usize;
+                if seen_from_b[j] == 0 {
+                    seen_from_b[j] = if self.sees(pos(j), b, island) { 1 } else { 2 };
+                }
+                if seen_from_b[j] == 1 {
+                    best = (ai + rest, Some((i as u32, j as u32)));
+                    break;
+                }
+            }
+        }
+        best.1.map(|via| (best.0, Some(via)))
     }
 
     /// Dijkstra over {start} ∪ corners ∪ goals on the floor plane.

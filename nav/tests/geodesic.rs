@@ -45,11 +45,53 @@ fn xz(p: &Point3) -> Vector2 {
     Vector2::new(p.x, p.z)
 }
 
+/// Vertices where the island's polygons touch only at the vertex: the
+/// polygons around it are not all joined by edges through it.
+fn pinches(nav: &NavMesh, island: u32) -> Vec<Vector2> {
+    let mut out = Vec::new();
+    for v in 0..nav.vertices().len() as u32 {
+        let around: Vec<usize> = (0..nav.polygons().len())
+            .filter(|&p| {
+                nav.polygons()[p].island == island && nav.polygons()[p].vertices.contains(&v)
+            })
+            .collect();
+        if around.len() < 2 {
+            continue;
+        }
+        let mut group = vec![around[0]];
+        let mut grew = true;
+        while grew {
+            grew = false;
+            for &p in &around {
+                if group.contains(&p) {
+                    continue;
+                }
+                let joined = group.iter().any(|&q| {
+                    let pq = &nav.polygons()[q];
+                    (0..pq.vertices.len()).any(|i| {
+                        let (x, y) = (pq.vertices[i], pq.vertices[(i + 1) % pq.vertices.len()]);
+                        (x == v || y == v) && pq.neighbours[i] == Some(p as u32)
+                    })
+                });
+                if joined {
+                    group.push(p);
+                    grew = true;
+                }
+            }
+        }
+        if group.len() < around.len() {
+            out.push(xz(&nav.vertices()[v as usize]));
+        }
+    }
+    out
+}
+
 /// The oracle: Dijkstra over every wall vertex of the island, with
-/// visibility decided by brute force (no proper crossing with any wall, and
-/// points every 5 mm inside some polygon), sharing no code with the library
-/// beyond the navmesh itself.
+/// visibility decided by brute force (no proper crossing with any wall, no
+/// passing through a pinch point, and points every 5 mm inside some
+/// polygon), sharing no code with the library beyond the navmesh itself.
 fn oracle(nav: &NavMesh, a: Point3, b: Point3, island: u32) -> f32 {
+    let pinch = pinches(nav, island);
     let polys: Vec<Vec<Vector2>> = nav
         .polygons()
         .iter()
@@ -71,7 +113,10 @@ fn oracle(nav: &NavMesh, a: Point3, b: Point3, island: u32) -> f32 {
                     xz(&nav.vertices()[u as usize]),
                     xz(&nav.vertices()[v as usize]),
                 ));
-                nodes.push(xz(&nav.vertices()[u as usize]));
+                let q = xz(&nav.vertices()[u as usize]);
+                if !pinch.iter().any(|x| (x - q).norm() < 1e-6) {
+                    nodes.push(q);
+                }
             }
         }
     }
@@ -100,7 +145,15 @@ fn oracle(nav: &NavMesh, a: Point3, b: Point3, island: u32) -> f32 {
                 return false;
             }
         }
-        let steps = ((q - p).norm() / 0.005).ceil().max(1.0) as usize;
+        let len = (q - p).norm();
+        for &x in &pinch {
+            let t = (x - p).dot(&(q - p)) / (len * len).max(1e-12);
+            let off = ((x - p) - (q - p) * t).norm();
+            if t * len > 1e-4 && (1.0 - t) * len > 1e-4 && off < 1e-5 {
+                return false;
+            }
+        }
+        let steps = (len / 0.005).ceil().max(1.0) as usize;
         (0..=steps).all(|k| inside(p + (q - p) * (k as f32 / steps as f32)))
     };
     let n = nodes.len();
