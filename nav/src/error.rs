@@ -44,6 +44,12 @@ pub enum NavError {
         /// What was asked.
         what: &'static str,
     },
+    /// The goal cannot be reached from the agent's position.
+    #[error("the goal is unreachable from the agent's position")]
+    Unreachable,
+    /// The greedy follower found no action that makes progress.
+    #[error("the greedy follower found no action that makes progress")]
+    NoProgress,
     /// An island index that does not exist.
     #[error("island {island} does not exist (the navmesh has {count})")]
     NoSuchIsland {

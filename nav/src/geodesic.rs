@@ -349,7 +349,7 @@ impl NavMesh {
     /// corner. (A path that would go straight into the corner's wedge never
     /// turns there.) Exact, and it removes most candidates before any
     /// visibility test.
-    fn taut(&self, c: usize, p: Vector2) -> bool {
+    pub(crate) fn taut(&self, c: usize, p: Vector2) -> bool {
         let Some([w1, w2]) = self.visibility.corner_walls[c] else {
             return true;
         };

@@ -21,12 +21,17 @@
 extern crate alloc;
 
 pub mod error;
+pub mod field;
+pub mod follower;
 pub mod geodesic;
+pub mod motion;
 pub mod navmesh;
 pub mod query;
 pub mod settings;
 
 pub use error::NavError;
+pub use field::GeodesicField;
+pub use follower::{FollowerAction, GreedyGeodesicFollower};
 pub use geodesic::{GeodesicPath, MultiGoalPath};
 pub use navmesh::{Island, NavMesh, Polygon};
 pub use query::{NavPoint, PROJECTION_EXTENTS};

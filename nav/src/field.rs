@@ -1,0 +1,172 @@
+//! Distances to a fixed set of goals, precomputed: ObjectNav's
+//! `DistanceToGoal` asks the geodesic to the nearest of hundreds of view
+//! points at every step, and the greedy follower asks it a dozen times per
+//! action.
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use homeseek_geometry::{Point3, Vector2};
+
+use crate::error::NavError;
+use crate::navmesh::NavMesh;
+
+fn xz(p: &Point3) -> Vector2 {
+    Vector2::new(p.x, p.z)
+}
+
+/// Exact geodesic distance from any point to the nearest of a fixed set of
+/// goals. Building it costs one visibility test per (corner, goal) pair and a
+/// pass over the corner distance table; a query is then a sort and a few
+/// visibility tests.
+///
+/// ```
+/// use homeseek_geometry::{procgen::{generate_home, HomeParams}, Point3};
+/// use homeseek_nav::{NavMesh, NavMeshSettings};
+/// let scene = generate_home(&HomeParams::default(), 5).unwrap();
+/// let nav = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
+/// let goals = [scene.rooms[0].aabb.center(), scene.rooms[1].aabb.center()];
+/// let field = nav.geodesic_field(&goals).unwrap();
+/// let here = scene.rooms[2].aabb.center();
+/// let exact = nav.find_path_to_any(&here, &goals).unwrap().map_or(f32::INFINITY, |p| p.path.length);
+/// assert!((field.distance(&here).unwrap() - exact).abs() < 1e-3);
+/// ```
+#[derive(Clone, Debug)]
+pub struct GeodesicField<'a> {
+    nav: &'a NavMesh,
+    /// Projected goals with their island, on the floor plane.
+    goals: Vec<(Vector2, Point3, u32)>,
+    /// Geodesic from each corner to its island's nearest goal.
+    field: Vec<f32>,
+}
+
+impl NavMesh {
+    /// Precomputes distances to `goals` (each projected; those that do not
+    /// project are ignored, as in Habitat).
+    pub fn geodesic_field(&self, goals: &[Point3]) -> Result<GeodesicField<'_>, NavError> {
+        let mut projected = Vec::new();
+        for g in goals {
+            if let Some(p) = self.project(g)? {
+                let island = self.polygons[p.polygon as usize].island;
+                if self.visibility.layered[island as usize] {
+                    return Err(NavError::Unsupported {
+                        what: "exact geodesics on an island with several storeys",
+                    });
+                }
+                projected.push((xz(&p.point), p.point, island));
+            }
+        }
+        let vis = &self.visibility;
+        let n = vis.corners.len();
+        let pos = |c: usize| xz(&self.vertices[vis.corners[c].0 as usize]);
+        // Corners that see a goal directly.
+        let mut direct = vec![f32::INFINITY; n];
+        for (c, d) in direct.iter_mut().enumerate() {
+            for &(g, _, island) in &projected {
+                if island == vis.corners[c].1 {
+                    let l = (g - pos(c)).norm();
+                    if l < *d && self.sees(pos(c), g, island) {
+                        *d = l;
+                    }
+                }
+            }
+        }
+        // Then through other corners.
+        let field = if vis.dist.len() == n * n {
+            (0..n)
+                .map(|c| {
+                    (0..n)
+                        .map(|j| vis.dist[c * n + j] + direct[j])
+                        .fold(f32::INFINITY, f32::min)
+                })
+                .collect()
+        } else {
+            self.relax(direct)
+        };
+        Ok(GeodesicField {
+            nav: self,
+            goals: projected,
+            field,
+        })
+    }
+
+    /// Multi-source Dijkstra over the corner graph (for meshes too large for
+    /// the all-pairs table).
+    fn relax(&self, mut dist: Vec<f32>) -> Vec<f32> {
+        let graph = &self.visibility.graph;
+        let mut done = vec![false; dist.len()];
+        loop {
+            let Some(c) = (0..dist.len())
+                .filter(|&c| !done[c] && dist[c].is_finite())
+                .min_by(|&a, &b| dist[a].total_cmp(&dist[b]))
+            else {
+                return dist;
+            };
+            done[c] = true;
+            for &(m, w) in &graph[c] {
+                let nd = dist[c] + w;
+                if nd < dist[m as usize] {
+                    dist[m as usize] = nd;
+                }
+            }
+        }
+    }
+}
+
+impl GeodesicField<'_> {
+    /// The geodesic distance from `p` (projected first) to the nearest goal on
+    /// its island; infinite when `p` does not project or no goal is
+    /// reachable (Habitat's convention).
+    pub fn distance(&self, p: &Point3) -> Result<f32, NavError> {
+        let nav = self.nav;
+        let Some(s) = nav.project(p)? else {
+            return Ok(f32::INFINITY);
+        };
+        let island = nav.polygons[s.polygon as usize].island;
+        let a = xz(&s.point);
+        let mut best = f32::INFINITY;
+        // Straight to a goal: the nearest visible one, nearest first.
+        let mut order: Vec<(f32, usize)> = self
+            .goals
+            .iter()
+            .enumerate()
+            .filter(|g| g.1.2 == island)
+            .map(|(i, g)| ((g.0 - a).norm(), i))
+            .collect();
+        order.sort_by(|x, y| x.0.total_cmp(&y.0));
+        for &(d, i) in &order {
+            if nav.sees(a, self.goals[i].0, island) {
+                best = d;
+                break;
+            }
+        }
+        // Through a corner: the first visible taut corner in order of
+        // |a c| + field(c) is the best of them.
+        let vis = &nav.visibility;
+        let mut corners: Vec<(f32, usize)> = (0..vis.corners.len())
+            .filter(|&c| vis.corners[c].1 == island && self.field[c].is_finite() && nav.taut(c, a))
+            .map(|c| {
+                (
+                    (xz(&nav.vertices[vis.corners[c].0 as usize]) - a).norm() + self.field[c],
+                    c,
+                )
+            })
+            .collect();
+        corners.sort_by(|x, y| x.0.total_cmp(&y.0));
+        for &(d, c) in &corners {
+            if d >= best {
+                break;
+            }
+            if nav.sees(a, xz(&nav.vertices[vis.corners[c].0 as usize]), island) {
+                best = d;
+                break;
+            }
+        }
+        Ok(best)
+    }
+
+    /// The goals as projected onto the navmesh.
+    pub fn goals(&self) -> impl Iterator<Item = &Point3> {
+        self.goals.iter().map(|g| &g.1)
+    }
+}
