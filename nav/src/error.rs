@@ -44,6 +44,9 @@ pub enum NavError {
         /// What was asked.
         what: &'static str,
     },
+    /// A navmesh file is damaged (the message says where).
+    #[error("corrupt navmesh file: {0}")]
+    Corrupt(String),
     /// The goal cannot be reached from the agent's position.
     #[error("the goal is unreachable from the agent's position")]
     Unreachable,

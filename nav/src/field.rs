@@ -25,10 +25,13 @@ fn xz(p: &Point3) -> Vector2 {
 /// use homeseek_nav::{NavMesh, NavMeshSettings};
 /// let scene = generate_home(&HomeParams::default(), 5).unwrap();
 /// let nav = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
-/// let goals = [scene.rooms[0].aabb.center(), scene.rooms[1].aabb.center()];
+/// use rand_core::SeedableRng;
+/// let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1);
+/// let mut on_floor = || nav.random_navigable_point(&mut rng, Some(0)).unwrap().point;
+/// let goals = [on_floor(), on_floor(), on_floor()];
 /// let field = nav.geodesic_field(&goals).unwrap();
-/// let here = scene.rooms[2].aabb.center();
-/// let exact = nav.find_path_to_any(&here, &goals).unwrap().map_or(f32::INFINITY, |p| p.path.length);
+/// let here = on_floor();
+/// let exact = nav.find_path_to_any(&here, &goals).unwrap().unwrap().path.length;
 /// assert!((field.distance(&here).unwrap() - exact).abs() < 1e-3);
 /// ```
 #[derive(Clone, Debug)]

@@ -22,6 +22,7 @@ extern crate alloc;
 
 pub mod error;
 pub mod field;
+pub mod file;
 pub mod follower;
 pub mod geodesic;
 pub mod motion;

@@ -198,13 +198,12 @@ impl NavMesh {
             (None, Some(e)) => return Err(e),
             (None, None) => unreachable!("the loop runs at least once"),
         };
-        let mut nav = Self::from_recast(&poly, &detail, *settings);
-        nav.settle_on_surface(mesh);
-        nav.build_visibility();
-        if nav.polygons.is_empty() {
+        let (mut vertices, polygons, mut tris) = Self::from_recast(&poly, &detail);
+        Self::settle_on_surface(mesh, settings, &mut vertices, &mut tris);
+        if polygons.is_empty() {
             return Err(no_walkable);
         }
-        Ok(nav)
+        Ok(Self::assemble(*settings, vertices, polygons, tris))
     }
 
     /// Recast from the heightfield to the detail mesh, for one grid origin.
@@ -262,11 +261,12 @@ impl NavMesh {
         Ok((poly, detail))
     }
 
+    /// Recast's polygons and detail triangles in world space, with polygons
+    /// under 1e-5 m² dropped (Habitat disables them) and neighbours remapped.
     fn from_recast(
         poly: &PolygonNavmesh,
         detail: &DetailNavmesh,
-        settings: NavMeshSettings,
-    ) -> NavMesh {
+    ) -> (Vec<Point3>, Vec<Polygon>, Vec<[Point3; 3]>) {
         let (cs, ch, o) = (poly.cell_size, poly.cell_height, poly.aabb.min);
         let vertices: Vec<Point3> = poly
             .vertices
@@ -322,41 +322,23 @@ impl NavMesh {
                 })
                 .collect()
         };
-        let mut polygons: Vec<Polygon> = raw
+        let polygons: Vec<Polygon> = raw
             .into_iter()
             .zip(&keep)
             .filter(|(_, k)| k.is_some())
-            .map(|((corners, neighbours, detail, area), _)| {
-                let mut aabb = Aabb::from_points(corners.iter().map(|&v| &vertices[v as usize]));
-                for t in &tris[detail.start as usize..detail.end as usize] {
-                    aabb = t.iter().fold(aabb, |b, p| b.including_point(p));
-                }
-                Polygon {
-                    vertices: corners,
-                    neighbours: neighbours
-                        .into_iter()
-                        .map(|n| n.and_then(|n| keep.get(n as usize).copied().flatten()))
-                        .collect(),
-                    island: u32::MAX,
-                    area,
-                    detail,
-                    aabb,
-                }
+            .map(|((corners, neighbours, detail, _), _)| Polygon {
+                vertices: corners,
+                neighbours: neighbours
+                    .into_iter()
+                    .map(|n| n.and_then(|n| keep.get(n as usize).copied().flatten()))
+                    .collect(),
+                island: u32::MAX,
+                area: 0.0,
+                detail,
+                aabb: Aabb::EMPTY,
             })
             .collect();
-        let islands = label_islands(&mut polygons, &vertices);
-        let bounds = polygons.iter().fold(Aabb::EMPTY, |b, p| b.union(&p.aabb));
-        let index = GridIndex::new(&bounds, &polygons);
-        NavMesh {
-            settings,
-            vertices,
-            polygons,
-            detail: tris,
-            islands,
-            index,
-            bounds,
-            visibility: Default::default(),
-        }
+        (vertices, polygons, tris)
     }
 
     /// Moves every vertex down onto the scene surface beneath it.
@@ -368,10 +350,15 @@ impl NavMesh {
     /// is ray cast down (at most two cell heights plus the climb) onto the
     /// walkable triangle below it. Without a hit, Recast's extra cell height
     /// is removed.
-    fn settle_on_surface(&mut self, mesh: &TriMesh) {
+    fn settle_on_surface(
+        mesh: &TriMesh,
+        settings: &NavMeshSettings,
+        vertices: &mut [Point3],
+        detail: &mut [[Point3; 3]],
+    ) {
         let caster = homeseek_geometry::RayCaster::new(mesh);
-        let ch = self.settings.cell_height;
-        let reach = 2.0 * ch + self.settings.agent_max_climb + 0.05;
+        let ch = settings.cell_height;
+        let reach = 2.0 * ch + settings.agent_max_climb + 0.05;
         let down = homeseek_geometry::Vector3::new(0.0, -1.0, 0.0);
         let settle = |p: &mut Point3, extra: f32| {
             let from = Point3::new(p.x, p.y + 0.02, p.z);
@@ -380,33 +367,49 @@ impl NavMesh {
                 _ => p.y -= extra,
             }
         };
-        for v in &mut self.vertices {
+        for v in vertices.iter_mut() {
             settle(v, 0.0);
         }
-        for t in &mut self.detail {
+        for t in detail.iter_mut() {
             for v in t.iter_mut() {
                 settle(v, ch);
             }
         }
-        for p in &mut self.polygons {
-            let mut aabb =
-                Aabb::from_points(p.vertices.iter().map(|&v| &self.vertices[v as usize]));
+    }
+
+    /// Derives areas, bounds, islands, the point index and the visibility
+    /// graph from stored vertices, polygons and detail triangles.
+    pub(crate) fn assemble(
+        settings: NavMeshSettings,
+        vertices: Vec<Point3>,
+        mut polygons: Vec<Polygon>,
+        detail: Vec<[Point3; 3]>,
+    ) -> NavMesh {
+        for p in &mut polygons {
+            let mut aabb = Aabb::from_points(p.vertices.iter().map(|&v| &vertices[v as usize]));
             let mut area = 0.0;
-            for t in &self.detail[p.detail.start as usize..p.detail.end as usize] {
+            for t in &detail[p.detail.start as usize..p.detail.end as usize] {
                 aabb = t.iter().fold(aabb, |b, q| b.including_point(q));
                 area += triangle_area(t);
             }
             p.aabb = aabb;
             p.area = area;
         }
-        let mut polys = core::mem::take(&mut self.polygons);
-        self.islands = label_islands(&mut polys, &self.vertices);
-        self.polygons = polys;
-        self.bounds = self
-            .polygons
-            .iter()
-            .fold(Aabb::EMPTY, |b, p| b.union(&p.aabb));
-        self.index = GridIndex::new(&self.bounds, &self.polygons);
+        let islands = label_islands(&mut polygons, &vertices);
+        let bounds = polygons.iter().fold(Aabb::EMPTY, |b, p| b.union(&p.aabb));
+        let index = GridIndex::new(&bounds, &polygons);
+        let mut nav = NavMesh {
+            settings,
+            vertices,
+            polygons,
+            detail,
+            islands,
+            index,
+            bounds,
+            visibility: Default::default(),
+        };
+        nav.build_visibility();
+        nav
     }
 
     /// The settings it was built with.

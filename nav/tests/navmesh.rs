@@ -270,3 +270,98 @@ fn bad_input_gives_errors_not_panics() {
         f32::INFINITY
     );
 }
+
+#[test]
+fn navmesh_files_round_trip_and_reject_damage() {
+    let scene = generate_home(
+        &HomeParams {
+            rooms: 5,
+            ..HomeParams::default()
+        },
+        8,
+    )
+    .unwrap();
+    let nav = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
+    let bytes = nav.to_bytes();
+    let back = NavMesh::from_bytes(&bytes).unwrap();
+    assert_eq!(
+        back, nav,
+        "a saved navmesh loads back identical, derived data included"
+    );
+    let obj = nav.to_obj();
+    assert_eq!(
+        obj.lines().filter(|l| l.starts_with("v ")).count(),
+        nav.vertices().len()
+    );
+    assert_eq!(
+        obj.lines().filter(|l| l.starts_with("f ")).count(),
+        nav.polygons().len()
+    );
+    // Truncated anywhere, padded, or with a bad header: a clear error.
+    for cut in [0, 7, 8, 11, 40, 75, 80, bytes.len() / 3, bytes.len() - 1] {
+        let e = NavMesh::from_bytes(&bytes[..cut]).unwrap_err().to_string();
+        assert!(e.contains("corrupt navmesh file"), "{e}");
+    }
+    let mut padded = bytes.clone();
+    padded.push(0);
+    assert!(
+        NavMesh::from_bytes(&padded)
+            .unwrap_err()
+            .to_string()
+            .contains("unexpected bytes")
+    );
+    let mut magic = bytes.clone();
+    magic[0] = b'X';
+    assert!(
+        NavMesh::from_bytes(&magic)
+            .unwrap_err()
+            .to_string()
+            .contains("magic")
+    );
+    let mut version = bytes.clone();
+    version[8] = 9;
+    assert!(
+        NavMesh::from_bytes(&version)
+            .unwrap_err()
+            .to_string()
+            .contains("version 9")
+    );
+    // Absurd counts are refused before allocating.
+    let mut counts = bytes.clone();
+    counts[64..68].copy_from_slice(&u32::MAX.to_le_bytes());
+    assert!(
+        NavMesh::from_bytes(&counts)
+            .unwrap_err()
+            .to_string()
+            .contains("exceed")
+    );
+    // A polygon naming a vertex that does not exist.
+    let mut index = bytes.clone();
+    let first_poly = 76 + 12 * nav.vertices().len();
+    index[first_poly + 4..first_poly + 8].copy_from_slice(&9_999_999u32.to_le_bytes());
+    assert!(
+        NavMesh::from_bytes(&index)
+            .unwrap_err()
+            .to_string()
+            .contains("uses vertex 9999999")
+    );
+    // A NaN coordinate.
+    let mut nan = bytes.clone();
+    nan[76..80].copy_from_slice(&f32::NAN.to_le_bytes());
+    assert!(
+        NavMesh::from_bytes(&nan)
+            .unwrap_err()
+            .to_string()
+            .contains("not finite")
+    );
+}
+
+proptest::proptest! {
+    #[test]
+    fn garbage_navmesh_bytes_never_panic(bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..400)) {
+        let _ = NavMesh::from_bytes(&bytes);
+        let mut framed = b"HSNAVMSH\x01\0\0\0".to_vec();
+        framed.extend_from_slice(&bytes);
+        let _ = NavMesh::from_bytes(&framed);
+    }
+}
