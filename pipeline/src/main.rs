@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod nav;
 mod scene;
 
 #[derive(Parser)]
@@ -25,12 +26,20 @@ enum Command {
     /// Generate, inspect and convert scenes.
     #[command(subcommand)]
     Scene(scene::SceneCommand),
+    /// Build navmeshes and export them.
+    #[command(subcommand)]
+    Navmesh(nav::NavmeshCommand),
+    /// Query navmeshes: exact shortest paths.
+    #[command(subcommand)]
+    Nav(nav::NavCommand),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Scene(c) => scene::run(c),
+        Command::Navmesh(c) => nav::run_navmesh(c),
+        Command::Nav(c) => nav::run_nav(c),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
