@@ -67,6 +67,22 @@ impl Default for GreedyGeodesicFollower {
 }
 
 impl GreedyGeodesicFollower {
+    /// A follower that stops within `goal_radius` of the goals.
+    pub fn with_goal_radius(goal_radius: f32) -> Self {
+        GreedyGeodesicFollower {
+            goal_radius,
+            ..Self::default()
+        }
+    }
+
+    /// The ObjectNav follower: it says STOP only when the geodesic to the
+    /// nearest goal (view point) is below ObjectNav's success distance,
+    /// 0.1 m, so a STOP is always a success. (Habitat's default radius,
+    /// 0.1875 m, lets its shortest paths stop where the episode fails.)
+    pub fn objectnav() -> Self {
+        Self::with_goal_radius(0.1)
+    }
+
     /// Forgets past actions (call at the start of an episode).
     pub fn reset(&mut self) {
         self.history.clear();

@@ -158,3 +158,70 @@ fn the_follower_reaches_goals_with_high_spl() {
     assert_eq!(episodes, 2000);
     assert!(spl >= 0.97, "mean SPL {spl}");
 }
+
+/// The guarantee Habitat's follower lacks: with view points as goals (a
+/// 0.09 m grid of navigable points within 1 m of a target, as ObjectNav's
+/// datasets have), the ObjectNav follower reaches them, and every STOP it
+/// says is an ObjectNav success (geodesic < 0.1 m).
+#[test]
+fn the_objectnav_follower_only_stops_on_success() {
+    let (mut episodes, mut stops) = (0, 0);
+    for seed in 0..4u64 {
+        let scene = generate_home(
+            &HomeParams {
+                rooms: 6,
+                ..HomeParams::default()
+            },
+            200 + seed,
+        )
+        .unwrap();
+        let nav = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+        while episodes < 25 * (seed as usize + 1) {
+            let target = nav.random_navigable_point(&mut rng, Some(0)).unwrap().point;
+            let mut goals = Vec::new();
+            for i in -11..=11 {
+                for k in -11..=11 {
+                    let p = Point3::new(
+                        target.x + i as f32 * 0.09,
+                        target.y,
+                        target.z + k as f32 * 0.09,
+                    );
+                    if (p - target).norm() <= 1.0
+                        && nav.is_navigable(&p, 0.05).unwrap()
+                        && nav.island_of(&p).unwrap() == Some(0)
+                    {
+                        goals.push(p);
+                    }
+                }
+            }
+            let field = nav.geodesic_field(&goals).unwrap();
+            let start = nav.random_navigable_point(&mut rng, Some(0)).unwrap().point;
+            if field.distance(&start).unwrap() < 2.0 {
+                continue;
+            }
+            episodes += 1;
+            let mut f = GreedyGeodesicFollower::objectnav();
+            let (mut pos, mut yaw) = (
+                start,
+                rng.next_u32() as f32 / u32::MAX as f32 * std::f32::consts::TAU,
+            );
+            for _ in 0..500 {
+                match f.next_action(&nav, &field, &pos, yaw).unwrap() {
+                    FollowerAction::Stop => {
+                        assert!(field.distance(&pos).unwrap() < 0.1, "STOP without success");
+                        stops += 1;
+                        break;
+                    }
+                    FollowerAction::TurnLeft => yaw += f.turn,
+                    FollowerAction::TurnRight => yaw -= f.turn,
+                    FollowerAction::MoveForward => {
+                        let e = pos + yaw_rotation(yaw) * FORWARD * f.forward;
+                        pos = nav.try_step(&pos, &e, false).unwrap();
+                    }
+                }
+            }
+        }
+    }
+    assert_eq!(stops, episodes, "every episode ends in a successful STOP");
+}
