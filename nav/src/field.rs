@@ -3,6 +3,7 @@
 //! points at every step, and the greedy follower asks it a dozen times per
 //! action.
 
+use crate::plane::xz;
 use alloc::vec;
 use alloc::vec::Vec;
 
@@ -10,10 +11,6 @@ use homeseek_geometry::{Point3, Vector2};
 
 use crate::error::NavError;
 use crate::navmesh::NavMesh;
-
-fn xz(p: &Point3) -> Vector2 {
-    Vector2::new(p.x, p.z)
-}
 
 /// Exact geodesic distance from any point to the nearest of a fixed set of
 /// goals. Building it costs one visibility test per (corner, goal) pair and a

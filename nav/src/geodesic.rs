@@ -18,6 +18,7 @@
 //! from the navmesh surface, as Habitat measures its straight paths. The
 //! path is the shortest on the floor plane; on a single storey the two agree.
 
+use crate::plane::{cross, xz};
 use alloc::collections::BinaryHeap;
 use alloc::vec;
 use alloc::vec::Vec;
@@ -81,14 +82,6 @@ pub(crate) struct Visibility {
 /// Most corners for which all-pairs distances are kept (16 MB at the limit);
 /// larger meshes fall back to a Dijkstra per query.
 pub const ALL_PAIRS_LIMIT: usize = 1024;
-
-fn xz(p: &Point3) -> Vector2 {
-    Vector2::new(p.x, p.z)
-}
-
-fn cross(a: Vector2, b: Vector2) -> f32 {
-    a.x * b.y - a.y * b.x
-}
 
 #[derive(PartialEq)]
 struct Entry(f32, u32);

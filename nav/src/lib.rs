@@ -27,6 +27,7 @@ pub mod follower;
 pub mod geodesic;
 pub mod motion;
 pub mod navmesh;
+mod plane;
 pub mod query;
 pub mod settings;
 

@@ -1,6 +1,7 @@
 //! Agent motion on the navmesh: Habitat's `try_step` in both modes and its
 //! collision rule.
 
+use crate::plane::{closest_on_segment, cross, xz};
 use alloc::vec;
 use alloc::vec::Vec;
 
@@ -8,23 +9,6 @@ use homeseek_geometry::{Point3, Vector2};
 
 use crate::error::NavError;
 use crate::navmesh::NavMesh;
-
-fn xz(p: &Point3) -> Vector2 {
-    Vector2::new(p.x, p.z)
-}
-
-fn cross(a: Vector2, b: Vector2) -> f32 {
-    a.x * b.y - a.y * b.x
-}
-
-fn closest_on_segment(p: Vector2, a: Vector2, b: Vector2) -> Vector2 {
-    let d = b - a;
-    let l2 = d.norm_squared();
-    if l2 <= 0.0 {
-        return a;
-    }
-    a + d * ((p - a).dot(&d) / l2).clamp(0.0, 1.0)
-}
 
 /// Habitat's collision rule for a filtered move: the agent collided when it
 /// moved less than asked, `|moved|² + 1e-5 < |requested|²` (squared lengths;

@@ -1,6 +1,7 @@
 //! Point queries: projection onto the navmesh, navigability, islands,
 //! random points and distance to walls.
 
+use crate::plane::{closest_on_segment, cross, xz};
 use alloc::vec::Vec;
 
 use homeseek_geometry::{Point3, Vector2, math::is_finite_point};
@@ -22,24 +23,6 @@ pub struct NavPoint {
 /// (Detour's `findNearestPoly` extents in Habitat: 2 m, 4 m, 2 m).
 pub const PROJECTION_EXTENTS: [f32; 3] = [2.0, 4.0, 2.0];
 
-fn xz(p: &Point3) -> Vector2 {
-    Vector2::new(p.x, p.z)
-}
-
-fn cross2(a: Vector2, b: Vector2) -> f32 {
-    a.x * b.y - a.y * b.x
-}
-
-/// The closest point to `p` of the segment `[a, b]` (on the floor plane).
-fn closest_on_segment(p: Vector2, a: Vector2, b: Vector2) -> Vector2 {
-    let d = b - a;
-    let len2 = d.norm_squared();
-    if len2 <= 0.0 {
-        return a;
-    }
-    a + d * ((p - a).dot(&d) / len2).clamp(0.0, 1.0)
-}
-
 impl NavMesh {
     fn check(p: &Point3) -> Result<(), NavError> {
         if is_finite_point(p) {
@@ -56,7 +39,7 @@ impl NavMesh {
         for i in 0..vs.len() {
             let a = xz(&self.vertices[vs[i] as usize]);
             let b = xz(&self.vertices[vs[(i + 1) % vs.len()] as usize]);
-            let c = cross2(b - a, p - a);
+            let c = cross(b - a, p - a);
             pos |= c > 1e-7;
             neg |= c < -1e-7;
         }
@@ -89,12 +72,12 @@ impl NavMesh {
         let mut best = (f32::INFINITY, self.polygons[poly as usize].aabb.min.y);
         for t in &self.detail[r.start as usize..r.end as usize] {
             let (a, b, c) = (xz(&t[0]), xz(&t[1]), xz(&t[2]));
-            let det = cross2(b - a, c - a);
+            let det = cross(b - a, c - a);
             if det.abs() < 1e-12 {
                 continue;
             }
-            let u = cross2(p - a, c - a) / det;
-            let v = cross2(b - a, p - a) / det;
+            let u = cross(p - a, c - a) / det;
+            let v = cross(b - a, p - a) / det;
             let w = 1.0 - u - v;
             // Distance outside the triangle in barycentric terms: 0 inside.
             let out = (-u).max(0.0) + (-v).max(0.0) + (-w).max(0.0);
