@@ -95,6 +95,24 @@ fn bench(c: &mut Criterion) {
             black_box(nav.find_path_to_any(&starts[i], &goals).unwrap())
         })
     });
+    // ObjectNav's hot path: distance to the nearest of 500 view points.
+    let field = nav
+        .geodesic_field(&goals.iter().cycle().take(500).copied().collect::<Vec<_>>())
+        .unwrap();
+    g.bench_function("field_distance_500_goals", |b| {
+        b.iter(|| {
+            i = (i + 1) % starts.len();
+            black_box(field.distance(&starts[i]).unwrap())
+        })
+    });
+    g.bench_function("field_build_500_goals", |b| {
+        b.iter(|| {
+            black_box(
+                nav.geodesic_field(&goals.iter().cycle().take(500).copied().collect::<Vec<_>>())
+                    .unwrap(),
+            )
+        })
+    });
     g.finish();
 }
 

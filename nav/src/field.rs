@@ -125,21 +125,6 @@ impl GeodesicField<'_> {
         let island = nav.polygons[s.polygon as usize].island;
         let a = xz(&s.point);
         let mut best = f32::INFINITY;
-        // Straight to a goal: the nearest visible one, nearest first.
-        let mut order: Vec<(f32, usize)> = self
-            .goals
-            .iter()
-            .enumerate()
-            .filter(|g| g.1.2 == island)
-            .map(|(i, g)| ((g.0 - a).norm(), i))
-            .collect();
-        order.sort_by(|x, y| x.0.total_cmp(&y.0));
-        for &(d, i) in &order {
-            if nav.sees(a, self.goals[i].0, island) {
-                best = d;
-                break;
-            }
-        }
         // Through a corner: the first visible taut corner in order of
         // |a c| + field(c) is the best of them.
         let vis = &nav.visibility;
@@ -154,10 +139,24 @@ impl GeodesicField<'_> {
             .collect();
         corners.sort_by(|x, y| x.0.total_cmp(&y.0));
         for &(d, c) in &corners {
-            if d >= best {
+            if nav.sees(a, xz(&nav.vertices[vis.corners[c].0 as usize]), island) {
+                best = d;
                 break;
             }
-            if nav.sees(a, xz(&nav.vertices[vis.corners[c].0 as usize]), island) {
+        }
+        // Straight to a goal: only goals nearer than that can do better; the
+        // nearest visible one wins.
+        let mut order: Vec<(f32, usize)> = self
+            .goals
+            .iter()
+            .enumerate()
+            .filter(|g| g.1.2 == island)
+            .map(|(i, g)| ((g.0 - a).norm(), i))
+            .filter(|&(d, _)| d < best)
+            .collect();
+        order.sort_by(|x, y| x.0.total_cmp(&y.0));
+        for &(d, i) in &order {
+            if nav.sees(a, self.goals[i].0, island) {
                 best = d;
                 break;
             }

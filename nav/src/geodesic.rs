@@ -83,6 +83,53 @@ pub(crate) struct Visibility {
 /// larger meshes fall back to a Dijkstra per query.
 pub const ALL_PAIRS_LIMIT: usize = 1024;
 
+/// Touch parameters of a visibility test, on the stack for the usual few.
+struct Touches {
+    inline: [f32; 24],
+    len: usize,
+    spill: Vec<f32>,
+}
+
+impl Touches {
+    fn new() -> Self {
+        Touches {
+            inline: [0.0; 24],
+            len: 0,
+            spill: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, t: f32) {
+        if self.len < self.inline.len() {
+            self.inline[self.len] = t;
+            self.len += 1;
+        } else {
+            if self.spill.is_empty() {
+                self.spill.extend_from_slice(&self.inline);
+            }
+            self.spill.push(t);
+        }
+    }
+
+    /// Sorted, with values closer than `EPS` along a segment of `len` merged.
+    fn sorted_dedup(&mut self, len: f32) -> &[f32] {
+        let v: &mut [f32] = if self.spill.is_empty() {
+            &mut self.inline[..self.len]
+        } else {
+            &mut self.spill
+        };
+        v.sort_unstable_by(f32::total_cmp);
+        let mut n = 0;
+        for i in 0..v.len() {
+            if n == 0 || (v[i] - v[n - 1]).abs() * len >= EPS {
+                v[n] = v[i];
+                n += 1;
+            }
+        }
+        &v[..n]
+    }
+}
+
 #[derive(PartialEq)]
 struct Entry(f32, u32);
 impl Eq for Entry {}
@@ -404,9 +451,12 @@ impl NavMesh {
         if len < EPS {
             return self.inside_island(a, island);
         }
-        let mut touches: Vec<f32> = vec![0.0, 1.0];
+        // Touch parameters along the segment; a wall reached twice through
+        // two bins just adds a duplicate, which the dedup below removes.
+        let mut touches = Touches::new();
+        touches.push(0.0);
+        touches.push(1.0);
         let walls = &self.visibility.walls;
-        let mut seen = vec![0u64; walls.len().div_ceil(64)];
         let g = &self.index;
         // Visit only the bins the segment crosses: row by row, the x-range of
         // the segment within the row's z-band (with a touch of margin).
@@ -431,11 +481,9 @@ impl NavMesh {
             for ix in xs {
                 for &w in &self.visibility.wall_bins[iz * g.nx + ix] {
                     let (c, d, wi) = walls[w as usize];
-                    let (word, bit) = (w as usize / 64, 1u64 << (w % 64));
-                    if wi != island || seen[word] & bit != 0 {
+                    if wi != island {
                         continue;
                     }
-                    seen[word] |= bit;
                     let cd = d - c;
                     let cl = cd.norm().max(1e-12);
                     // Signed distances of c, d from line ab and of a, b from line cd.
@@ -470,8 +518,7 @@ impl NavMesh {
                 return false;
             }
         }
-        touches.sort_by(f32::total_cmp);
-        touches.dedup_by(|x, y| (*x - *y).abs() * len < EPS);
+        let touches = touches.sorted_dedup(len);
         touches.windows(2).all(|w| {
             let m = a + ab * ((w[0] + w[1]) * 0.5);
             self.inside_island(m, island)
