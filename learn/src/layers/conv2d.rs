@@ -1,0 +1,239 @@
+//! 2-D convolution through im2col and faer's matrix product.
+
+use rand_core::Rng;
+
+use crate::error::LearnError;
+use crate::init::uniform;
+use crate::param::{Module, Param};
+use crate::real::Real;
+use crate::tensor::Tensor;
+
+/// Sizes of one sample: input channels and size, output size.
+#[derive(Clone, Copy)]
+struct Dims {
+    c: usize,
+    h: usize,
+    w: usize,
+    oh: usize,
+    ow: usize,
+}
+
+/// A 2-D convolution on `[batch, channels, height, width]` inputs, with a
+/// square kernel, stride and zero padding; `W` is `[out, in, k, k]` as in
+/// PyTorch.
+#[derive(Clone, Debug)]
+pub struct Conv2d<T: Real = f32> {
+    /// `[out, in, k, k]`.
+    pub weight: Param<T>,
+    /// `[out]`.
+    pub bias: Param<T>,
+    /// Kernel side.
+    pub kernel: usize,
+    /// Stride.
+    pub stride: usize,
+    /// Zero padding on every side.
+    pub padding: usize,
+}
+
+impl<T: Real> Conv2d<T> {
+    /// PyTorch's default initialisation: uniform in `±1/√(in·k·k)`.
+    #[allow(clippy::too_many_arguments)] // PyTorch's constructor arguments
+    pub fn new<R: Rng + ?Sized>(
+        name: &str,
+        inputs: usize,
+        outputs: usize,
+        kernel: usize,
+        stride: usize,
+        padding: usize,
+        rng: &mut R,
+    ) -> Result<Self, LearnError> {
+        if kernel == 0 || stride == 0 {
+            return Err(LearnError::Config(format!(
+                "{name}: kernel {kernel} and stride {stride} must be positive"
+            )));
+        }
+        let bound = 1.0 / ((inputs * kernel * kernel).max(1) as f64).sqrt();
+        Ok(Conv2d {
+            weight: Param::new(
+                format!("{name}.weight"),
+                uniform(rng, vec![outputs, inputs, kernel, kernel], bound),
+            ),
+            bias: Param::new(format!("{name}.bias"), uniform(rng, vec![outputs], bound)),
+            kernel,
+            stride,
+            padding,
+        })
+    }
+
+    /// Output height and width for an input of `h × w`.
+    pub fn output_size(&self, h: usize, w: usize) -> Result<(usize, usize), LearnError> {
+        let (k, s, p) = (self.kernel, self.stride, self.padding);
+        if h + 2 * p < k || w + 2 * p < k {
+            return Err(LearnError::Shape(format!(
+                "{}: input {h}x{w} is smaller than the kernel {k}",
+                self.weight.name
+            )));
+        }
+        Ok(((h + 2 * p - k) / s + 1, (w + 2 * p - k) / s + 1))
+    }
+
+    fn check(
+        &self,
+        x: &Tensor<T>,
+    ) -> Result<(usize, usize, usize, usize, usize, usize), LearnError> {
+        x.expect_rank(4, "conv2d input")?;
+        let (n, c, h, w) = (x.shape()[0], x.shape()[1], x.shape()[2], x.shape()[3]);
+        if c != self.weight.value.shape()[1] {
+            return Err(LearnError::Shape(format!(
+                "{}: input has {c} channels, expected {}",
+                self.weight.name,
+                self.weight.value.shape()[1]
+            )));
+        }
+        let (oh, ow) = self.output_size(h, w)?;
+        Ok((n, c, h, w, oh, ow))
+    }
+
+    /// Unfolds one sample `[c, h, w]` into `[c·k·k, oh·ow]`.
+    fn im2col(&self, x: &[T], d: Dims, cols: &mut [T]) {
+        let Dims { c, h, w, oh, ow } = d;
+        let (k, s, p) = (self.kernel, self.stride, self.padding as isize);
+        let plane = oh * ow;
+        for ci in 0..c {
+            for ky in 0..k {
+                for kx in 0..k {
+                    let row = &mut cols[((ci * k + ky) * k + kx) * plane..][..plane];
+                    for oy in 0..oh {
+                        let iy = (oy * s + ky) as isize - p;
+                        for ox in 0..ow {
+                            let ix = (ox * s + kx) as isize - p;
+                            row[oy * ow + ox] =
+                                if iy >= 0 && ix >= 0 && (iy as usize) < h && (ix as usize) < w {
+                                    x[(ci * h + iy as usize) * w + ix as usize]
+                                } else {
+                                    T::ZERO
+                                };
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The output `[batch, out, oh, ow]`.
+    pub fn forward(&self, x: &Tensor<T>) -> Result<Tensor<T>, LearnError> {
+        let (n, c, h, w, oh, ow) = self.check(x)?;
+        let (o, ckk, plane) = (
+            self.weight.value.shape()[0],
+            c * self.kernel * self.kernel,
+            oh * ow,
+        );
+        let mut y = Tensor::zeros(vec![n, o, oh, ow]);
+        let mut cols = vec![T::ZERO; ckk * plane];
+        for b in 0..n {
+            self.im2col(
+                &x.data()[b * c * h * w..][..c * h * w],
+                Dims { c, h, w, oh, ow },
+                &mut cols,
+            );
+            let out = &mut y.data_mut()[b * o * plane..][..o * plane];
+            for (oc, row) in out.chunks_exact_mut(plane).enumerate() {
+                row.fill(self.bias.value.data()[oc]);
+            }
+            T::gemm(
+                out,
+                self.weight.value.data(),
+                &cols,
+                o,
+                ckk,
+                plane,
+                false,
+                false,
+                true,
+            );
+        }
+        Ok(y)
+    }
+
+    /// Accumulates `dW`, `db` and returns `dx`, given the input `x` and `dy`.
+    pub fn backward(&mut self, x: &Tensor<T>, dy: &Tensor<T>) -> Result<Tensor<T>, LearnError> {
+        let (n, c, h, w, oh, ow) = self.check(x)?;
+        let (o, k, plane) = (self.weight.value.shape()[0], self.kernel, oh * ow);
+        let ckk = c * k * k;
+        dy.expect_shape(&[n, o, oh, ow], "conv2d output gradient")?;
+        let mut dx = Tensor::zeros(x.shape().to_vec());
+        let mut cols = vec![T::ZERO; ckk * plane];
+        let mut dcols = vec![T::ZERO; ckk * plane];
+        let (s, p) = (self.stride, self.padding as isize);
+        for b in 0..n {
+            self.im2col(
+                &x.data()[b * c * h * w..][..c * h * w],
+                Dims { c, h, w, oh, ow },
+                &mut cols,
+            );
+            let g = &dy.data()[b * o * plane..][..o * plane];
+            // dW += dy · colsᵀ ; db += row sums ; dcols = Wᵀ · dy.
+            T::gemm(
+                self.weight.grad.data_mut(),
+                g,
+                &cols,
+                o,
+                plane,
+                ckk,
+                false,
+                true,
+                true,
+            );
+            for (oc, row) in g.chunks_exact(plane).enumerate() {
+                let mut sum = T::ZERO;
+                for &v in row {
+                    sum += v;
+                }
+                self.bias.grad.data_mut()[oc] += sum;
+            }
+            T::gemm(
+                &mut dcols,
+                self.weight.value.data(),
+                g,
+                ckk,
+                o,
+                plane,
+                true,
+                false,
+                false,
+            );
+            // col2im: scatter-add back onto the input.
+            let dxs = &mut dx.data_mut()[b * c * h * w..][..c * h * w];
+            for ci in 0..c {
+                for ky in 0..k {
+                    for kx in 0..k {
+                        let row = &dcols[((ci * k + ky) * k + kx) * plane..][..plane];
+                        for oy in 0..oh {
+                            let iy = (oy * s + ky) as isize - p;
+                            if iy < 0 || iy as usize >= h {
+                                continue;
+                            }
+                            for ox in 0..ow {
+                                let ix = (ox * s + kx) as isize - p;
+                                if ix >= 0 && (ix as usize) < w {
+                                    dxs[(ci * h + iy as usize) * w + ix as usize] +=
+                                        row[oy * ow + ox];
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Ok(dx)
+    }
+}
+
+impl<T: Real> Module<T> for Conv2d<T> {
+    fn params(&self) -> Vec<&Param<T>> {
+        vec![&self.weight, &self.bias]
+    }
+    fn params_mut(&mut self) -> Vec<&mut Param<T>> {
+        vec![&mut self.weight, &mut self.bias]
+    }
+}

@@ -1,0 +1,14 @@
+//! Layers with forward and hand-written backward passes.
+//!
+//! Each layer's `forward` returns its output and whatever the backward pass
+//! needs; `backward` takes that and the gradient of the loss with respect to
+//! the output, accumulates parameter gradients into the layer's `Param`s and
+//! returns the gradient with respect to the input.
+
+pub mod conv2d;
+pub mod linear;
+pub mod relu;
+
+pub use conv2d::Conv2d;
+pub use linear::Linear;
+pub use relu::Relu;

@@ -1,0 +1,108 @@
+//! Adam and gradient-norm clipping.
+
+use crate::error::LearnError;
+use crate::param::Param;
+use crate::real::Real;
+use crate::tensor::Tensor;
+
+/// Scales all gradients so that their joint L2 norm is at most `max_norm`
+/// (PyTorch's `clip_grad_norm_`); returns the norm before clipping.
+pub fn clip_grad_norm<T: Real>(params: &mut [&mut Param<T>], max_norm: f64) -> f64 {
+    let total = params
+        .iter()
+        .flat_map(|p| p.grad.data())
+        .map(|g| g.to_f64() * g.to_f64())
+        .sum::<f64>()
+        .sqrt();
+    if total > max_norm {
+        let scale = T::from_f64(max_norm / (total + 1e-6));
+        for p in params.iter_mut() {
+            for g in p.grad.data_mut() {
+                *g *= scale;
+            }
+        }
+    }
+    total
+}
+
+/// Adam (PyTorch's update rule), with the paper's epsilon 1e-5 by default.
+#[derive(Clone, Debug)]
+pub struct Adam<T: Real = f32> {
+    /// Learning rate.
+    pub lr: f64,
+    /// First-moment decay.
+    pub beta1: f64,
+    /// Second-moment decay.
+    pub beta2: f64,
+    /// Denominator epsilon.
+    pub eps: f64,
+    step: u64,
+    moments: Vec<(Tensor<T>, Tensor<T>)>,
+}
+
+impl<T: Real> Adam<T> {
+    /// Adam with `lr`, betas (0.9, 0.999) and eps 1e-5.
+    pub fn new(lr: f64) -> Self {
+        Adam {
+            lr,
+            beta1: 0.9,
+            beta2: 0.999,
+            eps: 1e-5,
+            step: 0,
+            moments: Vec::new(),
+        }
+    }
+
+    /// Steps taken so far.
+    pub fn steps(&self) -> u64 {
+        self.step
+    }
+
+    /// One update of `params` (always passed in the same order) from their gradients.
+    pub fn step(&mut self, params: &mut [&mut Param<T>]) -> Result<(), LearnError> {
+        if self.moments.is_empty() {
+            self.moments = params
+                .iter()
+                .map(|p| {
+                    (
+                        Tensor::zeros(p.value.shape().to_vec()),
+                        Tensor::zeros(p.value.shape().to_vec()),
+                    )
+                })
+                .collect();
+        }
+        if self.moments.len() != params.len()
+            || self
+                .moments
+                .iter()
+                .zip(params.iter())
+                .any(|(m, p)| m.0.shape() != p.value.shape())
+        {
+            return Err(LearnError::Shape(
+                "Adam was given different parameters than before".into(),
+            ));
+        }
+        self.step += 1;
+        let (b1, b2) = (self.beta1, self.beta2);
+        let c1 = 1.0 - b1.powi(self.step as i32);
+        let c2 = 1.0 - b2.powi(self.step as i32);
+        for (p, (m, v)) in params.iter_mut().zip(self.moments.iter_mut()) {
+            for ((x, g), (mi, vi)) in p
+                .value
+                .data_mut()
+                .iter_mut()
+                .zip(p.grad.data())
+                .zip(m.data_mut().iter_mut().zip(v.data_mut()))
+            {
+                let gf = g.to_f64();
+                let mf = b1 * mi.to_f64() + (1.0 - b1) * gf;
+                let vf = b2 * vi.to_f64() + (1.0 - b2) * gf * gf;
+                *mi = T::from_f64(mf);
+                *vi = T::from_f64(vf);
+                let update = self.lr * (mf / c1) / ((vf / c2).sqrt() + self.eps);
+                *x = T::from_f64(x.to_f64() - update);
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,118 @@
+//! Gradient checks: every layer's backward pass against central finite
+//! differences in f64, over random shapes.
+
+use homeseek_learn::layers::{Conv2d, Linear, Relu};
+use homeseek_learn::loss::weighted_cross_entropy;
+use homeseek_learn::{Module, Tensor};
+use proptest::prelude::*;
+use rand_core::SeedableRng;
+
+const H: f64 = 1e-6;
+
+fn random(shape: Vec<usize>, seed: u64) -> Tensor<f64> {
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+    homeseek_learn::init::uniform(&mut rng, shape, 1.0)
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-6 * a.abs().max(b.abs()).max(1e-3)
+}
+
+/// `f = Σ r ⊙ y`: its gradient with respect to `y` is `r`.
+fn project(y: &Tensor<f64>, r: &Tensor<f64>) -> f64 {
+    y.data().iter().zip(r.data()).map(|(a, b)| a * b).sum()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn linear_gradients(n in 1usize..5, i in 1usize..7, o in 1usize..6, seed in any::<u64>()) {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+        let mut layer = Linear::<f64>::new("fc", i, o, &mut rng);
+        let x = random(vec![n, i], seed ^ 1);
+        let r = random(vec![n, o], seed ^ 2);
+        let dx = layer.backward(&x, &r).unwrap();
+        // Input gradient.
+        for k in 0..x.len() {
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp.data_mut()[k] += H;
+            xm.data_mut()[k] -= H;
+            let num = (project(&layer.forward(&xp).unwrap(), &r) - project(&layer.forward(&xm).unwrap(), &r)) / (2.0 * H);
+            prop_assert!(close(num, dx.data()[k]), "dx[{k}] {num} vs {}", dx.data()[k]);
+        }
+        // Parameter gradients.
+        for pi in 0..2 {
+            let analytic = layer.params()[pi].grad.clone();
+            for k in 0..analytic.len() {
+                let mut l = layer.clone();
+                l.params_mut()[pi].value.data_mut()[k] += H;
+                let fp = project(&l.forward(&x).unwrap(), &r);
+                l.params_mut()[pi].value.data_mut()[k] -= 2.0 * H;
+                let fm = project(&l.forward(&x).unwrap(), &r);
+                let num = (fp - fm) / (2.0 * H);
+                prop_assert!(close(num, analytic.data()[k]), "param {pi}[{k}] {num} vs {}", analytic.data()[k]);
+            }
+        }
+    }
+
+    #[test]
+    fn conv2d_gradients(n in 1usize..3, c in 1usize..3, o in 1usize..3, hw in 3usize..7, k in 1usize..4, stride in 1usize..3, pad in 0usize..2, seed in any::<u64>()) {
+        prop_assume!(hw + 2 * pad >= k);
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+        let mut layer = Conv2d::<f64>::new("conv", c, o, k, stride, pad, &mut rng).unwrap();
+        let x = random(vec![n, c, hw, hw + 1], seed ^ 1);
+        let y = layer.forward(&x).unwrap();
+        let r = random(y.shape().to_vec(), seed ^ 2);
+        let dx = layer.backward(&x, &r).unwrap();
+        for kk in 0..x.len() {
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp.data_mut()[kk] += H;
+            xm.data_mut()[kk] -= H;
+            let num = (project(&layer.forward(&xp).unwrap(), &r) - project(&layer.forward(&xm).unwrap(), &r)) / (2.0 * H);
+            prop_assert!(close(num, dx.data()[kk]), "dx[{kk}] {num} vs {}", dx.data()[kk]);
+        }
+        for pi in 0..2 {
+            let analytic = layer.params()[pi].grad.clone();
+            for kk in 0..analytic.len() {
+                let mut l = layer.clone();
+                l.params_mut()[pi].value.data_mut()[kk] += H;
+                let fp = project(&l.forward(&x).unwrap(), &r);
+                l.params_mut()[pi].value.data_mut()[kk] -= 2.0 * H;
+                let fm = project(&l.forward(&x).unwrap(), &r);
+                prop_assert!(close((fp - fm) / (2.0 * H), analytic.data()[kk]), "param {pi}[{kk}]");
+            }
+        }
+    }
+
+    #[test]
+    fn relu_gradients(len in 1usize..30, seed in any::<u64>()) {
+        let x = random(vec![len], seed);
+        prop_assume!(x.data().iter().all(|v| v.abs() > 1e-3)); // away from the kink
+        let r = random(vec![len], seed ^ 1);
+        let dx = Relu.backward(&x, &r).unwrap();
+        for k in 0..len {
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp.data_mut()[k] += H;
+            xm.data_mut()[k] -= H;
+            let num = (project(&Relu.forward(&xp), &r) - project(&Relu.forward(&xm), &r)) / (2.0 * H);
+            prop_assert!(close(num, dx.data()[k]));
+        }
+    }
+
+    #[test]
+    fn weighted_cross_entropy_gradients(t in 1usize..5, n in 1usize..4, a in 2usize..6, seed in any::<u64>()) {
+        let logits = random(vec![t, n, a], seed);
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ 7);
+        let labels: Vec<usize> = (0..t * n).map(|_| (homeseek_learn::init::unit(&mut rng) * a as f64) as usize % a).collect();
+        let weights: Vec<f64> = (0..t * n).map(|i| if i % 3 == 0 { 3.5 } else { 1.0 }).collect();
+        let (_, g) = weighted_cross_entropy(&logits, &labels, &weights).unwrap();
+        for k in 0..logits.len() {
+            let (mut p, mut m) = (logits.clone(), logits.clone());
+            p.data_mut()[k] += H;
+            m.data_mut()[k] -= H;
+            let num = (weighted_cross_entropy(&p, &labels, &weights).unwrap().0 - weighted_cross_entropy(&m, &labels, &weights).unwrap().0) / (2.0 * H);
+            prop_assert!(close(num, g.data()[k]), "{num} vs {}", g.data()[k]);
+        }
+    }
+}
