@@ -6,9 +6,11 @@
 //! returns the gradient with respect to the input.
 
 pub mod conv2d;
+pub mod gru;
 pub mod linear;
 pub mod relu;
 
 pub use conv2d::Conv2d;
+pub use gru::{Gru, GruOutput};
 pub use linear::Linear;
 pub use relu::Relu;
