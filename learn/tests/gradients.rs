@@ -116,3 +116,84 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn group_norm_gradients(n in 1usize..3, groups in 1usize..3, per in 1usize..3, hw in 2usize..4, seed in any::<u64>()) {
+        let c = groups * per;
+        let mut layer = homeseek_learn::layers::GroupNorm::<f64>::new("gn", groups, c).unwrap();
+        layer.weight.value = random(vec![c], seed ^ 3);
+        layer.bias.value = random(vec![c], seed ^ 4);
+        let x = random(vec![n, c, hw, hw], seed);
+        let r = random(vec![n, c, hw, hw], seed ^ 1);
+        let dx = layer.backward(&x, &r).unwrap();
+        for k in 0..x.len() {
+            let (mut p, mut m) = (x.clone(), x.clone());
+            p.data_mut()[k] += H;
+            m.data_mut()[k] -= H;
+            let num = (project(&layer.forward(&p).unwrap(), &r) - project(&layer.forward(&m).unwrap(), &r)) / (2.0 * H);
+            prop_assert!((num - dx.data()[k]).abs() <= 1e-5 * num.abs().max(1e-2), "dx[{k}] {num} vs {}", dx.data()[k]);
+        }
+        for pi in 0..2 {
+            let analytic = layer.params()[pi].grad.clone();
+            for k in 0..analytic.len() {
+                let mut l = layer.clone();
+                l.params_mut()[pi].value.data_mut()[k] += H;
+                let fp = project(&l.forward(&x).unwrap(), &r);
+                l.params_mut()[pi].value.data_mut()[k] -= 2.0 * H;
+                let fm = project(&l.forward(&x).unwrap(), &r);
+                prop_assert!(close((fp - fm) / (2.0 * H), analytic.data()[k]), "param {pi}[{k}]");
+            }
+        }
+    }
+
+    #[test]
+    fn pooling_gradients(max in any::<bool>(), size in 1usize..3, stride in 1usize..3, hw in 3usize..6, seed in any::<u64>()) {
+        use homeseek_learn::layers::{Pool2d, PoolKind};
+        let pool = Pool2d { kind: if max { PoolKind::Max } else { PoolKind::Average }, size, stride };
+        let x = random(vec![2, 2, hw, hw], seed);
+        let y = pool.forward(&x).unwrap();
+        let r = random(y.shape().to_vec(), seed ^ 1);
+        let dx = pool.backward(&x, &r).unwrap();
+        for k in 0..x.len() {
+            let (mut p, mut m) = (x.clone(), x.clone());
+            p.data_mut()[k] += H;
+            m.data_mut()[k] -= H;
+            let num = (project(&pool.forward(&p).unwrap(), &r) - project(&pool.forward(&m).unwrap(), &r)) / (2.0 * H);
+            prop_assert!(close(num, dx.data()[k]), "dx[{k}] {num} vs {}", dx.data()[k]);
+        }
+    }
+
+    #[test]
+    fn embedding_gradients(count in 1usize..6, dim in 1usize..5, seed in any::<u64>()) {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+        let mut e = homeseek_learn::layers::Embedding::<f64>::new("emb", count, dim, &mut rng);
+        let idx: Vec<usize> = (0..7).map(|i| (i * 5 + seed as usize) % count).collect();
+        let r = random(vec![idx.len(), dim], seed ^ 1);
+        e.backward(&idx, &r).unwrap();
+        for k in 0..count * dim {
+            let mut p = e.clone();
+            p.weight.value.data_mut()[k] += H;
+            let fp = project(&p.forward(&idx).unwrap(), &r);
+            p.weight.value.data_mut()[k] -= 2.0 * H;
+            let fm = project(&p.forward(&idx).unwrap(), &r);
+            prop_assert!(close((fp - fm) / (2.0 * H), e.weight.grad.data()[k]));
+        }
+        prop_assert!(e.forward(&[count]).is_err());
+    }
+}
+
+#[test]
+fn the_categorical_head_starts_nearly_uniform() {
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1);
+    let head = homeseek_learn::layers::categorical_head::<f64, _>("action", 64, 6, &mut rng);
+    let x = random(vec![8, 64], 2);
+    let z = head.forward(&x).unwrap();
+    assert!(
+        z.data().iter().all(|v| v.abs() < 0.1),
+        "logits stay small with gain 0.01"
+    );
+    assert!(head.bias.value.data().iter().all(|&b| b == 0.0));
+}

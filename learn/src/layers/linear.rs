@@ -119,3 +119,21 @@ impl<T: Real> Module<T> for Linear<T> {
         vec![&mut self.weight, &mut self.bias]
     }
 }
+
+/// The action head of the reference policies (`CategoricalNet`): a linear
+/// layer with orthogonal weights of gain 0.01 and zero bias, so initial
+/// action probabilities are nearly uniform.
+pub fn categorical_head<T: Real, R: Rng + ?Sized>(
+    name: &str,
+    inputs: usize,
+    actions: usize,
+    rng: &mut R,
+) -> Linear<T> {
+    Linear {
+        weight: Param::new(
+            format!("{name}.weight"),
+            crate::init::orthogonal(rng, actions, inputs, 0.01),
+        ),
+        bias: Param::new(format!("{name}.bias"), Tensor::zeros(vec![actions])),
+    }
+}

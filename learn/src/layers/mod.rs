@@ -6,11 +6,17 @@
 //! returns the gradient with respect to the input.
 
 pub mod conv2d;
+pub mod embedding;
+pub mod group_norm;
 pub mod gru;
 pub mod linear;
+pub mod pool;
 pub mod relu;
 
 pub use conv2d::Conv2d;
+pub use embedding::Embedding;
+pub use group_norm::GroupNorm;
 pub use gru::{Gru, GruOutput};
-pub use linear::Linear;
+pub use linear::{Linear, categorical_head};
+pub use pool::{Pool2d, PoolKind};
 pub use relu::Relu;
