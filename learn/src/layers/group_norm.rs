@@ -23,7 +23,7 @@ pub struct GroupNorm<T: Real = f32> {
 impl<T: Real> GroupNorm<T> {
     /// `groups` groups over `channels` channels.
     pub fn new(name: &str, groups: usize, channels: usize) -> Result<Self, LearnError> {
-        if groups == 0 || channels % groups != 0 {
+        if groups == 0 || !channels.is_multiple_of(groups) {
             return Err(LearnError::Config(format!(
                 "{name}: {groups} groups do not divide {channels} channels"
             )));
@@ -85,8 +85,7 @@ impl<T: Real> GroupNorm<T> {
         let stats = self.stats(x, n, c, hw);
         let (cpg, per) = (c / self.groups, c / self.groups * hw);
         let mut dx = Tensor::zeros(x.shape().to_vec());
-        for g in 0..n * self.groups {
-            let (mean, inv) = stats[g];
+        for (g, &(mean, inv)) in stats.iter().enumerate() {
             let base = g * per;
             // x̂ and dx̂ = dy · γ over the group.
             let (mut sum_d, mut sum_dx) = (0.0f64, 0.0f64);
