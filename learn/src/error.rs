@@ -16,6 +16,9 @@ pub enum LearnError {
         /// Number of actions.
         classes: usize,
     },
+    /// A checkpoint that does not fit the model (the message says why).
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
     /// Bad hyperparameters (the message says which).
     #[error("invalid configuration: {0}")]
     Config(String),

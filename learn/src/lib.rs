@@ -22,6 +22,7 @@
 //! assert!(loss > 0.0);
 //! ```
 
+pub mod checkpoint;
 pub mod error;
 pub mod init;
 pub mod layers;
@@ -29,7 +30,10 @@ pub mod loss;
 pub mod optim;
 pub mod param;
 pub mod real;
+pub mod schedule;
 pub mod tensor;
+
+extern crate alloc;
 
 pub use error::LearnError;
 pub use param::{Module, Param};
