@@ -17,7 +17,7 @@ fn model(seed: u64) -> (Gru<f32>, Linear<f32>) {
     )
 }
 
-fn params<'a>(m: &'a (Gru<f32>, Linear<f32>)) -> Vec<&'a Param<f32>> {
+fn params(m: &(Gru<f32>, Linear<f32>)) -> Vec<&Param<f32>> {
     m.0.params().into_iter().chain(m.1.params()).collect()
 }
 
