@@ -228,3 +228,58 @@ fn the_gru_learns_a_delay_task() {
     }
     assert!(accuracy > 0.99, "delay-task accuracy {accuracy}");
 }
+
+/// The instruction LSTM: final-state gradients through padded sequences of
+/// different lengths, against finite differences in f64.
+#[test]
+fn lstm_gradients_over_padded_sequences() {
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(21);
+    let mut lstm = homeseek_learn::layers::Lstm::<f64>::new("instruction", 3, 4, &mut rng);
+    let lengths = [5, 3, 1];
+    let x = homeseek_learn::init::uniform::<f64, _>(&mut rng, vec![5, 3, 3], 1.0);
+    let r = homeseek_learn::init::uniform::<f64, _>(&mut rng, vec![3, 4], 1.0);
+    let f = |l: &homeseek_learn::layers::Lstm<f64>, x: &Tensor<f64>| {
+        l.forward(x, &lengths)
+            .unwrap()
+            .hidden
+            .data()
+            .iter()
+            .zip(r.data())
+            .map(|(a, b)| a * b)
+            .sum::<f64>()
+    };
+    let out = lstm.forward(&x, &lengths).unwrap();
+    let dx = lstm.backward(&out, &r).unwrap();
+    for k in 0..x.len() {
+        let (mut p, mut m) = (x.clone(), x.clone());
+        p.data_mut()[k] += H;
+        m.data_mut()[k] -= H;
+        let num = (f(&lstm, &p) - f(&lstm, &m)) / (2.0 * H);
+        assert!(
+            close(num, dx.data()[k]),
+            "dx[{k}] {num} vs {}",
+            dx.data()[k]
+        );
+    }
+    // Padding steps get no gradient and change nothing.
+    assert!(
+        dx.data()[(4 * 3 + 1) * 3..(4 * 3 + 2) * 3]
+            .iter()
+            .all(|&v| v == 0.0)
+    );
+    let grads: Vec<Tensor<f64>> = lstm.params().iter().map(|p| p.grad.clone()).collect();
+    for (pi, g) in grads.iter().enumerate() {
+        for k in 0..g.len() {
+            let mut a = lstm.clone();
+            a.params_mut()[pi].value.data_mut()[k] += H;
+            let fp = f(&a, &x);
+            a.params_mut()[pi].value.data_mut()[k] -= 2.0 * H;
+            let fm = f(&a, &x);
+            assert!(
+                close((fp - fm) / (2.0 * H), g.data()[k]),
+                "{}[{k}]",
+                lstm.params()[pi].name
+            );
+        }
+    }
+}

@@ -10,6 +10,7 @@ pub mod embedding;
 pub mod group_norm;
 pub mod gru;
 pub mod linear;
+pub mod lstm;
 pub mod pool;
 pub mod relu;
 
@@ -18,5 +19,6 @@ pub use embedding::Embedding;
 pub use group_norm::GroupNorm;
 pub use gru::{Gru, GruOutput};
 pub use linear::{Linear, categorical_head};
+pub use lstm::{Lstm, LstmOutput};
 pub use pool::{Pool2d, PoolKind};
 pub use relu::Relu;
