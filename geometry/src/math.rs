@@ -39,6 +39,19 @@ pub fn yaw_rotation(yaw: f32) -> Rotation {
     Rotation::new_unchecked(nalgebra::Quaternion::new(c, 0.0, s, 0.0))
 }
 
+/// A rotation of `pitch` radians about +X: positive tilts the forward
+/// direction (-Z) up toward +Y, as Habitat's LOOK_UP.
+///
+/// ```
+/// use homeseek_geometry::math::{pitch_rotation, FORWARD};
+/// let up = pitch_rotation(core::f32::consts::FRAC_PI_2) * FORWARD;
+/// assert!((up.y - 1.0).abs() < 1e-6);
+/// ```
+pub fn pitch_rotation(pitch: f32) -> Rotation {
+    let (s, c) = (libm::sinf(pitch * 0.5), libm::cosf(pitch * 0.5));
+    Rotation::new_unchecked(nalgebra::Quaternion::new(c, s, 0.0, 0.0))
+}
+
 /// The yaw (rotation about +Y) of a rotation's forward direction, in `(-π, π]`.
 ///
 /// For a pure yaw rotation this inverts [`yaw_rotation`]. For a rotation with

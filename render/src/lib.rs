@@ -1,5 +1,29 @@
 //! # homeseek-render
 //!
-//! Cameras and RGB, depth and semantic sensors: a CPU rasterizer (`no_std`
-//! core) and a wgpu backend behind the `gpu` feature. Its issue has not landed
-//! yet: see README.md.
+//! Cameras and sensors for homeseek scenes. The core is `no_std` + `alloc`:
+//! a CPU rasterizer that renders RGB (`u8`), depth (planar z in metres, 0
+//! where there is no geometry, as Habitat) and semantic instance ids from a
+//! pinhole camera. It is the reference other backends will be tested
+//! against and what the browser build uses.
+//!
+//! ```
+//! use homeseek_geometry::procgen::{generate_home, HomeParams};
+//! use homeseek_render::{Camera, Rasterizer};
+//! let scene = generate_home(&HomeParams::default(), 1).unwrap();
+//! let room = scene.rooms[0].aabb.center();
+//! let cam = Camera::from_agent(64, 64, 79.0, homeseek_geometry::Point3::new(room.x, 0.0, room.z), 0.3, 0.0, 0.88).unwrap();
+//! let frame = Rasterizer::new(&scene.mesh).render(&cam);
+//! assert_eq!(frame.depth.len(), 64 * 64);
+//! assert!(frame.depth.iter().any(|&d| d > 0.0));
+//! ```
+#![no_std]
+
+extern crate alloc;
+
+pub mod camera;
+pub mod error;
+pub mod raster;
+
+pub use camera::Camera;
+pub use error::RenderError;
+pub use raster::{Frame, Rasterizer, normalize_depth};
