@@ -116,3 +116,18 @@ macro_rules! real {
 }
 real!(f32);
 real!(f64);
+
+/// The logistic function.
+pub fn sigmoid<T: Real>(v: T) -> T {
+    T::ONE / (T::ONE + (-v).exp())
+}
+
+/// The hyperbolic tangent (saturating to ±1 where e^(2v) overflows).
+pub fn tanh<T: Real>(v: T) -> T {
+    let e = (v + v).exp();
+    if e.to_f64().is_infinite() {
+        T::ONE
+    } else {
+        (e - T::ONE) / (e + T::ONE)
+    }
+}

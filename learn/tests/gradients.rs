@@ -23,6 +23,27 @@ fn project(y: &Tensor<f64>, r: &Tensor<f64>) -> f64 {
     y.data().iter().zip(r.data()).map(|(a, b)| a * b).sum()
 }
 
+/// Every parameter's gradient against central differences of `f`.
+fn check_param_grads<M: Module<f64> + Clone>(layer: &M, f: impl Fn(&M) -> f64) {
+    for pi in 0..layer.params().len() {
+        let analytic = layer.params()[pi].grad.clone();
+        for k in 0..analytic.len() {
+            let mut l = layer.clone();
+            l.params_mut()[pi].value.data_mut()[k] += H;
+            let fp = f(&l);
+            l.params_mut()[pi].value.data_mut()[k] -= 2.0 * H;
+            let fm = f(&l);
+            let num = (fp - fm) / (2.0 * H);
+            assert!(
+                close(num, analytic.data()[k]),
+                "{}[{k}] {num} vs {}",
+                layer.params()[pi].name,
+                analytic.data()[k]
+            );
+        }
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
@@ -41,19 +62,7 @@ proptest! {
             let num = (project(&layer.forward(&xp).unwrap(), &r) - project(&layer.forward(&xm).unwrap(), &r)) / (2.0 * H);
             prop_assert!(close(num, dx.data()[k]), "dx[{k}] {num} vs {}", dx.data()[k]);
         }
-        // Parameter gradients.
-        for pi in 0..2 {
-            let analytic = layer.params()[pi].grad.clone();
-            for k in 0..analytic.len() {
-                let mut l = layer.clone();
-                l.params_mut()[pi].value.data_mut()[k] += H;
-                let fp = project(&l.forward(&x).unwrap(), &r);
-                l.params_mut()[pi].value.data_mut()[k] -= 2.0 * H;
-                let fm = project(&l.forward(&x).unwrap(), &r);
-                let num = (fp - fm) / (2.0 * H);
-                prop_assert!(close(num, analytic.data()[k]), "param {pi}[{k}] {num} vs {}", analytic.data()[k]);
-            }
-        }
+        check_param_grads(&layer, |l| project(&l.forward(&x).unwrap(), &r));
     }
 
     #[test]
@@ -72,17 +81,7 @@ proptest! {
             let num = (project(&layer.forward(&xp).unwrap(), &r) - project(&layer.forward(&xm).unwrap(), &r)) / (2.0 * H);
             prop_assert!(close(num, dx.data()[kk]), "dx[{kk}] {num} vs {}", dx.data()[kk]);
         }
-        for pi in 0..2 {
-            let analytic = layer.params()[pi].grad.clone();
-            for kk in 0..analytic.len() {
-                let mut l = layer.clone();
-                l.params_mut()[pi].value.data_mut()[kk] += H;
-                let fp = project(&l.forward(&x).unwrap(), &r);
-                l.params_mut()[pi].value.data_mut()[kk] -= 2.0 * H;
-                let fm = project(&l.forward(&x).unwrap(), &r);
-                prop_assert!(close((fp - fm) / (2.0 * H), analytic.data()[kk]), "param {pi}[{kk}]");
-            }
-        }
+        check_param_grads(&layer, |l| project(&l.forward(&x).unwrap(), &r));
     }
 
     #[test]
@@ -136,17 +135,7 @@ proptest! {
             let num = (project(&layer.forward(&p).unwrap(), &r) - project(&layer.forward(&m).unwrap(), &r)) / (2.0 * H);
             prop_assert!((num - dx.data()[k]).abs() <= 1e-5 * num.abs().max(1e-2), "dx[{k}] {num} vs {}", dx.data()[k]);
         }
-        for pi in 0..2 {
-            let analytic = layer.params()[pi].grad.clone();
-            for k in 0..analytic.len() {
-                let mut l = layer.clone();
-                l.params_mut()[pi].value.data_mut()[k] += H;
-                let fp = project(&l.forward(&x).unwrap(), &r);
-                l.params_mut()[pi].value.data_mut()[k] -= 2.0 * H;
-                let fm = project(&l.forward(&x).unwrap(), &r);
-                prop_assert!(close((fp - fm) / (2.0 * H), analytic.data()[k]), "param {pi}[{k}]");
-            }
-        }
+        check_param_grads(&layer, |l| project(&l.forward(&x).unwrap(), &r));
     }
 
     #[test]

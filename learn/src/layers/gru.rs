@@ -6,7 +6,7 @@ use rand_core::Rng;
 use crate::error::LearnError;
 use crate::init::orthogonal;
 use crate::param::{Module, Param};
-use crate::real::Real;
+use crate::real::{Real, sigmoid, tanh};
 use crate::tensor::Tensor;
 
 /// One layer's weights, in PyTorch's layout and gate order (r, z, n).
@@ -70,19 +70,6 @@ struct StepCache<T: Real> {
     z: Vec<T>,
     n: Vec<T>,
     hn: Vec<T>,
-}
-
-fn sigmoid<T: Real>(v: T) -> T {
-    T::ONE / (T::ONE + (-v).exp())
-}
-
-fn tanh<T: Real>(v: T) -> T {
-    let e = (v + v).exp();
-    if e.to_f64().is_infinite() {
-        T::ONE
-    } else {
-        (e - T::ONE) / (e + T::ONE)
-    }
 }
 
 impl<T: Real> Gru<T> {

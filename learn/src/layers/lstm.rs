@@ -6,7 +6,7 @@ use rand_core::Rng;
 use crate::error::LearnError;
 use crate::init::uniform;
 use crate::param::{Module, Param};
-use crate::real::Real;
+use crate::real::{Real, sigmoid, tanh};
 use crate::tensor::Tensor;
 
 /// PyTorch's `nn.LSTM` (one layer, gate order i, f, g, o, weights
@@ -43,19 +43,6 @@ struct LstmStep<T: Real> {
     c: Vec<T>,
     gates: Vec<T>,
     tanh_c: Vec<T>,
-}
-
-fn sigmoid<T: Real>(v: T) -> T {
-    T::ONE / (T::ONE + (-v).exp())
-}
-
-fn tanh<T: Real>(v: T) -> T {
-    let e = (v + v).exp();
-    if e.to_f64().is_infinite() {
-        T::ONE
-    } else {
-        (e - T::ONE) / (e + T::ONE)
-    }
 }
 
 impl<T: Real> Lstm<T> {
