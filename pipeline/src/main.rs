@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod nav;
+mod render;
 mod scene;
 
 #[derive(Parser)]
@@ -32,6 +33,8 @@ enum Command {
     /// Query navmeshes: exact shortest paths.
     #[command(subcommand)]
     Nav(nav::NavCommand),
+    /// Render RGB, depth and semantic images from an agent's camera.
+    Render(render::RenderArgs),
 }
 
 fn main() -> ExitCode {
@@ -40,6 +43,7 @@ fn main() -> ExitCode {
         Command::Scene(c) => scene::run(c),
         Command::Navmesh(c) => nav::run_navmesh(c),
         Command::Nav(c) => nav::run_nav(c),
+        Command::Render(a) => render::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,108 @@
+//! `homeseek render`, run as a user would.
+
+use std::process::Command;
+
+fn homeseek(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_homeseek"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+#[test]
+fn render_writes_every_image_and_bad_input_is_an_error() {
+    let dir = std::env::temp_dir().join(format!("homeseek-rendercli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (ok, _, err) = homeseek(&[
+        "scene",
+        "gen",
+        "--seed",
+        "3",
+        "--rooms",
+        "6",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let glb = dir.join("home_000003.glb");
+    let out = dir.join("view");
+    let (ok, stdout, err) = homeseek(&[
+        "render",
+        glb.to_str().unwrap(),
+        "--pos",
+        "0,0,0",
+        "--yaw",
+        "-30",
+        "--width",
+        "64",
+        "--height",
+        "48",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["width"], 64);
+    assert!((v["fx"].as_f64().unwrap() - 32.0 / (39.5f64).to_radians().tan()).abs() < 1e-3);
+    for f in ["rgb.png", "depth.png", "semantic.png"] {
+        assert_eq!(&std::fs::read(out.join(f)).unwrap()[1..4], b"PNG", "{f}");
+    }
+    // NPY: magic, a header naming dtype and shape, then rows × cols values.
+    for (f, descr) in [("depth.npy", "<f4"), ("semantic.npy", "<u4")] {
+        let bytes = std::fs::read(out.join(f)).unwrap();
+        assert_eq!(&bytes[..8], b"\x93NUMPY\x01\x00");
+        let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+        let header = std::str::from_utf8(&bytes[10..10 + hlen]).unwrap();
+        assert!(
+            header.contains(&format!("'descr': '{descr}'")) && header.contains("'shape': (48, 64)"),
+            "{header}"
+        );
+        assert_eq!((10 + hlen) % 64, 0);
+        assert_eq!(bytes.len() - 10 - hlen, 48 * 64 * 4);
+    }
+    let depth = std::fs::read(out.join("depth.npy")).unwrap();
+    let hlen = u16::from_le_bytes([depth[8], depth[9]]) as usize;
+    let values: Vec<f32> = depth[10 + hlen..]
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    assert!(values.iter().any(|&d| d > 0.0) && values.iter().all(|d| d.is_finite() && *d >= 0.0));
+    // Bad input.
+    let (ok, _, err) = homeseek(&[
+        "render",
+        glb.to_str().unwrap(),
+        "--pos",
+        "1,2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("--pos"), "{err}");
+    let (ok, _, err) = homeseek(&[
+        "render",
+        glb.to_str().unwrap(),
+        "--pos",
+        "0,0,0",
+        "--hfov",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("field of view"), "{err}");
+    let (ok, _, err) = homeseek(&[
+        "render",
+        glb.to_str().unwrap(),
+        "--pos",
+        "0,0,0",
+        "--width",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("resolution"), "{err}");
+}
