@@ -74,6 +74,21 @@ fn round_trip_and_mismatches() {
     );
 }
 
+/// Runs a Python one-liner with `path` as its argument; its stdout.
+fn python(script: &str, path: &std::path::Path) -> Vec<u8> {
+    let out = Command::new("python3")
+        .args(["-c", script])
+        .arg(path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
+
 fn python_has_safetensors() -> bool {
     let ok = Command::new("python3")
         .args(["-c", "import safetensors.numpy, numpy"])
@@ -99,18 +114,12 @@ fn python_reads_ours_and_we_read_pythons() {
     let ours = dir.join("ours.safetensors");
     let a = model(5);
     std::fs::write(&ours, to_safetensors(&params(&a)).unwrap()).unwrap();
-    let out = Command::new("python3")
-        .args(["-c", "import sys; from safetensors.numpy import load_file; t = load_file(sys.argv[1]); [print(k, v.dtype, repr(float(v.astype('float64').sum())), repr(float(v.flat[0])), *v.shape) for k, v in t.items()]"])
-        .arg(&ours)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let out = python(
+        "import sys; from safetensors.numpy import load_file; t = load_file(sys.argv[1]); [print(k, v.dtype, repr(float(v.astype('float64').sum())), repr(float(v.flat[0])), *v.shape) for k, v in t.items()]",
+        &ours,
     );
     // One line per tensor: name dtype sum first dims...
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = String::from_utf8(out).unwrap();
     let seen: std::collections::HashMap<&str, Vec<&str>> = text
         .lines()
         .map(|l| {
@@ -138,15 +147,9 @@ fn python_reads_ours_and_we_read_pythons() {
     }
     // Python writes a checkpoint for our head; we load it.
     let theirs = dir.join("theirs.safetensors");
-    let out = Command::new("python3")
-        .args(["-c", "import sys, numpy as np; from safetensors.numpy import save_file; save_file({'action.weight': np.arange(24, dtype=np.float32).reshape(6, 4) / 7, 'action.bias': np.full(6, -0.5, dtype=np.float32)}, sys.argv[1])"])
-        .arg(&theirs)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    python(
+        "import sys, numpy as np; from safetensors.numpy import save_file; save_file({'action.weight': np.arange(24, dtype=np.float32).reshape(6, 4) / 7, 'action.bias': np.full(6, -0.5, dtype=np.float32)}, sys.argv[1])",
+        &theirs,
     );
     let mut head = model(6).1;
     load_safetensors(&std::fs::read(&theirs).unwrap(), &mut head.params_mut()).unwrap();

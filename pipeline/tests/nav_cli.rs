@@ -1,23 +1,12 @@
 //! `homeseek navmesh` and `homeseek nav`, run as a user would.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
+use common::*;
 
-fn homeseek(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_homeseek"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8(out.stdout).unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
-    )
-}
+use std::path::PathBuf;
 
 fn scene(tag: &str) -> (PathBuf, PathBuf) {
-    let d = std::env::temp_dir().join(format!("homeseek-navcli-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
+    let d = temp_dir(&format!("nav-{tag}"));
     let (ok, _, err) = homeseek(&[
         "scene",
         "gen",

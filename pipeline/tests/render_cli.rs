@@ -1,23 +1,11 @@
 //! `homeseek render`, run as a user would.
 
-use std::process::Command;
-
-fn homeseek(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_homeseek"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8(out.stdout).unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
-    )
-}
+mod common;
+use common::*;
 
 #[test]
 fn render_writes_every_image_and_bad_input_is_an_error() {
-    let dir = std::env::temp_dir().join(format!("homeseek-rendercli-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = temp_dir("render");
     let (ok, _, err) = homeseek(&[
         "scene",
         "gen",

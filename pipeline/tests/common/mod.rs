@@ -1,0 +1,25 @@
+//! What every CLI test needs: run the built `homeseek` and a scratch folder.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+/// Runs `homeseek` with `args`: (succeeded, stdout, stderr).
+pub fn homeseek(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_homeseek"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+/// An empty scratch folder unique to this test process and `tag`.
+#[allow(dead_code)] // not every test file uses it
+pub fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("homeseek-cli-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
