@@ -2,11 +2,15 @@
 //! checked here for the native build, and by `tests/wasm/determinism.mjs`
 //! (run by `.ci/run`) for the wasm32 build of the same code.
 //!
-//! A deliberate change to the generator changes them: regenerate with
+//! The physics values are the bits of every object pose after a scripted
+//! sequence (drops, throws, a grab, a Clarabel-placed release): rapier's
+//! `enhanced-determinism` and our fixed iteration orders make them equal.
+//!
+//! A deliberate change to the generator or the physics changes them: regenerate with
 //! `cargo test --release -p homeseek-tests --test determinism -- --nocapture`
 //! and copy the printed table here and into `tests/wasm/golden.json`.
 
-use homeseek_tests::homeseek_home_fingerprint;
+use homeseek_tests::{homeseek_home_fingerprint, homeseek_physics_fingerprint};
 
 /// `(seed, rooms, fingerprint)`.
 pub const GOLDEN: [(u64, u32, u64); 4] = [
@@ -30,6 +34,36 @@ fn native_fingerprints_match_the_golden_values() {
         assert!(
             json.contains(&format!("[{s}, {r}, \"{f}\"]")),
             "wasm/golden.json lacks {s} {r} {f}"
+        );
+    }
+}
+
+/// `(seed, ticks, state hash)` of the scripted physics sequence.
+pub const PHYSICS_GOLDEN: [(u64, u32, u64); 4] = [
+    (0, 40, 10206548953633016261),
+    (4, 40, 11291350949158321057),
+    (4, 100, 8624579649182187584),
+    (7, 60, 14700885650553474701),
+];
+
+#[test]
+fn native_physics_matches_the_golden_values() {
+    let got: Vec<(u64, u32, u64)> = PHYSICS_GOLDEN
+        .iter()
+        .map(|&(s, t, _)| (s, t, homeseek_physics_fingerprint(s, t)))
+        .collect();
+    println!("{got:?}");
+    assert!(
+        got.iter().all(|g| g.2 != 0),
+        "a scripted sequence failed: {got:?}"
+    );
+    assert_eq!(got, PHYSICS_GOLDEN.to_vec());
+    let json =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/wasm/golden.json")).unwrap();
+    for (s, t, h) in PHYSICS_GOLDEN {
+        assert!(
+            json.contains(&format!("[{s}, {t}, \"{h}\"]")),
+            "wasm/golden.json lacks {s} {t} {h}"
         );
     }
 }
