@@ -75,4 +75,7 @@ pub enum TaskError {
     /// Physics failed.
     #[error("physics: {0}")]
     Physics(#[from] PhysicsError),
+    /// A scene query failed.
+    #[error("scene: {0}")]
+    Geometry(#[from] homeseek_geometry::GeometryError),
 }

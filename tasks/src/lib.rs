@@ -8,7 +8,11 @@
 
 mod action;
 mod behavior;
+mod demo;
+mod env;
+mod episode;
 mod error;
+mod generate;
 mod measures;
 mod sensors;
 
@@ -17,6 +21,19 @@ pub use behavior::{
     Beeline, GoalRoomTime, OccupancyCoverage, PanoramicTurns, Peeks, SightCoverage, TopDownMap,
     exhaustive_search, locobot_seconds,
 };
+pub use demo::{Demonstration, shortest_path_demo};
+pub use env::{
+    AgentPose, Env, EpisodeMetrics, Observations, SceneContext, SensorConfig, StepResult,
+    TaskConfig,
+};
+pub use episode::{
+    AgentStateRecord, EpisodeInfo, ObjectGoal, ObjectNavDataset, ObjectNavEpisode,
+    ObjectStateRecord, ReplayStep, SCHEMA_VERSION, ViewPoint,
+};
 pub use error::TaskError;
+pub use generate::{
+    ObjectNavGenParams, objectnav_dataset, objectnav_episode, ratio_sample_rate, scene_goals,
+    view_points,
+};
 pub use measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};
 pub use sensors::{compass, gps, heading};

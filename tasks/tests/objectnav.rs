@@ -1,0 +1,80 @@
+//! ObjectNav end to end: generated episodes obey the generation rules, and
+//! the shortest-path demonstrator succeeds on every one.
+
+use homeseek_geometry::math::Point3;
+use homeseek_geometry::procgen::{HomeParams, generate_home};
+use homeseek_tasks::*;
+use rand_pcg::Pcg64Mcg;
+
+fn blind() -> TaskConfig {
+    let mut c = TaskConfig::objectnav();
+    c.sensor.rgb = false;
+    c.sensor.depth = false;
+    c
+}
+
+fn context(seed: u64, rooms: usize) -> SceneContext {
+    let scene = generate_home(
+        &HomeParams {
+            rooms,
+            ..HomeParams::default()
+        },
+        seed,
+    )
+    .unwrap();
+    SceneContext::new(scene, &blind()).unwrap()
+}
+
+#[test]
+fn generated_episodes_follow_the_rules_and_shortest_paths_succeed() {
+    let params = ObjectNavGenParams::default();
+    let mut spl_sum = 0.0;
+    let mut n = 0;
+    for (seed, rooms) in [(1u64, 6usize), (2, 8), (3, 5), (4, 7)] {
+        let ctx = context(seed, rooms);
+        let scene_id = format!("homeseek/{}.glb", ctx.scene.name);
+        let mut rng = Pcg64Mcg::new(seed as u128 + 100);
+        let mut dataset =
+            objectnav_dataset(&ctx.scene, &ctx.nav, &scene_id, 50, &params, &mut rng).unwrap();
+        assert_eq!(dataset.episodes.len(), 50);
+        dataset.resolve_goals().unwrap();
+        let mut env = Env::new(&ctx, blind()).unwrap();
+        for e in &dataset.episodes {
+            // Generation rules.
+            let (start, _) = e.start().unwrap();
+            assert!(ctx.nav.island_radius_at(&start).unwrap() >= 1.5);
+            let info = e.info.as_ref().unwrap();
+            let d = info.geodesic_distance.unwrap();
+            assert!((1.0..=30.0).contains(&d), "geodesic {d}");
+            for g in &e.goals {
+                let vps: Vec<Point3> = g
+                    .view_points
+                    .iter()
+                    .map(|v| Point3::from(v.agent_state.position))
+                    .collect();
+                assert!(!vps.is_empty());
+                let f = ctx.nav.geodesic_field(&vps).unwrap();
+                assert!(
+                    f.distance(&start).unwrap().is_finite(),
+                    "every instance reachable"
+                );
+            }
+            // The demonstrator.
+            let demo = shortest_path_demo(&mut env, e).unwrap();
+            assert_eq!(
+                demo.metrics.success, 1.0,
+                "episode {} of {scene_id}",
+                e.episode_id
+            );
+            spl_sum += demo.metrics.spl;
+            n += 1;
+            let replay = demo.episode.reference_replay.unwrap();
+            assert_eq!(replay.first().unwrap().action, "STOP");
+            assert_eq!(replay.last().unwrap().action, "STOP");
+        }
+    }
+    let mean = spl_sum / n as f32;
+    println!("shortest-path SPL over {n} episodes: {mean:.4}");
+    assert_eq!(n, 200);
+    assert!(mean >= 0.95, "mean SPL {mean}");
+}
