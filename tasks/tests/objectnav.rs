@@ -78,3 +78,63 @@ fn generated_episodes_follow_the_rules_and_shortest_paths_succeed() {
     assert_eq!(n, 200);
     assert!(mean >= 0.95, "mean SPL {mean}");
 }
+
+#[test]
+fn env_observations_lifecycle_and_bad_actions() {
+    let ctx = context(1, 6);
+    let params = ObjectNavGenParams::default();
+    let mut rng = Pcg64Mcg::new(9);
+    let mut d =
+        objectnav_dataset(&ctx.scene, &ctx.nav, "homeseek/h.glb", 2, &params, &mut rng).unwrap();
+    d.resolve_goals().unwrap();
+    let mut env = Env::new(&ctx, TaskConfig::objectnav().with_resolution(64, 48)).unwrap();
+    assert!(matches!(
+        env.step(Action::MoveForward),
+        Err(TaskError::Lifecycle(_))
+    ));
+    let obs = env.reset(&d.episodes[0]).unwrap();
+    assert_eq!(obs.size, [64, 48]);
+    assert_eq!(obs.rgb.as_ref().unwrap().len(), 64 * 48);
+    let depth = obs.depth.as_ref().unwrap();
+    assert!(depth.iter().all(|v| (0.0..=1.0).contains(v)));
+    assert!(obs.semantic.is_none());
+    assert_eq!(obs.gps, [0.0, 0.0]);
+    assert_eq!(obs.compass, 0.0);
+    assert_eq!(obs.previous_action, None);
+    let (cat, id) = d
+        .category_of(&d.episodes[0], &homeseek_geometry::MP3D_OBJECTNAV)
+        .unwrap();
+    assert_eq!(obs.objectgoal, id, "{}", cat.name());
+    // GRAB_RELEASE (id 6) is not an ObjectNav action.
+    let err = env.step_id(6).unwrap_err();
+    assert!(err.to_string().contains("id 6"), "{err}");
+    // A left turn reads +30° on the compass; the GPS does not move.
+    let r = env.step_id(2).unwrap();
+    assert!((r.observations.compass - 30f32.to_radians()).abs() < 1e-5);
+    assert_eq!(r.observations.previous_action, Some(2));
+    // Looks change only the camera.
+    let before = env.pose().unwrap();
+    env.step(Action::LookDown).unwrap();
+    let after = env.pose().unwrap();
+    assert_eq!(before.position, after.position);
+    assert!((after.tilt + 30f32.to_radians()).abs() < 1e-6);
+    // STOP ends it; another step is an error.
+    let r = env.step(Action::Stop).unwrap();
+    assert!(r.done);
+    assert!(matches!(
+        env.step(Action::TurnLeft),
+        Err(TaskError::Lifecycle(_))
+    ));
+    // The step limit ends an episode without STOP: success 0.
+    let mut cfg = TaskConfig::objectnav();
+    cfg.sensor.rgb = false;
+    cfg.sensor.depth = false;
+    cfg.max_steps = 3;
+    let mut env = Env::new(&ctx, cfg).unwrap();
+    env.reset(&d.episodes[1]).unwrap();
+    env.step(Action::TurnLeft).unwrap();
+    env.step(Action::TurnLeft).unwrap();
+    let r = env.step(Action::TurnLeft).unwrap();
+    assert!(r.done && r.metrics.success == 0.0);
+    assert!(r.metrics.locobot_seconds > 17.0);
+}
