@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod episodes;
 mod nav;
 mod render;
 mod scene;
@@ -35,6 +36,12 @@ enum Command {
     Nav(nav::NavCommand),
     /// Render RGB, depth and semantic images from an agent's camera.
     Render(render::RenderArgs),
+    /// Generate task episodes (Habitat's json.gz layout).
+    #[command(subcommand)]
+    Episodes(episodes::EpisodesCommand),
+    /// Generate demonstrations (`reference_replay`) for episodes.
+    #[command(subcommand)]
+    Demos(episodes::DemosCommand),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +51,8 @@ fn main() -> ExitCode {
         Command::Navmesh(c) => nav::run_navmesh(c),
         Command::Nav(c) => nav::run_nav(c),
         Command::Render(a) => render::run(a),
+        Command::Episodes(c) => episodes::run_episodes(c),
+        Command::Demos(c) => episodes::run_demos(c),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,358 @@
+//! `homeseek episodes gen` and `homeseek demos gen`: ObjectNav datasets in
+//! Habitat's layout, `{out}/{split}/{split}.json.gz` (the category maps) plus
+//! `{out}/{split}/content/{scene}.json.gz` (each scene's episodes and goals).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand, ValueEnum};
+use homeseek_geometry::formats::{LoadLimits, load_scene};
+use homeseek_tasks::{
+    Env, ObjectNavDataset, ObjectNavGenParams, SceneContext, TaskConfig, objectnav_dataset,
+    shortest_path_demo,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+use rand_pcg::Pcg64Mcg;
+use serde::Serialize;
+
+#[derive(Subcommand)]
+pub enum EpisodesCommand {
+    /// Generate episodes for every scene in a folder.
+    Gen(GenArgs),
+}
+
+#[derive(Subcommand)]
+pub enum DemosCommand {
+    /// Run a demonstrator on a dataset's episodes and write its replays.
+    Gen(DemoArgs),
+}
+
+/// Tasks that `episodes gen` can make.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Task {
+    /// ObjectNav: find an instance of a category (MP3D's 21).
+    Objectnav,
+}
+
+/// Demonstrators.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Demonstrator {
+    /// The greedy geodesic follower to the nearest view point (always succeeds).
+    ShortestPath,
+}
+
+#[derive(Args)]
+pub struct GenArgs {
+    /// Which task.
+    #[arg(long, value_enum, default_value = "objectnav")]
+    task: Task,
+    /// Folder of scenes (`.glb` with `.semantic.json`).
+    #[arg(long, default_value = "data/scene_datasets/homeseek")]
+    scenes: PathBuf,
+    /// Split name (`train`, `val`, ...).
+    #[arg(long, default_value = "train")]
+    split: String,
+    /// Episodes per scene.
+    #[arg(long, default_value_t = 50)]
+    count: usize,
+    /// Seed; scene k uses seed + k.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output folder (the dataset root).
+    #[arg(long, default_value = "data/datasets/objectnav/homeseek/v1")]
+    out: PathBuf,
+    /// Print a JSON summary instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+pub struct DemoArgs {
+    /// Which demonstrator.
+    #[arg(long, value_enum, default_value = "shortest-path")]
+    demonstrator: Demonstrator,
+    /// The dataset root holding `{split}/{split}.json.gz`.
+    #[arg(long, default_value = "data/datasets/objectnav/homeseek/v1")]
+    episodes: PathBuf,
+    /// Split name.
+    #[arg(long, default_value = "train")]
+    split: String,
+    /// Folder the episodes' scenes are in (looked up by file name).
+    #[arg(long, default_value = "data/scene_datasets/homeseek")]
+    scenes: PathBuf,
+    /// Output dataset root.
+    #[arg(long, default_value = "data/datasets/objectnav/homeseek_demos/v1")]
+    out: PathBuf,
+    /// Print a JSON summary instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+fn scene_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("reading the scene folder {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("obj"))
+        })
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        bail!("no .glb or .obj scenes in {}", dir.display());
+    }
+    Ok(files)
+}
+
+fn bar(len: u64, what: &str, hidden: bool) -> ProgressBar {
+    if hidden {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(len);
+    b.set_style(
+        ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} {what}  {{elapsed}} (eta {{eta}})"
+        ))
+        .expect("valid progress template"),
+    );
+    b
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
+}
+
+fn split_paths(root: &Path, split: &str) -> (PathBuf, PathBuf) {
+    let dir = root.join(split);
+    (dir.join(format!("{split}.json.gz")), dir.join("content"))
+}
+
+#[derive(Serialize)]
+struct SceneSummary {
+    scene: String,
+    episodes: usize,
+    categories: usize,
+    file: PathBuf,
+}
+
+fn blind() -> TaskConfig {
+    let mut c = TaskConfig::objectnav();
+    c.sensor.rgb = false;
+    c.sensor.depth = false;
+    c
+}
+
+fn generate(a: GenArgs) -> Result<()> {
+    let Task::Objectnav = a.task;
+    let files = scene_files(&a.scenes)?;
+    let params = ObjectNavGenParams::default();
+    let (split_file, content) = split_paths(&a.out, &a.split);
+    let progress = bar(files.len() as u64, "scenes", a.json);
+    let mut summaries = Vec::new();
+    let collection = a
+        .scenes
+        .file_name()
+        .map_or("scenes".into(), |n| n.to_string_lossy().to_string());
+    for (k, file) in files.iter().enumerate() {
+        let scene = load_scene(file, None, &LoadLimits::default())
+            .with_context(|| format!("loading {}", file.display()))?;
+        let name = file
+            .file_name()
+            .expect("a file")
+            .to_string_lossy()
+            .to_string();
+        let ctx = SceneContext::new(scene, &blind())
+            .with_context(|| format!("{}: navmesh and map", file.display()))?;
+        let seed = a.seed.wrapping_add(k as u64);
+        let mut rng = Pcg64Mcg::new(seed as u128 ^ 0x5eed_0b1e_c7a7_0000);
+        let scene_id = format!("{collection}/{name}");
+        let dataset =
+            objectnav_dataset(&ctx.scene, &ctx.nav, &scene_id, a.count, &params, &mut rng)
+                .with_context(|| format!("{}: episodes", file.display()))?;
+        let stem = file
+            .file_stem()
+            .expect("a file")
+            .to_string_lossy()
+            .to_string();
+        let out = content.join(format!("{stem}.json.gz"));
+        write(&out, &dataset.to_json_gz())?;
+        let s = SceneSummary {
+            scene: scene_id,
+            episodes: dataset.episodes.len(),
+            categories: dataset.goals_by_category.len(),
+            file: out,
+        };
+        if !a.json {
+            progress.suspend(|| {
+                println!(
+                    "{}: {} episodes over {} goal categories -> {}",
+                    s.scene,
+                    s.episodes,
+                    s.categories,
+                    s.file.display()
+                )
+            });
+        }
+        summaries.push(s);
+        progress.inc(1);
+    }
+    progress.finish_and_clear();
+    let header = ObjectNavDataset::with_categories(&params.categories);
+    write(&split_file, &header.to_json_gz())?;
+    let total: usize = summaries.iter().map(|s| s.episodes).sum();
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({
+                "task": "objectnav",
+                "split": a.split,
+                "split_file": split_file,
+                "episodes": total,
+                "scenes": summaries,
+            }))?
+        );
+    } else {
+        println!(
+            "{total} episodes in {} scenes; split file {}",
+            summaries.len(),
+            split_file.display()
+        );
+    }
+    Ok(())
+}
+
+/// Reads a split: the split file, and each content file (sorted), or the
+/// split file's own episodes when it has no content folder.
+fn read_split(
+    root: &Path,
+    split: &str,
+) -> Result<(ObjectNavDataset, Vec<(PathBuf, ObjectNavDataset)>)> {
+    let (split_file, content) = split_paths(root, split);
+    let bytes = std::fs::read(&split_file)
+        .with_context(|| format!("reading the split file {}", split_file.display()))?;
+    let header = ObjectNavDataset::from_json_gz(&bytes, &split_file.display().to_string())?;
+    let mut parts = Vec::new();
+    if content.is_dir() {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(&content)?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.to_string_lossy().ends_with(".json.gz"))
+            .collect();
+        files.sort();
+        for f in files {
+            let bytes = std::fs::read(&f).with_context(|| format!("reading {}", f.display()))?;
+            let d = ObjectNavDataset::from_json_gz(&bytes, &f.display().to_string())?;
+            parts.push((f, d));
+        }
+    } else if !header.episodes.is_empty() {
+        parts.push((split_file.clone(), header.clone()));
+    }
+    Ok((header, parts))
+}
+
+#[derive(Serialize, Default)]
+struct DemoSummary {
+    episodes: usize,
+    successes: usize,
+    success_rate: f32,
+    mean_spl: f32,
+    mean_steps: f32,
+    mean_path_length: f32,
+}
+
+fn demos(a: DemoArgs) -> Result<()> {
+    let Demonstrator::ShortestPath = a.demonstrator;
+    let (header, parts) = read_split(&a.episodes, &a.split)?;
+    let total: usize = parts.iter().map(|p| p.1.episodes.len()).sum();
+    if total == 0 {
+        bail!(
+            "{}: the split {:?} has no episodes",
+            a.episodes.display(),
+            a.split
+        );
+    }
+    let (out_split, out_content) = split_paths(&a.out, &a.split);
+    let progress = bar(total as u64, "episodes", a.json);
+    let mut sum = DemoSummary::default();
+    let (mut spl, mut steps, mut length) = (0.0f64, 0.0f64, 0.0f64);
+    for (file, mut dataset) in parts {
+        dataset.resolve_goals()?;
+        let Some(first) = dataset.episodes.first() else {
+            continue;
+        };
+        let scene_file = a.scenes.join(first.scene_basename());
+        if !scene_file.exists() {
+            return Err(homeseek_tasks::TaskError::MissingScene {
+                episode: first.episode_id.clone(),
+                scene: first.scene_id.clone(),
+                detail: format!("no {}", scene_file.display()),
+            }
+            .into());
+        }
+        let scene = load_scene(&scene_file, None, &LoadLimits::default())
+            .with_context(|| format!("loading {}", scene_file.display()))?;
+        let ctx = SceneContext::new(scene, &blind())?;
+        let mut env = Env::new(&ctx, blind())?;
+        let mut out = dataset.clone();
+        out.homeseek_schema = Some(homeseek_tasks::SCHEMA_VERSION);
+        for (i, e) in dataset.episodes.iter().enumerate() {
+            if e.scene_basename() != first.scene_basename() {
+                bail!(
+                    "{}: episode {} is in scene {}, the file's first is in {}",
+                    file.display(),
+                    e.episode_id,
+                    e.scene_id,
+                    first.scene_id
+                );
+            }
+            let demo = shortest_path_demo(&mut env, e)
+                .with_context(|| format!("episode {} of {}", e.episode_id, e.scene_id))?;
+            sum.episodes += 1;
+            sum.successes += (demo.metrics.success > 0.5) as usize;
+            spl += demo.metrics.spl as f64;
+            steps += demo.metrics.steps as f64;
+            length += demo.metrics.path_length as f64;
+            let mut kept = demo.episode;
+            kept.goals.clear(); // they stay in goals_by_category
+            out.episodes[i] = kept;
+            progress.inc(1);
+        }
+        let name = file.file_name().expect("a file");
+        write(&out_content.join(name), &out.to_json_gz())?;
+    }
+    progress.finish_and_clear();
+    write(&out_split, &header.to_json_gz())?;
+    let n = sum.episodes.max(1) as f64;
+    sum.success_rate = sum.successes as f32 / n as f32;
+    sum.mean_spl = (spl / n) as f32;
+    sum.mean_steps = (steps / n) as f32;
+    sum.mean_path_length = (length / n) as f32;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&sum)?);
+    } else {
+        println!(
+            "{} demonstrations: success {:.1}%, SPL {:.3}, {:.1} steps, {:.2} m on average -> {}",
+            sum.episodes,
+            100.0 * sum.success_rate,
+            sum.mean_spl,
+            sum.mean_steps,
+            sum.mean_path_length,
+            a.out.join(&a.split).display()
+        );
+    }
+    Ok(())
+}
+
+pub fn run_episodes(c: EpisodesCommand) -> Result<()> {
+    match c {
+        EpisodesCommand::Gen(a) => generate(a),
+    }
+}
+
+pub fn run_demos(c: DemosCommand) -> Result<()> {
+    match c {
+        DemosCommand::Gen(a) => demos(a),
+    }
+}

@@ -1,0 +1,116 @@
+//! `homeseek episodes gen` and `homeseek demos gen`, run as a user would.
+
+mod common;
+use common::*;
+
+#[test]
+fn episodes_then_shortest_path_demos() {
+    let dir = temp_dir("episodes");
+    let scenes = dir.join("scenes");
+    let (s, ds, demos) = (
+        scenes.to_str().unwrap().to_string(),
+        dir.join("ds").to_str().unwrap().to_string(),
+        dir.join("demos").to_str().unwrap().to_string(),
+    );
+    let (ok, _, err) = homeseek(&["scene", "gen", "--seed", "5", "--count", "2", "--out", &s]);
+    assert!(ok, "{err}");
+    let (ok, out, err) = homeseek(&[
+        "episodes",
+        "gen",
+        "--task",
+        "objectnav",
+        "--scenes",
+        &s,
+        "--split",
+        "val",
+        "--count",
+        "6",
+        "--out",
+        &ds,
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let summary: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(summary["episodes"], 12);
+    let split = dir.join("ds/val/val.json.gz");
+    assert!(split.exists());
+    for home in ["home_000005", "home_000006"] {
+        assert!(dir.join(format!("ds/val/content/{home}.json.gz")).exists());
+    }
+    let (ok, out, err) = homeseek(&[
+        "demos",
+        "gen",
+        "--demonstrator",
+        "shortest-path",
+        "--episodes",
+        &ds,
+        "--split",
+        "val",
+        "--scenes",
+        &s,
+        "--out",
+        &demos,
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let summary: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(summary["episodes"], 12);
+    assert_eq!(summary["success_rate"], 1.0);
+    assert!(summary["mean_spl"].as_f64().unwrap() > 0.9);
+    // The demos file is Habitat's layout with a reference_replay per episode.
+    let bytes = std::fs::read(dir.join("demos/val/content/home_000005.json.gz")).unwrap();
+    let d = homeseek_tasks::ObjectNavDataset::from_json_gz(&bytes, "demo").unwrap();
+    assert_eq!(d.episodes.len(), 6);
+    assert!(d.episodes.iter().all(|e| {
+        e.reference_replay
+            .as_ref()
+            .is_some_and(|r| r.len() >= 2 && r.last().unwrap().action == "STOP")
+    }));
+    assert!(!d.goals_by_category.is_empty());
+
+    // Bad input: a missing scene, a corrupt content file.
+    let (ok, _, err) = homeseek(&[
+        "demos",
+        "gen",
+        "--episodes",
+        &ds,
+        "--split",
+        "val",
+        "--scenes",
+        dir.join("nowhere").to_str().unwrap(),
+        "--out",
+        &demos,
+    ]);
+    assert!(
+        !ok && err.contains("home_000005.glb") && err.contains("missing"),
+        "{err}"
+    );
+    std::fs::write(
+        dir.join("ds/val/content/home_000006.json.gz"),
+        [0x1f, 0x8b, 9, 9],
+    )
+    .unwrap();
+    let (ok, _, err) = homeseek(&[
+        "demos",
+        "gen",
+        "--episodes",
+        &ds,
+        "--split",
+        "val",
+        "--scenes",
+        &s,
+        "--out",
+        &demos,
+    ]);
+    assert!(
+        !ok && err.contains("home_000006.json.gz") && err.contains("gzip"),
+        "{err}"
+    );
+    let (ok, _, err) = homeseek(&[
+        "episodes",
+        "gen",
+        "--scenes",
+        dir.join("nowhere").to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("nowhere"), "{err}");
+}
