@@ -14,6 +14,7 @@ mod episode;
 mod error;
 mod generate;
 mod measures;
+mod replay;
 mod sensors;
 
 pub use action::{Action, OBJECTNAV_ACTIONS, PICKPLACE_ACTIONS, TaskKind};
@@ -36,4 +37,5 @@ pub use generate::{
     view_points,
 };
 pub use measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};
+pub use replay::{Divergence, ReplayReport, replay_objectnav};
 pub use sensors::{compass, gps, heading};

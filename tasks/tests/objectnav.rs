@@ -138,3 +138,40 @@ fn env_observations_lifecycle_and_bad_actions() {
     assert!(r.done && r.metrics.success == 0.0);
     assert!(r.metrics.locobot_seconds > 17.0);
 }
+
+#[test]
+fn replaying_a_demonstration_matches_and_a_tampered_one_diverges() {
+    let ctx = context(2, 6);
+    let mut rng = Pcg64Mcg::new(4);
+    let params = ObjectNavGenParams::default();
+    let mut d =
+        objectnav_dataset(&ctx.scene, &ctx.nav, "homeseek/h.glb", 3, &params, &mut rng).unwrap();
+    d.resolve_goals().unwrap();
+    let mut env = Env::new(&ctx, blind()).unwrap();
+    let demo = shortest_path_demo(&mut env, &d.episodes[0]).unwrap();
+    let report = replay_objectnav(&mut env, &demo.episode, 1e-4).unwrap();
+    assert_eq!(report.first_divergence, None);
+    assert_eq!(report.metrics.success, 1.0);
+    assert_eq!(report.unplayed, 0);
+    // Swap the first forward move for a turn: the poses part at that step.
+    let mut tampered = demo.episode.clone();
+    let replay = tampered.reference_replay.as_mut().unwrap();
+    let k = replay
+        .iter()
+        .position(|s| s.action == "MOVE_FORWARD")
+        .unwrap();
+    replay[k].action = "TURN_LEFT".into();
+    let report = replay_objectnav(&mut env, &tampered, 1e-4).unwrap();
+    assert_eq!(report.first_divergence.unwrap().step, k);
+    // An unknown action names itself and its step.
+    replay_mut(&mut tampered, k, "JUMP");
+    let err = replay_objectnav(&mut env, &tampered, 1e-4).unwrap_err();
+    assert!(
+        err.to_string().contains("JUMP") && err.to_string().contains(&format!("step {k}")),
+        "{err}"
+    );
+}
+
+fn replay_mut(e: &mut ObjectNavEpisode, k: usize, action: &str) {
+    e.reference_replay.as_mut().unwrap()[k].action = action.into();
+}

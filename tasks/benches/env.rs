@@ -1,0 +1,109 @@
+//! Env steps per second for ObjectNav on one core, and the per-step cost of
+//! the measures with many goal view points.
+//!
+//! Habitat's ObjectNav ran 15.5 steps/s against PointNav's 40 because its
+//! multi-goal distance is recomputed per step; homeseek's distance comes from
+//! a per-episode geodesic field, so 500 view points must cost what 5 do.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use homeseek_geometry::procgen::{HomeParams, generate_home};
+use homeseek_tasks::*;
+use rand_core::Rng;
+use rand_pcg::Pcg64Mcg;
+
+fn setup(config: &TaskConfig) -> (SceneContext, ObjectNavDataset) {
+    let scene = generate_home(
+        &HomeParams {
+            rooms: 8,
+            ..HomeParams::default()
+        },
+        7,
+    )
+    .unwrap();
+    let ctx = SceneContext::new(scene, config).unwrap();
+    let mut rng = Pcg64Mcg::new(1);
+    let mut d = objectnav_dataset(
+        &ctx.scene,
+        &ctx.nav,
+        "homeseek/home_000007.glb",
+        20,
+        &ObjectNavGenParams::default(),
+        &mut rng,
+    )
+    .unwrap();
+    d.resolve_goals().unwrap();
+    (ctx, d)
+}
+
+/// An episode whose goal has exactly `n` view points (random navigable points).
+fn with_view_points(ctx: &SceneContext, base: &ObjectNavEpisode, n: usize) -> ObjectNavEpisode {
+    let mut e = base.clone();
+    let mut rng = Pcg64Mcg::new(n as u128);
+    let vp = e.goals[0].view_points[0].clone();
+    e.goals.truncate(1);
+    e.goals[0].view_points = (0..n)
+        .map(|_| {
+            let p = ctx
+                .nav
+                .random_navigable_point(&mut rng, None)
+                .unwrap()
+                .point;
+            let mut v = vp.clone();
+            v.agent_state.position = [p.x, p.y, p.z];
+            v
+        })
+        .collect();
+    e
+}
+
+/// Steps `iters` random non-STOP actions, resetting when an episode ends.
+fn run(env: &mut Env<'_>, episodes: &[ObjectNavEpisode], iters: u64, seed: u128) -> Duration {
+    let mut rng = Pcg64Mcg::new(seed);
+    let mut k = 0;
+    env.reset(&episodes[0]).unwrap();
+    let t0 = std::time::Instant::now();
+    for _ in 0..iters {
+        if env.done() {
+            k = (k + 1) % episodes.len();
+            env.reset(&episodes[k]).unwrap();
+        }
+        let id = 1 + rng.next_u32() % 3; // forward, left, right
+        black_box(env.step_id(id).unwrap());
+    }
+    t0.elapsed()
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("env");
+    g.sample_size(10).measurement_time(Duration::from_secs(6));
+    let rgbd = TaskConfig::objectnav().with_resolution(128, 128);
+    let (ctx, d) = setup(&rgbd);
+    let mut env = Env::new(&ctx, rgbd.clone()).unwrap();
+    g.bench_function("objectnav_step_rgbd_128", |b| {
+        b.iter_custom(|iters| run(&mut env, &d.episodes, iters, 1))
+    });
+    let mut blind = TaskConfig::objectnav();
+    blind.sensor.rgb = false;
+    blind.sensor.depth = false;
+    let mut env = Env::new(&ctx, blind).unwrap();
+    g.bench_function("objectnav_step_no_sensors", |b| {
+        b.iter_custom(|iters| run(&mut env, &d.episodes, iters, 2))
+    });
+    for n in [5usize, 500] {
+        let eps: Vec<_> = d
+            .episodes
+            .iter()
+            .map(|e| with_view_points(&ctx, e, n))
+            .collect();
+        g.bench_function(format!("objectnav_step_no_sensors_{n}_view_points"), |b| {
+            b.iter_custom(|iters| run(&mut env, &eps, iters, 3))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

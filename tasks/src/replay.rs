@@ -1,0 +1,103 @@
+//! Replaying a recorded `reference_replay` through the [`Env`] and reporting
+//! where the replayed poses leave the recorded ones.
+
+use homeseek_geometry::math::{Point3, quat_from_xyzw, yaw_of};
+
+use crate::env::{Env, EpisodeMetrics};
+use crate::episode::ObjectNavEpisode;
+use crate::error::TaskError;
+
+/// Where a replay first left the recording, and by how much.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Divergence {
+    /// Index of the replay step (0 is the synthetic start step).
+    pub step: usize,
+    /// Horizontal and vertical distance between replayed and recorded positions (m).
+    pub position_error: f32,
+    /// Heading difference (radians, absolute).
+    pub heading_error: f32,
+}
+
+/// The outcome of a replay.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReplayReport {
+    /// Actions replayed.
+    pub steps: usize,
+    /// The first step whose pose differs by more than the tolerance, if any.
+    pub first_divergence: Option<Divergence>,
+    /// The largest position error over all steps (m).
+    pub max_position_error: f32,
+    /// Recorded steps left over when the env ended the episode first.
+    pub unplayed: usize,
+    /// The measures at the end.
+    pub metrics: EpisodeMetrics,
+}
+
+/// Replays `episode.reference_replay` (Habitat-Web's layout: step 0 a
+/// synthetic STOP holding the start state, then one step per action with the
+/// state after it) and compares poses step by step within `tolerance`
+/// metres (and `tolerance` radians of heading). An action name the task does
+/// not have is an error naming it and its step.
+pub fn replay_objectnav(
+    env: &mut Env<'_>,
+    episode: &ObjectNavEpisode,
+    tolerance: f32,
+) -> Result<ReplayReport, TaskError> {
+    let replay = episode
+        .reference_replay
+        .as_ref()
+        .filter(|r| !r.is_empty())
+        .ok_or_else(|| TaskError::InvalidEpisode {
+            episode: episode.episode_id.clone(),
+            problem: "no reference_replay to replay".into(),
+        })?;
+    env.reset(episode)?;
+    let kind = env.config().kind;
+    let mut first = None;
+    let mut max_err = 0.0f32;
+    let mut compare = |env: &Env<'_>, i: usize, first: &mut Option<Divergence>| {
+        let Some(state) = &replay[i].agent_state else {
+            return;
+        };
+        let pose = env.pose().expect("running");
+        let p = state.position;
+        let err = (pose.position - Point3::new(p[0], p[1], p[2])).norm();
+        let heading = quat_from_xyzw(state.rotation).map_or(0.0, |q| {
+            let d = (yaw_of(&q) - pose.yaw).rem_euclid(core::f32::consts::TAU);
+            d.min(core::f32::consts::TAU - d)
+        });
+        max_err = max_err.max(err);
+        if first.is_none() && (err > tolerance || heading > tolerance) {
+            *first = Some(Divergence {
+                step: i,
+                position_error: err,
+                heading_error: heading,
+            });
+        }
+    };
+    compare(env, 0, &mut first);
+    let mut steps = 0;
+    let mut unplayed = 0;
+    for (i, step) in replay.iter().enumerate().skip(1) {
+        if env.done() {
+            unplayed = replay.len() - i;
+            break;
+        }
+        let action = kind
+            .action_by_name(&step.action)
+            .map_err(|e| TaskError::InvalidEpisode {
+                episode: episode.episode_id.clone(),
+                problem: format!("reference_replay step {i}: {e}"),
+            })?;
+        env.step(action)?;
+        steps += 1;
+        compare(env, i, &mut first);
+    }
+    Ok(ReplayReport {
+        steps,
+        first_divergence: first,
+        max_position_error: max_err,
+        unplayed,
+        metrics: env.metrics().expect("running"),
+    })
+}
