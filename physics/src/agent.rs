@@ -22,6 +22,10 @@ pub struct AgentBody {
     pub height: f32,
     /// Height of the cylinder's bottom above the feet (0.1 m).
     pub step_clearance: f32,
+    /// Test against static geometry too (on). Callers that already keep the
+    /// agent on a navmesh built from the same static geometry turn it off,
+    /// so the test adds only what the navmesh does not know: dynamic objects.
+    pub static_geometry: bool,
 }
 
 impl Default for AgentBody {
@@ -30,6 +34,7 @@ impl Default for AgentBody {
             radius: 0.18,
             height: 0.88,
             step_clearance: 0.1,
+            static_geometry: true,
         }
     }
 }
@@ -63,6 +68,10 @@ impl PhysicsWorld {
         let shape = SharedShape::cylinder(tall * 0.5, agent.radius);
         let center = Point3::new(feet.x, feet.y + agent.step_clearance + tall * 0.5, feet.z);
         let pose = Pose::from_parts(center.coords.into(), Default::default());
-        Ok(self.overlap(shape.as_ref(), &pose, None))
+        if agent.static_geometry {
+            Ok(self.overlap(shape.as_ref(), &pose, None))
+        } else {
+            Ok(self.overlap_dynamic(shape.as_ref(), &pose))
+        }
     }
 }

@@ -304,7 +304,9 @@ impl MagicPointer {
     ///    then refused.
     ///
     /// The object keeps the upright orientation it had in the scene, turned
-    /// to the agent's heading. On success physics settles it from there.
+    /// with the agent's heading; when that footprint does not fit the
+    /// surface, its scene heading and then a quarter turn of it are tried.
+    /// On success physics settles it from there.
     pub fn release(
         &mut self,
         world: &mut PhysicsWorld,
@@ -323,8 +325,7 @@ impl MagicPointer {
             (d.local_aabb, d.spawn_pose)
         };
         // Upright as in the scene, yawed with the agent.
-        let yaw = yaw_of(&spawn.rotation) + yaw_of(&view.agent.rotation);
-        let rotation = yaw_rotation(yaw);
+        let mut yaw = yaw_of(&spawn.rotation) + yaw_of(&view.agent.rotation);
         let radius = {
             let e = bounds.extents();
             0.5 * (e.x * e.x + e.z * e.z).sqrt()
@@ -335,8 +336,28 @@ impl MagicPointer {
         // Where it goes: (origin of its frame, what it lands on, resting or falling).
         let (position, support) = match hit {
             Some(h) if h.normal.y >= self.min_support_normal => {
-                let center = match self.fit_on(world, &h, &bounds, yaw) {
-                    Ok(c) => c,
+                // If it does not fit turned with the agent, try its scene
+                // orientation and a quarter turn of it (long side along the
+                // surface's), in that order.
+                let spawn_yaw = yaw_of(&spawn.rotation);
+                let candidates = [yaw, spawn_yaw, spawn_yaw + core::f32::consts::FRAC_PI_2];
+                let mut fitted = None;
+                for y in candidates {
+                    match self.fit_on(world, &h, &bounds, y) {
+                        Ok(c) => {
+                            fitted = Some(Ok((c, y)));
+                            break;
+                        }
+                        Err(blocked) => {
+                            fitted.get_or_insert(Err(blocked));
+                        }
+                    }
+                }
+                let center = match fitted.expect("three candidates") {
+                    Ok((c, y)) => {
+                        yaw = y;
+                        c
+                    }
                     Err(blocked) => return Ok(PointerOutcome::DropBlocked(blocked)),
                 };
                 let y = h.point.y - bounds.min.y + PLACE_CLEARANCE;
@@ -388,7 +409,7 @@ impl MagicPointer {
         if let Err(why) = filter.check(&landing) {
             return Ok(PointerOutcome::DropBlocked(DropBlocked::Rejected(why)));
         }
-        let mut pose = Pose::from_parts(position.coords.into(), rotation);
+        let mut pose = Pose::from_parts(position.coords.into(), yaw_rotation(yaw));
         let mut lifts = 0;
         while let Some(with) = world.object_overlap_at(id, &pose) {
             if lifts >= self.lift_tries {

@@ -629,6 +629,41 @@ impl PhysicsWorld {
         found
     }
 
+    /// The first dynamic object (its instance id) that `shape` at `pose` overlaps.
+    pub(crate) fn overlap_dynamic(
+        &self,
+        shape: &dyn rapier3d::prelude::Shape,
+        pose: &Pose,
+    ) -> Option<u32> {
+        let pos = pose_to_parry(pose);
+        let aabb = shape.compute_aabb(&pos);
+        let mut found: Option<u32> = None;
+        for d in self.dynamics.values() {
+            let Some(body) = d.body.and_then(|h| self.world.bodies.get(h)) else {
+                continue;
+            };
+            for &ch in body.colliders() {
+                let Some(co) = self.world.colliders.get(ch) else {
+                    continue;
+                };
+                let id = co.user_data as u32;
+                if aabb.intersects(&co.compute_aabb())
+                    && rapier3d::parry::query::intersection_test(
+                        &pos,
+                        shape,
+                        co.position(),
+                        co.shape(),
+                    )
+                    .is_ok_and(|r| r.intersecting)
+                    && found.is_none_or(|f| id < f)
+                {
+                    found = Some(id);
+                }
+            }
+        }
+        found
+    }
+
     /// Whether a dynamic object's hull would overlap anything at `pose`
     /// (resting contact does not count); returns what it overlaps.
     pub fn object_overlap_at(&self, instance_id: u32, pose: &Pose) -> Option<u32> {

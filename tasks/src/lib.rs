@@ -14,6 +14,8 @@ mod episode;
 mod error;
 mod generate;
 mod measures;
+mod pickplace;
+mod pickplace_env;
 mod replay;
 mod sensors;
 
@@ -37,5 +39,14 @@ pub use generate::{
     view_points,
 };
 pub use measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};
+pub use pickplace::{
+    INSTRUCTION_TOKENS, Instruction, PickPlaceDataset, PickPlaceEpisode, PickPlaceGenParams,
+    PickPlaceObject, instruction_text, instruction_tokens, instruction_vocabulary,
+    pickplace_dataset,
+};
+pub use pickplace_env::{
+    DROP_ISLAND_RADIUS, PickPlaceDemonstration, PickPlaceEnv, PickPlaceMetrics, PickPlaceStep,
+    pickplace_shortest_path_demo,
+};
 pub use replay::{Divergence, ReplayReport, replay_objectnav};
 pub use sensors::{compass, gps, heading};

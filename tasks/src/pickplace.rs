@@ -1,0 +1,351 @@
+//! Pick-and-Place episodes: Habitat-Web's `PickPlaceDataset-v1` schema
+//! (`reference/habitat_web.md` §1.7 and §3), instructions and their tokens,
+//! and episode generation on homeseek scenes.
+
+use std::collections::BTreeMap;
+
+use homeseek_geometry::math::{Point3, quat_to_xyzw, yaw_rotation};
+use homeseek_geometry::{ObjectCategory, Scene};
+use homeseek_nav::NavMesh;
+use rand_core::Rng;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::episode::{ReplayStep, SCHEMA_VERSION, gunzip, gzip};
+use crate::error::TaskError;
+
+/// An object of a Pick-and-Place episode (the one to move, or the receptacle).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PickPlaceObject {
+    /// Its id: homeseek writes the scene's instance id.
+    pub object_id: u32,
+    /// Habitat-Web's object config path; homeseek writes `"homeseek/<category>"`.
+    pub object_template: String,
+    /// Its position.
+    pub position: [f32; 3],
+    /// Its rotation `[x, y, z, w]`.
+    pub rotation: [f32; 4],
+    /// `"DYNAMIC"` for the object, `"STATIC"` for scene furniture.
+    #[serde(default)]
+    pub motion_type: Option<String>,
+    /// Whether it is the receptacle.
+    #[serde(default)]
+    pub is_receptacle: bool,
+    /// Other fields, kept.
+    #[serde(flatten)]
+    pub extra: BTreeMap<String, Value>,
+}
+
+/// An instruction and its tokens.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Instruction {
+    /// `"place the mug on the table"` (lower case, as Habitat-Web's parser).
+    pub instruction_text: String,
+    /// Token ids in the dataset's vocabulary, padded with 0 to [`INSTRUCTION_TOKENS`].
+    #[serde(default)]
+    pub instruction_tokens: Vec<u32>,
+}
+
+/// A Pick-and-Place episode.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PickPlaceEpisode {
+    /// Its id.
+    pub episode_id: String,
+    /// The scene.
+    pub scene_id: String,
+    /// Start position on the navmesh.
+    pub start_position: [f32; 3],
+    /// Start rotation `[x, y, z, w]`.
+    pub start_rotation: [f32; 4],
+    /// The object (first) and the receptacle.
+    pub objects: Vec<PickPlaceObject>,
+    /// What to do.
+    pub instruction: Instruction,
+    /// A demonstration, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_replay: Option<Vec<ReplayStep>>,
+    /// Other fields (`goals`, `info`, ...), kept.
+    #[serde(flatten)]
+    pub extra: BTreeMap<String, Value>,
+}
+
+impl PickPlaceEpisode {
+    fn find(&self, receptacle: bool) -> Result<&PickPlaceObject, TaskError> {
+        self.objects
+            .iter()
+            .find(|o| o.is_receptacle == receptacle)
+            .ok_or_else(|| TaskError::InvalidEpisode {
+                episode: self.episode_id.clone(),
+                problem: format!(
+                    "no {} among its objects",
+                    if receptacle {
+                        "receptacle"
+                    } else {
+                        "object to move"
+                    }
+                ),
+            })
+    }
+
+    /// The object to move.
+    pub fn object(&self) -> Result<&PickPlaceObject, TaskError> {
+        self.find(false)
+    }
+
+    /// The receptacle.
+    pub fn receptacle(&self) -> Result<&PickPlaceObject, TaskError> {
+        self.find(true)
+    }
+}
+
+/// A Pick-and-Place dataset file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub struct PickPlaceDataset {
+    /// homeseek's schema version.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub homeseek_schema: Option<u32>,
+    /// `{"sentences": [...]}`: every instruction, for the vocabulary.
+    #[serde(default)]
+    pub instruction_vocab: Value,
+    /// The episodes.
+    #[serde(default)]
+    pub episodes: Vec<PickPlaceEpisode>,
+    /// Other fields, kept.
+    #[serde(flatten)]
+    pub extra: BTreeMap<String, Value>,
+}
+
+impl PickPlaceDataset {
+    /// Parses `.json.gz` bytes (or plain JSON).
+    pub fn from_json_gz(bytes: &[u8], what: &str) -> Result<Self, TaskError> {
+        let json = gunzip(bytes, what)?;
+        serde_json::from_slice(&json).map_err(|e| TaskError::Dataset {
+            what: what.into(),
+            problem: format!("not a Pick-and-Place dataset: {e}"),
+        })
+    }
+
+    /// Writes gzip-compressed JSON.
+    pub fn to_json_gz(&self) -> Vec<u8> {
+        gzip(&serde_json::to_vec(self).expect("datasets are plain data"))
+    }
+}
+
+/// The instruction sensor's length (Habitat-Web's `InstructionSensor` is (11,)).
+pub const INSTRUCTION_TOKENS: usize = 11;
+
+/// homeseek's fixed instruction vocabulary: padding, unknown, the template's
+/// words, then every category name's words. Token ids are indices into it,
+/// so they never depend on which episodes a dataset holds.
+pub fn instruction_vocabulary() -> Vec<String> {
+    let mut words: Vec<String> = ["<pad>", "<unk>", "place", "the", "on", "in"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    for c in ObjectCategory::ALL {
+        for w in c.name().split('_') {
+            if !words.iter().any(|x| x == w) {
+                words.push(w.to_string());
+            }
+        }
+    }
+    words
+}
+
+/// Tokens of an instruction: lower-cased words (underscores split) looked up
+/// in [`instruction_vocabulary`], unknown words as 1, padded with 0 (or cut)
+/// to [`INSTRUCTION_TOKENS`].
+///
+/// ```
+/// use homeseek_tasks::instruction_tokens;
+/// let t = instruction_tokens("Place the mug on the table");
+/// assert_eq!(t.len(), 11);
+/// assert_eq!(&t[..2], &[2, 3]); // "place", "the"
+/// assert_eq!(t[6], 0);          // padding
+/// ```
+pub fn instruction_tokens(text: &str) -> Vec<u32> {
+    let vocab = instruction_vocabulary();
+    let mut out: Vec<u32> = text
+        .to_lowercase()
+        .split(|c: char| c.is_whitespace() || c == '_')
+        .filter(|w| !w.is_empty())
+        .map(|w| vocab.iter().position(|v| v == w).unwrap_or(1) as u32)
+        .collect();
+    out.resize(INSTRUCTION_TOKENS, 0);
+    out
+}
+
+/// `"place the <object> on|in the <receptacle>"`: "in" for receptacles named
+/// bowl, cube, bin or basket (Habitat-Web's `use_in_for_receptacle`).
+pub fn instruction_text(object: ObjectCategory, receptacle: ObjectCategory) -> String {
+    let r = receptacle.name().replace('_', " ");
+    let prep = if ["bowl", "cube", "bin", "basket"]
+        .iter()
+        .any(|w| r.contains(w))
+    {
+        "in"
+    } else {
+        "on"
+    };
+    format!(
+        "place the {} {prep} the {r}",
+        object.name().replace('_', " ")
+    )
+}
+
+/// The rules of Pick-and-Place episode generation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PickPlaceGenParams {
+    /// Geodesic between the object and the receptacle (navmesh-snapped), at
+    /// least (2 m; Habitat-Web's MP3D houses used 5 m).
+    pub min_object_distance: f32,
+    /// ... at most (30 m).
+    pub max_object_distance: f32,
+    /// Geodesic from the start to the object, at least (1 m).
+    pub min_start_distance: f32,
+    /// The start's island radius, at least (1.5 m).
+    pub island_radius_limit: f32,
+    /// Draws per episode before giving up (1000).
+    pub max_tries: usize,
+}
+
+impl Default for PickPlaceGenParams {
+    fn default() -> Self {
+        PickPlaceGenParams {
+            min_object_distance: 2.0,
+            max_object_distance: 30.0,
+            min_start_distance: 1.0,
+            island_radius_limit: 1.5,
+            max_tries: 1000,
+        }
+    }
+}
+
+fn unit<R: Rng + ?Sized>(rng: &mut R) -> f32 {
+    (rng.next_u32() >> 8) as f32 * (1.0 / 16_777_216.0)
+}
+
+/// `count` Pick-and-Place episodes in a scene: a pickable object where the
+/// scene has it (on a real surface), a receptacle other than what it rests
+/// on whose declared surface is large enough for the object's footprint,
+/// their navmesh-snapped positions within the geodesic limits, a start on a
+/// large island at least `min_start_distance` from the object, random yaw.
+pub fn pickplace_dataset<R: Rng + ?Sized>(
+    scene: &Scene,
+    nav: &NavMesh,
+    scene_id: &str,
+    count: usize,
+    params: &PickPlaceGenParams,
+    rng: &mut R,
+) -> Result<PickPlaceDataset, TaskError> {
+    let objects: Vec<_> = scene.objects.iter().filter(|o| o.pickable).collect();
+    let receptacles: Vec<_> = scene
+        .objects
+        .iter()
+        .filter(|o| o.receptacle && !o.pickable && !o.surfaces.is_empty())
+        .collect();
+    let fail = |problem: String| TaskError::Generation {
+        scene: scene_id.into(),
+        problem,
+    };
+    if objects.is_empty() || receptacles.is_empty() {
+        return Err(fail(format!(
+            "needs pickable objects and receptacles with surfaces (has {} and {})",
+            objects.len(),
+            receptacles.len()
+        )));
+    }
+    let snap = |p: &Point3| nav.snap_point(p);
+    let mut episodes = Vec::new();
+    let mut sentences = Vec::new();
+    let mut tries = 0;
+    while episodes.len() < count {
+        tries += 1;
+        if tries > params.max_tries * count.max(1) {
+            return Err(fail(format!(
+                "found {} of {count} episodes in {tries} draws",
+                episodes.len()
+            )));
+        }
+        let o = objects[(rng.next_u32() as usize) % objects.len()];
+        let r = receptacles[(rng.next_u32() as usize) % receptacles.len()];
+        if homeseek_geometry::Support::Object(r.instance_id) == o.support {
+            continue;
+        }
+        let (oe, re) = (
+            o.aabb.extents(),
+            r.surfaces.iter().map(|s| s.aabb.extents()),
+        );
+        let fits = re
+            .into_iter()
+            .any(|e| e.x.min(e.z) >= oe.x.max(oe.z) + 0.04);
+        if !fits {
+            continue;
+        }
+        let (Some(op), Some(rp)) = (snap(&o.aabb.center())?, snap(&r.aabb.center())?) else {
+            continue;
+        };
+        let Some(between) = nav.find_path(&op, &rp)? else {
+            continue;
+        };
+        if between.length < params.min_object_distance
+            || between.length > params.max_object_distance
+        {
+            continue;
+        }
+        let start = nav.random_navigable_point(rng, None)?.point;
+        if nav.island_radius_at(&start)? < params.island_radius_limit {
+            continue;
+        }
+        let Some(to_object) = nav.find_path(&start, &op)? else {
+            continue;
+        };
+        if to_object.length < params.min_start_distance {
+            continue;
+        }
+        let yaw = unit(rng) * core::f32::consts::TAU;
+        let text = instruction_text(o.category, r.category);
+        let object_record = |ob: &homeseek_geometry::SceneObject, receptacle: bool| {
+            let c = ob.obb.center;
+            PickPlaceObject {
+                object_id: ob.instance_id,
+                object_template: format!("homeseek/{}", ob.category.name()),
+                position: [c.x, c.y, c.z],
+                rotation: quat_to_xyzw(&ob.obb.rotation),
+                motion_type: Some(if receptacle { "STATIC" } else { "DYNAMIC" }.into()),
+                is_receptacle: receptacle,
+                extra: BTreeMap::new(),
+            }
+        };
+        let mut extra = BTreeMap::new();
+        extra.insert(
+            "info".to_string(),
+            serde_json::json!({
+                "geodesic_distance": to_object.length + between.length,
+                "object_to_receptacle_geodesic": between.length,
+            }),
+        );
+        sentences.push(text.clone());
+        episodes.push(PickPlaceEpisode {
+            episode_id: episodes.len().to_string(),
+            scene_id: scene_id.into(),
+            start_position: [start.x, start.y, start.z],
+            start_rotation: quat_to_xyzw(&yaw_rotation(yaw)),
+            objects: vec![object_record(o, false), object_record(r, true)],
+            instruction: Instruction {
+                instruction_tokens: instruction_tokens(&text),
+                instruction_text: text,
+            },
+            reference_replay: None,
+            extra,
+        });
+    }
+    sentences.sort();
+    sentences.dedup();
+    Ok(PickPlaceDataset {
+        homeseek_schema: Some(SCHEMA_VERSION),
+        instruction_vocab: serde_json::json!({ "sentences": sentences }),
+        episodes,
+        extra: BTreeMap::new(),
+    })
+}

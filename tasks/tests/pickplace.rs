@@ -1,0 +1,175 @@
+//! Pick-and-Place end to end: episodes, the env's rules, the demonstrator.
+
+use homeseek_geometry::math::{Point3, Pose, Vector3};
+use homeseek_geometry::procgen::{HomeParams, generate_home};
+use homeseek_tasks::*;
+use rand_pcg::Pcg64Mcg;
+
+fn blind() -> TaskConfig {
+    let mut c = TaskConfig::pickplace();
+    c.sensor.rgb = false;
+    c.sensor.depth = false;
+    c
+}
+
+fn setup(seed: u64, count: usize) -> (SceneContext, PickPlaceDataset) {
+    let scene = generate_home(&HomeParams::default(), seed).unwrap();
+    let ctx = SceneContext::new(scene, &blind()).unwrap();
+    let mut rng = Pcg64Mcg::new(seed as u128);
+    let d = pickplace_dataset(
+        &ctx.scene,
+        &ctx.nav,
+        "homeseek/h.glb",
+        count,
+        &PickPlaceGenParams::default(),
+        &mut rng,
+    )
+    .unwrap();
+    (ctx, d)
+}
+
+#[test]
+fn generated_episodes_follow_the_rules() {
+    let (ctx, d) = setup(4, 20);
+    assert_eq!(d.episodes.len(), 20);
+    for e in &d.episodes {
+        let o = ctx.scene.object(e.object().unwrap().object_id).unwrap();
+        let r = ctx.scene.object(e.receptacle().unwrap().object_id).unwrap();
+        assert!(o.pickable && r.receptacle && !r.surfaces.is_empty());
+        assert_ne!(o.support, homeseek_geometry::Support::Object(r.instance_id));
+        let snap = |p: Point3| ctx.nav.snap_point(&p).unwrap().unwrap();
+        let between = ctx
+            .nav
+            .find_path(&snap(o.aabb.center()), &snap(r.aabb.center()))
+            .unwrap()
+            .unwrap();
+        assert!((2.0..=30.0).contains(&between.length), "{}", between.length);
+        let start = Point3::from(e.start_position);
+        assert!(ctx.nav.island_radius_at(&start).unwrap() >= 1.5);
+        let text = &e.instruction.instruction_text;
+        assert_eq!(text, &instruction_text(o.category, r.category));
+        assert!(text.starts_with("place the "));
+        assert_eq!(e.instruction.instruction_tokens, instruction_tokens(text));
+        assert_eq!(e.instruction.instruction_tokens.len(), INSTRUCTION_TOKENS);
+    }
+    // The json.gz round trip.
+    let back = PickPlaceDataset::from_json_gz(&d.to_json_gz(), "pp").unwrap();
+    assert_eq!(back, d);
+    assert!(PickPlaceDataset::from_json_gz(b"[1, 2]", "bad.json").is_err());
+}
+
+#[test]
+fn shortest_path_demos_pick_and_place() {
+    let (mut n, mut ok) = (0, 0);
+    for seed in [1u64, 2, 3] {
+        let (ctx, d) = setup(seed, 8);
+        let mut env = PickPlaceEnv::new(&ctx, blind()).unwrap();
+        for e in &d.episodes {
+            n += 1;
+            let Ok(demo) = pickplace_shortest_path_demo(&mut env, e) else {
+                continue;
+            };
+            if demo.metrics.success < 0.5 {
+                continue;
+            }
+            ok += 1;
+            let m = &demo.metrics;
+            assert!(m.grabbed && !m.holding && m.object_to_receptacle <= 0.7);
+            let replay = demo.episode.reference_replay.unwrap();
+            assert_eq!(replay.first().unwrap().action, "STOP");
+            assert_eq!(replay.last().unwrap().action, "STOP");
+            let grabs = replay.iter().filter(|s| s.action == "GRAB_RELEASE").count();
+            assert_eq!(grabs, 2, "one grab, one release");
+            assert!(replay.iter().all(|s| s.object_states.is_some()));
+            // Where physics left it: on the receptacle's surface.
+            let r = ctx.scene.object(e.receptacle().unwrap().object_id).unwrap();
+            let top = r.surfaces.iter().map(|s| s.height()).fold(0.0, f32::max);
+            let o = env
+                .world()
+                .unwrap()
+                .object(e.object().unwrap().object_id)
+                .unwrap();
+            assert!(o.pose.translation.vector.y > top, "{o:?}");
+        }
+    }
+    println!("pick-and-place shortest paths: {ok}/{n} succeeded");
+    assert!(ok * 10 >= n * 9, "{ok}/{n}");
+}
+
+#[test]
+fn env_rules_and_bad_input() {
+    let (ctx, d) = setup(2, 2);
+    let mut env = PickPlaceEnv::new(&ctx, TaskConfig::pickplace().with_resolution(32, 24)).unwrap();
+    assert!(matches!(
+        env.step(Action::NoOp),
+        Err(TaskError::Lifecycle(_))
+    ));
+    let e = &d.episodes[0];
+    let obs = env.reset(e).unwrap();
+    assert_eq!(obs.instruction_tokens, e.instruction.instruction_tokens);
+    assert_eq!(obs.rgb.as_ref().unwrap().len(), 32 * 24);
+    assert!(env.step_id(9).unwrap_err().to_string().contains("id 9"));
+    // MOVE_BACKWARD exists here; a 5° turn reads 5° on the compass.
+    let r = env.step(Action::TurnLeft).unwrap();
+    assert!((r.observations.compass - 5f32.to_radians()).abs() < 1e-5);
+    assert_eq!(r.observations.previous_action, Some(2));
+    // Physics ticks on every action: a box dropped in front of the agent falls.
+    let pose = env.pose().unwrap();
+    let ahead = pose.position + pose.rotation() * Vector3::new(0.0, 0.0, -0.3);
+    let spec = homeseek_physics::ObjectSpec::cuboid(
+        9000,
+        homeseek_geometry::ObjectCategory::Box,
+        Vector3::new(0.15, 0.3, 0.15),
+        Pose::from_parts(
+            (ahead.coords + Vector3::new(0.0, 0.35, 0.0)).into(),
+            Default::default(),
+        ),
+    );
+    env.world_mut().unwrap().spawn(spec).unwrap();
+    let y0 = env
+        .world()
+        .unwrap()
+        .object(9000)
+        .unwrap()
+        .pose
+        .translation
+        .vector
+        .y;
+    env.step(Action::NoOp).unwrap();
+    env.step(Action::NoOp).unwrap();
+    let y1 = env
+        .world()
+        .unwrap()
+        .object(9000)
+        .unwrap()
+        .pose
+        .translation
+        .vector
+        .y;
+    assert!(y1 < y0, "{y0} -> {y1}");
+    for _ in 0..20 {
+        env.step(Action::NoOp).unwrap();
+    }
+    // The box blocks the move: skipped and reported as a collision.
+    let before = env.pose().unwrap().position;
+    let r = env.step(Action::MoveForward).unwrap();
+    let r2 = env.step(Action::MoveForward).unwrap();
+    assert!(
+        r.collided || r2.collided,
+        "the box 30 cm ahead blocks the 0.18 m cylinder"
+    );
+    let moved = (env.pose().unwrap().position - before).norm();
+    assert!(moved <= 0.151, "moved {moved}");
+    // STOP without the task done: no success.
+    let r = env.step(Action::Stop).unwrap();
+    assert!(r.done && r.metrics.success == 0.0 && !r.metrics.grabbed);
+    assert!(env.step(Action::NoOp).is_err());
+    // An episode naming an object the scene lacks.
+    let mut bad = e.clone();
+    bad.objects[0].object_id = 123_456;
+    let err = env.reset(&bad).unwrap_err();
+    assert!(err.to_string().contains("123456"), "{err}");
+    let mut bad = e.clone();
+    bad.start_position[0] = f32::NAN;
+    assert!(env.reset(&bad).is_err());
+}
