@@ -8,7 +8,8 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand, ValueEnum};
 use homeseek_geometry::formats::{LoadLimits, load_scene};
 use homeseek_tasks::{
-    Env, ObjectNavDataset, ObjectNavGenParams, SceneContext, TaskConfig, objectnav_dataset,
+    Env, ObjectNavDataset, ObjectNavGenParams, PickPlaceDataset, PickPlaceEnv, PickPlaceGenParams,
+    SceneContext, TaskConfig, objectnav_dataset, pickplace_dataset, pickplace_shortest_path_demo,
     shortest_path_demo,
 };
 use indicatif::{ProgressBar, ProgressStyle};
@@ -28,16 +29,34 @@ pub enum DemosCommand {
 }
 
 /// Tasks that `episodes gen` can make.
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Task {
     /// ObjectNav: find an instance of a category (MP3D's 21).
     Objectnav,
+    /// Pick-and-Place: "place the <object> on the <receptacle>".
+    Pickplace,
+}
+
+impl Task {
+    fn name(self) -> &'static str {
+        match self {
+            Task::Objectnav => "objectnav",
+            Task::Pickplace => "pickplace",
+        }
+    }
+
+    fn default_root(self, demos: bool) -> PathBuf {
+        let set = if demos { "homeseek_demos" } else { "homeseek" };
+        PathBuf::from(format!("data/datasets/{}/{set}/v1", self.name()))
+    }
 }
 
 /// Demonstrators.
 #[derive(Clone, Copy, ValueEnum)]
 pub enum Demonstrator {
-    /// The greedy geodesic follower to the nearest view point (always succeeds).
+    /// ObjectNav: the greedy geodesic follower to the nearest view point
+    /// (always succeeds). Pick-and-Place: navigate, aim, grab, navigate,
+    /// aim, release, settle, stop.
     ShortestPath,
 }
 
@@ -58,9 +77,9 @@ pub struct GenArgs {
     /// Seed; scene k uses seed + k.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Output folder (the dataset root).
-    #[arg(long, default_value = "data/datasets/objectnav/homeseek/v1")]
-    out: PathBuf,
+    /// Output folder, the dataset root (default `data/datasets/<task>/homeseek/v1`).
+    #[arg(long)]
+    out: Option<PathBuf>,
     /// Print a JSON summary instead of text.
     #[arg(long)]
     json: bool,
@@ -68,21 +87,24 @@ pub struct GenArgs {
 
 #[derive(Args)]
 pub struct DemoArgs {
+    /// Which task the episodes are.
+    #[arg(long, value_enum, default_value = "objectnav")]
+    task: Task,
     /// Which demonstrator.
     #[arg(long, value_enum, default_value = "shortest-path")]
     demonstrator: Demonstrator,
-    /// The dataset root holding `{split}/{split}.json.gz`.
-    #[arg(long, default_value = "data/datasets/objectnav/homeseek/v1")]
-    episodes: PathBuf,
+    /// The dataset root holding `{split}/{split}.json.gz` (default `data/datasets/<task>/homeseek/v1`).
+    #[arg(long)]
+    episodes: Option<PathBuf>,
     /// Split name.
     #[arg(long, default_value = "train")]
     split: String,
     /// Folder the episodes' scenes are in (looked up by file name).
     #[arg(long, default_value = "data/scene_datasets/homeseek")]
     scenes: PathBuf,
-    /// Output dataset root.
-    #[arg(long, default_value = "data/datasets/objectnav/homeseek_demos/v1")]
-    out: PathBuf,
+    /// Output dataset root (default `data/datasets/<task>/homeseek_demos/v1`).
+    #[arg(long)]
+    out: Option<PathBuf>,
     /// Print a JSON summary instead of text.
     #[arg(long)]
     json: bool,
@@ -146,10 +168,12 @@ fn blind() -> TaskConfig {
 }
 
 fn generate(a: GenArgs) -> Result<()> {
-    let Task::Objectnav = a.task;
+    let out_root = a.out.clone().unwrap_or_else(|| a.task.default_root(false));
     let files = scene_files(&a.scenes)?;
     let params = ObjectNavGenParams::default();
-    let (split_file, content) = split_paths(&a.out, &a.split);
+    let pp_params = PickPlaceGenParams::default();
+    let (split_file, content) = split_paths(&out_root, &a.split);
+    let mut sentences: Vec<String> = Vec::new();
     let progress = bar(files.len() as u64, "scenes", a.json);
     let mut summaries = Vec::new();
     let collection = a
@@ -169,29 +193,55 @@ fn generate(a: GenArgs) -> Result<()> {
         let seed = a.seed.wrapping_add(k as u64);
         let mut rng = Pcg64Mcg::new(seed as u128 ^ 0x5eed_0b1e_c7a7_0000);
         let scene_id = format!("{collection}/{name}");
-        let dataset =
-            objectnav_dataset(&ctx.scene, &ctx.nav, &scene_id, a.count, &params, &mut rng)
-                .with_context(|| format!("{}: episodes", file.display()))?;
         let stem = file
             .file_stem()
             .expect("a file")
             .to_string_lossy()
             .to_string();
         let out = content.join(format!("{stem}.json.gz"));
-        write(&out, &dataset.to_json_gz())?;
+        let (episodes, categories) = match a.task {
+            Task::Objectnav => {
+                let dataset =
+                    objectnav_dataset(&ctx.scene, &ctx.nav, &scene_id, a.count, &params, &mut rng)
+                        .with_context(|| format!("{}: episodes", file.display()))?;
+                write(&out, &dataset.to_json_gz())?;
+                (dataset.episodes.len(), dataset.goals_by_category.len())
+            }
+            Task::Pickplace => {
+                let dataset = pickplace_dataset(
+                    &ctx.scene, &ctx.nav, &scene_id, a.count, &pp_params, &mut rng,
+                )
+                .with_context(|| format!("{}: episodes", file.display()))?;
+                write(&out, &dataset.to_json_gz())?;
+                let mut kinds: Vec<&str> = dataset
+                    .episodes
+                    .iter()
+                    .map(|e| e.instruction.instruction_text.as_str())
+                    .collect();
+                sentences.extend(kinds.iter().map(|s| s.to_string()));
+                kinds.sort();
+                kinds.dedup();
+                (dataset.episodes.len(), kinds.len())
+            }
+        };
         let s = SceneSummary {
             scene: scene_id,
-            episodes: dataset.episodes.len(),
-            categories: dataset.goals_by_category.len(),
+            episodes,
+            categories,
             file: out,
         };
         if !a.json {
             progress.suspend(|| {
                 println!(
-                    "{}: {} episodes over {} goal categories -> {}",
+                    "{}: {} episodes over {} {} -> {}",
                     s.scene,
                     s.episodes,
                     s.categories,
+                    if a.task == Task::Objectnav {
+                        "goal categories"
+                    } else {
+                        "instructions"
+                    },
                     s.file.display()
                 )
             });
@@ -200,14 +250,31 @@ fn generate(a: GenArgs) -> Result<()> {
         progress.inc(1);
     }
     progress.finish_and_clear();
-    let header = ObjectNavDataset::with_categories(&params.categories);
-    write(&split_file, &header.to_json_gz())?;
+    match a.task {
+        Task::Objectnav => {
+            let header = ObjectNavDataset::with_categories(&params.categories);
+            write(&split_file, &header.to_json_gz())?;
+        }
+        Task::Pickplace => {
+            sentences.sort();
+            sentences.dedup();
+            let header = PickPlaceDataset {
+                homeseek_schema: Some(homeseek_tasks::SCHEMA_VERSION),
+                instruction_vocab: serde_json::json!({
+                    "sentences": sentences,
+                    "words": homeseek_tasks::instruction_vocabulary(),
+                }),
+                ..Default::default()
+            };
+            write(&split_file, &header.to_json_gz())?;
+        }
+    }
     let total: usize = summaries.iter().map(|s| s.episodes).sum();
     if a.json {
         println!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({
-                "task": "objectnav",
+                "task": a.task.name(),
                 "split": a.split,
                 "split_file": split_file,
                 "episodes": total,
@@ -264,16 +331,24 @@ struct DemoSummary {
 
 fn demos(a: DemoArgs) -> Result<()> {
     let Demonstrator::ShortestPath = a.demonstrator;
-    let (header, parts) = read_split(&a.episodes, &a.split)?;
+    let episodes_root = a
+        .episodes
+        .clone()
+        .unwrap_or_else(|| a.task.default_root(false));
+    let out_root = a.out.clone().unwrap_or_else(|| a.task.default_root(true));
+    if a.task == Task::Pickplace {
+        return pickplace_demos(&a, &episodes_root, &out_root);
+    }
+    let (header, parts) = read_split(&episodes_root, &a.split)?;
     let total: usize = parts.iter().map(|p| p.1.episodes.len()).sum();
     if total == 0 {
         bail!(
             "{}: the split {:?} has no episodes",
-            a.episodes.display(),
+            episodes_root.display(),
             a.split
         );
     }
-    let (out_split, out_content) = split_paths(&a.out, &a.split);
+    let (out_split, out_content) = split_paths(&out_root, &a.split);
     let progress = bar(total as u64, "episodes", a.json);
     let mut sum = DemoSummary::default();
     let (mut spl, mut steps, mut length) = (0.0f64, 0.0f64, 0.0f64);
@@ -339,7 +414,115 @@ fn demos(a: DemoArgs) -> Result<()> {
             sum.mean_spl,
             sum.mean_steps,
             sum.mean_path_length,
-            a.out.join(&a.split).display()
+            out_root.join(&a.split).display()
+        );
+    }
+    Ok(())
+}
+
+fn pickplace_demos(a: &DemoArgs, root: &Path, out_root: &Path) -> Result<()> {
+    let (split_file, content) = split_paths(root, &a.split);
+    let header_bytes = std::fs::read(&split_file)
+        .with_context(|| format!("reading the split file {}", split_file.display()))?;
+    let header = PickPlaceDataset::from_json_gz(&header_bytes, &split_file.display().to_string())?;
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&content)
+        .with_context(|| format!("reading {}", content.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.to_string_lossy().ends_with(".json.gz"))
+        .collect();
+    files.sort();
+    let mut parts = Vec::new();
+    for f in files {
+        let bytes = std::fs::read(&f).with_context(|| format!("reading {}", f.display()))?;
+        parts.push((
+            f.clone(),
+            PickPlaceDataset::from_json_gz(&bytes, &f.display().to_string())?,
+        ));
+    }
+    let total: usize = parts.iter().map(|p| p.1.episodes.len()).sum();
+    if total == 0 {
+        bail!(
+            "{}: the split {:?} has no episodes",
+            root.display(),
+            a.split
+        );
+    }
+    let (out_split, out_content) = split_paths(out_root, &a.split);
+    let progress = bar(total as u64, "episodes", a.json);
+    let mut sum = DemoSummary::default();
+    let (mut spl, mut steps, mut length) = (0.0f64, 0.0f64, 0.0f64);
+    let mut failed = Vec::new();
+    let mut config = TaskConfig::pickplace();
+    config.sensor.rgb = false;
+    config.sensor.depth = false;
+    for (file, dataset) in parts {
+        let Some(first) = dataset.episodes.first() else {
+            continue;
+        };
+        let basename = first
+            .scene_id
+            .rsplit('/')
+            .next()
+            .unwrap_or(&first.scene_id)
+            .to_string();
+        let scene_file = a.scenes.join(&basename);
+        if !scene_file.exists() {
+            return Err(homeseek_tasks::TaskError::MissingScene {
+                episode: first.episode_id.clone(),
+                scene: first.scene_id.clone(),
+                detail: format!("no {}", scene_file.display()),
+            }
+            .into());
+        }
+        let scene = load_scene(&scene_file, None, &LoadLimits::default())
+            .with_context(|| format!("loading {}", scene_file.display()))?;
+        let ctx = SceneContext::new(scene, &config)?;
+        let mut env = PickPlaceEnv::new(&ctx, config.clone())?;
+        let mut out = dataset.clone();
+        out.homeseek_schema = Some(homeseek_tasks::SCHEMA_VERSION);
+        out.episodes.clear();
+        for e in &dataset.episodes {
+            sum.episodes += 1;
+            match pickplace_shortest_path_demo(&mut env, e) {
+                Ok(demo) => {
+                    sum.successes += (demo.metrics.success > 0.5) as usize;
+                    spl += demo.metrics.spl as f64;
+                    steps += demo.metrics.steps as f64;
+                    length += demo.metrics.path_length as f64;
+                    out.episodes.push(demo.episode);
+                }
+                // A demonstration the scripted planner cannot finish is left
+                // out of the output and reported, not written half-done.
+                Err(err) => failed.push(format!("{} {}: {err}", e.scene_id, e.episode_id)),
+            }
+            progress.inc(1);
+        }
+        let name = file.file_name().expect("a file");
+        write(&out_content.join(name), &out.to_json_gz())?;
+    }
+    progress.finish_and_clear();
+    write(&out_split, &header.to_json_gz())?;
+    let n = sum.episodes.max(1) as f64;
+    let written = (n - failed.len() as f64).max(1.0);
+    sum.success_rate = sum.successes as f32 / n as f32;
+    sum.mean_spl = (spl / n) as f32;
+    sum.mean_steps = (steps / written) as f32;
+    sum.mean_path_length = (length / written) as f32;
+    if a.json {
+        let mut v = serde_json::to_value(&sum)?;
+        v["failed"] = serde_json::json!(failed);
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        for f in &failed {
+            eprintln!("no demonstration: {f}");
+        }
+        println!(
+            "{} pick-and-place demonstrations: success {:.1}%, {:.1} steps, {:.2} m on average -> {}",
+            sum.episodes,
+            100.0 * sum.success_rate,
+            sum.mean_steps,
+            sum.mean_path_length,
+            out_root.join(&a.split).display()
         );
     }
     Ok(())

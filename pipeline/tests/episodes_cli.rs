@@ -114,3 +114,65 @@ fn episodes_then_shortest_path_demos() {
     ]);
     assert!(!ok && err.contains("nowhere"), "{err}");
 }
+
+#[test]
+fn pickplace_episodes_then_demos() {
+    let dir = temp_dir("pickplace");
+    let s = dir.join("scenes").to_str().unwrap().to_string();
+    let ds = dir.join("pp").to_str().unwrap().to_string();
+    let demos = dir.join("ppd").to_str().unwrap().to_string();
+    let (ok, _, err) = homeseek(&["scene", "gen", "--seed", "3", "--out", &s]);
+    assert!(ok, "{err}");
+    let (ok, out, err) = homeseek(&[
+        "episodes",
+        "gen",
+        "--task",
+        "pickplace",
+        "--scenes",
+        &s,
+        "--split",
+        "val",
+        "--count",
+        "4",
+        "--out",
+        &ds,
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let summary: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(summary["task"], "pickplace");
+    assert_eq!(summary["episodes"], 4);
+    let (ok, out, err) = homeseek(&[
+        "demos",
+        "gen",
+        "--task",
+        "pickplace",
+        "--episodes",
+        &ds,
+        "--split",
+        "val",
+        "--scenes",
+        &s,
+        "--out",
+        &demos,
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let summary: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(summary["episodes"], 4);
+    assert!(
+        summary["success_rate"].as_f64().unwrap() >= 0.75,
+        "{summary}"
+    );
+    let bytes = std::fs::read(dir.join("ppd/val/content/home_000003.json.gz")).unwrap();
+    let d = homeseek_tasks::PickPlaceDataset::from_json_gz(&bytes, "demos").unwrap();
+    assert!(d.episodes.iter().all(|e| e.reference_replay.is_some()));
+    let header = std::fs::read(dir.join("pp/val/val.json.gz")).unwrap();
+    let h = homeseek_tasks::PickPlaceDataset::from_json_gz(&header, "split").unwrap();
+    assert!(
+        !h.instruction_vocab["sentences"]
+            .as_array()
+            .unwrap()
+            .is_empty()
+    );
+}
