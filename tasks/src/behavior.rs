@@ -436,7 +436,7 @@ impl Measure for Beeline {
 ///
 /// ```
 /// use homeseek_tasks::{Action, locobot_seconds};
-/// assert!((locobot_seconds(Action::TurnLeft, 30.0, 0.25) - 5.8922).abs() < 1e-3);
+/// assert!((locobot_seconds(Action::TurnLeft, 30.0, 0.25) - 5.7922).abs() < 1e-3);
 /// assert!((locobot_seconds(Action::MoveForward, 30.0, 0.25) - 1.412).abs() < 1e-4);
 /// ```
 pub fn locobot_seconds(action: Action, turn_deg: f32, forward_m: f32) -> f32 {

@@ -299,7 +299,7 @@ fn sight_coverage_grows_with_a_spin_and_exhaustive_search_needs_075() {
 
 #[test]
 fn locobot_time_matches_the_reference_constants() {
-    // ObjectNav: turn 5.79 s (the notes' rounding of 5.8922), move 1.412 s.
+    // ObjectNav: turn 5.7922 s (the notes round it to 5.79), move 1.412 s.
     assert!(
         (locobot_seconds(Action::TurnRight, 30.0, 0.25) - (0.000358 * 900.0 + 3.24 + 2.23)).abs()
             < 1e-4
