@@ -52,12 +52,15 @@ impl Task {
 }
 
 /// Demonstrators.
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Demonstrator {
     /// ObjectNav: the greedy geodesic follower to the nearest view point
     /// (always succeeds). Pick-and-Place: navigate, aim, grab, navigate,
     /// aim, release, settle, stop.
     ShortestPath,
+    /// ObjectNav only: the scripted human-like searcher (looks around in new
+    /// rooms, explores frontiers with room priors, beelines once it sees the goal).
+    Explorer,
 }
 
 #[derive(Args)]
@@ -330,15 +333,20 @@ struct DemoSummary {
 }
 
 fn demos(a: DemoArgs) -> Result<()> {
-    let Demonstrator::ShortestPath = a.demonstrator;
     let episodes_root = a
         .episodes
         .clone()
         .unwrap_or_else(|| a.task.default_root(false));
     let out_root = a.out.clone().unwrap_or_else(|| a.task.default_root(true));
     if a.task == Task::Pickplace {
+        if a.demonstrator == Demonstrator::Explorer {
+            bail!(
+                "the explorer demonstrates ObjectNav; use --demonstrator shortest-path for Pick-and-Place"
+            );
+        }
         return pickplace_demos(&a, &episodes_root, &out_root);
     }
+    let explorer = homeseek_tasks::Explorer::default();
     let (header, parts) = read_split(&episodes_root, &a.split)?;
     let total: usize = parts.iter().map(|p| p.1.episodes.len()).sum();
     if total == 0 {
@@ -382,8 +390,11 @@ fn demos(a: DemoArgs) -> Result<()> {
                     first.scene_id
                 );
             }
-            let demo = shortest_path_demo(&mut env, e)
-                .with_context(|| format!("episode {} of {}", e.episode_id, e.scene_id))?;
+            let demo = match a.demonstrator {
+                Demonstrator::ShortestPath => shortest_path_demo(&mut env, e),
+                Demonstrator::Explorer => explorer.demonstrate(&mut env, e),
+            }
+            .with_context(|| format!("episode {} of {}", e.episode_id, e.scene_id))?;
             sum.episodes += 1;
             sum.successes += (demo.metrics.success > 0.5) as usize;
             spl += demo.metrics.spl as f64;

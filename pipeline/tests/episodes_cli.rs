@@ -68,6 +68,38 @@ fn episodes_then_shortest_path_demos() {
     }));
     assert!(!d.goals_by_category.is_empty());
 
+    // The explorer on the same episodes: longer, less efficient, mostly successful.
+    let explored = dir.join("explored").to_str().unwrap().to_string();
+    let (ok, out, err) = homeseek(&[
+        "demos",
+        "gen",
+        "--demonstrator",
+        "explorer",
+        "--episodes",
+        &ds,
+        "--split",
+        "val",
+        "--scenes",
+        &s,
+        "--out",
+        &explored,
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let ex: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(ex["success_rate"].as_f64().unwrap() >= 0.5, "{ex}");
+    assert!(ex["mean_steps"].as_f64().unwrap() > summary["mean_steps"].as_f64().unwrap());
+    // Pick-and-Place has no explorer: a clear error.
+    let (ok, _, err) = homeseek(&[
+        "demos",
+        "gen",
+        "--task",
+        "pickplace",
+        "--demonstrator",
+        "explorer",
+    ]);
+    assert!(!ok && err.contains("explorer"), "{err}");
+
     // Bad input: a missing scene, a corrupt content file.
     let (ok, _, err) = homeseek(&[
         "demos",

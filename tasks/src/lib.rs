@@ -12,6 +12,7 @@ mod demo;
 mod env;
 mod episode;
 mod error;
+mod explorer;
 mod generate;
 mod measures;
 mod pickplace;
@@ -34,6 +35,7 @@ pub use episode::{
     ObjectStateRecord, ReplayStep, SCHEMA_VERSION, ViewPoint,
 };
 pub use error::TaskError;
+pub use explorer::{Explorer, room_prior};
 pub use generate::{
     ObjectNavGenParams, objectnav_dataset, objectnav_episode, ratio_sample_rate, scene_goals,
     view_points,

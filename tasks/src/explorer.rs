@@ -1,0 +1,313 @@
+//! `Explorer`: a scripted, human-like ObjectNav searcher that stands in for
+//! people in automated runs.
+//!
+//! It behaves as the paper's human demonstrators do, qualitatively: it looks
+//! around when it enters a room (a panoramic turn), explores frontiers of
+//! what it has seen, preferring rooms where the goal category usually is
+//! (semantic priors), and once the goal shows up in its semantic camera it
+//! beelines to it and stops. It knows the navmesh (people know how to walk)
+//! and the semantic sensor (people recognise a chair), but not where the
+//! goals are until it sees one.
+
+use std::collections::BTreeSet;
+
+use homeseek_geometry::math::Point3;
+use homeseek_geometry::{ObjectCategory, RoomCategory};
+use homeseek_nav::{FollowerAction, GeodesicField, GreedyGeodesicFollower};
+use homeseek_render::{Camera, Rasterizer};
+
+use crate::action::Action;
+use crate::behavior::SightCoverage;
+use crate::demo::Demonstration;
+use crate::env::Env;
+use crate::episode::{AgentStateRecord, ObjectNavEpisode, ReplayStep};
+use crate::error::TaskError;
+use crate::measures::{Measure, StepInfo};
+
+/// The rooms where a category is usually found, most likely first.
+pub fn room_prior(category: ObjectCategory) -> &'static [RoomCategory] {
+    use ObjectCategory as C;
+    use RoomCategory as R;
+    match category {
+        C::Bed | C::ChestOfDrawers | C::Clothes => &[R::Bedroom],
+        C::Toilet | C::Shower | C::Bathtub | C::Towel => &[R::Bathroom],
+        C::Sink => &[R::Bathroom, R::Kitchen],
+        C::Counter | C::Stool => &[R::Kitchen],
+        C::Sofa | C::Cushion | C::TvMonitor | C::Fireplace | C::Seating => &[R::LivingRoom],
+        C::Plant | C::Picture => &[R::LivingRoom, R::Hallway],
+        C::Table | C::Chair => &[R::DiningRoom, R::Kitchen, R::Office],
+        C::GymEquipment => &[R::Office, R::LivingRoom],
+        C::Cabinet => &[R::Kitchen, R::Bathroom, R::Office],
+        _ => &[],
+    }
+}
+
+/// The explorer's settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Explorer {
+    /// Semantic camera used to spot the goal (64 × 48, the task's HFOV).
+    pub spot_size: [u32; 2],
+    /// Goal pixels needed to count it as seen (6).
+    pub spot_pixels: usize,
+    /// Farthest a goal is recognised (4 m).
+    pub spot_range: f32,
+    /// Weight of a preferred room against walking distance (3 m of detour).
+    pub prior_weight: f32,
+    /// Steps toward one frontier before choosing again (24).
+    pub replan_every: u32,
+}
+
+impl Default for Explorer {
+    fn default() -> Self {
+        Explorer {
+            spot_size: [64, 48],
+            spot_pixels: 6,
+            spot_range: 4.0,
+            prior_weight: 3.0,
+            replan_every: 24,
+        }
+    }
+}
+
+struct Walk<'w, 'a> {
+    env: &'w mut Env<'a>,
+    replay: Vec<ReplayStep>,
+    last: Option<crate::env::StepResult>,
+}
+
+impl Walk<'_, '_> {
+    fn act(&mut self, a: Action) -> Result<bool, TaskError> {
+        let r = self.env.step(a)?;
+        let pose = self.env.pose().expect("running");
+        self.replay.push(ReplayStep {
+            action: a.name().into(),
+            agent_state: Some(AgentStateRecord::new(&pose.position, &pose.rotation())),
+            object_states: None,
+            collision: Some(r.collided),
+            extra: Default::default(),
+        });
+        let done = r.done;
+        self.last = Some(r);
+        Ok(done)
+    }
+}
+
+impl Explorer {
+    /// Runs one episode and returns it with its `reference_replay` and measures.
+    pub fn demonstrate(
+        &self,
+        env: &mut Env<'_>,
+        episode: &ObjectNavEpisode,
+    ) -> Result<Demonstration, TaskError> {
+        env.reset(episode)?;
+        let ctx = env.context();
+        let nav = &ctx.nav;
+        let (category, _) = crate::episode::ObjectNavDataset::default()
+            .category_of(episode, &env.config().categories)?;
+        let goal_ids: BTreeSet<u32> = episode.goals.iter().map(|g| g.object_id).collect();
+        let preferred = room_prior(category);
+        let config = env.config().clone();
+        let raster = Rasterizer::new(&ctx.scene.mesh);
+        let mut sight = SightCoverage::new(&ctx.map);
+        let start = env.pose().expect("running");
+        let info = |p: Point3, yaw: f32| StepInfo {
+            step: 0,
+            action: None,
+            position: p,
+            yaw,
+            collided: false,
+            stop_called: false,
+            distance_to_goal: 0.0,
+        };
+        sight.reset(&info(start.position, start.yaw));
+        let first = AgentStateRecord::new(&start.position, &start.rotation());
+        let mut walk = Walk {
+            env,
+            replay: vec![ReplayStep {
+                action: "STOP".into(),
+                agent_state: Some(first),
+                object_states: None,
+                collision: None,
+                extra: Default::default(),
+            }],
+            last: None,
+        };
+        let mut looked: BTreeSet<Option<u32>> = BTreeSet::new();
+        let spot = |walk: &Walk<'_, '_>| -> Result<Option<u32>, TaskError> {
+            let pose = walk.env.pose().expect("running");
+            let s = &config.sensor;
+            let cam = Camera::from_agent(
+                self.spot_size[0],
+                self.spot_size[1],
+                s.hfov_deg,
+                pose.position,
+                pose.yaw,
+                pose.tilt,
+                s.sensor_height,
+            )?;
+            let frame = raster.render(&cam);
+            let mut counts: std::collections::BTreeMap<u32, usize> = Default::default();
+            for (id, d) in frame.semantic.iter().zip(&frame.depth) {
+                if goal_ids.contains(id) && *d > 0.0 && *d <= self.spot_range {
+                    *counts.entry(*id).or_default() += 1;
+                }
+            }
+            Ok(counts
+                .into_iter()
+                .filter(|(_, n)| *n >= self.spot_pixels)
+                .max_by_key(|(id, n)| (*n, u32::MAX - id))
+                .map(|(id, _)| id))
+        };
+        let turn = config.turn_deg.to_radians();
+        let spins = ((core::f32::consts::TAU / turn).round() as usize).max(1);
+        let mut seen_goal = spot(&walk)?;
+        let mut follower = GreedyGeodesicFollower::with_goal_radius(0.5);
+        follower.forward = config.forward_step;
+        follower.turn = turn;
+        follower.sliding = config.allow_sliding;
+        'search: while seen_goal.is_none() {
+            // Entering a room: look around once.
+            let pose = walk.env.pose().expect("running");
+            let room = ctx
+                .scene
+                .room_at(&Point3::new(
+                    pose.position.x,
+                    pose.position.y + 0.1,
+                    pose.position.z,
+                ))
+                .map(|r| r.id);
+            if looked.insert(room) {
+                for _ in 1..spins {
+                    if walk.act(Action::TurnLeft)? {
+                        break 'search;
+                    }
+                    let p = walk.env.pose().expect("running");
+                    sight.update(&info(p.position, p.yaw));
+                    seen_goal = spot(&walk)?;
+                    if seen_goal.is_some() {
+                        break 'search;
+                    }
+                }
+            }
+            // Choose a frontier: seen navigable cells next to unseen ones.
+            let Some(target) = self.frontier(ctx, &sight, &pose.position, preferred)? else {
+                break; // nothing left to explore
+            };
+            let field = nav.geodesic_field(&[target])?;
+            follower.reset();
+            for _ in 0..self.replan_every {
+                let p = walk.env.pose().expect("running");
+                let a = match follower.next_action(nav, &field, &p.position, p.yaw) {
+                    Ok(FollowerAction::Stop) | Err(_) => break,
+                    Ok(FollowerAction::MoveForward) => Action::MoveForward,
+                    Ok(FollowerAction::TurnLeft) => Action::TurnLeft,
+                    Ok(FollowerAction::TurnRight) => Action::TurnRight,
+                };
+                if walk.act(a)? {
+                    break 'search;
+                }
+                let p = walk.env.pose().expect("running");
+                sight.update(&info(p.position, p.yaw));
+                seen_goal = spot(&walk)?;
+                if seen_goal.is_some() {
+                    break 'search;
+                }
+                let here = ctx
+                    .scene
+                    .room_at(&Point3::new(p.position.x, p.position.y + 0.1, p.position.z))
+                    .map(|r| r.id);
+                if !looked.contains(&here) {
+                    continue 'search;
+                }
+            }
+        }
+        // Beeline to the spotted instance's view points, then STOP.
+        if let Some(id) = seen_goal
+            && !walk.env.done()
+        {
+            let vps: Vec<Point3> = episode
+                .goals
+                .iter()
+                .filter(|g| g.object_id == id)
+                .flat_map(|g| g.view_points.iter())
+                .map(|v| Point3::from(v.agent_state.position))
+                .collect();
+            let field: GeodesicField<'_> = nav.geodesic_field(&vps)?;
+            let mut to_goal = GreedyGeodesicFollower::objectnav();
+            to_goal.forward = config.forward_step;
+            to_goal.turn = turn;
+            to_goal.sliding = config.allow_sliding;
+            while !walk.env.done() {
+                let p = walk.env.pose().expect("running");
+                let a = match to_goal.next_action(nav, &field, &p.position, p.yaw) {
+                    Ok(FollowerAction::Stop) => Action::Stop,
+                    Ok(FollowerAction::MoveForward) => Action::MoveForward,
+                    Ok(FollowerAction::TurnLeft) => Action::TurnLeft,
+                    Ok(FollowerAction::TurnRight) => Action::TurnRight,
+                    Err(_) => Action::Stop,
+                };
+                walk.act(a)?;
+            }
+        }
+        if !walk.env.done() {
+            walk.act(Action::Stop)?; // gave up: nothing left to explore
+        }
+        let metrics = walk.env.metrics().expect("running");
+        let mut episode = episode.clone();
+        episode.reference_replay = Some(walk.replay);
+        Ok(Demonstration { episode, metrics })
+    }
+
+    /// The frontier cell to explore next: a seen navigable cell with an
+    /// unseen navigable neighbour, scored by `prior_weight` for a preferred
+    /// room minus its geodesic distance; `None` when no frontier is reachable.
+    fn frontier(
+        &self,
+        ctx: &crate::env::SceneContext,
+        sight: &SightCoverage<'_>,
+        from: &Point3,
+        preferred: &[RoomCategory],
+    ) -> Result<Option<Point3>, TaskError> {
+        let map = &ctx.map;
+        let seen = sight.seen();
+        let [cols, rows] = map.size;
+        let field = ctx.nav.geodesic_field(&[*from])?;
+        let mut best: Option<(f32, Point3)> = None;
+        for r in (1..rows - 1).step_by(2) {
+            for c in (1..cols - 1).step_by(2) {
+                let k = r * cols + c;
+                if !map.navigable[k] || !seen[k] {
+                    continue;
+                }
+                let open = [k - 1, k + 1, k - cols, k + cols]
+                    .iter()
+                    .any(|&n| map.navigable[n] && !seen[n]);
+                if !open {
+                    continue;
+                }
+                let p = Point3::new(
+                    map.origin[0] + (c as f32 + 0.5) * map.cell,
+                    from.y,
+                    map.origin[1] + (r as f32 + 0.5) * map.cell,
+                );
+                let d = field.distance(&p)?;
+                if !d.is_finite() || d < 0.75 {
+                    continue;
+                }
+                let room = ctx.scene.room_at(&Point3::new(p.x, p.y + 0.1, p.z));
+                let bonus = room.map_or(0.0, |room| {
+                    match preferred.iter().position(|&c| c == room.category) {
+                        Some(0) => self.prior_weight,
+                        Some(_) => self.prior_weight * 0.5,
+                        None => 0.0,
+                    }
+                });
+                let score = bonus - d;
+                if best.is_none_or(|b| score > b.0) {
+                    best = Some((score, p));
+                }
+            }
+        }
+        Ok(best.map(|b| b.1))
+    }
+}

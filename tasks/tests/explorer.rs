@@ -1,0 +1,77 @@
+//! The explorer shows the paper's human statistics qualitatively: longer
+//! episodes, higher coverage and lower SPL than shortest paths, success
+//! above 85%.
+
+use homeseek_geometry::procgen::{HomeParams, generate_home};
+use homeseek_tasks::*;
+use rand_pcg::Pcg64Mcg;
+
+#[test]
+fn the_explorer_searches_like_a_person() {
+    let mut cfg = TaskConfig::objectnav();
+    cfg.sensor.rgb = false;
+    cfg.sensor.depth = false;
+    let explorer = Explorer::default();
+    let (mut n, mut ex_ok, mut sp_ok) = (0, 0, 0);
+    let mut sums = [[0.0f64; 6]; 2]; // [steps, spl, occupancy, sight, panoramic, peeks]
+    for (seed, rooms) in [(11u64, 6usize), (12, 8), (13, 7), (14, 9), (15, 6)] {
+        let scene = generate_home(
+            &HomeParams {
+                rooms,
+                ..HomeParams::default()
+            },
+            seed,
+        )
+        .unwrap();
+        let ctx = SceneContext::new(scene, &cfg).unwrap();
+        let mut rng = Pcg64Mcg::new(seed as u128);
+        let mut d = objectnav_dataset(
+            &ctx.scene,
+            &ctx.nav,
+            "homeseek/h.glb",
+            12,
+            &ObjectNavGenParams::default(),
+            &mut rng,
+        )
+        .unwrap();
+        d.resolve_goals().unwrap();
+        let mut env = Env::new(&ctx, cfg.clone()).unwrap();
+        for e in &d.episodes {
+            n += 1;
+            let sp = shortest_path_demo(&mut env, e).unwrap();
+            let ex = explorer.demonstrate(&mut env, e).unwrap();
+            sp_ok += (sp.metrics.success > 0.5) as usize;
+            ex_ok += (ex.metrics.success > 0.5) as usize;
+            for (k, m) in [&sp.metrics, &ex.metrics].into_iter().enumerate() {
+                let v = [
+                    m.steps as f64,
+                    m.spl as f64,
+                    m.occupancy_coverage as f64,
+                    m.sight_coverage as f64,
+                    m.panoramic_turns as f64,
+                    m.peeks as f64,
+                ];
+                for (s, x) in sums[k].iter_mut().zip(v) {
+                    *s += x;
+                }
+            }
+            // It ends with STOP, or ran out of steps.
+            let replay = ex.episode.reference_replay.unwrap();
+            assert!(replay.last().unwrap().action == "STOP" || ex.metrics.steps == 500);
+            assert_eq!(replay.len() as u32, ex.metrics.steps + 1);
+        }
+    }
+    let mean = |k: usize| sums[k].map(|s| s / n as f64);
+    let (sp, ex) = (mean(0), mean(1));
+    println!("episodes {n}: success shortest {sp_ok}, explorer {ex_ok}");
+    println!(
+        "[steps, spl, occupancy, sight, panoramic, peeks]\n shortest {sp:.3?}\n explorer {ex:.3?}"
+    );
+    assert_eq!(sp_ok, n);
+    assert!(ex_ok * 100 >= n * 85, "explorer success {ex_ok}/{n}");
+    assert!(ex[0] > sp[0], "longer episodes");
+    assert!(ex[1] < sp[1], "lower SPL");
+    assert!(ex[2] > sp[2], "higher occupancy coverage");
+    assert!(ex[3] > sp[3], "higher sight coverage");
+    assert!(ex[4] > sp[4], "more panoramic turns");
+}
