@@ -14,6 +14,7 @@ mod episode;
 mod error;
 mod explorer;
 mod generate;
+mod inflection;
 mod measures;
 mod pickplace;
 mod pickplace_env;
@@ -40,6 +41,7 @@ pub use generate::{
     ObjectNavGenParams, objectnav_dataset, objectnav_episode, ratio_sample_rate, scene_goals,
     view_points,
 };
+pub use inflection::{TrainingSequence, inflection_coefficient, replay_labels, training_sequence};
 pub use measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};
 pub use pickplace::{
     INSTRUCTION_TOKENS, Instruction, PickPlaceDataset, PickPlaceEpisode, PickPlaceGenParams,

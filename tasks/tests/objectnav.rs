@@ -175,3 +175,42 @@ fn replaying_a_demonstration_matches_and_a_tampered_one_diverges() {
 fn replay_mut(e: &mut ObjectNavEpisode, k: usize, action: &str) {
     e.reference_replay.as_mut().unwrap()[k].action = action.into();
 }
+
+#[test]
+fn demonstrations_give_aligned_labels_and_inflection_weights() {
+    let ctx = context(3, 5);
+    let mut rng = Pcg64Mcg::new(8);
+    let params = ObjectNavGenParams::default();
+    let mut d =
+        objectnav_dataset(&ctx.scene, &ctx.nav, "homeseek/h.glb", 4, &params, &mut rng).unwrap();
+    d.resolve_goals().unwrap();
+    let mut env = Env::new(&ctx, blind()).unwrap();
+    let mut all = Vec::new();
+    for e in &d.episodes {
+        let demo = shortest_path_demo(&mut env, e).unwrap();
+        let replay = demo.episode.reference_replay.unwrap();
+        let labels = replay_labels(TaskKind::ObjectNav, &replay).unwrap();
+        assert_eq!(labels.len(), replay.len() - 1);
+        assert_eq!(*labels.last().unwrap(), 0, "the last label is STOP");
+        all.push(labels);
+    }
+    let coef = inflection_coefficient(&all).unwrap();
+    let actions: usize = all.iter().map(Vec::len).sum();
+    let inflections: usize = all
+        .iter()
+        .map(|t| 1 + t.windows(2).filter(|w| w[0] != w[1]).count())
+        .sum();
+    assert_eq!(coef, actions as f64 / inflections as f64, "kept as a float");
+    for labels in all {
+        let s = training_sequence(labels.clone(), coef);
+        for t in 0..labels.len() {
+            let change = t > 0 && labels[t] != labels[t - 1];
+            assert_eq!(
+                s.weights[t],
+                if change { coef as f32 } else { 1.0 },
+                "step {t}"
+            );
+        }
+    }
+    assert_eq!(inflection_coefficient(&[]), None);
+}
