@@ -52,5 +52,7 @@ pub use pickplace_env::{
     DROP_ISLAND_RADIUS, PickPlaceDemonstration, PickPlaceEnv, PickPlaceMetrics, PickPlaceStep,
     pickplace_shortest_path_demo,
 };
-pub use replay::{Divergence, ReplayReport, replay_objectnav};
+pub use replay::{
+    Divergence, PickPlaceReplayReport, ReplayReport, replay_objectnav, replay_pickplace,
+};
 pub use sensors::{compass, gps, heading};

@@ -16,6 +16,9 @@ pub struct Divergence {
     pub position_error: f32,
     /// Heading difference (radians, absolute).
     pub heading_error: f32,
+    /// The largest distance between a replayed and a recorded object
+    /// position (Pick-and-Place; 0 for ObjectNav).
+    pub object_error: f32,
 }
 
 /// The outcome of a replay.
@@ -72,6 +75,7 @@ pub fn replay_objectnav(
                 step: i,
                 position_error: err,
                 heading_error: heading,
+                object_error: 0.0,
             });
         }
     };
@@ -100,4 +104,105 @@ pub fn replay_objectnav(
         unplayed,
         metrics: env.metrics().expect("running"),
     })
+}
+
+/// The outcome of a Pick-and-Place replay.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PickPlaceReplayReport {
+    /// Actions replayed.
+    pub steps: usize,
+    /// The first step whose agent pose or object positions differ by more
+    /// than the tolerance.
+    pub first_divergence: Option<Divergence>,
+    /// The largest object position error over all steps (m).
+    pub max_object_error: f32,
+    /// Recorded steps left over when the env ended the episode first.
+    pub unplayed: usize,
+    /// The measures at the end.
+    pub metrics: crate::pickplace_env::PickPlaceMetrics,
+}
+
+/// Replays a Pick-and-Place `reference_replay` through the [`PickPlaceEnv`]
+/// (physics included) and compares the agent's pose and every recorded
+/// object state step by step. The server replays browser-recorded episodes
+/// this way; with the same crate versions the bits agree.
+///
+/// [`PickPlaceEnv`]: crate::PickPlaceEnv
+pub fn replay_pickplace(
+    env: &mut crate::pickplace_env::PickPlaceEnv<'_>,
+    episode: &crate::pickplace::PickPlaceEpisode,
+    tolerance: f32,
+) -> Result<PickPlaceReplayReport, TaskError> {
+    let replay = episode
+        .reference_replay
+        .as_ref()
+        .filter(|r| !r.is_empty())
+        .ok_or_else(|| TaskError::InvalidEpisode {
+            episode: episode.episode_id.clone(),
+            problem: "no reference_replay to replay".into(),
+        })?;
+    env.reset(episode)?;
+    let mut first = None;
+    let mut max_obj = 0.0f32;
+    let mut compare =
+        |env: &crate::pickplace_env::PickPlaceEnv<'_>, i: usize, first: &mut Option<Divergence>| {
+            let step = &replay[i];
+            let pose = env.pose().expect("running");
+            let (mut err, mut heading) = (0.0f32, 0.0f32);
+            if let Some(state) = &step.agent_state {
+                let p = state.position;
+                err = (pose.position - Point3::new(p[0], p[1], p[2])).norm();
+                heading = quat_from_xyzw(state.rotation).map_or(0.0, |q| {
+                    let d = (yaw_of(&q) - pose.yaw).rem_euclid(core::f32::consts::TAU);
+                    d.min(core::f32::consts::TAU - d)
+                });
+            }
+            let mut obj = 0.0f32;
+            if let (Some(states), Some(world)) = (&step.object_states, env.world()) {
+                for s in states {
+                    if let Some(o) = world.object(s.object_id) {
+                        let t = o.pose.translation.vector;
+                        let d = (t - nalgebra_vec(s.translation)).norm();
+                        obj = obj.max(d);
+                    }
+                }
+            }
+            max_obj = max_obj.max(obj);
+            if first.is_none() && (err > tolerance || heading > tolerance || obj > tolerance) {
+                *first = Some(Divergence {
+                    step: i,
+                    position_error: err,
+                    heading_error: heading,
+                    object_error: obj,
+                });
+            }
+        };
+    compare(env, 0, &mut first);
+    let (mut steps, mut unplayed) = (0, 0);
+    for (i, step) in replay.iter().enumerate().skip(1) {
+        if env.done() {
+            unplayed = replay.len() - i;
+            break;
+        }
+        let action = crate::action::TaskKind::PickPlace
+            .action_by_name(&step.action)
+            .map_err(|e| TaskError::InvalidEpisode {
+                episode: episode.episode_id.clone(),
+                problem: format!("reference_replay step {i}: {e}"),
+            })?;
+        env.step(action)?;
+        steps += 1;
+        compare(env, i, &mut first);
+    }
+    Ok(PickPlaceReplayReport {
+        steps,
+        first_divergence: first,
+        max_object_error: max_obj,
+        unplayed,
+        metrics: env.metrics().expect("running"),
+    })
+}
+
+fn nalgebra_vec(v: [f32; 3]) -> homeseek_geometry::math::Vector3 {
+    homeseek_geometry::math::Vector3::new(v[0], v[1], v[2])
 }
