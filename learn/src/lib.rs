@@ -29,13 +29,17 @@ pub mod layers;
 pub mod loss;
 pub mod optim;
 pub mod param;
+pub mod policy;
 pub mod real;
 pub mod schedule;
 pub mod tensor;
+pub mod trainer;
 
 extern crate alloc;
 
 pub use error::LearnError;
 pub use param::{Module, Param};
+pub use policy::{Policy, PolicyConfig, PolicyInput};
 pub use real::Real;
 pub use tensor::Tensor;
+pub use trainer::{Checkpoint, EpochStats, Trainer, TrainerConfig, Trajectory};

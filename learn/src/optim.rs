@@ -58,6 +58,27 @@ impl<T: Real> Adam<T> {
         self.step
     }
 
+    /// The first and second moments, in parameter order (empty before the first step).
+    pub fn moments(&self) -> &[(Tensor<T>, Tensor<T>)] {
+        &self.moments
+    }
+
+    /// Restores a saved state: the step count and the moments.
+    pub fn restore(
+        &mut self,
+        steps: u64,
+        moments: Vec<(Tensor<T>, Tensor<T>)>,
+    ) -> Result<(), LearnError> {
+        if moments.iter().any(|(m, v)| m.shape() != v.shape()) {
+            return Err(LearnError::Checkpoint(
+                "Adam moments of different shapes".into(),
+            ));
+        }
+        self.step = steps;
+        self.moments = moments;
+        Ok(())
+    }
+
     /// One update of `params` (always passed in the same order) from their gradients.
     pub fn step(&mut self, params: &mut [&mut Param<T>]) -> Result<(), LearnError> {
         if self.moments.is_empty() {

@@ -187,7 +187,10 @@ fn replaying_a_pickplace_demo_reproduces_every_object_pose() {
     // round-off); object positions must come back exactly.
     let report = replay_pickplace(&mut env, &demo.episode, 1e-5).unwrap();
     assert_eq!(report.first_divergence, None);
-    assert_eq!(report.max_object_error, 0.0, "bit-identical object positions");
+    assert_eq!(
+        report.max_object_error, 0.0,
+        "bit-identical object positions"
+    );
     assert_eq!(report.metrics, demo.metrics);
     // Drop the release: the object never reaches the receptacle.
     let mut tampered = demo.episode.clone();

@@ -157,6 +157,25 @@ impl<T: Real> Conv2d<T> {
 
     /// Accumulates `dW`, `db` and returns `dx`, given the input `x` and `dy`.
     pub fn backward(&mut self, x: &Tensor<T>, dy: &Tensor<T>) -> Result<Tensor<T>, LearnError> {
+        Ok(self.grads(x, dy, true)?.expect("dx was asked for"))
+    }
+
+    /// Accumulates `dW` and `db` only: for a first layer, whose input (the
+    /// image) needs no gradient, this skips the largest product of the pass.
+    pub fn backward_params_only(
+        &mut self,
+        x: &Tensor<T>,
+        dy: &Tensor<T>,
+    ) -> Result<(), LearnError> {
+        self.grads(x, dy, false).map(|_| ())
+    }
+
+    fn grads(
+        &mut self,
+        x: &Tensor<T>,
+        dy: &Tensor<T>,
+        want_dx: bool,
+    ) -> Result<Option<Tensor<T>>, LearnError> {
         let (n, c, h, w, oh, ow) = self.check(x)?;
         let (o, k, plane) = (self.weight.value.shape()[0], self.kernel, oh * ow);
         let ckk = c * k * k;
@@ -190,6 +209,9 @@ impl<T: Real> Conv2d<T> {
                     sum += v;
                 }
                 self.bias.grad.data_mut()[oc] += sum;
+            }
+            if !want_dx {
+                continue;
             }
             T::gemm(
                 &mut dcols,
@@ -225,7 +247,7 @@ impl<T: Real> Conv2d<T> {
                 }
             }
         }
-        Ok(dx)
+        Ok(want_dx.then_some(dx))
     }
 }
 

@@ -1,0 +1,826 @@
+//! The paper's recurrent policies, built from one serialisable config: CNN
+//! encoders for RGB, depth and the semantic goal mask, embeddings of GPS,
+//! compass, goal category, previous action and the instruction, a
+//! multi-layer GRU, and a categorical action head.
+//!
+//! Inputs arrive as tensors ([`PolicyInput`]); the crate knows nothing of the
+//! simulator. Rows are time-major: row `t · N + n` is step `t` of sequence `n`.
+
+use alloc::format;
+use alloc::string::String;
+use alloc::vec;
+use alloc::vec::Vec;
+
+use rand_core::Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::error::LearnError;
+use crate::layers::{
+    Conv2d, Embedding, GroupNorm, Gru, GruOutput, Linear, Lstm, LstmOutput, Relu, categorical_head,
+};
+use crate::param::{Module, Param};
+use crate::real::Real;
+use crate::tensor::Tensor;
+
+/// A policy's architecture: everything a checkpoint needs to rebuild it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PolicyConfig {
+    /// Size of the action space (6 ObjectNav, 9 Pick-and-Place).
+    pub actions: usize,
+    /// Input image height and width.
+    pub image_size: [usize; 2],
+    /// Use an RGB encoder (3 channels).
+    pub rgb: bool,
+    /// Use a depth encoder (1 channel).
+    pub depth: bool,
+    /// Use a semantic goal-mask encoder (1 channel) and the "goal in view"
+    /// fraction of its pixels.
+    pub semantic_mask: bool,
+    /// Output channels of each conv layer (kernel 3, stride 2, padding 1),
+    /// each followed by GroupNorm and ReLU.
+    pub cnn_channels: Vec<usize>,
+    /// GroupNorm groups (must divide every channel count; 0 for none).
+    pub cnn_groups: usize,
+    /// Each encoder's output after its linear layer and ReLU.
+    pub visual_features: usize,
+    /// Width of the GPS, compass, goal and previous-action embeddings (32).
+    pub embed: usize,
+    /// Embed a 2-D GPS reading.
+    pub gps: bool,
+    /// Embed the compass as `[cos, sin]`.
+    pub compass: bool,
+    /// Number of goal categories to embed (0: no goal input).
+    pub goal_categories: usize,
+    /// Instruction vocabulary size (0: no instruction).
+    pub instruction_vocab: usize,
+    /// Instruction LSTM hidden size.
+    pub instruction_hidden: usize,
+    /// GRU hidden size.
+    pub hidden: usize,
+    /// GRU layers.
+    pub layers: usize,
+}
+
+impl PolicyConfig {
+    /// The ObjectNav policy, sized for CPU training: RGB, depth and the
+    /// semantic goal mask at 64×64 through [32, 32, 32] convolutions, GPS,
+    /// compass, MP3D's 21 goal categories, previous action, a 2-layer
+    /// 512-unit GRU, 6 actions.
+    pub fn objectnav() -> Self {
+        PolicyConfig {
+            actions: 6,
+            image_size: [64, 64],
+            rgb: true,
+            depth: true,
+            semantic_mask: true,
+            cnn_channels: vec![32, 32, 32],
+            cnn_groups: 8,
+            visual_features: 256,
+            embed: 32,
+            gps: true,
+            compass: true,
+            goal_categories: 21,
+            instruction_vocab: 0,
+            instruction_hidden: 0,
+            hidden: 512,
+            layers: 2,
+        }
+    }
+
+    /// The Pick-and-Place policy: instruction LSTM over `vocab` tokens, RGB,
+    /// depth, previous action, a 2-layer 512-unit GRU, 9 actions.
+    pub fn pickplace(vocab: usize) -> Self {
+        PolicyConfig {
+            actions: 9,
+            semantic_mask: false,
+            gps: false,
+            compass: false,
+            goal_categories: 0,
+            instruction_vocab: vocab,
+            instruction_hidden: 128,
+            ..PolicyConfig::objectnav()
+        }
+    }
+
+    /// Checks the sizes.
+    pub fn validate(&self) -> Result<(), LearnError> {
+        let bad = |m: String| Err(LearnError::Config(m));
+        if self.actions == 0 || self.hidden == 0 || self.layers == 0 {
+            return bad(format!(
+                "actions {}, hidden {} and layers {} must be positive",
+                self.actions, self.hidden, self.layers
+            ));
+        }
+        let visual = self.rgb || self.depth || self.semantic_mask;
+        if visual && (self.cnn_channels.is_empty() || self.visual_features == 0) {
+            return bad("image encoders need conv channels and visual_features".into());
+        }
+        if self.cnn_groups > 0 && self.cnn_channels.iter().any(|c| c % self.cnn_groups != 0) {
+            return bad(format!(
+                "cnn_groups {} must divide every channel count {:?}",
+                self.cnn_groups, self.cnn_channels
+            ));
+        }
+        if self.instruction_vocab > 0 && self.instruction_hidden == 0 {
+            return bad("an instruction needs instruction_hidden > 0".into());
+        }
+        Ok(())
+    }
+
+    /// Width of the GRU's input.
+    pub fn feature_size(&self) -> usize {
+        let images = [self.rgb, self.depth, self.semantic_mask]
+            .iter()
+            .filter(|&&b| b)
+            .count();
+        images * self.visual_features
+            + usize::from(self.semantic_mask)
+            + self.embed
+                * (usize::from(self.gps)
+                    + usize::from(self.compass)
+                    + usize::from(self.goal_categories > 0)
+                    + 1)
+            + if self.instruction_vocab > 0 {
+                self.instruction_hidden
+            } else {
+                0
+            }
+    }
+}
+
+/// A batch of `steps × envs` inputs, time-major.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PolicyInput<T: Real = f32> {
+    /// Time steps `T`.
+    pub steps: usize,
+    /// Sequences `N`.
+    pub envs: usize,
+    /// `[T·N, 3, H, W]` in [0, 1].
+    pub rgb: Option<Tensor<T>>,
+    /// `[T·N, 1, H, W]`, normalised depth.
+    pub depth: Option<Tensor<T>>,
+    /// `[T·N, 1, H, W]`, 1 where the goal category is.
+    pub semantic_mask: Option<Tensor<T>>,
+    /// `[T·N, 2]`.
+    pub gps: Option<Tensor<T>>,
+    /// `T·N` headings (radians).
+    pub compass: Option<Vec<T>>,
+    /// `T·N` goal category ids.
+    pub goal: Option<Vec<usize>>,
+    /// `T·N` previous action ids; `actions` (one past the last) at an episode's start.
+    pub prev_action: Vec<usize>,
+    /// Per sequence: the instruction tokens (`[N, L]` flattened) and lengths.
+    pub instruction: Option<(Vec<usize>, Vec<usize>)>,
+    /// `T·N` masks: 0 where an episode starts (the hidden state resets), else 1.
+    pub masks: Vec<T>,
+}
+
+/// One image encoder: conv → GroupNorm → ReLU per layer, flatten, linear, ReLU.
+#[derive(Clone, Debug)]
+pub struct CnnEncoder<T: Real = f32> {
+    convs: Vec<Conv2d<T>>,
+    norms: Vec<GroupNorm<T>>,
+    fc: Linear<T>,
+    flat: usize,
+}
+
+struct EncoderCache<T: Real> {
+    /// Per layer: its input, conv output, norm output.
+    layers: Vec<(Tensor<T>, Tensor<T>, Tensor<T>)>,
+    flat: Tensor<T>,
+    pre: Tensor<T>,
+}
+
+impl<T: Real> CnnEncoder<T> {
+    fn new<R: Rng + ?Sized>(
+        name: &str,
+        channels_in: usize,
+        cfg: &PolicyConfig,
+        rng: &mut R,
+    ) -> Result<Self, LearnError> {
+        let (mut h, mut w) = (cfg.image_size[0], cfg.image_size[1]);
+        let mut convs = Vec::new();
+        let mut norms = Vec::new();
+        let mut c_in = channels_in;
+        for (i, &c) in cfg.cnn_channels.iter().enumerate() {
+            let conv = Conv2d::new(&format!("{name}.conv{i}"), c_in, c, 3, 2, 1, rng)?;
+            (h, w) = conv.output_size(h, w)?;
+            convs.push(conv);
+            if cfg.cnn_groups > 0 {
+                norms.push(GroupNorm::new(
+                    &format!("{name}.norm{i}"),
+                    cfg.cnn_groups,
+                    c,
+                )?);
+            }
+            c_in = c;
+        }
+        let flat = c_in * h * w;
+        Ok(CnnEncoder {
+            convs,
+            norms,
+            fc: Linear::new(&format!("{name}.fc"), flat, cfg.visual_features, rng),
+            flat,
+        })
+    }
+
+    fn forward(&self, x: &Tensor<T>) -> Result<(Tensor<T>, EncoderCache<T>), LearnError> {
+        let rows = x.shape()[0];
+        let mut layers = Vec::new();
+        let mut cur = x.clone();
+        for (i, conv) in self.convs.iter().enumerate() {
+            let a = conv.forward(&cur)?;
+            let n = match self.norms.get(i) {
+                Some(norm) => norm.forward(&a)?,
+                None => a.clone(),
+            };
+            let r = Relu.forward(&n);
+            layers.push((cur, a, n));
+            cur = r;
+        }
+        let flat = Tensor::from_vec(vec![rows, self.flat], cur.data().to_vec())?;
+        let pre = self.fc.forward(&flat)?;
+        let out = Relu.forward(&pre);
+        Ok((out, EncoderCache { layers, flat, pre }))
+    }
+
+    fn backward(
+        &mut self,
+        cache: &EncoderCache<T>,
+        d_out: &Tensor<T>,
+        need_input: bool,
+    ) -> Result<(), LearnError> {
+        let d_pre = Relu.backward(&cache.pre, d_out)?;
+        let d_flat = self.fc.backward(&cache.flat, &d_pre)?;
+        let last = &cache.layers.last().expect("at least one conv").2;
+        let mut d = Tensor::from_vec(last.shape().to_vec(), d_flat.data().to_vec())?;
+        for i in (0..self.convs.len()).rev() {
+            let (input, a, n) = &cache.layers[i];
+            let dn = Relu.backward(n, &d)?;
+            let da = match self.norms.get_mut(i) {
+                Some(norm) => norm.backward(a, &dn)?,
+                None => dn,
+            };
+            if i == 0 && !need_input {
+                self.convs[0].backward_params_only(input, &da)?;
+                break;
+            }
+            d = self.convs[i].backward(input, &da)?;
+        }
+        Ok(())
+    }
+
+    fn params(&self) -> Vec<&Param<T>> {
+        let mut v = Vec::new();
+        for (i, c) in self.convs.iter().enumerate() {
+            v.extend(c.params());
+            if let Some(n) = self.norms.get(i) {
+                v.extend(n.params());
+            }
+        }
+        v.extend(self.fc.params());
+        v
+    }
+
+    fn params_mut(&mut self) -> Vec<&mut Param<T>> {
+        let mut v = Vec::new();
+        let norms = &mut self.norms;
+        let mut norm_iter = norms.iter_mut();
+        for c in self.convs.iter_mut() {
+            v.extend(c.params_mut());
+            if let Some(n) = norm_iter.next() {
+                v.extend(n.params_mut());
+            }
+        }
+        v.extend(self.fc.params_mut());
+        v
+    }
+}
+
+/// A recurrent policy.
+#[derive(Clone, Debug)]
+pub struct Policy<T: Real = f32> {
+    config: PolicyConfig,
+    rgb: Option<CnnEncoder<T>>,
+    depth: Option<CnnEncoder<T>>,
+    semantic: Option<CnnEncoder<T>>,
+    gps: Option<Linear<T>>,
+    compass: Option<Linear<T>>,
+    goal: Option<Embedding<T>>,
+    prev_action: Embedding<T>,
+    tokens: Option<Embedding<T>>,
+    instruction: Option<Lstm<T>>,
+    gru: Gru<T>,
+    head: Linear<T>,
+}
+
+/// What [`Policy::forward`] returns: logits `[T, N, A]`, the final hidden
+/// state `[layers, N, H]`, and the cache for [`Policy::backward`].
+pub type Forward<T> = (Tensor<T>, Tensor<T>, PolicyCache<T>);
+
+/// What [`Policy::forward`] keeps for [`Policy::backward`].
+pub struct PolicyCache<T: Real = f32> {
+    encoders: [Option<EncoderCache<T>>; 3],
+    compass_in: Option<Tensor<T>>,
+    token_rows: Option<(Vec<usize>, Tensor<T>)>,
+    instruction: Option<LstmOutput<T>>,
+    gru: GruOutput<T>,
+    top: Tensor<T>,
+    masks: Vec<T>,
+    steps: usize,
+    envs: usize,
+}
+
+impl<T: Real> Policy<T> {
+    /// A freshly initialised policy (the reference's schemes: PyTorch
+    /// defaults for convolutions and linear layers, orthogonal GRU weights
+    /// with zero biases, an action head of gain 0.01).
+    pub fn new<R: Rng + ?Sized>(config: &PolicyConfig, rng: &mut R) -> Result<Self, LearnError> {
+        config.validate()?;
+        let enc = |name: &str,
+                   on: bool,
+                   ch: usize,
+                   rng: &mut R|
+         -> Result<Option<CnnEncoder<T>>, LearnError> {
+            if on {
+                Ok(Some(CnnEncoder::new(name, ch, config, rng)?))
+            } else {
+                Ok(None)
+            }
+        };
+        let rgb = enc("rgb_encoder", config.rgb, 3, rng)?;
+        let depth = enc("depth_encoder", config.depth, 1, rng)?;
+        let semantic = enc("sem_encoder", config.semantic_mask, 1, rng)?;
+        let e = config.embed;
+        let gps = config.gps.then(|| Linear::new("gps_embedding", 2, e, rng));
+        let compass = config
+            .compass
+            .then(|| Linear::new("compass_embedding", 2, e, rng));
+        let goal = (config.goal_categories > 0)
+            .then(|| Embedding::new("obj_categories_embedding", config.goal_categories, e, rng));
+        let prev_action = Embedding::new("prev_action_embedding", config.actions + 1, e, rng);
+        let (tokens, instruction) = if config.instruction_vocab > 0 {
+            (
+                Some(Embedding::new(
+                    "instruction_embedding",
+                    config.instruction_vocab,
+                    e,
+                    rng,
+                )),
+                Some(Lstm::new(
+                    "instruction_encoder",
+                    e,
+                    config.instruction_hidden,
+                    rng,
+                )),
+            )
+        } else {
+            (None, None)
+        };
+        let gru = Gru::new(
+            "state_encoder.rnn",
+            config.feature_size(),
+            config.hidden,
+            config.layers,
+            rng,
+        );
+        let head = categorical_head(
+            "action_distribution.linear",
+            config.hidden,
+            config.actions,
+            rng,
+        );
+        Ok(Policy {
+            config: config.clone(),
+            rgb,
+            depth,
+            semantic,
+            gps,
+            compass,
+            goal,
+            prev_action,
+            tokens,
+            instruction,
+            gru,
+            head,
+        })
+    }
+
+    /// The config it was built from.
+    pub fn config(&self) -> &PolicyConfig {
+        &self.config
+    }
+
+    /// A zero hidden state for `envs` sequences, `[layers, N, H]`.
+    pub fn initial_hidden(&self, envs: usize) -> Tensor<T> {
+        Tensor::zeros(vec![self.config.layers, envs, self.config.hidden])
+    }
+
+    fn check(&self, x: &PolicyInput<T>) -> Result<usize, LearnError> {
+        let rows = x.steps * x.envs;
+        let [h, w] = self.config.image_size;
+        let img =
+            |t: &Option<Tensor<T>>, on: bool, ch: usize, what: &str| -> Result<(), LearnError> {
+                match (t, on) {
+                    (Some(t), true) => t.expect_shape(&[rows, ch, h, w], what),
+                    (None, false) => Ok(()),
+                    (None, true) => Err(LearnError::Shape(format!("the policy needs {what}"))),
+                    (Some(_), false) => {
+                        Err(LearnError::Shape(format!("the policy takes no {what}")))
+                    }
+                }
+            };
+        img(&x.rgb, self.config.rgb, 3, "rgb")?;
+        img(&x.depth, self.config.depth, 1, "depth")?;
+        img(
+            &x.semantic_mask,
+            self.config.semantic_mask,
+            1,
+            "semantic_mask",
+        )?;
+        let len = |n: Option<usize>, on: bool, what: &str| -> Result<(), LearnError> {
+            match (n, on) {
+                (Some(n), true) if n == rows => Ok(()),
+                (None, false) => Ok(()),
+                (Some(n), true) => Err(LearnError::Shape(format!(
+                    "{what} has {n} rows, expected {rows}"
+                ))),
+                (None, true) => Err(LearnError::Shape(format!("the policy needs {what}"))),
+                (Some(_), false) => Err(LearnError::Shape(format!("the policy takes no {what}"))),
+            }
+        };
+        if let Some(g) = &x.gps {
+            g.expect_shape(&[rows, 2], "gps")?;
+        }
+        len(x.gps.as_ref().map(|g| g.shape()[0]), self.config.gps, "gps")?;
+        len(
+            x.compass.as_ref().map(Vec::len),
+            self.config.compass,
+            "compass",
+        )?;
+        len(
+            x.goal.as_ref().map(Vec::len),
+            self.config.goal_categories > 0,
+            "goal",
+        )?;
+        len(Some(x.prev_action.len()), true, "prev_action")?;
+        len(Some(x.masks.len()), true, "masks")?;
+        if let Some(g) = &x.goal
+            && let Some(bad) = g.iter().find(|&&g| g >= self.config.goal_categories)
+        {
+            return Err(LearnError::Shape(format!(
+                "goal id {bad} out of range (0..{})",
+                self.config.goal_categories
+            )));
+        }
+        if let Some(bad) = x.prev_action.iter().find(|&&a| a > self.config.actions) {
+            return Err(LearnError::Shape(format!(
+                "previous action {bad} out of range (0..={})",
+                self.config.actions
+            )));
+        }
+        match (&x.instruction, self.config.instruction_vocab > 0) {
+            (Some((tokens, lengths)), true) => {
+                if lengths.len() != x.envs {
+                    return Err(LearnError::Shape(format!(
+                        "{} instruction lengths for {} sequences",
+                        lengths.len(),
+                        x.envs
+                    )));
+                }
+                if x.envs > 0 && tokens.len() % x.envs != 0 {
+                    return Err(LearnError::Shape(
+                        "instruction tokens are not [N, L]".into(),
+                    ));
+                }
+                if let Some(t) = tokens.iter().find(|&&t| t >= self.config.instruction_vocab) {
+                    return Err(LearnError::Shape(format!(
+                        "instruction token {t} out of range"
+                    )));
+                }
+            }
+            (None, false) => {}
+            (None, true) => {
+                return Err(LearnError::Shape("the policy needs an instruction".into()));
+            }
+            (Some(_), false) => {
+                return Err(LearnError::Shape("the policy takes no instruction".into()));
+            }
+        }
+        Ok(rows)
+    }
+
+    /// Logits `[T, N, A]` and the final hidden state, from `h0: [layers, N, H]`.
+    pub fn forward(&self, x: &PolicyInput<T>, h0: &Tensor<T>) -> Result<Forward<T>, LearnError> {
+        let rows = self.check(x)?;
+        let f = self.config.feature_size();
+        let mut feats = Tensor::zeros(vec![x.steps, x.envs, f]);
+        let mut col = 0;
+        let put = |feats: &mut Tensor<T>, block: &Tensor<T>, width: usize, col: &mut usize| {
+            for r in 0..rows {
+                feats.data_mut()[r * f + *col..][..width]
+                    .copy_from_slice(&block.data()[r * width..][..width]);
+            }
+            *col += width;
+        };
+        let mut encoders: [Option<EncoderCache<T>>; 3] = [None, None, None];
+        let vf = self.config.visual_features;
+        for (k, (enc, img)) in [
+            (&self.rgb, &x.rgb),
+            (&self.depth, &x.depth),
+            (&self.semantic, &x.semantic_mask),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if let (Some(enc), Some(img)) = (enc, img) {
+                let (out, cache) = enc.forward(img)?;
+                put(&mut feats, &out, vf, &mut col);
+                encoders[k] = Some(cache);
+            }
+        }
+        if let Some(mask) = &x.semantic_mask {
+            // The "goal in view" fraction: a constant input, no parameters.
+            let per = mask.len() / rows.max(1);
+            let frac: Vec<T> = (0..rows)
+                .map(|r| {
+                    let s: f64 = mask.data()[r * per..][..per]
+                        .iter()
+                        .map(|v| v.to_f64())
+                        .sum();
+                    T::from_f64(s / per as f64)
+                })
+                .collect();
+            put(
+                &mut feats,
+                &Tensor::from_vec(vec![rows, 1], frac)?,
+                1,
+                &mut col,
+            );
+        }
+        let e = self.config.embed;
+        if let (Some(l), Some(g)) = (&self.gps, &x.gps) {
+            put(&mut feats, &l.forward(g)?, e, &mut col);
+        }
+        let mut compass_in = None;
+        if let (Some(l), Some(c)) = (&self.compass, &x.compass) {
+            let cs: Vec<T> = c
+                .iter()
+                .flat_map(|a| {
+                    let a = a.to_f64();
+                    [T::from_f64(a.cos()), T::from_f64(a.sin())]
+                })
+                .collect();
+            let inp = Tensor::from_vec(vec![rows, 2], cs)?;
+            put(&mut feats, &l.forward(&inp)?, e, &mut col);
+            compass_in = Some(inp);
+        }
+        if let (Some(emb), Some(g)) = (&self.goal, &x.goal) {
+            put(&mut feats, &emb.forward(g)?, e, &mut col);
+        }
+        put(
+            &mut feats,
+            &self.prev_action.forward(&x.prev_action)?,
+            e,
+            &mut col,
+        );
+        let (mut token_rows, mut instruction) = (None, None);
+        if let (Some(emb), Some(lstm), Some((tokens, lengths))) =
+            (&self.tokens, &self.instruction, &x.instruction)
+        {
+            let l = tokens.len().checked_div(x.envs).unwrap_or(0);
+            // [N, L] tokens → [L, N, E] time-major embeddings.
+            let order: Vec<usize> = (0..l)
+                .flat_map(|t| (0..x.envs).map(move |n| tokens[n * l + t]))
+                .collect();
+            let embedded = emb.forward(&order)?;
+            let seq = Tensor::from_vec(vec![l, x.envs, e], embedded.data().to_vec())?;
+            let out = lstm.forward(&seq, lengths)?;
+            let hi = self.config.instruction_hidden;
+            let mut block = Tensor::zeros(vec![rows, hi]);
+            for r in 0..rows {
+                let n = r % x.envs;
+                block.data_mut()[r * hi..][..hi]
+                    .copy_from_slice(&out.hidden.data()[n * hi..][..hi]);
+            }
+            put(&mut feats, &block, hi, &mut col);
+            token_rows = Some((order, seq));
+            instruction = Some(out);
+        }
+        debug_assert_eq!(col, f);
+        let gru = self.gru.forward(&feats, h0, &x.masks)?;
+        let top = Tensor::from_vec(vec![rows, self.config.hidden], gru.output.data().to_vec())?;
+        let logits = self.head.forward(&top)?;
+        let logits = Tensor::from_vec(
+            vec![x.steps, x.envs, self.config.actions],
+            logits.data().to_vec(),
+        )?;
+        let hidden = gru.hidden.clone();
+        Ok((
+            logits,
+            hidden,
+            PolicyCache {
+                encoders,
+                compass_in,
+                token_rows,
+                instruction,
+                gru,
+                top,
+                masks: x.masks.clone(),
+                steps: x.steps,
+                envs: x.envs,
+            },
+        ))
+    }
+
+    /// Accumulates parameter gradients for `d_logits: [T, N, A]` (the final
+    /// hidden state is carried on detached, as in truncated BPTT).
+    pub fn backward(
+        &mut self,
+        x: &PolicyInput<T>,
+        cache: &PolicyCache<T>,
+        d_logits: &Tensor<T>,
+    ) -> Result<(), LearnError> {
+        let rows = cache.steps * cache.envs;
+        let a = self.config.actions;
+        d_logits.expect_shape(&[cache.steps, cache.envs, a], "logit gradient")?;
+        let dz = Tensor::from_vec(vec![rows, a], d_logits.data().to_vec())?;
+        let dtop = self.head.backward(&cache.top, &dz)?;
+        let dout = Tensor::from_vec(
+            vec![cache.steps, cache.envs, self.config.hidden],
+            dtop.data().to_vec(),
+        )?;
+        let d_hidden = Tensor::zeros(vec![self.config.layers, cache.envs, self.config.hidden]);
+        let (dfeat, _) = self
+            .gru
+            .backward(&cache.gru, &cache.masks, &dout, &d_hidden)?;
+        let f = self.config.feature_size();
+        let mut col = 0;
+        let take = |width: usize, col: &mut usize| -> Tensor<T> {
+            let mut t = Tensor::zeros(vec![rows, width]);
+            for r in 0..rows {
+                t.data_mut()[r * width..][..width]
+                    .copy_from_slice(&dfeat.data()[r * f + *col..][..width]);
+            }
+            *col += width;
+            t
+        };
+        let vf = self.config.visual_features;
+        let mut encs = [&mut self.rgb, &mut self.depth, &mut self.semantic];
+        for (k, enc) in encs.iter_mut().enumerate() {
+            if let (Some(enc), Some(c)) = (enc.as_mut(), cache.encoders[k].as_ref()) {
+                let d = take(vf, &mut col);
+                enc.backward(c, &d, false)?;
+            }
+        }
+        if self.config.semantic_mask {
+            col += 1; // the goal-in-view fraction has no parameters
+        }
+        let e = self.config.embed;
+        if let (Some(l), Some(g)) = (self.gps.as_mut(), x.gps.as_ref()) {
+            let d = take(e, &mut col);
+            l.backward(g, &d)?;
+        }
+        if let (Some(l), Some(c)) = (self.compass.as_mut(), cache.compass_in.as_ref()) {
+            let d = take(e, &mut col);
+            l.backward(c, &d)?;
+        }
+        if let (Some(emb), Some(g)) = (self.goal.as_mut(), x.goal.as_ref()) {
+            let d = take(e, &mut col);
+            emb.backward(g, &d)?;
+        }
+        let d = take(e, &mut col);
+        self.prev_action.backward(&x.prev_action, &d)?;
+        if let (Some(emb), Some(lstm), Some((order, _)), Some(out)) = (
+            self.tokens.as_mut(),
+            self.instruction.as_mut(),
+            cache.token_rows.as_ref(),
+            cache.instruction.as_ref(),
+        ) {
+            let hi = self.config.instruction_hidden;
+            let d = take(hi, &mut col);
+            // Each sequence's instruction feeds all its steps: sum them.
+            let mut dh = Tensor::zeros(vec![cache.envs, hi]);
+            for r in 0..rows {
+                let n = r % cache.envs;
+                for j in 0..hi {
+                    dh.data_mut()[n * hi + j] += d.data()[r * hi + j];
+                }
+            }
+            let dseq = lstm.backward(out, &dh)?;
+            let demb = Tensor::from_vec(vec![order.len(), e], dseq.data().to_vec())?;
+            emb.backward(order, &demb)?;
+        }
+        debug_assert_eq!(col, f);
+        Ok(())
+    }
+
+    /// One step for `envs` environments: the action per environment, greedy
+    /// (`rng = None`) or sampled from the softmax; updates `hidden` in place.
+    pub fn act<R: Rng + ?Sized>(
+        &self,
+        x: &PolicyInput<T>,
+        hidden: &mut Tensor<T>,
+        rng: Option<&mut R>,
+    ) -> Result<Vec<usize>, LearnError> {
+        if x.steps != 1 {
+            return Err(LearnError::Shape(format!(
+                "act takes one step, got {}",
+                x.steps
+            )));
+        }
+        let (logits, h, _) = self.forward(x, hidden)?;
+        *hidden = h;
+        let a = self.config.actions;
+        let mut rng = rng;
+        Ok((0..x.envs)
+            .map(|n| {
+                let l = &logits.data()[n * a..][..a];
+                match rng.as_deref_mut() {
+                    None => (0..a)
+                        .max_by(|&i, &j| l[i].to_f64().total_cmp(&l[j].to_f64()).then(j.cmp(&i)))
+                        .unwrap_or(0),
+                    Some(r) => {
+                        let m = l
+                            .iter()
+                            .map(|v| v.to_f64())
+                            .fold(f64::NEG_INFINITY, f64::max);
+                        let p: Vec<f64> = l.iter().map(|v| (v.to_f64() - m).exp()).collect();
+                        let total: f64 = p.iter().sum();
+                        let mut u = crate::init::unit(r) * total;
+                        for (i, pi) in p.iter().enumerate() {
+                            if u < *pi {
+                                return i;
+                            }
+                            u -= pi;
+                        }
+                        a - 1
+                    }
+                }
+            })
+            .collect())
+    }
+}
+
+impl<T: Real> core::fmt::Debug for PolicyCache<T> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("PolicyCache")
+            .field("steps", &self.steps)
+            .field("envs", &self.envs)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<T: Real> Module<T> for Policy<T> {
+    fn params(&self) -> Vec<&Param<T>> {
+        let mut v = Vec::new();
+        for enc in [&self.rgb, &self.depth, &self.semantic]
+            .into_iter()
+            .flatten()
+        {
+            v.extend(enc.params());
+        }
+        for l in [&self.gps, &self.compass].into_iter().flatten() {
+            v.extend(l.params());
+        }
+        if let Some(g) = &self.goal {
+            v.extend(g.params());
+        }
+        v.extend(self.prev_action.params());
+        if let Some(t) = &self.tokens {
+            v.extend(t.params());
+        }
+        if let Some(l) = &self.instruction {
+            v.extend(l.params());
+        }
+        v.extend(self.gru.params());
+        v.extend(self.head.params());
+        v
+    }
+
+    fn params_mut(&mut self) -> Vec<&mut Param<T>> {
+        let mut v = Vec::new();
+        for enc in [&mut self.rgb, &mut self.depth, &mut self.semantic]
+            .into_iter()
+            .flatten()
+        {
+            v.extend(enc.params_mut());
+        }
+        for l in [&mut self.gps, &mut self.compass].into_iter().flatten() {
+            v.extend(l.params_mut());
+        }
+        if let Some(g) = &mut self.goal {
+            v.extend(g.params_mut());
+        }
+        v.extend(self.prev_action.params_mut());
+        if let Some(t) = &mut self.tokens {
+            v.extend(t.params_mut());
+        }
+        if let Some(l) = &mut self.instruction {
+            v.extend(l.params_mut());
+        }
+        v.extend(self.gru.params_mut());
+        v.extend(self.head.params_mut());
+        v
+    }
+}
