@@ -90,7 +90,7 @@ impl Probe {
         let da2 = Relu.backward(&a2, &dr2).unwrap();
         let dr1 = self.c2.backward(&r1, &da2).unwrap();
         let da1 = Relu.backward(&a1, &dr1).unwrap();
-        self.c1.backward(obs, &da1).unwrap();
+        self.c1.backward_params_only(obs, &da1).unwrap();
         adam.step(&mut self.params_mut()).unwrap();
         loss
     }
