@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod episodes;
+mod experiment;
 mod nav;
 mod render;
 mod scene;
@@ -42,6 +43,9 @@ enum Command {
     /// Generate demonstrations (`reference_replay`) for episodes.
     #[command(subcommand)]
     Demos(episodes::DemosCommand),
+    /// The paper's experiment end to end: homes, episodes, demonstrations,
+    /// imitation learning on each, evaluation on unseen homes, report.
+    Run(experiment::RunArgs),
 }
 
 fn main() -> ExitCode {
@@ -53,6 +57,7 @@ fn main() -> ExitCode {
         Command::Render(a) => render::run(a),
         Command::Episodes(c) => episodes::run_episodes(c),
         Command::Demos(c) => episodes::run_demos(c),
+        Command::Run(a) => experiment::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,753 @@
+//! `homeseek run`: the paper's experiment in one command. Train and unseen
+//! validation homes, ObjectNav episodes, explorer and shortest-path
+//! demonstrations matched in total steps, one policy imitating each, both
+//! evaluated on the unseen homes next to the demonstrators themselves.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+use homeseek_geometry::MP3D_OBJECTNAV;
+use homeseek_geometry::formats::save_scene;
+use homeseek_geometry::procgen::{HomeParams, generate_home};
+use homeseek_learn::{
+    Policy, PolicyConfig, PolicyInput, Tensor, Trainer, TrainerConfig, Trajectory,
+};
+use homeseek_tasks::{
+    Demonstration, Env, EpisodeMetrics, Explorer, ObjectNavDataset, ObjectNavEpisode,
+    ObjectNavGenParams, Observations, SceneContext, TaskConfig, TaskKind, inflection_coefficient,
+    objectnav_dataset, replay_labels, shortest_path_demo, training_sequence,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+
+/// An experiment: what `run` generates, trains and evaluates.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ExperimentConfig {
+    /// Run name (the folder under `runs/`).
+    pub name: String,
+    /// Training homes and their first seed.
+    pub train_homes: u64,
+    /// Seed of the first training home.
+    pub train_seed: u64,
+    /// Unseen validation homes.
+    pub val_homes: u64,
+    /// Seed of the first validation home (far from the training seeds).
+    pub val_seed: u64,
+    /// Rooms per home, `lo-hi`.
+    pub rooms: String,
+    /// Explorer demonstrations per training home.
+    pub demos_per_home: usize,
+    /// Validation episodes per home.
+    pub val_episodes_per_home: usize,
+    /// Camera resolution (square) the policies see.
+    pub image_size: usize,
+    /// Training epochs per policy.
+    pub epochs: usize,
+    /// The policy.
+    pub policy: PolicyConfig,
+    /// The trainer.
+    pub trainer: TrainerConfig,
+    /// Sample actions (true) or act greedily (false) in evaluation.
+    pub sample_actions: bool,
+}
+
+/// Presets shipped in `pipeline/configs/`.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Preset {
+    /// A small study that finishes in minutes on two cores.
+    Quick,
+    /// More homes, demonstrations and epochs.
+    Full,
+}
+
+#[derive(Args)]
+pub struct RunArgs {
+    /// Which embedded experiment.
+    #[arg(long, value_enum, default_value = "quick")]
+    preset: Preset,
+    /// An experiment config (TOML) instead of a preset.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Where runs go (`<runs>/<name>/`).
+    #[arg(long, default_value = "runs")]
+    runs: PathBuf,
+    /// Print the comparison table as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Parses an experiment config, naming the file on error.
+pub fn parse_config(text: &str, what: &str) -> Result<ExperimentConfig> {
+    let c: ExperimentConfig =
+        toml::from_str(text).with_context(|| format!("{what}: not a valid experiment config"))?;
+    c.policy
+        .validate()
+        .with_context(|| format!("{what}: policy"))?;
+    if c.train_homes == 0 || c.val_homes == 0 || c.demos_per_home == 0 || c.epochs == 0 {
+        bail!("{what}: train_homes, val_homes, demos_per_home and epochs must be positive");
+    }
+    if c.image_size < 8 || c.image_size > 256 {
+        bail!("{what}: image_size must be 8 to 256, got {}", c.image_size);
+    }
+    Ok(c)
+}
+
+fn preset_text(p: Preset) -> &'static str {
+    match p {
+        Preset::Quick => include_str!("../configs/quick.toml"),
+        Preset::Full => include_str!("../configs/full.toml"),
+    }
+}
+
+fn rooms(spec: &str) -> Result<(usize, usize)> {
+    let (a, b) = spec.split_once('-').unwrap_or((spec, spec));
+    let (a, b): (usize, usize) = (a.trim().parse()?, b.trim().parse()?);
+    if a > b || a < 3 || b > 12 {
+        bail!("rooms {spec:?} must lie in 3-12");
+    }
+    Ok((a, b))
+}
+
+/// The task config the experiment's agents see: ObjectNav at the policy's
+/// resolution with RGB, depth and semantics.
+fn task_config(c: &ExperimentConfig) -> TaskConfig {
+    let mut t = TaskConfig::objectnav().with_resolution(c.image_size as u32, c.image_size as u32);
+    t.sensor.semantic = true;
+    t
+}
+
+fn blind(c: &ExperimentConfig) -> TaskConfig {
+    let mut t = task_config(c);
+    t.sensor.rgb = false;
+    t.sensor.depth = false;
+    t.sensor.semantic = false;
+    t
+}
+
+/// One observation as a policy input row (`steps = envs = 1`).
+pub fn observation_input(
+    obs: &Observations,
+    goal_ids: &BTreeSet<u32>,
+    prev_action: usize,
+    mask: f32,
+    cfg: &PolicyConfig,
+) -> Result<PolicyInput<f32>> {
+    let [h, w] = cfg.image_size;
+    if obs.size != [w as u32, h as u32] {
+        bail!(
+            "observation is {}x{}, the policy takes {w}x{h}",
+            obs.size[0],
+            obs.size[1]
+        );
+    }
+    let px = h * w;
+    let rgb = match (&obs.rgb, cfg.rgb) {
+        (Some(rgb), true) => {
+            let mut d = vec![0.0f32; 3 * px];
+            for (i, p) in rgb.iter().enumerate() {
+                for c in 0..3 {
+                    d[c * px + i] = p[c] as f32 / 255.0;
+                }
+            }
+            Some(Tensor::from_vec(vec![1, 3, h, w], d)?)
+        }
+        (_, false) => None,
+        (None, true) => bail!("the policy needs RGB"),
+    };
+    let depth = match (&obs.depth, cfg.depth) {
+        (Some(d), true) => Some(Tensor::from_vec(vec![1, 1, h, w], d.clone())?),
+        (_, false) => None,
+        (None, true) => bail!("the policy needs depth"),
+    };
+    let semantic_mask = match (&obs.semantic, cfg.semantic_mask) {
+        (Some(s), true) => Some(Tensor::from_vec(
+            vec![1, 1, h, w],
+            s.iter()
+                .map(|id| if goal_ids.contains(id) { 1.0 } else { 0.0 })
+                .collect(),
+        )?),
+        (_, false) => None,
+        (None, true) => bail!("the policy needs the semantic sensor"),
+    };
+    Ok(PolicyInput {
+        steps: 1,
+        envs: 1,
+        rgb,
+        depth,
+        semantic_mask,
+        gps: cfg
+            .gps
+            .then(|| Tensor::from_vec(vec![1, 2], obs.gps.to_vec()))
+            .transpose()?,
+        compass: cfg.compass.then(|| vec![obs.compass]),
+        goal: (cfg.goal_categories > 0).then(|| vec![obs.objectgoal as usize]),
+        prev_action: vec![prev_action],
+        instruction: None,
+        masks: vec![mask],
+    })
+}
+
+/// Stacks single-row inputs into one `[T, 1]` input.
+fn stack(rows: &[PolicyInput<f32>]) -> Result<PolicyInput<f32>> {
+    let t = rows.len();
+    let cat =
+        |get: &dyn Fn(&PolicyInput<f32>) -> Option<&Tensor<f32>>| -> Result<Option<Tensor<f32>>> {
+            let Some(first) = rows.first().and_then(get) else {
+                return Ok(None);
+            };
+            let mut shape = first.shape().to_vec();
+            shape[0] = t;
+            let mut data = Vec::with_capacity(first.len() * t);
+            for r in rows {
+                data.extend_from_slice(get(r).expect("uniform rows").data());
+            }
+            Ok(Some(Tensor::from_vec(shape, data)?))
+        };
+    Ok(PolicyInput {
+        steps: t,
+        envs: 1,
+        rgb: cat(&|r| r.rgb.as_ref())?,
+        depth: cat(&|r| r.depth.as_ref())?,
+        semantic_mask: cat(&|r| r.semantic_mask.as_ref())?,
+        gps: cat(&|r| r.gps.as_ref())?,
+        compass: rows.first().and_then(|r| r.compass.as_ref()).map(|_| {
+            rows.iter()
+                .flat_map(|r| r.compass.clone().unwrap_or_default())
+                .collect()
+        }),
+        goal: rows.first().and_then(|r| r.goal.as_ref()).map(|_| {
+            rows.iter()
+                .flat_map(|r| r.goal.clone().unwrap_or_default())
+                .collect()
+        }),
+        prev_action: rows.iter().flat_map(|r| r.prev_action.clone()).collect(),
+        instruction: None,
+        masks: rows.iter().flat_map(|r| r.masks.clone()).collect(),
+    })
+}
+
+/// Replays a demonstration through the env with its sensors on, rendering
+/// the observation of every recorded state: the training trajectory (inputs
+/// and labels; weights are filled in later from the dataset's coefficient).
+pub fn demo_trajectory(
+    env: &mut Env<'_>,
+    episode: &ObjectNavEpisode,
+    cfg: &PolicyConfig,
+) -> Result<(Trajectory, Vec<u32>)> {
+    let replay = episode
+        .reference_replay
+        .as_ref()
+        .context("a demonstration without reference_replay")?;
+    let labels = replay_labels(TaskKind::ObjectNav, replay)?;
+    if labels.is_empty() {
+        bail!("episode {}: an empty demonstration", episode.episode_id);
+    }
+    let goal_ids: BTreeSet<u32> = episode.goals.iter().map(|g| g.object_id).collect();
+    let mut obs = env.reset(episode)?;
+    let mut rows = Vec::with_capacity(labels.len());
+    let start = cfg.actions;
+    for (t, &label) in labels.iter().enumerate() {
+        let prev = if t == 0 {
+            start
+        } else {
+            labels[t - 1] as usize
+        };
+        rows.push(observation_input(
+            &obs,
+            &goal_ids,
+            prev,
+            if t == 0 { 0.0 } else { 1.0 },
+            cfg,
+        )?);
+        if t + 1 < labels.len() {
+            obs = env.step_id(label)?.observations;
+        }
+    }
+    let input = stack(&rows)?;
+    let n = labels.len();
+    Ok((
+        Trajectory {
+            input,
+            labels: labels.iter().map(|&l| l as usize).collect(),
+            weights: vec![1.0; n],
+        },
+        labels,
+    ))
+}
+
+/// Runs a policy on an episode (greedy or sampled) and returns its measures.
+pub fn evaluate_episode(
+    env: &mut Env<'_>,
+    policy: &Policy<f32>,
+    episode: &ObjectNavEpisode,
+    rng: Option<&mut Pcg64Mcg>,
+) -> Result<EpisodeMetrics> {
+    let cfg = policy.config();
+    let goal_ids: BTreeSet<u32> = episode.goals.iter().map(|g| g.object_id).collect();
+    let mut obs = env.reset(episode)?;
+    let mut hidden = policy.initial_hidden(1);
+    let mut prev = cfg.actions;
+    let mut mask = 0.0;
+    let mut rng = rng;
+    loop {
+        let x = observation_input(&obs, &goal_ids, prev, mask, cfg)?;
+        let a = policy.act(&x, &mut hidden, rng.as_deref_mut())?[0];
+        let r = env.step_id(a as u32)?;
+        if r.done {
+            return Ok(r.metrics);
+        }
+        obs = r.observations;
+        prev = a;
+        mask = 1.0;
+    }
+}
+
+/// Aggregated measures: Habitat's unweighted mean over episodes.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Aggregate {
+    /// Episodes.
+    pub episodes: usize,
+    /// Mean success.
+    pub success: f64,
+    /// Mean SPL.
+    pub spl: f64,
+    /// Mean SoftSPL.
+    pub soft_spl: f64,
+    /// Mean steps.
+    pub steps: f64,
+    /// Mean occupancy coverage (2.5 m voxels).
+    pub occupancy_coverage: f64,
+    /// Mean sight coverage.
+    pub sight_coverage: f64,
+    /// Fraction with sight coverage > 0.75.
+    pub exhaustive_search: f64,
+    /// Mean goal-room time (steps).
+    pub goal_room_time: f64,
+    /// Fraction of episodes with a peek.
+    pub peeks: f64,
+    /// Fraction of episodes with a panoramic turn.
+    pub panoramic_turns: f64,
+    /// Fraction of successful episodes that end in a beeline.
+    pub beeline: f64,
+}
+
+impl Aggregate {
+    fn of(ms: &[EpisodeMetrics]) -> Aggregate {
+        let n = ms.len().max(1) as f64;
+        let mean = |f: &dyn Fn(&EpisodeMetrics) -> f64| ms.iter().map(f).sum::<f64>() / n;
+        let succ: Vec<_> = ms.iter().filter(|m| m.success > 0.5).collect();
+        Aggregate {
+            episodes: ms.len(),
+            success: mean(&|m| m.success as f64),
+            spl: mean(&|m| m.spl as f64),
+            soft_spl: mean(&|m| m.soft_spl as f64),
+            steps: mean(&|m| m.steps as f64),
+            occupancy_coverage: mean(&|m| m.occupancy_coverage as f64),
+            sight_coverage: mean(&|m| m.sight_coverage as f64),
+            exhaustive_search: mean(&|m| f64::from(u8::from(m.exhaustive_search))),
+            goal_room_time: mean(&|m| m.goal_room_time as f64),
+            peeks: mean(&|m| f64::from(u8::from(m.peeks > 0))),
+            panoramic_turns: mean(&|m| f64::from(u8::from(m.panoramic_turns > 0))),
+            beeline: succ.iter().map(|m| m.beeline as f64).sum::<f64>() / succ.len().max(1) as f64,
+        }
+    }
+}
+
+struct Home {
+    ctx: SceneContext,
+    id: String,
+}
+
+fn progress(len: u64, what: &str, hidden: bool) -> ProgressBar {
+    if hidden {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(len);
+    b.set_style(
+        ProgressStyle::with_template(&format!("{{bar:30}} {{pos}}/{{len}} {what}  {{elapsed}}"))
+            .expect("valid template"),
+    );
+    b
+}
+
+fn make_homes(
+    c: &ExperimentConfig,
+    first: u64,
+    count: u64,
+    dir: &Path,
+    quiet: bool,
+) -> Result<Vec<Home>> {
+    let (lo, hi) = rooms(&c.rooms)?;
+    let bar = progress(count, "homes", quiet);
+    let mut out = Vec::new();
+    for k in 0..count {
+        let seed = first + k;
+        let params = HomeParams {
+            rooms: lo + (seed % (hi - lo + 1) as u64) as usize,
+            ..HomeParams::default()
+        };
+        let scene = generate_home(&params, seed)?;
+        save_scene(&scene, dir)?;
+        let id = format!("homeseek/{}.glb", scene.name);
+        let ctx = SceneContext::new(scene, &task_config(c))?;
+        out.push(Home { ctx, id });
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(out)
+}
+
+fn episodes(home: &Home, count: usize, seed: u64) -> Result<ObjectNavDataset> {
+    let mut rng = Pcg64Mcg::new(seed as u128 ^ 0xe915_0de5);
+    let mut d = objectnav_dataset(
+        &home.ctx.scene,
+        &home.ctx.nav,
+        &home.id,
+        count,
+        &ObjectNavGenParams::default(),
+        &mut rng,
+    )?;
+    d.resolve_goals()?;
+    Ok(d)
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<()> {
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d).with_context(|| format!("creating {}", d.display()))?;
+    }
+    std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
+}
+
+/// The comparison table, one row per method.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunTable {
+    /// IL on shortest-path demonstrations, evaluated on unseen homes.
+    pub il_shortest_path: Aggregate,
+    /// IL on explorer demonstrations, evaluated on unseen homes.
+    pub il_explorer: Aggregate,
+    /// The shortest-path demonstrator on the same episodes.
+    pub shortest_path_demonstrator: Aggregate,
+    /// The explorer on the same episodes.
+    pub explorer_demonstrator: Aggregate,
+}
+
+/// Everything `run` does, into `dir`; returns the table.
+pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<RunTable> {
+    let t0 = Instant::now();
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    write(
+        &dir.join("config.toml"),
+        toml::to_string_pretty(c)?.as_bytes(),
+    )?;
+    let mut log = String::new();
+    let note = |s: String, log: &mut String| {
+        if !quiet {
+            eprintln!("{s}");
+        }
+        log.push_str(&s);
+        log.push('\n');
+    };
+    let mut policy_cfg = c.policy.clone();
+    policy_cfg.image_size = [c.image_size, c.image_size];
+    policy_cfg.actions = 6;
+    policy_cfg.goal_categories = MP3D_OBJECTNAV.entries.len();
+
+    note(
+        format!(
+            "generating {} training and {} unseen validation homes",
+            c.train_homes, c.val_homes
+        ),
+        &mut log,
+    );
+    let train = make_homes(
+        c,
+        c.train_seed,
+        c.train_homes,
+        &dir.join("scenes/train"),
+        quiet,
+    )?;
+    let val = make_homes(c, c.val_seed, c.val_homes, &dir.join("scenes/val"), quiet)?;
+
+    // Demonstrations: the explorer on `demos_per_home` episodes per home;
+    // shortest paths on more episodes until their total steps match.
+    let explorer = Explorer::default();
+    let mut ex_demos: Vec<(usize, Demonstration)> = Vec::new();
+    let mut sp_demos: Vec<(usize, Demonstration)> = Vec::new();
+    let bar = progress(train.len() as u64, "homes demonstrated", quiet);
+    let mut ex_steps = 0usize;
+    let mut sp_pool: Vec<Vec<ObjectNavEpisode>> = Vec::new();
+    for (h, home) in train.iter().enumerate() {
+        let d = episodes(home, c.demos_per_home * 5, c.train_seed + h as u64)?;
+        let (ex_eps, rest) = d.episodes.split_at(c.demos_per_home.min(d.episodes.len()));
+        let mut env = Env::new(&home.ctx, blind(c))?;
+        for e in ex_eps {
+            let demo = explorer.demonstrate(&mut env, e)?;
+            ex_steps += demo.metrics.steps as usize;
+            ex_demos.push((h, demo));
+        }
+        write(
+            &dir.join(format!(
+                "datasets/objectnav/train/content/{}.json.gz",
+                home.ctx.scene.name
+            )),
+            &d.to_json_gz(),
+        )?;
+        sp_pool.push(rest.to_vec());
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let mut sp_steps = 0usize;
+    'fill: for round in 0.. {
+        let mut any = false;
+        for (h, pool) in sp_pool.iter().enumerate() {
+            let Some(e) = pool.get(round) else { continue };
+            any = true;
+            let mut env = Env::new(&train[h].ctx, blind(c))?;
+            let demo = shortest_path_demo(&mut env, e)?;
+            sp_steps += demo.metrics.steps as usize;
+            sp_demos.push((h, demo));
+            if sp_steps >= ex_steps {
+                break 'fill;
+            }
+        }
+        if !any {
+            break;
+        }
+    }
+    note(
+        format!(
+            "demonstrations: explorer {} episodes / {ex_steps} steps, shortest path {} episodes / {sp_steps} steps",
+            ex_demos.len(),
+            sp_demos.len()
+        ),
+        &mut log,
+    );
+
+    // Train one policy on each set.
+    let mut checkpoints = Vec::new();
+    for (name, demos) in [("shortest_path", &sp_demos), ("explorer", &ex_demos)] {
+        if demos.is_empty() {
+            bail!("no {name} demonstrations to train on");
+        }
+        let mut trajs = Vec::new();
+        let mut label_seqs = Vec::new();
+        let bar = progress(demos.len() as u64, &format!("{name} demos rendered"), quiet);
+        for (h, demo) in demos {
+            let mut env = Env::new(&train[*h].ctx, task_config(c))?;
+            let (t, labels) = demo_trajectory(&mut env, &demo.episode, &policy_cfg)?;
+            trajs.push(t);
+            label_seqs.push(labels);
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
+        let coef = inflection_coefficient(&label_seqs).context("no actions")?;
+        for (t, labels) in trajs.iter_mut().zip(&label_seqs) {
+            t.weights = training_sequence(labels.clone(), coef).weights;
+        }
+        let mut rng = Pcg64Mcg::new(c.trainer.seed as u128 + 17);
+        let mut policy = Policy::<f32>::new(&policy_cfg, &mut rng)?;
+        let mut trainer = Trainer::new(c.trainer.clone())?;
+        let bar = progress(c.epochs as u64, &format!("{name} epochs"), quiet);
+        let mut last = None;
+        for _ in 0..c.epochs {
+            let s = trainer.train_epoch(&mut policy, &trajs)?;
+            bar.set_message(format!("loss {:.3}", s.loss));
+            last = Some(s);
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
+        let s = last.expect("epochs > 0");
+        note(
+            format!(
+                "trained on {name}: {} trajectories, inflection coefficient {coef:.2}, final loss {:.3}, accuracy {:.3}",
+                trajs.len(),
+                s.loss,
+                s.accuracy
+            ),
+            &mut log,
+        );
+        let ckpt = trainer.checkpoint(&policy)?;
+        let cdir = dir.join(format!("checkpoints/{name}"));
+        write(&cdir.join("policy.safetensors"), &ckpt.tensors)?;
+        write(&cdir.join("checkpoint.json"), ckpt.meta.as_bytes())?;
+        checkpoints.push(policy);
+        drop(trajs);
+    }
+
+    // Evaluate on the unseen homes.
+    let mut rows: [Vec<EpisodeMetrics>; 4] = Default::default();
+    let total: usize = val.len() * c.val_episodes_per_home;
+    let bar = progress(total as u64, "validation episodes", quiet);
+    let mut per_episode = Vec::new();
+    for (h, home) in val.iter().enumerate() {
+        let d = episodes(home, c.val_episodes_per_home, c.val_seed + 1000 + h as u64)?;
+        write(
+            &dir.join(format!(
+                "datasets/objectnav/val/content/{}.json.gz",
+                home.ctx.scene.name
+            )),
+            &d.to_json_gz(),
+        )?;
+        let mut seeing = Env::new(&home.ctx, task_config(c))?;
+        let mut env = Env::new(&home.ctx, blind(c))?;
+        for e in &d.episodes {
+            let mut rng = Pcg64Mcg::new(7);
+            let sample = c.sample_actions;
+            let a = evaluate_episode(&mut seeing, &checkpoints[0], e, sample.then_some(&mut rng))?;
+            let b = evaluate_episode(&mut seeing, &checkpoints[1], e, sample.then_some(&mut rng))?;
+            let sp = shortest_path_demo(&mut env, e)?.metrics;
+            let ex = explorer.demonstrate(&mut env, e)?.metrics;
+            per_episode.push(serde_json::json!({
+                "scene": home.id, "episode": e.episode_id, "category": e.object_category,
+                "il_shortest_path": metrics_json(&a), "il_explorer": metrics_json(&b),
+                "shortest_path_demonstrator": metrics_json(&sp), "explorer_demonstrator": metrics_json(&ex),
+            }));
+            for (row, m) in rows.iter_mut().zip([a, b, sp, ex]) {
+                row.push(m);
+            }
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+    let table = RunTable {
+        il_shortest_path: Aggregate::of(&rows[0]),
+        il_explorer: Aggregate::of(&rows[1]),
+        shortest_path_demonstrator: Aggregate::of(&rows[2]),
+        explorer_demonstrator: Aggregate::of(&rows[3]),
+    };
+    note(
+        format!("finished in {:.0} s", t0.elapsed().as_secs_f64()),
+        &mut log,
+    );
+    write(&dir.join("metrics.json"), serde_json::to_string_pretty(&serde_json::json!({
+        "table": table,
+        "demonstrations": { "explorer": { "episodes": ex_demos.len(), "steps": ex_steps },
+                            "shortest_path": { "episodes": sp_demos.len(), "steps": sp_steps } },
+        "episodes": per_episode,
+    }))?.as_bytes())?;
+    write(
+        &dir.join("report.md"),
+        report(
+            c,
+            &table,
+            ex_demos.len(),
+            ex_steps,
+            sp_demos.len(),
+            sp_steps,
+        )
+        .as_bytes(),
+    )?;
+    write(&dir.join("log.txt"), log.as_bytes())?;
+    Ok(table)
+}
+
+fn metrics_json(m: &EpisodeMetrics) -> serde_json::Value {
+    serde_json::json!({
+        "success": m.success, "spl": m.spl, "soft_spl": m.soft_spl, "steps": m.steps,
+        "distance_to_goal": if m.distance_to_goal.is_finite() { Some(m.distance_to_goal) } else { None },
+        "occupancy_coverage": m.occupancy_coverage, "sight_coverage": m.sight_coverage,
+        "peeks": m.peeks, "panoramic_turns": m.panoramic_turns, "beeline": m.beeline,
+    })
+}
+
+fn table_text(t: &RunTable) -> String {
+    let mut s = String::from(
+        "| method | episodes | success | SPL | steps | sight coverage |\n|---|---|---|---|---|---|\n",
+    );
+    for (name, a) in [
+        ("IL on shortest paths", &t.il_shortest_path),
+        ("IL on explorer demonstrations", &t.il_explorer),
+        ("shortest-path demonstrator", &t.shortest_path_demonstrator),
+        ("explorer demonstrator", &t.explorer_demonstrator),
+    ] {
+        s.push_str(&format!(
+            "| {name} | {} | {:.1}% | {:.3} | {:.1} | {:.3} |\n",
+            a.episodes,
+            100.0 * a.success,
+            a.spl,
+            a.steps,
+            a.sight_coverage
+        ));
+    }
+    s
+}
+
+fn report(
+    c: &ExperimentConfig,
+    t: &RunTable,
+    exn: usize,
+    exs: usize,
+    spn: usize,
+    sps: usize,
+) -> String {
+    let finding = if t.il_explorer.success > t.il_shortest_path.success {
+        "IL on explorer demonstrations beats IL on shortest paths here, as in the paper (31.6% vs 4.4%)."
+    } else if t.il_explorer.success < t.il_shortest_path.success {
+        "IL on shortest paths beats IL on explorer demonstrations here: the paper's finding is NOT reproduced at this scale."
+    } else {
+        "Both imitation policies score the same here: the paper's finding is neither reproduced nor contradicted at this scale."
+    };
+    let b = |a: &Aggregate| {
+        format!(
+            "| {:.2} | {:.3} | {:.3} | {:.1} | {:.2} | {:.2} | {:.2} |",
+            a.occupancy_coverage,
+            a.sight_coverage,
+            a.exhaustive_search,
+            a.goal_room_time,
+            a.peeks,
+            a.panoramic_turns,
+            a.beeline
+        )
+    };
+    format!(
+        "# homeseek run: {}\n\nTrain homes: {} (seeds from {}), unseen validation homes: {} (seeds from {}), {} rooms.\n\
+         Demonstrations: explorer {exn} episodes ({exs} steps), shortest path {spn} episodes ({sps} steps).\n\
+         Policy input {}×{} RGB-D + goal mask, {} epochs.\n\n## Unseen homes\n\n{}\n{finding}\n\n\
+         ## Behaviour metrics (unseen homes)\n\n| method | OC | SC | ES | GRTS | peeks | panoramic | beeline |\n|---|---|---|---|---|---|---|---|\n\
+         | IL on shortest paths {}\n| IL on explorer {}\n| shortest-path demonstrator {}\n| explorer demonstrator {}\n",
+        c.name,
+        c.train_homes,
+        c.train_seed,
+        c.val_homes,
+        c.val_seed,
+        c.rooms,
+        c.image_size,
+        c.image_size,
+        c.epochs,
+        table_text(t),
+        b(&t.il_shortest_path),
+        b(&t.il_explorer),
+        b(&t.shortest_path_demonstrator),
+        b(&t.explorer_demonstrator),
+    )
+}
+
+pub fn run(a: RunArgs) -> Result<()> {
+    let (text, what) = match &a.config {
+        Some(p) => (
+            std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
+            p.display().to_string(),
+        ),
+        None => (
+            preset_text(a.preset).to_string(),
+            "the embedded preset".to_string(),
+        ),
+    };
+    let c = parse_config(&text, &what)?;
+    let dir = a.runs.join(&c.name);
+    let table = run_experiment(&c, &dir, a.json)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&table)?);
+    } else {
+        println!("{}", table_text(&table));
+        println!(
+            "run folder: {} (config.toml, metrics.json, report.md, checkpoints/)",
+            dir.display()
+        );
+    }
+    Ok(())
+}

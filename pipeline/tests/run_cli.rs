@@ -1,0 +1,110 @@
+//! `homeseek run` end to end on a tiny experiment: every artefact exists and parses.
+
+mod common;
+use common::*;
+
+const TINY: &str = r#"
+name = "tiny"
+train_homes = 1
+train_seed = 3
+val_homes = 1
+val_seed = 900
+rooms = "3-4"
+demos_per_home = 3
+val_episodes_per_home = 2
+image_size = 16
+epochs = 2
+sample_actions = true
+
+[policy]
+actions = 6
+image_size = [16, 16]
+rgb = true
+depth = true
+semantic_mask = true
+cnn_channels = [8]
+cnn_groups = 4
+visual_features = 16
+embed = 8
+gps = true
+compass = true
+goal_categories = 21
+instruction_vocab = 0
+instruction_hidden = 0
+hidden = 32
+layers = 2
+
+[trainer]
+chunk = 16
+envs = 4
+lr = 1e-3
+max_grad_norm = 0.2
+seed = 0
+"#;
+
+#[test]
+fn a_tiny_run_writes_every_artefact() {
+    let dir = temp_dir("run");
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("tiny.toml");
+    std::fs::write(&cfg, TINY).unwrap();
+    let runs = dir.join("runs");
+    let (ok, out, err) = homeseek(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--runs",
+        runs.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let table: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for row in [
+        "il_shortest_path",
+        "il_explorer",
+        "shortest_path_demonstrator",
+        "explorer_demonstrator",
+    ] {
+        let s = table[row]["success"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&s), "{row}");
+        assert!(table[row]["spl"].as_f64().is_some());
+        assert_eq!(table[row]["episodes"], 2);
+    }
+    assert_eq!(table["shortest_path_demonstrator"]["success"], 1.0);
+    let run = runs.join("tiny");
+    for f in ["config.toml", "metrics.json", "report.md", "log.txt"] {
+        assert!(run.join(f).exists(), "{f}");
+    }
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(metrics["episodes"].as_array().unwrap().len(), 2);
+    for name in ["shortest_path", "explorer"] {
+        let ckpt = homeseek_learn::Checkpoint {
+            tensors: std::fs::read(run.join(format!("checkpoints/{name}/policy.safetensors")))
+                .unwrap(),
+            meta: std::fs::read_to_string(run.join(format!("checkpoints/{name}/checkpoint.json")))
+                .unwrap(),
+        };
+        let policy = homeseek_learn::Trainer::load_policy(&ckpt).unwrap();
+        assert_eq!(policy.config().image_size, [16, 16]);
+    }
+    assert!(
+        std::fs::read_to_string(run.join("report.md"))
+            .unwrap()
+            .contains("| IL on explorer demonstrations |")
+    );
+    let content = std::fs::read_dir(run.join("datasets/objectnav/val/content"))
+        .unwrap()
+        .count();
+    assert_eq!(content, 1);
+    // The config copy parses back.
+    let back = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(back.contains("name = \"tiny\""));
+
+    // Bad input: a missing config, a malformed one.
+    let (ok, _, err) = homeseek(&["run", "--config", dir.join("nope.toml").to_str().unwrap()]);
+    assert!(!ok && err.contains("nope.toml"), "{err}");
+    std::fs::write(&cfg, "name = 3").unwrap();
+    let (ok, _, err) = homeseek(&["run", "--config", cfg.to_str().unwrap()]);
+    assert!(!ok && err.contains("tiny.toml"), "{err}");
+}
