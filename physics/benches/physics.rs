@@ -26,44 +26,17 @@ fn unit(rng: &mut Pcg64Mcg) -> f32 {
     (rng.next_u32() >> 8) as f32 / (1u32 << 24) as f32
 }
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 /// A 40 m × 40 m ground slab, top at y = 0.
 fn plane() -> Scene {
     let mut mesh = TriMesh::new();
-    let (a, b) = (
+    let aabb = Aabb::new(
         Point3::new(-20.0, -0.5, -20.0),
         Point3::new(20.0, 0.0, 20.0),
     );
-    let aabb = Aabb::new(a, b);
-    let mut v = [0u32; 8];
-    for (i, slot) in v.iter_mut().enumerate() {
-        let p = Point3::new(
-            if i & 4 != 0 { b.x } else { a.x },
-            if i & 2 != 0 { b.y } else { a.y },
-            if i & 1 != 0 { b.z } else { a.z },
-        );
-        *slot = mesh.push_vertex(p, [128, 128, 128, 255]);
-    }
-    let c = aabb.center();
-    for q in [
-        [0, 1, 3, 2],
-        [4, 6, 7, 5],
-        [0, 4, 5, 1],
-        [2, 3, 7, 6],
-        [0, 2, 6, 4],
-        [1, 5, 7, 3],
-    ] {
-        for t in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
-            let mut tri = [v[t[0]], v[t[1]], v[t[2]]];
-            let p = |i: u32| mesh.positions[i as usize];
-            let n = (p(tri[1]) - p(tri[0])).cross(&(p(tri[2]) - p(tri[0])));
-            let centroid = (p(tri[0]).coords + p(tri[1]).coords + p(tri[2]).coords) / 3.0;
-            if n.dot(&(centroid - c.coords)) < 0.0 {
-                tri.swap(1, 2);
-            }
-            mesh.push_triangle(tri, 1);
-        }
-    }
-    let n = mesh.num_triangles();
+    let triangles = common::push_box(&mut mesh, &aabb, 1);
     Scene {
         name: "plane".into(),
         mesh,
@@ -89,7 +62,7 @@ fn plane() -> Scene {
             receptacle: false,
             support: Support::Unknown,
             surfaces: Vec::new(),
-            triangles: 0..n,
+            triangles,
         }],
     }
 }

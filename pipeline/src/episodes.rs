@@ -365,17 +365,7 @@ fn demos(a: DemoArgs) -> Result<()> {
         let Some(first) = dataset.episodes.first() else {
             continue;
         };
-        let scene_file = a.scenes.join(first.scene_basename());
-        if !scene_file.exists() {
-            return Err(homeseek_tasks::TaskError::MissingScene {
-                episode: first.episode_id.clone(),
-                scene: first.scene_id.clone(),
-                detail: format!("no {}", scene_file.display()),
-            }
-            .into());
-        }
-        let scene = load_scene(&scene_file, None, &LoadLimits::default())
-            .with_context(|| format!("loading {}", scene_file.display()))?;
+        let scene = episode_scene(&a.scenes, &first.episode_id, &first.scene_id)?;
         let ctx = SceneContext::new(scene, &blind())?;
         let mut env = Env::new(&ctx, blind())?;
         let mut out = dataset.clone();
@@ -431,6 +421,22 @@ fn demos(a: DemoArgs) -> Result<()> {
     Ok(())
 }
 
+/// Loads the scene an episode names, looked up by file name in `dir`.
+fn episode_scene(dir: &Path, episode: &str, scene_id: &str) -> Result<homeseek_geometry::Scene> {
+    let basename = scene_id.rsplit('/').next().unwrap_or(scene_id);
+    let file = dir.join(basename);
+    if !file.exists() {
+        return Err(homeseek_tasks::TaskError::MissingScene {
+            episode: episode.to_string(),
+            scene: scene_id.to_string(),
+            detail: format!("no {}", file.display()),
+        }
+        .into());
+    }
+    load_scene(&file, None, &LoadLimits::default())
+        .with_context(|| format!("loading {}", file.display()))
+}
+
 fn pickplace_demos(a: &DemoArgs, root: &Path, out_root: &Path) -> Result<()> {
     let (split_file, content) = split_paths(root, &a.split);
     let header_bytes = std::fs::read(&split_file)
@@ -470,23 +476,7 @@ fn pickplace_demos(a: &DemoArgs, root: &Path, out_root: &Path) -> Result<()> {
         let Some(first) = dataset.episodes.first() else {
             continue;
         };
-        let basename = first
-            .scene_id
-            .rsplit('/')
-            .next()
-            .unwrap_or(&first.scene_id)
-            .to_string();
-        let scene_file = a.scenes.join(&basename);
-        if !scene_file.exists() {
-            return Err(homeseek_tasks::TaskError::MissingScene {
-                episode: first.episode_id.clone(),
-                scene: first.scene_id.clone(),
-                detail: format!("no {}", scene_file.display()),
-            }
-            .into());
-        }
-        let scene = load_scene(&scene_file, None, &LoadLimits::default())
-            .with_context(|| format!("loading {}", scene_file.display()))?;
+        let scene = episode_scene(&a.scenes, &first.episode_id, &first.scene_id)?;
         let ctx = SceneContext::new(scene, &config)?;
         let mut env = PickPlaceEnv::new(&ctx, config.clone())?;
         let mut out = dataset.clone();

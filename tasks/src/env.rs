@@ -518,32 +518,8 @@ impl<'a> Env<'a> {
             .as_ref()
             .ok_or(TaskError::Lifecycle("no episode"))?;
         let s = &self.config.sensor;
-        let (mut rgb, mut depth, mut semantic) = (None, None, None);
-        if s.rgb || s.depth || s.semantic {
-            let camera = Camera::from_agent(
-                s.width,
-                s.height,
-                s.hfov_deg,
-                r.pose.position,
-                r.pose.yaw,
-                r.pose.tilt,
-                s.sensor_height,
-            )?;
-            let frame = self.raster.render(&camera);
-            if s.rgb {
-                rgb = Some(frame.rgb);
-            }
-            if s.depth {
-                depth = Some(if s.normalize_depth {
-                    normalize_depth(&frame.depth, s.depth_range[0], s.depth_range[1])
-                } else {
-                    frame.depth
-                });
-            }
-            if s.semantic {
-                semantic = Some(frame.semantic);
-            }
-        }
+        let (rgb, depth, semantic) =
+            render_sensors(s, &r.pose, |camera| self.raster.render(camera))?;
         Ok(Observations {
             size: [s.width, s.height],
             rgb,
@@ -556,6 +532,42 @@ impl<'a> Env<'a> {
             previous_action: r.previous_action,
         })
     }
+}
+
+/// RGB, depth (normalised if configured) and semantic images of the
+/// sensors that are on, rendered from `pose` by `render`.
+pub(crate) type SensorImages = (Option<Vec<[u8; 3]>>, Option<Vec<f32>>, Option<Vec<u32>>);
+
+pub(crate) fn render_sensors(
+    s: &SensorConfig,
+    pose: &AgentPose,
+    render: impl FnOnce(&Camera) -> homeseek_render::Frame,
+) -> Result<SensorImages, TaskError> {
+    if !(s.rgb || s.depth || s.semantic) {
+        return Ok((None, None, None));
+    }
+    let camera = Camera::from_agent(
+        s.width,
+        s.height,
+        s.hfov_deg,
+        pose.position,
+        pose.yaw,
+        pose.tilt,
+        s.sensor_height,
+    )?;
+    let frame = render(&camera);
+    let depth = s.depth.then(|| {
+        if s.normalize_depth {
+            normalize_depth(&frame.depth, s.depth_range[0], s.depth_range[1])
+        } else {
+            frame.depth.clone()
+        }
+    });
+    Ok((
+        s.rgb.then(|| frame.rgb.clone()),
+        depth,
+        s.semantic.then_some(frame.semantic),
+    ))
 }
 
 fn measures_mut<'r, 'a>(run: &'r mut Running<'a>) -> [&'r mut dyn Measure; 10] {

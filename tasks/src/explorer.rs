@@ -158,6 +158,21 @@ impl Explorer {
                 .max_by_key(|(id, n)| (*n, u32::MAX - id))
                 .map(|(id, _)| id))
         };
+        // One action, then update the fog of war and look for the goal; true
+        // when the episode ended or the goal came into view.
+        let step_and_look = |walk: &mut Walk<'_, '_>,
+                             a: Action,
+                             sight: &mut SightCoverage<'_>,
+                             seen: &mut Option<u32>|
+         -> Result<bool, TaskError> {
+            if walk.act(a)? {
+                return Ok(true);
+            }
+            let p = walk.env.pose().expect("running");
+            sight.update(&info(p.position, p.yaw));
+            *seen = spot(walk)?;
+            Ok(seen.is_some())
+        };
         let turn = config.turn_deg.to_radians();
         let spins = ((core::f32::consts::TAU / turn).round() as usize).max(1);
         let mut seen_goal = spot(&walk)?;
@@ -178,13 +193,7 @@ impl Explorer {
                 .map(|r| r.id);
             if looked.insert(room) {
                 for _ in 1..spins {
-                    if walk.act(Action::TurnLeft)? {
-                        break 'search;
-                    }
-                    let p = walk.env.pose().expect("running");
-                    sight.update(&info(p.position, p.yaw));
-                    seen_goal = spot(&walk)?;
-                    if seen_goal.is_some() {
+                    if step_and_look(&mut walk, Action::TurnLeft, &mut sight, &mut seen_goal)? {
                         break 'search;
                     }
                 }
@@ -203,15 +212,10 @@ impl Explorer {
                     Ok(FollowerAction::TurnLeft) => Action::TurnLeft,
                     Ok(FollowerAction::TurnRight) => Action::TurnRight,
                 };
-                if walk.act(a)? {
+                if step_and_look(&mut walk, a, &mut sight, &mut seen_goal)? {
                     break 'search;
                 }
                 let p = walk.env.pose().expect("running");
-                sight.update(&info(p.position, p.yaw));
-                seen_goal = spot(&walk)?;
-                if seen_goal.is_some() {
-                    break 'search;
-                }
                 let here = ctx
                     .scene
                     .room_at(&Point3::new(p.position.x, p.position.y + 0.1, p.position.z))

@@ -15,7 +15,7 @@ use homeseek_nav::{FollowerAction, GreedyGeodesicFollower};
 use homeseek_physics::{
     AgentBody, MagicPointer, PhysicsSettings, PhysicsWorld, PointerOutcome, PointerView,
 };
-use homeseek_render::{Camera, Rasterizer, normalize_depth};
+use homeseek_render::Rasterizer;
 
 use crate::action::{Action, TaskKind};
 use crate::env::{AgentPose, Observations, SceneContext, SensorConfig, TaskConfig};
@@ -475,8 +475,9 @@ impl<'a> PickPlaceEnv<'a> {
             .as_ref()
             .ok_or(TaskError::Lifecycle("no episode"))?;
         let s = &self.config.sensor;
-        let (mut rgb, mut depth, mut semantic) = (None, None, None);
-        if s.rgb || s.depth || s.semantic {
+        let (rgb, depth, semantic) = crate::env::render_sensors(s, &r.pose, |camera| {
+            // The scene as physics has it now: static triangles plus each
+            // object's triangles moved by its displacement (held ones hidden).
             let mut mesh = self.static_mesh.clone();
             for o in r.world.objects() {
                 if o.held {
@@ -488,30 +489,8 @@ impl<'a> PickPlaceEnv<'a> {
                     mesh.append(&moved);
                 }
             }
-            let camera = Camera::from_agent(
-                s.width,
-                s.height,
-                s.hfov_deg,
-                r.pose.position,
-                r.pose.yaw,
-                r.pose.tilt,
-                s.sensor_height,
-            )?;
-            let frame = Rasterizer::new(&mesh).render(&camera);
-            if s.rgb {
-                rgb = Some(frame.rgb);
-            }
-            if s.depth {
-                depth = Some(if s.normalize_depth {
-                    normalize_depth(&frame.depth, s.depth_range[0], s.depth_range[1])
-                } else {
-                    frame.depth
-                });
-            }
-            if s.semantic {
-                semantic = Some(frame.semantic);
-            }
-        }
+            Rasterizer::new(&mesh).render(camera)
+        })?;
         Ok(Observations {
             size: [s.width, s.height],
             rgb,

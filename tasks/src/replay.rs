@@ -62,13 +62,7 @@ pub fn replay_objectnav(
         let Some(state) = &replay[i].agent_state else {
             return;
         };
-        let pose = env.pose().expect("running");
-        let p = state.position;
-        let err = (pose.position - Point3::new(p[0], p[1], p[2])).norm();
-        let heading = quat_from_xyzw(state.rotation).map_or(0.0, |q| {
-            let d = (yaw_of(&q) - pose.yaw).rem_euclid(core::f32::consts::TAU);
-            d.min(core::f32::consts::TAU - d)
-        });
+        let (err, heading) = pose_error(&env.pose().expect("running"), state);
         max_err = max_err.max(err);
         if first.is_none() && (err > tolerance || heading > tolerance) {
             *first = Some(Divergence {
@@ -147,16 +141,9 @@ pub fn replay_pickplace(
     let mut compare =
         |env: &crate::pickplace_env::PickPlaceEnv<'_>, i: usize, first: &mut Option<Divergence>| {
             let step = &replay[i];
-            let pose = env.pose().expect("running");
-            let (mut err, mut heading) = (0.0f32, 0.0f32);
-            if let Some(state) = &step.agent_state {
-                let p = state.position;
-                err = (pose.position - Point3::new(p[0], p[1], p[2])).norm();
-                heading = quat_from_xyzw(state.rotation).map_or(0.0, |q| {
-                    let d = (yaw_of(&q) - pose.yaw).rem_euclid(core::f32::consts::TAU);
-                    d.min(core::f32::consts::TAU - d)
-                });
-            }
+            let (err, heading) = step.agent_state.as_ref().map_or((0.0, 0.0), |state| {
+                pose_error(&env.pose().expect("running"), state)
+            });
             let mut obj = 0.0f32;
             if let (Some(states), Some(world)) = (&step.object_states, env.world()) {
                 for s in states {
@@ -205,4 +192,19 @@ pub fn replay_pickplace(
 
 fn nalgebra_vec(v: [f32; 3]) -> homeseek_geometry::math::Vector3 {
     homeseek_geometry::math::Vector3::new(v[0], v[1], v[2])
+}
+
+/// Distance (m) and absolute heading difference (radians) between a pose and
+/// a recorded agent state.
+fn pose_error(
+    pose: &crate::env::AgentPose,
+    state: &crate::episode::AgentStateRecord,
+) -> (f32, f32) {
+    let p = state.position;
+    let err = (pose.position - Point3::new(p[0], p[1], p[2])).norm();
+    let heading = quat_from_xyzw(state.rotation).map_or(0.0, |q| {
+        let d = (yaw_of(&q) - pose.yaw).rem_euclid(core::f32::consts::TAU);
+        d.min(core::f32::consts::TAU - d)
+    });
+    (err, heading)
 }
