@@ -129,7 +129,7 @@ fn scene_files(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-fn bar(len: u64, what: &str, hidden: bool) -> ProgressBar {
+pub(crate) fn bar(len: u64, what: &str, hidden: bool) -> ProgressBar {
     if hidden {
         return ProgressBar::hidden();
     }
@@ -143,7 +143,7 @@ fn bar(len: u64, what: &str, hidden: bool) -> ProgressBar {
     b
 }
 
-fn write(path: &Path, bytes: &[u8]) -> Result<()> {
+pub(crate) fn write(path: &Path, bytes: &[u8]) -> Result<()> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
@@ -296,7 +296,7 @@ fn generate(a: GenArgs) -> Result<()> {
 
 /// Reads a split: the split file, and each content file (sorted), or the
 /// split file's own episodes when it has no content folder.
-fn read_split(
+pub(crate) fn read_split(
     root: &Path,
     split: &str,
 ) -> Result<(ObjectNavDataset, Vec<(PathBuf, ObjectNavDataset)>)> {
@@ -422,7 +422,11 @@ fn demos(a: DemoArgs) -> Result<()> {
 }
 
 /// Loads the scene an episode names, looked up by file name in `dir`.
-fn episode_scene(dir: &Path, episode: &str, scene_id: &str) -> Result<homeseek_geometry::Scene> {
+pub(crate) fn episode_scene(
+    dir: &Path,
+    episode: &str,
+    scene_id: &str,
+) -> Result<homeseek_geometry::Scene> {
     let basename = scene_id.rsplit('/').next().unwrap_or(scene_id);
     let file = dir.join(basename);
     if !file.exists() {

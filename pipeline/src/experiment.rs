@@ -336,7 +336,8 @@ pub struct Aggregate {
 }
 
 impl Aggregate {
-    fn of(ms: &[EpisodeMetrics]) -> Aggregate {
+    /// Habitat's aggregation of per-episode measures.
+    pub fn of(ms: &[EpisodeMetrics]) -> Aggregate {
         let n = ms.len().max(1) as f64;
         let mean = |f: &dyn Fn(&EpisodeMetrics) -> f64| ms.iter().map(f).sum::<f64>() / n;
         let succ: Vec<_> = ms.iter().filter(|m| m.success > 0.5).collect();

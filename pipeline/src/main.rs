@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 
 mod episodes;
 mod experiment;
+mod learning;
 mod nav;
 mod render;
 mod scene;
@@ -46,6 +47,10 @@ enum Command {
     /// The paper's experiment end to end: homes, episodes, demonstrations,
     /// imitation learning on each, evaluation on unseen homes, report.
     Run(experiment::RunArgs),
+    /// Train a policy by behaviour cloning on a demonstration dataset.
+    Train(learning::TrainArgs),
+    /// Evaluate a checkpoint on an episode dataset (Habitat's measures).
+    Eval(learning::EvalArgs),
 }
 
 fn main() -> ExitCode {
@@ -58,6 +63,8 @@ fn main() -> ExitCode {
         Command::Episodes(c) => episodes::run_episodes(c),
         Command::Demos(c) => episodes::run_demos(c),
         Command::Run(a) => experiment::run(a),
+        Command::Train(a) => learning::train(a),
+        Command::Eval(a) => learning::eval(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -108,3 +108,128 @@ fn a_tiny_run_writes_every_artefact() {
     let (ok, _, err) = homeseek(&["run", "--config", cfg.to_str().unwrap()]);
     assert!(!ok && err.contains("tiny.toml"), "{err}");
 }
+
+#[test]
+fn train_then_eval_from_the_command_line() {
+    let dir = temp_dir("train");
+    let s = dir.join("scenes");
+    let ds = dir.join("ds");
+    let demos = dir.join("demos");
+    let p = |x: &std::path::Path| x.to_str().unwrap().to_string();
+    assert!(
+        homeseek(&[
+            "scene",
+            "gen",
+            "--seed",
+            "8",
+            "--count",
+            "2",
+            "--out",
+            &p(&s)
+        ])
+        .0
+    );
+    assert!(
+        homeseek(&[
+            "episodes",
+            "gen",
+            "--scenes",
+            &p(&s),
+            "--split",
+            "train",
+            "--count",
+            "3",
+            "--out",
+            &p(&ds)
+        ])
+        .0
+    );
+    assert!(
+        homeseek(&[
+            "demos",
+            "gen",
+            "--demonstrator",
+            "explorer",
+            "--episodes",
+            &p(&ds),
+            "--split",
+            "train",
+            "--scenes",
+            &p(&s),
+            "--out",
+            &p(&demos)
+        ])
+        .0
+    );
+    let policy = TINY.split("[policy]").nth(1).unwrap();
+    let config = format!(
+        "demos = {:?}\nsplit = \"train\"\nscenes = {:?}\nout = {:?}\nepochs = 2\n\n[policy]{policy}",
+        p(&demos),
+        p(&s),
+        p(&dir.join("job"))
+    );
+    let cfg = dir.join("train.toml");
+    std::fs::write(&cfg, &config).unwrap();
+    let (ok, out, err) = homeseek(&["train", "--config", &p(&cfg), "--json"]);
+    assert!(ok, "{err}");
+    let summary: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(summary["trajectories"], 6);
+    assert_eq!(summary["epochs"].as_array().unwrap().len(), 2);
+    let ckpt = dir.join("job/checkpoints/policy");
+    let evald = dir.join("eval.json");
+    let (ok, out, err) = homeseek(&[
+        "eval",
+        "--checkpoint",
+        &p(&ckpt),
+        "--episodes",
+        &p(&ds),
+        "--split",
+        "train",
+        "--scenes",
+        &p(&s),
+        "--out",
+        &p(&evald),
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let agg: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(agg["episodes"], 6);
+    assert!((0.0..=1.0).contains(&agg["success"].as_f64().unwrap()));
+    let full: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&evald).unwrap()).unwrap();
+    assert_eq!(full["episodes"].as_array().unwrap().len(), 6);
+    // Training on episodes without demonstrations, or a missing checkpoint: errors naming the path.
+    std::fs::write(&cfg, config.replace(&p(&demos), &p(&ds))).unwrap();
+    let (ok, _, err) = homeseek(&["train", "--config", &p(&cfg)]);
+    assert!(!ok && err.contains("reference_replay"), "{err}");
+    let (ok, _, err) = homeseek(&[
+        "eval",
+        "--checkpoint",
+        &p(&dir.join("none")),
+        "--episodes",
+        &p(&ds),
+    ]);
+    assert!(!ok && err.contains("none"), "{err}");
+}
+
+#[test]
+fn the_shipped_configs_parse() {
+    for f in ["quick.toml", "full.toml"] {
+        let text = std::fs::read_to_string(
+            concat!(env!("CARGO_MANIFEST_DIR"), "/configs/").to_string() + f,
+        )
+        .unwrap();
+        let v: toml::Value = toml::from_str(&text).unwrap();
+        assert!(
+            v.get("policy").is_some() && v.get("trainer").is_some(),
+            "{f}"
+        );
+    }
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/configs/train_objectnav.toml"
+    ))
+    .unwrap();
+    let v: toml::Value = toml::from_str(&text).unwrap();
+    assert_eq!(v["split"].as_str(), Some("train"));
+}

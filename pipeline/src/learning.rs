@@ -1,0 +1,255 @@
+//! `homeseek train` and `homeseek eval`: behaviour cloning on a
+//! demonstration dataset, and a checkpoint evaluated on an episode dataset.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use homeseek_learn::{Checkpoint, Policy, PolicyConfig, Trainer, TrainerConfig};
+use homeseek_tasks::{Env, SceneContext, TaskConfig, inflection_coefficient, training_sequence};
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+
+use crate::episodes::{bar, episode_scene, read_split, write};
+use crate::experiment::{Aggregate, demo_trajectory, evaluate_episode};
+
+/// A training job (TOML).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct TrainConfig {
+    /// Demonstration dataset root (`{split}/{split}.json.gz` + `content/`).
+    pub demos: PathBuf,
+    /// Its split.
+    pub split: String,
+    /// Folder of the scenes the episodes name.
+    pub scenes: PathBuf,
+    /// Output folder: `checkpoints/policy.*`, `train_metrics.json`.
+    pub out: PathBuf,
+    /// Epochs.
+    pub epochs: usize,
+    /// The policy (its `image_size` is the camera's resolution).
+    pub policy: PolicyConfig,
+    /// The trainer.
+    pub trainer: TrainerConfig,
+}
+
+#[derive(Args)]
+pub struct TrainArgs {
+    /// The training config (TOML).
+    #[arg(long)]
+    config: PathBuf,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+pub struct EvalArgs {
+    /// A checkpoint folder (with `policy.safetensors` and `checkpoint.json`).
+    #[arg(long)]
+    checkpoint: PathBuf,
+    /// Episode dataset root.
+    #[arg(long)]
+    episodes: PathBuf,
+    /// Its split.
+    #[arg(long, default_value = "val")]
+    split: String,
+    /// Folder of the scenes.
+    #[arg(long, default_value = "data/scene_datasets/homeseek")]
+    scenes: PathBuf,
+    /// Sample actions instead of acting greedily.
+    #[arg(long)]
+    sample: bool,
+    /// Where to write per-episode and aggregate measures (JSON).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+fn task_config(policy: &PolicyConfig) -> TaskConfig {
+    let [h, w] = policy.image_size;
+    let mut t = TaskConfig::objectnav().with_resolution(w as u32, h as u32);
+    t.sensor.rgb = policy.rgb;
+    t.sensor.depth = policy.depth;
+    t.sensor.semantic = policy.semantic_mask;
+    t
+}
+
+/// Loads a checkpoint folder.
+pub fn load_checkpoint(dir: &Path) -> Result<Checkpoint> {
+    let tensors = dir.join("policy.safetensors");
+    let meta = dir.join("checkpoint.json");
+    Ok(Checkpoint {
+        tensors: std::fs::read(&tensors)
+            .with_context(|| format!("reading {}", tensors.display()))?,
+        meta: std::fs::read_to_string(&meta)
+            .with_context(|| format!("reading {}", meta.display()))?,
+    })
+}
+
+pub fn train(a: TrainArgs) -> Result<()> {
+    let what = a.config.display().to_string();
+    let text = std::fs::read_to_string(&a.config).with_context(|| format!("reading {what}"))?;
+    let c: TrainConfig =
+        toml::from_str(&text).with_context(|| format!("{what}: not a valid training config"))?;
+    c.policy
+        .validate()
+        .with_context(|| format!("{what}: policy"))?;
+    if c.policy.actions != 6 {
+        bail!(
+            "{what}: ObjectNav policies have 6 actions, the config says {}",
+            c.policy.actions
+        );
+    }
+    let (_, parts) = read_split(&c.demos, &c.split)?;
+    let tc = task_config(&c.policy);
+    let mut trajs = Vec::new();
+    let mut labels = Vec::new();
+    let total: usize = parts.iter().map(|p| p.1.episodes.len()).sum();
+    let progress = bar(total as u64, "demonstrations rendered", a.json);
+    for (file, mut d) in parts {
+        d.resolve_goals()?;
+        let Some(first) = d.episodes.first() else {
+            continue;
+        };
+        let scene = episode_scene(&c.scenes, &first.episode_id, &first.scene_id)?;
+        let ctx = SceneContext::new(scene, &tc)?;
+        let mut env = Env::new(&ctx, tc.clone())?;
+        for e in &d.episodes {
+            if e.reference_replay.is_none() {
+                bail!(
+                    "{}: episode {} has no reference_replay (is this a demonstration dataset?)",
+                    file.display(),
+                    e.episode_id
+                );
+            }
+            let (t, l) = demo_trajectory(&mut env, e, &c.policy)
+                .with_context(|| format!("{}: episode {}", file.display(), e.episode_id))?;
+            trajs.push(t);
+            labels.push(l);
+            progress.inc(1);
+        }
+    }
+    progress.finish_and_clear();
+    if trajs.is_empty() {
+        bail!(
+            "{}: no demonstrations in split {:?}",
+            c.demos.display(),
+            c.split
+        );
+    }
+    let coef = inflection_coefficient(&labels).context("no actions")?;
+    for (t, l) in trajs.iter_mut().zip(&labels) {
+        t.weights = training_sequence(l.clone(), coef).weights;
+    }
+    let mut rng = Pcg64Mcg::new(c.trainer.seed as u128 + 17);
+    let mut policy = Policy::<f32>::new(&c.policy, &mut rng)?;
+    let mut trainer = Trainer::new(c.trainer.clone())?;
+    let progress = bar(c.epochs as u64, "epochs", a.json);
+    let mut history = Vec::new();
+    for _ in 0..c.epochs {
+        let s = trainer.train_epoch(&mut policy, &trajs)?;
+        history.push(
+            serde_json::json!({ "loss": s.loss, "accuracy": s.accuracy, "chunks": s.chunks }),
+        );
+        progress.inc(1);
+    }
+    progress.finish_and_clear();
+    let ckpt = trainer.checkpoint(&policy)?;
+    let dir = c.out.join("checkpoints/policy");
+    write(&dir.join("policy.safetensors"), &ckpt.tensors)?;
+    write(&dir.join("checkpoint.json"), ckpt.meta.as_bytes())?;
+    write(&c.out.join("train_config.toml"), text.as_bytes())?;
+    let summary = serde_json::json!({
+        "trajectories": trajs.len(),
+        "steps": labels.iter().map(Vec::len).sum::<usize>(),
+        "inflection_coefficient": coef,
+        "epochs": history,
+        "checkpoint": dir,
+    });
+    write(
+        &c.out.join("train_metrics.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        let last = summary["epochs"]
+            .as_array()
+            .and_then(|h| h.last())
+            .cloned()
+            .unwrap_or_default();
+        println!(
+            "trained on {} demonstrations: final loss {}, accuracy {} -> {}",
+            trajs.len(),
+            last["loss"],
+            last["accuracy"],
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+pub fn eval(a: EvalArgs) -> Result<()> {
+    let ckpt = load_checkpoint(&a.checkpoint)?;
+    let policy = Trainer::load_policy(&ckpt)
+        .with_context(|| format!("loading the checkpoint in {}", a.checkpoint.display()))?;
+    if policy.config().instruction_vocab > 0 {
+        bail!(
+            "{}: a Pick-and-Place policy; eval runs ObjectNav",
+            a.checkpoint.display()
+        );
+    }
+    let tc = task_config(policy.config());
+    let (_, parts) = read_split(&a.episodes, &a.split)?;
+    let total: usize = parts.iter().map(|p| p.1.episodes.len()).sum();
+    if total == 0 {
+        bail!(
+            "{}: no episodes in split {:?}",
+            a.episodes.display(),
+            a.split
+        );
+    }
+    let progress = bar(total as u64, "episodes", a.json);
+    let mut all = Vec::new();
+    let mut per = Vec::new();
+    let mut rng = Pcg64Mcg::new(7);
+    for (_, mut d) in parts {
+        d.resolve_goals()?;
+        let Some(first) = d.episodes.first() else {
+            continue;
+        };
+        let scene = episode_scene(&a.scenes, &first.episode_id, &first.scene_id)?;
+        let ctx = SceneContext::new(scene, &tc)?;
+        let mut env = Env::new(&ctx, tc.clone())?;
+        for e in &d.episodes {
+            let m = evaluate_episode(&mut env, &policy, e, a.sample.then_some(&mut rng))?;
+            per.push(serde_json::json!({
+                "scene": e.scene_id, "episode": e.episode_id, "success": m.success, "spl": m.spl,
+                "soft_spl": m.soft_spl, "steps": m.steps, "sight_coverage": m.sight_coverage,
+            }));
+            all.push(m);
+            progress.inc(1);
+        }
+    }
+    progress.finish_and_clear();
+    let agg = Aggregate::of(&all);
+    let out = serde_json::json!({ "aggregate": agg, "episodes": per });
+    if let Some(p) = &a.out {
+        write(p, serde_json::to_string_pretty(&out)?.as_bytes())?;
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&agg)?);
+    } else {
+        println!(
+            "{} episodes: success {:.1}%, SPL {:.3}, SoftSPL {:.3}, {:.1} steps",
+            agg.episodes,
+            100.0 * agg.success,
+            agg.spl,
+            agg.soft_spl,
+            agg.steps
+        );
+    }
+    Ok(())
+}
