@@ -423,6 +423,89 @@ fn write(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
 }
 
+/// Renders a demonstration set's observations and trains one policy on it:
+/// the policy, its checkpoint and a line for the log.
+fn train_one(
+    c: &ExperimentConfig,
+    policy_cfg: &PolicyConfig,
+    homes: &[Home],
+    demos: &[(usize, Demonstration)],
+) -> Result<(Policy<f32>, homeseek_learn::Checkpoint, String)> {
+    if demos.is_empty() {
+        bail!("no demonstrations to train on");
+    }
+    let mut trajs = Vec::new();
+    let mut label_seqs = Vec::new();
+    for (h, demo) in demos {
+        let mut env = Env::new(&homes[*h].ctx, task_config(c))?;
+        let (t, labels) = demo_trajectory(&mut env, &demo.episode, policy_cfg)?;
+        trajs.push(t);
+        label_seqs.push(labels);
+    }
+    let coef = inflection_coefficient(&label_seqs).context("no actions")?;
+    for (t, labels) in trajs.iter_mut().zip(&label_seqs) {
+        t.weights = training_sequence(labels.clone(), coef).weights;
+    }
+    let mut rng = Pcg64Mcg::new(c.trainer.seed as u128 + 17);
+    let mut policy = Policy::<f32>::new(policy_cfg, &mut rng)?;
+    let mut trainer = Trainer::new(c.trainer.clone())?;
+    let mut last = None;
+    for _ in 0..c.epochs {
+        last = Some(trainer.train_epoch(&mut policy, &trajs)?);
+    }
+    let s = last.expect("epochs > 0");
+    let line = format!(
+        "{} trajectories, inflection coefficient {coef:.2}, final loss {:.3}, accuracy {:.3}",
+        trajs.len(),
+        s.loss,
+        s.accuracy
+    );
+    let ckpt = trainer.checkpoint(&policy)?;
+    Ok((policy, ckpt, line))
+}
+
+struct HomeEval {
+    dataset: Vec<u8>,
+    per_episode: Vec<serde_json::Value>,
+    rows: [Vec<EpisodeMetrics>; 4],
+}
+
+/// One unseen home: its episodes, both policies and both demonstrators on each.
+fn eval_home(
+    c: &ExperimentConfig,
+    h: usize,
+    home: &Home,
+    checkpoints: &[Policy<f32>],
+    explorer: &Explorer,
+) -> Result<HomeEval> {
+    let d = episodes(home, c.val_episodes_per_home, c.val_seed + 1000 + h as u64)?;
+    let mut seeing = Env::new(&home.ctx, task_config(c))?;
+    let mut env = Env::new(&home.ctx, blind(c))?;
+    let mut rows: [Vec<EpisodeMetrics>; 4] = Default::default();
+    let mut per_episode = Vec::new();
+    for e in &d.episodes {
+        let mut rng = Pcg64Mcg::new(7);
+        let sample = c.sample_actions;
+        let a = evaluate_episode(&mut seeing, &checkpoints[0], e, sample.then_some(&mut rng))?;
+        let b = evaluate_episode(&mut seeing, &checkpoints[1], e, sample.then_some(&mut rng))?;
+        let sp = shortest_path_demo(&mut env, e)?.metrics;
+        let ex = explorer.demonstrate(&mut env, e)?.metrics;
+        per_episode.push(serde_json::json!({
+            "scene": home.id, "episode": e.episode_id, "category": e.object_category,
+            "il_shortest_path": metrics_json(&a), "il_explorer": metrics_json(&b),
+            "shortest_path_demonstrator": metrics_json(&sp), "explorer_demonstrator": metrics_json(&ex),
+        }));
+        for (row, m) in rows.iter_mut().zip([a, b, sp, ex]) {
+            row.push(m);
+        }
+    }
+    Ok(HomeEval {
+        dataset: d.to_json_gz(),
+        per_episode,
+        rows,
+    })
+}
+
 /// The comparison table, one row per method.
 #[derive(Clone, Debug, Serialize)]
 pub struct RunTable {
@@ -528,92 +611,63 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
         &mut log,
     );
 
-    // Train one policy on each set.
+    // Train one policy on each set, both at once (one core each; each run
+    // is single-threaded and deterministic on its own).
+    let (sp, ex) = std::thread::scope(|scope| {
+        let a = scope.spawn(|| train_one(c, &policy_cfg, &train, &sp_demos));
+        let b = scope.spawn(|| train_one(c, &policy_cfg, &train, &ex_demos));
+        (
+            a.join().expect("training thread"),
+            b.join().expect("training thread"),
+        )
+    });
     let mut checkpoints = Vec::new();
-    for (name, demos) in [("shortest_path", &sp_demos), ("explorer", &ex_demos)] {
-        if demos.is_empty() {
-            bail!("no {name} demonstrations to train on");
-        }
-        let mut trajs = Vec::new();
-        let mut label_seqs = Vec::new();
-        let bar = progress(demos.len() as u64, &format!("{name} demos rendered"), quiet);
-        for (h, demo) in demos {
-            let mut env = Env::new(&train[*h].ctx, task_config(c))?;
-            let (t, labels) = demo_trajectory(&mut env, &demo.episode, &policy_cfg)?;
-            trajs.push(t);
-            label_seqs.push(labels);
-            bar.inc(1);
-        }
-        bar.finish_and_clear();
-        let coef = inflection_coefficient(&label_seqs).context("no actions")?;
-        for (t, labels) in trajs.iter_mut().zip(&label_seqs) {
-            t.weights = training_sequence(labels.clone(), coef).weights;
-        }
-        let mut rng = Pcg64Mcg::new(c.trainer.seed as u128 + 17);
-        let mut policy = Policy::<f32>::new(&policy_cfg, &mut rng)?;
-        let mut trainer = Trainer::new(c.trainer.clone())?;
-        let bar = progress(c.epochs as u64, &format!("{name} epochs"), quiet);
-        let mut last = None;
-        for _ in 0..c.epochs {
-            let s = trainer.train_epoch(&mut policy, &trajs)?;
-            bar.set_message(format!("loss {:.3}", s.loss));
-            last = Some(s);
-            bar.inc(1);
-        }
-        bar.finish_and_clear();
-        let s = last.expect("epochs > 0");
-        note(
-            format!(
-                "trained on {name}: {} trajectories, inflection coefficient {coef:.2}, final loss {:.3}, accuracy {:.3}",
-                trajs.len(),
-                s.loss,
-                s.accuracy
-            ),
-            &mut log,
-        );
-        let ckpt = trainer.checkpoint(&policy)?;
+    for (name, trained) in [("shortest_path", sp), ("explorer", ex)] {
+        let (policy, ckpt, line) =
+            trained.with_context(|| format!("training on the {name} demonstrations"))?;
+        note(format!("trained on {name}: {line}"), &mut log);
         let cdir = dir.join(format!("checkpoints/{name}"));
         write(&cdir.join("policy.safetensors"), &ckpt.tensors)?;
         write(&cdir.join("checkpoint.json"), ckpt.meta.as_bytes())?;
         checkpoints.push(policy);
-        drop(trajs);
     }
 
-    // Evaluate on the unseen homes.
+    // Evaluate on the unseen homes, a thread per home.
+    note(
+        format!("evaluating on {} unseen homes", val.len()),
+        &mut log,
+    );
+    let results: Vec<Result<HomeEval>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = val
+            .iter()
+            .enumerate()
+            .map(|(h, home)| {
+                let checkpoints = &checkpoints;
+                let explorer = &explorer;
+                scope.spawn(move || eval_home(c, h, home, checkpoints, explorer))
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|t| t.join().expect("evaluation thread"))
+            .collect()
+    });
     let mut rows: [Vec<EpisodeMetrics>; 4] = Default::default();
-    let total: usize = val.len() * c.val_episodes_per_home;
-    let bar = progress(total as u64, "validation episodes", quiet);
     let mut per_episode = Vec::new();
-    for (h, home) in val.iter().enumerate() {
-        let d = episodes(home, c.val_episodes_per_home, c.val_seed + 1000 + h as u64)?;
+    for (home, r) in val.iter().zip(results) {
+        let r = r?;
         write(
             &dir.join(format!(
                 "datasets/objectnav/val/content/{}.json.gz",
                 home.ctx.scene.name
             )),
-            &d.to_json_gz(),
+            &r.dataset,
         )?;
-        let mut seeing = Env::new(&home.ctx, task_config(c))?;
-        let mut env = Env::new(&home.ctx, blind(c))?;
-        for e in &d.episodes {
-            let mut rng = Pcg64Mcg::new(7);
-            let sample = c.sample_actions;
-            let a = evaluate_episode(&mut seeing, &checkpoints[0], e, sample.then_some(&mut rng))?;
-            let b = evaluate_episode(&mut seeing, &checkpoints[1], e, sample.then_some(&mut rng))?;
-            let sp = shortest_path_demo(&mut env, e)?.metrics;
-            let ex = explorer.demonstrate(&mut env, e)?.metrics;
-            per_episode.push(serde_json::json!({
-                "scene": home.id, "episode": e.episode_id, "category": e.object_category,
-                "il_shortest_path": metrics_json(&a), "il_explorer": metrics_json(&b),
-                "shortest_path_demonstrator": metrics_json(&sp), "explorer_demonstrator": metrics_json(&ex),
-            }));
-            for (row, m) in rows.iter_mut().zip([a, b, sp, ex]) {
-                row.push(m);
-            }
-            bar.inc(1);
+        per_episode.extend(r.per_episode);
+        for (row, ms) in rows.iter_mut().zip(r.rows) {
+            row.extend(ms);
         }
     }
-    bar.finish_and_clear();
     let table = RunTable {
         il_shortest_path: Aggregate::of(&rows[0]),
         il_explorer: Aggregate::of(&rows[1]),
