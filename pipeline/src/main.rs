@@ -13,6 +13,7 @@ mod learning;
 mod nav;
 mod render;
 mod scene;
+mod tools;
 
 #[derive(Parser)]
 #[command(
@@ -51,6 +52,10 @@ enum Command {
     Train(learning::TrainArgs),
     /// Evaluate a checkpoint on an episode dataset (Habitat's measures).
     Eval(learning::EvalArgs),
+    /// Step a demonstration dataset through the Env and report divergences.
+    Replay(tools::ReplayArgs),
+    /// Quick single-thread throughput of each layer, as JSON.
+    Bench(tools::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -65,6 +70,8 @@ fn main() -> ExitCode {
         Command::Run(a) => experiment::run(a),
         Command::Train(a) => learning::train(a),
         Command::Eval(a) => learning::eval(a),
+        Command::Replay(a) => tools::replay(a),
+        Command::Bench(a) => tools::bench(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -199,6 +199,21 @@ fn pickplace_episodes_then_demos() {
     let bytes = std::fs::read(dir.join("ppd/val/content/home_000003.json.gz")).unwrap();
     let d = homeseek_tasks::PickPlaceDataset::from_json_gz(&bytes, "demos").unwrap();
     assert!(d.episodes.iter().all(|e| e.reference_replay.is_some()));
+    // Replaying the demonstrations (physics included) reproduces them.
+    let (ok, out, err) = homeseek(&[
+        "replay",
+        "--pickplace",
+        "--episodes",
+        &demos,
+        "--split",
+        "val",
+        "--scenes",
+        &s,
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let r: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(r["diverged"], 0, "{r}");
     let header = std::fs::read(dir.join("pp/val/val.json.gz")).unwrap();
     let h = homeseek_tasks::PickPlaceDataset::from_json_gz(&header, "split").unwrap();
     assert!(

@@ -198,6 +198,21 @@ fn train_then_eval_from_the_command_line() {
     let full: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&evald).unwrap()).unwrap();
     assert_eq!(full["episodes"].as_array().unwrap().len(), 6);
+    // The demonstrations replay exactly through the Env.
+    let (ok, out, err) = homeseek(&[
+        "replay",
+        "--episodes",
+        &p(&demos),
+        "--split",
+        "train",
+        "--scenes",
+        &p(&s),
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let r: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(r["episodes"], 6);
+    assert_eq!(r["diverged"], 0);
     // Training on episodes without demonstrations, or a missing checkpoint: errors naming the path.
     std::fs::write(&cfg, config.replace(&p(&demos), &p(&ds))).unwrap();
     let (ok, _, err) = homeseek(&["train", "--config", &p(&cfg)]);
@@ -232,4 +247,20 @@ fn the_shipped_configs_parse() {
     .unwrap();
     let v: toml::Value = toml::from_str(&text).unwrap();
     assert_eq!(v["split"].as_str(), Some("train"));
+}
+
+#[test]
+fn bench_prints_json_figures() {
+    let (ok, out, err) = homeseek(&["bench", "--seconds", "0.2"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for key in [
+        "procgen_homes_per_s",
+        "objectnav_env_steps_per_s_rgbd_128",
+        "bc_train_timesteps_per_s_objectnav_policy_64",
+    ] {
+        assert!(v[key].as_f64().unwrap() > 0.0, "{key}");
+    }
+    assert!(v["render_fps"]["640x480"].as_f64().unwrap() > 0.0);
+    assert!(v["physics_ticks_per_s"]["objects"].as_u64().unwrap() > 10);
 }

@@ -1,0 +1,287 @@
+//! `homeseek replay` (a demonstration dataset stepped through the Env, with
+//! where it diverges) and `homeseek bench` (quick throughput figures as JSON).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use homeseek_geometry::procgen::{HomeParams, generate_home};
+use homeseek_learn::{
+    Policy, PolicyConfig, PolicyInput, Tensor, Trainer, TrainerConfig, Trajectory,
+};
+use homeseek_physics::{ObjectSpec, PhysicsSettings, PhysicsWorld};
+use homeseek_render::{Camera, Rasterizer};
+use homeseek_tasks::{
+    Env, ObjectNavGenParams, PickPlaceDataset, PickPlaceEnv, SceneContext, TaskConfig,
+    objectnav_dataset, replay_objectnav, replay_pickplace,
+};
+use rand_pcg::Pcg64Mcg;
+
+use crate::episodes::{episode_scene, read_split};
+
+#[derive(Args)]
+pub struct ReplayArgs {
+    /// A demonstration dataset root (`{split}/{split}.json.gz` + `content/`).
+    #[arg(long)]
+    episodes: PathBuf,
+    /// Its split.
+    #[arg(long, default_value = "train")]
+    split: String,
+    /// Folder of the scenes.
+    #[arg(long, default_value = "data/scene_datasets/homeseek")]
+    scenes: PathBuf,
+    /// Pick-and-Place episodes (physics replayed too).
+    #[arg(long)]
+    pickplace: bool,
+    /// Position tolerance in metres (and heading in radians).
+    #[arg(long, default_value_t = 1e-3)]
+    tolerance: f32,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn replay(a: ReplayArgs) -> Result<()> {
+    let mut reports = Vec::new();
+    let mut diverged = 0usize;
+    if a.pickplace {
+        let content = a.episodes.join(&a.split).join("content");
+        let mut files: Vec<PathBuf> = std::fs::read_dir(&content)
+            .with_context(|| format!("reading {}", content.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.to_string_lossy().ends_with(".json.gz"))
+            .collect();
+        files.sort();
+        let mut cfg = TaskConfig::pickplace();
+        cfg.sensor.rgb = false;
+        cfg.sensor.depth = false;
+        for f in files {
+            let bytes = std::fs::read(&f).with_context(|| format!("reading {}", f.display()))?;
+            let d = PickPlaceDataset::from_json_gz(&bytes, &f.display().to_string())?;
+            let Some(first) = d.episodes.first() else {
+                continue;
+            };
+            let scene = episode_scene(&a.scenes, &first.episode_id, &first.scene_id)?;
+            let ctx = SceneContext::new(scene, &cfg)?;
+            let mut env = PickPlaceEnv::new(&ctx, cfg.clone())?;
+            for e in &d.episodes {
+                let r = replay_pickplace(&mut env, e, a.tolerance)
+                    .with_context(|| format!("{}: episode {}", f.display(), e.episode_id))?;
+                diverged += usize::from(r.first_divergence.is_some());
+                reports.push(serde_json::json!({
+                    "scene": e.scene_id, "episode": e.episode_id, "steps": r.steps,
+                    "first_divergence": r.first_divergence.map(|d| serde_json::json!({
+                        "step": d.step, "position_error": d.position_error,
+                        "heading_error": d.heading_error, "object_error": d.object_error })),
+                    "max_object_error": r.max_object_error, "unplayed": r.unplayed,
+                    "success": r.metrics.success,
+                }));
+            }
+        }
+    } else {
+        let (_, parts) = read_split(&a.episodes, &a.split)?;
+        let mut cfg = TaskConfig::objectnav();
+        cfg.sensor.rgb = false;
+        cfg.sensor.depth = false;
+        for (f, mut d) in parts {
+            d.resolve_goals()?;
+            let Some(first) = d.episodes.first() else {
+                continue;
+            };
+            let scene = episode_scene(&a.scenes, &first.episode_id, &first.scene_id)?;
+            let ctx = SceneContext::new(scene, &cfg)?;
+            let mut env = Env::new(&ctx, cfg.clone())?;
+            for e in &d.episodes {
+                let r = replay_objectnav(&mut env, e, a.tolerance)
+                    .with_context(|| format!("{}: episode {}", f.display(), e.episode_id))?;
+                diverged += usize::from(r.first_divergence.is_some());
+                reports.push(serde_json::json!({
+                    "scene": e.scene_id, "episode": e.episode_id, "steps": r.steps,
+                    "first_divergence": r.first_divergence.map(|d| serde_json::json!({
+                        "step": d.step, "position_error": d.position_error, "heading_error": d.heading_error })),
+                    "max_position_error": r.max_position_error, "unplayed": r.unplayed,
+                    "success": r.metrics.success, "spl": r.metrics.spl,
+                }));
+            }
+        }
+    }
+    if reports.is_empty() {
+        bail!(
+            "{}: no episodes in split {:?}",
+            a.episodes.display(),
+            a.split
+        );
+    }
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({
+                "episodes": reports.len(), "diverged": diverged, "replays": reports,
+            }))?
+        );
+    } else {
+        for r in reports.iter().filter(|r| !r["first_divergence"].is_null()) {
+            println!(
+                "{} {}: diverges at step {}",
+                r["scene"], r["episode"], r["first_divergence"]["step"]
+            );
+        }
+        println!(
+            "{} episodes replayed, {diverged} diverged (tolerance {})",
+            reports.len(),
+            a.tolerance
+        );
+    }
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct BenchArgs {
+    /// Seconds per measurement (at least 0.2).
+    #[arg(long, default_value_t = 2.0)]
+    seconds: f64,
+}
+
+/// Runs `f` repeatedly for about `seconds`; returns calls per second.
+fn rate(seconds: f64, mut f: impl FnMut()) -> f64 {
+    let t0 = Instant::now();
+    let mut n = 0u64;
+    while n == 0 || t0.elapsed().as_secs_f64() < seconds {
+        f();
+        n += 1;
+    }
+    n as f64 / t0.elapsed().as_secs_f64()
+}
+
+/// Quick single-thread throughput figures of each layer, as one JSON
+/// object (criterion benches in each crate give the careful numbers).
+pub fn bench(a: BenchArgs) -> Result<()> {
+    let s = a.seconds.max(0.2);
+    let scene = generate_home(
+        &HomeParams {
+            rooms: 8,
+            ..HomeParams::default()
+        },
+        7,
+    )?;
+    let homes = rate(s, || {
+        std::hint::black_box(generate_home(&HomeParams::default(), 3).expect("home"));
+    });
+    let raster = Rasterizer::new(&scene.mesh);
+    let c = scene.rooms[0].aabb.center();
+    let frames = |w: u32, h: u32| -> Result<f64> {
+        let cam = Camera::from_agent(
+            w,
+            h,
+            79.0,
+            homeseek_geometry::Point3::new(c.x, 0.0, c.z),
+            0.3,
+            0.0,
+            0.88,
+        )?;
+        Ok(rate(s, || {
+            std::hint::black_box(raster.render(&cam));
+        }))
+    };
+    let (f128, f256, f640) = (frames(128, 128)?, frames(256, 256)?, frames(640, 480)?);
+    let cfg = TaskConfig::objectnav().with_resolution(128, 128);
+    let ctx = SceneContext::new(scene.clone(), &cfg)?;
+    let mut rng = Pcg64Mcg::new(1);
+    let mut d = objectnav_dataset(
+        &ctx.scene,
+        &ctx.nav,
+        "homeseek/b.glb",
+        5,
+        &ObjectNavGenParams::default(),
+        &mut rng,
+    )?;
+    d.resolve_goals()?;
+    let mut env = Env::new(&ctx, cfg.clone())?;
+    env.reset(&d.episodes[0])?;
+    let mut k = 0u32;
+    let env_rate = rate(s, || {
+        if env.done() {
+            env.reset(&d.episodes[0]).expect("reset");
+        }
+        k = k.wrapping_add(1);
+        std::hint::black_box(env.step_id(1 + k % 3).expect("step"));
+    });
+    let mut world = PhysicsWorld::from_scene(&scene, PhysicsSettings::default())?;
+    let mut id = 10_000;
+    for room in &scene.rooms {
+        for j in 0..6 {
+            let p = room.aabb.center();
+            let pose = homeseek_geometry::Pose::from_parts(
+                homeseek_geometry::Vector3::new(
+                    p.x + 0.3 * j as f32 - 0.8,
+                    1.0 + 0.2 * j as f32,
+                    p.z,
+                )
+                .into(),
+                Default::default(),
+            );
+            if world
+                .spawn(ObjectSpec::cuboid(
+                    id,
+                    homeseek_geometry::ObjectCategory::Box,
+                    homeseek_geometry::Vector3::new(0.08, 0.08, 0.08),
+                    pose,
+                ))
+                .is_ok()
+            {
+                id += 1;
+            }
+        }
+    }
+    let objects = world.objects().len();
+    let ticks = rate(s, || world.step());
+    let mut pc = PolicyConfig::objectnav();
+    pc.image_size = [64, 64];
+    let policy = Policy::<f32>::new(&pc, &mut Pcg64Mcg::new(2))?;
+    let (t, n) = (32usize, 8usize);
+    let rows = t * n;
+    let mut rr = Pcg64Mcg::new(3);
+    let img = |ch: usize, rr: &mut Pcg64Mcg| {
+        homeseek_learn::init::uniform(rr, vec![rows, ch, 64, 64], 0.5)
+    };
+    let traj = Trajectory {
+        input: PolicyInput {
+            steps: rows,
+            envs: 1,
+            rgb: Some(img(3, &mut rr)),
+            depth: Some(img(1, &mut rr)),
+            semantic_mask: Some(img(1, &mut rr)),
+            gps: Some(Tensor::zeros(vec![rows, 2])),
+            compass: Some(vec![0.0; rows]),
+            goal: Some(vec![0; rows]),
+            prev_action: vec![6; rows],
+            instruction: None,
+            masks: (0..rows).map(|i| if i == 0 { 0.0 } else { 1.0 }).collect(),
+        },
+        labels: (0..rows).map(|i| i % 6).collect(),
+        weights: vec![1.0; rows],
+    };
+    let mut trainer = Trainer::new(TrainerConfig {
+        chunk: t,
+        envs: 1,
+        ..TrainerConfig::default()
+    })?;
+    let mut p2 = policy.clone();
+    let t0 = Instant::now();
+    let stats = trainer.train_epoch(&mut p2, std::slice::from_ref(&traj))?;
+    let train_rate = rows as f64 / t0.elapsed().as_secs_f64();
+    let _ = stats;
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&serde_json::json!({
+            "threads": 1,
+            "procgen_homes_per_s": homes,
+            "render_fps": { "128x128": f128, "256x256": f256, "640x480": f640 },
+            "objectnav_env_steps_per_s_rgbd_128": env_rate,
+            "physics_ticks_per_s": { "objects": objects, "ticks_per_s": ticks },
+            "bc_train_timesteps_per_s_objectnav_policy_64": train_rate,
+        }))?
+    );
+    Ok(())
+}
