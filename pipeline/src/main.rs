@@ -12,6 +12,7 @@ mod experiment;
 mod learning;
 mod nav;
 mod render;
+mod report;
 mod scene;
 mod tools;
 
@@ -56,6 +57,8 @@ enum Command {
     Replay(tools::ReplayArgs),
     /// Quick single-thread throughput of each layer, as JSON.
     Bench(tools::BenchArgs),
+    /// A Markdown report with figures from one or more run folders.
+    Report(report::ReportArgs),
 }
 
 fn main() -> ExitCode {
@@ -72,6 +75,7 @@ fn main() -> ExitCode {
         Command::Eval(a) => learning::eval(a),
         Command::Replay(a) => tools::replay(a),
         Command::Bench(a) => tools::bench(a),
+        Command::Report(a) => report::report(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -77,7 +77,7 @@ fn write_npy(path: &Path, descr: &str, shape: (u32, u32), data: &[u8]) -> Result
     Ok(())
 }
 
-fn write_png(
+pub(crate) fn write_png(
     path: &Path,
     w: u32,
     h: u32,

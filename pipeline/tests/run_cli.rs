@@ -101,6 +101,31 @@ fn a_tiny_run_writes_every_artefact() {
     let back = std::fs::read_to_string(run.join("config.toml")).unwrap();
     assert!(back.contains("name = \"tiny\""));
 
+    // The report: Markdown and figures.
+    let rep = dir.join("report");
+    let (ok, _, err) = homeseek(&[
+        "report",
+        run.to_str().unwrap(),
+        "--out",
+        rep.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let md = std::fs::read_to_string(rep.join("report.md")).unwrap();
+    assert!(
+        md.contains("| IL on explorer demonstrations |") && md.contains("0_tiny_success_spl.png")
+    );
+    for f in ["0_tiny_success_spl.png", "0_tiny_episode_lengths.png"] {
+        let bytes = std::fs::read(rep.join(f)).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG", "{f}");
+    }
+    let (ok, _, err) = homeseek(&[
+        "report",
+        dir.join("nowhere").to_str().unwrap(),
+        "--out",
+        rep.to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("nowhere"), "{err}");
+
     // Bad input: a missing config, a malformed one.
     let (ok, _, err) = homeseek(&["run", "--config", dir.join("nope.toml").to_str().unwrap()]);
     assert!(!ok && err.contains("nope.toml"), "{err}");
