@@ -28,6 +28,9 @@ pub struct SensorConfig {
     pub hfov_deg: f32,
     /// Height above the agent's feet (0.88 m ObjectNav, 1.5 m Pick-and-Place).
     pub sensor_height: f32,
+    /// Horizontal offset from the body in the agent's frame, `[right, back]`
+    /// metres (Habitat's sensor `position` x and z; `[0, 0]` by default).
+    pub offset: [f32; 2],
     /// Produce RGB.
     pub rgb: bool,
     /// Produce depth.
@@ -38,6 +41,23 @@ pub struct SensorConfig {
     pub depth_range: [f32; 2],
     /// Map depth to [0, 1] (Habitat's `NORMALIZE_DEPTH`, on).
     pub normalize_depth: bool,
+}
+
+impl SensorConfig {
+    /// Where the camera's foot is for an agent at `pose`: its position plus
+    /// the offset turned with the body.
+    ///
+    /// ```
+    /// use homeseek_tasks::{AgentPose, TaskConfig};
+    /// use homeseek_geometry::math::Point3;
+    /// let mut s = TaskConfig::objectnav().sensor;
+    /// s.offset = [0.0, -0.5]; // half a metre ahead (the agent faces -Z)
+    /// let pose = AgentPose { position: Point3::origin(), yaw: 0.0, tilt: 0.0 };
+    /// assert!((s.camera_base(&pose).z + 0.5).abs() < 1e-6);
+    /// ```
+    pub fn camera_base(&self, pose: &AgentPose) -> Point3 {
+        pose.position + pose.rotation() * Vector3::new(self.offset[0], 0.0, self.offset[1])
+    }
 }
 
 /// A task's rules: motion, limits, success and sensors.
@@ -87,6 +107,7 @@ impl TaskConfig {
                 height: 480,
                 hfov_deg: 79.0,
                 sensor_height: 0.88,
+                offset: [0.0, 0.0],
                 rgb: true,
                 depth: true,
                 semantic: false,
@@ -550,7 +571,7 @@ pub(crate) fn render_sensors(
         s.width,
         s.height,
         s.hfov_deg,
-        pose.position,
+        s.camera_base(pose),
         pose.yaw,
         pose.tilt,
         s.sensor_height,

@@ -140,7 +140,7 @@ impl Explorer {
                 self.spot_size[0],
                 self.spot_size[1],
                 s.hfov_deg,
-                pose.position,
+                s.camera_base(&pose),
                 pose.yaw,
                 pose.tilt,
                 s.sensor_height,

@@ -201,8 +201,13 @@ impl<'a> PickPlaceEnv<'a> {
 
     fn view_at(&self, position: Point3, yaw: f32, tilt: f32) -> PointerView {
         let h = self.config.sensor.sensor_height;
+        let base = self.config.sensor.camera_base(&AgentPose {
+            position,
+            yaw,
+            tilt,
+        });
         let camera = Pose::from_parts(
-            (position.coords + Vector3::new(0.0, h, 0.0)).into(),
+            (base.coords + Vector3::new(0.0, h, 0.0)).into(),
             yaw_rotation(yaw) * homeseek_geometry::math::pitch_rotation(tilt),
         );
         PointerView {

@@ -118,6 +118,13 @@ fn env_observations_lifecycle_and_bad_actions() {
     let after = env.pose().unwrap();
     assert_eq!(before.position, after.position);
     assert!((after.tilt + 30f32.to_radians()).abs() < 1e-6);
+    // A sensor mounted 0.3 m ahead sees a different picture from the same pose.
+    let mut ahead = TaskConfig::objectnav().with_resolution(64, 48);
+    ahead.sensor.offset = [0.0, -0.3];
+    let mut env2 = Env::new(&ctx, ahead).unwrap();
+    let centred = env2.reset(&d.episodes[0]).unwrap();
+    assert_ne!(centred.depth, obs.depth, "the offset moves the camera");
+    assert_eq!(centred.gps, obs.gps, "but not the agent");
     // STOP ends it; another step is an error.
     let r = env.step(Action::Stop).unwrap();
     assert!(r.done);
