@@ -74,23 +74,9 @@ pub fn replay_objectnav(
         }
     };
     compare(env, 0, &mut first);
-    let mut steps = 0;
-    let mut unplayed = 0;
-    for (i, step) in replay.iter().enumerate().skip(1) {
-        if env.done() {
-            unplayed = replay.len() - i;
-            break;
-        }
-        let action = kind
-            .action_by_name(&step.action)
-            .map_err(|e| TaskError::InvalidEpisode {
-                episode: episode.episode_id.clone(),
-                problem: format!("reference_replay step {i}: {e}"),
-            })?;
-        env.step(action)?;
-        steps += 1;
-        compare(env, i, &mut first);
-    }
+    let (steps, unplayed) = play(env, replay, &episode.episode_id, kind, |env, i| {
+        compare(env, i, &mut first)
+    })?;
     Ok(ReplayReport {
         steps,
         first_divergence: first,
@@ -165,22 +151,13 @@ pub fn replay_pickplace(
             }
         };
     compare(env, 0, &mut first);
-    let (mut steps, mut unplayed) = (0, 0);
-    for (i, step) in replay.iter().enumerate().skip(1) {
-        if env.done() {
-            unplayed = replay.len() - i;
-            break;
-        }
-        let action = crate::action::TaskKind::PickPlace
-            .action_by_name(&step.action)
-            .map_err(|e| TaskError::InvalidEpisode {
-                episode: episode.episode_id.clone(),
-                problem: format!("reference_replay step {i}: {e}"),
-            })?;
-        env.step(action)?;
-        steps += 1;
-        compare(env, i, &mut first);
-    }
+    let (steps, unplayed) = play(
+        env,
+        replay,
+        &episode.episode_id,
+        crate::action::TaskKind::PickPlace,
+        |env, i| compare(env, i, &mut first),
+    )?;
     Ok(PickPlaceReplayReport {
         steps,
         first_divergence: first,
@@ -207,4 +184,56 @@ fn pose_error(
         d.min(core::f32::consts::TAU - d)
     });
     (err, heading)
+}
+
+/// What [`play`] needs of an environment.
+trait Replayable {
+    fn done(&self) -> bool;
+    fn take(&mut self, action: crate::action::Action) -> Result<(), TaskError>;
+}
+
+impl Replayable for Env<'_> {
+    fn done(&self) -> bool {
+        Env::done(self)
+    }
+    fn take(&mut self, action: crate::action::Action) -> Result<(), TaskError> {
+        self.step(action).map(|_| ())
+    }
+}
+
+impl Replayable for crate::pickplace_env::PickPlaceEnv<'_> {
+    fn done(&self) -> bool {
+        crate::pickplace_env::PickPlaceEnv::done(self)
+    }
+    fn take(&mut self, action: crate::action::Action) -> Result<(), TaskError> {
+        self.step(action).map(|_| ())
+    }
+}
+
+/// Takes the actions of replay steps 1.. (step 0 is the synthetic start),
+/// calling `after(env, i)` after each; returns the steps taken and how many
+/// recorded steps were left when the env ended the episode first.
+fn play<E: Replayable>(
+    env: &mut E,
+    replay: &[crate::episode::ReplayStep],
+    episode_id: &str,
+    kind: crate::action::TaskKind,
+    mut after: impl FnMut(&E, usize),
+) -> Result<(usize, usize), TaskError> {
+    let mut steps = 0;
+    for (i, step) in replay.iter().enumerate().skip(1) {
+        if env.done() {
+            return Ok((steps, replay.len() - i));
+        }
+        let action = kind
+            .action_by_name(&step.action)
+            .map_err(|e| TaskError::InvalidEpisode {
+                episode: episode_id.to_string(),
+                problem: format!("reference_replay step {i}: {e}"),
+            })?;
+        env.take(action)?;
+        steps += 1;
+        after(env, i);
+    }
+    Ok((steps, 0))
 }
