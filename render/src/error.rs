@@ -1,5 +1,7 @@
 //! The render crate's error type.
 
+use alloc::string::String;
+
 /// What can go wrong making a camera or a frame.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RenderError {
@@ -27,4 +29,15 @@ pub enum RenderError {
         /// Far plane.
         far: f32,
     },
+    /// A batch mixes resolutions (the GPU backend draws one size a batch).
+    #[error("a batch mixes resolutions: {}x{} and {}x{}", first.0, first.1, other.0, other.1)]
+    MixedResolutions {
+        /// The first camera's size.
+        first: (u32, u32),
+        /// A camera of another size.
+        other: (u32, u32),
+    },
+    /// The GPU backend failed (no adapter, out of memory, a device error).
+    #[error("GPU backend: {0}")]
+    Gpu(String),
 }

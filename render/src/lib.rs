@@ -3,8 +3,16 @@
 //! Cameras and sensors for homeseek scenes. The core is `no_std` + `alloc`:
 //! a CPU rasterizer that renders RGB (`u8`), depth (planar z in metres, 0
 //! where there is no geometry, as Habitat) and semantic instance ids from a
-//! pinhole camera. It is the reference other backends will be tested
-//! against and what the browser build uses.
+//! pinhole camera, one camera or a batch at a time. It is the reference the
+//! other backend is tested against and what the browser build uses.
+//!
+//! Features:
+//! * `std`: implies nothing more than linking std.
+//! * `rayon` (implies `std`): frames are split into screen tiles and
+//!   batches spread over rayon's thread pool; results are bit-identical.
+//! * `gpu` (implies `std`): [`gpu::GpuRasterizer`], a headless wgpu backend
+//!   that renders a batch of cameras in one submission and reads the same
+//!   three images back.
 //!
 //! ```
 //! use homeseek_geometry::procgen::{generate_home, HomeParams};
@@ -19,11 +27,17 @@
 #![no_std]
 
 extern crate alloc;
+#[cfg(feature = "std")]
+extern crate std;
 
 pub mod camera;
 pub mod error;
+pub mod frame;
+#[cfg(feature = "gpu")]
+pub mod gpu;
 pub mod raster;
 
 pub use camera::Camera;
 pub use error::RenderError;
-pub use raster::{Frame, Rasterizer, normalize_depth};
+pub use frame::{Frame, Outputs, normalize_depth};
+pub use raster::{RasterOptions, Rasterizer, Renderer};

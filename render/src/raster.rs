@@ -1,5 +1,29 @@
-//! The CPU rasterizer: near-plane clipping, perspective-correct
-//! interpolation, a z-buffer, and simple shading.
+//! The CPU rasterizer: the reference backend.
+//!
+//! One frame is three passes:
+//!
+//! 1. **Cull and transform.** Triangles are grouped once, in
+//!    [`Rasterizer::new`], into spatially compact clusters of at most
+//!    [`CLUSTER_SIZE`]; a cluster whose box lies outside the view frustum is
+//!    skipped whole. Vertices are moved to camera space and projected once
+//!    each.
+//! 2. **Visibility.** Every surviving triangle is clipped against the near
+//!    plane (only when it crosses it), projected, and scanned over the pixel
+//!    centres of its screen box with edge functions; the z-buffer holds
+//!    `1/depth`, which is linear in screen space, so depth is
+//!    perspective-correct. Only `1/depth` and the triangle index are written:
+//!    a visibility buffer.
+//! 3. **Resolve.** Each covered pixel turns its triangle index into the
+//!    outputs asked for: depth, the instance id, and colour from barycentric
+//!    coordinates found by intersecting the pixel's ray with the triangle
+//!    (exact and perspective-correct, and the same for clipped triangles).
+//!
+//! With the `rayon` feature and more than one thread, pass 2 bins triangles
+//! into screen tiles and rasterizes tiles in parallel, and
+//! [`Rasterizer::render_batch`] spreads cameras over threads. Every pixel is
+//! computed from the triangle and the pixel centre alone, in submission
+//! order, so the threaded frames are bit-identical to the single-threaded
+//! ones.
 
 use alloc::vec;
 use alloc::vec::Vec;
@@ -7,204 +31,799 @@ use alloc::vec::Vec;
 use homeseek_geometry::{TriMesh, Vector3};
 
 use crate::camera::Camera;
+use crate::error::RenderError;
+use crate::frame::{Frame, Outputs};
 
-/// One rendered view: row-major from the top-left, `width × height` each.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Frame {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Colour, 8 bits per channel.
-    pub rgb: Vec<[u8; 3]>,
-    /// Planar depth (distance along the camera's -Z) in metres; 0 where no
-    /// geometry is in view, as Habitat's depth sensor.
-    pub depth: Vec<f32>,
-    /// Semantic instance id of the visible triangle; 0 for none.
-    pub semantic: Vec<u32>,
+/// The most triangles in one culling cluster.
+pub const CLUSTER_SIZE: usize = 64;
+
+/// Anything that renders frames for cameras: the CPU [`Rasterizer`] and,
+/// with the `gpu` feature, the wgpu backend.
+pub trait Renderer {
+    /// Renders one frame per camera, in order.
+    fn render_cameras(
+        &self,
+        cameras: &[Camera],
+        outputs: Outputs,
+    ) -> Result<Vec<Frame>, RenderError>;
 }
 
-/// Habitat's depth normalisation: clip to `[min, max]` and map to `[0, 1]`;
-/// pixels with no geometry stay 0.
-pub fn normalize_depth(depth: &[f32], min: f32, max: f32) -> Vec<f32> {
-    depth
-        .iter()
-        .map(|&d| {
-            if d <= 0.0 {
-                0.0
-            } else {
-                (d.clamp(min, max) - min) / (max - min)
-            }
-        })
-        .collect()
+/// Options of the CPU rasterizer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RasterOptions {
+    /// Skip triangles seen from behind (counter-clockwise is the front, as
+    /// [`TriMesh`] documents). Safe only for closed, consistently wound
+    /// meshes: homes and scans have one-sided surfaces seen from both sides,
+    /// so it is off by default.
+    pub cull_back_faces: bool,
+    /// Side in pixels of the square screen tiles used when one frame is
+    /// split over threads (`rayon` feature).
+    pub tile_size: u32,
 }
 
-/// Renders a mesh: holds it, with per-triangle normals for shading.
+impl Default for RasterOptions {
+    fn default() -> Self {
+        RasterOptions {
+            cull_back_faces: false,
+            tile_size: 64,
+        }
+    }
+}
+
+/// A culling cluster: a box and a range of [`Rasterizer::order`].
+#[derive(Clone, Copy, Debug)]
+struct Cluster {
+    center: [f32; 3],
+    half: [f32; 3],
+    start: u32,
+    end: u32,
+    /// Range of [`Rasterizer::cluster_vertices`].
+    vertices: (u32, u32),
+}
+
+/// Renders a mesh: holds it with per-triangle shading and culling clusters.
+///
+/// ```
+/// use homeseek_geometry::procgen::{generate_home, HomeParams};
+/// use homeseek_geometry::Point3;
+/// use homeseek_render::{Camera, Outputs, Rasterizer};
+/// let scene = generate_home(&HomeParams::default(), 1).unwrap();
+/// let raster = Rasterizer::new(&scene.mesh);
+/// let c = scene.rooms[0].aabb.center();
+/// let cams: Vec<Camera> = (0..4)
+///     .map(|k| Camera::from_agent(32, 32, 79.0, Point3::new(c.x, 0.0, c.z), k as f32 * 1.57, 0.0, 0.88).unwrap())
+///     .collect();
+/// let frames = raster.render_batch(&cams, Outputs::DEPTH);
+/// assert_eq!(frames.len(), 4);
+/// assert!(frames[0].rgb.is_empty() && frames[0].depth.len() == 32 * 32);
+/// ```
 pub struct Rasterizer<'a> {
     mesh: &'a TriMesh,
-    normals: Vec<Vector3>,
+    shade: Vec<f32>,
+    /// Triangle indices in cluster order.
+    order: Vec<u32>,
+    /// For each entry of `order`, its corners as indices into its
+    /// cluster's vertex list.
+    local: Vec<[u8; 3]>,
+    /// Each cluster's distinct vertices, cluster after cluster.
+    cluster_vertices: Vec<u32>,
+    clusters: Vec<Cluster>,
+    options: RasterOptions,
 }
 
-/// A vertex in camera space with its attributes.
-#[derive(Clone, Copy)]
-struct Cv {
-    p: Vector3,
-    color: [f32; 3],
+/// The light direction of the simple shading (world space, up and aside).
+fn light() -> Vector3 {
+    Vector3::new(0.3, 0.9, 0.4).normalize()
 }
 
 impl<'a> Rasterizer<'a> {
-    /// Prepares `mesh` for rendering.
+    /// Prepares `mesh` for rendering with the default options.
     pub fn new(mesh: &'a TriMesh) -> Self {
-        let normals = (0..mesh.num_triangles())
-            .map(|i| mesh.face_normal(i).unwrap_or_else(Vector3::zeros))
-            .collect();
-        Rasterizer { mesh, normals }
+        Self::with_options(mesh, RasterOptions::default())
     }
 
-    /// RGB, depth and semantic ids for `camera`. Both sides of every
-    /// triangle are drawn (scans and homes have one-sided surfaces).
-    pub fn render(&self, camera: &Camera) -> Frame {
-        let (w, h) = (camera.width as usize, camera.height as usize);
-        let mut frame = Frame {
-            width: camera.width,
-            height: camera.height,
-            rgb: vec![[0, 0, 0]; w * h],
-            depth: vec![0.0; w * h],
-            semantic: vec![0; w * h],
-        };
-        // The z-buffer holds 1/depth (larger is nearer); 0 is empty.
-        let mut inv_z = vec![0.0f32; w * h];
-        let world_to_cam = camera.pose.inverse();
-        let light = Vector3::new(0.3, 0.9, 0.4).normalize();
-        let cam_positions: Vec<Vector3> = self
-            .mesh
-            .positions
-            .iter()
-            .map(|p| (world_to_cam * p).coords)
+    /// Prepares `mesh` for rendering.
+    pub fn with_options(mesh: &'a TriMesh, options: RasterOptions) -> Self {
+        let l = light();
+        let shade = (0..mesh.num_triangles())
+            .map(|i| {
+                let n = mesh.face_normal(i).unwrap_or_else(Vector3::zeros);
+                0.55 + 0.45 * n.dot(&l).abs()
+            })
             .collect();
-        for (t, tri) in self.mesh.triangles.iter().enumerate() {
-            let v = tri.map(|i| Cv {
-                p: cam_positions[i as usize],
-                color: self.mesh.colors[i as usize].map(|c| c as f32)[..3]
-                    .try_into()
-                    .expect("rgb"),
-            });
-            // Frustum rejection: all corners beyond the near or far plane.
-            if v.iter().all(|c| -c.p.z < camera.near) || v.iter().all(|c| -c.p.z > camera.far) {
+        let mut order: Vec<u32> = (0..mesh.num_triangles() as u32).collect();
+        let centroid = |t: u32| -> [f32; 3] {
+            let [a, b, c] = mesh.triangles[t as usize].map(|i| mesh.positions[i as usize]);
+            [
+                (a.x + b.x + c.x) / 3.0,
+                (a.y + b.y + c.y) / 3.0,
+                (a.z + b.z + c.z) / 3.0,
+            ]
+        };
+        let centroids: Vec<[f32; 3]> = order.iter().map(|&t| centroid(t)).collect();
+        let mut clusters = Vec::new();
+        // Median splits along the widest centroid axis until a range is
+        // small: compact boxes that the frustum test can reject.
+        let mut stack = vec![(0usize, order.len())];
+        while let Some((s, e)) = stack.pop() {
+            if e - s <= CLUSTER_SIZE {
+                if e > s {
+                    clusters.push(cluster_of(mesh, &order[s..e], s, e));
+                }
                 continue;
             }
-            let n = self.normals[t];
-            let shade = 0.55 + 0.45 * n.dot(&light).abs();
-            let id = self.mesh.triangle_instances[t];
-            let clipped = clip_near(&v, camera.near);
-            for k in 1..clipped.len().saturating_sub(1) {
-                self.fill(
-                    camera,
-                    [clipped[0], clipped[k], clipped[k + 1]],
-                    shade,
-                    id,
-                    &mut frame,
-                    &mut inv_z,
-                );
+            let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+            for &t in &order[s..e] {
+                let c = centroids[t as usize];
+                for k in 0..3 {
+                    lo[k] = lo[k].min(c[k]);
+                    hi[k] = hi[k].max(c[k]);
+                }
             }
+            let axis = (0..3)
+                .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
+                .unwrap_or(0);
+            let mid = (e - s) / 2;
+            order[s..e].select_nth_unstable_by(mid, |&a, &b| {
+                centroids[a as usize][axis]
+                    .total_cmp(&centroids[b as usize][axis])
+                    .then(a.cmp(&b))
+            });
+            stack.push((s + mid, e));
+            stack.push((s, s + mid));
         }
-        for (d, &iz) in frame.depth.iter_mut().zip(&inv_z) {
-            *d = if iz > 0.0 { 1.0 / iz } else { 0.0 };
+        clusters.sort_by_key(|c| c.start);
+        // Local vertex lists: a stamp per mesh vertex says which cluster
+        // last listed it and where.
+        let mut slot = vec![(u32::MAX, 0u8); mesh.num_vertices()];
+        let mut cluster_vertices = Vec::with_capacity(mesh.num_vertices());
+        let mut local = Vec::with_capacity(order.len());
+        for (k, cl) in clusters.iter_mut().enumerate() {
+            let first = cluster_vertices.len();
+            for &t in &order[cl.start as usize..cl.end as usize] {
+                local.push(mesh.triangles[t as usize].map(|v| {
+                    let entry = &mut slot[v as usize];
+                    if entry.0 != k as u32 {
+                        *entry = (k as u32, (cluster_vertices.len() - first) as u8);
+                        cluster_vertices.push(v);
+                    }
+                    entry.1
+                }));
+            }
+            cl.vertices = (first as u32, cluster_vertices.len() as u32);
         }
-        frame
+        Rasterizer {
+            mesh,
+            shade,
+            order,
+            local,
+            cluster_vertices,
+            clusters,
+            options,
+        }
     }
 
-    fn fill(
-        &self,
-        cam: &Camera,
-        v: [Cv; 3],
-        shade: f32,
-        id: u32,
-        frame: &mut Frame,
-        inv_z: &mut [f32],
-    ) {
-        let (w, h) = (cam.width as i64, cam.height as i64);
-        // Screen positions and 1/depth at the corners.
-        let s = v.map(|c| {
-            let z = -c.p.z;
-            (
-                cam.cx + cam.fx * c.p.x / z,
-                cam.cy - cam.fy * c.p.y / z,
-                1.0 / z,
-            )
-        });
-        let area = (s[1].0 - s[0].0) * (s[2].1 - s[0].1) - (s[2].0 - s[0].0) * (s[1].1 - s[0].1);
-        if area.abs() < 1e-12 || !area.is_finite() {
-            return;
+    /// The mesh being rendered.
+    pub fn mesh(&self) -> &TriMesh {
+        self.mesh
+    }
+
+    /// RGB, depth and semantic ids for `camera`.
+    pub fn render(&self, camera: &Camera) -> Frame {
+        self.render_with(camera, Outputs::ALL)
+    }
+
+    /// The images in `outputs` for `camera`; with the `rayon` feature the
+    /// frame is split into tiles over the current thread pool.
+    pub fn render_with(&self, camera: &Camera, outputs: Outputs) -> Frame {
+        let view = View::new(camera);
+        #[cfg(feature = "rayon")]
+        if rayon::current_num_threads() > 1 {
+            let (z, ids) = self.visibility_tiled(&view);
+            return self.resolve(&view, &z, &ids, outputs);
         }
-        let min_x = (libm::floorf(s.iter().map(|p| p.0).fold(f32::INFINITY, f32::min)).max(-1e9)
-            as i64)
-            .max(0);
-        let max_x = (libm::ceilf(s.iter().map(|p| p.0).fold(f32::NEG_INFINITY, f32::max)).min(1e9)
-            as i64)
-            .min(w - 1);
-        let min_y = (libm::floorf(s.iter().map(|p| p.1).fold(f32::INFINITY, f32::min)).max(-1e9)
-            as i64)
-            .max(0);
-        let max_y = (libm::ceilf(s.iter().map(|p| p.1).fold(f32::NEG_INFINITY, f32::max)).min(1e9)
-            as i64)
-            .min(h - 1);
-        let inv_area = 1.0 / area;
-        let (near_inv, far_inv) = (1.0 / cam.near, 1.0 / cam.far);
-        for py in min_y..=max_y {
-            let y = py as f32 + 0.5;
-            for px in min_x..=max_x {
-                let x = px as f32 + 0.5;
-                // Barycentric weights from edge functions.
-                let w0 = ((s[1].0 - x) * (s[2].1 - y) - (s[2].0 - x) * (s[1].1 - y)) * inv_area;
-                let w1 = ((s[2].0 - x) * (s[0].1 - y) - (s[0].0 - x) * (s[2].1 - y)) * inv_area;
-                let w2 = 1.0 - w0 - w1;
-                if w0 < 0.0 || w1 < 0.0 || w2 < 0.0 {
-                    continue;
+        let (z, ids) = self.visibility(&view);
+        self.resolve(&view, &z, &ids, outputs)
+    }
+
+    /// One frame per camera, in order. With the `rayon` feature cameras are
+    /// spread over the current thread pool (or, when there are fewer
+    /// cameras than threads, each frame is tiled).
+    pub fn render_batch(&self, cameras: &[Camera], outputs: Outputs) -> Vec<Frame> {
+        #[cfg(feature = "rayon")]
+        {
+            use rayon::prelude::*;
+            if cameras.len() >= rayon::current_num_threads() {
+                return cameras
+                    .par_iter()
+                    .map(|c| {
+                        let view = View::new(c);
+                        let (z, ids) = self.visibility(&view);
+                        self.resolve(&view, &z, &ids, outputs)
+                    })
+                    .collect();
+            }
+        }
+        cameras
+            .iter()
+            .map(|c| self.render_with(c, outputs))
+            .collect()
+    }
+
+    /// Calls `emit` with every screen-space triangle `[x, y, 1/depth]` that
+    /// survives culling and clipping and covers a pixel centre's box, with
+    /// its triangle index and depth plane, in submission order, for the
+    /// clusters `clusters`.
+    fn screen_triangles(
+        &self,
+        view: &View,
+        clusters: &[Cluster],
+        mut emit: impl FnMut(&[[f32; 3]; 3], u32, &DepthPlane),
+    ) {
+        let cam = &view.camera;
+        let (near, far) = (cam.near, cam.far);
+        let whole = Rect {
+            x0: 0,
+            y0: 0,
+            x1: cam.width,
+            y1: cam.height,
+        };
+        // A cluster's vertices in camera space and on screen: only visible
+        // clusters transform theirs.
+        let mut cam_v = [[0.0f32; 3]; 3 * CLUSTER_SIZE];
+        let mut scr_v = [[0.0f32; 3]; 3 * CLUSTER_SIZE];
+        for cl in clusters {
+            if !view.box_visible(cl) {
+                continue;
+            }
+            let verts = &self.cluster_vertices[cl.vertices.0 as usize..cl.vertices.1 as usize];
+            for ((&v, c), sc) in verts.iter().zip(cam_v.iter_mut()).zip(scr_v.iter_mut()) {
+                let p = self.mesh.positions[v as usize];
+                *c = view.to_camera([p.x, p.y, p.z]);
+                *sc = view.project(*c);
+            }
+            let range = cl.start as usize..cl.end as usize;
+            for (&t, local) in self.order[range.clone()].iter().zip(&self.local[range]) {
+                let [i0, i1, i2] = local.map(usize::from);
+                let p = [cam_v[i0], cam_v[i1], cam_v[i2]];
+                let d = [-p[0][2], -p[1][2], -p[2][2]];
+                let in_front = d[0] >= near && d[1] >= near && d[2] >= near;
+                if in_front {
+                    // Most triangles of detailed meshes fall between pixel
+                    // centres: reject them before any other work.
+                    let s = [scr_v[i0], scr_v[i1], scr_v[i2]];
+                    if pixel_box(&s, whole).is_none() || (d[0] > far && d[1] > far && d[2] > far) {
+                        continue;
+                    }
+                    if let Some(plane) = self.plane(cam, &p) {
+                        emit(&s, t, &plane);
+                    }
+                } else if d[0] >= near || d[1] >= near || d[2] >= near {
+                    let Some(plane) = self.plane(cam, &p) else {
+                        continue;
+                    };
+                    let (poly, n) = clip_near(&p, near);
+                    let s = poly.map(|q| view.project(q));
+                    for k in 1..n.saturating_sub(1) {
+                        let sub_tri = [s[0], s[k], s[k + 1]];
+                        if pixel_box(&sub_tri, whole).is_some() {
+                            emit(&sub_tri, t, &plane);
+                        }
+                    }
                 }
-                // 1/z is linear in screen space: perspective-correct depth.
-                let iz = w0 * s[0].2 + w1 * s[1].2 + w2 * s[2].2;
-                let i = (py * w + px) as usize;
-                if iz <= inv_z[i] || iz > near_inv || iz < far_inv {
-                    continue;
-                }
-                inv_z[i] = iz;
-                frame.semantic[i] = id;
-                // Attributes interpolate as attr/z, then divide by 1/z.
-                let (a, b, c) = (w0 * s[0].2 / iz, w1 * s[1].2 / iz, w2 * s[2].2 / iz);
-                let mut rgb = [0u8; 3];
-                for (k, out) in rgb.iter_mut().enumerate() {
-                    *out = ((a * v[0].color[k] + b * v[1].color[k] + c * v[2].color[k]) * shade)
-                        .clamp(0.0, 255.0) as u8;
-                }
-                frame.rgb[i] = rgb;
             }
         }
     }
+
+    /// The depth plane of a camera-space triangle, or `None` when it is
+    /// culled as a back face or seen edge-on (then it covers no pixel).
+    #[inline]
+    fn plane(&self, cam: &Camera, p: &[[f32; 3]; 3]) -> Option<DepthPlane> {
+        let normal = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+        let offset = dot(normal, p[0]);
+        if (self.options.cull_back_faces && offset >= 0.0)
+            || offset.abs() <= 1e-30
+            || offset.is_nan()
+        {
+            return None;
+        }
+        Some(DepthPlane::new(cam, normal, offset))
+    }
+
+    /// Pass 2 over the whole image on this thread.
+    fn visibility(&self, view: &View) -> (Vec<f32>, Vec<u32>) {
+        let (w, h) = (view.camera.width, view.camera.height);
+        let mut z = vec![0.0f32; (w * h) as usize];
+        let mut ids = vec![0u32; (w * h) as usize];
+        let rect = Rect {
+            x0: 0,
+            y0: 0,
+            x1: w,
+            y1: h,
+        };
+        let depth_range = view.depth_range();
+        self.screen_triangles(view, &self.clusters, |s, t, plane| {
+            raster_triangle(s, plane, t + 1, rect, &mut z, &mut ids, depth_range);
+        });
+        (z, ids)
+    }
+
+    /// Pass 2 binned into tiles, tiles over the rayon pool.
+    #[cfg(feature = "rayon")]
+    fn visibility_tiled(&self, view: &View) -> (Vec<f32>, Vec<u32>) {
+        use rayon::prelude::*;
+        let (w, h) = (view.camera.width, view.camera.height);
+        let ts = self.options.tile_size.max(8);
+        let (tx, ty) = (w.div_ceil(ts), h.div_ceil(ts));
+        // Setup in parallel over runs of clusters, concatenated in order.
+        let per = self
+            .clusters
+            .len()
+            .div_ceil(rayon::current_num_threads() * 4)
+            .max(1);
+        let parts: Vec<Vec<ScreenTriangle>> = self
+            .clusters
+            .par_chunks(per)
+            .map(|cls| {
+                let mut out = Vec::new();
+                self.screen_triangles(view, cls, |s, t, plane| {
+                    if pixel_box(s, Rect::whole(w, h)).is_some() {
+                        out.push((*s, t, *plane));
+                    }
+                });
+                out
+            })
+            .collect();
+        let tris: Vec<ScreenTriangle> = parts.into_iter().flatten().collect();
+        let mut bins: Vec<Vec<u32>> = vec![Vec::new(); (tx * ty) as usize];
+        for (k, (s, _, _)) in tris.iter().enumerate() {
+            if let Some((x0, y0, x1, y1)) = pixel_box(s, Rect::whole(w, h)) {
+                for by in y0 / ts..=y1 / ts {
+                    for bx in x0 / ts..=x1 / ts {
+                        bins[(by * tx + bx) as usize].push(k as u32);
+                    }
+                }
+            }
+        }
+        let depth_range = view.depth_range();
+        let tiles: Vec<(Rect, Vec<f32>, Vec<u32>)> = bins
+            .par_iter()
+            .enumerate()
+            .map(|(b, bin)| {
+                let (bx, by) = (b as u32 % tx, b as u32 / tx);
+                let rect = Rect {
+                    x0: bx * ts,
+                    y0: by * ts,
+                    x1: ((bx + 1) * ts).min(w),
+                    y1: ((by + 1) * ts).min(h),
+                };
+                let n = ((rect.x1 - rect.x0) * (rect.y1 - rect.y0)) as usize;
+                let (mut z, mut ids) = (vec![0.0f32; n], vec![0u32; n]);
+                for &k in bin {
+                    let (s, t, plane) = &tris[k as usize];
+                    raster_triangle(s, plane, t + 1, rect, &mut z, &mut ids, depth_range);
+                }
+                (rect, z, ids)
+            })
+            .collect();
+        let mut z = vec![0.0f32; (w * h) as usize];
+        let mut ids = vec![0u32; (w * h) as usize];
+        for (rect, tz, tid) in tiles {
+            let tw = (rect.x1 - rect.x0) as usize;
+            for (row, y) in (rect.y0..rect.y1).enumerate() {
+                let at = (y * w + rect.x0) as usize;
+                z[at..at + tw].copy_from_slice(&tz[row * tw..(row + 1) * tw]);
+                ids[at..at + tw].copy_from_slice(&tid[row * tw..(row + 1) * tw]);
+            }
+        }
+        (z, ids)
+    }
+
+    /// Pass 3: the visibility buffer to the images asked for.
+    fn resolve(&self, view: &View, z: &[f32], ids: &[u32], outputs: Outputs) -> Frame {
+        let cam = &view.camera;
+        let depth = if outputs.depth {
+            z.iter()
+                .map(|&iz| if iz > 0.0 { 1.0 / iz } else { 0.0 })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let semantic = if outputs.semantic {
+            ids.iter()
+                .map(|&id| {
+                    if id == 0 {
+                        0
+                    } else {
+                        self.mesh.triangle_instances[(id - 1) as usize]
+                    }
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let rgb = if outputs.rgb {
+            let mut rgb = vec![[0u8; 3]; ids.len()];
+            let w = cam.width as usize;
+            // Barycentrics along the pixel ray d: u = d·A / d·D and
+            // v = d·B / d·D with vectors of the triangle alone; they and the
+            // shaded corner colours are cached while a run of pixels shows
+            // the same triangle.
+            let mut cached = 0u32;
+            let mut tri_vecs = ([0.0f32; 3], [0.0f32; 3], [0.0f32; 3]);
+            let mut base = [0.0f32; 3];
+            let mut du = [0.0f32; 3];
+            let mut dv = [0.0f32; 3];
+            for (y, (id_row, rgb_row)) in ids.chunks(w).zip(rgb.chunks_mut(w)).enumerate() {
+                let dy = -(y as f32 + 0.5 - cam.cy) / cam.fy;
+                for (x, (&id, out)) in id_row.iter().zip(rgb_row.iter_mut()).enumerate() {
+                    if id == 0 {
+                        continue;
+                    }
+                    if id != cached {
+                        let t = (id - 1) as usize;
+                        let tri = self.mesh.triangles[t];
+                        tri_vecs = barycentric_vectors(tri.map(|v| {
+                            let p = self.mesh.positions[v as usize];
+                            view.to_camera([p.x, p.y, p.z])
+                        }));
+                        let shade = self.shade[t];
+                        let col =
+                            tri.map(|v| self.mesh.colors[v as usize].map(|c| c as f32 * shade));
+                        for k in 0..3 {
+                            base[k] = col[0][k];
+                            du[k] = col[1][k] - col[0][k];
+                            dv[k] = col[2][k] - col[0][k];
+                        }
+                        cached = id;
+                    }
+                    let d = [(x as f32 + 0.5 - cam.cx) / cam.fx, dy, -1.0];
+                    let (va, vb, vd) = &tri_vecs;
+                    let den = dot(d, *vd);
+                    let (u, v) = if den.abs() > 1e-30 {
+                        let r = 1.0 / den;
+                        let u = (dot(d, *va) * r).clamp(0.0, 1.0);
+                        (u, (dot(d, *vb) * r).clamp(0.0, 1.0 - u))
+                    } else {
+                        (0.0, 0.0)
+                    };
+                    let ch = |k: usize| (base[k] + u * du[k] + v * dv[k]).clamp(0.0, 255.0) as u8;
+                    *out = [ch(0), ch(1), ch(2)];
+                }
+            }
+            rgb
+        } else {
+            Vec::new()
+        };
+        Frame {
+            width: cam.width,
+            height: cam.height,
+            rgb,
+            depth,
+            semantic,
+        }
+    }
+}
+
+impl Renderer for Rasterizer<'_> {
+    fn render_cameras(
+        &self,
+        cameras: &[Camera],
+        outputs: Outputs,
+    ) -> Result<Vec<Frame>, RenderError> {
+        Ok(self.render_batch(cameras, outputs))
+    }
+}
+
+fn cluster_of(mesh: &TriMesh, tris: &[u32], start: usize, end: usize) -> Cluster {
+    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    for &t in tris {
+        for v in mesh.triangles[t as usize] {
+            let p = mesh.positions[v as usize];
+            for (k, c) in [p.x, p.y, p.z].into_iter().enumerate() {
+                lo[k] = lo[k].min(c);
+                hi[k] = hi[k].max(c);
+            }
+        }
+    }
+    Cluster {
+        center: [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k])),
+        half: [0, 1, 2].map(|k| 0.5 * (hi[k] - lo[k])),
+        start: start as u32,
+        end: end as u32,
+        vertices: (0, 0),
+    }
+}
+
+/// A camera's view of the mesh: the world-to-camera transform, every
+/// vertex in camera space and on screen, and the frustum planes.
+struct View {
+    camera: Camera,
+    rot: [[f32; 3]; 3],
+    trans: [f32; 3],
+    /// Inward frustum planes `n·p + d >= 0` in camera space.
+    planes: [[f32; 4]; 6],
+}
+
+impl View {
+    fn new(camera: &Camera) -> View {
+        let inv = camera.pose.inverse();
+        let m = inv.rotation.to_rotation_matrix();
+        let m = m.matrix();
+        let rot = [0, 1, 2].map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]]);
+        let t = inv.translation.vector;
+        let trans = [t.x, t.y, t.z];
+        let mut view = View {
+            camera: *camera,
+            rot,
+            trans,
+            planes: [[0.0; 4]; 6],
+        };
+        let c = camera;
+        let (w, h) = (c.width as f32, c.height as f32);
+        view.planes = [
+            [0.0, 0.0, -1.0, -c.near],
+            [0.0, 0.0, 1.0, c.far],
+            [c.fx, 0.0, -c.cx, 0.0],
+            [-c.fx, 0.0, -(w - c.cx), 0.0],
+            [0.0, -c.fy, -c.cy, 0.0],
+            [0.0, c.fy, -(h - c.cy), 0.0],
+        ];
+        view
+    }
+
+    fn to_camera(&self, p: [f32; 3]) -> [f32; 3] {
+        let r = &self.rot;
+        let row = |i: usize| r[i][0] * p[0] + r[i][1] * p[1] + r[i][2] * p[2] + self.trans[i];
+        [row(0), row(1), row(2)]
+    }
+
+    fn project(&self, c: [f32; 3]) -> [f32; 3] {
+        let iz = 1.0 / -c[2];
+        let cam = &self.camera;
+        [cam.cx + cam.fx * c[0] * iz, cam.cy - cam.fy * c[1] * iz, iz]
+    }
+
+    /// Conservative box-against-frustum test in camera space.
+    fn box_visible(&self, cl: &Cluster) -> bool {
+        let c = self.to_camera(cl.center);
+        let r = &self.rot;
+        let ext = |i: usize| {
+            r[i][0].abs() * cl.half[0] + r[i][1].abs() * cl.half[1] + r[i][2].abs() * cl.half[2]
+        };
+        let e = [ext(0), ext(1), ext(2)];
+        self.planes.iter().all(|p| {
+            p[0] * c[0]
+                + p[1] * c[1]
+                + p[2] * c[2]
+                + p[3]
+                + p[0].abs() * e[0]
+                + p[1].abs() * e[1]
+                + p[2].abs() * e[2]
+                >= 0.0
+        })
+    }
+
+    /// `(1/far, 1/near)`: the accepted range of the z-buffer's `1/depth`.
+    fn depth_range(&self) -> (f32, f32) {
+        (1.0 / self.camera.far, 1.0 / self.camera.near)
+    }
+}
+
+/// A triangle on screen `[x, y, 1/depth]`, its index and depth plane.
+#[cfg(feature = "rayon")]
+type ScreenTriangle = ([[f32; 3]; 3], u32, DepthPlane);
+
+/// `1/depth` over the screen for a triangle's plane: with the plane
+/// `n·p = k` in camera space and the pixel ray `d = ((x - cx)/fx,
+/// -(y - cy)/fy, -1)`, depth is `k / n·d`, so `1/depth` is linear in the
+/// pixel coordinates. Taken from the camera-space triangle (not the
+/// projected or clipped one) it keeps full precision for triangles reaching
+/// far off screen.
+#[derive(Clone, Copy, Debug)]
+struct DepthPlane {
+    gx: f32,
+    gy: f32,
+    g0: f32,
+    cx: f32,
+    cy: f32,
+}
+
+impl DepthPlane {
+    fn new(cam: &Camera, n: [f32; 3], k: f32) -> DepthPlane {
+        DepthPlane {
+            gx: n[0] / (cam.fx * k),
+            gy: -n[1] / (cam.fy * k),
+            g0: -n[2] / k,
+            cx: cam.cx,
+            cy: cam.cy,
+        }
+    }
+
+    /// `1/depth` at `x = cx` on the row through `y`.
+    #[inline]
+    fn row(&self, y: f32) -> f32 {
+        self.g0 + self.gy * (y - self.cy)
+    }
+}
+
+/// A pixel rectangle `[x0, x1) × [y0, y1)`.
+#[derive(Clone, Copy, Debug)]
+struct Rect {
+    x0: u32,
+    y0: u32,
+    x1: u32,
+    y1: u32,
+}
+
+impl Rect {
+    #[cfg(feature = "rayon")]
+    fn whole(w: u32, h: u32) -> Rect {
+        Rect {
+            x0: 0,
+            y0: 0,
+            x1: w,
+            y1: h,
+        }
+    }
+}
+
+/// The inclusive range of pixels inside `rect` whose centres lie in the
+/// triangle's screen box, or `None` when there are none.
+#[inline]
+fn pixel_box(s: &[[f32; 3]; 3], rect: Rect) -> Option<(u32, u32, u32, u32)> {
+    let min_x = s[0][0].min(s[1][0]).min(s[2][0]);
+    let max_x = s[0][0].max(s[1][0]).max(s[2][0]);
+    let min_y = s[0][1].min(s[1][1]).min(s[2][1]);
+    let max_y = s[0][1].max(s[1][1]).max(s[2][1]);
+    // Pixel px is covered when px + 0.5 lies in [min, max].
+    let x0 = ceil(min_x - 0.5).max(rect.x0 as f32);
+    let x1 = floor(max_x - 0.5).min(rect.x1 as f32 - 1.0);
+    let y0 = ceil(min_y - 0.5).max(rect.y0 as f32);
+    let y1 = floor(max_y - 0.5).min(rect.y1 as f32 - 1.0);
+    // Also false for NaN.
+    if x0 <= x1 && y0 <= y1 {
+        Some((x0 as u32, y0 as u32, x1 as u32, y1 as u32))
+    } else {
+        None
+    }
+}
+
+/// Scans one screen triangle over the pixels of `rect`: the buffers are
+/// `rect`-local, row-major. Keeps the nearest `1/depth` within `range` and
+/// writes `id` where it wins. Each row's span and each pixel's `1/depth`
+/// come from the triangle and the pixel centre alone, so any tiling gives
+/// the same result.
+#[inline]
+fn raster_triangle(
+    s: &[[f32; 3]; 3],
+    plane: &DepthPlane,
+    id: u32,
+    rect: Rect,
+    z: &mut [f32],
+    ids: &mut [u32],
+    (far_inv, near_inv): (f32, f32),
+) {
+    let Some((x0, y0, x1, y1)) = pixel_box(s, rect) else {
+        return;
+    };
+    let [a, b, c] = *s;
+    let area = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+    if area.abs() <= 1e-12 || area.is_nan() {
+        return;
+    }
+    let sign = if area > 0.0 { 1.0 } else { -1.0 };
+    let stride = (rect.x1 - rect.x0) as usize;
+    // Edges as (from, to); inside is where every edge function has the
+    // area's sign.
+    let edges = [(b, c), (c, a), (a, b)];
+    // Spans widen by this many pixels on each side, so that the pixel
+    // centres on an edge shared by two triangles are covered by at least
+    // one of them whatever the rounding.
+    const SLACK: f32 = 1e-4;
+    let (bx0, bx1) = (x0 as f32, x1 as f32);
+    for py in y0..=y1 {
+        let y = py as f32 + 0.5;
+        let (mut lo, mut hi) = (bx0 + 0.5, bx1 + 0.5);
+        let mut empty = false;
+        for (p, q) in edges {
+            // e(x) = (q.x - p.x)(y - p.y) - (q.y - p.y)(x - p.x)
+            let r = (q[0] - p[0]) * (y - p[1]);
+            let d = (q[1] - p[1]) * sign;
+            if d > 0.0 {
+                hi = hi.min(p[0] + r * sign / d + SLACK);
+            } else if d < 0.0 {
+                lo = lo.max(p[0] + r * sign / d - SLACK);
+            } else if r * sign < 0.0 {
+                empty = true;
+            }
+        }
+        if empty || lo > hi || lo.is_nan() || hi.is_nan() {
+            continue;
+        }
+        let first = ceil(lo - 0.5).max(bx0) as u32;
+        let last = floor(hi - 0.5).min(bx1) as u32;
+        if first > last {
+            continue;
+        }
+        let base = plane.row(y);
+        let row = (py - rect.y0) as usize * stride;
+        let zs = &mut z[row + (first - rect.x0) as usize..=row + (last - rect.x0) as usize];
+        let is = &mut ids[row + (first - rect.x0) as usize..=row + (last - rect.x0) as usize];
+        for (k, (zp, ip)) in zs.iter_mut().zip(is.iter_mut()).enumerate() {
+            let iz = base + plane.gx * ((first + k as u32) as f32 + 0.5 - plane.cx);
+            if iz > *zp && iz >= far_inv && iz <= near_inv {
+                *zp = iz;
+                *ip = id;
+            }
+        }
+    }
+}
+
+/// For the ray from the camera centre along `d` and the camera-space
+/// triangle `p`, the barycentric coordinates of the hit are `u = d·A / d·D`
+/// and `v = d·B / d·D` (Möller-Trumbore with the triple products
+/// rearranged): returns `(A, B, D)`.
+fn barycentric_vectors(p: [[f32; 3]; 3]) -> ([f32; 3], [f32; 3], [f32; 3]) {
+    let e1 = sub(p[1], p[0]);
+    let e2 = sub(p[2], p[0]);
+    let tv = [-p[0][0], -p[0][1], -p[0][2]];
+    (cross(e2, tv), cross(tv, e1), cross(e2, e1))
 }
 
 /// Clips a camera-space triangle to the half-space in front of the near
 /// plane (`-z >= near`), giving 0, 3 or 4 vertices (Sutherland-Hodgman).
-fn clip_near(v: &[Cv; 3], near: f32) -> Vec<Cv> {
-    let inside = |c: &Cv| -c.p.z >= near;
-    let mut out = Vec::with_capacity(4);
+fn clip_near(v: &[[f32; 3]; 3], near: f32) -> ([[f32; 3]; 4], usize) {
+    let inside = |c: &[f32; 3]| -c[2] >= near;
+    let mut out = [[0.0; 3]; 4];
+    let mut n = 0;
     for i in 0..3 {
         let (a, b) = (v[i], v[(i + 1) % 3]);
         if inside(&a) {
-            out.push(a);
+            out[n] = a;
+            n += 1;
         }
         if inside(&a) != inside(&b) {
-            let t = (-near - a.p.z) / (b.p.z - a.p.z);
-            let lerp = |x: f32, y: f32| x + (y - x) * t;
-            out.push(Cv {
-                p: a.p + (b.p - a.p) * t,
-                color: [
-                    lerp(a.color[0], b.color[0]),
-                    lerp(a.color[1], b.color[1]),
-                    lerp(a.color[2], b.color[2]),
-                ],
-            });
+            let t = (-near - a[2]) / (b[2] - a[2]);
+            let lerp = |k: usize| a[k] + (b[k] - a[k]) * t;
+            out[n] = [lerp(0), lerp(1), lerp(2)];
+            // Exactly on the plane, whatever the rounding of t.
+            out[n][2] = -near;
+            n += 1;
         }
     }
-    out
+    (out, n)
+}
+
+/// `floor` for the rasterizer's ranges, inlined (libm's is a call):
+/// exact for every f32; NaN and infinities pass through.
+#[inline]
+fn floor(x: f32) -> f32 {
+    // Beyond 2^23 every f32 is an integer.
+    if x.abs() >= 8_388_608.0 || x.is_nan() {
+        return x;
+    }
+    let i = x as i32 as f32;
+    if i > x { i - 1.0 } else { i }
+}
+
+#[inline]
+fn ceil(x: f32) -> f32 {
+    -floor(-x)
+}
+
+fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }

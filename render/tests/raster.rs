@@ -4,7 +4,7 @@
 use homeseek_geometry::procgen::{HomeParams, generate_home};
 use homeseek_geometry::{Point3, Pose, RayCaster};
 use homeseek_nav::{NavMesh, NavMeshSettings};
-use homeseek_render::{Camera, Rasterizer, RenderError, normalize_depth};
+use homeseek_render::{Camera, Outputs, RasterOptions, Rasterizer, RenderError, normalize_depth};
 use rand_core::{Rng, SeedableRng};
 
 #[test]
@@ -129,4 +129,185 @@ fn bad_cameras_are_errors() {
         cam.with_clip(1.0, 0.5),
         Err(RenderError::ClipPlanes { .. })
     ));
+}
+
+/// Cameras at random navigable points of a home, looking anywhere.
+fn home_cameras(seed: u64, n: usize, w: u32, h: u32) -> (homeseek_geometry::Scene, Vec<Camera>) {
+    let scene = generate_home(&HomeParams::default(), seed).unwrap();
+    let nav = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+    let cams = (0..n)
+        .map(|_| {
+            let at = nav.random_navigable_point(&mut rng, Some(0)).unwrap().point;
+            let yaw = rng.next_u32() as f32 / u32::MAX as f32 * std::f32::consts::TAU;
+            let tilt = (rng.next_u32() as f32 / u32::MAX as f32 - 0.5) * 1.5;
+            Camera::from_agent(w, h, 79.0, at, yaw, tilt, 0.88).unwrap()
+        })
+        .collect();
+    (scene, cams)
+}
+
+#[test]
+fn threads_tiles_and_batches_give_identical_frames() {
+    // An odd size, so that edge tiles are partial.
+    let (scene, cams) = home_cameras(11, 6, 203, 131);
+    let serial = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let pair = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    for tile_size in [16, 64] {
+        let raster = Rasterizer::with_options(
+            &scene.mesh,
+            RasterOptions {
+                tile_size,
+                ..RasterOptions::default()
+            },
+        );
+        let one: Vec<_> = serial.install(|| cams.iter().map(|c| raster.render(c)).collect());
+        let tiled: Vec<_> = pair.install(|| cams.iter().map(|c| raster.render(c)).collect());
+        let batch = pair.install(|| raster.render_batch(&cams, Outputs::ALL));
+        let batch_serial = serial.install(|| raster.render_batch(&cams, Outputs::ALL));
+        for k in 0..cams.len() {
+            assert!(
+                one[k] == tiled[k],
+                "tile {tile_size}, camera {k}: tiled differs"
+            );
+            assert!(one[k] == batch[k], "camera {k}: threaded batch differs");
+            assert!(one[k] == batch_serial[k], "camera {k}: batch differs");
+        }
+    }
+}
+
+#[test]
+fn outputs_select_images() {
+    let (scene, cams) = home_cameras(4, 2, 64, 48);
+    let raster = Rasterizer::new(&scene.mesh);
+    let all = raster.render(&cams[0]);
+    let depth = raster.render_with(&cams[0], Outputs::DEPTH);
+    assert!(depth.rgb.is_empty() && depth.semantic.is_empty());
+    assert_eq!(depth.depth, all.depth);
+    let rgbd = raster.render_with(&cams[0], Outputs::RGBD);
+    assert_eq!(
+        (rgbd.rgb.clone(), rgbd.depth.clone()),
+        (all.rgb.clone(), all.depth.clone())
+    );
+    assert!(rgbd.semantic.is_empty());
+    assert_eq!(all.rgb.len(), 64 * 48);
+    // The room reads as a room: several distinct colours, none pure black
+    // where there is geometry.
+    let hit: Vec<_> = (0..all.depth.len())
+        .filter(|&i| all.depth[i] > 0.0)
+        .collect();
+    assert!(hit.iter().all(|&i| all.rgb[i] != [0, 0, 0]));
+    let mut colours: Vec<[u8; 3]> = hit.iter().map(|&i| all.rgb[i]).collect();
+    colours.sort();
+    colours.dedup();
+    assert!(colours.len() > 10, "{} colours", colours.len());
+}
+
+/// A closed box, wound counter-clockwise seen from outside.
+fn closed_box(half: f32) -> homeseek_geometry::TriMesh {
+    let mut m = homeseek_geometry::TriMesh::new();
+    let v: Vec<u32> = (0..8)
+        .map(|i| {
+            let s = |b: u32| if i & b != 0 { half } else { -half };
+            m.push_vertex(Point3::new(s(1), s(2), s(4)), [200, 100, 50, 255])
+        })
+        .collect();
+    // Each face as four corners in counter-clockwise order from outside.
+    for f in [
+        [0, 4, 6, 2], // -x
+        [1, 3, 7, 5], // +x
+        [0, 1, 5, 4], // -y
+        [2, 6, 7, 3], // +y
+        [0, 2, 3, 1], // -z
+        [4, 5, 7, 6], // +z
+    ] {
+        m.push_triangle([v[f[0]], v[f[1]], v[f[2]]], 1);
+        m.push_triangle([v[f[0]], v[f[2]], v[f[3]]], 1);
+    }
+    m
+}
+
+#[test]
+fn back_face_culling_is_exact_on_closed_meshes() {
+    let mesh = closed_box(0.5);
+    // Every face's normal points out.
+    for t in 0..mesh.num_triangles() {
+        let [a, ..] = mesh.triangle(t);
+        assert!(mesh.face_normal(t).unwrap().dot(&a.coords) > 0.0);
+    }
+    let both = Rasterizer::new(&mesh);
+    let culled = Rasterizer::with_options(
+        &mesh,
+        RasterOptions {
+            cull_back_faces: true,
+            ..RasterOptions::default()
+        },
+    );
+    let outside =
+        Camera::from_agent(64, 64, 79.0, Point3::new(0.3, -0.8, 2.5), 0.2, 0.1, 0.88).unwrap();
+    let a = both.render(&outside);
+    assert!(a.depth.iter().filter(|&&d| d > 0.0).count() > 300);
+    assert_eq!(a, culled.render(&outside));
+    // From inside only back faces are in view: culling leaves nothing.
+    let inside =
+        Camera::from_agent(32, 32, 79.0, Point3::new(0.0, -0.88, 0.0), 0.0, 0.0, 0.88).unwrap();
+    assert!(both.render(&inside).depth.iter().all(|&d| d > 0.0));
+    assert!(culled.render(&inside).depth.iter().all(|&d| d == 0.0));
+}
+
+#[test]
+fn clipping_and_culling_edge_cases() {
+    let mesh = closed_box(0.5);
+    let raster = Rasterizer::new(&mesh);
+    // Looking away from the box: every cluster culled, nothing drawn.
+    let away = Camera::from_agent(
+        32,
+        32,
+        79.0,
+        Point3::new(0.0, -0.88, 3.0),
+        std::f32::consts::PI,
+        0.0,
+        0.88,
+    )
+    .unwrap();
+    assert!(raster.render(&away).depth.iter().all(|&d| d == 0.0));
+    // Beyond the far plane: nothing; the near plane cuts a face the camera
+    // touches, and what is left is still exact planar depth.
+    let far = Camera::from_agent(32, 32, 79.0, Point3::new(0.0, -0.88, 3.0), 0.0, 0.0, 0.88)
+        .unwrap()
+        .with_clip(0.01, 2.0)
+        .unwrap();
+    assert!(raster.render(&far).depth.iter().all(|&d| d == 0.0));
+    let touching = Camera::from_agent(
+        32,
+        32,
+        120.0,
+        Point3::new(0.0, -0.88, 0.505),
+        0.0,
+        0.0,
+        0.88,
+    )
+    .unwrap()
+    .with_clip(0.01, 100.0)
+    .unwrap();
+    // The +z face at 5 mm lies before the near plane (1 cm) and the side
+    // faces cross it: the far (-z) face shows at 1.005 m in the centre.
+    let f = raster.render(&touching);
+    let centre = f.depth[16 * 32 + 16];
+    assert!((centre - 1.005).abs() < 1e-4, "{centre}");
+    // An empty mesh renders an empty frame.
+    let empty = homeseek_geometry::TriMesh::new();
+    assert!(
+        Rasterizer::new(&empty)
+            .render(&touching)
+            .depth
+            .iter()
+            .all(|&d| d == 0.0)
+    );
 }

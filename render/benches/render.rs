@@ -1,0 +1,182 @@
+//! Frames per second of the render backends.
+//!
+//! - `home_12_rooms/*`: RGB + depth + semantic of a 12-room procedural home
+//!   (seed 7) from 8 agent cameras at random navigable points (0.88 m, HFOV
+//!   79°), at 128², 256² and 640×480; one batch of 8 frames per iteration,
+//!   on 1 and 2 threads (rayon pools), and with the `gpu` feature the wgpu
+//!   backend (whatever adapter wgpu picks: lavapipe here) in batches of 8
+//!   and 64.
+//! - `peer_room/*`: the render issue's Open3D comparison. Depth only at
+//!   256², HFOV 79°, from (4, 1.25, 4) in 8 level views 45° apart, on the
+//!   102,162-triangle furnished room that
+//!   `shared/reference/peers/render/build_room.py` builds (set
+//!   `HOMESEEK_PEER_ROOM=/path/to/room_100k.obj`; skipped otherwise). The
+//!   peer's `depth_bench.py` run on the same file gives Open3D's figure; if
+//!   `HOMESEEK_PEER_DEPTH` names its `room_100k.obj.depth_view0.npy`, the
+//!   bench prints how our view 0 agrees with Open3D's.
+
+use std::hint::black_box;
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use homeseek_geometry::formats::LoadLimits;
+use homeseek_geometry::formats::obj::import_obj;
+use homeseek_geometry::procgen::{HomeParams, generate_home};
+use homeseek_geometry::{Point3, TriMesh};
+use homeseek_nav::{NavMesh, NavMeshSettings};
+use homeseek_render::{Camera, Outputs, Rasterizer};
+use rand_core::SeedableRng;
+
+fn home() -> (TriMesh, Vec<Point3>) {
+    let scene = generate_home(
+        &HomeParams {
+            rooms: 12,
+            ..HomeParams::default()
+        },
+        7,
+    )
+    .unwrap();
+    let nav = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
+    let spots = (0..8)
+        .map(|_| nav.random_navigable_point(&mut rng, Some(0)).unwrap().point)
+        .collect();
+    (scene.mesh, spots)
+}
+
+fn home_cameras(spots: &[Point3], w: u32, h: u32) -> Vec<Camera> {
+    spots
+        .iter()
+        .enumerate()
+        .map(|(k, p)| Camera::from_agent(w, h, 79.0, *p, k as f32 * 0.785, 0.0, 0.88).unwrap())
+        .collect()
+}
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+}
+
+const RESOLUTIONS: [(u32, u32); 3] = [(128, 128), (256, 256), (640, 480)];
+
+fn bench_home(c: &mut Criterion) {
+    let (mesh, spots) = home();
+    let raster = Rasterizer::new(&mesh);
+    let mut g = c.benchmark_group("home_12_rooms");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(8));
+    for (w, h) in RESOLUTIONS {
+        let cams = home_cameras(&spots, w, h);
+        for threads in [1, 2] {
+            let p = pool(threads);
+            g.bench_function(
+                BenchmarkId::new(format!("cpu_{w}x{h}"), format!("threads_{threads}")),
+                |b| p.install(|| b.iter(|| black_box(raster.render_batch(&cams, Outputs::ALL)))),
+            );
+        }
+    }
+    #[cfg(feature = "gpu")]
+    {
+        use homeseek_render::gpu::GpuRasterizer;
+        match GpuRasterizer::new(&mesh) {
+            Ok(gpu) => {
+                eprintln!("gpu adapter: {}", gpu.adapter_name());
+                for (w, h) in RESOLUTIONS {
+                    for batch in [8usize, 64] {
+                        let cams: Vec<Camera> = home_cameras(&spots, w, h)
+                            .into_iter()
+                            .cycle()
+                            .take(batch)
+                            .collect();
+                        g.throughput(Throughput::Elements(batch as u64));
+                        g.bench_function(
+                            BenchmarkId::new(format!("gpu_{w}x{h}"), format!("batch_{batch}")),
+                            |b| {
+                                b.iter(|| black_box(gpu.render_batch(&cams, Outputs::ALL).unwrap()))
+                            },
+                        );
+                    }
+                }
+            }
+            Err(e) => eprintln!("gpu benches skipped: {e}"),
+        }
+    }
+    g.finish();
+}
+
+fn peer_cameras() -> Vec<Camera> {
+    // The peer's view k looks along (sin φ, 0, cos φ), φ = k·45°; our yaw
+    // 0 looks along -Z, so yaw = π + φ gives the same view.
+    (0..8)
+        .map(|k| {
+            let yaw = std::f32::consts::PI + k as f32 * std::f32::consts::FRAC_PI_4;
+            Camera::from_agent(256, 256, 79.0, Point3::new(4.0, 0.0, 4.0), yaw, 0.0, 1.25).unwrap()
+        })
+        .collect()
+}
+
+fn read_npy_f32(bytes: &[u8]) -> Vec<f32> {
+    let header_len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    bytes[10 + header_len..]
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect()
+}
+
+fn bench_peer_room(c: &mut Criterion) {
+    let Ok(path) = std::env::var("HOMESEEK_PEER_ROOM") else {
+        eprintln!("peer_room skipped: set HOMESEEK_PEER_ROOM to room_100k.obj");
+        return;
+    };
+    let bytes = std::fs::read(&path).unwrap();
+    let mesh = import_obj(&bytes, &|_| None, &LoadLimits::default())
+        .unwrap()
+        .mesh;
+    eprintln!(
+        "peer room: {} triangles, {} vertices",
+        mesh.num_triangles(),
+        mesh.num_vertices()
+    );
+    let raster = Rasterizer::new(&mesh);
+    let cams = peer_cameras();
+    if let Ok(npy) = std::env::var("HOMESEEK_PEER_DEPTH") {
+        let theirs = read_npy_f32(&std::fs::read(npy).unwrap());
+        let ours = raster.render_with(&cams[0], Outputs::DEPTH).depth;
+        let close = ours
+            .iter()
+            .zip(&theirs)
+            .filter(|(a, b)| (**a - **b).abs() <= 1e-3)
+            .count();
+        let max = ours
+            .iter()
+            .zip(&theirs)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f32, f32::max);
+        eprintln!(
+            "view 0 against Open3D: {close}/{} pixels within 1 mm, max difference {max:.4} m",
+            ours.len()
+        );
+    }
+    let mut g = c.benchmark_group("peer_room");
+    g.sample_size(30);
+    g.throughput(Throughput::Elements(8));
+    for threads in [1, 2] {
+        let p = pool(threads);
+        g.bench_function(
+            BenchmarkId::new("cpu_depth_256", format!("threads_{threads}")),
+            |b| p.install(|| b.iter(|| black_box(raster.render_batch(&cams, Outputs::DEPTH)))),
+        );
+    }
+    // One frame at a time on 2 threads: the tiled path.
+    let p = pool(2);
+    g.throughput(Throughput::Elements(1));
+    g.bench_function(
+        BenchmarkId::new("cpu_depth_256_one_frame", "threads_2"),
+        |b| p.install(|| b.iter(|| black_box(raster.render_with(&cams[1], Outputs::DEPTH)))),
+    );
+    g.finish();
+}
+
+criterion_group!(benches, bench_home, bench_peer_room);
+criterion_main!(benches);

@@ -1,0 +1,546 @@
+//! The wgpu backend (feature `gpu`): headless, offscreen, batched.
+//!
+//! A batch of cameras is drawn in one render pass into an atlas: each
+//! camera gets its own viewport, and one draw call per camera selects its
+//! matrices by instance index, so a whole batch is one submission and one
+//! read-back. Three colour targets come back: `Rgba8Unorm` colour, `R32Float`
+//! planar depth (interpolated in camera space, so exact at each pixel, and 0
+//! where nothing was drawn) and `R32Uint` instance ids. Depth testing uses
+//! reversed z with an infinite far plane (`z = near / depth`), which keeps
+//! full float precision at every distance; the far plane is applied per
+//! fragment.
+//!
+//! The adapter is whatever wgpu finds: a real GPU, or on a machine without
+//! one Mesa's software Vulkan driver (lavapipe; Debian's
+//! `mesa-vulkan-drivers`). `WGPU_BACKEND` (e.g. `vulkan`) and
+//! `WGPU_ADAPTER_NAME` choose among several, as everywhere in wgpu.
+//!
+//! ```no_run
+//! use homeseek_geometry::procgen::{generate_home, HomeParams};
+//! use homeseek_geometry::Point3;
+//! use homeseek_render::{gpu::GpuRasterizer, Camera, Outputs};
+//! let scene = generate_home(&HomeParams::default(), 1).unwrap();
+//! let gpu = GpuRasterizer::new(&scene.mesh).unwrap();
+//! let c = scene.rooms[0].aabb.center();
+//! let cams: Vec<Camera> = (0..64)
+//!     .map(|k| Camera::from_agent(128, 128, 79.0, Point3::new(c.x, 0.0, c.z), k as f32 * 0.1, 0.0, 0.88).unwrap())
+//!     .collect();
+//! let frames = gpu.render_batch(&cams, Outputs::ALL).unwrap();
+//! assert_eq!(frames.len(), 64);
+//! ```
+
+use std::borrow::Cow;
+use std::format;
+use std::string::String;
+use std::sync::Mutex;
+use std::vec::Vec;
+
+use homeseek_geometry::{TriMesh, Vector3};
+use wgpu::util::DeviceExt;
+
+use crate::camera::Camera;
+use crate::error::RenderError;
+use crate::frame::{Frame, Outputs};
+use crate::raster::Renderer;
+
+/// The most pixels drawn in one submission (bounds the memory of the
+/// atlas and its read-back buffers: 28 bytes a pixel).
+pub const MAX_BATCH_PIXELS: u64 = 1 << 22;
+
+const SHADER: &str = include_str!("gpu.wgsl");
+/// Bytes per vertex: position (3 × f32), shaded colour (3 × f32), id (u32).
+const VERTEX_BYTES: u64 = 28;
+/// Bytes per camera in the storage buffer (see `Cam` in the shader).
+const CAMERA_BYTES: usize = 96;
+
+/// Render targets for one atlas size, kept between calls.
+struct Targets {
+    size: (u32, u32),
+    color: wgpu::Texture,
+    depth: wgpu::Texture,
+    ids: wgpu::Texture,
+    zbuffer: wgpu::Texture,
+    readback: [wgpu::Buffer; 3],
+}
+
+/// A mesh uploaded to a GPU, ready to render batches of cameras.
+pub struct GpuRasterizer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    vertices: wgpu::Buffer,
+    vertex_count: u32,
+    max_side: u32,
+    info: wgpu::AdapterInfo,
+    targets: Mutex<Option<Targets>>,
+}
+
+fn gpu_err(what: &str, e: impl core::fmt::Display) -> RenderError {
+    RenderError::Gpu(format!("{what}: {e}"))
+}
+
+impl GpuRasterizer {
+    /// Finds an adapter, opens a device and uploads `mesh`.
+    ///
+    /// Errors when there is no adapter (no GPU and no software driver), or
+    /// the mesh is empty or too large for one vertex buffer.
+    pub fn new(mesh: &TriMesh) -> Result<GpuRasterizer, RenderError> {
+        if mesh.num_triangles() == 0 {
+            return Err(RenderError::Gpu("the mesh has no triangles".into()));
+        }
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            ..Default::default()
+        }))
+        .map_err(|e| {
+            gpu_err(
+                "no GPU adapter (install a Vulkan driver, e.g. Mesa's lavapipe)",
+                e,
+            )
+        })?;
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        let max_side = limits.max_texture_dimension_2d;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("homeseek-render"),
+            required_features: wgpu::Features::empty(),
+            required_limits: limits.clone(),
+            experimental_features: wgpu::ExperimentalFeatures::disabled(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        }))
+        .map_err(|e| gpu_err("the adapter refused a device", e))?;
+
+        let bytes = (mesh.num_triangles() as u64) * 3 * VERTEX_BYTES;
+        if bytes > limits.max_buffer_size {
+            return Err(RenderError::Gpu(format!(
+                "the mesh needs a {bytes}-byte vertex buffer; this adapter allows {}",
+                limits.max_buffer_size
+            )));
+        }
+        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("homeseek vertices"),
+            contents: &vertex_bytes(mesh),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("homeseek shader"),
+            source: wgpu::ShaderSource::Wgsl(Cow::Borrowed(SHADER)),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("homeseek cameras"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only: true },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("homeseek pipeline layout"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let attributes = [
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Float32x3,
+                offset: 0,
+                shader_location: 0,
+            },
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Float32x3,
+                offset: 12,
+                shader_location: 1,
+            },
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Uint32,
+                offset: 24,
+                shader_location: 2,
+            },
+        ];
+        let target = |format| {
+            Some(wgpu::ColorTargetState {
+                format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })
+        };
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("homeseek pipeline"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: VERTEX_BYTES,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &attributes,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                // Both faces, as the CPU rasterizer.
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: wgpu::TextureFormat::Depth32Float,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Greater),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs"),
+                compilation_options: Default::default(),
+                targets: &[
+                    target(wgpu::TextureFormat::Rgba8Unorm),
+                    target(wgpu::TextureFormat::R32Float),
+                    target(wgpu::TextureFormat::R32Uint),
+                ],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        Ok(GpuRasterizer {
+            device,
+            queue,
+            pipeline,
+            layout,
+            vertices,
+            vertex_count: (mesh.num_triangles() * 3) as u32,
+            max_side,
+            info,
+            targets: Mutex::new(None),
+        })
+    }
+
+    /// The adapter's name and backend, e.g. `llvmpipe (LLVM 15.0.6, 256
+    /// bits) (Vulkan)`.
+    pub fn adapter_name(&self) -> String {
+        format!("{} ({:?})", self.info.name, self.info.backend)
+    }
+
+    /// Whether the adapter is a software renderer (lavapipe, llvmpipe).
+    pub fn is_software(&self) -> bool {
+        self.info.device_type == wgpu::DeviceType::Cpu
+    }
+
+    /// One frame per camera, in order. All cameras must share a resolution;
+    /// as many as fit go into each submission (at most
+    /// [`MAX_BATCH_PIXELS`] pixels and the adapter's texture size).
+    pub fn render_batch(
+        &self,
+        cameras: &[Camera],
+        outputs: Outputs,
+    ) -> Result<Vec<Frame>, RenderError> {
+        let Some(first) = cameras.first() else {
+            return Ok(Vec::new());
+        };
+        let (w, h) = (first.width, first.height);
+        if let Some(c) = cameras.iter().find(|c| (c.width, c.height) != (w, h)) {
+            return Err(RenderError::MixedResolutions {
+                first: (w, h),
+                other: (c.width, c.height),
+            });
+        }
+        if w > self.max_side || h > self.max_side {
+            return Err(RenderError::Resolution {
+                width: w,
+                height: h,
+                max: self.max_side,
+            });
+        }
+        // Atlas layout: columns × rows of w × h, the width padded so that
+        // a row of 4-byte texels is a multiple of 256 bytes.
+        let cols = (self.max_side / w).max(1);
+        let by_pixels = (MAX_BATCH_PIXELS / (w as u64 * h as u64)).max(1) as u32;
+        let per_batch = cols.saturating_mul(self.max_side / h).min(by_pixels).max(1);
+        let mut frames = Vec::with_capacity(cameras.len());
+        for chunk in cameras.chunks(per_batch as usize) {
+            let n = chunk.len() as u32;
+            let used_cols = n.min(cols);
+            let rows = n.div_ceil(used_cols);
+            let atlas_w = (used_cols * w).div_ceil(64) * 64;
+            let atlas = (atlas_w, rows * h);
+            frames.extend(self.render_chunk(chunk, used_cols, atlas, outputs)?);
+        }
+        Ok(frames)
+    }
+
+    fn render_chunk(
+        &self,
+        cameras: &[Camera],
+        cols: u32,
+        atlas: (u32, u32),
+        outputs: Outputs,
+    ) -> Result<Vec<Frame>, RenderError> {
+        let (w, h) = (cameras[0].width, cameras[0].height);
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let mut guard = self
+            .targets
+            .lock()
+            .map_err(|_| RenderError::Gpu("a render on another thread panicked".into()))?;
+        if guard.as_ref().map(|t| t.size) != Some(atlas) {
+            *guard = Some(self.make_targets(atlas));
+        }
+        let targets = guard.as_ref().expect("made above");
+        let camera_data: Vec<u8> = cameras.iter().flat_map(camera_bytes).collect();
+        let camera_buffer = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("homeseek camera batch"),
+                contents: &camera_data,
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+        let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("homeseek cameras"),
+            layout: &self.layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: camera_buffer.as_entire_binding(),
+            }],
+        });
+        let views = [&targets.color, &targets.depth, &targets.ids]
+            .map(|t| t.create_view(&wgpu::TextureViewDescriptor::default()));
+        let zview = targets
+            .zbuffer
+            .create_view(&wgpu::TextureViewDescriptor::default());
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("homeseek batch"),
+            });
+        {
+            let attach = |view| {
+                Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })
+            };
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("homeseek cameras"),
+                color_attachments: &[attach(&views[0]), attach(&views[1]), attach(&views[2])],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &zview,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(0.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                ..Default::default()
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &bind_group, &[]);
+            pass.set_vertex_buffer(0, self.vertices.slice(..));
+            for k in 0..cameras.len() as u32 {
+                let (x, y) = ((k % cols) * w, (k / cols) * h);
+                pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
+                pass.set_scissor_rect(x, y, w, h);
+                pass.draw(0..self.vertex_count, k..k + 1);
+            }
+        }
+        let wanted = [outputs.rgb, outputs.depth, outputs.semantic];
+        let textures = [&targets.color, &targets.depth, &targets.ids];
+        for k in 0..3 {
+            if wanted[k] {
+                encoder.copy_texture_to_buffer(
+                    textures[k].as_image_copy(),
+                    wgpu::TexelCopyBufferInfo {
+                        buffer: &targets.readback[k],
+                        layout: wgpu::TexelCopyBufferLayout {
+                            offset: 0,
+                            bytes_per_row: Some(atlas.0 * 4),
+                            rows_per_image: Some(atlas.1),
+                        },
+                    },
+                    wgpu::Extent3d {
+                        width: atlas.0,
+                        height: atlas.1,
+                        depth_or_array_layers: 1,
+                    },
+                );
+            }
+        }
+        self.queue.submit([encoder.finish()]);
+        let mut images: [Option<Vec<u8>>; 3] = [None, None, None];
+        for k in 0..3 {
+            if !wanted[k] {
+                continue;
+            }
+            let buffer = &targets.readback[k];
+            let (tx, rx) = std::sync::mpsc::channel();
+            buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+                let _ = tx.send(r);
+            });
+            self.device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .map_err(|e| gpu_err("waiting for the GPU", e))?;
+            rx.recv()
+                .map_err(|e| gpu_err("reading back", e))?
+                .map_err(|e| gpu_err("reading back", e))?;
+            let view = buffer
+                .get_mapped_range(..)
+                .map_err(|e| gpu_err("reading back", e))?;
+            images[k] = Some(view.to_vec());
+            drop(view);
+            buffer.unmap();
+        }
+        if let Some(e) = pollster::block_on(validation.pop()) {
+            return Err(gpu_err("wgpu validation", e));
+        }
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(gpu_err("out of GPU memory", e));
+        }
+        let stride = atlas.0 as usize;
+        let frames = (0..cameras.len() as u32)
+            .map(|k| {
+                let (x0, y0) = (((k % cols) * w) as usize, ((k / cols) * h) as usize);
+                let texel = |img: &[u8], x: usize, y: usize| {
+                    let at = ((y0 + y) * stride + x0 + x) * 4;
+                    [img[at], img[at + 1], img[at + 2], img[at + 3]]
+                };
+                let pixels =
+                    || (0..h as usize).flat_map(move |y| (0..w as usize).map(move |x| (x, y)));
+                Frame {
+                    width: w,
+                    height: h,
+                    rgb: images[0].as_ref().map_or_else(Vec::new, |img| {
+                        pixels()
+                            .map(|(x, y)| {
+                                let t = texel(img, x, y);
+                                [t[0], t[1], t[2]]
+                            })
+                            .collect()
+                    }),
+                    depth: images[1].as_ref().map_or_else(Vec::new, |img| {
+                        pixels()
+                            .map(|(x, y)| f32::from_le_bytes(texel(img, x, y)))
+                            .collect()
+                    }),
+                    semantic: images[2].as_ref().map_or_else(Vec::new, |img| {
+                        pixels()
+                            .map(|(x, y)| u32::from_le_bytes(texel(img, x, y)))
+                            .collect()
+                    }),
+                }
+            })
+            .collect();
+        Ok(frames)
+    }
+
+    fn make_targets(&self, size: (u32, u32)) -> Targets {
+        let texture = |format, usage| {
+            self.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("homeseek target"),
+                size: wgpu::Extent3d {
+                    width: size.0,
+                    height: size.1,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let out = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
+        let readback = || {
+            self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("homeseek read-back"),
+                size: size.0 as u64 * size.1 as u64 * 4,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        Targets {
+            size,
+            color: texture(wgpu::TextureFormat::Rgba8Unorm, out),
+            depth: texture(wgpu::TextureFormat::R32Float, out),
+            ids: texture(wgpu::TextureFormat::R32Uint, out),
+            zbuffer: texture(
+                wgpu::TextureFormat::Depth32Float,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            ),
+            readback: [readback(), readback(), readback()],
+        }
+    }
+}
+
+impl Renderer for GpuRasterizer {
+    fn render_cameras(
+        &self,
+        cameras: &[Camera],
+        outputs: Outputs,
+    ) -> Result<Vec<Frame>, RenderError> {
+        self.render_batch(cameras, outputs)
+    }
+}
+
+/// The mesh as a triangle soup: each corner with its position, its colour
+/// shaded as the CPU rasterizer shades it, and its triangle's instance id.
+fn vertex_bytes(mesh: &TriMesh) -> Vec<u8> {
+    let light = Vector3::new(0.3, 0.9, 0.4).normalize();
+    let mut out = Vec::with_capacity(mesh.num_triangles() * 3 * VERTEX_BYTES as usize);
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        let n = mesh.face_normal(t).unwrap_or_else(Vector3::zeros);
+        let shade = 0.55 + 0.45 * n.dot(&light).abs();
+        for &v in tri {
+            let p = mesh.positions[v as usize];
+            let c = mesh.colors[v as usize];
+            for x in [p.x, p.y, p.z] {
+                out.extend_from_slice(&x.to_le_bytes());
+            }
+            for ch in &c[..3] {
+                out.extend_from_slice(&((*ch as f32 * shade / 255.0).min(1.0)).to_le_bytes());
+            }
+            out.extend_from_slice(&mesh.triangle_instances[t].to_le_bytes());
+        }
+    }
+    out
+}
+
+/// A camera as the shader's `Cam`: the world-to-camera matrix (column
+/// major), the projection terms and the clip planes.
+fn camera_bytes(cam: &Camera) -> Vec<u8> {
+    let m = cam.pose.inverse().to_homogeneous();
+    let (w, h) = (cam.width as f32, cam.height as f32);
+    let mut v: Vec<f32> = m.as_slice().to_vec();
+    v.extend_from_slice(&[
+        2.0 * cam.fx / w,
+        2.0 * cam.fy / h,
+        2.0 * cam.cx / w - 1.0,
+        1.0 - 2.0 * cam.cy / h,
+        cam.near,
+        cam.far,
+        0.0,
+        0.0,
+    ]);
+    debug_assert_eq!(v.len() * 4, CAMERA_BYTES);
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+// A renderer is shared between the threads of a pipeline.
+const _: () = {
+    const fn is_send_sync<T: Send + Sync>() {}
+    is_send_sync::<GpuRasterizer>();
+};
