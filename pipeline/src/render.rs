@@ -7,7 +7,8 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use homeseek_geometry::Point3;
 use homeseek_geometry::formats::{LoadLimits, load_scene};
-use homeseek_render::{Camera, Rasterizer};
+use homeseek_render::gpu::GpuRasterizer;
+use homeseek_render::{Camera, Outputs, Rasterizer};
 use serde::Serialize;
 
 #[derive(Args)]
@@ -41,6 +42,20 @@ pub struct RenderArgs {
     /// Print the camera intrinsics and files as JSON.
     #[arg(long)]
     json: bool,
+    /// Which renderer: the CPU rasterizer, or the wgpu backend (a GPU, or
+    /// Mesa's lavapipe where there is none).
+    #[arg(long, value_enum, default_value_t = Backend::Cpu)]
+    backend: Backend,
+}
+
+/// A render backend.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Backend {
+    /// The CPU rasterizer (the reference).
+    Cpu,
+    /// wgpu.
+    Gpu,
 }
 
 #[derive(Serialize)]
@@ -54,6 +69,9 @@ struct Report {
     hfov_deg: f32,
     vfov_deg: f32,
     position: [f32; 3],
+    backend: Backend,
+    /// The GPU adapter, with `--backend gpu`.
+    adapter: Option<String>,
     files: Vec<PathBuf>,
 }
 
@@ -129,7 +147,15 @@ pub fn run(a: RenderArgs) -> Result<()> {
         a.tilt.to_radians(),
         a.sensor_height,
     )?;
-    let frame = Rasterizer::new(&scene.mesh).render(&cam);
+    let (frame, adapter) = match a.backend {
+        Backend::Cpu => (Rasterizer::new(&scene.mesh).render(&cam), None),
+        Backend::Gpu => {
+            let gpu = GpuRasterizer::new(&scene.mesh)
+                .with_context(|| format!("{}: --backend gpu", a.scene.display()))?;
+            let mut frames = gpu.render_batch(&[cam], Outputs::ALL)?;
+            (frames.remove(0), Some(gpu.adapter_name()))
+        }
+    };
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("{}: cannot create", a.out.display()))?;
     let (w, h) = (frame.width, frame.height);
@@ -201,6 +227,8 @@ pub fn run(a: RenderArgs) -> Result<()> {
         hfov_deg: a.hfov,
         vfov_deg: cam.vfov_deg(),
         position: (cam.pose * Point3::origin()).into(),
+        backend: a.backend,
+        adapter,
         files: vec![rgb_path, depth_npy, depth_png, sem_npy, sem_png],
     };
     if a.json {

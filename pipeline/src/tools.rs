@@ -11,7 +11,8 @@ use homeseek_learn::{
     Policy, PolicyConfig, PolicyInput, Tensor, Trainer, TrainerConfig, Trajectory,
 };
 use homeseek_physics::{ObjectSpec, PhysicsSettings, PhysicsWorld};
-use homeseek_render::{Camera, Rasterizer};
+use homeseek_render::gpu::GpuRasterizer;
+use homeseek_render::{Camera, Outputs, Rasterizer};
 use homeseek_tasks::{
     Env, ObjectNavGenParams, PickPlaceDataset, PickPlaceEnv, SceneContext, TaskConfig,
     objectnav_dataset, replay_objectnav, replay_pickplace,
@@ -157,6 +158,15 @@ fn rate(seconds: f64, mut f: impl FnMut()) -> f64 {
 /// Quick single-thread throughput figures of each layer, as one JSON
 /// object (criterion benches in each crate give the careful numbers).
 pub fn bench(a: BenchArgs) -> Result<()> {
+    // One thread, as the figures say: the renderer would otherwise tile
+    // frames over rayon's pool.
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()?
+        .install(|| bench_one_thread(a))
+}
+
+fn bench_one_thread(a: BenchArgs) -> Result<()> {
     let s = a.seconds.max(0.2);
     let scene = generate_home(
         &HomeParams {
@@ -185,6 +195,42 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         }))
     };
     let (f128, f256, f640) = (frames(128, 128)?, frames(256, 256)?, frames(640, 480)?);
+    // The wgpu backend in batches of 64, where an adapter exists.
+    let gpu = match GpuRasterizer::new(&scene.mesh) {
+        Ok(gpu) => {
+            let batch = |w: u32, h: u32| -> Result<f64> {
+                let cams = (0..64)
+                    .map(|k| {
+                        Camera::from_agent(
+                            w,
+                            h,
+                            79.0,
+                            homeseek_geometry::Point3::new(c.x, 0.0, c.z),
+                            k as f32 * 0.1,
+                            0.0,
+                            0.88,
+                        )
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                let mut err = None;
+                let per_s = rate(s, || {
+                    if let Err(e) = gpu.render_batch(&cams, Outputs::ALL) {
+                        err = Some(e);
+                    }
+                });
+                match err {
+                    Some(e) => Err(e.into()),
+                    None => Ok(per_s * 64.0),
+                }
+            };
+            serde_json::json!({
+                "adapter": gpu.adapter_name(),
+                "batch": 64,
+                "fps": { "128x128": batch(128, 128)?, "256x256": batch(256, 256)? },
+            })
+        }
+        Err(e) => serde_json::json!({ "unavailable": e.to_string() }),
+    };
     let cfg = TaskConfig::objectnav().with_resolution(128, 128);
     let ctx = SceneContext::new(scene.clone(), &cfg)?;
     let mut rng = Pcg64Mcg::new(1);
@@ -278,6 +324,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
             "threads": 1,
             "procgen_homes_per_s": homes,
             "render_fps": { "128x128": f128, "256x256": f256, "640x480": f640 },
+            "render_gpu": gpu,
             "objectnav_env_steps_per_s_rgbd_128": env_rate,
             "physics_ticks_per_s": { "objects": objects, "ticks_per_s": ticks },
             "bc_train_timesteps_per_s_objectnav_policy_64": train_rate,

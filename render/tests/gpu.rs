@@ -1,7 +1,7 @@
-//! The wgpu backend against the CPU rasterizer. Runs with `--features gpu`;
-//! CI runs it on Mesa's lavapipe and sets `HOMESEEK_REQUIRE_GPU=1` so that
-//! a missing adapter fails instead of skipping.
-#![cfg(feature = "gpu")]
+//! The wgpu backend against the CPU rasterizer (the crate's tests build
+//! with `gpu` on). Without an adapter these tests print that they skip;
+//! CI runs them on Mesa's lavapipe with `HOMESEEK_REQUIRE_GPU=1`, so that a
+//! missing adapter fails there.
 
 use homeseek_geometry::TriMesh;
 use homeseek_geometry::procgen::{HomeParams, generate_home};
