@@ -17,12 +17,15 @@ use homeseek_learn::{
 };
 use homeseek_tasks::{
     Demonstration, Env, EpisodeMetrics, Explorer, ObjectNavDataset, ObjectNavEpisode,
-    ObjectNavGenParams, Observations, SceneContext, TaskConfig, TaskKind, inflection_coefficient,
-    objectnav_dataset, replay_labels, shortest_path_demo, training_sequence,
+    ObjectNavGenParams, Observations, SceneContext, TaskConfig, TaskKind, TopDownMap,
+    inflection_coefficient, objectnav_dataset, replay_labels, shortest_path_demo,
+    training_sequence,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
+
+use crate::figures::{METHODS, top_down_figure};
 
 /// An experiment: what `run` generates, trains and evaluates.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -53,6 +56,30 @@ pub struct ExperimentConfig {
     pub trainer: TrainerConfig,
     /// Sample actions (true) or act greedily (false) in evaluation.
     pub sample_actions: bool,
+    /// Checkpoint selection: every `select_every` epochs each policy is
+    /// evaluated on the episodes of `select_homes` further unseen homes
+    /// (neither trained on nor used in the final evaluation), and the best
+    /// checkpoint (success, then SPL) is the one evaluated and saved. 0
+    /// keeps the last epoch's.
+    #[serde(default)]
+    pub select_every: usize,
+    /// Homes of the selection subset.
+    #[serde(default)]
+    pub select_homes: u64,
+    /// Selection episodes per home.
+    #[serde(default = "default_select_episodes")]
+    pub select_episodes_per_home: usize,
+    /// Seed of the first selection home.
+    #[serde(default = "default_select_seed")]
+    pub select_seed: u64,
+}
+
+fn default_select_episodes() -> usize {
+    4
+}
+
+fn default_select_seed() -> u64 {
+    50_000
 }
 
 /// Presets shipped in `pipeline/configs/`.
@@ -279,13 +306,62 @@ pub fn demo_trajectory(
     ))
 }
 
-/// Runs a policy on an episode (greedy or sampled) and returns its measures.
+/// One episode as an agent played it: its measures, its actions (task ids)
+/// and the agent's positions from the start to the end.
+#[derive(Clone, Debug)]
+pub struct Rollout {
+    /// The final measures.
+    pub metrics: EpisodeMetrics,
+    /// The actions taken.
+    pub actions: Vec<u32>,
+    /// Feet positions, the start first.
+    pub path: Vec<[f32; 3]>,
+}
+
+impl Rollout {
+    /// A demonstration's rollout, read back from its recorded replay
+    /// (Habitat-Web's layout: a first STOP step holds the start state, then
+    /// one step per action with the state after it).
+    pub fn of_demo(d: &Demonstration) -> Result<Rollout> {
+        let steps = d.episode.reference_replay.as_deref().unwrap_or_default();
+        let mut actions = Vec::with_capacity(steps.len());
+        let mut path = Vec::with_capacity(steps.len());
+        for (k, s) in steps.iter().enumerate() {
+            if k > 0 {
+                let a = TaskKind::ObjectNav.action_by_name(&s.action)?;
+                actions.push(TaskKind::ObjectNav.id(a)?);
+            }
+            if let Some(st) = &s.agent_state {
+                path.push(st.position);
+            }
+        }
+        Ok(Rollout {
+            metrics: d.metrics.clone(),
+            actions,
+            path,
+        })
+    }
+
+    /// How often each of ObjectNav's six actions was taken.
+    pub fn action_counts(&self) -> [u64; 6] {
+        let mut n = [0u64; 6];
+        for &a in &self.actions {
+            if let Some(c) = n.get_mut(a as usize) {
+                *c += 1;
+            }
+        }
+        n
+    }
+}
+
+/// Runs a policy on an episode (greedy or sampled): its measures, actions
+/// and path.
 pub fn evaluate_episode(
     env: &mut Env<'_>,
     policy: &Policy<f32>,
     episode: &ObjectNavEpisode,
     rng: Option<&mut Pcg64Mcg>,
-) -> Result<EpisodeMetrics> {
+) -> Result<Rollout> {
     let cfg = policy.config();
     let goal_ids: BTreeSet<u32> = episode.goals.iter().map(|g| g.object_id).collect();
     let mut obs = env.reset(episode)?;
@@ -293,12 +369,22 @@ pub fn evaluate_episode(
     let mut prev = cfg.actions;
     let mut mask = 0.0;
     let mut rng = rng;
+    let mut actions = Vec::new();
+    let mut path: Vec<[f32; 3]> = env.pose().map(|p| p.position.into()).into_iter().collect();
     loop {
         let x = observation_input(&obs, &goal_ids, prev, mask, cfg)?;
         let a = policy.act(&x, &mut hidden, rng.as_deref_mut())?[0];
         let r = env.step_id(a as u32)?;
+        actions.push(a as u32);
+        if let Some(p) = env.pose() {
+            path.push(p.position.into());
+        }
         if r.done {
-            return Ok(r.metrics);
+            return Ok(Rollout {
+                metrics: r.metrics,
+                actions,
+                path,
+            });
         }
         obs = r.observations;
         prev = a;
@@ -353,7 +439,9 @@ impl Aggregate {
             goal_room_time: mean(&|m| m.goal_room_time as f64),
             peeks: mean(&|m| f64::from(u8::from(m.peeks > 0))),
             panoramic_turns: mean(&|m| f64::from(u8::from(m.panoramic_turns > 0))),
-            beeline: succ.iter().map(|m| m.beeline as f64).sum::<f64>() / succ.len().max(1) as f64,
+            // `+ 0.0`: an empty float sum is -0.0.
+            beeline: succ.iter().map(|m| m.beeline as f64).sum::<f64>() / succ.len().max(1) as f64
+                + 0.0,
         }
     }
 }
@@ -423,14 +511,55 @@ fn write(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
 }
 
-/// Renders a demonstration set's observations and trains one policy on it:
-/// the policy, its checkpoint and a line for the log.
+/// A policy's scores on the selection subset after an epoch.
+#[derive(Clone, Debug, Serialize)]
+pub struct SelectionPoint {
+    /// Epochs trained (1-based).
+    pub epoch: usize,
+    /// Mean success on the subset.
+    pub success: f64,
+    /// Mean SPL on the subset.
+    pub spl: f64,
+}
+
+/// The policy as trained: the chosen checkpoint, a log line and the
+/// selection curve with the chosen epoch.
+struct Trained {
+    policy: Policy<f32>,
+    checkpoint: homeseek_learn::Checkpoint,
+    line: String,
+    curve: Vec<SelectionPoint>,
+    chosen_epoch: usize,
+}
+
+/// Mean success and SPL of `policy` on the selection episodes.
+fn selection_score(
+    c: &ExperimentConfig,
+    policy: &Policy<f32>,
+    select: &[(Home, ObjectNavDataset)],
+) -> Result<(f64, f64)> {
+    let mut ms = Vec::new();
+    for (home, d) in select {
+        let mut env = Env::new(&home.ctx, task_config(c))?;
+        for e in &d.episodes {
+            let mut rng = Pcg64Mcg::new(7);
+            let sample = c.sample_actions;
+            ms.push(evaluate_episode(&mut env, policy, e, sample.then_some(&mut rng))?.metrics);
+        }
+    }
+    let a = Aggregate::of(&ms);
+    Ok((a.success, a.spl))
+}
+
+/// Renders a demonstration set's observations and trains one policy on it,
+/// choosing the checkpoint on the selection subset when the config asks.
 fn train_one(
     c: &ExperimentConfig,
     policy_cfg: &PolicyConfig,
     homes: &[Home],
     demos: &[(usize, Demonstration)],
-) -> Result<(Policy<f32>, homeseek_learn::Checkpoint, String)> {
+    select: &[(Home, ObjectNavDataset)],
+) -> Result<Trained> {
     if demos.is_empty() {
         bail!("no demonstrations to train on");
     }
@@ -450,24 +579,61 @@ fn train_one(
     let mut policy = Policy::<f32>::new(policy_cfg, &mut rng)?;
     let mut trainer = Trainer::new(c.trainer.clone())?;
     let mut last = None;
-    for _ in 0..c.epochs {
+    let mut curve = Vec::new();
+    let mut best: Option<(f64, f64, usize, Policy<f32>, homeseek_learn::Checkpoint)> = None;
+    let selecting = c.select_every > 0 && !select.is_empty();
+    for epoch in 1..=c.epochs {
         last = Some(trainer.train_epoch(&mut policy, &trajs)?);
+        if selecting && (epoch % c.select_every == 0 || epoch == c.epochs) {
+            let (success, spl) = selection_score(c, &policy, select)?;
+            curve.push(SelectionPoint {
+                epoch,
+                success,
+                spl,
+            });
+            // Ties go to the later epoch (more training, same score).
+            if best.as_ref().is_none_or(|b| (success, spl) >= (b.0, b.1)) {
+                best = Some((
+                    success,
+                    spl,
+                    epoch,
+                    policy.clone(),
+                    trainer.checkpoint(&policy)?,
+                ));
+            }
+        }
     }
-    let s = last.expect("epochs > 0");
+    let s = last.context("the config asks for 0 epochs")?;
+    let (policy, checkpoint, chosen_epoch) = match best {
+        Some((_, _, e, p, ck)) => (p, ck, e),
+        None => {
+            let ck = trainer.checkpoint(&policy)?;
+            (policy, ck, c.epochs)
+        }
+    };
     let line = format!(
-        "{} trajectories, inflection coefficient {coef:.2}, final loss {:.3}, accuracy {:.3}",
+        "{} trajectories, inflection coefficient {coef:.2}, final loss {:.3}, accuracy {:.3}, checkpoint of epoch {chosen_epoch}",
         trajs.len(),
         s.loss,
         s.accuracy
     );
-    let ckpt = trainer.checkpoint(&policy)?;
-    Ok((policy, ckpt, line))
+    Ok(Trained {
+        policy,
+        checkpoint,
+        line,
+        curve,
+        chosen_epoch,
+    })
 }
 
 struct HomeEval {
     dataset: Vec<u8>,
     per_episode: Vec<serde_json::Value>,
     rows: [Vec<EpisodeMetrics>; 4],
+    /// Action counts per method.
+    actions: [[u64; 6]; 4],
+    /// The home's first episode as the four methods played it.
+    map: Option<(ObjectNavEpisode, Vec<Rollout>)>,
 }
 
 /// One unseen home: its episodes, both policies and both demonstrators on each.
@@ -483,26 +649,35 @@ fn eval_home(
     let mut env = Env::new(&home.ctx, blind(c))?;
     let mut rows: [Vec<EpisodeMetrics>; 4] = Default::default();
     let mut per_episode = Vec::new();
+    let mut map = None;
+    let mut actions = [[0u64; 6]; 4];
     for e in &d.episodes {
         let mut rng = Pcg64Mcg::new(7);
         let sample = c.sample_actions;
         let a = evaluate_episode(&mut seeing, &checkpoints[0], e, sample.then_some(&mut rng))?;
         let b = evaluate_episode(&mut seeing, &checkpoints[1], e, sample.then_some(&mut rng))?;
-        let sp = shortest_path_demo(&mut env, e)?.metrics;
-        let ex = explorer.demonstrate(&mut env, e)?.metrics;
+        let sp = Rollout::of_demo(&shortest_path_demo(&mut env, e)?)?;
+        let ex = Rollout::of_demo(&explorer.demonstrate(&mut env, e)?)?;
         per_episode.push(serde_json::json!({
             "scene": home.id, "episode": e.episode_id, "category": e.object_category,
-            "il_shortest_path": metrics_json(&a), "il_explorer": metrics_json(&b),
-            "shortest_path_demonstrator": metrics_json(&sp), "explorer_demonstrator": metrics_json(&ex),
+            "il_shortest_path": rollout_json(&a), "il_explorer": rollout_json(&b),
+            "shortest_path_demonstrator": rollout_json(&sp), "explorer_demonstrator": rollout_json(&ex),
         }));
-        for (row, m) in rows.iter_mut().zip([a, b, sp, ex]) {
-            row.push(m);
+        let all = [a, b, sp, ex];
+        for ((row, n), r) in rows.iter_mut().zip(&mut actions).zip(&all) {
+            row.push(r.metrics.clone());
+            count_actions(n, r);
+        }
+        if map.is_none() {
+            map = Some((e.clone(), all.to_vec()));
         }
     }
     Ok(HomeEval {
         dataset: d.to_json_gz(),
         per_episode,
         rows,
+        actions,
+        map,
     })
 }
 
@@ -555,6 +730,41 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
         quiet,
     )?;
     let val = make_homes(c, c.val_seed, c.val_homes, &dir.join("scenes/val"), quiet)?;
+    // The checkpoint-selection subset: further unseen homes.
+    let mut select = Vec::new();
+    if c.select_every > 0 && c.select_homes > 0 {
+        let homes = make_homes(
+            c,
+            c.select_seed,
+            c.select_homes,
+            &dir.join("scenes/select"),
+            quiet,
+        )?;
+        for (h, home) in homes.into_iter().enumerate() {
+            let d = episodes(
+                &home,
+                c.select_episodes_per_home,
+                c.select_seed + 2000 + h as u64,
+            )?;
+            write(
+                &dir.join(format!(
+                    "datasets/objectnav/select/content/{}.json.gz",
+                    home.ctx.scene.name
+                )),
+                &d.to_json_gz(),
+            )?;
+            select.push((home, d));
+        }
+        note(
+            format!(
+                "checkpoint selection every {} epochs on {} episodes of {} further unseen homes",
+                c.select_every,
+                select.iter().map(|s| s.1.episodes.len()).sum::<usize>(),
+                select.len()
+            ),
+            &mut log,
+        );
+    }
 
     // Demonstrations: the explorer on `demos_per_home` episodes per home;
     // shortest paths on more episodes until their total steps match.
@@ -614,22 +824,26 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
     // Train one policy on each set, both at once (one core each; each run
     // is single-threaded and deterministic on its own).
     let (sp, ex) = std::thread::scope(|scope| {
-        let a = scope.spawn(|| train_one(c, &policy_cfg, &train, &sp_demos));
-        let b = scope.spawn(|| train_one(c, &policy_cfg, &train, &ex_demos));
+        let a = scope.spawn(|| train_one(c, &policy_cfg, &train, &sp_demos, &select));
+        let b = scope.spawn(|| train_one(c, &policy_cfg, &train, &ex_demos, &select));
         (
             a.join().expect("training thread"),
             b.join().expect("training thread"),
         )
     });
     let mut checkpoints = Vec::new();
+    let mut selection = serde_json::Map::new();
     for (name, trained) in [("shortest_path", sp), ("explorer", ex)] {
-        let (policy, ckpt, line) =
-            trained.with_context(|| format!("training on the {name} demonstrations"))?;
-        note(format!("trained on {name}: {line}"), &mut log);
+        let t = trained.with_context(|| format!("training on the {name} demonstrations"))?;
+        note(format!("trained on {name}: {}", t.line), &mut log);
         let cdir = dir.join(format!("checkpoints/{name}"));
-        write(&cdir.join("policy.safetensors"), &ckpt.tensors)?;
-        write(&cdir.join("checkpoint.json"), ckpt.meta.as_bytes())?;
-        checkpoints.push(policy);
+        write(&cdir.join("policy.safetensors"), &t.checkpoint.tensors)?;
+        write(&cdir.join("checkpoint.json"), t.checkpoint.meta.as_bytes())?;
+        selection.insert(
+            name.into(),
+            serde_json::json!({ "curve": t.curve, "chosen_epoch": t.chosen_epoch }),
+        );
+        checkpoints.push(t.policy);
     }
 
     // Evaluate on the unseen homes, a thread per home.
@@ -654,8 +868,22 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
     });
     let mut rows: [Vec<EpisodeMetrics>; 4] = Default::default();
     let mut per_episode = Vec::new();
+    let mut actions = [[0u64; 6]; 4];
+    let mut trajectories = Vec::new();
     for (home, r) in val.iter().zip(results) {
         let r = r?;
+        for (n, m) in actions.iter_mut().zip(&r.actions) {
+            for (a, b) in n.iter_mut().zip(m) {
+                *a += b;
+            }
+        }
+        if let Some((e, rollouts)) = &r.map {
+            let figure = trajectory_figure(dir, home, e, rollouts)?;
+            trajectories.push(serde_json::json!({
+                "scene": home.id, "episode": e.episode_id, "figure": format!("figures/{figure}"),
+                "paths": METHODS.iter().zip(rollouts).map(|(m, r)| (m.0.to_string(), serde_json::json!(r.path))).collect::<serde_json::Map<_, _>>(),
+            }));
+        }
         write(
             &dir.join(format!(
                 "datasets/objectnav/val/content/{}.json.gz",
@@ -678,35 +906,102 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
         format!("finished in {:.0} s", t0.elapsed().as_secs_f64()),
         &mut log,
     );
-    write(&dir.join("metrics.json"), serde_json::to_string_pretty(&serde_json::json!({
+    // The training demonstrations themselves (the paper's dataset table).
+    let demo_summary = |demos: &[(usize, Demonstration)],
+                        steps: usize|
+     -> Result<serde_json::Value> {
+        let mut n = [0u64; 6];
+        let mut ms = Vec::new();
+        for (_, d) in demos {
+            count_actions(&mut n, &Rollout::of_demo(d)?);
+            ms.push(d.metrics.clone());
+        }
+        Ok(serde_json::json!({
+            "episodes": demos.len(), "steps": steps, "aggregate": Aggregate::of(&ms), "actions": fractions(&n),
+        }))
+    };
+    let demonstrations = serde_json::json!({
+        "explorer": demo_summary(&ex_demos, ex_steps)?,
+        "shortest_path": demo_summary(&sp_demos, sp_steps)?,
+    });
+    let action_table = METHODS
+        .iter()
+        .zip(&actions)
+        .map(|(m, n)| (m.0.to_string(), serde_json::json!(fractions(n))))
+        .collect::<serde_json::Map<_, _>>();
+    let metrics = serde_json::json!({
         "table": table,
-        "demonstrations": { "explorer": { "episodes": ex_demos.len(), "steps": ex_steps },
-                            "shortest_path": { "episodes": sp_demos.len(), "steps": sp_steps } },
+        "demonstrations": demonstrations,
+        "actions": action_table,
+        "selection": selection,
+        "trajectories": trajectories,
         "episodes": per_episode,
-    }))?.as_bytes())?;
+    });
+    write(
+        &dir.join("metrics.json"),
+        serde_json::to_string_pretty(&metrics)?.as_bytes(),
+    )?;
     write(
         &dir.join("report.md"),
-        report(
-            c,
-            &table,
-            ex_demos.len(),
-            ex_steps,
-            sp_demos.len(),
-            sp_steps,
-        )
-        .as_bytes(),
+        report(c, &table, &metrics).as_bytes(),
     )?;
     write(&dir.join("log.txt"), log.as_bytes())?;
     Ok(table)
 }
 
-fn metrics_json(m: &EpisodeMetrics) -> serde_json::Value {
+/// An episode's measures and action counts (ObjectNav ids 0-5: STOP,
+/// MOVE_FORWARD, TURN_LEFT, TURN_RIGHT, LOOK_UP, LOOK_DOWN).
+fn rollout_json(r: &Rollout) -> serde_json::Value {
+    let m = &r.metrics;
     serde_json::json!({
         "success": m.success, "spl": m.spl, "soft_spl": m.soft_spl, "steps": m.steps,
         "distance_to_goal": if m.distance_to_goal.is_finite() { Some(m.distance_to_goal) } else { None },
         "occupancy_coverage": m.occupancy_coverage, "sight_coverage": m.sight_coverage,
         "peeks": m.peeks, "panoramic_turns": m.panoramic_turns, "beeline": m.beeline,
+        "actions": r.action_counts(),
     })
+}
+
+/// Adds a rollout's action counts to `n`.
+fn count_actions(n: &mut [u64; 6], r: &Rollout) {
+    for (a, c) in n.iter_mut().zip(r.action_counts()) {
+        *a += c;
+    }
+}
+
+/// Counts as fractions of all actions.
+fn fractions(n: &[u64; 6]) -> [f64; 6] {
+    let total = n.iter().sum::<u64>().max(1) as f64;
+    n.map(|c| c as f64 / total)
+}
+
+/// The top-down map of one episode with every method's path; returns the
+/// figure's file name under `figures/`.
+fn trajectory_figure(
+    dir: &Path,
+    home: &Home,
+    episode: &ObjectNavEpisode,
+    rollouts: &[Rollout],
+) -> Result<String> {
+    let map = TopDownMap::new(&home.ctx.nav, episode.start_position[1], 0.05)?;
+    let paths: Vec<(&[[f32; 3]], [u8; 3])> = rollouts
+        .iter()
+        .zip(METHODS)
+        .map(|(r, m)| (r.path.as_slice(), m.2))
+        .collect();
+    let goals: Vec<[f32; 3]> = episode.goals.iter().map(|g| g.position).collect();
+    let fig = top_down_figure(&map, 2, &paths, episode.start_position, &goals);
+    let name = format!(
+        "topdown_{}_{}.png",
+        home.ctx.scene.name,
+        episode
+            .episode_id
+            .replace(|ch: char| !ch.is_ascii_alphanumeric(), "_")
+    );
+    let figures = dir.join("figures");
+    std::fs::create_dir_all(&figures).with_context(|| format!("creating {}", figures.display()))?;
+    fig.save(&figures.join(&name))?;
+    Ok(name)
 }
 
 fn table_text(t: &RunTable) -> String {
@@ -731,14 +1026,17 @@ fn table_text(t: &RunTable) -> String {
     s
 }
 
-fn report(
-    c: &ExperimentConfig,
-    t: &RunTable,
-    exn: usize,
-    exs: usize,
-    spn: usize,
-    sps: usize,
-) -> String {
+/// ObjectNav's actions in id order, as the report's columns.
+pub const ACTION_NAMES: [&str; 6] = [
+    "STOP",
+    "MOVE_FORWARD",
+    "TURN_LEFT",
+    "TURN_RIGHT",
+    "LOOK_UP",
+    "LOOK_DOWN",
+];
+
+fn report(c: &ExperimentConfig, t: &RunTable, m: &serde_json::Value) -> String {
     let finding = if t.il_explorer.success > t.il_shortest_path.success {
         "IL on explorer demonstrations beats IL on shortest paths here, as in the paper (31.6% vs 4.4%)."
     } else if t.il_explorer.success < t.il_shortest_path.success {
@@ -758,12 +1056,10 @@ fn report(
             a.beeline
         )
     };
-    format!(
+    let d = &m["demonstrations"];
+    let mut out = format!(
         "# homeseek run: {}\n\nTrain homes: {} (seeds from {}), unseen validation homes: {} (seeds from {}), {} rooms.\n\
-         Demonstrations: explorer {exn} episodes ({exs} steps), shortest path {spn} episodes ({sps} steps).\n\
-         Policy input {}×{} RGB-D + goal mask, {} epochs.\n\n## Unseen homes\n\n{}\n{finding}\n\n\
-         ## Behaviour metrics (unseen homes)\n\n| method | OC | SC | ES | GRTS | peeks | panoramic | beeline |\n|---|---|---|---|---|---|---|---|\n\
-         | IL on shortest paths {}\n| IL on explorer {}\n| shortest-path demonstrator {}\n| explorer demonstrator {}\n",
+         Policy input {}×{} RGB-D + goal mask, {} epochs.\n\n",
         c.name,
         c.train_homes,
         c.train_seed,
@@ -773,12 +1069,87 @@ fn report(
         c.image_size,
         c.image_size,
         c.epochs,
-        table_text(t),
-        b(&t.il_shortest_path),
-        b(&t.il_explorer),
-        b(&t.shortest_path_demonstrator),
-        b(&t.explorer_demonstrator),
-    )
+    );
+    out.push_str("## Training demonstrations (the paper's dataset table)\n\n| source | episodes | steps | success | SPL | OC | SC |\n|---|---|---|---|---|---|---|\n");
+    for (key, label) in [
+        ("shortest_path", "shortest paths"),
+        ("explorer", "explorer"),
+    ] {
+        let a = &d[key]["aggregate"];
+        let f = |k: &str| a[k].as_f64().unwrap_or(f64::NAN);
+        out.push_str(&format!(
+            "| {label} | {} | {} | {:.1}% | {:.3} | {:.2} | {:.3} |\n",
+            d[key]["episodes"],
+            d[key]["steps"],
+            100.0 * f("success"),
+            f("spl"),
+            f("occupancy_coverage"),
+            f("sight_coverage")
+        ));
+    }
+    out.push_str(&format!(
+        "\n## Unseen homes\n\n{}\n{finding}\n\n",
+        table_text(t)
+    ));
+    out.push_str(&format!(
+        "## Behaviour metrics (unseen homes)\n\n| method | OC | SC | ES | GRTS | peeks | panoramic | beeline |\n|---|---|---|---|---|---|---|---|\n\
+         | IL on shortest paths {}\n| IL on explorer {}\n| shortest-path demonstrator {}\n| explorer demonstrator {}\n\n",
+        b(&t.il_shortest_path), b(&t.il_explorer), b(&t.shortest_path_demonstrator), b(&t.explorer_demonstrator),
+    ));
+    out.push_str(&format!(
+        "## Actions (fraction of all steps)\n\n| method | {} |\n|---|---|---|---|---|---|---|\n",
+        ACTION_NAMES.join(" | ")
+    ));
+    let row = |label: &str, v: &serde_json::Value| {
+        let cells: Vec<String> = (0..6)
+            .map(|k| format!("{:.3}", v[k].as_f64().unwrap_or(f64::NAN)))
+            .collect();
+        format!("| {label} | {} |\n", cells.join(" | "))
+    };
+    for (key, label, _) in METHODS {
+        out.push_str(&row(label, &m["actions"][key]));
+    }
+    out.push_str(&row(
+        "training demonstrations: shortest paths",
+        &d["shortest_path"]["actions"],
+    ));
+    out.push_str(&row(
+        "training demonstrations: explorer",
+        &d["explorer"]["actions"],
+    ));
+    if let Some(sel) = m["selection"].as_object().filter(|s| {
+        s.values()
+            .any(|v| v["curve"].as_array().is_some_and(|a| !a.is_empty()))
+    }) {
+        out.push_str("\n## Checkpoint selection (further unseen homes)\n\n| policy | epoch | success | SPL | chosen |\n|---|---|---|---|---|\n");
+        for (name, v) in sel {
+            for p in v["curve"].as_array().into_iter().flatten() {
+                out.push_str(&format!(
+                    "| {name} | {} | {:.1}% | {:.3} | {} |\n",
+                    p["epoch"],
+                    100.0 * p["success"].as_f64().unwrap_or(f64::NAN),
+                    p["spl"].as_f64().unwrap_or(f64::NAN),
+                    if p["epoch"] == v["chosen_epoch"] {
+                        "yes"
+                    } else {
+                        ""
+                    }
+                ));
+            }
+        }
+    }
+    if let Some(ts) = m["trajectories"].as_array().filter(|t| !t.is_empty()) {
+        out.push_str("\n## Trajectories (one episode per unseen home)\n\nRed: IL on shortest paths; blue: IL on explorer demonstrations; orange: the shortest-path demonstrator; green: the explorer. Black: start; gold: goal objects; grey: navigable.\n\n");
+        for tr in ts {
+            out.push_str(&format!(
+                "![{} episode {}]({})\n",
+                tr["scene"].as_str().unwrap_or(""),
+                tr["episode"].as_str().unwrap_or(""),
+                tr["figure"].as_str().unwrap_or("")
+            ));
+        }
+    }
+    out
 }
 
 pub fn run(a: RunArgs) -> Result<()> {

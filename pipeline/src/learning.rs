@@ -224,7 +224,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         let ctx = SceneContext::new(scene, &tc)?;
         let mut env = Env::new(&ctx, tc.clone())?;
         for e in &d.episodes {
-            let m = evaluate_episode(&mut env, &policy, e, a.sample.then_some(&mut rng))?;
+            let m = evaluate_episode(&mut env, &policy, e, a.sample.then_some(&mut rng))?.metrics;
             per.push(serde_json::json!({
                 "scene": e.scene_id, "episode": e.episode_id, "success": m.success, "spl": m.spl,
                 "soft_spl": m.soft_spl, "steps": m.steps, "sight_coverage": m.sight_coverage,

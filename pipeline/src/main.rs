@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 
 mod episodes;
 mod experiment;
+mod figures;
 mod learning;
 mod nav;
 mod render;

@@ -1,13 +1,16 @@
 //! `homeseek report RUN...`: a Markdown summary of one or more run folders
 //! (the comparison table, behaviour metrics, success against demonstration
-//! count) and PNG figures (episode-length histograms, success and SPL bars).
+//! count, the training demonstrations, actions, checkpoint selection) and
+//! PNG figures (episode-length and action histograms, success and SPL bars,
+//! top-down maps with trajectories).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use crate::render::write_png;
+use crate::experiment::ACTION_NAMES;
+use crate::figures::{Canvas, METHODS};
 
 #[derive(Args)]
 pub struct ReportArgs {
@@ -19,84 +22,10 @@ pub struct ReportArgs {
     out: PathBuf,
 }
 
-const METHODS: [(&str, &str, [u8; 3]); 4] = [
-    ("il_shortest_path", "IL on shortest paths", [214, 39, 40]),
-    (
-        "il_explorer",
-        "IL on explorer demonstrations",
-        [31, 119, 180],
-    ),
-    (
-        "shortest_path_demonstrator",
-        "shortest-path demonstrator",
-        [255, 127, 14],
-    ),
-    (
-        "explorer_demonstrator",
-        "explorer demonstrator",
-        [44, 160, 44],
-    ),
-];
-
-/// A white canvas with bars; no text (the Markdown carries the labels).
-struct Canvas {
-    w: usize,
-    h: usize,
-    px: Vec<u8>,
-}
-
-impl Canvas {
-    fn new(w: usize, h: usize) -> Self {
-        Canvas {
-            w,
-            h,
-            px: vec![255; w * h * 3],
-        }
-    }
-    fn rect(&mut self, x0: usize, y0: usize, x1: usize, y1: usize, c: [u8; 3]) {
-        for y in y0.min(self.h)..y1.min(self.h) {
-            for x in x0.min(self.w)..x1.min(self.w) {
-                self.px[(y * self.w + x) * 3..][..3].copy_from_slice(&c);
-            }
-        }
-    }
-    /// Grouped bars: `groups[g][k]` in [0, 1] (k: method), bottom axis.
-    fn bars(&mut self, groups: &[Vec<f64>]) {
-        let (w, h) = (self.w, self.h);
-        let (left, bottom, top) = (20, h - 20, 10);
-        self.rect(left, bottom, w - 10, bottom + 2, [0, 0, 0]);
-        let gw = (w - left - 10) / groups.len().max(1);
-        for (g, vals) in groups.iter().enumerate() {
-            let bw = (gw * 8 / 10) / vals.len().max(1);
-            for (k, v) in vals.iter().enumerate() {
-                let x0 = left + g * gw + gw / 10 + k * bw;
-                let hpx = ((bottom - top) as f64 * v.clamp(0.0, 1.0)) as usize;
-                self.rect(
-                    x0,
-                    bottom - hpx,
-                    x0 + bw.saturating_sub(1),
-                    bottom,
-                    METHODS[k].2,
-                );
-            }
-        }
-    }
-    fn save(&self, path: &Path) -> Result<()> {
-        write_png(
-            path,
-            self.w as u32,
-            self.h as u32,
-            png::ColorType::Rgb,
-            png::BitDepth::Eight,
-            &self.px,
-        )
-    }
-}
-
 pub fn report(a: ReportArgs) -> Result<()> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let mut md = String::from("# homeseek report\n\n");
-    md.push_str("Colours in the figures: red IL on shortest paths, blue IL on explorer demonstrations, orange the shortest-path demonstrator, green the explorer.\n\n");
+    md.push_str("Colours in the figures: red IL on shortest paths, blue IL on explorer demonstrations, orange the shortest-path demonstrator, green the explorer. On top-down maps: black the start, gold the goal objects, grey the navigable floor.\n\n");
     let mut sweep = Vec::new();
     for (r, run) in a.runs.iter().enumerate() {
         let path = run.join("metrics.json");
@@ -161,6 +90,100 @@ pub fn report(a: ReportArgs) -> Result<()> {
             bars.file_name().expect("a file").to_string_lossy(),
             lengths.file_name().expect("a file").to_string_lossy()
         ));
+        // The training demonstrations (the paper's dataset table).
+        if demos["explorer"].get("aggregate").is_some() {
+            md.push_str("Training demonstrations:\n\n| source | episodes | steps | success | SPL | OC | SC |\n|---|---|---|---|---|---|---|\n");
+            for (key, label) in [
+                ("shortest_path", "shortest paths"),
+                ("explorer", "explorer"),
+            ] {
+                let g = &demos[key]["aggregate"];
+                let f = |k: &str| g[k].as_f64().unwrap_or(f64::NAN);
+                md.push_str(&format!(
+                    "| {label} | {} | {} | {:.1}% | {:.3} | {:.2} | {:.3} |\n",
+                    demos[key]["episodes"],
+                    demos[key]["steps"],
+                    100.0 * f("success"),
+                    f("spl"),
+                    f("occupancy_coverage"),
+                    f("sight_coverage")
+                ));
+            }
+            md.push('\n');
+        }
+        // Action histograms: a group per action, a bar per method.
+        if let Some(actions) = m.get("actions").filter(|v| v.is_object()) {
+            let groups: Vec<Vec<f64>> = (0..6)
+                .map(|k| {
+                    METHODS
+                        .iter()
+                        .map(|(key, _, _)| actions[*key][k].as_f64().unwrap_or(0.0))
+                        .collect()
+                })
+                .collect();
+            let mut c = Canvas::new(480, 200);
+            c.bars(&groups);
+            let fig = a.out.join(format!("{r}_{name}_actions.png"));
+            c.save(&fig)?;
+            md.push_str(&format!(
+                "Actions (fraction of steps; groups left to right: {}):\n\n![actions]({})\n\n| method | {} |\n|---|---|---|---|---|---|---|\n",
+                ACTION_NAMES.join(", "),
+                fig.file_name().expect("a file").to_string_lossy(),
+                ACTION_NAMES.join(" | ")
+            ));
+            for (key, label, _) in METHODS {
+                let cells: Vec<String> = (0..6)
+                    .map(|k| format!("{:.3}", actions[key][k].as_f64().unwrap_or(f64::NAN)))
+                    .collect();
+                md.push_str(&format!("| {label} | {} |\n", cells.join(" | ")));
+            }
+            md.push('\n');
+        }
+        // Checkpoint selection curves.
+        if let Some(sel) = m.get("selection").and_then(|v| v.as_object()) {
+            let mut rows = String::new();
+            for (policy, v) in sel {
+                for p in v["curve"].as_array().into_iter().flatten() {
+                    rows.push_str(&format!(
+                        "| {policy} | {} | {:.1}% | {:.3} | {} |\n",
+                        p["epoch"],
+                        100.0 * p["success"].as_f64().unwrap_or(f64::NAN),
+                        p["spl"].as_f64().unwrap_or(f64::NAN),
+                        if p["epoch"] == v["chosen_epoch"] {
+                            "yes"
+                        } else {
+                            ""
+                        }
+                    ));
+                }
+            }
+            if !rows.is_empty() {
+                md.push_str("Checkpoint selection on further unseen homes:\n\n| policy | epoch | success | SPL | chosen |\n|---|---|---|---|---|\n");
+                md.push_str(&rows);
+                md.push('\n');
+            }
+        }
+        // Top-down maps with trajectories, copied from the run.
+        for t in m["trajectories"].as_array().into_iter().flatten() {
+            let Some(fig) = t["figure"].as_str() else {
+                continue;
+            };
+            let from = run.join(fig);
+            let to = a.out.join(format!(
+                "{r}_{name}_{}",
+                from.file_name()
+                    .map_or(String::new(), |f| f.to_string_lossy().to_string())
+            ));
+            std::fs::copy(&from, &to)
+                .with_context(|| format!("copying {} to {}", from.display(), to.display()))?;
+            md.push_str(&format!(
+                "![top-down map, {} episode {}]({})\n",
+                t["scene"].as_str().unwrap_or(""),
+                t["episode"].as_str().unwrap_or(""),
+                to.file_name().expect("a file").to_string_lossy()
+            ));
+        }
+        md.push('\n');
         sweep.push((
             name,
             demos["explorer"]["episodes"].as_u64().unwrap_or(0),

@@ -15,6 +15,10 @@ val_episodes_per_home = 2
 image_size = 16
 epochs = 2
 sample_actions = true
+select_every = 1
+select_homes = 1
+select_episodes_per_home = 2
+select_seed = 5000
 
 [policy]
 actions = 6
@@ -78,6 +82,50 @@ fn a_tiny_run_writes_every_artefact() {
     let metrics: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(run.join("metrics.json")).unwrap()).unwrap();
     assert_eq!(metrics["episodes"].as_array().unwrap().len(), 2);
+    // Every episode's actions add up to its steps.
+    for e in metrics["episodes"].as_array().unwrap() {
+        for row in ["il_explorer", "shortest_path_demonstrator"] {
+            let n: u64 = e[row]["actions"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_u64().unwrap())
+                .sum();
+            assert_eq!(n, e[row]["steps"].as_u64().unwrap(), "{row}");
+        }
+    }
+    // Action fractions per method sum to 1; the demonstrations' table.
+    for row in ["il_shortest_path", "explorer_demonstrator"] {
+        let f: f64 = metrics["actions"][row]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .sum();
+        assert!((f - 1.0).abs() < 1e-9, "{row}: {f}");
+    }
+    assert_eq!(
+        metrics["demonstrations"]["shortest_path"]["aggregate"]["success"],
+        1.0
+    );
+    // Checkpoint selection ran after each of the 2 epochs and chose one.
+    for name in ["shortest_path", "explorer"] {
+        let sel = &metrics["selection"][name];
+        assert_eq!(sel["curve"].as_array().unwrap().len(), 2, "{name}");
+        let chosen = sel["chosen_epoch"].as_u64().unwrap();
+        assert!((1..=2).contains(&chosen));
+    }
+    // A top-down map per unseen home, with four paths from the start.
+    let traj = metrics["trajectories"].as_array().unwrap();
+    assert_eq!(traj.len(), 1);
+    let fig = run.join(traj[0]["figure"].as_str().unwrap());
+    assert_eq!(&std::fs::read(&fig).unwrap()[1..4], b"PNG");
+    for row in ["il_shortest_path", "explorer_demonstrator"] {
+        assert!(
+            traj[0]["paths"][row].as_array().unwrap().len() >= 2,
+            "{row}"
+        );
+    }
     for name in ["shortest_path", "explorer"] {
         let ckpt = homeseek_learn::Checkpoint {
             tensors: std::fs::read(run.join(format!("checkpoints/{name}/policy.safetensors")))
@@ -114,10 +162,22 @@ fn a_tiny_run_writes_every_artefact() {
     assert!(
         md.contains("| IL on explorer demonstrations |") && md.contains("0_tiny_success_spl.png")
     );
-    for f in ["0_tiny_success_spl.png", "0_tiny_episode_lengths.png"] {
+    for f in [
+        "0_tiny_success_spl.png",
+        "0_tiny_episode_lengths.png",
+        "0_tiny_actions.png",
+    ] {
         let bytes = std::fs::read(rep.join(f)).unwrap();
         assert_eq!(&bytes[1..4], b"PNG", "{f}");
     }
+    assert!(md.contains("Training demonstrations:") && md.contains("| MOVE_FORWARD |"));
+    assert!(md.contains("Checkpoint selection") && md.contains("![top-down map"));
+    let maps: Vec<_> = std::fs::read_dir(&rep)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("topdown_"))
+        .collect();
+    assert_eq!(maps.len(), 1);
     let (ok, _, err) = homeseek(&[
         "report",
         dir.join("nowhere").to_str().unwrap(),
