@@ -72,6 +72,12 @@ pub struct ExperimentConfig {
     /// Seed of the first selection home.
     #[serde(default = "default_select_seed")]
     pub select_seed: u64,
+    /// Dataset-size sweep: fractions in (0, 1) of the explorer
+    /// demonstrations (the first of each home) to train on as well, each
+    /// against shortest paths matched in steps; both imitators of every
+    /// size are evaluated on the unseen homes. Empty: no sweep.
+    #[serde(default)]
+    pub sweep: Vec<f64>,
 }
 
 fn default_select_episodes() -> usize {
@@ -119,6 +125,9 @@ pub fn parse_config(text: &str, what: &str) -> Result<ExperimentConfig> {
     }
     if c.image_size < 8 || c.image_size > 256 {
         bail!("{what}: image_size must be 8 to 256, got {}", c.image_size);
+    }
+    if let Some(f) = c.sweep.iter().find(|f| !(**f > 0.0 && **f < 1.0)) {
+        bail!("{what}: sweep fractions must lie in (0, 1), got {f}");
     }
     Ok(c)
 }
@@ -694,6 +703,85 @@ pub struct RunTable {
     pub explorer_demonstrator: Aggregate,
 }
 
+/// The unseen homes' episodes played by IL policies only (no
+/// demonstrators), a thread per home: per policy, its measures.
+fn eval_policies(
+    c: &ExperimentConfig,
+    val: &[Home],
+    policies: &[Policy<f32>],
+) -> Result<Vec<Vec<EpisodeMetrics>>> {
+    let per_home: Vec<Result<Vec<Vec<EpisodeMetrics>>>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = val
+            .iter()
+            .enumerate()
+            .map(|(h, home)| {
+                scope.spawn(move || -> Result<Vec<Vec<EpisodeMetrics>>> {
+                    let d = episodes(home, c.val_episodes_per_home, c.val_seed + 1000 + h as u64)?;
+                    let mut env = Env::new(&home.ctx, task_config(c))?;
+                    let mut out = vec![Vec::new(); policies.len()];
+                    for e in &d.episodes {
+                        for (p, row) in policies.iter().zip(&mut out) {
+                            let mut rng = Pcg64Mcg::new(7);
+                            let sample = c.sample_actions;
+                            row.push(
+                                evaluate_episode(&mut env, p, e, sample.then_some(&mut rng))?
+                                    .metrics,
+                            );
+                        }
+                    }
+                    Ok(out)
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|t| t.join().expect("evaluation thread"))
+            .collect()
+    });
+    let mut out = vec![Vec::new(); policies.len()];
+    for r in per_home {
+        for (row, ms) in out.iter_mut().zip(r?) {
+            row.extend(ms);
+        }
+    }
+    Ok(out)
+}
+
+/// The first `fraction` of each home's explorer demonstrations, and
+/// shortest paths (in their round-robin order) matched to them in steps.
+fn sweep_subsets(
+    fraction: f64,
+    ex: &[(usize, Demonstration)],
+    sp: &[(usize, Demonstration)],
+) -> (Vec<(usize, Demonstration)>, Vec<(usize, Demonstration)>) {
+    let mut per_home = std::collections::BTreeMap::<usize, usize>::new();
+    for (h, _) in ex {
+        *per_home.entry(*h).or_default() += 1;
+    }
+    let mut taken = std::collections::BTreeMap::<usize, usize>::new();
+    let ex_sub: Vec<_> = ex
+        .iter()
+        .filter(|(h, _)| {
+            let want = ((per_home[h] as f64 * fraction).ceil() as usize).max(1);
+            let n = taken.entry(*h).or_default();
+            *n += 1;
+            *n <= want
+        })
+        .cloned()
+        .collect();
+    let steps: usize = ex_sub.iter().map(|(_, d)| d.metrics.steps as usize).sum();
+    let mut sp_sub = Vec::new();
+    let mut sp_steps = 0;
+    for d in sp {
+        if sp_steps >= steps {
+            break;
+        }
+        sp_steps += d.1.metrics.steps as usize;
+        sp_sub.push(d.clone());
+    }
+    (ex_sub, sp_sub)
+}
+
 /// Everything `run` does, into `dir`; returns the table.
 pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<RunTable> {
     let t0 = Instant::now();
@@ -902,6 +990,49 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
         shortest_path_demonstrator: Aggregate::of(&rows[2]),
         explorer_demonstrator: Aggregate::of(&rows[3]),
     };
+    // The dataset-size sweep: smaller sets, both imitators each.
+    let steps_of = |ds: &[(usize, Demonstration)]| -> usize {
+        ds.iter().map(|(_, d)| d.metrics.steps as usize).sum()
+    };
+    let mut sweep = Vec::new();
+    for &f in &c.sweep {
+        let (ex_sub, sp_sub) = sweep_subsets(f, &ex_demos, &sp_demos);
+        let (sp_t, ex_t) = std::thread::scope(|scope| {
+            let a = scope.spawn(|| train_one(c, &policy_cfg, &train, &sp_sub, &select));
+            let b = scope.spawn(|| train_one(c, &policy_cfg, &train, &ex_sub, &select));
+            (
+                a.join().expect("training thread"),
+                b.join().expect("training thread"),
+            )
+        });
+        let (sp_t, ex_t) = (sp_t?, ex_t?);
+        let ms = eval_policies(c, &val, &[sp_t.policy, ex_t.policy])?;
+        let (a, b) = (Aggregate::of(&ms[0]), Aggregate::of(&ms[1]));
+        note(
+            format!(
+                "sweep {f}: explorer {} demonstrations, IL success {:.1}% (shortest paths {} demonstrations: {:.1}%)",
+                ex_sub.len(),
+                100.0 * b.success,
+                sp_sub.len(),
+                100.0 * a.success
+            ),
+            &mut log,
+        );
+        sweep.push(serde_json::json!({
+            "fraction": f,
+            "explorer": { "episodes": ex_sub.len(), "steps": steps_of(&ex_sub), "chosen_epoch": ex_t.chosen_epoch },
+            "shortest_path": { "episodes": sp_sub.len(), "steps": steps_of(&sp_sub), "chosen_epoch": sp_t.chosen_epoch },
+            "il_shortest_path": a, "il_explorer": b,
+        }));
+    }
+    if !sweep.is_empty() {
+        sweep.push(serde_json::json!({
+            "fraction": 1.0,
+            "explorer": { "episodes": ex_demos.len(), "steps": ex_steps },
+            "shortest_path": { "episodes": sp_demos.len(), "steps": sp_steps },
+            "il_shortest_path": table.il_shortest_path, "il_explorer": table.il_explorer,
+        }));
+    }
     note(
         format!("finished in {:.0} s", t0.elapsed().as_secs_f64()),
         &mut log,
@@ -934,6 +1065,7 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
         "demonstrations": demonstrations,
         "actions": action_table,
         "selection": selection,
+        "sweep": sweep,
         "trajectories": trajectories,
         "episodes": per_episode,
     });
@@ -984,10 +1116,10 @@ fn trajectory_figure(
     rollouts: &[Rollout],
 ) -> Result<String> {
     let map = TopDownMap::new(&home.ctx.nav, episode.start_position[1], 0.05)?;
-    let paths: Vec<(&[[f32; 3]], [u8; 3])> = rollouts
-        .iter()
-        .zip(METHODS)
-        .map(|(r, m)| (r.path.as_slice(), m.2))
+    // The shortest path first: the widest line, under the others.
+    let paths: Vec<(&[[f32; 3]], [u8; 3])> = [2, 3, 0, 1]
+        .into_iter()
+        .map(|k| (rollouts[k].path.as_slice(), METHODS[k].2))
         .collect();
     let goals: Vec<[f32; 3]> = episode.goals.iter().map(|g| g.position).collect();
     let fig = top_down_figure(&map, 2, &paths, episode.start_position, &goals);
@@ -1026,6 +1158,39 @@ fn table_text(t: &RunTable) -> String {
     s
 }
 
+/// Whether the paper's finding holds in `t`, with the success counts and a
+/// two-proportion z statistic so that small samples read as such.
+fn finding(t: &RunTable) -> String {
+    let (a, b) = (&t.il_explorer, &t.il_shortest_path);
+    let (ka, kb) = (
+        (a.success * a.episodes as f64).round(),
+        (b.success * b.episodes as f64).round(),
+    );
+    let (na, nb) = (a.episodes.max(1) as f64, b.episodes.max(1) as f64);
+    let pooled = (ka + kb) / (na + nb);
+    let se = (pooled * (1.0 - pooled) * (1.0 / na + 1.0 / nb)).sqrt();
+    let z = if se > 0.0 {
+        (ka / na - kb / nb) / se
+    } else {
+        0.0
+    };
+    let verdict = if a.success > b.success {
+        "IL on explorer demonstrations beats IL on shortest paths here, as in the paper (31.6% vs 4.4%)"
+    } else if a.success < b.success {
+        "IL on shortest paths beats IL on explorer demonstrations here: the paper's finding is NOT reproduced"
+    } else {
+        "Both imitation policies score the same here: the paper's finding is neither reproduced nor contradicted"
+    };
+    let strength = if z.abs() >= 1.96 {
+        "the difference is significant at the 5% level"
+    } else {
+        "the difference is NOT significant at the 5% level (|z| < 1.96): too few episodes to call it"
+    };
+    format!(
+        "{verdict}: {ka} of {na} vs {kb} of {nb} episodes succeed (two-proportion z = {z:.2}; {strength})."
+    )
+}
+
 /// ObjectNav's actions in id order, as the report's columns.
 pub const ACTION_NAMES: [&str; 6] = [
     "STOP",
@@ -1037,13 +1202,7 @@ pub const ACTION_NAMES: [&str; 6] = [
 ];
 
 fn report(c: &ExperimentConfig, t: &RunTable, m: &serde_json::Value) -> String {
-    let finding = if t.il_explorer.success > t.il_shortest_path.success {
-        "IL on explorer demonstrations beats IL on shortest paths here, as in the paper (31.6% vs 4.4%)."
-    } else if t.il_explorer.success < t.il_shortest_path.success {
-        "IL on shortest paths beats IL on explorer demonstrations here: the paper's finding is NOT reproduced at this scale."
-    } else {
-        "Both imitation policies score the same here: the paper's finding is neither reproduced nor contradicted at this scale."
-    };
+    let finding = finding(t);
     let b = |a: &Aggregate| {
         format!(
             "| {:.2} | {:.3} | {:.3} | {:.1} | {:.2} | {:.2} | {:.2} |",
@@ -1136,6 +1295,23 @@ fn report(c: &ExperimentConfig, t: &RunTable, m: &serde_json::Value) -> String {
                     }
                 ));
             }
+        }
+    }
+    if let Some(sw) = m["sweep"].as_array().filter(|s| !s.is_empty()) {
+        out.push_str("\n## Success against dataset size (unseen homes)\n\n| fraction | explorer demonstrations | steps | IL on explorer | shortest-path demonstrations | IL on shortest paths |\n|---|---|---|---|---|---|\n");
+        for p in sw {
+            out.push_str(&format!(
+                "| {} | {} | {} | {:.1}% | {} | {:.1}% |\n",
+                p["fraction"],
+                p["explorer"]["episodes"],
+                p["explorer"]["steps"],
+                100.0 * p["il_explorer"]["success"].as_f64().unwrap_or(f64::NAN),
+                p["shortest_path"]["episodes"],
+                100.0
+                    * p["il_shortest_path"]["success"]
+                        .as_f64()
+                        .unwrap_or(f64::NAN),
+            ));
         }
     }
     if let Some(ts) = m["trajectories"].as_array().filter(|t| !t.is_empty()) {

@@ -118,7 +118,7 @@ impl Canvas {
 }
 
 /// A top-down map (navigable cells light grey) with paths drawn over it in
-/// the given colours, the start as a black square and the goals as gold
+/// the given colours (the first widest, under the others), the start as a black square and the goals as gold
 /// squares. Positions are world `[x, y, z]`; `scale` pixels per map cell.
 pub fn top_down_figure(
     map: &TopDownMap,
@@ -148,9 +148,12 @@ pub fn top_down_figure(
             (p[2] - map.origin[1]) / map.cell * scale as f32,
         ]
     };
-    for (path, color) in paths {
+    // The first path is drawn widest, so that later paths over the same
+    // corridor leave it visible at the sides.
+    for (k, (path, color)) in paths.iter().enumerate() {
+        let width = if k == 0 { 5 } else { 2 };
         for w in path.windows(2) {
-            c.line(to_px(&w[0]), to_px(&w[1]), 2, *color);
+            c.line(to_px(&w[0]), to_px(&w[1]), width, *color);
         }
     }
     let mut mark = |p: &[f32; 3], color: [u8; 3]| {

@@ -163,6 +163,40 @@ pub fn report(a: ReportArgs) -> Result<()> {
                 md.push('\n');
             }
         }
+        // The run's own dataset-size sweep.
+        if let Some(sw) = m["sweep"].as_array().filter(|v| !v.is_empty()) {
+            let groups: Vec<Vec<f64>> = sw
+                .iter()
+                .map(|p| {
+                    ["il_shortest_path", "il_explorer"]
+                        .iter()
+                        .map(|k| p[*k]["success"].as_f64().unwrap_or(0.0))
+                        .collect()
+                })
+                .collect();
+            let mut c = Canvas::new(80 * groups.len() + 40, 200);
+            c.bars_with(&groups, &[METHODS[0].2, METHODS[1].2]);
+            let fig = a.out.join(format!("{r}_{name}_dataset_size.png"));
+            c.save(&fig)?;
+            md.push_str(&format!(
+                "Success against dataset size (groups: growing fractions of the demonstrations; red IL on shortest paths, blue IL on explorer):\n\n![dataset size]({})\n\n| fraction | explorer demonstrations | IL on explorer | shortest-path demonstrations | IL on shortest paths |\n|---|---|---|---|---|\n",
+                fig.file_name().expect("a file").to_string_lossy()
+            ));
+            for p in sw {
+                md.push_str(&format!(
+                    "| {} | {} | {:.1}% | {} | {:.1}% |\n",
+                    p["fraction"],
+                    p["explorer"]["episodes"],
+                    100.0 * p["il_explorer"]["success"].as_f64().unwrap_or(f64::NAN),
+                    p["shortest_path"]["episodes"],
+                    100.0
+                        * p["il_shortest_path"]["success"]
+                            .as_f64()
+                            .unwrap_or(f64::NAN)
+                ));
+            }
+            md.push('\n');
+        }
         // Top-down maps with trajectories, copied from the run.
         for t in m["trajectories"].as_array().into_iter().flatten() {
             let Some(fig) = t["figure"].as_str() else {

@@ -19,6 +19,7 @@ select_every = 1
 select_homes = 1
 select_episodes_per_home = 2
 select_seed = 5000
+sweep = [0.5]
 
 [policy]
 actions = 6
@@ -115,6 +116,13 @@ fn a_tiny_run_writes_every_artefact() {
         let chosen = sel["chosen_epoch"].as_u64().unwrap();
         assert!((1..=2).contains(&chosen));
     }
+    // The sweep: half the explorer demonstrations (2 of 3), then the full set.
+    let sweep = metrics["sweep"].as_array().unwrap();
+    assert_eq!(sweep.len(), 2);
+    assert_eq!(sweep[0]["explorer"]["episodes"], 2);
+    assert_eq!(sweep[1]["explorer"]["episodes"], 3);
+    assert!(sweep[0]["shortest_path"]["steps"].as_u64() >= sweep[0]["explorer"]["steps"].as_u64());
+    assert!((0.0..=1.0).contains(&sweep[0]["il_explorer"]["success"].as_f64().unwrap()));
     // A top-down map per unseen home, with four paths from the start.
     let traj = metrics["trajectories"].as_array().unwrap();
     assert_eq!(traj.len(), 1);
@@ -166,6 +174,7 @@ fn a_tiny_run_writes_every_artefact() {
         "0_tiny_success_spl.png",
         "0_tiny_episode_lengths.png",
         "0_tiny_actions.png",
+        "0_tiny_dataset_size.png",
     ] {
         let bytes = std::fs::read(rep.join(f)).unwrap();
         assert_eq!(&bytes[1..4], b"PNG", "{f}");
@@ -192,6 +201,10 @@ fn a_tiny_run_writes_every_artefact() {
     std::fs::write(&cfg, "name = 3").unwrap();
     let (ok, _, err) = homeseek(&["run", "--config", cfg.to_str().unwrap()]);
     assert!(!ok && err.contains("tiny.toml"), "{err}");
+    // A sweep fraction outside (0, 1).
+    std::fs::write(&cfg, TINY.replace("sweep = [0.5]", "sweep = [1.5]")).unwrap();
+    let (ok, _, err) = homeseek(&["run", "--config", cfg.to_str().unwrap()]);
+    assert!(!ok && err.contains("tiny.toml") && err.contains("sweep"), "{err}");
 }
 
 #[test]
