@@ -93,7 +93,11 @@ fn default_select_seed() -> u64 {
 pub enum Preset {
     /// A small study that finishes in minutes on two cores.
     Quick,
-    /// More homes, demonstrations and epochs.
+    /// The quick model on more data, with a dataset-size sweep (about half
+    /// an hour on two cores).
+    Medium,
+    /// More homes, demonstrations, epochs, a larger model and a sweep
+    /// (hours).
     Full,
 }
 
@@ -135,6 +139,7 @@ pub fn parse_config(text: &str, what: &str) -> Result<ExperimentConfig> {
 fn preset_text(p: Preset) -> &'static str {
     match p {
         Preset::Quick => include_str!("../configs/quick.toml"),
+        Preset::Medium => include_str!("../configs/medium.toml"),
         Preset::Full => include_str!("../configs/full.toml"),
     }
 }
@@ -1161,12 +1166,20 @@ fn table_text(t: &RunTable) -> String {
 /// Whether the paper's finding holds in `t`, with the success counts and a
 /// two-proportion z statistic so that small samples read as such.
 fn finding(t: &RunTable) -> String {
-    let (a, b) = (&t.il_explorer, &t.il_shortest_path);
+    finding_text(
+        (t.il_explorer.success, t.il_explorer.episodes),
+        (t.il_shortest_path.success, t.il_shortest_path.episodes),
+    )
+}
+
+/// The finding from (success rate, episodes) of IL on explorer
+/// demonstrations and of IL on shortest paths.
+pub fn finding_text(explorer: (f64, usize), shortest: (f64, usize)) -> String {
     let (ka, kb) = (
-        (a.success * a.episodes as f64).round(),
-        (b.success * b.episodes as f64).round(),
+        (explorer.0 * explorer.1 as f64).round(),
+        (shortest.0 * shortest.1 as f64).round(),
     );
-    let (na, nb) = (a.episodes.max(1) as f64, b.episodes.max(1) as f64);
+    let (na, nb) = (explorer.1.max(1) as f64, shortest.1.max(1) as f64);
     let pooled = (ka + kb) / (na + nb);
     let se = (pooled * (1.0 - pooled) * (1.0 / na + 1.0 / nb)).sqrt();
     let z = if se > 0.0 {
@@ -1174,9 +1187,9 @@ fn finding(t: &RunTable) -> String {
     } else {
         0.0
     };
-    let verdict = if a.success > b.success {
+    let verdict = if explorer.0 > shortest.0 {
         "IL on explorer demonstrations beats IL on shortest paths here, as in the paper (31.6% vs 4.4%)"
-    } else if a.success < b.success {
+    } else if explorer.0 < shortest.0 {
         "IL on shortest paths beats IL on explorer demonstrations here: the paper's finding is NOT reproduced"
     } else {
         "Both imitation policies score the same here: the paper's finding is neither reproduced nor contradicted"
@@ -1184,7 +1197,7 @@ fn finding(t: &RunTable) -> String {
     let strength = if z.abs() >= 1.96 {
         "the difference is significant at the 5% level"
     } else {
-        "the difference is NOT significant at the 5% level (|z| < 1.96): too few episodes to call it"
+        "the difference is NOT significant at the 5% level, |z| < 1.96: too few episodes to call it"
     };
     format!(
         "{verdict}: {ka} of {na} vs {kb} of {nb} episodes succeed (two-proportion z = {z:.2}; {strength})."

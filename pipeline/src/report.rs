@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use crate::experiment::ACTION_NAMES;
+use crate::experiment::{ACTION_NAMES, finding_text};
 use crate::figures::{Canvas, METHODS};
 
 #[derive(Args)]
@@ -58,6 +58,16 @@ pub fn report(a: ReportArgs) -> Result<()> {
                 f("sight_coverage"), f("exhaustive_search"), f("goal_room_time"), f("peeks"), f("panoramic_turns"), f("beeline")
             ));
         }
+        let rate = |k: &str| {
+            (
+                table[k]["success"].as_f64().unwrap_or(f64::NAN),
+                table[k]["episodes"].as_u64().unwrap_or(0) as usize,
+            )
+        };
+        md.push_str(&format!(
+            "\n{}\n",
+            finding_text(rate("il_explorer"), rate("il_shortest_path"))
+        ));
         // Success and SPL bars.
         let mut c = Canvas::new(320, 200);
         let groups = ["success", "spl"]

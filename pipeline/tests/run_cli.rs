@@ -327,7 +327,7 @@ fn train_then_eval_from_the_command_line() {
 
 #[test]
 fn the_shipped_configs_parse() {
-    for f in ["quick.toml", "full.toml"] {
+    for f in ["quick.toml", "medium.toml", "full.toml"] {
         let text = std::fs::read_to_string(
             concat!(env!("CARGO_MANIFEST_DIR"), "/configs/").to_string() + f,
         )
