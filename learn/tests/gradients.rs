@@ -85,6 +85,29 @@ proptest! {
     }
 
     #[test]
+    fn conv2d_forward_equals_direct_convolution(n in 1usize..3, c in 1usize..4, o in 1usize..3, h in 1usize..9, w in 1usize..9, k in 1usize..4, stride in 1usize..4, pad in 0usize..3, seed in any::<u64>()) {
+        prop_assume!(h + 2 * pad >= k && w + 2 * pad >= k);
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+        let layer = Conv2d::<f64>::new("conv", c, o, k, stride, pad, &mut rng).unwrap();
+        let x = random(vec![n, c, h, w], seed ^ 1);
+        let y = layer.forward(&x).unwrap();
+        let (oh, ow) = ((h + 2 * pad - k) / stride + 1, (w + 2 * pad - k) / stride + 1);
+        prop_assert_eq!(y.shape(), &[n, o, oh, ow][..]);
+        let wt = layer.weight.value.data();
+        for b in 0..n { for oc in 0..o { for oy in 0..oh { for ox in 0..ow {
+            let mut want = layer.bias.value.data()[oc];
+            for ci in 0..c { for ky in 0..k { for kx in 0..k {
+                let (iy, ix) = ((oy * stride + ky) as isize - pad as isize, (ox * stride + kx) as isize - pad as isize);
+                if iy >= 0 && ix >= 0 && (iy as usize) < h && (ix as usize) < w {
+                    want += wt[((oc * c + ci) * k + ky) * k + kx] * x.data()[((b * c + ci) * h + iy as usize) * w + ix as usize];
+                }
+            }}}
+            let got = y.data()[((b * o + oc) * oh + oy) * ow + ox];
+            prop_assert!((got - want).abs() <= 1e-12 * want.abs().max(1.0), "{got} vs {want}");
+        }}}}
+    }
+
+    #[test]
     fn relu_gradients(len in 1usize..30, seed in any::<u64>()) {
         let x = random(vec![len], seed);
         prop_assume!(x.data().iter().all(|v| v.abs() > 1e-3)); // away from the kink

@@ -204,7 +204,10 @@ fn a_tiny_run_writes_every_artefact() {
     // A sweep fraction outside (0, 1).
     std::fs::write(&cfg, TINY.replace("sweep = [0.5]", "sweep = [1.5]")).unwrap();
     let (ok, _, err) = homeseek(&["run", "--config", cfg.to_str().unwrap()]);
-    assert!(!ok && err.contains("tiny.toml") && err.contains("sweep"), "{err}");
+    assert!(
+        !ok && err.contains("tiny.toml") && err.contains("sweep"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -94,25 +94,53 @@ impl<T: Real> Conv2d<T> {
         Ok((n, c, h, w, oh, ow))
     }
 
-    /// Unfolds one sample `[c, h, w]` into `[c·k·k, oh·ow]`.
+    /// For kernel column `kx`, the output columns `ox` whose input column
+    /// `ox·s + kx - p` lies inside the image: `lo..hi`.
+    fn valid_columns(&self, kx: usize, w: usize, ow: usize) -> (usize, usize) {
+        let (s, p) = (self.stride, self.padding);
+        // ox·s + kx >= p  and  ox·s + kx - p <= w - 1
+        let lo = p.saturating_sub(kx).div_ceil(s);
+        let hi = if w + p > kx {
+            ((w + p - kx - 1) / s + 1).min(ow)
+        } else {
+            0
+        };
+        (lo.min(hi), hi)
+    }
+
+    /// Unfolds one sample `[c, h, w]` into `[c·k·k, oh·ow]`. Rows of the
+    /// output copy strided runs of the input; only the padding is zeroed.
     fn im2col(&self, x: &[T], d: Dims, cols: &mut [T]) {
         let Dims { c, h, w, oh, ow } = d;
-        let (k, s, p) = (self.kernel, self.stride, self.padding as isize);
+        let (k, s, p) = (self.kernel, self.stride, self.padding);
         let plane = oh * ow;
         for ci in 0..c {
+            let img = &x[ci * h * w..][..h * w];
             for ky in 0..k {
                 for kx in 0..k {
                     let row = &mut cols[((ci * k + ky) * k + kx) * plane..][..plane];
+                    let (lo, hi) = self.valid_columns(kx, w, ow);
                     for oy in 0..oh {
-                        let iy = (oy * s + ky) as isize - p;
-                        for ox in 0..ow {
-                            let ix = (ox * s + kx) as isize - p;
-                            row[oy * ow + ox] =
-                                if iy >= 0 && ix >= 0 && (iy as usize) < h && (ix as usize) < w {
-                                    x[(ci * h + iy as usize) * w + ix as usize]
-                                } else {
-                                    T::ZERO
-                                };
+                        let out = &mut row[oy * ow..][..ow];
+                        let iy = oy * s + ky;
+                        if iy < p || iy - p >= h {
+                            out.fill(T::ZERO);
+                            continue;
+                        }
+                        let src = &img[(iy - p) * w..][..w];
+                        out[..lo].fill(T::ZERO);
+                        out[hi..].fill(T::ZERO);
+                        if lo == hi {
+                            continue;
+                        }
+                        let first = lo * s + kx - p;
+                        if s == 1 {
+                            out[lo..hi].copy_from_slice(&src[first..first + (hi - lo)]);
+                        } else {
+                            for (o, v) in out[lo..hi].iter_mut().zip(src[first..].iter().step_by(s))
+                            {
+                                *o = *v;
+                            }
                         }
                     }
                 }
@@ -183,7 +211,7 @@ impl<T: Real> Conv2d<T> {
         let mut dx = Tensor::zeros(x.shape().to_vec());
         let mut cols = vec![T::ZERO; ckk * plane];
         let mut dcols = vec![T::ZERO; ckk * plane];
-        let (s, p) = (self.stride, self.padding as isize);
+        let (s, p) = (self.stride, self.padding);
         for b in 0..n {
             self.im2col(
                 &x.data()[b * c * h * w..][..c * h * w],
@@ -224,23 +252,28 @@ impl<T: Real> Conv2d<T> {
                 false,
                 false,
             );
-            // col2im: scatter-add back onto the input.
+            // col2im: scatter-add back onto the input, over the same
+            // strided runs as im2col.
             let dxs = &mut dx.data_mut()[b * c * h * w..][..c * h * w];
             for ci in 0..c {
+                let img = &mut dxs[ci * h * w..][..h * w];
                 for ky in 0..k {
                     for kx in 0..k {
                         let row = &dcols[((ci * k + ky) * k + kx) * plane..][..plane];
+                        let (lo, hi) = self.valid_columns(kx, w, ow);
                         for oy in 0..oh {
-                            let iy = (oy * s + ky) as isize - p;
-                            if iy < 0 || iy as usize >= h {
+                            let iy = oy * s + ky;
+                            if iy < p || iy - p >= h || lo >= hi {
                                 continue;
                             }
-                            for ox in 0..ow {
-                                let ix = (ox * s + kx) as isize - p;
-                                if ix >= 0 && (ix as usize) < w {
-                                    dxs[(ci * h + iy as usize) * w + ix as usize] +=
-                                        row[oy * ow + ox];
-                                }
+                            let dst = &mut img[(iy - p) * w..][..w];
+                            let first = lo * s + kx - p;
+                            for (d, v) in dst[first..]
+                                .iter_mut()
+                                .step_by(s)
+                                .zip(&row[oy * ow + lo..oy * ow + hi])
+                            {
+                                *d += *v;
                             }
                         }
                     }
