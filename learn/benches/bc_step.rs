@@ -3,7 +3,7 @@
 //! 8 sequences × 64 steps of 4×64×64 RGB-D; 3 × [Conv2d(k3, s2, p1) + ReLU]
 //! 4→32→32→32; Linear(2048, 512) + ReLU; previous-action Embedding(7, 32);
 //! 2-layer GRU(544 → 512); Linear(512, 6); cross-entropy; Adam(2.5e-4).
-//! One thread. `cargo bench -p homeseek-learn --bench bc_step`.
+//! One and two threads. `cargo bench -p homeseek-learn --bench bc_step`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use homeseek_learn::layers::{Conv2d, Embedding, Gru, Linear, Relu};
@@ -123,6 +123,10 @@ fn bench(c: &mut Criterion) {
     g.throughput(Throughput::Elements((B * T) as u64));
     g.bench_function("train_step_1_thread", |b| {
         b.iter(|| probe.step(&obs, &prev, &labels, &mut adam))
+    });
+    // Two threads: faer's large products and the convolutions' batch.
+    g.bench_function("train_step_2_threads", |b| {
+        homeseek_learn::with_threads(2, || b.iter(|| probe.step(&obs, &prev, &labels, &mut adam)))
     });
     g.finish();
 }

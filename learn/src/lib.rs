@@ -40,6 +40,6 @@ extern crate alloc;
 pub use error::LearnError;
 pub use param::{Module, Param};
 pub use policy::{Policy, PolicyConfig, PolicyInput};
-pub use real::Real;
+pub use real::{Real, threads, with_threads};
 pub use tensor::Tensor;
 pub use trainer::{Checkpoint, EpochStats, Trainer, TrainerConfig, Trajectory};

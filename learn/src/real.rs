@@ -3,7 +3,43 @@
 use core::fmt::Debug;
 use core::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
+use std::cell::Cell;
+
 use faer::{Accum, MatMut, MatRef, Par};
+
+std::thread_local! {
+    static THREADS: Cell<usize> = const { Cell::new(1) };
+}
+
+/// Runs `f` with the layers it calls on this thread using up to `threads`
+/// threads of rayon's pool: large matrix products through faer, and
+/// convolutions split over the batch. 1 (the default) is fully sequential.
+/// Results are deterministic for a given thread count; a different count
+/// may change the float rounding of weight gradients (the batch splits into
+/// different partial sums).
+///
+/// ```
+/// use homeseek_learn::{threads, with_threads};
+/// assert_eq!(threads(), 1);
+/// assert_eq!(with_threads(2, threads), 2);
+/// assert_eq!(threads(), 1);
+/// ```
+pub fn with_threads<R>(threads: usize, f: impl FnOnce() -> R) -> R {
+    struct Restore(usize);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            THREADS.with(|t| t.set(self.0));
+        }
+    }
+    let _restore = Restore(THREADS.with(|t| t.replace(threads.max(1))));
+    f()
+}
+
+/// The thread count [`with_threads`] set for this thread (1 outside it,
+/// and inside rayon's workers, so work never nests).
+pub fn threads() -> usize {
+    THREADS.with(|t| t.get())
+}
 
 /// A real scalar: `f32` or `f64`.
 pub trait Real:
@@ -109,7 +145,12 @@ macro_rules! real {
                 } else {
                     Accum::Replace
                 };
-                faer::linalg::matmul::matmul(c, beta, a, b, 1.0, Par::Seq);
+                // Small products are not worth waking the pool for.
+                let par = match threads() {
+                    t if t > 1 && m * n * k >= 1 << 18 => Par::rayon(t),
+                    _ => Par::Seq,
+                };
+                faer::linalg::matmul::matmul(c, beta, a, b, 1.0, par);
             }
         }
     };

@@ -44,6 +44,14 @@ pub struct TrainerConfig {
     pub max_grad_norm: f64,
     /// Seed of the data order.
     pub seed: u64,
+    /// Threads for one training step (see [`crate::with_threads`]): 1 is
+    /// sequential. Deterministic for a given count.
+    #[serde(default = "one_thread")]
+    pub threads: usize,
+}
+
+fn one_thread() -> usize {
+    1
 }
 
 impl Default for TrainerConfig {
@@ -54,6 +62,7 @@ impl Default for TrainerConfig {
             lr: 2.5e-4,
             max_grad_norm: 0.2,
             seed: 0,
+            threads: 1,
         }
     }
 }
@@ -266,6 +275,15 @@ impl Trainer {
     /// with an instruction starts each trajectory in a fresh chunk), chunk by
     /// chunk, with one optimiser step per chunk.
     pub fn train_epoch(
+        &mut self,
+        policy: &mut Policy<f32>,
+        data: &[Trajectory],
+    ) -> Result<EpochStats, LearnError> {
+        let threads = self.config.threads;
+        crate::real::with_threads(threads, || self.train_epoch_here(policy, data))
+    }
+
+    fn train_epoch_here(
         &mut self,
         policy: &mut Policy<f32>,
         data: &[Trajectory],

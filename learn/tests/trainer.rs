@@ -76,6 +76,7 @@ fn a_policy_memorises_a_set_of_sequences() {
         lr: 3e-3,
         max_grad_norm: 1.0,
         seed: 3,
+        threads: 1,
     })
     .unwrap();
     let mut best = 0.0;
@@ -125,6 +126,12 @@ fn a_policy_memorises_a_set_of_sequences() {
 
 #[test]
 fn training_resumes_from_a_checkpoint_bit_for_bit() {
+    for threads in [1, 2] {
+        resumes_bit_for_bit(threads);
+    }
+}
+
+fn resumes_bit_for_bit(threads: usize) {
     let data = dataset(10, 9, 4);
     let cfg = TrainerConfig {
         chunk: 4,
@@ -132,6 +139,7 @@ fn training_resumes_from_a_checkpoint_bit_for_bit() {
         lr: 1e-3,
         max_grad_norm: 0.2,
         seed: 7,
+        threads,
     };
     let fresh =
         || Policy::<f32>::new(&config(), &mut rand_pcg::Pcg64Mcg::seed_from_u64(5)).unwrap();
@@ -156,7 +164,12 @@ fn training_resumes_from_a_checkpoint_bit_for_bit() {
     for (p, q) in a.params().iter().zip(b.params()) {
         assert_eq!(p.name, q.name);
         let bits = |t: &Tensor<f32>| t.data().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(&p.value), bits(&q.value), "{}", p.name);
+        assert_eq!(
+            bits(&p.value),
+            bits(&q.value),
+            "{} ({threads} threads)",
+            p.name
+        );
     }
     // A corrupted checkpoint is an error, not a panic.
     let mut bad = ckpt.clone();
@@ -239,6 +252,7 @@ fn an_instruction_policy_trains_one_trajectory_per_chunk() {
         lr: 3e-3,
         max_grad_norm: 1.0,
         seed: 1,
+        threads: 1,
     })
     .unwrap();
     let first = trainer.train_epoch(&mut policy, &data).unwrap();
@@ -257,4 +271,88 @@ fn an_instruction_policy_trains_one_trajectory_per_chunk() {
         last.loss < first.loss * 0.5 && last.accuracy > 0.99,
         "{first:?} -> {last:?}"
     );
+}
+
+#[test]
+fn two_threads_are_deterministic_and_agree_with_one() {
+    let data = dataset(12, 9, 8);
+    let run = |threads: usize| {
+        let mut p =
+            Policy::<f32>::new(&config(), &mut rand_pcg::Pcg64Mcg::seed_from_u64(5)).unwrap();
+        let mut t = Trainer::new(TrainerConfig {
+            chunk: 4,
+            envs: 4,
+            lr: 1e-3,
+            max_grad_norm: 0.2,
+            seed: 3,
+            threads,
+        })
+        .unwrap();
+        let losses: Vec<f64> = (0..3)
+            .map(|_| t.train_epoch(&mut p, &data).unwrap().loss)
+            .collect();
+        let bits: Vec<u32> = p
+            .params()
+            .iter()
+            .flat_map(|q| {
+                q.value
+                    .data()
+                    .iter()
+                    .map(|v| v.to_bits())
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        (losses, bits)
+    };
+    let (l1, _) = run(1);
+    let (l2, b2) = run(2);
+    let (l2_again, b2_again) = run(2);
+    assert_eq!(b2, b2_again, "two threads, run twice");
+    assert_eq!(l2, l2_again);
+    for (a, b) in l1.iter().zip(&l2) {
+        assert!((a - b).abs() <= 1e-4 * a.abs().max(1.0), "{a} vs {b}");
+    }
+}
+
+#[test]
+fn threaded_products_and_convolutions_match_sequential() {
+    use homeseek_learn::layers::Conv2d;
+    use homeseek_learn::{Real, with_threads};
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1);
+    let a = homeseek_learn::init::uniform(&mut rng, vec![96, 160], 1.0);
+    let b = homeseek_learn::init::uniform(&mut rng, vec![160, 200], 1.0);
+    let product = || {
+        let mut c = vec![0.0f32; 96 * 200];
+        f32::gemm(
+            &mut c,
+            a.data(),
+            b.data(),
+            96,
+            160,
+            200,
+            false,
+            false,
+            false,
+        );
+        c
+    };
+    let seq = product();
+    let par = with_threads(2, product);
+    for (x, y) in seq.iter().zip(&par) {
+        assert!((x - y).abs() <= 1e-4 * x.abs().max(1.0), "{x} vs {y}");
+    }
+    let conv = Conv2d::<f32>::new("c", 3, 8, 3, 2, 1, &mut rng).unwrap();
+    let x = homeseek_learn::init::uniform(&mut rng, vec![7, 3, 17, 15], 1.0);
+    let y1 = conv.forward(&x).unwrap();
+    let y2 = with_threads(2, || conv.forward(&x).unwrap());
+    // Each output element is computed the same way: bit-identical.
+    assert_eq!(y1.data(), y2.data());
+    let dy = homeseek_learn::init::uniform(&mut rng, y1.shape().to_vec(), 1.0);
+    let (mut c1, mut c2) = (conv.clone(), conv.clone());
+    let dx1 = c1.backward(&x, &dy).unwrap();
+    let dx2 = with_threads(2, || c2.backward(&x, &dy).unwrap());
+    assert_eq!(dx1.data(), dx2.data(), "input gradients are per sample");
+    for (g1, g2) in c1.weight.grad.data().iter().zip(c2.weight.grad.data()) {
+        assert!((g1 - g2).abs() <= 1e-4 * g1.abs().max(1.0), "{g1} vs {g2}");
+    }
 }

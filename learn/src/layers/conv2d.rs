@@ -157,28 +157,39 @@ impl<T: Real> Conv2d<T> {
             oh * ow,
         );
         let mut y = Tensor::zeros(vec![n, o, oh, ow]);
-        let mut cols = vec![T::ZERO; ckk * plane];
-        for b in 0..n {
-            self.im2col(
-                &x.data()[b * c * h * w..][..c * h * w],
-                Dims { c, h, w, oh, ow },
-                &mut cols,
-            );
-            let out = &mut y.data_mut()[b * o * plane..][..o * plane];
-            for (oc, row) in out.chunks_exact_mut(plane).enumerate() {
-                row.fill(self.bias.value.data()[oc]);
+        let d = Dims { c, h, w, oh, ow };
+        let sample = c * h * w;
+        // Samples are independent: split the batch over the threads asked
+        // for (each output element is computed the same way either way).
+        let per = n.div_ceil(crate::real::threads()).max(1);
+        let run = |xs: &[T], ys: &mut [T]| {
+            let mut cols = vec![T::ZERO; ckk * plane];
+            for (xb, out) in xs.chunks_exact(sample).zip(ys.chunks_exact_mut(o * plane)) {
+                self.im2col(xb, d, &mut cols);
+                for (oc, row) in out.chunks_exact_mut(plane).enumerate() {
+                    row.fill(self.bias.value.data()[oc]);
+                }
+                T::gemm(
+                    out,
+                    self.weight.value.data(),
+                    &cols,
+                    o,
+                    ckk,
+                    plane,
+                    false,
+                    false,
+                    true,
+                );
             }
-            T::gemm(
-                out,
-                self.weight.value.data(),
-                &cols,
-                o,
-                ckk,
-                plane,
-                false,
-                false,
-                true,
-            );
+        };
+        if per < n {
+            use rayon::prelude::*;
+            x.data()
+                .par_chunks(per * sample)
+                .zip(y.data_mut().par_chunks_mut(per * o * plane))
+                .for_each(|(xs, ys)| run(xs, ys));
+        } else {
+            run(x.data(), y.data_mut());
         }
         Ok(y)
     }
@@ -205,42 +216,84 @@ impl<T: Real> Conv2d<T> {
         want_dx: bool,
     ) -> Result<Option<Tensor<T>>, LearnError> {
         let (n, c, h, w, oh, ow) = self.check(x)?;
+        let (o, plane) = (self.weight.value.shape()[0], oh * ow);
+        dy.expect_shape(&[n, o, oh, ow], "conv2d output gradient")?;
+        let mut dx = want_dx.then(|| Tensor::zeros(x.shape().to_vec()));
+        let d = Dims { c, h, w, oh, ow };
+        let (sample, out) = (c * h * w, o * plane);
+        let per = n.div_ceil(crate::real::threads()).max(1);
+        if per < n {
+            // Each part of the batch sums its own dW and db; the parts are
+            // added in order, so a thread count always gives the same bits.
+            use rayon::prelude::*;
+            let this = &*self;
+            let xs = x.data().par_chunks(per * sample);
+            let dys = dy.data().par_chunks(per * out);
+            let parts: Vec<(Vec<T>, Vec<T>)> = match dx.as_mut() {
+                Some(dx) => xs
+                    .zip(dys)
+                    .zip(dx.data_mut().par_chunks_mut(per * sample))
+                    .map(|((xs, dys), dxs)| this.grads_part(xs, dys, d, Some(dxs)))
+                    .collect(),
+                None => xs
+                    .zip(dys)
+                    .map(|(xs, dys)| this.grads_part(xs, dys, d, None))
+                    .collect(),
+            };
+            for (dw, db) in parts {
+                for (g, v) in self.weight.grad.data_mut().iter_mut().zip(&dw) {
+                    *g += *v;
+                }
+                for (g, v) in self.bias.grad.data_mut().iter_mut().zip(&db) {
+                    *g += *v;
+                }
+            }
+        } else {
+            let (dw, db) =
+                self.grads_part(x.data(), dy.data(), d, dx.as_mut().map(|t| t.data_mut()));
+            for (g, v) in self.weight.grad.data_mut().iter_mut().zip(&dw) {
+                *g += *v;
+            }
+            for (g, v) in self.bias.grad.data_mut().iter_mut().zip(&db) {
+                *g += *v;
+            }
+        }
+        Ok(dx)
+    }
+
+    /// The weight and bias gradients of the samples in `xs` / `dys`, and
+    /// (when `dx` is given) their input gradients.
+    fn grads_part(
+        &self,
+        xs: &[T],
+        dys: &[T],
+        d: Dims,
+        mut dx: Option<&mut [T]>,
+    ) -> (Vec<T>, Vec<T>) {
+        let Dims { c, h, w, oh, ow } = d;
         let (o, k, plane) = (self.weight.value.shape()[0], self.kernel, oh * ow);
         let ckk = c * k * k;
-        dy.expect_shape(&[n, o, oh, ow], "conv2d output gradient")?;
-        let mut dx = Tensor::zeros(x.shape().to_vec());
+        let (s, p) = (self.stride, self.padding);
+        let mut dw = vec![T::ZERO; o * ckk];
+        let mut db = vec![T::ZERO; o];
         let mut cols = vec![T::ZERO; ckk * plane];
         let mut dcols = vec![T::ZERO; ckk * plane];
-        let (s, p) = (self.stride, self.padding);
-        for b in 0..n {
-            self.im2col(
-                &x.data()[b * c * h * w..][..c * h * w],
-                Dims { c, h, w, oh, ow },
-                &mut cols,
-            );
-            let g = &dy.data()[b * o * plane..][..o * plane];
+        let count = xs.len() / (c * h * w);
+        for b in 0..count {
+            self.im2col(&xs[b * c * h * w..][..c * h * w], d, &mut cols);
+            let g = &dys[b * o * plane..][..o * plane];
             // dW += dy · colsᵀ ; db += row sums ; dcols = Wᵀ · dy.
-            T::gemm(
-                self.weight.grad.data_mut(),
-                g,
-                &cols,
-                o,
-                plane,
-                ckk,
-                false,
-                true,
-                true,
-            );
+            T::gemm(&mut dw, g, &cols, o, plane, ckk, false, true, true);
             for (oc, row) in g.chunks_exact(plane).enumerate() {
                 let mut sum = T::ZERO;
                 for &v in row {
                     sum += v;
                 }
-                self.bias.grad.data_mut()[oc] += sum;
+                db[oc] += sum;
             }
-            if !want_dx {
+            let Some(dx) = dx.as_deref_mut() else {
                 continue;
-            }
+            };
             T::gemm(
                 &mut dcols,
                 self.weight.value.data(),
@@ -254,7 +307,7 @@ impl<T: Real> Conv2d<T> {
             );
             // col2im: scatter-add back onto the input, over the same
             // strided runs as im2col.
-            let dxs = &mut dx.data_mut()[b * c * h * w..][..c * h * w];
+            let dxs = &mut dx[b * c * h * w..][..c * h * w];
             for ci in 0..c {
                 let img = &mut dxs[ci * h * w..][..h * w];
                 for ky in 0..k {
@@ -280,7 +333,7 @@ impl<T: Real> Conv2d<T> {
                 }
             }
         }
-        Ok(want_dx.then_some(dx))
+        (dw, db)
     }
 }
 

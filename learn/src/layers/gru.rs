@@ -59,12 +59,15 @@ pub struct GruOutput<T: Real = f32> {
     pub output: Tensor<T>,
     /// The hidden state after the last step, `[layers, N, H]`.
     pub hidden: Tensor<T>,
-    cache: Vec<StepCache<T>>,
+    cache: Vec<LayerCache<T>>,
 }
 
+/// One layer's activations over the whole sequence, row `t·N + b`.
 #[derive(Clone, Debug)]
-struct StepCache<T: Real> {
+struct LayerCache<T: Real> {
+    /// The layer's input, `[T·N, in]`.
     x: Vec<T>,
+    /// The masked previous hidden state each step, `[T·N, H]`.
     h: Vec<T>,
     r: Vec<T>,
     z: Vec<T>,
@@ -140,42 +143,52 @@ impl<T: Real> Gru<T> {
                 masks.len()
             )));
         }
-        let mut h: Vec<Vec<T>> = (0..nl)
-            .map(|l| h0.data()[l * n * hs..][..n * hs].to_vec())
-            .collect();
-        let mut output = Tensor::zeros(vec![steps, n, hs]);
-        let mut cache = Vec::with_capacity(steps * nl);
-        let mut gi = vec![T::ZERO; n * 3 * hs];
+        // Layer by layer: the input products of all steps are one matrix
+        // product; only the recurrent product runs step by step.
+        let rows = steps * n;
+        let mut layer_in: Vec<T> = x.data().to_vec();
+        let mut finals = Vec::with_capacity(nl);
+        let mut cache = Vec::with_capacity(nl);
         let mut gh = vec![T::ZERO; n * 3 * hs];
-        for t in 0..steps {
-            let mut input: Vec<T> = x.data()[t * n * self.inputs..][..n * self.inputs].to_vec();
-            for (l, layer) in self.layers.iter().enumerate() {
-                let i = if l == 0 { self.inputs } else { hs };
-                let prev: Vec<T> = h[l]
-                    .iter()
-                    .enumerate()
-                    .map(|(k, &v)| v * masks[t * n + k / hs])
-                    .collect();
-                for row in gi.chunks_exact_mut(3 * hs) {
-                    row.copy_from_slice(layer.bias_ih.value.data());
+        for (l, layer) in self.layers.iter().enumerate() {
+            let i = if l == 0 { self.inputs } else { hs };
+            let mut gi = vec![T::ZERO; rows * 3 * hs];
+            for row in gi.chunks_exact_mut(3 * hs) {
+                row.copy_from_slice(layer.bias_ih.value.data());
+            }
+            T::gemm(
+                &mut gi,
+                &layer_in,
+                layer.weight_ih.value.data(),
+                rows,
+                i,
+                3 * hs,
+                false,
+                true,
+                true,
+            );
+            let mut c = LayerCache {
+                x: Vec::new(),
+                h: vec![T::ZERO; rows * hs],
+                r: vec![T::ZERO; rows * hs],
+                z: vec![T::ZERO; rows * hs],
+                n: vec![T::ZERO; rows * hs],
+                hn: vec![T::ZERO; rows * hs],
+            };
+            let mut out = vec![T::ZERO; rows * hs];
+            let mut state: Vec<T> = h0.data()[l * n * hs..][..n * hs].to_vec();
+            for t in 0..steps {
+                let at = t * n * hs;
+                let prev = &mut c.h[at..at + n * hs];
+                for (k, (p, s)) in prev.iter_mut().zip(&state).enumerate() {
+                    *p = *s * masks[t * n + k / hs];
                 }
                 for row in gh.chunks_exact_mut(3 * hs) {
                     row.copy_from_slice(layer.bias_hh.value.data());
                 }
                 T::gemm(
-                    &mut gi,
-                    &input,
-                    layer.weight_ih.value.data(),
-                    n,
-                    i,
-                    3 * hs,
-                    false,
-                    true,
-                    true,
-                );
-                T::gemm(
                     &mut gh,
-                    &prev,
+                    prev,
                     layer.weight_hh.value.data(),
                     n,
                     hs,
@@ -184,38 +197,26 @@ impl<T: Real> Gru<T> {
                     true,
                     true,
                 );
-                let (mut r, mut z, mut nn, mut hn) = (
-                    vec![T::ZERO; n * hs],
-                    vec![T::ZERO; n * hs],
-                    vec![T::ZERO; n * hs],
-                    vec![T::ZERO; n * hs],
-                );
-                let mut next = vec![T::ZERO; n * hs];
                 for b in 0..n {
+                    let (g, q) = (&gi[(t * n + b) * 3 * hs..], &gh[b * 3 * hs..]);
                     for j in 0..hs {
-                        let (g, q) = (&gi[b * 3 * hs..], &gh[b * 3 * hs..]);
-                        let k = b * hs + j;
-                        r[k] = sigmoid(g[j] + q[j]);
-                        z[k] = sigmoid(g[hs + j] + q[hs + j]);
-                        hn[k] = q[2 * hs + j];
-                        nn[k] = tanh(g[2 * hs + j] + r[k] * hn[k]);
-                        next[k] = (T::ONE - z[k]) * nn[k] + z[k] * prev[k];
+                        let k = at + b * hs + j;
+                        let r = sigmoid(g[j] + q[j]);
+                        let z = sigmoid(g[hs + j] + q[hs + j]);
+                        let hn = q[2 * hs + j];
+                        let nn = tanh(g[2 * hs + j] + r * hn);
+                        out[k] = (T::ONE - z) * nn + z * c.h[k];
+                        (c.r[k], c.z[k], c.n[k], c.hn[k]) = (r, z, nn, hn);
                     }
                 }
-                cache.push(StepCache {
-                    x: input,
-                    h: prev,
-                    r,
-                    z,
-                    n: nn,
-                    hn,
-                });
-                h[l] = next.clone();
-                input = next;
+                state.copy_from_slice(&out[at..at + n * hs]);
             }
-            output.data_mut()[t * n * hs..][..n * hs].copy_from_slice(&input);
+            finals.push(state);
+            c.x = std::mem::replace(&mut layer_in, out);
+            cache.push(c);
         }
-        let hidden = Tensor::from_vec(vec![nl, n, hs], h.concat()).expect("layers × N × H");
+        let output = Tensor::from_vec(vec![steps, n, hs], layer_in).expect("T × N × H");
+        let hidden = Tensor::from_vec(vec![nl, n, hs], finals.concat()).expect("layers × N × H");
         Ok(GruOutput {
             output,
             hidden,
@@ -239,29 +240,32 @@ impl<T: Real> Gru<T> {
         let nl = self.layers.len();
         d_output.expect_shape(out.output.shape(), "GRU output gradient")?;
         d_hidden.expect_shape(&[nl, n, hs], "GRU final hidden gradient")?;
-        let mut dh: Vec<Vec<T>> = (0..nl)
-            .map(|l| d_hidden.data()[l * n * hs..][..n * hs].to_vec())
-            .collect();
+        let rows = steps * n;
+        let mut dh0 = vec![T::ZERO; nl * n * hs];
+        // The gradient reaching each layer's output from above, `[T·N, H]`.
+        let mut from_above: Vec<T> = d_output.data().to_vec();
         let mut dx = Tensor::zeros(vec![steps, n, self.inputs]);
-        let mut dgi = vec![T::ZERO; n * 3 * hs];
-        let mut dgh = vec![T::ZERO; n * 3 * hs];
-        for t in (0..steps).rev() {
-            // Gradient flowing down from the layer above (or the output).
-            let mut from_above: Vec<T> = d_output.data()[t * n * hs..][..n * hs].to_vec();
-            for l in (0..nl).rev() {
-                let c = &out.cache[t * nl + l];
-                let layer = &mut self.layers[l];
-                let i = if l == 0 { self.inputs } else { hs };
-                let mut dprev = vec![T::ZERO; n * hs];
+        for l in (0..nl).rev() {
+            let c = &out.cache[l];
+            let layer = &mut self.layers[l];
+            let i = if l == 0 { self.inputs } else { hs };
+            let mut dgi = vec![T::ZERO; rows * 3 * hs];
+            let mut dgh = vec![T::ZERO; rows * 3 * hs];
+            let mut dcur: Vec<T> = d_hidden.data()[l * n * hs..][..n * hs].to_vec();
+            let mut dprev = vec![T::ZERO; n * hs];
+            for t in (0..steps).rev() {
+                let at = t * n * hs;
                 for k in 0..n * hs {
                     let (b, j) = (k / hs, k % hs);
-                    let d = dh[l][k] + from_above[k];
-                    let (r, z, nn, hn) = (c.r[k], c.z[k], c.n[k], c.hn[k]);
+                    let q = at + k;
+                    let d = dcur[k] + from_above[q];
+                    let (r, z, nn, hn) = (c.r[q], c.z[q], c.n[q], c.hn[q]);
                     let dn = d * (T::ONE - z) * (T::ONE - nn * nn);
-                    let dz = d * (c.h[k] - nn) * z * (T::ONE - z);
+                    let dz = d * (c.h[q] - nn) * z * (T::ONE - z);
                     let dr = dn * hn * r * (T::ONE - r);
                     dprev[k] = d * z;
-                    let (gi, gh) = (&mut dgi[b * 3 * hs..], &mut dgh[b * 3 * hs..]);
+                    let row = (t * n + b) * 3 * hs;
+                    let (gi, gh) = (&mut dgi[row..], &mut dgh[row..]);
                     gi[j] = dr;
                     gh[j] = dr;
                     gi[hs + j] = dz;
@@ -270,48 +274,8 @@ impl<T: Real> Gru<T> {
                     gh[2 * hs + j] = dn * r;
                 }
                 T::gemm(
-                    layer.weight_ih.grad.data_mut(),
-                    &dgi,
-                    &c.x,
-                    3 * hs,
-                    n,
-                    i,
-                    true,
-                    false,
-                    true,
-                );
-                T::gemm(
-                    layer.weight_hh.grad.data_mut(),
-                    &dgh,
-                    &c.h,
-                    3 * hs,
-                    n,
-                    hs,
-                    true,
-                    false,
-                    true,
-                );
-                for b in 0..n {
-                    for g in 0..3 * hs {
-                        layer.bias_ih.grad.data_mut()[g] += dgi[b * 3 * hs + g];
-                        layer.bias_hh.grad.data_mut()[g] += dgh[b * 3 * hs + g];
-                    }
-                }
-                let mut dinput = vec![T::ZERO; n * i];
-                T::gemm(
-                    &mut dinput,
-                    &dgi,
-                    layer.weight_ih.value.data(),
-                    n,
-                    3 * hs,
-                    i,
-                    false,
-                    false,
-                    false,
-                );
-                T::gemm(
                     &mut dprev,
-                    &dgh,
+                    &dgh[t * n * 3 * hs..][..n * 3 * hs],
                     layer.weight_hh.value.data(),
                     n,
                     3 * hs,
@@ -321,19 +285,61 @@ impl<T: Real> Gru<T> {
                     true,
                 );
                 // Through the mask to the previous step's state.
-                for (k, v) in dprev.iter_mut().enumerate() {
-                    *v *= masks[t * n + k / hs];
-                }
-                dh[l] = dprev;
-                if l == 0 {
-                    dx.data_mut()[t * n * self.inputs..][..n * self.inputs]
-                        .copy_from_slice(&dinput);
-                } else {
-                    from_above = dinput;
+                for (k, (dc, v)) in dcur.iter_mut().zip(&dprev).enumerate() {
+                    *dc = *v * masks[t * n + k / hs];
                 }
             }
+            dh0[l * n * hs..][..n * hs].copy_from_slice(&dcur);
+            // Whole-sequence products: weight gradients and the input's.
+            T::gemm(
+                layer.weight_ih.grad.data_mut(),
+                &dgi,
+                &c.x,
+                3 * hs,
+                rows,
+                i,
+                true,
+                false,
+                true,
+            );
+            T::gemm(
+                layer.weight_hh.grad.data_mut(),
+                &dgh,
+                &c.h,
+                3 * hs,
+                rows,
+                hs,
+                true,
+                false,
+                true,
+            );
+            for (gi_row, gh_row) in dgi.chunks_exact(3 * hs).zip(dgh.chunks_exact(3 * hs)) {
+                for (g, v) in layer.bias_ih.grad.data_mut().iter_mut().zip(gi_row) {
+                    *g += *v;
+                }
+                for (g, v) in layer.bias_hh.grad.data_mut().iter_mut().zip(gh_row) {
+                    *g += *v;
+                }
+            }
+            let mut dinput = vec![T::ZERO; rows * i];
+            T::gemm(
+                &mut dinput,
+                &dgi,
+                layer.weight_ih.value.data(),
+                rows,
+                3 * hs,
+                i,
+                false,
+                false,
+                false,
+            );
+            if l == 0 {
+                dx.data_mut().copy_from_slice(&dinput);
+            } else {
+                from_above = dinput;
+            }
         }
-        let dh0 = Tensor::from_vec(vec![nl, n, hs], dh.concat()).expect("layers × N × H");
+        let dh0 = Tensor::from_vec(vec![nl, n, hs], dh0).expect("layers × N × H");
         Ok((dx, dh0))
     }
 }
