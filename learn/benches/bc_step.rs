@@ -6,6 +6,12 @@
 //! One and two threads. `cargo bench -p homeseek-learn --bench bc_step`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+
+// An allocator that keeps freed memory for reuse, as PyTorch's caching
+// allocator does: the step's activations (up to 64 MiB each) would
+// otherwise be mapped, faulted in and unmapped every step.
+#[global_allocator]
+static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
 use homeseek_learn::layers::{Conv2d, Embedding, Gru, Linear, Relu};
 use homeseek_learn::loss::weighted_cross_entropy;
 use homeseek_learn::optim::Adam;

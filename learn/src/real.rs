@@ -147,7 +147,9 @@ macro_rules! real {
                 };
                 // Small products are not worth waking the pool for.
                 let par = match threads() {
-                    t if t > 1 && m * n * k >= 1 << 18 => Par::rayon(t),
+                    // Skinny products (a GRU step's few rows) lose more to
+                    // the fork-join than they gain.
+                    t if t > 1 && m >= 64 && n >= 64 && m * n * k >= 1 << 20 => Par::rayon(t),
                     _ => Par::Seq,
                 };
                 faer::linalg::matmul::matmul(c, beta, a, b, 1.0, par);

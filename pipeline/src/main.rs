@@ -7,6 +7,13 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+// Training allocates activations of tens of MiB every step; an allocator
+// that keeps freed memory for reuse avoids mapping, faulting in and
+// unmapping them each time (15% of a training step on one thread, more on
+// two, where every unmap interrupts the other core).
+#[global_allocator]
+static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 mod episodes;
 mod experiment;
 mod figures;
