@@ -89,6 +89,47 @@ impl TriMesh {
         self.triangles[i].map(|v| self.positions[v as usize])
     }
 
+    /// Appends an axis-aligned box `[min, max]`: 8 vertices of `color` and
+    /// 12 triangles of `instance`, every face outward and counter-clockwise
+    /// (a closed, consistently wound mesh).
+    ///
+    /// ```
+    /// use homeseek_geometry::TriMesh;
+    /// let mut m = TriMesh::new();
+    /// m.push_cuboid([-1.0, 0.0, -1.0], [1.0, 2.0, 1.0], [200, 200, 200, 255], 3);
+    /// assert_eq!((m.num_vertices(), m.num_triangles()), (8, 12));
+    /// // Every face points away from the centre.
+    /// for t in 0..12 {
+    ///     let [a, ..] = m.triangle(t);
+    ///     let out = a.coords - homeseek_geometry::Vector3::new(0.0, 1.0, 0.0);
+    ///     assert!(m.face_normal(t).unwrap().dot(&out) > 0.0);
+    /// }
+    /// ```
+    pub fn push_cuboid(&mut self, min: [f32; 3], max: [f32; 3], color: Rgba, instance: u32) {
+        let base = self.num_vertices() as u32;
+        for i in 0..8 {
+            let p = Point3::new(
+                if i & 1 == 0 { min[0] } else { max[0] },
+                if i & 2 == 0 { min[1] } else { max[1] },
+                if i & 4 == 0 { min[2] } else { max[2] },
+            );
+            self.push_vertex(p, color);
+        }
+        // Vertex i has bit 0 = +x, bit 1 = +y, bit 2 = +z.
+        const FACES: [[u32; 4]; 6] = [
+            [0, 4, 6, 2], // -x
+            [1, 3, 7, 5], // +x
+            [0, 1, 5, 4], // -y
+            [2, 6, 7, 3], // +y
+            [0, 2, 3, 1], // -z
+            [4, 5, 7, 6], // +z
+        ];
+        for f in FACES {
+            self.push_triangle([base + f[0], base + f[1], base + f[2]], instance);
+            self.push_triangle([base + f[0], base + f[2], base + f[3]], instance);
+        }
+    }
+
     /// Appends `other`, re-indexing its vertices. UVs survive only when both
     /// meshes have them (or this one is empty).
     pub fn append(&mut self, other: &TriMesh) {

@@ -1204,6 +1204,31 @@ pub fn finding_text(explorer: (f64, usize), shortest: (f64, usize)) -> String {
     )
 }
 
+/// The paper's dataset table from `metrics.json`'s `demonstrations`: per
+/// source its episodes, steps, success, SPL and coverage.
+pub fn demonstrations_table(d: &serde_json::Value) -> String {
+    let mut out = String::from(
+        "| source | episodes | steps | success | SPL | OC | SC |\n|---|---|---|---|---|---|---|\n",
+    );
+    for (key, label) in [
+        ("shortest_path", "shortest paths"),
+        ("explorer", "explorer"),
+    ] {
+        let a = &d[key]["aggregate"];
+        let f = |k: &str| a[k].as_f64().unwrap_or(f64::NAN);
+        out.push_str(&format!(
+            "| {label} | {} | {} | {:.1}% | {:.3} | {:.2} | {:.3} |\n",
+            d[key]["episodes"],
+            d[key]["steps"],
+            100.0 * f("success"),
+            f("spl"),
+            f("occupancy_coverage"),
+            f("sight_coverage")
+        ));
+    }
+    out
+}
+
 /// ObjectNav's actions in id order, as the report's columns.
 pub const ACTION_NAMES: [&str; 6] = [
     "STOP",
@@ -1242,23 +1267,8 @@ fn report(c: &ExperimentConfig, t: &RunTable, m: &serde_json::Value) -> String {
         c.image_size,
         c.epochs,
     );
-    out.push_str("## Training demonstrations (the paper's dataset table)\n\n| source | episodes | steps | success | SPL | OC | SC |\n|---|---|---|---|---|---|---|\n");
-    for (key, label) in [
-        ("shortest_path", "shortest paths"),
-        ("explorer", "explorer"),
-    ] {
-        let a = &d[key]["aggregate"];
-        let f = |k: &str| a[k].as_f64().unwrap_or(f64::NAN);
-        out.push_str(&format!(
-            "| {label} | {} | {} | {:.1}% | {:.3} | {:.2} | {:.3} |\n",
-            d[key]["episodes"],
-            d[key]["steps"],
-            100.0 * f("success"),
-            f("spl"),
-            f("occupancy_coverage"),
-            f("sight_coverage")
-        ));
-    }
+    out.push_str("## Training demonstrations (the paper's dataset table)\n\n");
+    out.push_str(&demonstrations_table(d));
     out.push_str(&format!(
         "\n## Unseen homes\n\n{}\n{finding}\n\n",
         table_text(t)

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use crate::experiment::{ACTION_NAMES, finding_text};
+use crate::experiment::{ACTION_NAMES, demonstrations_table, finding_text};
 use crate::figures::{Canvas, METHODS};
 
 #[derive(Args)]
@@ -102,23 +102,8 @@ pub fn report(a: ReportArgs) -> Result<()> {
         ));
         // The training demonstrations (the paper's dataset table).
         if demos["explorer"].get("aggregate").is_some() {
-            md.push_str("Training demonstrations:\n\n| source | episodes | steps | success | SPL | OC | SC |\n|---|---|---|---|---|---|---|\n");
-            for (key, label) in [
-                ("shortest_path", "shortest paths"),
-                ("explorer", "explorer"),
-            ] {
-                let g = &demos[key]["aggregate"];
-                let f = |k: &str| g[k].as_f64().unwrap_or(f64::NAN);
-                md.push_str(&format!(
-                    "| {label} | {} | {} | {:.1}% | {:.3} | {:.2} | {:.3} |\n",
-                    demos[key]["episodes"],
-                    demos[key]["steps"],
-                    100.0 * f("success"),
-                    f("spl"),
-                    f("occupancy_coverage"),
-                    f("sight_coverage")
-                ));
-            }
+            md.push_str("Training demonstrations:\n\n");
+            md.push_str(&demonstrations_table(demos));
             md.push('\n');
         }
         // Action histograms: a group per action, a bar per method.

@@ -212,24 +212,7 @@ fn outputs_select_images() {
 /// A closed box, wound counter-clockwise seen from outside.
 fn closed_box(half: f32) -> homeseek_geometry::TriMesh {
     let mut m = homeseek_geometry::TriMesh::new();
-    let v: Vec<u32> = (0..8)
-        .map(|i| {
-            let s = |b: u32| if i & b != 0 { half } else { -half };
-            m.push_vertex(Point3::new(s(1), s(2), s(4)), [200, 100, 50, 255])
-        })
-        .collect();
-    // Each face as four corners in counter-clockwise order from outside.
-    for f in [
-        [0, 4, 6, 2], // -x
-        [1, 3, 7, 5], // +x
-        [0, 1, 5, 4], // -y
-        [2, 6, 7, 3], // +y
-        [0, 2, 3, 1], // -z
-        [4, 5, 7, 6], // +z
-    ] {
-        m.push_triangle([v[f[0]], v[f[1]], v[f[2]]], 1);
-        m.push_triangle([v[f[0]], v[f[2]], v[f[3]]], 1);
-    }
+    m.push_cuboid([-half; 3], [half; 3], [200, 100, 50, 255], 1);
     m
 }
 

@@ -56,29 +56,7 @@ impl Parts {
 
     /// An axis-aligned box `[min, max]` with outward, counter-clockwise faces.
     pub(crate) fn cuboid(&mut self, min: [f32; 3], max: [f32; 3], color: Rgba) {
-        let m = &mut self.mesh;
-        let base = m.num_vertices() as u32;
-        for i in 0..8 {
-            let p = Point3::new(
-                if i & 1 == 0 { min[0] } else { max[0] },
-                if i & 2 == 0 { min[1] } else { max[1] },
-                if i & 4 == 0 { min[2] } else { max[2] },
-            );
-            m.push_vertex(p, color);
-        }
-        // Vertex i has bit 0 = +x, bit 1 = +y, bit 2 = +z.
-        const FACES: [[u32; 4]; 6] = [
-            [0, 4, 6, 2], // -x
-            [1, 3, 7, 5], // +x
-            [0, 1, 5, 4], // -y
-            [2, 6, 7, 3], // +y
-            [0, 2, 3, 1], // -z
-            [4, 5, 7, 6], // +z
-        ];
-        for f in FACES {
-            m.push_triangle([base + f[0], base + f[1], base + f[2]], 0);
-            m.push_triangle([base + f[0], base + f[2], base + f[3]], 0);
-        }
+        self.mesh.push_cuboid(min, max, color, 0);
     }
 
     /// A horizontal rectangle at `min.y` seen from below (its normal is -Y).
