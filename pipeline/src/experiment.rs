@@ -1229,6 +1229,28 @@ pub fn demonstrations_table(d: &serde_json::Value) -> String {
     out
 }
 
+/// Table rows of `metrics.json`'s `selection`: policy, epoch, success, SPL
+/// and whether it was chosen; empty when no selection ran.
+pub fn selection_rows(sel: &serde_json::Value) -> String {
+    let mut rows = String::new();
+    for (policy, v) in sel.as_object().into_iter().flatten() {
+        for p in v["curve"].as_array().into_iter().flatten() {
+            rows.push_str(&format!(
+                "| {policy} | {} | {:.1}% | {:.3} | {} |\n",
+                p["epoch"],
+                100.0 * p["success"].as_f64().unwrap_or(f64::NAN),
+                p["spl"].as_f64().unwrap_or(f64::NAN),
+                if p["epoch"] == v["chosen_epoch"] {
+                    "yes"
+                } else {
+                    ""
+                }
+            ));
+        }
+    }
+    rows
+}
+
 /// ObjectNav's actions in id order, as the report's columns.
 pub const ACTION_NAMES: [&str; 6] = [
     "STOP",
@@ -1299,26 +1321,10 @@ fn report(c: &ExperimentConfig, t: &RunTable, m: &serde_json::Value) -> String {
         "training demonstrations: explorer",
         &d["explorer"]["actions"],
     ));
-    if let Some(sel) = m["selection"].as_object().filter(|s| {
-        s.values()
-            .any(|v| v["curve"].as_array().is_some_and(|a| !a.is_empty()))
-    }) {
+    let sel = selection_rows(&m["selection"]);
+    if !sel.is_empty() {
         out.push_str("\n## Checkpoint selection (further unseen homes)\n\n| policy | epoch | success | SPL | chosen |\n|---|---|---|---|---|\n");
-        for (name, v) in sel {
-            for p in v["curve"].as_array().into_iter().flatten() {
-                out.push_str(&format!(
-                    "| {name} | {} | {:.1}% | {:.3} | {} |\n",
-                    p["epoch"],
-                    100.0 * p["success"].as_f64().unwrap_or(f64::NAN),
-                    p["spl"].as_f64().unwrap_or(f64::NAN),
-                    if p["epoch"] == v["chosen_epoch"] {
-                        "yes"
-                    } else {
-                        ""
-                    }
-                ));
-            }
-        }
+        out.push_str(&sel);
     }
     if let Some(sw) = m["sweep"].as_array().filter(|s| !s.is_empty()) {
         out.push_str("\n## Success against dataset size (unseen homes)\n\n| fraction | explorer demonstrations | steps | IL on explorer | shortest-path demonstrations | IL on shortest paths |\n|---|---|---|---|---|---|\n");

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use crate::experiment::{ACTION_NAMES, demonstrations_table, finding_text};
+use crate::experiment::{ACTION_NAMES, demonstrations_table, finding_text, selection_rows};
 use crate::figures::{Canvas, METHODS};
 
 #[derive(Args)]
@@ -135,23 +135,8 @@ pub fn report(a: ReportArgs) -> Result<()> {
             md.push('\n');
         }
         // Checkpoint selection curves.
-        if let Some(sel) = m.get("selection").and_then(|v| v.as_object()) {
-            let mut rows = String::new();
-            for (policy, v) in sel {
-                for p in v["curve"].as_array().into_iter().flatten() {
-                    rows.push_str(&format!(
-                        "| {policy} | {} | {:.1}% | {:.3} | {} |\n",
-                        p["epoch"],
-                        100.0 * p["success"].as_f64().unwrap_or(f64::NAN),
-                        p["spl"].as_f64().unwrap_or(f64::NAN),
-                        if p["epoch"] == v["chosen_epoch"] {
-                            "yes"
-                        } else {
-                            ""
-                        }
-                    ));
-                }
-            }
+        {
+            let rows = selection_rows(&m["selection"]);
             if !rows.is_empty() {
                 md.push_str("Checkpoint selection on further unseen homes:\n\n| policy | epoch | success | SPL | chosen |\n|---|---|---|---|---|\n");
                 md.push_str(&rows);
