@@ -314,6 +314,37 @@ fn train_then_eval_from_the_command_line() {
     let r: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(r["episodes"], 6);
     assert_eq!(r["diverged"], 0);
+    // A checkpoint whose config does not match its weights: an error naming
+    // the checkpoint and the tensor.
+    let bad = dir.join("mismatched");
+    std::fs::create_dir_all(&bad).unwrap();
+    std::fs::copy(
+        ckpt.join("policy.safetensors"),
+        bad.join("policy.safetensors"),
+    )
+    .unwrap();
+    let meta = std::fs::read_to_string(ckpt.join("checkpoint.json")).unwrap();
+    assert!(meta.contains("\"hidden\": 32"));
+    std::fs::write(
+        bad.join("checkpoint.json"),
+        meta.replace("\"hidden\": 32", "\"hidden\": 48"),
+    )
+    .unwrap();
+    let (ok, _, err) = homeseek(&[
+        "eval",
+        "--checkpoint",
+        &p(&bad),
+        "--episodes",
+        &p(&ds),
+        "--split",
+        "train",
+        "--scenes",
+        &p(&s),
+    ]);
+    assert!(
+        !ok && err.contains("mismatched") && err.contains("expects"),
+        "{err}"
+    );
     // Training on episodes without demonstrations, or a missing checkpoint: errors naming the path.
     std::fs::write(&cfg, config.replace(&p(&demos), &p(&ds))).unwrap();
     let (ok, _, err) = homeseek(&["train", "--config", &p(&cfg)]);
