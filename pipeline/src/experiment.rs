@@ -752,13 +752,16 @@ fn eval_policies(
     Ok(out)
 }
 
+/// A demonstration and the index of the training home it was made in.
+type HomeDemo = (usize, Demonstration);
+
 /// The first `fraction` of each home's explorer demonstrations, and
 /// shortest paths (in their round-robin order) matched to them in steps.
 fn sweep_subsets(
     fraction: f64,
-    ex: &[(usize, Demonstration)],
-    sp: &[(usize, Demonstration)],
-) -> (Vec<(usize, Demonstration)>, Vec<(usize, Demonstration)>) {
+    ex: &[HomeDemo],
+    sp: &[HomeDemo],
+) -> (Vec<HomeDemo>, Vec<HomeDemo>) {
     let mut per_home = std::collections::BTreeMap::<usize, usize>::new();
     for (h, _) in ex {
         *per_home.entry(*h).or_default() += 1;
