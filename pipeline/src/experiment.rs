@@ -708,6 +708,25 @@ pub struct RunTable {
     pub explorer_demonstrator: Aggregate,
 }
 
+/// Trains a policy on each of two demonstration sets at once, a thread
+/// (one core) each; each run is deterministic on its own.
+fn train_pair(
+    c: &ExperimentConfig,
+    policy_cfg: &PolicyConfig,
+    homes: &[Home],
+    [first, second]: [&[HomeDemo]; 2],
+    select: &[(Home, ObjectNavDataset)],
+) -> (Result<Trained>, Result<Trained>) {
+    std::thread::scope(|scope| {
+        let a = scope.spawn(|| train_one(c, policy_cfg, homes, first, select));
+        let b = scope.spawn(|| train_one(c, policy_cfg, homes, second, select));
+        (
+            a.join().expect("training thread"),
+            b.join().expect("training thread"),
+        )
+    })
+}
+
 /// The unseen homes' episodes played by IL policies only (no
 /// demonstrators), a thread per home: per policy, its measures.
 fn eval_policies(
@@ -919,14 +938,7 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
 
     // Train one policy on each set, both at once (one core each; each run
     // is single-threaded and deterministic on its own).
-    let (sp, ex) = std::thread::scope(|scope| {
-        let a = scope.spawn(|| train_one(c, &policy_cfg, &train, &sp_demos, &select));
-        let b = scope.spawn(|| train_one(c, &policy_cfg, &train, &ex_demos, &select));
-        (
-            a.join().expect("training thread"),
-            b.join().expect("training thread"),
-        )
-    });
+    let (sp, ex) = train_pair(c, &policy_cfg, &train, [&sp_demos, &ex_demos], &select);
     let mut checkpoints = Vec::new();
     let mut selection = serde_json::Map::new();
     for (name, trained) in [("shortest_path", sp), ("explorer", ex)] {
@@ -1005,14 +1017,7 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
     let mut sweep = Vec::new();
     for &f in &c.sweep {
         let (ex_sub, sp_sub) = sweep_subsets(f, &ex_demos, &sp_demos);
-        let (sp_t, ex_t) = std::thread::scope(|scope| {
-            let a = scope.spawn(|| train_one(c, &policy_cfg, &train, &sp_sub, &select));
-            let b = scope.spawn(|| train_one(c, &policy_cfg, &train, &ex_sub, &select));
-            (
-                a.join().expect("training thread"),
-                b.join().expect("training thread"),
-            )
-        });
+        let (sp_t, ex_t) = train_pair(c, &policy_cfg, &train, [&sp_sub, &ex_sub], &select);
         let (sp_t, ex_t) = (sp_t?, ex_t?);
         let ms = eval_policies(c, &val, &[sp_t.policy, ex_t.policy])?;
         let (a, b) = (Aggregate::of(&ms[0]), Aggregate::of(&ms[1]));
