@@ -153,6 +153,7 @@ macro_rules! real {
                     _ => Par::Seq,
                 };
                 faer::linalg::matmul::matmul(c, beta, a, b, 1.0, par);
+                clear_upper_state();
             }
         }
     };
@@ -173,4 +174,54 @@ pub fn tanh<T: Real>(v: T) -> T {
     } else {
         (e - T::ONE) / (e + T::ONE)
     }
+}
+
+/// Clears the upper halves of the vector registers (`vzeroupper`) after a
+/// matrix product.
+///
+/// faer's x86 kernels leave the AVX-512 upper state dirty. Until it is
+/// cleared, every SSE instruction of the code around them (everything this
+/// crate compiles for the baseline x86-64 target) pays a state-merge penalty:
+/// measured here, `exp` over 786k values took 112 ms after one product
+/// instead of 3.2 ms. A function built for AVX2 that touches a 256-bit
+/// register gets a `vzeroupper` before its return from LLVM, which resets
+/// the state whoever dirtied it.
+#[inline]
+pub(crate) fn clear_upper_state() {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = pulp::x86::V3::try_new() {
+        struct Touch;
+        impl pulp::WithSimd for Touch {
+            type Output = ();
+            #[inline(always)]
+            fn with_simd<S: pulp::Simd>(self, simd: S) {
+                let v = simd.splat_f32s(core::hint::black_box(1.0));
+                core::hint::black_box(simd.add_f32s(v, v));
+            }
+        }
+        pulp::Simd::vectorize(simd, Touch);
+    }
+}
+
+/// Runs `f` compiled for AVX2 + FMA where the CPU has them (through pulp's
+/// runtime dispatch), so that the loops inlined into it are vectorised 8
+/// lanes wide instead of the baseline's 4; elsewhere it just calls `f`.
+/// Mark the closure `#[inline(always)]`, or it is compiled on its own for
+/// the baseline. Results are bit-identical either way: Rust never contracts `a * b + c`
+/// into a fused multiply-add, so only the width changes.
+#[inline(always)]
+pub(crate) fn vectorized<R>(f: impl FnOnce() -> R) -> R {
+    struct Op<F>(F);
+    impl<R, F: FnOnce() -> R> pulp::WithSimd for Op<F> {
+        type Output = R;
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _: S) -> R {
+            (self.0)()
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = pulp::x86::V3::try_new() {
+        return pulp::Simd::vectorize(simd, Op(f));
+    }
+    f()
 }

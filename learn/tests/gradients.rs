@@ -66,11 +66,13 @@ proptest! {
     }
 
     #[test]
-    fn conv2d_gradients(n in 1usize..3, c in 1usize..3, o in 1usize..3, hw in 3usize..7, k in 1usize..4, stride in 1usize..3, pad in 0usize..2, seed in any::<u64>()) {
+    // Widths up to 40 reach the eight-at-a-time gather and scatter of
+    // stride 2 (and their 15-input last block).
+    fn conv2d_gradients(n in 1usize..3, c in 1usize..3, o in 1usize..3, hw in 3usize..7, w in 3usize..40, k in 1usize..4, stride in 1usize..3, pad in 0usize..2, seed in any::<u64>()) {
         prop_assume!(hw + 2 * pad >= k);
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
         let mut layer = Conv2d::<f64>::new("conv", c, o, k, stride, pad, &mut rng).unwrap();
-        let x = random(vec![n, c, hw, hw + 1], seed ^ 1);
+        let x = random(vec![n, c, hw, w], seed ^ 1);
         let y = layer.forward(&x).unwrap();
         let r = random(y.shape().to_vec(), seed ^ 2);
         let dx = layer.backward(&x, &r).unwrap();
@@ -79,13 +81,15 @@ proptest! {
             xp.data_mut()[kk] += H;
             xm.data_mut()[kk] -= H;
             let num = (project(&layer.forward(&xp).unwrap(), &r) - project(&layer.forward(&xm).unwrap(), &r)) / (2.0 * H);
-            prop_assert!(close(num, dx.data()[kk]), "dx[{kk}] {num} vs {}", dx.data()[kk]);
+            // Wide inputs sum many terms into `f`: its rounding divided by
+            // `2H` is about 1e-9, hence the absolute floor.
+            prop_assert!(close(num, dx.data()[kk]) || (num - dx.data()[kk]).abs() <= 1e-8, "dx[{kk}] {num} vs {}", dx.data()[kk]);
         }
         check_param_grads(&layer, |l| project(&l.forward(&x).unwrap(), &r));
     }
 
     #[test]
-    fn conv2d_forward_equals_direct_convolution(n in 1usize..3, c in 1usize..4, o in 1usize..3, h in 1usize..9, w in 1usize..9, k in 1usize..4, stride in 1usize..4, pad in 0usize..3, seed in any::<u64>()) {
+    fn conv2d_forward_equals_direct_convolution(n in 1usize..3, c in 1usize..4, o in 1usize..3, h in 1usize..9, w in 1usize..48, k in 1usize..4, stride in 1usize..4, pad in 0usize..3, seed in any::<u64>()) {
         prop_assume!(h + 2 * pad >= k && w + 2 * pad >= k);
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
         let layer = Conv2d::<f64>::new("conv", c, o, k, stride, pad, &mut rng).unwrap();

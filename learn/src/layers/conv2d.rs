@@ -111,6 +111,14 @@ impl<T: Real> Conv2d<T> {
     /// Unfolds one sample `[c, h, w]` into `[c·k·k, oh·ow]`. Rows of the
     /// output copy strided runs of the input; only the padding is zeroed.
     fn im2col(&self, x: &[T], d: Dims, cols: &mut [T]) {
+        crate::real::vectorized(
+            #[inline(always)]
+            || self.im2col_inner(x, d, cols),
+        )
+    }
+
+    #[inline(always)]
+    fn im2col_inner(&self, x: &[T], d: Dims, cols: &mut [T]) {
         let Dims { c, h, w, oh, ow } = d;
         let (k, s, p) = (self.kernel, self.stride, self.padding);
         let plane = oh * ow;
@@ -136,6 +144,9 @@ impl<T: Real> Conv2d<T> {
                         let first = lo * s + kx - p;
                         if s == 1 {
                             out[lo..hi].copy_from_slice(&src[first..first + (hi - lo)]);
+                        } else if s == 2 {
+                            // Every other input: pairs vectorise as shuffles.
+                            gather_even(&mut out[lo..hi], &src[first..]);
                         } else {
                             for (o, v) in out[lo..hi].iter_mut().zip(src[first..].iter().step_by(s))
                             {
@@ -263,7 +274,15 @@ impl<T: Real> Conv2d<T> {
 
     /// The weight and bias gradients of the samples in `xs` / `dys`, and
     /// (when `dx` is given) their input gradients.
-    fn grads_part(
+    fn grads_part(&self, xs: &[T], dys: &[T], d: Dims, dx: Option<&mut [T]>) -> (Vec<T>, Vec<T>) {
+        crate::real::vectorized(
+            #[inline(always)]
+            || self.grads_part_inner(xs, dys, d, dx),
+        )
+    }
+
+    #[inline(always)]
+    fn grads_part_inner(
         &self,
         xs: &[T],
         dys: &[T],
@@ -285,11 +304,7 @@ impl<T: Real> Conv2d<T> {
             // dW += dy · colsᵀ ; db += row sums ; dcols = Wᵀ · dy.
             T::gemm(&mut dw, g, &cols, o, plane, ckk, false, true, true);
             for (oc, row) in g.chunks_exact(plane).enumerate() {
-                let mut sum = T::ZERO;
-                for &v in row {
-                    sum += v;
-                }
-                db[oc] += sum;
+                db[oc] += sum_lanes(row);
             }
             let Some(dx) = dx.as_deref_mut() else {
                 continue;
@@ -321,12 +336,13 @@ impl<T: Real> Conv2d<T> {
                             }
                             let dst = &mut img[(iy - p) * w..][..w];
                             let first = lo * s + kx - p;
-                            for (d, v) in dst[first..]
-                                .iter_mut()
-                                .step_by(s)
-                                .zip(&row[oy * ow + lo..oy * ow + hi])
-                            {
-                                *d += *v;
+                            let run = &row[oy * ow + lo..oy * ow + hi];
+                            if s == 2 {
+                                scatter_even_add(&mut dst[first..], run);
+                            } else {
+                                for (d, v) in dst[first..].iter_mut().step_by(s).zip(run) {
+                                    *d += *v;
+                                }
                             }
                         }
                     }
@@ -335,6 +351,64 @@ impl<T: Real> Conv2d<T> {
         }
         (dw, db)
     }
+}
+
+/// `out[i] = src[2i]`, eight at a time so that the compiler turns it into
+/// shuffles (the last block may have 15 inputs: it goes through a copy).
+#[inline(always)]
+fn gather_even<T: Copy>(out: &mut [T], src: &[T]) {
+    let mut i = 0;
+    while i + 8 <= out.len() {
+        let base = 2 * i;
+        let block: [T; 16] = match src.get(base..base + 16) {
+            Some(s) => s.try_into().expect("16 inputs"),
+            None => {
+                let mut b = [src[base]; 16];
+                b[..src.len() - base].copy_from_slice(&src[base..]);
+                b
+            }
+        };
+        for q in 0..8 {
+            out[i + q] = block[2 * q];
+        }
+        i += 8;
+    }
+    for (q, o) in out[i..].iter_mut().enumerate() {
+        *o = src[2 * (i + q)];
+    }
+}
+
+/// `dst[2i] += src[i]`, eight at a time (the inverse of [`gather_even`]).
+#[inline(always)]
+fn scatter_even_add<T: Real>(dst: &mut [T], src: &[T]) {
+    let mut i = 0;
+    while i + 8 <= src.len() && 2 * i + 16 <= dst.len() {
+        let d = &mut dst[2 * i..2 * i + 16];
+        for q in 0..8 {
+            d[2 * q] += src[i + q];
+        }
+        i += 8;
+    }
+    for (q, v) in src[i..].iter().enumerate() {
+        dst[2 * (i + q)] += *v;
+    }
+}
+
+/// The sum of `v` in eight interleaved partial sums (vectorisable, and
+/// always added in the same order).
+#[inline(always)]
+fn sum_lanes<T: Real>(v: &[T]) -> T {
+    let mut acc = [T::ZERO; 8];
+    let mut chunks = v.chunks_exact(8);
+    for c in &mut chunks {
+        for q in 0..8 {
+            acc[q] += c[q];
+        }
+    }
+    for (q, x) in chunks.remainder().iter().enumerate() {
+        acc[q] += *x;
+    }
+    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
 }
 
 impl<T: Real> Module<T> for Conv2d<T> {
