@@ -51,15 +51,18 @@ impl Probe {
             p.grad.fill_zero();
         }
         let n = B * T;
-        let a1 = self.c1.forward(obs).unwrap();
-        let r1 = Relu.forward(&a1);
-        let a2 = self.c2.forward(&r1).unwrap();
-        let r2 = Relu.forward(&a2);
-        let a3 = self.c3.forward(&r2).unwrap();
-        let r3 = Relu.forward(&a3);
-        let flat = Tensor::from_vec(vec![n, 2048], r3.data().to_vec()).unwrap();
-        let f = self.fc.forward(&flat).unwrap();
-        let fr = Relu.forward(&f);
+        // Each rectifier works in place on its layer's output; the output
+        // then marks the active units for the backward pass.
+        let mut r1 = self.c1.forward(obs).unwrap();
+        Relu.forward_in_place(&mut r1);
+        let mut r2 = self.c2.forward(&r1).unwrap();
+        Relu.forward_in_place(&mut r2);
+        let mut r3 = self.c3.forward(&r2).unwrap();
+        Relu.forward_in_place(&mut r3);
+        let conv_out = r3.shape().to_vec();
+        let flat = r3.reshape(vec![n, 2048]).unwrap();
+        let mut fr = self.fc.forward(&flat).unwrap();
+        Relu.forward_in_place(&mut fr);
         let e = self.emb.forward(prev).unwrap();
         let mut x = Tensor::zeros(vec![T, B, 544]);
         for i in 0..n {
@@ -73,11 +76,11 @@ impl Probe {
             .unwrap();
         let y = Tensor::from_vec(vec![n, 512], out.output.data().to_vec()).unwrap();
         let z = self.head.forward(&y).unwrap();
-        let logits = Tensor::from_vec(vec![T, B, A], z.data().to_vec()).unwrap();
+        let logits = z.reshape(vec![T, B, A]).unwrap();
         let (loss, g) = weighted_cross_entropy(&logits, labels, &vec![1.0; n]).unwrap();
-        let dz = Tensor::from_vec(vec![n, A], g.data().to_vec()).unwrap();
+        let dz = g.reshape(vec![n, A]).unwrap();
         let dy = self.head.backward(&y, &dz).unwrap();
-        let dout = Tensor::from_vec(vec![T, B, 512], dy.data().to_vec()).unwrap();
+        let dout = dy.reshape(vec![T, B, 512]).unwrap();
         let (dx, _) = self
             .gru
             .backward(&out, &masks, &dout, &Tensor::zeros(vec![2, B, 512]))
@@ -88,15 +91,15 @@ impl Probe {
             de.data_mut()[i * 32..][..32].copy_from_slice(&dx.data()[i * 544 + 512..][..32]);
         }
         self.emb.backward(prev, &de).unwrap();
-        let df = Relu.backward(&f, &dfr).unwrap();
-        let dflat = self.fc.backward(&flat, &df).unwrap();
-        let dr3 = Tensor::from_vec(r3.shape().to_vec(), dflat.data().to_vec()).unwrap();
-        let da3 = Relu.backward(&a3, &dr3).unwrap();
-        let dr2 = self.c3.backward(&r2, &da3).unwrap();
-        let da2 = Relu.backward(&a2, &dr2).unwrap();
-        let dr1 = self.c2.backward(&r1, &da2).unwrap();
-        let da1 = Relu.backward(&a1, &dr1).unwrap();
-        self.c1.backward_params_only(obs, &da1).unwrap();
+        Relu.backward_in_place(&fr, &mut dfr).unwrap();
+        let mut d3 = self.fc.backward(&flat, &dfr).unwrap();
+        Relu.backward_in_place(&flat, &mut d3).unwrap();
+        let d3 = d3.reshape(conv_out).unwrap();
+        let mut d2 = self.c3.backward(&r2, &d3).unwrap();
+        Relu.backward_in_place(&r2, &mut d2).unwrap();
+        let mut d1 = self.c2.backward(&r1, &d2).unwrap();
+        Relu.backward_in_place(&r1, &mut d1).unwrap();
+        self.c1.backward_params_only(obs, &d1).unwrap();
         adam.step(&mut self.params_mut()).unwrap();
         loss
     }

@@ -107,23 +107,69 @@ impl<T: Real> Adam<T> {
         let (b1, b2) = (self.beta1, self.beta2);
         let c1 = 1.0 - b1.powi(self.step as i32);
         let c2 = 1.0 - b2.powi(self.step as i32);
+        let hp = AdamStep {
+            b1,
+            b2,
+            c1,
+            c2,
+            lr: self.lr,
+            eps: self.eps,
+        };
         for (p, (m, v)) in params.iter_mut().zip(self.moments.iter_mut()) {
-            for ((x, g), (mi, vi)) in p
-                .value
-                .data_mut()
-                .iter_mut()
-                .zip(p.grad.data())
-                .zip(m.data_mut().iter_mut().zip(v.data_mut()))
-            {
-                let gf = g.to_f64();
-                let mf = b1 * mi.to_f64() + (1.0 - b1) * gf;
-                let vf = b2 * vi.to_f64() + (1.0 - b2) * gf * gf;
-                *mi = T::from_f64(mf);
-                *vi = T::from_f64(vf);
-                let update = self.lr * (mf / c1) / ((vf / c2).sqrt() + self.eps);
-                *x = T::from_f64(x.to_f64() - update);
+            let (x, g) = (p.value.data_mut(), p.grad.data());
+            let (m, v) = (m.data_mut(), v.data_mut());
+            let threads = crate::real::threads();
+            if threads > 1 && x.len() >= 1 << 16 {
+                use rayon::prelude::*;
+                let chunk = x.len().div_ceil(threads * 4);
+                x.par_chunks_mut(chunk)
+                    .zip(g.par_chunks(chunk))
+                    .zip(m.par_chunks_mut(chunk).zip(v.par_chunks_mut(chunk)))
+                    .for_each(|((x, g), (m, v))| hp.apply(x, g, m, v));
+            } else {
+                hp.apply(x, g, m, v);
             }
         }
         Ok(())
+    }
+}
+
+/// One Adam update's constants: decays, bias corrections, rate, epsilon.
+#[derive(Clone, Copy)]
+struct AdamStep {
+    b1: f64,
+    b2: f64,
+    c1: f64,
+    c2: f64,
+    lr: f64,
+    eps: f64,
+}
+
+impl AdamStep {
+    /// Updates a run of parameters and their moments, in f64 as PyTorch's
+    /// formula is written; vectorised (the same bits as one at a time).
+    fn apply<T: Real>(self, x: &mut [T], g: &[T], m: &mut [T], v: &mut [T]) {
+        let AdamStep {
+            b1,
+            b2,
+            c1,
+            c2,
+            lr,
+            eps,
+        } = self;
+        crate::real::vectorized(
+            #[inline(always)]
+            || {
+                for (((x, g), mi), vi) in x.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
+                    let gf = g.to_f64();
+                    let mf = b1 * mi.to_f64() + (1.0 - b1) * gf;
+                    let vf = b2 * vi.to_f64() + (1.0 - b2) * gf * gf;
+                    *mi = T::from_f64(mf);
+                    *vi = T::from_f64(vf);
+                    let update = lr * (mf / c1) / ((vf / c2).sqrt() + eps);
+                    *x = T::from_f64(x.to_f64() - update);
+                }
+            },
+        )
     }
 }

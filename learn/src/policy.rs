@@ -185,10 +185,17 @@ pub struct CnnEncoder<T: Real = f32> {
 }
 
 struct EncoderCache<T: Real> {
-    /// Per layer: its input, conv output, norm output.
-    layers: Vec<(Tensor<T>, Tensor<T>, Tensor<T>)>,
+    /// Per conv layer, its input: the image, then each layer's rectified
+    /// output (which also marks that rectifier's active units).
+    inputs: Vec<Tensor<T>>,
+    /// Per conv layer with a norm, the norm's input (the conv output).
+    normed: Vec<Option<Tensor<T>>>,
+    /// The last layer's rectified output, flattened: the linear layer's input.
     flat: Tensor<T>,
-    pre: Tensor<T>,
+    /// The shape of the last conv layer's output.
+    conv_out: Vec<usize>,
+    /// The encoder's output (rectified), marking its active units.
+    out: Tensor<T>,
 }
 
 impl<T: Real> CnnEncoder<T> {
@@ -226,22 +233,38 @@ impl<T: Real> CnnEncoder<T> {
 
     fn forward(&self, x: &Tensor<T>) -> Result<(Tensor<T>, EncoderCache<T>), LearnError> {
         let rows = x.shape()[0];
-        let mut layers = Vec::new();
-        let mut cur = x.clone();
+        let mut inputs = vec![x.clone()];
+        let mut normed = Vec::with_capacity(self.convs.len());
         for (i, conv) in self.convs.iter().enumerate() {
-            let a = conv.forward(&cur)?;
-            let n = match self.norms.get(i) {
-                Some(norm) => norm.forward(&a)?,
-                None => a.clone(),
+            let a = conv.forward(inputs.last().expect("the image"))?;
+            // Rectified in place: the activations are the largest buffers.
+            let mut r = match self.norms.get(i) {
+                Some(norm) => {
+                    let n = norm.forward(&a)?;
+                    normed.push(Some(a));
+                    n
+                }
+                None => {
+                    normed.push(None);
+                    a
+                }
             };
-            let r = Relu.forward(&n);
-            layers.push((cur, a, n));
-            cur = r;
+            Relu.forward_in_place(&mut r);
+            inputs.push(r);
         }
-        let flat = Tensor::from_vec(vec![rows, self.flat], cur.data().to_vec())?;
-        let pre = self.fc.forward(&flat)?;
-        let out = Relu.forward(&pre);
-        Ok((out, EncoderCache { layers, flat, pre }))
+        let last = inputs.pop().expect("at least one conv");
+        let conv_out = last.shape().to_vec();
+        let flat = last.reshape(vec![rows, self.flat])?;
+        let mut out = self.fc.forward(&flat)?;
+        Relu.forward_in_place(&mut out);
+        let cache = EncoderCache {
+            inputs,
+            normed,
+            flat,
+            conv_out,
+            out: out.clone(),
+        };
+        Ok((out, cache))
     }
 
     fn backward(
@@ -250,22 +273,27 @@ impl<T: Real> CnnEncoder<T> {
         d_out: &Tensor<T>,
         need_input: bool,
     ) -> Result<(), LearnError> {
-        let d_pre = Relu.backward(&cache.pre, d_out)?;
-        let d_flat = self.fc.backward(&cache.flat, &d_pre)?;
-        let last = &cache.layers.last().expect("at least one conv").2;
-        let mut d = Tensor::from_vec(last.shape().to_vec(), d_flat.data().to_vec())?;
+        let mut d_pre = d_out.clone();
+        Relu.backward_in_place(&cache.out, &mut d_pre)?;
+        let mut d = self.fc.backward(&cache.flat, &d_pre)?;
+        Relu.backward_in_place(&cache.flat, &mut d)?;
+        let mut d = d.reshape(cache.conv_out.clone())?;
+        // `d` is the gradient at layer i's rectifier input from here on.
         for i in (0..self.convs.len()).rev() {
-            let (input, a, n) = &cache.layers[i];
-            let dn = Relu.backward(n, &d)?;
-            let da = match self.norms.get_mut(i) {
-                Some(norm) => norm.backward(a, &dn)?,
-                None => dn,
+            let da = match (self.norms.get_mut(i), &cache.normed[i]) {
+                (Some(norm), Some(a)) => norm.backward(a, &d)?,
+                _ => d,
             };
+            let input = &cache.inputs[i];
             if i == 0 && !need_input {
                 self.convs[0].backward_params_only(input, &da)?;
                 break;
             }
             d = self.convs[i].backward(input, &da)?;
+            if i > 0 {
+                // The input of layer i is layer i-1's rectified output.
+                Relu.backward_in_place(input, &mut d)?;
+            }
         }
         Ok(())
     }

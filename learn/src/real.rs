@@ -225,3 +225,57 @@ pub(crate) fn vectorized<R>(f: impl FnOnce() -> R) -> R {
     }
     f()
 }
+
+/// Element-wise updates of large buffers are split across the pool when
+/// [`with_threads`] asks for more than one thread (below this many elements
+/// the fork-join costs more than it saves).
+const PAR_MAP_MIN: usize = 1 << 16;
+
+/// `x[i] ← f(x[i], y[i])` (equal lengths), vectorised, and over the pool
+/// when asked. In place: a new buffer of a large activation costs more in
+/// page faults than the arithmetic.
+pub(crate) fn update_with<T: Real>(x: &mut [T], y: &[T], f: impl Fn(T, T) -> T + Sync) {
+    assert_eq!(x.len(), y.len(), "update_with lengths");
+    let run = |x: &mut [T], y: &[T]| {
+        vectorized(
+            #[inline(always)]
+            || {
+                for (a, b) in x.iter_mut().zip(y) {
+                    *a = f(*a, *b);
+                }
+            },
+        )
+    };
+    let threads = threads();
+    if threads > 1 && x.len() >= PAR_MAP_MIN {
+        use rayon::prelude::*;
+        let chunk = x.len().div_ceil(threads * 4);
+        x.par_chunks_mut(chunk)
+            .zip(y.par_chunks(chunk))
+            .for_each(|(a, b)| run(a, b));
+    } else {
+        run(x, y)
+    }
+}
+
+/// `x[i] ← f(x[i])`, as [`update_with`].
+pub(crate) fn update_each<T: Real>(x: &mut [T], f: impl Fn(T) -> T + Sync) {
+    let run = |x: &mut [T]| {
+        vectorized(
+            #[inline(always)]
+            || {
+                for a in x.iter_mut() {
+                    *a = f(*a);
+                }
+            },
+        )
+    };
+    let threads = threads();
+    if threads > 1 && x.len() >= PAR_MAP_MIN {
+        use rayon::prelude::*;
+        let chunk = x.len().div_ceil(threads * 4);
+        x.par_chunks_mut(chunk).for_each(run);
+    } else {
+        run(x)
+    }
+}

@@ -87,6 +87,23 @@ impl<T: Real> Tensor<T> {
         Ok(())
     }
 
+    /// The same values under another shape of the same size (no copy).
+    ///
+    /// ```
+    /// use homeseek_learn::Tensor;
+    /// let t = Tensor::<f32>::zeros(vec![2, 3, 4]).reshape(vec![6, 4]).unwrap();
+    /// assert_eq!(t.shape(), &[6, 4]);
+    /// assert!(Tensor::<f32>::zeros(vec![2, 3]).reshape(vec![4]).is_err());
+    /// ```
+    pub fn reshape(self, shape: Vec<usize>) -> Result<Self, LearnError> {
+        Tensor::from_vec(shape, self.data)
+    }
+
+    /// The values, row-major.
+    pub fn into_data(self) -> Vec<T> {
+        self.data
+    }
+
     /// Sets every value to zero.
     pub fn fill_zero(&mut self) {
         self.data.fill(T::ZERO);

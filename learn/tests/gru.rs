@@ -108,6 +108,60 @@ fn gradients_through_16_steps_with_a_mask_in_the_middle() {
     }
 }
 
+/// With two threads each takes half the hidden units of every step (at
+/// least 64 each): the outputs and every gradient must match one thread's.
+#[test]
+fn two_threads_split_the_units_and_agree_with_one() {
+    let (steps, n, inputs, hidden, layers) = (6, 3, 5, 130, 2);
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+    let mut gru = Gru::<f64>::new("rnn", inputs, hidden, layers, &mut rng);
+    for p in gru.params_mut() {
+        if p.name.contains("bias") {
+            p.value = homeseek_learn::init::uniform(&mut rng, p.value.shape().to_vec(), 0.5);
+        }
+    }
+    let x = homeseek_learn::init::uniform::<f64, _>(&mut rng, vec![steps, n, inputs], 1.0);
+    let h0 = homeseek_learn::init::uniform::<f64, _>(&mut rng, vec![layers, n, hidden], 1.0);
+    let mut masks = vec![1.0f64; steps * n];
+    masks[3 * n + 1] = 0.0;
+    let dout = homeseek_learn::init::uniform::<f64, _>(&mut rng, vec![steps, n, hidden], 1.0);
+    let dh = homeseek_learn::init::uniform::<f64, _>(&mut rng, vec![layers, n, hidden], 1.0);
+    let run = |threads: usize| {
+        let mut g = gru.clone();
+        homeseek_learn::with_threads(threads, || {
+            let o = g.forward(&x, &h0, &masks).unwrap();
+            let (dx, dh0) = g.backward(&o, &masks, &dout, &dh).unwrap();
+            let grads: Vec<Vec<f64>> = g.params().iter().map(|p| p.grad.data().to_vec()).collect();
+            (
+                o.output.data().to_vec(),
+                o.hidden.data().to_vec(),
+                dx.data().to_vec(),
+                dh0.data().to_vec(),
+                grads,
+            )
+        })
+    };
+    let (one, two) = (run(1), run(2));
+    let same = |a: &[f64], b: &[f64], what: &str| {
+        assert_eq!(a.len(), b.len());
+        for (k, (u, v)) in a.iter().zip(b).enumerate() {
+            assert!(
+                (u - v).abs() <= 1e-12 * u.abs().max(1.0),
+                "{what}[{k}]: {u} vs {v}"
+            );
+        }
+    };
+    same(&one.0, &two.0, "output");
+    same(&one.1, &two.1, "hidden");
+    same(&one.2, &two.2, "dx");
+    same(&one.3, &two.3, "dh0");
+    for (k, (a, b)) in one.4.iter().zip(&two.4).enumerate() {
+        same(a, b, gru.params()[k].name.as_str());
+    }
+    // Not trivially equal: the gradients are far from zero.
+    assert!(one.2.iter().any(|v| v.abs() > 1e-3));
+}
+
 #[test]
 fn orthogonal_initialisation_and_pytorch_names() {
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(2);

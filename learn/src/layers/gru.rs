@@ -1,6 +1,8 @@
 //! A multi-layer GRU over time-major sequences, with episode-start masks and
 //! backpropagation through time.
 
+use core::ops::Range;
+
 use rand_core::Rng;
 
 use crate::error::LearnError;
@@ -149,7 +151,6 @@ impl<T: Real> Gru<T> {
         let mut layer_in: Vec<T> = x.data().to_vec();
         let mut finals = Vec::with_capacity(nl);
         let mut cache = Vec::with_capacity(nl);
-        let mut gh = vec![T::ZERO; n * 3 * hs];
         for (l, layer) in self.layers.iter().enumerate() {
             let i = if l == 0 { self.inputs } else { hs };
             let mut gi = vec![T::ZERO; rows * 3 * hs];
@@ -177,36 +178,30 @@ impl<T: Real> Gru<T> {
             };
             let mut out = vec![T::ZERO; rows * hs];
             let mut state: Vec<T> = h0.data()[l * n * hs..][..n * hs].to_vec();
+            let parts = unit_parts(hs);
+            let mut bufs: Vec<StepUnits<T>> =
+                parts.iter().map(|u| StepUnits::new(n, u.len())).collect();
             for t in 0..steps {
                 let at = t * n * hs;
                 let prev = &mut c.h[at..at + n * hs];
                 for (k, (p, s)) in prev.iter_mut().zip(&state).enumerate() {
                     *p = *s * masks[t * n + k / hs];
                 }
-                for row in gh.chunks_exact_mut(3 * hs) {
-                    row.copy_from_slice(layer.bias_hh.value.data());
-                }
-                T::gemm(
-                    &mut gh,
-                    prev,
-                    layer.weight_hh.value.data(),
-                    n,
-                    hs,
-                    3 * hs,
-                    false,
-                    true,
-                    true,
-                );
-                for b in 0..n {
-                    let (g, q) = (&gi[(t * n + b) * 3 * hs..], &gh[b * 3 * hs..]);
-                    for j in 0..hs {
-                        let k = at + b * hs + j;
-                        let r = sigmoid(g[j] + q[j]);
-                        let z = sigmoid(g[hs + j] + q[hs + j]);
-                        let hn = q[2 * hs + j];
-                        let nn = tanh(g[2 * hs + j] + r * hn);
-                        out[k] = (T::ONE - z) * nn + z * c.h[k];
-                        (c.r[k], c.z[k], c.n[k], c.hn[k]) = (r, z, nn, hn);
+                let prev = &c.h[at..at + n * hs];
+                let gi_t = &gi[t * n * 3 * hs..(t + 1) * n * 3 * hs];
+                for_each_part(&parts, &mut bufs, |units, buf| {
+                    layer.forward_units(prev, gi_t, units, buf)
+                });
+                for (units, buf) in parts.iter().zip(&bufs) {
+                    let len = units.len();
+                    for b in 0..n {
+                        let dst = at + b * hs + units.start;
+                        let src = b * len..(b + 1) * len;
+                        out[dst..dst + len].copy_from_slice(&buf.out[src.clone()]);
+                        c.r[dst..dst + len].copy_from_slice(&buf.r[src.clone()]);
+                        c.z[dst..dst + len].copy_from_slice(&buf.z[src.clone()]);
+                        c.n[dst..dst + len].copy_from_slice(&buf.n[src.clone()]);
+                        c.hn[dst..dst + len].copy_from_slice(&buf.hn[src]);
                     }
                 }
                 state.copy_from_slice(&out[at..at + n * hs]);
@@ -252,41 +247,49 @@ impl<T: Real> Gru<T> {
             let mut dgi = vec![T::ZERO; rows * 3 * hs];
             let mut dgh = vec![T::ZERO; rows * 3 * hs];
             let mut dcur: Vec<T> = d_hidden.data()[l * n * hs..][..n * hs].to_vec();
-            let mut dprev = vec![T::ZERO; n * hs];
+            let parts = unit_parts(hs);
+            let mut bufs: Vec<StepGrads<T>> = parts
+                .iter()
+                .map(|u| StepGrads::new(n, hs, u.len()))
+                .collect();
+            let layer_ref = &*layer;
             for t in (0..steps).rev() {
                 let at = t * n * hs;
-                for k in 0..n * hs {
-                    let (b, j) = (k / hs, k % hs);
-                    let q = at + k;
-                    let d = dcur[k] + from_above[q];
-                    let (r, z, nn, hn) = (c.r[q], c.z[q], c.n[q], c.hn[q]);
-                    let dn = d * (T::ONE - z) * (T::ONE - nn * nn);
-                    let dz = d * (c.h[q] - nn) * z * (T::ONE - z);
-                    let dr = dn * hn * r * (T::ONE - r);
-                    dprev[k] = d * z;
-                    let row = (t * n + b) * 3 * hs;
-                    let (gi, gh) = (&mut dgi[row..], &mut dgh[row..]);
-                    gi[j] = dr;
-                    gh[j] = dr;
-                    gi[hs + j] = dz;
-                    gh[hs + j] = dz;
-                    gi[2 * hs + j] = dn;
-                    gh[2 * hs + j] = dn * r;
+                let step = StepCache {
+                    h: &c.h[at..at + n * hs],
+                    r: &c.r[at..at + n * hs],
+                    z: &c.z[at..at + n * hs],
+                    n: &c.n[at..at + n * hs],
+                    hn: &c.hn[at..at + n * hs],
+                };
+                let above = &from_above[at..at + n * hs];
+                let dcur_ref = &dcur;
+                for_each_part(&parts, &mut bufs, |units, buf| {
+                    layer_ref.backward_units(&step, dcur_ref, above, units, buf)
+                });
+                // dprev = d ⊙ z (by unit) + the parts' recurrent products,
+                // added in part order; then through the mask.
+                for (units, buf) in parts.iter().zip(&bufs) {
+                    let len = units.len();
+                    for b in 0..n {
+                        let row = (t * n + b) * 3 * hs;
+                        for g in 0..3 {
+                            let src = (g * n + b) * len..(g * n + b + 1) * len;
+                            let dst = row + g * hs + units.start;
+                            dgi[dst..dst + len].copy_from_slice(&buf.dgi[src.clone()]);
+                            dgh[dst..dst + len].copy_from_slice(&buf.dgh[src]);
+                        }
+                        let dst = b * hs + units.start;
+                        dcur[dst..dst + len].copy_from_slice(&buf.dz[b * len..(b + 1) * len]);
+                    }
                 }
-                T::gemm(
-                    &mut dprev,
-                    &dgh[t * n * 3 * hs..][..n * 3 * hs],
-                    layer.weight_hh.value.data(),
-                    n,
-                    3 * hs,
-                    hs,
-                    false,
-                    false,
-                    true,
-                );
-                // Through the mask to the previous step's state.
-                for (k, (dc, v)) in dcur.iter_mut().zip(&dprev).enumerate() {
-                    *dc = *v * masks[t * n + k / hs];
+                for buf in &bufs {
+                    for (d, v) in dcur.iter_mut().zip(&buf.partial) {
+                        *d += *v;
+                    }
+                }
+                for (k, d) in dcur.iter_mut().enumerate() {
+                    *d *= masks[t * n + k / hs];
                 }
             }
             dh0[l * n * hs..][..n * hs].copy_from_slice(&dcur);
@@ -341,6 +344,182 @@ impl<T: Real> Gru<T> {
         }
         let dh0 = Tensor::from_vec(vec![nl, n, hs], dh0).expect("layers × N × H");
         Ok((dx, dh0))
+    }
+}
+
+/// The hidden units each thread takes in a step: one range on one thread;
+/// with [`crate::with_threads`] asking for more, contiguous ranges of at
+/// least 64 units. A thread's share of `weight_hh` (three row blocks) then
+/// stays in its core's cache across the steps, where the whole matrix
+/// (3 MB at 512 units) would stream from memory every step.
+fn unit_parts(hs: usize) -> Vec<Range<usize>> {
+    let parts = crate::real::threads().min(hs / 64).max(1);
+    (0..parts)
+        .map(|q| q * hs / parts..(q + 1) * hs / parts)
+        .collect()
+}
+
+/// Runs `f` on every part, in parallel when there are several.
+fn for_each_part<B: Send>(
+    parts: &[Range<usize>],
+    bufs: &mut [B],
+    f: impl Fn(Range<usize>, &mut B) + Sync,
+) {
+    if parts.len() == 1 {
+        f(parts[0].clone(), &mut bufs[0]);
+    } else {
+        use rayon::prelude::*;
+        parts
+            .par_iter()
+            .zip(bufs.par_iter_mut())
+            .for_each(|(u, b)| f(u.clone(), b));
+    }
+}
+
+/// One step's forward results for a range of units, `[N, units]` each.
+struct StepUnits<T> {
+    gh: Vec<T>,
+    out: Vec<T>,
+    r: Vec<T>,
+    z: Vec<T>,
+    n: Vec<T>,
+    hn: Vec<T>,
+}
+
+impl<T: Real> StepUnits<T> {
+    fn new(n: usize, len: usize) -> Self {
+        let v = || vec![T::ZERO; n * len];
+        StepUnits {
+            gh: vec![T::ZERO; 3 * n * len],
+            out: v(),
+            r: v(),
+            z: v(),
+            n: v(),
+            hn: v(),
+        }
+    }
+}
+
+/// One step's cached activations, `[N, H]` each.
+struct StepCache<'a, T> {
+    h: &'a [T],
+    r: &'a [T],
+    z: &'a [T],
+    n: &'a [T],
+    hn: &'a [T],
+}
+
+/// One step's backward results for a range of units: the gate gradients
+/// (`[3, N, units]`), `d ⊙ z` (`[N, units]`) and this range's share of the
+/// recurrent product, `Σ_g dgh_g · W_hh[g]` over its rows (`[N, H]`).
+struct StepGrads<T> {
+    dgi: Vec<T>,
+    dgh: Vec<T>,
+    dz: Vec<T>,
+    partial: Vec<T>,
+}
+
+impl<T: Real> StepGrads<T> {
+    fn new(n: usize, hs: usize, len: usize) -> Self {
+        StepGrads {
+            dgi: vec![T::ZERO; 3 * n * len],
+            dgh: vec![T::ZERO; 3 * n * len],
+            dz: vec![T::ZERO; n * len],
+            partial: vec![T::ZERO; n * hs],
+        }
+    }
+}
+
+impl<T: Real> GruLayer<T> {
+    /// The gates and new state of `units` for one step, from the masked
+    /// previous state `prev: [N, H]` and the input products `gi_t: [N, 3H]`.
+    fn forward_units(&self, prev: &[T], gi_t: &[T], units: Range<usize>, buf: &mut StepUnits<T>) {
+        let hs = self.weight_hh.value.shape()[1];
+        let n = prev.len() / hs;
+        let len = units.len();
+        let (w, bias) = (self.weight_hh.value.data(), self.bias_hh.value.data());
+        // gh_g = b_hh[g] + prev · W_hh[g rows of these units]ᵀ, per gate.
+        for g in 0..3 {
+            let rows = g * hs + units.start..g * hs + units.end;
+            let gh = &mut buf.gh[g * n * len..(g + 1) * n * len];
+            for row in gh.chunks_exact_mut(len) {
+                row.copy_from_slice(&bias[rows.clone()]);
+            }
+            T::gemm(
+                gh,
+                prev,
+                &w[rows.start * hs..rows.end * hs],
+                n,
+                hs,
+                len,
+                false,
+                true,
+                true,
+            );
+        }
+        let (ghr, rest) = buf.gh.split_at(n * len);
+        let (ghz, ghn) = rest.split_at(n * len);
+        for b in 0..n {
+            let g = &gi_t[b * 3 * hs..(b + 1) * 3 * hs];
+            for (jj, j) in units.clone().enumerate() {
+                let q = b * len + jj;
+                let r = sigmoid(g[j] + ghr[q]);
+                let z = sigmoid(g[hs + j] + ghz[q]);
+                let hn = ghn[q];
+                let nn = tanh(g[2 * hs + j] + r * hn);
+                buf.out[q] = (T::ONE - z) * nn + z * prev[b * hs + j];
+                (buf.r[q], buf.z[q], buf.n[q], buf.hn[q]) = (r, z, nn, hn);
+            }
+        }
+    }
+
+    /// One backward step for `units`: `dcur` is the gradient reaching this
+    /// step's output through the recurrence, `above` the one from the layer
+    /// above (both `[N, H]`).
+    fn backward_units(
+        &self,
+        c: &StepCache<'_, T>,
+        dcur: &[T],
+        above: &[T],
+        units: Range<usize>,
+        buf: &mut StepGrads<T>,
+    ) {
+        let hs = self.weight_hh.value.shape()[1];
+        let n = dcur.len() / hs;
+        let len = units.len();
+        for b in 0..n {
+            for (jj, j) in units.clone().enumerate() {
+                let k = b * hs + j;
+                let d = dcur[k] + above[k];
+                let (r, z, nn, hn) = (c.r[k], c.z[k], c.n[k], c.hn[k]);
+                let dn = d * (T::ONE - z) * (T::ONE - nn * nn);
+                let dz = d * (c.h[k] - nn) * z * (T::ONE - z);
+                let dr = dn * hn * r * (T::ONE - r);
+                let q = b * len + jj;
+                buf.dz[q] = d * z;
+                buf.dgi[q] = dr;
+                buf.dgh[q] = dr;
+                buf.dgi[n * len + q] = dz;
+                buf.dgh[n * len + q] = dz;
+                buf.dgi[2 * n * len + q] = dn;
+                buf.dgh[2 * n * len + q] = dn * r;
+            }
+        }
+        let w = self.weight_hh.value.data();
+        for g in 0..3 {
+            let rows = g * hs + units.start..g * hs + units.end;
+            T::gemm(
+                &mut buf.partial,
+                &buf.dgh[g * n * len..(g + 1) * n * len],
+                &w[rows.start * hs..rows.end * hs],
+                n,
+                len,
+                hs,
+                false,
+                false,
+                g > 0,
+            );
+        }
     }
 }
 
