@@ -59,8 +59,9 @@ pub(crate) struct Visibility {
     pub(crate) wall_bins: Vec<Vec<u32>>,
     /// Reflex corners: navmesh vertex index and island.
     pub(crate) corners: Vec<(u32, u32)>,
-    /// The directions of a corner's two walls, from the corner (`None` where
-    /// more than two walls meet, which disables the tautness filter there).
+    /// The unit directions of a corner's two walls, from the corner (`None`
+    /// where more than two walls meet, which disables the tautness filter
+    /// there).
     pub(crate) corner_walls: Vec<Option<[Vector2; 2]>>,
     /// Pinch points: vertices where polygons meet only at the vertex (no
     /// shared edge joins them around it). Walking through one would squeeze
@@ -108,6 +109,15 @@ impl Touches {
                 self.spill.extend_from_slice(&self.inline);
             }
             self.spill.push(t);
+        }
+    }
+
+    /// The values pushed so far, in push order.
+    fn values(&self) -> &[f32] {
+        if self.spill.is_empty() {
+            &self.inline[..self.len]
+        } else {
+            &self.spill
         }
     }
 
@@ -225,7 +235,7 @@ impl NavMesh {
                         }
                     })
                     .collect();
-                (dirs.len() == 2).then(|| [dirs[0], dirs[1]])
+                (dirs.len() == 2).then(|| [dirs[0].normalize(), dirs[1].normalize()])
             })
             .collect();
         vis.pinches = self.pinch_points();
@@ -394,17 +404,15 @@ impl NavMesh {
             return true;
         };
         let v = xz(&self.vertices[self.visibility.corners[c].0 as usize]) - p;
-        let vl = v.norm();
-        if vl < EPS {
+        let vl2 = v.norm_squared();
+        if vl2 < EPS * EPS {
             return true;
         }
-        // Sines of the angles to each wall; near-collinear counts as taut, so
-        // rounding can only keep a candidate, never drop one.
-        let (s1, s2) = (
-            cross(v, w1) / (vl * w1.norm()),
-            cross(v, w2) / (vl * w2.norm()),
-        );
-        s1 * s2 >= 0.0 || s1.abs() < 1e-4 || s2.abs() < 1e-4
+        // `|v|` times the sines of the angles to each (unit) wall;
+        // near-collinear (a sine under 1e-4) counts as taut, so rounding can
+        // only keep a candidate, never drop one. No square root needed.
+        let (s1, s2) = (cross(v, w1), cross(v, w2));
+        s1 * s2 >= 0.0 || s1 * s1 < 1e-8 * vl2 || s2 * s2 < 1e-8 * vl2
     }
 
     /// True when the floor-plane point lies in a polygon of the island.
@@ -439,7 +447,8 @@ impl NavMesh {
         !(pos && neg)
     }
 
-    /// True when the segment `a → b` lies in the island's walkable area.
+    /// True when the segment `a → b` lies in the island's walkable area;
+    /// `a` and `b` must be on the island (projected points or corners).
     ///
     /// Exact up to `EPS`: the segment must cross no wall properly, and every
     /// piece between the points where it touches walls must lie inside (its
@@ -518,8 +527,18 @@ impl NavMesh {
                 return false;
             }
         }
+        // Wall contacts at the very ends: an end that touches no wall lies in
+        // the interior (the caller's points are on the island), and so does
+        // the open piece next to it, which meets no wall.
+        let at_end = |t: f32| t * len <= EPS;
+        let wall_at_a = touches.values().iter().skip(2).any(|&t| at_end(t));
+        let wall_at_b = touches.values().iter().skip(2).any(|&t| at_end(1.0 - t));
         let touches = touches.sorted_dedup(len);
-        touches.windows(2).all(|w| {
+        let last = touches.len().saturating_sub(2);
+        touches.windows(2).enumerate().all(|(k, w)| {
+            if (k == 0 && !wall_at_a) || (k == last && !wall_at_b) {
+                return true;
+            }
             let m = a + ab * ((w[0] + w[1]) * 0.5);
             self.inside_island(m, island)
         })

@@ -102,6 +102,20 @@ impl NavMesh {
         let [ex, ey, ez] = PROJECTION_EXTENTS;
         let (xs, zs) = self.index.span(p.x - ex, p.x + ex, p.z - ez, p.z + ez);
         let climb = self.settings.walkable_climb_cells() as f32 * self.settings.cell_height;
+        // A polygon right under `p` within the climb scores 0, the least
+        // possible: look for one in `p`'s own bin before scanning the box.
+        let (bx, bz) = self.index.span(p.x, p.x, p.z, p.z);
+        for &poly in &self.index.bins[bz.start * self.index.nx + bx.start] {
+            if self.contains_xz(poly, xz(p)) {
+                let y = self.height_at(poly, p.x, p.z);
+                if (p.y - y).abs() <= climb {
+                    return Ok(Some(NavPoint {
+                        point: Point3::new(p.x, y, p.z),
+                        polygon: poly,
+                    }));
+                }
+            }
+        }
         let mut best: Option<(f32, NavPoint)> = None;
         let mut seen = Vec::new();
         for iz in zs {
