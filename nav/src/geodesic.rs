@@ -484,9 +484,9 @@ impl NavMesh {
             if t0 > t1 {
                 continue;
             }
+            // Only the bins of this row that the segment's piece in it spans.
             let (xa, xb) = (a.x + ab.x * t0, a.x + ab.x * t1);
-            let (xs, _) = g.span(a.x.min(b.x), a.x.max(b.x), z0, z0);
-            let _ = (xa, xb);
+            let (xs, _) = g.span(xa.min(xb) - EPS, xa.max(xb) + EPS, z0, z0);
             for ix in xs {
                 for &w in &self.visibility.wall_bins[iz * g.nx + ix] {
                     let (c, d, wi) = walls[w as usize];
@@ -667,48 +667,65 @@ impl NavMesh {
         let vis = &self.visibility;
         let n = vis.corners.len();
         let pos = |c: usize| xz(&self.vertices[vis.corners[c].0 as usize]);
-        let mut order: Vec<(f32, u32)> = (0..n)
-            .filter(|&c| vis.corners[c].1 == island && self.taut(c, a))
-            .map(|c| ((pos(c) - a).norm() + (b - pos(c)).norm(), c as u32))
+        let on_island = |c: usize| vis.corners[c].1 == island;
+        // Candidates pop in order of their bounds (ties by index); the
+        // tautness and visibility tests run only on the few that pop before
+        // the search ends.
+        let to_b: Vec<f32> = (0..n)
+            .map(|j| {
+                if on_island(j) {
+                    (b - pos(j)).norm()
+                } else {
+                    f32::INFINITY
+                }
+            })
             .collect();
-        order.sort_by(|x, y| x.0.total_cmp(&y.0));
-        let ends: Vec<u32> = (0..n)
-            .filter(|&j| vis.corners[j].1 == island && self.taut(j, b))
-            .map(|j| j as u32)
+        let mut order: BinaryHeap<Entry> = (0..n)
+            .filter(|&c| on_island(c))
+            .map(|c| Entry((pos(c) - a).norm() + to_b[c], c as u32))
             .collect();
-        let mut seen_from_b: Vec<u8> = vec![0; n]; // 0 unknown, 1 seen, 2 hidden
+        // Per last corner: bit 0 taut toward b known, bit 1 taut, bit 2 sight
+        // of b known, bit 3 sees b.
+        let mut end: Vec<u8> = vec![0; n];
         let mut best = (cutoff, None);
-        let mut inner: Vec<(f32, u32)> = Vec::with_capacity(ends.len());
-        for &(bound, i) in &order {
+        let mut inner: Vec<Entry> = Vec::with_capacity(n);
+        while let Some(Entry(bound, i)) = order.pop() {
             if bound >= best.0 {
                 break;
             }
             let i = i as usize;
-            let ai = (pos(i) - a).norm();
-            if !self.sees(a, pos(i), island) {
+            if !self.taut(i, a) || !self.sees(a, pos(i), island) {
                 continue;
             }
+            let ai = (pos(i) - a).norm();
+            let row = &vis.dist[i * n..(i + 1) * n];
             inner.clear();
-            inner.extend(ends.iter().map(|&j| {
-                (
-                    vis.dist[i * n + j as usize] + (b - pos(j as usize)).norm(),
-                    j,
-                )
-            }));
-            inner.sort_by(|x, y| x.0.total_cmp(&y.0));
-            for &(rest, j) in &inner {
+            inner.extend(
+                (0..n)
+                    .filter(|&j| ai + row[j] + to_b[j] < best.0)
+                    .map(|j| Entry(row[j] + to_b[j], j as u32)),
+            );
+            let mut heap = BinaryHeap::from(core::mem::take(&mut inner));
+            while let Some(Entry(rest, j)) = heap.pop() {
                 if ai + rest >= best.0 {
                     break;
                 }
                 let j = j as usize;
-                if seen_from_b[j] == 0 {
-                    seen_from_b[j] = if self.sees(pos(j), b, island) { 1 } else { 2 };
+                if end[j] & 1 == 0 {
+                    end[j] |= 1 | if self.taut(j, b) { 2 } else { 0 };
                 }
-                if seen_from_b[j] == 1 {
+                if end[j] & 2 == 0 {
+                    continue;
+                }
+                if end[j] & 4 == 0 {
+                    end[j] |= 4 | if self.sees(pos(j), b, island) { 8 } else { 0 };
+                }
+                if end[j] & 8 != 0 {
                     best = (ai + rest, Some((i as u32, j as u32)));
                     break;
                 }
             }
+            inner = heap.into_vec();
         }
         best.1.map(|via| (best.0, Some(via)))
     }

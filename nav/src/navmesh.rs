@@ -95,9 +95,9 @@ impl GridIndex {
 
     /// Bin ranges covering `[x0, x1] × [z0, z1]` (clamped to the grid).
     pub(crate) fn span(&self, x0: f32, x1: f32, z0: f32, z1: f32) -> (Range<usize>, Range<usize>) {
-        let f = |v: f32, o: f32, n: usize| {
-            (libm::floorf((v - o) / self.cell).max(0.0) as usize).min(n - 1)
-        };
+        // Truncating a non-negative value is its floor (and NaN clamps to 0
+        // either way), without libm's software floor.
+        let f = |v: f32, o: f32, n: usize| (((v - o) / self.cell).max(0.0) as usize).min(n - 1);
         (
             f(x0, self.x0, self.nx)..f(x1, self.x0, self.nx) + 1,
             f(z0, self.z0, self.nz)..f(z1, self.z0, self.nz) + 1,
