@@ -173,13 +173,16 @@ impl NavMesh {
         // where C++ Recast logs it and goes on. Such contours depend on the
         // voxel phase, so retry with the grid's origin shifted by a fraction
         // of a cell: everywhere else the navmesh changes by less than a cell.
+        // When no phase works (rerecast could not merge a hole into its
+        // region's outline past a channel a cell or two wide), the last try
+        // erodes one cell more: conservative, and the channel closes.
         let mut last = None;
         let mut built = None;
-        for shift in [0.0, 0.5, 0.25, 0.75] {
+        for (shift, extra) in [(0.0, 0), (0.5, 0), (0.25, 0), (0.75, 0), (0.0, 1)] {
             let mut aabb = aabb;
             aabb.min.x -= shift * cs;
             aabb.min.z -= shift * cs;
-            match Self::recast(&tm, settings, aabb) {
+            match Self::recast(&tm, settings, aabb, extra) {
                 Ok(b) => {
                     built = Some(b);
                     break;
@@ -206,11 +209,13 @@ impl NavMesh {
         Ok(Self::assemble(*settings, vertices, polygons, tris))
     }
 
-    /// Recast from the heightfield to the detail mesh, for one grid origin.
+    /// Recast from the heightfield to the detail mesh, for one grid origin
+    /// and `extra_erosion` cells beyond the agent's radius.
     fn recast(
         tm: &rerecast::TriMesh,
         settings: &NavMeshSettings,
         aabb: rerecast::Aabb3d,
+        extra_erosion: u16,
     ) -> Result<(PolygonNavmesh, DetailNavmesh), NavError> {
         let (cs, ch) = (settings.cell_size, settings.cell_height);
         let (h, climb, radius) = (
@@ -233,7 +238,7 @@ impl NavMesh {
         let mut chf = hf
             .into_compact(h, climb)
             .map_err(stage("compact heightfield"))?;
-        chf.erode_walkable_area(radius);
+        chf.erode_walkable_area(radius + extra_erosion);
         chf.build_distance_field();
         let area = |side: f32| (side * side).min(u16::MAX as f32) as u16;
         chf.build_regions(

@@ -198,12 +198,9 @@ proptest! {
         for b in &boxes {
             cuboid(&mut m, [b[0], 0.0, b[1]], [b[2], 1.0, b[3]]);
         }
-        let built = NavMesh::build(&m, &NavMeshSettings::objectnav());
-        // rerecast cannot triangulate some regions pinched to channels a few
-        // cells wide (about 6% of boxes set 0.3-0.7 m from an edge); such
-        // layouts are rejected here, and proptest fails if they become common.
-        prop_assume!(!matches!(built, Err(NavError::Build { stage: "polygon mesh", .. })));
-        let nav = match built {
+        // Every layout builds (a channel rerecast cannot triangulate closes
+        // under one more cell of erosion).
+        let nav = match NavMesh::build(&m, &NavMeshSettings::objectnav()) {
             Ok(n) => n,
             Err(NavError::NoWalkableSurface { .. }) => return Ok(()),
             Err(e) => panic!("{e}"),

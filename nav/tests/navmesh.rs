@@ -365,3 +365,42 @@ proptest::proptest! {
         let _ = NavMesh::from_bytes(&framed);
     }
 }
+
+/// A box 0.54 m from the floor's edge leaves a channel a few cells wide
+/// that rerecast 0.5 cannot merge into the floor's outline at any voxel
+/// phase (the build failed before). The last try erodes one cell more: the
+/// channel closes, the rest of the floor is there and connected.
+#[test]
+fn a_channel_rerecast_cannot_triangulate_closes_under_one_more_cell_of_erosion() {
+    let mut m = floor(7.0, 7.0);
+    m.push_cuboid(
+        [0.539_542_56, 0.0, 2.664_841_4],
+        [1.310_693_6, 1.0, 4.319_531_4],
+        [90, 90, 90, 255],
+        2,
+    );
+    let nav = NavMesh::build(&m, &NavMeshSettings::objectnav()).unwrap();
+    // The floor less a 0.25 m border and the box's footprint with its
+    // margin, about 39.5 m², less the closed channel beside the box.
+    let main = &nav.islands()[0];
+    assert!(main.area > 37.0 && main.area < 40.0, "area {}", main.area);
+    let (a, b) = (Point3::new(3.5, 0.0, 0.5), Point3::new(3.5, 0.0, 6.5));
+    let path = nav
+        .find_path(&a, &b)
+        .unwrap()
+        .expect("both ends on the main island");
+    assert!(
+        (path.length - 6.0).abs() < 1e-3,
+        "a straight line: {}",
+        path.length
+    );
+    let around = nav
+        .find_path(&Point3::new(0.9, 0.0, 2.0), &Point3::new(0.9, 0.0, 5.0))
+        .unwrap()
+        .expect("around the box");
+    assert!(
+        around.length > 3.0,
+        "it goes around the box: {}",
+        around.length
+    );
+}
