@@ -30,6 +30,7 @@ pub mod navmesh;
 mod plane;
 pub mod query;
 pub mod settings;
+mod voxelize;
 
 pub use error::NavError;
 pub use field::GeodesicField;

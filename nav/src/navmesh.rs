@@ -230,8 +230,7 @@ impl NavMesh {
         }
         .build()
         .map_err(stage("heightfield"))?;
-        hf.rasterize_triangles(tm, climb)
-            .map_err(stage("rasterize"))?;
+        crate::voxelize::rasterize(&mut hf, tm, climb);
         hf.filter_low_hanging_walkable_obstacles(climb);
         hf.filter_ledge_spans(h, climb);
         hf.filter_walkable_low_height_spans(h);

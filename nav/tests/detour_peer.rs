@@ -6,10 +6,12 @@
 //!
 //! Detour's geodesic is A*-then-funnel and is never shorter than the true
 //! shortest path on its mesh. homeseek's path is exact on its own mesh (see
-//! the oracle tests), and is much shorter wherever Detour's corridor choice
-//! was poor. Where it is longer, the meshes differ: rerecast 0.5 places a few
-//! eroded corners one cell away from C++ Recast (total areas agree to
-//! 0.01 m²). Until that is traced, this test pins the measured state.
+//! the oracle tests) and its mesh is Recast's (homeseek rasterises the
+//! triangles itself, as C++ Recast does; rerecast 0.5's own rasteriser put
+//! spans one cell past triangle edges lying on cell boundaries, which made
+//! paths up to 15 cm longer than Detour's at some box corners). So on every
+//! pair ours is no longer than Detour's, and much shorter wherever Detour's
+//! corridor choice was poor.
 
 use homeseek_geometry::Point3;
 use homeseek_geometry::formats::{LoadLimits, load_scene};
@@ -79,9 +81,10 @@ fn against_detour_at_cell_size_0_05() {
         c.shorter >= 80 && c.most_saved > 2.0,
         "exact paths beat Detour's corridors"
     );
-    assert!(
-        c.longer <= 10 && c.most_extra < 0.015,
-        "mesh differences stay as measured"
+    assert_eq!(
+        c.longer, 0,
+        "never longer than Detour (by {} m)",
+        c.most_extra
     );
 }
 
@@ -93,8 +96,9 @@ fn against_detour_at_cell_size_0_2() {
         c.shorter >= 80 && c.most_saved > 4.0,
         "exact paths beat Detour's corridors"
     );
-    assert!(
-        c.longer <= 35 && c.most_extra < 0.16,
-        "mesh differences stay as measured"
+    assert_eq!(
+        c.longer, 0,
+        "never longer than Detour (by {} m)",
+        c.most_extra
     );
 }

@@ -1,0 +1,318 @@
+//! Triangle rasterisation into rerecast's heightfield, as C++ Recast does it.
+//!
+//! rerecast 0.5's `rasterize_triangle` clips a triangle row by row and cell
+//! by cell like Recast's `rasterizeTri`, but when the part left for the next
+//! row (or cell) is empty its polygon splitter returns early without
+//! resetting the output count, so the next row re-rasterises the previous
+//! row's polygon: a triangle whose edge lies on a cell boundary (a box
+//! corner at x = 7.5 m with 5 cm cells) gets spans one cell past its edge.
+//! Those extra cells made obstacles a cell larger at some corners than
+//! Habitat's navmesh, and our paths longer than Detour's there. The
+//! heightfield's span lists are public, so homeseek clips and inserts
+//! spans itself, with the same arithmetic as Recast (`f32`, the same split
+//! rule and span merge), and leaves the rest of the pipeline to rerecast.
+
+use rerecast::{AreaType, Heightfield, Span};
+
+/// Which coordinate a split line is constant in.
+#[derive(Clone, Copy)]
+enum Axis {
+    X = 0,
+    Z = 2,
+}
+
+/// At most this many vertices after clipping a triangle to a cell.
+const MAX_VERTICES: usize = 7;
+
+/// Splits the convex polygon `poly` at `offset` along `axis`: the part on
+/// the low side (coordinate `<= offset`) into `low`, the rest into `high`;
+/// returns the two vertex counts. Vertices on the line go to both.
+fn split(
+    poly: &[[f32; 3]],
+    low: &mut [[f32; 3]; MAX_VERTICES * 2],
+    high: &mut [[f32; 3]; MAX_VERTICES * 2],
+    offset: f32,
+    axis: Axis,
+) -> (usize, usize) {
+    let a = axis as usize;
+    let n = poly.len();
+    let (mut nl, mut nh) = (0, 0);
+    let delta = |v: &[f32; 3]| offset - v[a];
+    for i in 0..n {
+        let (cur, prev) = (&poly[i], &poly[(i + n - 1) % n]);
+        let (dc, dp) = (delta(cur), delta(prev));
+        if (dc >= 0.0) != (dp >= 0.0) {
+            // The edge crosses the line: both parts get the crossing point.
+            let s = dp / (dp - dc);
+            let x = [0, 1, 2].map(|k| prev[k] + (cur[k] - prev[k]) * s);
+            low[nl] = x;
+            high[nh] = x;
+            nl += 1;
+            nh += 1;
+            // The current vertex goes to its side unless it is on the line
+            // (then the crossing point already stands for it).
+            if dc > 0.0 {
+                low[nl] = *cur;
+                nl += 1;
+            } else if dc < 0.0 {
+                high[nh] = *cur;
+                nh += 1;
+            }
+        } else {
+            if dc >= 0.0 {
+                low[nl] = *cur;
+                nl += 1;
+                if dc != 0.0 {
+                    continue;
+                }
+            }
+            high[nh] = *cur;
+            nh += 1;
+        }
+    }
+    (nl, nh)
+}
+
+/// Inserts a span into its column, merging it with the spans it overlaps;
+/// where the tops are within `merge_threshold`, the higher area id wins.
+fn add_span(hf: &mut Heightfield, x: usize, z: usize, mut new: Span, merge_threshold: u16) {
+    let column = x + z * hf.width as usize;
+    let mut prev: Option<rerecast::SpanKey> = None;
+    let mut cur = hf.spans[column];
+    while let Some(key) = cur {
+        let s = hf.allocated_spans[key].clone();
+        if s.min > new.max {
+            break; // above the new span: insert before it
+        }
+        if s.max < new.min {
+            prev = Some(key); // below: keep going
+            cur = s.next;
+            continue;
+        }
+        new.min = new.min.min(s.min);
+        new.max = new.max.max(s.max);
+        if (new.max as i32 - s.max as i32).unsigned_abs() <= merge_threshold as u32 {
+            new.area = AreaType((*new.area).max(*s.area));
+        }
+        // The overlapped span is absorbed.
+        hf.allocated_spans.remove(key);
+        match prev {
+            Some(p) => hf.allocated_spans[p].next = s.next,
+            None => hf.spans[column] = s.next,
+        }
+        cur = s.next;
+    }
+    match prev {
+        Some(p) => {
+            new.next = hf.allocated_spans[p].next;
+            let key = hf.allocated_spans.insert(new);
+            hf.allocated_spans[p].next = Some(key);
+        }
+        None => {
+            new.next = hf.spans[column];
+            let key = hf.allocated_spans.insert(new);
+            hf.spans[column] = Some(key);
+        }
+    }
+}
+
+/// Rasterises every triangle of `mesh` into `hf` (Recast's
+/// `rcRasterizeTriangles`), with `merge_threshold` the walkable climb in
+/// cells.
+pub(crate) fn rasterize(hf: &mut Heightfield, mesh: &rerecast::TriMesh, merge_threshold: u16) {
+    for (t, area) in mesh.indices.iter().zip(&mesh.area_types) {
+        let tri = [t.x, t.y, t.z].map(|i| {
+            let v = mesh.vertices[i as usize];
+            [v.x, v.y, v.z]
+        });
+        rasterize_triangle(hf, tri, *area, merge_threshold);
+    }
+}
+
+fn rasterize_triangle(hf: &mut Heightfield, tri: [[f32; 3]; 3], area: AreaType, merge: u16) {
+    let (bmin, bmax) = (hf.aabb.min, hf.aabb.max);
+    let (cs, ch) = (hf.cell_size, hf.cell_height);
+    let (w, h) = (hf.width as i32, hf.height as i32);
+    let lo = [0, 1, 2].map(|k| tri[0][k].min(tri[1][k]).min(tri[2][k]));
+    let hi = [0, 1, 2].map(|k| tri[0][k].max(tri[1][k]).max(tri[2][k]));
+    if lo[0] > bmax.x
+        || hi[0] < bmin.x
+        || lo[1] > bmax.y
+        || hi[1] < bmin.y
+        || lo[2] > bmax.z
+        || hi[2] < bmin.z
+    {
+        return;
+    }
+    let (ics, ich) = (1.0 / cs, 1.0 / ch);
+    let by = bmax.y - bmin.y;
+    // Rows the triangle touches; -1 so that the first cut falls at the
+    // grid's edge.
+    let z0 = (((lo[2] - bmin.z) * ics) as i32).clamp(-1, h - 1);
+    let z1 = (((hi[2] - bmin.z) * ics) as i32).clamp(0, h - 1);
+    let mut rest = [[0.0f32; 3]; MAX_VERTICES * 2];
+    rest[..3].copy_from_slice(&tri);
+    let mut n_rest = 3;
+    let (mut row, mut next) = (
+        [[0.0f32; 3]; MAX_VERTICES * 2],
+        [[0.0f32; 3]; MAX_VERTICES * 2],
+    );
+    for z in z0..=z1 {
+        if n_rest == 0 {
+            break; // nothing of the triangle is left for the rows above
+        }
+        let cz = bmin.z + z as f32 * cs;
+        let (n_row, n_next) = split(&rest[..n_rest], &mut row, &mut next, cz + cs, Axis::Z);
+        core::mem::swap(&mut rest, &mut next);
+        n_rest = n_next;
+        if n_row < 3 || z < 0 {
+            continue;
+        }
+        let (mut min_x, mut max_x) = (row[0][0], row[0][0]);
+        for v in &row[1..n_row] {
+            min_x = min_x.min(v[0]);
+            max_x = max_x.max(v[0]);
+        }
+        let x0 = ((min_x - bmin.x) * ics) as i32;
+        let x1 = ((max_x - bmin.x) * ics) as i32;
+        if x1 < 0 || x0 >= w {
+            continue;
+        }
+        let (x0, x1) = (x0.clamp(-1, w - 1), x1.clamp(0, w - 1));
+        let mut left = row;
+        let mut n_left = n_row;
+        let (mut cell, mut other) = (
+            [[0.0f32; 3]; MAX_VERTICES * 2],
+            [[0.0f32; 3]; MAX_VERTICES * 2],
+        );
+        for x in x0..=x1 {
+            if n_left == 0 {
+                break;
+            }
+            let cx = bmin.x + x as f32 * cs;
+            let (n_cell, n_other) = split(&left[..n_left], &mut cell, &mut other, cx + cs, Axis::X);
+            core::mem::swap(&mut left, &mut other);
+            n_left = n_other;
+            if n_cell < 3 || x < 0 {
+                continue;
+            }
+            let (mut smin, mut smax) = (cell[0][1], cell[0][1]);
+            for v in &cell[1..n_cell] {
+                smin = smin.min(v[1]);
+                smax = smax.max(v[1]);
+            }
+            smin -= bmin.y;
+            smax -= bmin.y;
+            if smax < 0.0 || smin > by {
+                continue;
+            }
+            let (smin, smax) = (smin.max(0.0), smax.min(by));
+            let top = u16::MAX as i32;
+            let min = (libm::floorf(smin * ich) as i32).clamp(0, top);
+            let max = (libm::ceilf(smax * ich) as i32).clamp(min + 1, top);
+            add_span(
+                hf,
+                x as usize,
+                z as usize,
+                Span {
+                    min: min as u16,
+                    max: max as u16,
+                    area,
+                    next: None,
+                },
+                merge,
+            );
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use alloc::vec::Vec;
+    use proptest::prelude::*;
+    use rerecast::HeightfieldBuilder;
+
+    fn field(size: f32) -> Heightfield {
+        HeightfieldBuilder {
+            aabb: rerecast::Aabb3d {
+                min: glam::Vec3::ZERO,
+                max: glam::Vec3::new(size, 3.0, size),
+            },
+            cell_size: 0.05,
+            cell_height: 0.2,
+        }
+        .build()
+        .unwrap()
+    }
+
+    /// Every column's spans, bottom up: `(x, z, min, max, area)`.
+    fn spans(hf: &Heightfield) -> Vec<(usize, usize, u16, u16, u8)> {
+        let mut out = Vec::new();
+        for z in 0..hf.height as usize {
+            for x in 0..hf.width as usize {
+                let mut k = hf.spans[x + z * hf.width as usize];
+                while let Some(key) = k {
+                    let s = &hf.allocated_spans[key];
+                    out.push((x, z, s.min, s.max, *s.area));
+                    k = s.next;
+                }
+            }
+        }
+        out
+    }
+
+    /// The peer scene's box top: its far corner (7.5, 4.2) lies on the cell
+    /// boundaries x = 150 cells and, after rounding, just below z = 84.
+    /// Recast fills no cell of column 150 or row 84; rerecast 0.5 filled
+    /// the diagonal cell (150, 84).
+    #[test]
+    fn a_corner_on_cell_boundaries_fills_no_cell_beyond_it() {
+        let tri = [[6.0, 0.45, 3.0], [6.0, 0.45, 4.2], [7.5, 0.45, 4.2]];
+        let mut ours = field(10.0);
+        rasterize_triangle(&mut ours, tri, AreaType(63), 1);
+        let cells = spans(&ours);
+        assert!(!cells.is_empty());
+        assert!(
+            cells.iter().all(|&(x, z, ..)| x < 150 && z < 84),
+            "a cell past the corner"
+        );
+        assert!(
+            cells.iter().any(|&(x, z, ..)| x == 149 && z == 83),
+            "the corner's own cell"
+        );
+        let mut theirs = field(10.0);
+        theirs
+            .rasterize_triangle(tri.map(glam::Vec3A::from), AreaType(63), 1)
+            .unwrap();
+        assert!(spans(&theirs).iter().any(|&(x, z, ..)| x == 150 && z == 84));
+    }
+
+    fn vertex() -> impl Strategy<Value = [f32; 3]> {
+        // Off the cell grid, where rerecast's splitter is right.
+        let c = || (0u32..1000).prop_map(|k| 0.2 + k as f32 * 0.004_37);
+        (c(), 0.0f32..2.5, c()).prop_map(|(x, y, z)| [x, y, z])
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+        /// Away from the boundary case, the same spans, areas and merges as
+        /// rerecast's rasteriser, triangle after triangle into one field.
+        #[test]
+        fn equals_rerecast_off_the_grid(
+            tris in prop::collection::vec(
+                (vertex(), vertex(), vertex(), 0u8..2),
+                1..6,
+            )
+        ) {
+            let (mut ours, mut theirs) = (field(5.0), field(5.0));
+            for (a, b, c, walkable) in &tris {
+                let area = AreaType(if *walkable == 1 { 63 } else { 0 });
+                rasterize_triangle(&mut ours, [*a, *b, *c], area, 1);
+                theirs.rasterize_triangle([*a, *b, *c].map(glam::Vec3A::from), area, 1).unwrap();
+            }
+            prop_assert_eq!(spans(&ours), spans(&theirs));
+        }
+    }
+}
