@@ -179,8 +179,17 @@ impl<T: Real> Gru<T> {
             let mut out = vec![T::ZERO; rows * hs];
             let mut state: Vec<T> = h0.data()[l * n * hs..][..n * hs].to_vec();
             let parts = unit_parts(hs);
-            let mut bufs: Vec<StepUnits<T>> =
-                parts.iter().map(|u| StepUnits::new(n, u.len())).collect();
+            // Each part transposes its own weights (on the thread that will
+            // use them, when there are several).
+            let mut bufs: Vec<StepUnits<T>> = if parts.len() > 1 {
+                use rayon::prelude::*;
+                parts
+                    .par_iter()
+                    .map(|u| StepUnits::new(layer, n, u.clone()))
+                    .collect()
+            } else {
+                vec![StepUnits::new(layer, n, parts[0].clone())]
+            };
             for t in 0..steps {
                 let at = t * n * hs;
                 let prev = &mut c.h[at..at + n * hs];
@@ -376,8 +385,13 @@ fn for_each_part<B: Send>(
     }
 }
 
-/// One step's forward results for a range of units, `[N, units]` each.
+/// One step's forward results for a range of units, `[N, units]` each,
+/// and the part of `weight_hh` they need, transposed per gate into
+/// `[H, units]` (laid out so that the product streams it row by row: faer
+/// multiplies the transposed layout about twice as slowly at a step's few
+/// rows).
 struct StepUnits<T> {
+    weights: Vec<T>,
     gh: Vec<T>,
     out: Vec<T>,
     r: Vec<T>,
@@ -387,9 +401,24 @@ struct StepUnits<T> {
 }
 
 impl<T: Real> StepUnits<T> {
-    fn new(n: usize, len: usize) -> Self {
+    fn new(layer: &GruLayer<T>, n: usize, units: Range<usize>) -> Self {
+        let len = units.len();
+        let hs = layer.weight_hh.value.shape()[1];
+        let w = layer.weight_hh.value.data();
+        // `[H, 3·units]`: the r, z and n rows of these units side by side,
+        // so that a step is one product.
+        let mut weights = vec![T::ZERO; hs * 3 * len];
+        for g in 0..3 {
+            for (jj, j) in units.clone().enumerate() {
+                let row = &w[(g * hs + j) * hs..(g * hs + j + 1) * hs];
+                for (k, v) in row.iter().enumerate() {
+                    weights[k * 3 * len + g * len + jj] = *v;
+                }
+            }
+        }
         let v = || vec![T::ZERO; n * len];
         StepUnits {
+            weights,
             gh: vec![T::ZERO; 3 * n * len],
             out: v(),
             r: v(),
@@ -437,35 +466,33 @@ impl<T: Real> GruLayer<T> {
         let hs = self.weight_hh.value.shape()[1];
         let n = prev.len() / hs;
         let len = units.len();
-        let (w, bias) = (self.weight_hh.value.data(), self.bias_hh.value.data());
-        // gh_g = b_hh[g] + prev · W_hh[g rows of these units]ᵀ, per gate.
-        for g in 0..3 {
-            let rows = g * hs + units.start..g * hs + units.end;
-            let gh = &mut buf.gh[g * n * len..(g + 1) * n * len];
-            for row in gh.chunks_exact_mut(len) {
-                row.copy_from_slice(&bias[rows.clone()]);
+        let bias = self.bias_hh.value.data();
+        // gh = b_hh + prev · W_hh[rows of these units]ᵀ, `[N, 3·units]`.
+        for row in buf.gh.chunks_exact_mut(3 * len) {
+            for g in 0..3 {
+                row[g * len..(g + 1) * len]
+                    .copy_from_slice(&bias[g * hs + units.start..g * hs + units.end]);
             }
-            T::gemm(
-                gh,
-                prev,
-                &w[rows.start * hs..rows.end * hs],
-                n,
-                hs,
-                len,
-                false,
-                true,
-                true,
-            );
         }
-        let (ghr, rest) = buf.gh.split_at(n * len);
-        let (ghz, ghn) = rest.split_at(n * len);
+        T::gemm(
+            &mut buf.gh,
+            prev,
+            &buf.weights,
+            n,
+            hs,
+            3 * len,
+            false,
+            false,
+            true,
+        );
         for b in 0..n {
             let g = &gi_t[b * 3 * hs..(b + 1) * 3 * hs];
+            let gh = &buf.gh[b * 3 * len..(b + 1) * 3 * len];
             for (jj, j) in units.clone().enumerate() {
                 let q = b * len + jj;
-                let r = sigmoid(g[j] + ghr[q]);
-                let z = sigmoid(g[hs + j] + ghz[q]);
-                let hn = ghn[q];
+                let r = sigmoid(g[j] + gh[jj]);
+                let z = sigmoid(g[hs + j] + gh[len + jj]);
+                let hn = gh[2 * len + jj];
                 let nn = tanh(g[2 * hs + j] + r * hn);
                 buf.out[q] = (T::ONE - z) * nn + z * prev[b * hs + j];
                 (buf.r[q], buf.z[q], buf.n[q], buf.hn[q]) = (r, z, nn, hn);
