@@ -14,19 +14,32 @@ fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 2e-6 * a.abs().max(b.abs()).max(1e-3)
 }
 
+/// A GRU with non-zero biases (so their gradients are exercised in general
+/// position), an input `[steps, n, inputs]` and an initial state.
+fn random_gru(
+    rng: &mut rand_pcg::Pcg64Mcg,
+    steps: usize,
+    n: usize,
+    inputs: usize,
+    hidden: usize,
+    layers: usize,
+) -> (Gru<f64>, Tensor<f64>, Tensor<f64>) {
+    let mut gru = Gru::<f64>::new("rnn", inputs, hidden, layers, rng);
+    for p in gru.params_mut() {
+        if p.name.contains("bias") {
+            p.value = homeseek_learn::init::uniform(rng, p.value.shape().to_vec(), 0.5);
+        }
+    }
+    let x = homeseek_learn::init::uniform::<f64, _>(rng, vec![steps, n, inputs], 1.0);
+    let h0 = homeseek_learn::init::uniform::<f64, _>(rng, vec![layers, n, hidden], 1.0);
+    (gru, x, h0)
+}
+
 #[test]
 fn gradients_through_16_steps_with_a_mask_in_the_middle() {
     let (steps, n, inputs, hidden, layers) = (16, 2, 3, 4, 2);
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(11);
-    let mut gru = Gru::<f64>::new("rnn", inputs, hidden, layers, &mut rng);
-    // Non-zero biases so their gradients are exercised in general position.
-    for p in gru.params_mut() {
-        if p.name.contains("bias") {
-            p.value = homeseek_learn::init::uniform(&mut rng, p.value.shape().to_vec(), 0.5);
-        }
-    }
-    let x = homeseek_learn::init::uniform::<f64, _>(&mut rng, vec![steps, n, inputs], 1.0);
-    let h0 = homeseek_learn::init::uniform::<f64, _>(&mut rng, vec![layers, n, hidden], 1.0);
+    let (mut gru, x, h0) = random_gru(&mut rng, steps, n, inputs, hidden, layers);
     let mut masks = vec![1.0f64; steps * n];
     masks[8 * n] = 0.0; // column 0 starts a new episode at step 8
     let r = homeseek_learn::init::uniform::<f64, _>(&mut rng, vec![steps, n, hidden], 1.0);
@@ -114,14 +127,7 @@ fn gradients_through_16_steps_with_a_mask_in_the_middle() {
 fn two_threads_split_the_units_and_agree_with_one() {
     let (steps, n, inputs, hidden, layers) = (6, 3, 5, 130, 2);
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
-    let mut gru = Gru::<f64>::new("rnn", inputs, hidden, layers, &mut rng);
-    for p in gru.params_mut() {
-        if p.name.contains("bias") {
-            p.value = homeseek_learn::init::uniform(&mut rng, p.value.shape().to_vec(), 0.5);
-        }
-    }
-    let x = homeseek_learn::init::uniform::<f64, _>(&mut rng, vec![steps, n, inputs], 1.0);
-    let h0 = homeseek_learn::init::uniform::<f64, _>(&mut rng, vec![layers, n, hidden], 1.0);
+    let (gru, x, h0) = random_gru(&mut rng, steps, n, inputs, hidden, layers);
     let mut masks = vec![1.0f64; steps * n];
     masks[3 * n + 1] = 0.0;
     let dout = homeseek_learn::init::uniform::<f64, _>(&mut rng, vec![steps, n, hidden], 1.0);

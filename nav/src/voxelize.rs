@@ -73,6 +73,14 @@ fn split(
     (nl, nh)
 }
 
+/// The least and greatest coordinate `axis` of a non-empty polygon.
+fn extent(poly: &[[f32; 3]], axis: usize) -> (f32, f32) {
+    poly.iter()
+        .fold((poly[0][axis], poly[0][axis]), |(lo, hi), v| {
+            (lo.min(v[axis]), hi.max(v[axis]))
+        })
+}
+
 /// Inserts a span into its column, merging it with the spans it overlaps;
 /// where the tops are within `merge_threshold`, the higher area id wins.
 fn add_span(hf: &mut Heightfield, x: usize, z: usize, mut new: Span, merge_threshold: u16) {
@@ -168,11 +176,7 @@ fn rasterize_triangle(hf: &mut Heightfield, tri: [[f32; 3]; 3], area: AreaType, 
         if n_row < 3 || z < 0 {
             continue;
         }
-        let (mut min_x, mut max_x) = (row[0][0], row[0][0]);
-        for v in &row[1..n_row] {
-            min_x = min_x.min(v[0]);
-            max_x = max_x.max(v[0]);
-        }
+        let (min_x, max_x) = extent(&row[..n_row], 0);
         let x0 = ((min_x - bmin.x) * ics) as i32;
         let x1 = ((max_x - bmin.x) * ics) as i32;
         if x1 < 0 || x0 >= w {
@@ -196,13 +200,8 @@ fn rasterize_triangle(hf: &mut Heightfield, tri: [[f32; 3]; 3], area: AreaType, 
             if n_cell < 3 || x < 0 {
                 continue;
             }
-            let (mut smin, mut smax) = (cell[0][1], cell[0][1]);
-            for v in &cell[1..n_cell] {
-                smin = smin.min(v[1]);
-                smax = smax.max(v[1]);
-            }
-            smin -= bmin.y;
-            smax -= bmin.y;
+            let (smin, smax) = extent(&cell[..n_cell], 1);
+            let (smin, smax) = (smin - bmin.y, smax - bmin.y);
             if smax < 0.0 || smin > by {
                 continue;
             }
