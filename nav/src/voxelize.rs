@@ -158,69 +158,66 @@ fn rasterize_triangle(hf: &mut Heightfield, tri: [[f32; 3]; 3], area: AreaType, 
     // grid's edge.
     let z0 = (((lo[2] - bmin.z) * ics) as i32).clamp(-1, h - 1);
     let z1 = (((hi[2] - bmin.z) * ics) as i32).clamp(0, h - 1);
-    let mut rest = [[0.0f32; 3]; MAX_VERTICES * 2];
-    rest[..3].copy_from_slice(&tri);
-    let mut n_rest = 3;
-    let (mut row, mut next) = (
-        [[0.0f32; 3]; MAX_VERTICES * 2],
-        [[0.0f32; 3]; MAX_VERTICES * 2],
-    );
-    for z in z0..=z1 {
-        if n_rest == 0 {
-            break; // nothing of the triangle is left for the rows above
-        }
-        let cz = bmin.z + z as f32 * cs;
-        let (n_row, n_next) = split(&rest[..n_rest], &mut row, &mut next, cz + cs, Axis::Z);
-        core::mem::swap(&mut rest, &mut next);
-        n_rest = n_next;
-        if n_row < 3 || z < 0 {
-            continue;
-        }
-        let (min_x, max_x) = extent(&row[..n_row], 0);
+    for_each_strip(&tri, Axis::Z, z0, z1, bmin.z, cs, |z, row| {
+        let (min_x, max_x) = extent(row, 0);
         let x0 = ((min_x - bmin.x) * ics) as i32;
         let x1 = ((max_x - bmin.x) * ics) as i32;
         if x1 < 0 || x0 >= w {
-            continue;
+            return;
         }
         let (x0, x1) = (x0.clamp(-1, w - 1), x1.clamp(0, w - 1));
-        let mut left = row;
-        let mut n_left = n_row;
-        let (mut cell, mut other) = (
-            [[0.0f32; 3]; MAX_VERTICES * 2],
-            [[0.0f32; 3]; MAX_VERTICES * 2],
-        );
-        for x in x0..=x1 {
-            if n_left == 0 {
-                break;
-            }
-            let cx = bmin.x + x as f32 * cs;
-            let (n_cell, n_other) = split(&left[..n_left], &mut cell, &mut other, cx + cs, Axis::X);
-            core::mem::swap(&mut left, &mut other);
-            n_left = n_other;
-            if n_cell < 3 || x < 0 {
-                continue;
-            }
-            let (smin, smax) = extent(&cell[..n_cell], 1);
+        for_each_strip(row, Axis::X, x0, x1, bmin.x, cs, |x, cell| {
+            let (smin, smax) = extent(cell, 1);
             let (smin, smax) = (smin - bmin.y, smax - bmin.y);
             if smax < 0.0 || smin > by {
-                continue;
+                return;
             }
             let (smin, smax) = (smin.max(0.0), smax.min(by));
             let top = u16::MAX as i32;
             let min = (libm::floorf(smin * ich) as i32).clamp(0, top);
             let max = (libm::ceilf(smax * ich) as i32).clamp(min + 1, top);
-            add_span(
-                hf,
-                x as usize,
-                z as usize,
-                Span {
-                    min: min as u16,
-                    max: max as u16,
-                    area,
-                    next: None,
-                },
-                merge,
-            );
+            let span = Span {
+                min: min as u16,
+                max: max as u16,
+                area,
+                next: None,
+            };
+            add_span(hf, x as usize, z as usize, span, merge);
+        });
+    });
+}
+
+/// Cuts the convex polygon `poly` into the strips `first..=last` along
+/// `axis` (strip `i` spans `origin + i·cs` to the next multiple, as Recast
+/// computes it) and calls `f` with each strip index `i >= 0` whose piece has
+/// at least three vertices. Stops once nothing is left (rerecast 0.5 did
+/// not, and re-used the previous piece).
+fn for_each_strip(
+    poly: &[[f32; 3]],
+    axis: Axis,
+    first: i32,
+    last: i32,
+    origin: f32,
+    cs: f32,
+    mut f: impl FnMut(i32, &[[f32; 3]]),
+) {
+    let mut rest = [[0.0f32; 3]; MAX_VERTICES * 2];
+    rest[..poly.len()].copy_from_slice(poly);
+    let mut n_rest = poly.len();
+    let (mut piece, mut next) = (
+        [[0.0f32; 3]; MAX_VERTICES * 2],
+        [[0.0f32; 3]; MAX_VERTICES * 2],
+    );
+    for i in first..=last {
+        if n_rest == 0 {
+            break;
+        }
+        let edge = origin + i as f32 * cs + cs;
+        let (n_piece, n_next) = split(&rest[..n_rest], &mut piece, &mut next, edge, axis);
+        core::mem::swap(&mut rest, &mut next);
+        n_rest = n_next;
+        if n_piece >= 3 && i >= 0 {
+            f(i, &piece[..n_piece]);
         }
     }
 }
