@@ -175,13 +175,14 @@ impl<T: Real> Conv2d<T> {
         let per = n.div_ceil(crate::real::threads()).max(1);
         let run = |xs: &[T], ys: &mut [T]| {
             let mut cols = vec![T::ZERO; ckk * plane];
+            // The product lands in a cache-sized scratch and reaches the
+            // output in one pass with the bias: the output (64 MiB for the
+            // probe's first layer) is written once, never read.
+            let mut acc = vec![T::ZERO; o * plane];
             for (xb, out) in xs.chunks_exact(sample).zip(ys.chunks_exact_mut(o * plane)) {
                 self.im2col(xb, d, &mut cols);
-                for (oc, row) in out.chunks_exact_mut(plane).enumerate() {
-                    row.fill(self.bias.value.data()[oc]);
-                }
                 T::gemm(
-                    out,
+                    &mut acc,
                     self.weight.value.data(),
                     &cols,
                     o,
@@ -189,8 +190,9 @@ impl<T: Real> Conv2d<T> {
                     plane,
                     false,
                     false,
-                    true,
+                    false,
                 );
+                add_bias(out, &acc, self.bias.value.data(), plane);
             }
         };
         if per < n {
@@ -351,6 +353,24 @@ impl<T: Real> Conv2d<T> {
         }
         (dw, db)
     }
+}
+
+/// `out[c][i] = acc[c][i] + bias[c]` over channels of `plane` values.
+fn add_bias<T: Real>(out: &mut [T], acc: &[T], bias: &[T], plane: usize) {
+    crate::real::vectorized(
+        #[inline(always)]
+        || {
+            for ((row, src), &b) in out
+                .chunks_exact_mut(plane)
+                .zip(acc.chunks_exact(plane))
+                .zip(bias)
+            {
+                for (y, v) in row.iter_mut().zip(src) {
+                    *y = *v + b;
+                }
+            }
+        },
+    )
 }
 
 /// `out[i] = src[2i]`, eight at a time so that the compiler turns it into
