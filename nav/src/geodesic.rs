@@ -668,42 +668,38 @@ impl NavMesh {
         let n = vis.corners.len();
         let pos = |c: usize| xz(&self.vertices[vis.corners[c].0 as usize]);
         let on_island = |c: usize| vis.corners[c].1 == island;
-        // Candidates pop in order of their bounds (ties by index); the
-        // tautness and visibility tests run only on the few that pop before
-        // the search ends.
-        let to_b: Vec<f32> = (0..n)
-            .map(|j| {
-                if on_island(j) {
-                    (b - pos(j)).norm()
-                } else {
-                    f32::INFINITY
-                }
-            })
+        // The corners a shortest path can bend at first (taut as seen from
+        // `a`) and last (taut as seen from `b`): cheap exact tests that leave
+        // few. First corners pop in order of their bounds (ties by index);
+        // visibility is tested only on the few that pop before the search
+        // ends.
+        let ends: Vec<(u32, f32)> = (0..n)
+            .filter(|&j| on_island(j) && self.taut(j, b))
+            .map(|j| (j as u32, (b - pos(j)).norm()))
             .collect();
         let mut order: BinaryHeap<Entry> = (0..n)
-            .filter(|&c| on_island(c))
-            .map(|c| Entry((pos(c) - a).norm() + to_b[c], c as u32))
+            .filter(|&c| on_island(c) && self.taut(c, a))
+            .map(|c| Entry((pos(c) - a).norm() + (b - pos(c)).norm(), c as u32))
             .collect();
-        // Per last corner: bit 0 taut toward b known, bit 1 taut, bit 2 sight
-        // of b known, bit 3 sees b.
+        // Per last corner: bit 0 sight of b known, bit 1 sees b.
         let mut end: Vec<u8> = vec![0; n];
         let mut best = (cutoff, None);
-        let mut inner: Vec<Entry> = Vec::with_capacity(n);
+        let mut inner: Vec<Entry> = Vec::with_capacity(ends.len());
         while let Some(Entry(bound, i)) = order.pop() {
             if bound >= best.0 {
                 break;
             }
             let i = i as usize;
-            if !self.taut(i, a) || !self.sees(a, pos(i), island) {
+            if !self.sees(a, pos(i), island) {
                 continue;
             }
             let ai = (pos(i) - a).norm();
             let row = &vis.dist[i * n..(i + 1) * n];
             inner.clear();
             inner.extend(
-                (0..n)
-                    .filter(|&j| ai + row[j] + to_b[j] < best.0)
-                    .map(|j| Entry(row[j] + to_b[j], j as u32)),
+                ends.iter()
+                    .map(|&(j, eb)| Entry(row[j as usize] + eb, j))
+                    .filter(|e| ai + e.0 < best.0),
             );
             let mut heap = BinaryHeap::from(core::mem::take(&mut inner));
             while let Some(Entry(rest, j)) = heap.pop() {
@@ -712,15 +708,9 @@ impl NavMesh {
                 }
                 let j = j as usize;
                 if end[j] & 1 == 0 {
-                    end[j] |= 1 | if self.taut(j, b) { 2 } else { 0 };
+                    end[j] |= 1 | if self.sees(pos(j), b, island) { 2 } else { 0 };
                 }
-                if end[j] & 2 == 0 {
-                    continue;
-                }
-                if end[j] & 4 == 0 {
-                    end[j] |= 4 | if self.sees(pos(j), b, island) { 8 } else { 0 };
-                }
-                if end[j] & 8 != 0 {
+                if end[j] & 2 != 0 {
                     best = (ai + rest, Some((i as u32, j as u32)));
                     break;
                 }
