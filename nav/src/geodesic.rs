@@ -55,8 +55,13 @@ pub struct MultiGoalPath {
 pub(crate) struct Visibility {
     /// Boundary edges (walls) on the floor plane, with their island.
     pub(crate) walls: Vec<(Vector2, Vector2, u32)>,
-    /// Wall indices binned on the navmesh's grid index.
-    pub(crate) wall_bins: Vec<Vec<u32>>,
+    /// The walls binned on the navmesh's grid index, bins in index order:
+    /// bin `k`'s walls are `bin_walls[bin_start[k]..bin_start[k + 1]]`,
+    /// copied with what the visibility test needs (`1 / length` included),
+    /// so a row of bins is one contiguous run.
+    pub(crate) bin_walls: Vec<BinWall>,
+    /// Offsets into `bin_walls`, one per bin and one past the end.
+    pub(crate) bin_start: Vec<u32>,
     /// Reflex corners: navmesh vertex index and island.
     pub(crate) corners: Vec<(u32, u32)>,
     /// The unit directions of a corner's two walls, from the corner (`None`
@@ -78,6 +83,15 @@ pub(crate) struct Visibility {
     pub(crate) dist: Vec<f32>,
     /// `next[i * n + j]`: the corner after `i` on the shortest way to `j`.
     pub(crate) next: Vec<u32>,
+}
+
+/// A wall as the visibility test reads it from a bin.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub(crate) struct BinWall {
+    c: Vector2,
+    d: Vector2,
+    inv_len: f32,
+    island: u32,
 }
 
 /// Most corners for which all-pairs distances are kept (16 MB at the limit);
@@ -185,17 +199,36 @@ impl NavMesh {
                 }
             }
         }
-        vis.wall_bins = vec![Vec::new(); self.index.bins.len()];
+        let wall_inv_len: Vec<f32> = vis
+            .walls
+            .iter()
+            .map(|(a, b, _)| 1.0 / (b - a).norm().max(1e-12))
+            .collect();
+        let mut wall_bins: Vec<Vec<u32>> = vec![Vec::new(); self.index.bins.len()];
         for (w, (a, b, _)) in vis.walls.iter().enumerate() {
             let (xs, zs) = self
                 .index
                 .span(a.x.min(b.x), a.x.max(b.x), a.y.min(b.y), a.y.max(b.y));
             for iz in zs {
                 for ix in xs.clone() {
-                    vis.wall_bins[iz * self.index.nx + ix].push(w as u32);
+                    wall_bins[iz * self.index.nx + ix].push(w as u32);
                 }
             }
         }
+        vis.bin_start = Vec::with_capacity(wall_bins.len() + 1);
+        for bin in &wall_bins {
+            vis.bin_start.push(vis.bin_walls.len() as u32);
+            vis.bin_walls.extend(bin.iter().map(|&w| {
+                let (c, d, island) = vis.walls[w as usize];
+                BinWall {
+                    c,
+                    d,
+                    inv_len: wall_inv_len[w as usize],
+                    island,
+                }
+            }));
+        }
+        vis.bin_start.push(vis.bin_walls.len() as u32);
         // A vertex is a reflex corner when it is on a wall and the walkable
         // angle around it exceeds a half turn. Islands are taken from the
         // polygons that use the vertex.
@@ -465,7 +498,12 @@ impl NavMesh {
         let mut touches = Touches::new();
         touches.push(0.0);
         touches.push(1.0);
-        let walls = &self.visibility.walls;
+        let inv_len = 1.0 / len;
+        // The segment's box, for a cheap reject before any cross product.
+        let (lo, hi) = (
+            Vector2::new(a.x.min(b.x) - EPS, a.y.min(b.y) - EPS),
+            Vector2::new(a.x.max(b.x) + EPS, a.y.max(b.y) + EPS),
+        );
         let g = &self.index;
         // Visit only the bins the segment crosses: row by row, the x-range of
         // the segment within the row's z-band (with a touch of margin).
@@ -487,41 +525,54 @@ impl NavMesh {
             // Only the bins of this row that the segment's piece in it spans.
             let (xa, xb) = (a.x + ab.x * t0, a.x + ab.x * t1);
             let (xs, _) = g.span(xa.min(xb) - EPS, xa.max(xb) + EPS, z0, z0);
-            for ix in xs {
-                for &w in &self.visibility.wall_bins[iz * g.nx + ix] {
-                    let (c, d, wi) = walls[w as usize];
-                    if wi != island {
-                        continue;
+            let vis = &self.visibility;
+            let run = vis.bin_start[iz * g.nx + xs.start] as usize
+                ..vis.bin_start[iz * g.nx + xs.end] as usize;
+            for &BinWall {
+                c,
+                d,
+                inv_len: icl,
+                island: wi,
+            } in &vis.bin_walls[run]
+            {
+                if wi != island
+                    || c.x.max(d.x) < lo.x
+                    || c.x.min(d.x) > hi.x
+                    || c.y.max(d.y) < lo.y
+                    || c.y.min(d.y) > hi.y
+                {
+                    continue;
+                }
+                let cd = d - c;
+                // Signed distances of c, d from line ab and of a, b from line cd.
+                let (dc, dd) = (cross(ab, c - a) * inv_len, cross(ab, d - a) * inv_len);
+                if (dc > EPS && dd > EPS) || (dc < -EPS && dd < -EPS) {
+                    continue;
+                }
+                let (da, db) = (cross(cd, a - c) * icl, cross(cd, b - c) * icl);
+                if (da > EPS && db > EPS) || (da < -EPS && db < -EPS) {
+                    continue;
+                }
+                if dc.abs() > EPS && dd.abs() > EPS && da.abs() > EPS && db.abs() > EPS {
+                    return false; // a proper crossing
+                }
+                for (q, dq) in [(c, dc), (d, dd)] {
+                    if dq.abs() <= EPS {
+                        touches.push(((q - a).dot(&ab) / (len * len)).clamp(0.0, 1.0));
                     }
-                    let cd = d - c;
-                    let cl = cd.norm().max(1e-12);
-                    // Signed distances of c, d from line ab and of a, b from line cd.
-                    let (dc, dd) = (cross(ab, c - a) / len, cross(ab, d - a) / len);
-                    if (dc > EPS && dd > EPS) || (dc < -EPS && dd < -EPS) {
-                        continue;
-                    }
-                    let (da, db) = (cross(cd, a - c) / cl, cross(cd, b - c) / cl);
-                    if (da > EPS && db > EPS) || (da < -EPS && db < -EPS) {
-                        continue;
-                    }
-                    if dc.abs() > EPS && dd.abs() > EPS && da.abs() > EPS && db.abs() > EPS {
-                        return false; // a proper crossing
-                    }
-                    for (q, dq) in [(c, dc), (d, dd)] {
-                        if dq.abs() <= EPS {
-                            touches.push(((q - a).dot(&ab) / (len * len)).clamp(0.0, 1.0));
-                        }
-                    }
-                    if dc.abs() > EPS && dd.abs() > EPS {
-                        // The wall's interior touches the segment at one point.
-                        let t = dc / (dc - dd);
-                        let x = c + cd * t;
-                        touches.push(((x - a).dot(&ab) / (len * len)).clamp(0.0, 1.0));
-                    }
+                }
+                if dc.abs() > EPS && dd.abs() > EPS {
+                    // The wall's interior touches the segment at one point.
+                    let t = dc / (dc - dd);
+                    let x = c + cd * t;
+                    touches.push(((x - a).dot(&ab) / (len * len)).clamp(0.0, 1.0));
                 }
             }
         }
         for &q in &self.visibility.pinches {
+            if q.x < lo.x || q.x > hi.x || q.y < lo.y || q.y > hi.y {
+                continue;
+            }
             let t = (q - a).dot(&ab) / (len * len);
             if t * len > EPS && (1.0 - t) * len > EPS && cross(ab, q - a).abs() / len <= EPS {
                 return false;
