@@ -58,7 +58,7 @@ impl NavMesh {
         }
         let vis = &self.visibility;
         let n = vis.corners.len();
-        let pos = |c: usize| xz(&self.vertices[vis.corners[c].0 as usize]);
+        let pos = |c: usize| vis.corner_pos[c];
         // Corners that see a goal directly.
         let mut direct = vec![f32::INFINITY; n];
         for (c, d) in direct.iter_mut().enumerate() {
@@ -130,16 +130,11 @@ impl GeodesicField<'_> {
         let vis = &nav.visibility;
         let mut corners: Vec<(f32, usize)> = (0..vis.corners.len())
             .filter(|&c| vis.corners[c].1 == island && self.field[c].is_finite() && nav.taut(c, a))
-            .map(|c| {
-                (
-                    (xz(&nav.vertices[vis.corners[c].0 as usize]) - a).norm() + self.field[c],
-                    c,
-                )
-            })
+            .map(|c| ((vis.corner_pos[c] - a).norm() + self.field[c], c))
             .collect();
         corners.sort_by(|x, y| x.0.total_cmp(&y.0));
         for &(d, c) in &corners {
-            if nav.sees(a, xz(&nav.vertices[vis.corners[c].0 as usize]), island) {
+            if nav.sees(a, vis.corner_pos[c], island) {
                 best = d;
                 break;
             }

@@ -64,6 +64,8 @@ pub(crate) struct Visibility {
     pub(crate) bin_start: Vec<u32>,
     /// Reflex corners: navmesh vertex index and island.
     pub(crate) corners: Vec<(u32, u32)>,
+    /// Their positions on the floor plane (the hot loops read these).
+    pub(crate) corner_pos: Vec<Vector2>,
     /// The unit directions of a corner's two walls, from the corner (`None`
     /// where more than two walls meet, which disables the tautness filter
     /// there).
@@ -246,6 +248,11 @@ impl NavMesh {
                 vis.corners.push((v as u32, island_of_vertex[v]));
             }
         }
+        vis.corner_pos = vis
+            .corners
+            .iter()
+            .map(|&(v, _)| xz(&self.vertices[v as usize]))
+            .collect();
         vis.layered = (0..n_islands as u32)
             .map(|i| self.island_overlaps(i))
             .collect();
@@ -436,7 +443,7 @@ impl NavMesh {
         let Some([w1, w2]) = self.visibility.corner_walls[c] else {
             return true;
         };
-        let v = xz(&self.vertices[self.visibility.corners[c].0 as usize]) - p;
+        let v = self.visibility.corner_pos[c] - p;
         let vl2 = v.norm_squared();
         if vl2 < EPS * EPS {
             return true;
@@ -717,7 +724,7 @@ impl NavMesh {
         }
         let vis = &self.visibility;
         let n = vis.corners.len();
-        let pos = |c: usize| xz(&self.vertices[vis.corners[c].0 as usize]);
+        let pos = |c: usize| vis.corner_pos[c];
         let on_island = |c: usize| vis.corners[c].1 == island;
         // The corners a shortest path can bend at first (taut as seen from
         // `a`) and last (taut as seen from `b`): cheap exact tests that leave
