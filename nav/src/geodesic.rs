@@ -66,10 +66,10 @@ pub(crate) struct Visibility {
     pub(crate) corners: Vec<(u32, u32)>,
     /// Their positions on the floor plane (the hot loops read these).
     pub(crate) corner_pos: Vec<Vector2>,
-    /// The unit directions of a corner's two walls, from the corner (`None`
+    /// The unit directions of a corner's two walls, from the corner (zero
     /// where more than two walls meet, which disables the tautness filter
     /// there).
-    pub(crate) corner_walls: Vec<Option<[Vector2; 2]>>,
+    pub(crate) corner_walls: Vec<[Vector2; 2]>,
     /// Pinch points: vertices where polygons meet only at the vertex (no
     /// shared edge joins them around it). Walking through one would squeeze
     /// the agent through zero width, so no path may pass through them
@@ -275,7 +275,12 @@ impl NavMesh {
                         }
                     })
                     .collect();
-                (dirs.len() == 2).then(|| [dirs[0].normalize(), dirs[1].normalize()])
+                if dirs.len() == 2 {
+                    [dirs[0].normalize(), dirs[1].normalize()]
+                } else {
+                    // Zero walls make every direction taut (see `taut`).
+                    [Vector2::zeros(); 2]
+                }
             })
             .collect();
         vis.pinches = self.pinch_points();
@@ -440,19 +445,15 @@ impl NavMesh {
     /// turns there.) Exact, and it removes most candidates before any
     /// visibility test.
     pub(crate) fn taut(&self, c: usize, p: Vector2) -> bool {
-        let Some([w1, w2]) = self.visibility.corner_walls[c] else {
-            return true;
-        };
+        let [w1, w2] = self.visibility.corner_walls[c];
         let v = self.visibility.corner_pos[c] - p;
         let vl2 = v.norm_squared();
-        if vl2 < EPS * EPS {
-            return true;
-        }
         // `|v|` times the sines of the angles to each (unit) wall;
         // near-collinear (a sine under 1e-4) counts as taut, so rounding can
-        // only keep a candidate, never drop one. No square root needed.
+        // only keep a candidate, never drop one. No square root and no
+        // branch: a corner without two walls has zero ones (s1 = s2 = 0).
         let (s1, s2) = (cross(v, w1), cross(v, w2));
-        s1 * s2 >= 0.0 || s1 * s1 < 1e-8 * vl2 || s2 * s2 < 1e-8 * vl2
+        (vl2 < EPS * EPS) | (s1 * s2 >= 0.0) | (s1 * s1 < 1e-8 * vl2) | (s2 * s2 < 1e-8 * vl2)
     }
 
     /// True when the floor-plane point lies in a polygon of the island.
