@@ -66,6 +66,8 @@ pub(crate) struct Visibility {
     pub(crate) corners: Vec<(u32, u32)>,
     /// Their positions on the floor plane (the hot loops read these).
     pub(crate) corner_pos: Vec<Vector2>,
+    /// Their points on the navmesh surface, as paths report them.
+    pub(crate) corner_surface: Vec<Point3>,
     /// The unit directions of a corner's two walls, from the corner (zero
     /// where more than two walls meet, which disables the tautness filter
     /// there).
@@ -285,6 +287,17 @@ impl NavMesh {
             .collect();
         vis.pinches = self.pinch_points();
         self.visibility = vis;
+        // Where a path through each corner reports it: projected once here
+        // rather than on every query.
+        self.visibility.corner_surface = self
+            .visibility
+            .corners
+            .iter()
+            .map(|&(v, _)| {
+                let v = self.vertices[v as usize];
+                self.surface_point(xz(&v), v.y)
+            })
+            .collect();
         // Corner-to-corner visibility, once per unordered pair.
         let n = self.visibility.corners.len();
         let mut graph = vec![Vec::new(); n];
@@ -687,8 +700,7 @@ impl NavMesh {
             let n = self.visibility.corners.len();
             let mut c = i as usize;
             loop {
-                let v = self.vertices[self.visibility.corners[c].0 as usize];
-                points.push(self.surface_point(xz(&v), v.y));
+                points.push(self.visibility.corner_surface[c]);
                 if c == j as usize {
                     break;
                 }
@@ -841,13 +853,13 @@ impl NavMesh {
         let mut chain = Vec::new();
         let mut c = last;
         while let Some(ci) = c {
-            chain.push(self.vertices[corners[ci as usize].0 as usize]);
+            chain.push(self.visibility.corner_surface[ci as usize]);
             c = (prev[ci as usize] != u32::MAX).then_some(prev[ci as usize]);
         }
         chain.reverse();
         let mut points = Vec::with_capacity(chain.len() + 2);
         points.push(start);
-        points.extend(chain.into_iter().map(|p| self.surface_point(xz(&p), p.y)));
+        points.extend(chain);
         points.push(goal);
         let length = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
         MultiGoalPath {
