@@ -38,12 +38,6 @@ pub enum NavError {
         /// What the input was (for example `"point"`).
         what: &'static str,
     },
-    /// A query this build does not support yet (the message says which).
-    #[error("not supported: {what}")]
-    Unsupported {
-        /// What was asked.
-        what: &'static str,
-    },
     /// A navmesh file is damaged (the message says where).
     #[error("corrupt navmesh file: {0}")]
     Corrupt(String),

@@ -48,11 +48,6 @@ impl NavMesh {
         for g in goals {
             if let Some(p) = self.project(g)? {
                 let island = self.polygons[p.polygon as usize].island;
-                if self.visibility.layered[island as usize] {
-                    return Err(NavError::Unsupported {
-                        what: "exact geodesics on an island with several storeys",
-                    });
-                }
                 projected.push((xz(&p.point), p.point, island));
             }
         }
@@ -62,10 +57,11 @@ impl NavMesh {
         // Corners that see a goal directly.
         let mut direct = vec![f32::INFINITY; n];
         for (c, d) in direct.iter_mut().enumerate() {
-            for &(g, _, island) in &projected {
+            for (g, g3, island) in &projected {
+                let (g, island) = (*g, *island);
                 if island == vis.corners[c].1 {
                     let l = (g - pos(c)).norm();
-                    if l < *d && self.sees(pos(c), g, island) {
+                    if l < *d && self.sees_between(&vis.corner_surface[c], g3, island) {
                         *d = l;
                     }
                 }
@@ -134,7 +130,7 @@ impl GeodesicField<'_> {
             .collect();
         corners.sort_by(|x, y| x.0.total_cmp(&y.0));
         for &(d, c) in &corners {
-            if nav.sees(a, vis.corner_pos[c], island) {
+            if nav.sees_between(&s.point, &vis.corner_surface[c], island) {
                 best = d;
                 break;
             }
@@ -151,7 +147,7 @@ impl GeodesicField<'_> {
             .collect();
         order.sort_by(|x, y| x.0.total_cmp(&y.0));
         for &(d, i) in &order {
-            if nav.sees(a, self.goals[i].0, island) {
+            if nav.sees_between(&s.point, &self.goals[i].1, island) {
                 best = d;
                 break;
             }

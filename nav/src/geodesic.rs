@@ -17,6 +17,11 @@
 //! Lengths are measured in 3-D along the path's corners, whose heights come
 //! from the navmesh surface, as Habitat measures its straight paths. The
 //! path is the shortest on the floor plane; on a single storey the two agree.
+//!
+//! On an island with several storeys (polygons overlapping on the floor
+//! plane) the same holds on the walkable surface itself, which is flat in the
+//! floor-plane metric; only the segment test differs (see `walk.rs`): it
+//! follows the segment through polygon adjacency instead of testing walls.
 
 use crate::plane::{cross, xz};
 use alloc::collections::BinaryHeap;
@@ -55,6 +60,8 @@ pub struct MultiGoalPath {
 pub(crate) struct Visibility {
     /// Boundary edges (walls) on the floor plane, with their island.
     pub(crate) walls: Vec<(Vector2, Vector2, u32)>,
+    /// The navmesh vertices at the ends of each wall.
+    pub(crate) wall_vertices: Vec<(u32, u32)>,
     /// The walls binned on the navmesh's grid index, bins in index order:
     /// bin `k`'s walls are `bin_walls[bin_start[k]..bin_start[k + 1]]`,
     /// copied with what the visibility test needs (`1 / length` included),
@@ -80,7 +87,7 @@ pub(crate) struct Visibility {
     /// Visibility graph between corners: `(corner, floor-plane distance)`.
     pub(crate) graph: Vec<Vec<(u32, f32)>>,
     /// Islands whose polygons overlap on the floor plane (several storeys):
-    /// the floor-plane method does not apply to them.
+    /// their segment test walks polygon adjacency.
     pub(crate) layered: Vec<bool>,
     /// All-pairs geodesic distances between corners (row-major, `n × n`,
     /// infinite across islands), when there are at most `ALL_PAIRS_LIMIT`.
@@ -176,6 +183,13 @@ impl Ord for Entry {
 impl NavMesh {
     /// Builds the wall list, reflex corners and corner visibility graph.
     pub(crate) fn build_visibility(&mut self) {
+        self.build_visibility_as(false);
+    }
+
+    /// [`Self::build_visibility`], with every island treated as having
+    /// several storeys when `all_layered` (tests compare the two methods on
+    /// one-storey meshes, where both apply).
+    pub(crate) fn build_visibility_as(&mut self, all_layered: bool) {
         let mut vis = Visibility::default();
         let n_islands = self.islands.len();
         // Walls and, per vertex, the interior angle summed over its polygons.
@@ -198,6 +212,7 @@ impl NavMesh {
                 if p.neighbours[i].is_none() {
                     vis.walls
                         .push((v, xz(&self.vertices[next as usize]), p.island));
+                    vis.wall_vertices.push((cur, next));
                     on_wall[cur as usize] = true;
                     on_wall[next as usize] = true;
                 }
@@ -256,21 +271,30 @@ impl NavMesh {
             .map(|&(v, _)| xz(&self.vertices[v as usize]))
             .collect();
         vis.layered = (0..n_islands as u32)
-            .map(|i| self.island_overlaps(i))
+            .map(|i| all_layered || self.island_overlaps(i))
             .collect();
         vis.corner_walls = vis
             .corners
             .iter()
             .map(|&(v, island)| {
                 let p = xz(&self.vertices[v as usize]);
+                let layered = vis.layered[island as usize];
                 let dirs: Vec<Vector2> = vis
                     .walls
                     .iter()
-                    .filter(|w| w.2 == island)
-                    .filter_map(|&(a, b, _)| {
-                        if (a - p).norm() < EPS {
+                    .zip(&vis.wall_vertices)
+                    .filter(|(w, _)| w.2 == island)
+                    .filter_map(|(&(a, b, _), &(va, vb))| {
+                        // On several storeys a floor-plane position can be
+                        // another storey's vertex: match by vertex there.
+                        let (at_a, at_b) = if layered {
+                            (va == v, vb == v)
+                        } else {
+                            ((a - p).norm() < EPS, (b - p).norm() < EPS)
+                        };
+                        if at_a {
                             Some(b - p)
-                        } else if (b - p).norm() < EPS {
+                        } else if at_b {
                             Some(a - p)
                         } else {
                             None
@@ -302,19 +326,15 @@ impl NavMesh {
         let n = self.visibility.corners.len();
         let mut graph = vec![Vec::new(); n];
         for i in 0..n {
-            let (vi, ii) = self.visibility.corners[i];
-            if self.visibility.layered[ii as usize] {
-                continue;
-            }
-            let pi = xz(&self.vertices[vi as usize]);
+            let ii = self.visibility.corners[i].1;
+            let si = self.visibility.corner_surface[i];
             for j in i + 1..n {
-                let (vj, ij) = self.visibility.corners[j];
-                if ij != ii {
+                if self.visibility.corners[j].1 != ii {
                     continue;
                 }
-                let pj = xz(&self.vertices[vj as usize]);
-                if self.sees(pi, pj, ii) {
-                    let d = (pj - pi).norm();
+                let sj = self.visibility.corner_surface[j];
+                if self.sees_between(&si, &sj, ii) {
+                    let d = (xz(&sj) - xz(&si)).norm();
                     graph[i].push((j as u32, d));
                     graph[j].push((i as u32, d));
                 }
@@ -671,11 +691,6 @@ impl NavMesh {
         if targets.is_empty() {
             return Ok(None);
         }
-        if self.visibility.layered[island as usize] {
-            return Err(NavError::Unsupported {
-                what: "exact geodesics on an island with several storeys",
-            });
-        }
         if self.visibility.dist.is_empty() && !self.visibility.corners.is_empty() {
             return Ok(Some(self.search(s.point, &targets, island)));
         }
@@ -690,7 +705,7 @@ impl NavMesh {
             if (xz(&g) - xz(&s.point)).norm() >= cutoff {
                 break;
             }
-            if let Some((d, via)) = self.pair_distance(xz(&s.point), xz(&g), island, cutoff) {
+            if let Some((d, via)) = self.pair_distance(&s.point, &g, island, cutoff) {
                 best = Some((d, gi, g, via));
             }
         }
@@ -723,19 +738,21 @@ impl NavMesh {
     /// as no bound can beat the best, so a query tests few segments.
     fn pair_distance(
         &self,
-        a: Vector2,
-        b: Vector2,
+        a3: &Point3,
+        b3: &Point3,
         island: u32,
         cutoff: f32,
     ) -> Option<(f32, Option<(u32, u32)>)> {
+        let (a, b) = (xz(a3), xz(b3));
         let direct = (b - a).norm();
         if direct >= cutoff {
             return None;
         }
-        if self.sees(a, b, island) {
+        if self.sees_between(a3, b3, island) {
             return Some((direct, None));
         }
         let vis = &self.visibility;
+        let surface = |c: usize| &vis.corner_surface[c];
         let n = vis.corners.len();
         let pos = |c: usize| vis.corner_pos[c];
         let on_island = |c: usize| vis.corners[c].1 == island;
@@ -761,7 +778,7 @@ impl NavMesh {
                 break;
             }
             let i = i as usize;
-            if !self.sees(a, pos(i), island) {
+            if !self.sees_between(a3, surface(i), island) {
                 continue;
             }
             let ai = (pos(i) - a).norm();
@@ -779,7 +796,11 @@ impl NavMesh {
                 }
                 let j = j as usize;
                 if end[j] & 1 == 0 {
-                    end[j] |= 1 | if self.sees(pos(j), b, island) { 2 } else { 0 };
+                    end[j] |= 1 | if self.sees_between(surface(j), b3, island) {
+                        2
+                    } else {
+                        0
+                    };
                 }
                 if end[j] & 2 != 0 {
                     best = (ai + rest, Some((i as u32, j as u32)));
@@ -798,7 +819,7 @@ impl NavMesh {
         let mut best: Option<(f32, usize, Option<u32>)> = None; // (length, target, last corner)
         for (k, (_, g)) in targets.iter().enumerate() {
             let d = (xz(g) - s2).norm();
-            if best.is_none_or(|b| d < b.0) && self.sees(s2, xz(g), island) {
+            if best.is_none_or(|b| d < b.0) && self.sees_between(&start, g, island) {
                 best = Some((d, k, None));
             }
         }
@@ -808,16 +829,16 @@ impl NavMesh {
         let mut dist = vec![f32::INFINITY; n];
         let mut prev = vec![u32::MAX; n];
         let mut heap = BinaryHeap::new();
-        for (c, &(v, ci)) in corners.iter().enumerate() {
+        for (c, &(_, ci)) in corners.iter().enumerate() {
             if ci != island {
                 continue;
             }
-            let p = xz(&self.vertices[v as usize]);
+            let p = xz(&self.visibility.corner_surface[c]);
             let d = (p - s2).norm();
             if best.is_some_and(|b| d >= b.0) {
                 continue;
             }
-            if self.sees(s2, p, island) {
+            if self.sees_between(&start, &self.visibility.corner_surface[c], island) {
                 dist[c] = d;
                 heap.push(Entry(d, c as u32));
             }
@@ -832,10 +853,11 @@ impl NavMesh {
                 break;
             }
             done[c] = true;
-            let p = xz(&self.vertices[corners[c].0 as usize]);
+            let surface = &self.visibility.corner_surface[c];
+            let p = xz(surface);
             for (k, (_, g)) in targets.iter().enumerate() {
                 let total = d + (xz(g) - p).norm();
-                if best.is_none_or(|b| total < b.0) && self.sees(p, xz(g), island) {
+                if best.is_none_or(|b| total < b.0) && self.sees_between(surface, g, island) {
                     best = Some((total, k, Some(c as u32)));
                 }
             }

@@ -31,6 +31,7 @@ mod plane;
 pub mod query;
 pub mod settings;
 mod voxelize;
+mod walk;
 
 pub use error::NavError;
 pub use field::GeodesicField;

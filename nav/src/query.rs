@@ -262,6 +262,12 @@ impl NavMesh {
     /// Distance on the floor plane from `p`'s projection to the nearest wall
     /// (a polygon edge with no neighbour), capped at `max_radius`; infinite
     /// when `p` does not project (as Habitat's `distance_to_closest_obstacle`).
+    ///
+    /// Walls are searched as Detour's `findDistanceToWall` does, outward from
+    /// the point's polygon through neighbours nearer than the best wall so
+    /// far: on one storey that is the nearest wall in the disc (the segment to
+    /// it crosses only nearer edges), and a storey above or below, however
+    /// close on the floor plane, is never mistaken for an obstacle.
     pub fn distance_to_closest_obstacle(
         &self,
         p: &Point3,
@@ -271,30 +277,23 @@ impl NavMesh {
             return Ok(f32::INFINITY);
         };
         let q = xz(&n.point);
-        let (xs, zs) = self.index.span(
-            q.x - max_radius,
-            q.x + max_radius,
-            q.y - max_radius,
-            q.y + max_radius,
-        );
         let mut best = max_radius;
-        let island = self.polygons[n.polygon as usize].island;
-        for iz in zs {
-            for ix in xs.clone() {
-                for &poly in &self.index.bins[iz * self.index.nx + ix] {
-                    let pg = &self.polygons[poly as usize];
-                    if pg.island != island || (pg.aabb.min.y - n.point.y).abs() > 2.0 {
-                        continue;
+        let mut seen: Vec<u32> = alloc::vec![n.polygon];
+        let mut stack: Vec<u32> = alloc::vec![n.polygon];
+        while let Some(poly) = stack.pop() {
+            let pg = &self.polygons[poly as usize];
+            let k = pg.vertices.len();
+            for (i, nb) in pg.neighbours.iter().enumerate() {
+                let a = xz(&self.vertices[pg.vertices[i] as usize]);
+                let b = xz(&self.vertices[pg.vertices[(i + 1) % k] as usize]);
+                let d = (closest_on_segment(q, a, b) - q).norm();
+                match nb {
+                    None => best = best.min(d),
+                    Some(nb) if d < best && !seen.contains(nb) => {
+                        seen.push(*nb);
+                        stack.push(*nb);
                     }
-                    for (i, nb) in pg.neighbours.iter().enumerate() {
-                        if nb.is_some() {
-                            continue;
-                        }
-                        let a = xz(&self.vertices[pg.vertices[i] as usize]);
-                        let b =
-                            xz(&self.vertices[pg.vertices[(i + 1) % pg.vertices.len()] as usize]);
-                        best = best.min((closest_on_segment(q, a, b) - q).norm());
-                    }
+                    Some(_) => {}
                 }
             }
         }
