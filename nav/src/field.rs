@@ -124,8 +124,12 @@ impl GeodesicField<'_> {
         // Through a corner: the first visible taut corner in order of
         // |a c| + field(c) is the best of them.
         let vis = &nav.visibility;
-        let mut corners: Vec<(f32, usize)> = (0..vis.corners.len())
-            .filter(|&c| vis.corners[c].1 == island && self.field[c].is_finite() && nav.taut(c, a))
+        let mut taut = Vec::new();
+        nav.taut_corners(a, island, &mut taut);
+        let mut corners: Vec<(f32, usize)> = taut
+            .iter()
+            .map(|&c| c as usize)
+            .filter(|&c| self.field[c].is_finite())
             .map(|c| ((vis.corner_pos[c] - a).norm() + self.field[c], c))
             .collect();
         corners.sort_by(|x, y| x.0.total_cmp(&y.0));

@@ -28,11 +28,12 @@ use alloc::collections::BinaryHeap;
 use alloc::vec;
 use alloc::vec::Vec;
 use core::cmp::Ordering;
+use core::ops::Range;
 
 use homeseek_geometry::{Point3, Vector2};
 
 use crate::error::NavError;
-use crate::navmesh::NavMesh;
+use crate::navmesh::{GridIndex, NavMesh};
 
 /// Distances below this (metres) count as touching.
 const EPS: f32 = 1e-5;
@@ -84,6 +85,13 @@ pub(crate) struct Visibility {
     /// the agent through zero width, so no path may pass through them
     /// (Detour, which links polygons by edges, never does either).
     pub(crate) pinches: Vec<Vector2>,
+    /// The corners of island `i` are `island_corners[i]` (corners are
+    /// grouped by island, in vertex order within one).
+    pub(crate) island_corners: Vec<Range<u32>>,
+    /// The tautness data of every corner in columns (position, then its
+    /// two unit wall directions), so the scan over an island's corners in
+    /// [`NavMesh::taut_corners`] runs several corners per instruction.
+    pub(crate) taut_columns: [Vec<f32>; 6],
     /// Visibility graph between corners: `(corner, floor-plane distance)`.
     pub(crate) graph: Vec<Vec<(u32, f32)>>,
     /// Islands whose polygons overlap on the floor plane (several storeys):
@@ -265,6 +273,15 @@ impl NavMesh {
                 vis.corners.push((v as u32, island_of_vertex[v]));
             }
         }
+        // Grouped by island (stable: vertex order within one).
+        vis.corners.sort_by_key(|&(_, island)| island);
+        vis.island_corners = (0..n_islands as u32)
+            .map(|i| {
+                let lo = vis.corners.partition_point(|c| c.1 < i) as u32;
+                let hi = vis.corners.partition_point(|c| c.1 <= i) as u32;
+                lo..hi
+            })
+            .collect();
         vis.corner_pos = vis
             .corners
             .iter()
@@ -309,6 +326,14 @@ impl NavMesh {
                 }
             })
             .collect();
+        vis.taut_columns = [
+            vis.corner_pos.iter().map(|p| p.x).collect(),
+            vis.corner_pos.iter().map(|p| p.y).collect(),
+            vis.corner_walls.iter().map(|w| w[0].x).collect(),
+            vis.corner_walls.iter().map(|w| w[0].y).collect(),
+            vis.corner_walls.iter().map(|w| w[1].x).collect(),
+            vis.corner_walls.iter().map(|w| w[1].y).collect(),
+        ];
         vis.pinches = self.pinch_points();
         self.visibility = vis;
         // Where a path through each corner reports it: projected once here
@@ -477,6 +502,7 @@ impl NavMesh {
     /// corner. (A path that would go straight into the corner's wedge never
     /// turns there.) Exact, and it removes most candidates before any
     /// visibility test.
+    #[cfg(test)]
     pub(crate) fn taut(&self, c: usize, p: Vector2) -> bool {
         let [w1, w2] = self.visibility.corner_walls[c];
         let v = self.visibility.corner_pos[c] - p;
@@ -487,6 +513,48 @@ impl NavMesh {
         // branch: a corner without two walls has zero ones (s1 = s2 = 0).
         let (s1, s2) = (cross(v, w1), cross(v, w2));
         (vl2 < EPS * EPS) | (s1 * s2 >= 0.0) | (s1 * s1 < 1e-8 * vl2) | (s2 * s2 < 1e-8 * vl2)
+    }
+
+    /// Appends to `out` the corners of `island` that are taut as seen from
+    /// `p` ([`Self::taut`] for each, in index order), scanning them in
+    /// blocks that the compiler runs several corners per instruction.
+    pub(crate) fn taut_corners(&self, p: Vector2, island: u32, out: &mut Vec<u32>) {
+        const BLOCK: usize = 64;
+        let vis = &self.visibility;
+        let Some(r) = vis.island_corners.get(island as usize) else {
+            return;
+        };
+        let [cx, cz, ax, az, bx, bz] = &vis.taut_columns;
+        let (lo, hi) = (r.start as usize, r.end as usize);
+        let mut start = lo;
+        while start < hi {
+            let end = (start + BLOCK).min(hi);
+            let mut keep = [false; BLOCK];
+            let (cx, cz) = (&cx[start..end], &cz[start..end]);
+            let (ax, az, bx, bz) = (
+                &ax[start..end],
+                &az[start..end],
+                &bx[start..end],
+                &bz[start..end],
+            );
+            for (k, t) in keep[..end - start].iter_mut().enumerate() {
+                // `taut`, term by term.
+                let (vx, vz) = (cx[k] - p.x, cz[k] - p.y);
+                let vl2 = vx * vx + vz * vz;
+                let s1 = vx * az[k] - vz * ax[k];
+                let s2 = vx * bz[k] - vz * bx[k];
+                *t = (vl2 < EPS * EPS)
+                    | (s1 * s2 >= 0.0)
+                    | (s1 * s1 < 1e-8 * vl2)
+                    | (s2 * s2 < 1e-8 * vl2);
+            }
+            for (k, &t) in keep[..end - start].iter().enumerate() {
+                if t {
+                    out.push((start + k) as u32);
+                }
+            }
+            start = end;
+        }
     }
 
     /// True when the floor-plane point lies in a polygon of the island.
@@ -548,16 +616,19 @@ impl NavMesh {
         let g = &self.index;
         // Visit only the bins the segment crosses: row by row, the x-range of
         // the segment within the row's z-band (with a touch of margin).
-        let (_, zs) = g.span(a.x.min(b.x), a.x.max(b.x), a.y.min(b.y), a.y.max(b.y));
+        let (_, zs) = g.span(a.x, a.x, a.y.min(b.y), a.y.max(b.y));
+        let flat = ab.y.abs() < 1e-12;
+        let inv_dz = 1.0 / ab.y;
+        let cell = GridIndex::CELL;
         for iz in zs {
             let (z0, z1) = (
-                g.z0 + iz as f32 * g.cell - EPS,
-                g.z0 + (iz + 1) as f32 * g.cell + EPS,
+                g.z0 + iz as f32 * cell - EPS,
+                g.z0 + (iz + 1) as f32 * cell + EPS,
             );
-            let (t0, t1) = if ab.y.abs() < 1e-12 {
+            let (t0, t1) = if flat {
                 (0.0f32, 1.0f32)
             } else {
-                let (u, v) = ((z0 - a.y) / ab.y, (z1 - a.y) / ab.y);
+                let (u, v) = ((z0 - a.y) * inv_dz, (z1 - a.y) * inv_dz);
                 (u.min(v).max(0.0), u.max(v).min(1.0))
             };
             if t0 > t1 {
@@ -618,6 +689,10 @@ impl NavMesh {
             if t * len > EPS && (1.0 - t) * len > EPS && cross(ab, q - a).abs() / len <= EPS {
                 return false;
             }
+        }
+        if touches.values().len() == 2 {
+            // No wall crossed or touched, and both ends are on the island.
+            return true;
         }
         // Wall contacts at the very ends: an end that touches no wall lies in
         // the interior (the caller's points are on the island), and so does
@@ -755,19 +830,25 @@ impl NavMesh {
         let surface = |c: usize| &vis.corner_surface[c];
         let n = vis.corners.len();
         let pos = |c: usize| vis.corner_pos[c];
-        let on_island = |c: usize| vis.corners[c].1 == island;
         // The corners a shortest path can bend at first (taut as seen from
         // `a`) and last (taut as seen from `b`): cheap exact tests that leave
         // few. First corners pop in order of their bounds (ties by index);
         // visibility is tested only on the few that pop before the search
         // ends.
-        let ends: Vec<(u32, f32)> = (0..n)
-            .filter(|&j| on_island(j) && self.taut(j, b))
-            .map(|j| (j as u32, (b - pos(j)).norm()))
+        let mut taut = Vec::new();
+        self.taut_corners(b, island, &mut taut);
+        let ends: Vec<(u32, f32)> = taut
+            .iter()
+            .map(|&j| (j, (b - pos(j as usize)).norm()))
             .collect();
-        let mut order: BinaryHeap<Entry> = (0..n)
-            .filter(|&c| on_island(c) && self.taut(c, a))
-            .map(|c| Entry((pos(c) - a).norm() + (b - pos(c)).norm(), c as u32))
+        taut.clear();
+        self.taut_corners(a, island, &mut taut);
+        let mut order: BinaryHeap<Entry> = taut
+            .iter()
+            .map(|&c| {
+                let p = pos(c as usize);
+                Entry((p - a).norm() + (b - p).norm(), c)
+            })
             .collect();
         // Per last corner: bit 0 sight of b known, bit 1 sees b.
         let mut end: Vec<u8> = vec![0; n];
@@ -893,5 +974,33 @@ impl NavMesh {
     /// Number of reflex corners (visibility-graph nodes).
     pub fn corner_count(&self) -> usize {
         self.visibility.corners.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::NavMeshSettings;
+    use homeseek_geometry::procgen::{HomeParams, generate_home};
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+        /// The block scan keeps exactly the corners `taut` keeps, in order.
+        #[test]
+        fn the_taut_scan_keeps_the_taut_corners(seed in 0u64..4, x in -2.0f32..14.0, z in -2.0f32..14.0) {
+            let scene = generate_home(&HomeParams { rooms: 8, ..HomeParams::default() }, seed).unwrap();
+            let nav = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
+            let p = Vector2::new(x, z);
+            for island in 0..nav.islands.len() as u32 {
+                let mut got = Vec::new();
+                nav.taut_corners(p, island, &mut got);
+                let want: Vec<u32> = (0..nav.visibility.corners.len())
+                    .filter(|&c| nav.visibility.corners[c].1 == island && nav.taut(c, p))
+                    .map(|c| c as u32)
+                    .collect();
+                prop_assert_eq!(got, want);
+            }
+        }
     }
 }

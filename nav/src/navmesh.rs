@@ -63,21 +63,24 @@ pub struct NavMesh {
 pub(crate) struct GridIndex {
     pub(crate) x0: f32,
     pub(crate) z0: f32,
-    pub(crate) cell: f32,
     pub(crate) nx: usize,
     pub(crate) nz: usize,
     pub(crate) bins: Vec<Vec<u32>>,
 }
 
 impl GridIndex {
+    /// Bin size (m). A constant, so that binning a coordinate is a
+    /// subtraction and a truncation (the visibility test bins every row of
+    /// every segment it tests).
+    pub(crate) const CELL: f32 = 1.0;
+
     fn new(bounds: &Aabb, polygons: &[Polygon]) -> Self {
-        let cell = 1.0;
+        let cell = Self::CELL;
         let nx = (libm::ceilf((bounds.max.x - bounds.min.x) / cell) as usize).max(1);
         let nz = (libm::ceilf((bounds.max.z - bounds.min.z) / cell) as usize).max(1);
         let mut g = GridIndex {
             x0: bounds.min.x,
             z0: bounds.min.z,
-            cell,
             nx,
             nz,
             bins: vec![Vec::new(); nx * nz],
@@ -97,7 +100,9 @@ impl GridIndex {
     pub(crate) fn span(&self, x0: f32, x1: f32, z0: f32, z1: f32) -> (Range<usize>, Range<usize>) {
         // Truncating a non-negative value is its floor (and NaN clamps to 0
         // either way), without libm's software floor.
-        let f = |v: f32, o: f32, n: usize| (((v - o) / self.cell).max(0.0) as usize).min(n - 1);
+        let f = |v: f32, o: f32, n: usize| {
+            (((v - o) * (1.0 / Self::CELL)).max(0.0) as usize).min(n - 1)
+        };
         (
             f(x0, self.x0, self.nx)..f(x1, self.x0, self.nx) + 1,
             f(z0, self.z0, self.nz)..f(z1, self.z0, self.nz) + 1,
