@@ -51,14 +51,13 @@ impl Probe {
             p.grad.fill_zero();
         }
         let n = B * T;
-        // Each rectifier works in place on its layer's output; the output
-        // then marks the active units for the backward pass.
-        let mut r1 = self.c1.forward(obs).unwrap();
-        Relu.forward_in_place(&mut r1);
-        let mut r2 = self.c2.forward(&r1).unwrap();
-        Relu.forward_in_place(&mut r2);
-        let mut r3 = self.c3.forward(&r2).unwrap();
-        Relu.forward_in_place(&mut r3);
+        // The convolutions rectify in their output pass; their outputs then
+        // mark the active units for the backward pass, which the next
+        // convolution's `backward_through_relu` applies while each sample's
+        // gradient is in cache. The linear layer's rectifiers work in place.
+        let r1 = self.c1.forward_relu(obs).unwrap();
+        let r2 = self.c2.forward_relu(&r1).unwrap();
+        let r3 = self.c3.forward_relu(&r2).unwrap();
         let conv_out = r3.shape().to_vec();
         let flat = r3.reshape(vec![n, 2048]).unwrap();
         let mut fr = self.fc.forward(&flat).unwrap();
@@ -95,10 +94,8 @@ impl Probe {
         let mut d3 = self.fc.backward(&flat, &dfr).unwrap();
         Relu.backward_in_place(&flat, &mut d3).unwrap();
         let d3 = d3.reshape(conv_out).unwrap();
-        let mut d2 = self.c3.backward(&r2, &d3).unwrap();
-        Relu.backward_in_place(&r2, &mut d2).unwrap();
-        let mut d1 = self.c2.backward(&r1, &d2).unwrap();
-        Relu.backward_in_place(&r1, &mut d1).unwrap();
+        let d2 = self.c3.backward_through_relu(&r2, &d3).unwrap();
+        let d1 = self.c2.backward_through_relu(&r1, &d2).unwrap();
         self.c1.backward_params_only(obs, &d1).unwrap();
         adam.step(&mut self.params_mut()).unwrap();
         loss

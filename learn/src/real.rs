@@ -75,6 +75,26 @@ pub trait Real:
     fn sqrt(self) -> Self;
     /// The larger of two.
     fn max(self, other: Self) -> Self;
+    /// [`Real::gemm`] on row-major matrices whose rows are `rs` elements
+    /// apart (`c_rs`, `a_rs`, `b_rs` for each; at least the row length):
+    /// `a` is `m × k` (stored `k × m` when `ta`), `b` is `k × n` (stored
+    /// `n × k` when `tb`), `c` is `m × n`. Each slice starts at its matrix's
+    /// first element and must reach its last.
+    #[allow(clippy::too_many_arguments)] // a BLAS-style signature
+    fn gemm_strided(
+        c: &mut [Self],
+        c_rs: usize,
+        a: &[Self],
+        a_rs: usize,
+        b: &[Self],
+        b_rs: usize,
+        m: usize,
+        k: usize,
+        n: usize,
+        ta: bool,
+        tb: bool,
+        accumulate: bool,
+    );
     /// `c = a · b` (or `c += a · b`), row-major: `a` is `m × k` (`k × m` when
     /// `ta`), `b` is `k × n` (`n × k` when `tb`), `c` is `m × n`.
     #[allow(clippy::too_many_arguments)] // a BLAS-style signature
@@ -113,6 +133,43 @@ macro_rules! real {
             }
             fn max(self, other: Self) -> Self {
                 <$t>::max(self, other)
+            }
+            fn gemm_strided(
+                c: &mut [Self],
+                c_rs: usize,
+                a: &[Self],
+                a_rs: usize,
+                b: &[Self],
+                b_rs: usize,
+                m: usize,
+                k: usize,
+                n: usize,
+                ta: bool,
+                tb: bool,
+                accumulate: bool,
+            ) {
+                let a = if ta {
+                    MatRef::from_row_major_slice_with_stride(a, k, m, a_rs).transpose()
+                } else {
+                    MatRef::from_row_major_slice_with_stride(a, m, k, a_rs)
+                };
+                let b = if tb {
+                    MatRef::from_row_major_slice_with_stride(b, n, k, b_rs).transpose()
+                } else {
+                    MatRef::from_row_major_slice_with_stride(b, k, n, b_rs)
+                };
+                // The transpose of a column-major view: faer 0.24's
+                // `from_row_major_slice_with_stride_mut` swaps the strides
+                // (it builds a column-major matrix) and writes out of bounds.
+                let c =
+                    MatMut::from_column_major_slice_with_stride_mut(c, n, m, c_rs).transpose_mut();
+                let beta = if accumulate {
+                    Accum::Add
+                } else {
+                    Accum::Replace
+                };
+                faer::linalg::matmul::matmul(c, beta, a, b, 1.0, Par::Seq);
+                clear_upper_state();
             }
             fn gemm(
                 c: &mut [Self],

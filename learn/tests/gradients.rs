@@ -1,7 +1,7 @@
 //! Gradient checks: every layer's backward pass against central finite
 //! differences in f64, over random shapes.
 
-use homeseek_learn::layers::{Conv2d, Linear, Relu};
+use homeseek_learn::layers::{Conv2d, ConvAlgorithm, Linear, Relu};
 use homeseek_learn::loss::weighted_cross_entropy;
 use homeseek_learn::{Module, Tensor};
 use proptest::prelude::*;
@@ -68,10 +68,13 @@ proptest! {
     #[test]
     // Widths up to 40 reach the eight-at-a-time gather and scatter of
     // stride 2 (and their 15-input last block).
-    fn conv2d_gradients(n in 1usize..3, c in 1usize..3, o in 1usize..3, hw in 3usize..7, w in 3usize..40, k in 1usize..4, stride in 1usize..3, pad in 0usize..2, seed in any::<u64>()) {
-        prop_assume!(hw + 2 * pad >= k);
+    // Both algorithms: taps also over strides of 3 and paddings of 2.
+    fn conv2d_gradients(n in 1usize..3, c in 1usize..3, o in 1usize..3, hw in 3usize..7, w in 3usize..40, k in 1usize..4, stride in 1usize..4, pad in 0usize..3, taps in any::<bool>(), seed in any::<u64>()) {
+        prop_assume!(hw + 2 * pad >= k && w + 2 * pad >= k);
+        prop_assume!(taps || (stride < 3 && pad < 2));
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
-        let mut layer = Conv2d::<f64>::new("conv", c, o, k, stride, pad, &mut rng).unwrap();
+        let algorithm = if taps { ConvAlgorithm::Taps } else { ConvAlgorithm::Im2col };
+        let mut layer = Conv2d::<f64>::new("conv", c, o, k, stride, pad, &mut rng).unwrap().with_algorithm(algorithm);
         let x = random(vec![n, c, hw, w], seed ^ 1);
         let y = layer.forward(&x).unwrap();
         let r = random(y.shape().to_vec(), seed ^ 2);
@@ -89,10 +92,10 @@ proptest! {
     }
 
     #[test]
-    fn conv2d_forward_equals_direct_convolution(n in 1usize..3, c in 1usize..4, o in 1usize..3, h in 1usize..9, w in 1usize..48, k in 1usize..4, stride in 1usize..4, pad in 0usize..3, seed in any::<u64>()) {
+    fn conv2d_forward_equals_direct_convolution(n in 1usize..3, c in 1usize..10, o in 1usize..3, h in 1usize..9, w in 1usize..48, k in 1usize..4, stride in 1usize..4, pad in 0usize..3, algorithm in prop_oneof![Just(ConvAlgorithm::Auto), Just(ConvAlgorithm::Im2col), Just(ConvAlgorithm::Taps)], seed in any::<u64>()) {
         prop_assume!(h + 2 * pad >= k && w + 2 * pad >= k);
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
-        let layer = Conv2d::<f64>::new("conv", c, o, k, stride, pad, &mut rng).unwrap();
+        let layer = Conv2d::<f64>::new("conv", c, o, k, stride, pad, &mut rng).unwrap().with_algorithm(algorithm);
         let x = random(vec![n, c, h, w], seed ^ 1);
         let y = layer.forward(&x).unwrap();
         let (oh, ow) = ((h + 2 * pad - k) / stride + 1, (w + 2 * pad - k) / stride + 1);
@@ -109,6 +112,29 @@ proptest! {
             let got = y.data()[((b * o + oc) * oh + oy) * ow + ox];
             prop_assert!((got - want).abs() <= 1e-12 * want.abs().max(1.0), "{got} vs {want}");
         }}}}
+    }
+
+    #[test]
+    // The fused rectifier gives exactly the two layers' values in turn.
+    fn conv2d_fused_rectifiers_equal_the_separate_ones(n in 1usize..3, c in 1usize..10, o in 1usize..4, h in 3usize..9, w in 3usize..40, k in 1usize..4, stride in 1usize..3, pad in 0usize..2, taps in any::<bool>(), seed in any::<u64>()) {
+        prop_assume!(h + 2 * pad >= k && w + 2 * pad >= k);
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+        let algorithm = if taps { ConvAlgorithm::Taps } else { ConvAlgorithm::Im2col };
+        let layer = Conv2d::<f64>::new("conv", c, o, k, stride, pad, &mut rng).unwrap().with_algorithm(algorithm);
+        // The input as a rectifier's output: some zeros.
+        let x = Relu.forward(&random(vec![n, c, h, w], seed ^ 1));
+        let mut y = layer.forward(&x).unwrap();
+        Relu.forward_in_place(&mut y);
+        let fused = layer.forward_relu(&x).unwrap();
+        prop_assert_eq!(fused.data(), y.data());
+        let dy = random(y.shape().to_vec(), seed ^ 2);
+        let (mut a, mut b) = (layer.clone(), layer.clone());
+        let mut want = a.backward(&x, &dy).unwrap();
+        Relu.backward_in_place(&x, &mut want).unwrap();
+        let got = b.backward_through_relu(&x, &dy).unwrap();
+        prop_assert_eq!(got.data(), want.data());
+        prop_assert_eq!(a.weight.grad.data(), b.weight.grad.data());
+        prop_assert_eq!(a.bias.grad.data(), b.bias.grad.data());
     }
 
     #[test]

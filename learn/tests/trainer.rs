@@ -341,18 +341,21 @@ fn threaded_products_and_convolutions_match_sequential() {
     for (x, y) in seq.iter().zip(&par) {
         assert!((x - y).abs() <= 1e-4 * x.abs().max(1.0), "{x} vs {y}");
     }
-    let conv = Conv2d::<f32>::new("c", 3, 8, 3, 2, 1, &mut rng).unwrap();
-    let x = homeseek_learn::init::uniform(&mut rng, vec![7, 3, 17, 15], 1.0);
-    let y1 = conv.forward(&x).unwrap();
-    let y2 = with_threads(2, || conv.forward(&x).unwrap());
-    // Each output element is computed the same way: bit-identical.
-    assert_eq!(y1.data(), y2.data());
-    let dy = homeseek_learn::init::uniform(&mut rng, y1.shape().to_vec(), 1.0);
-    let (mut c1, mut c2) = (conv.clone(), conv.clone());
-    let dx1 = c1.backward(&x, &dy).unwrap();
-    let dx2 = with_threads(2, || c2.backward(&x, &dy).unwrap());
-    assert_eq!(dx1.data(), dx2.data(), "input gradients are per sample");
-    for (g1, g2) in c1.weight.grad.data().iter().zip(c2.weight.grad.data()) {
-        assert!((g1 - g2).abs() <= 1e-4 * g1.abs().max(1.0), "{g1} vs {g2}");
+    // im2col (3 input channels) and taps (12).
+    for c in [3, 12] {
+        let conv = Conv2d::<f32>::new("c", c, 8, 3, 2, 1, &mut rng).unwrap();
+        let x = homeseek_learn::init::uniform(&mut rng, vec![7, c, 17, 15], 1.0);
+        let y1 = conv.forward(&x).unwrap();
+        let y2 = with_threads(2, || conv.forward(&x).unwrap());
+        // Each output element is computed the same way: bit-identical.
+        assert_eq!(y1.data(), y2.data());
+        let dy = homeseek_learn::init::uniform(&mut rng, y1.shape().to_vec(), 1.0);
+        let (mut c1, mut c2) = (conv.clone(), conv.clone());
+        let dx1 = c1.backward(&x, &dy).unwrap();
+        let dx2 = with_threads(2, || c2.backward(&x, &dy).unwrap());
+        assert_eq!(dx1.data(), dx2.data(), "input gradients are per sample");
+        for (g1, g2) in c1.weight.grad.data().iter().zip(c2.weight.grad.data()) {
+            assert!((g1 - g2).abs() <= 1e-4 * g1.abs().max(1.0), "{g1} vs {g2}");
+        }
     }
 }

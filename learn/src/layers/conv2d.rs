@@ -1,4 +1,20 @@
-//! 2-D convolution through im2col and faer's matrix product.
+//! 2-D convolution on faer's matrix product, two ways.
+//!
+//! * **im2col**: every input patch is unfolded into a column of a
+//!   `(c·k·k) × (oh·ow)` matrix, and one product with the `o × (c·k·k)`
+//!   weights gives the output. The unfolding copies the input `k²/s²` times
+//!   over in short runs, which costs more than the product at the probe's
+//!   sizes.
+//! * **taps**: the input is split once into its `s²` *stride phases* (every
+//!   `s`-th row and column from each offset, with a zero border), and each
+//!   kernel tap `(ky, kx)` is one product of the `o × c` weights at that
+//!   tap with a shifted window of one phase image: no copies beyond the
+//!   split. Outputs are computed `wp` wide (`ow` plus the shift range), the
+//!   extra columns are dropped. The backward pass runs the same products
+//!   transposed and adds the phase gradients back onto the input.
+//!
+//! [`ConvAlgorithm::Auto`] uses taps where the input has enough channels for
+//! the per-tap products (`c` is their inner dimension) to run well.
 
 use rand_core::Rng;
 
@@ -7,6 +23,86 @@ use crate::init::uniform;
 use crate::param::{Module, Param};
 use crate::real::Real;
 use crate::tensor::Tensor;
+
+/// How a [`Conv2d`] computes (both give the same result up to the order of
+/// floating-point sums; each is deterministic for a thread count).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ConvAlgorithm {
+    /// Taps where the input has at least [`TAPS_MIN_CHANNELS`] channels,
+    /// im2col below.
+    #[default]
+    Auto,
+    /// Unfold patches into columns, one product.
+    Im2col,
+    /// One product per kernel tap over the input's stride phases.
+    Taps,
+}
+
+/// Input channels from which [`ConvAlgorithm::Auto`] uses taps.
+pub const TAPS_MIN_CHANNELS: usize = 8;
+
+/// Where the stride phases and tap windows lie for one sample.
+#[derive(Clone, Copy)]
+struct Phases {
+    /// Stride.
+    s: usize,
+    /// The least tap shift, in phase rows (`⌊-p / s⌋`, at most 0).
+    dmin: isize,
+    /// Phase image rows and columns (the output size plus the shift range).
+    hp: usize,
+    wp: usize,
+    /// Elements per channel of a phase image (`hp·wp` and slack for the
+    /// last window's over-wide columns).
+    len: usize,
+    /// Columns of the wide output: `oh·wp`.
+    n: usize,
+}
+
+impl Phases {
+    fn new(k: usize, s: usize, p: usize, oh: usize, ow: usize) -> Self {
+        let (si, pi) = (s as isize, p as isize);
+        let dmin = (-pi).div_euclid(si);
+        let dmax = (k as isize - 1 - pi).div_euclid(si);
+        let spread = (dmax - dmin) as usize;
+        let (hp, wp) = (oh + spread, ow + spread);
+        Phases {
+            s,
+            dmin,
+            hp,
+            wp,
+            len: hp * wp + spread,
+            n: oh * wp,
+        }
+    }
+
+    /// Tap `(ky, kx)`'s phase and the offset of its window in that phase's
+    /// channel images.
+    fn tap(&self, ky: usize, kx: usize, p: usize) -> (usize, usize) {
+        let (s, dmin) = (self.s as isize, self.dmin);
+        let (ry, rx) = (ky as isize - p as isize, kx as isize - p as isize);
+        let phase = (ry.rem_euclid(s) * s + rx.rem_euclid(s)) as usize;
+        let off = (ry.div_euclid(s) - dmin) as usize * self.wp + (rx.div_euclid(s) - dmin) as usize;
+        (phase, off)
+    }
+
+    /// For phase offset `q` (row or column) and an input extent `size`:
+    /// the phase positions `[lo, hi)` that hold input and the input index of
+    /// `lo`.
+    fn valid(&self, q: usize, size: usize, positions: usize) -> (usize, usize, usize) {
+        let (s, dmin) = (self.s as isize, self.dmin);
+        // Input index of position i: s·(i + dmin) + q, within [0, size).
+        let first = |i: isize| s * (i + dmin) + q as isize;
+        let lo = (0..positions as isize).find(|&i| first(i) >= 0);
+        let Some(lo) = lo else {
+            return (0, 0, 0);
+        };
+        let hi = (lo..positions as isize)
+            .take_while(|&i| first(i) < size as isize)
+            .last()
+            .map_or(lo, |i| i + 1);
+        (lo as usize, hi as usize, first(lo).max(0) as usize)
+    }
+}
 
 /// Sizes of one sample: input channels and size, output size.
 #[derive(Clone, Copy)]
@@ -33,6 +129,8 @@ pub struct Conv2d<T: Real = f32> {
     pub stride: usize,
     /// Zero padding on every side.
     pub padding: usize,
+    /// How it computes.
+    pub algorithm: ConvAlgorithm,
 }
 
 impl<T: Real> Conv2d<T> {
@@ -62,7 +160,267 @@ impl<T: Real> Conv2d<T> {
             kernel,
             stride,
             padding,
+            algorithm: ConvAlgorithm::Auto,
         })
+    }
+
+    /// The same layer computing with `algorithm`.
+    pub fn with_algorithm(mut self, algorithm: ConvAlgorithm) -> Self {
+        self.algorithm = algorithm;
+        self
+    }
+
+    /// Whether this layer uses taps on inputs of `c` channels.
+    fn uses_taps(&self, c: usize) -> bool {
+        match self.algorithm {
+            ConvAlgorithm::Auto => c >= TAPS_MIN_CHANNELS,
+            ConvAlgorithm::Im2col => false,
+            ConvAlgorithm::Taps => c > 0,
+        }
+    }
+
+    /// The weights of each tap as `o × c` matrices, tap `ky·k + kx`.
+    fn tap_weights(&self, c: usize) -> Vec<T> {
+        let (o, k) = (self.weight.value.shape()[0], self.kernel);
+        let w = self.weight.value.data();
+        let mut out = vec![T::ZERO; k * k * o * c];
+        for oc in 0..o {
+            for ci in 0..c {
+                for t in 0..k * k {
+                    out[(t * o + oc) * c + ci] = w[(oc * c + ci) * k * k + t];
+                }
+            }
+        }
+        out
+    }
+
+    /// Splits one sample into its stride phases: `r[(phase·c + ci)·len +
+    /// i·wp + j]` is input `(ci, s·(i + dmin) + py, s·(j + dmin) + px)`, zero
+    /// outside the input (`r` must be zero there already).
+    #[inline(always)] // runs under `vectorized`
+    fn phase_split(&self, x: &[T], d: Dims, ph: &Phases, r: &mut [T]) {
+        let Dims { c, h, w, .. } = d;
+        let s = ph.s;
+        for py in 0..s {
+            let (ilo, ihi, iy0) = ph.valid(py, h, ph.hp);
+            for px in 0..s {
+                let (jlo, jhi, ix0) = ph.valid(px, w, ph.wp);
+                if jlo == jhi {
+                    continue;
+                }
+                for ci in 0..c {
+                    let img = &x[ci * h * w..][..h * w];
+                    let dst = &mut r[((py * s + px) * c + ci) * ph.len..][..ph.hp * ph.wp];
+                    for (i, iy) in (ilo..ihi).zip((iy0..).step_by(s)) {
+                        let src = &img[iy * w..][..w];
+                        let out = &mut dst[i * ph.wp + jlo..i * ph.wp + jhi];
+                        match s {
+                            1 => out.copy_from_slice(&src[ix0..ix0 + out.len()]),
+                            2 => gather_even(out, &src[ix0..]),
+                            _ => {
+                                for (o, v) in out.iter_mut().zip(src[ix0..].iter().step_by(s)) {
+                                    *o = *v;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The inverse of [`Self::phase_split`], adding: `dx += ` the phase
+    /// gradients at the positions that hold input.
+    #[inline(always)] // runs under `vectorized`
+    fn phase_merge_add(&self, dr: &[T], d: Dims, ph: &Phases, dx: &mut [T]) {
+        let Dims { c, h, w, .. } = d;
+        let s = ph.s;
+        for py in 0..s {
+            let (ilo, ihi, iy0) = ph.valid(py, h, ph.hp);
+            for px in 0..s {
+                let (jlo, jhi, ix0) = ph.valid(px, w, ph.wp);
+                if jlo == jhi {
+                    continue;
+                }
+                for ci in 0..c {
+                    let img = &mut dx[ci * h * w..][..h * w];
+                    let src = &dr[((py * s + px) * c + ci) * ph.len..][..ph.hp * ph.wp];
+                    for (i, iy) in (ilo..ihi).zip((iy0..).step_by(s)) {
+                        let dst = &mut img[iy * w..][..w];
+                        let run = &src[i * ph.wp + jlo..i * ph.wp + jhi];
+                        match s {
+                            2 => scatter_even_add(&mut dst[ix0..], run),
+                            _ => {
+                                for (d, v) in dst[ix0..].iter_mut().step_by(s).zip(run) {
+                                    *d += *v;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The forward pass of a run of samples by taps.
+    fn forward_taps(&self, xs: &[T], ys: &mut [T], d: Dims, taps: &[T], relu: bool) {
+        let Dims { c, h, w, oh, ow } = d;
+        let (o, k, p) = (self.weight.value.shape()[0], self.kernel, self.padding);
+        let ph = Phases::new(k, self.stride, p, oh, ow);
+        let plane = oh * ow;
+        let mut r = vec![T::ZERO; ph.s * ph.s * c * ph.len];
+        let mut acc = vec![T::ZERO; o * ph.n];
+        for (xb, out) in xs
+            .chunks_exact(c * h * w)
+            .zip(ys.chunks_exact_mut(o * plane))
+        {
+            crate::real::vectorized(
+                #[inline(always)]
+                || self.phase_split(xb, d, &ph, &mut r),
+            );
+            for ky in 0..k {
+                for kx in 0..k {
+                    let (phase, off) = ph.tap(ky, kx, p);
+                    let t = ky * k + kx;
+                    T::gemm_strided(
+                        &mut acc,
+                        ph.n,
+                        &taps[t * o * c..][..o * c],
+                        c,
+                        &r[phase * c * ph.len + off..][..(c - 1) * ph.len + ph.n],
+                        ph.len,
+                        o,
+                        c,
+                        ph.n,
+                        false,
+                        false,
+                        t > 0,
+                    );
+                }
+            }
+            // Drop the over-wide columns, add the bias.
+            let bias = self.bias.value.data();
+            crate::real::vectorized(
+                #[inline(always)]
+                || {
+                    for (oc, (row, &b)) in out.chunks_exact_mut(plane).zip(bias).enumerate() {
+                        let src = &acc[oc * ph.n..][..ph.n];
+                        for (dst, line) in row.chunks_exact_mut(ow).zip(src.chunks(ph.wp)) {
+                            for (y, v) in dst.iter_mut().zip(line) {
+                                *y = activate(*v + b, relu);
+                            }
+                        }
+                    }
+                },
+            );
+        }
+    }
+
+    /// The gradients of a run of samples by taps: `dW` (in the weight's
+    /// layout), `db`, and `dx` when asked.
+    fn grads_taps(
+        &self,
+        xs: &[T],
+        dys: &[T],
+        d: Dims,
+        mut dx: Option<&mut [T]>,
+        through_relu: bool,
+    ) -> (Vec<T>, Vec<T>) {
+        let Dims { c, h, w, oh, ow } = d;
+        let (o, k, p) = (self.weight.value.shape()[0], self.kernel, self.padding);
+        let ph = Phases::new(k, self.stride, p, oh, ow);
+        let plane = oh * ow;
+        let taps = self.tap_weights(c);
+        let phases = ph.s * ph.s * c * ph.len;
+        let mut r = vec![T::ZERO; phases];
+        let mut dr = vec![T::ZERO; phases];
+        // The output gradient, as wide as the products' outputs; its extra
+        // columns stay zero, so they add nothing anywhere.
+        let mut dyw = vec![T::ZERO; o * ph.n];
+        let mut dwt = vec![T::ZERO; k * k * o * c];
+        let mut db = vec![T::ZERO; o];
+        let window = (c - 1) * ph.len + ph.n;
+        for (b, xb) in xs.chunks_exact(c * h * w).enumerate() {
+            let g = &dys[b * o * plane..][..o * plane];
+            crate::real::vectorized(
+                #[inline(always)]
+                || {
+                    self.phase_split(xb, d, &ph, &mut r);
+                    for (oc, row) in g.chunks_exact(plane).enumerate() {
+                        let wide = &mut dyw[oc * ph.n..][..ph.n];
+                        for (dst, line) in wide.chunks_mut(ph.wp).zip(row.chunks_exact(ow)) {
+                            dst[..ow].copy_from_slice(line);
+                        }
+                        db[oc] += sum_lanes(row);
+                    }
+                },
+            );
+            let want_dx = dx.is_some();
+            if want_dx {
+                dr.fill(T::ZERO);
+            }
+            for ky in 0..k {
+                for kx in 0..k {
+                    let (phase, off) = ph.tap(ky, kx, p);
+                    let t = ky * k + kx;
+                    let start = phase * c * ph.len + off;
+                    // dW_t += dy · R_tᵀ
+                    T::gemm_strided(
+                        &mut dwt[t * o * c..][..o * c],
+                        c,
+                        &dyw,
+                        ph.n,
+                        &r[start..][..window],
+                        ph.len,
+                        o,
+                        ph.n,
+                        c,
+                        false,
+                        true,
+                        true,
+                    );
+                    if want_dx {
+                        // dR_t += W_tᵀ · dy
+                        T::gemm_strided(
+                            &mut dr[start..][..window],
+                            ph.len,
+                            &taps[t * o * c..][..o * c],
+                            c,
+                            &dyw,
+                            ph.n,
+                            c,
+                            o,
+                            ph.n,
+                            true,
+                            false,
+                            true,
+                        );
+                    }
+                }
+            }
+            if let Some(dx) = dx.as_deref_mut() {
+                crate::real::vectorized(
+                    #[inline(always)]
+                    || {
+                        let dxs = &mut dx[b * c * h * w..][..c * h * w];
+                        self.phase_merge_add(&dr, d, &ph, dxs);
+                        if through_relu {
+                            mask_by_rectifier(dxs, xb);
+                        }
+                    },
+                );
+            }
+        }
+        // Back to the weight's [o, c, k, k] layout.
+        let mut dw = vec![T::ZERO; o * c * k * k];
+        for oc in 0..o {
+            for ci in 0..c {
+                for t in 0..k * k {
+                    dw[(oc * c + ci) * k * k + t] = dwt[(t * o + oc) * c + ci];
+                }
+            }
+        }
+        (dw, db)
     }
 
     /// Output height and width for an input of `h × w`.
@@ -161,6 +519,18 @@ impl<T: Real> Conv2d<T> {
 
     /// The output `[batch, out, oh, ow]`.
     pub fn forward(&self, x: &Tensor<T>) -> Result<Tensor<T>, LearnError> {
+        self.forward_impl(x, false)
+    }
+
+    /// `max(0, conv(x))`: the output and a [`crate::layers::Relu`] after it
+    /// in one pass over the output (the same values as the two in turn).
+    /// Pair it with [`Self::backward_through_relu`] on the next layer, or
+    /// take its gradient with `Relu::backward_in_place` on this output.
+    pub fn forward_relu(&self, x: &Tensor<T>) -> Result<Tensor<T>, LearnError> {
+        self.forward_impl(x, true)
+    }
+
+    fn forward_impl(&self, x: &Tensor<T>, relu: bool) -> Result<Tensor<T>, LearnError> {
         let (n, c, h, w, oh, ow) = self.check(x)?;
         let (o, ckk, plane) = (
             self.weight.value.shape()[0],
@@ -173,7 +543,11 @@ impl<T: Real> Conv2d<T> {
         // Samples are independent: split the batch over the threads asked
         // for (each output element is computed the same way either way).
         let per = n.div_ceil(crate::real::threads()).max(1);
+        let taps = self.uses_taps(c).then(|| self.tap_weights(c));
         let run = |xs: &[T], ys: &mut [T]| {
+            if let Some(taps) = &taps {
+                return self.forward_taps(xs, ys, d, taps, relu);
+            }
             let mut cols = vec![T::ZERO; ckk * plane];
             // The product lands in a cache-sized scratch and reaches the
             // output in one pass with the bias: the output (64 MiB for the
@@ -192,7 +566,7 @@ impl<T: Real> Conv2d<T> {
                     false,
                     false,
                 );
-                add_bias(out, &acc, self.bias.value.data(), plane);
+                add_bias(out, &acc, self.bias.value.data(), plane, relu);
             }
         };
         if per < n {
@@ -209,7 +583,19 @@ impl<T: Real> Conv2d<T> {
 
     /// Accumulates `dW`, `db` and returns `dx`, given the input `x` and `dy`.
     pub fn backward(&mut self, x: &Tensor<T>, dy: &Tensor<T>) -> Result<Tensor<T>, LearnError> {
-        Ok(self.grads(x, dy, true)?.expect("dx was asked for"))
+        Ok(self.grads(x, dy, Some(false))?.expect("dx was asked for"))
+    }
+
+    /// [`Self::backward`] for an input `x` that is a rectifier's output:
+    /// returns the gradient with respect to that rectifier's input (`dx`
+    /// where `x > 0`, else 0), in the same pass, as
+    /// `Relu::backward_in_place(x, dx)` after `backward` would.
+    pub fn backward_through_relu(
+        &mut self,
+        x: &Tensor<T>,
+        dy: &Tensor<T>,
+    ) -> Result<Tensor<T>, LearnError> {
+        Ok(self.grads(x, dy, Some(true))?.expect("dx was asked for"))
     }
 
     /// Accumulates `dW` and `db` only: for a first layer, whose input (the
@@ -219,15 +605,18 @@ impl<T: Real> Conv2d<T> {
         x: &Tensor<T>,
         dy: &Tensor<T>,
     ) -> Result<(), LearnError> {
-        self.grads(x, dy, false).map(|_| ())
+        self.grads(x, dy, None).map(|_| ())
     }
 
+    /// `dx`: `None` for none, `Some(through_relu)` for one.
     fn grads(
         &mut self,
         x: &Tensor<T>,
         dy: &Tensor<T>,
-        want_dx: bool,
+        dx_mode: Option<bool>,
     ) -> Result<Option<Tensor<T>>, LearnError> {
+        let want_dx = dx_mode.is_some();
+        let through_relu = dx_mode == Some(true);
         let (n, c, h, w, oh, ow) = self.check(x)?;
         let (o, plane) = (self.weight.value.shape()[0], oh * ow);
         dy.expect_shape(&[n, o, oh, ow], "conv2d output gradient")?;
@@ -246,11 +635,11 @@ impl<T: Real> Conv2d<T> {
                 Some(dx) => xs
                     .zip(dys)
                     .zip(dx.data_mut().par_chunks_mut(per * sample))
-                    .map(|((xs, dys), dxs)| this.grads_part(xs, dys, d, Some(dxs)))
+                    .map(|((xs, dys), dxs)| this.grads_part(xs, dys, d, Some(dxs), through_relu))
                     .collect(),
                 None => xs
                     .zip(dys)
-                    .map(|(xs, dys)| this.grads_part(xs, dys, d, None))
+                    .map(|(xs, dys)| this.grads_part(xs, dys, d, None, false))
                     .collect(),
             };
             for (dw, db) in parts {
@@ -262,8 +651,13 @@ impl<T: Real> Conv2d<T> {
                 }
             }
         } else {
-            let (dw, db) =
-                self.grads_part(x.data(), dy.data(), d, dx.as_mut().map(|t| t.data_mut()));
+            let (dw, db) = self.grads_part(
+                x.data(),
+                dy.data(),
+                d,
+                dx.as_mut().map(|t| t.data_mut()),
+                through_relu,
+            );
             for (g, v) in self.weight.grad.data_mut().iter_mut().zip(&dw) {
                 *g += *v;
             }
@@ -276,10 +670,20 @@ impl<T: Real> Conv2d<T> {
 
     /// The weight and bias gradients of the samples in `xs` / `dys`, and
     /// (when `dx` is given) their input gradients.
-    fn grads_part(&self, xs: &[T], dys: &[T], d: Dims, dx: Option<&mut [T]>) -> (Vec<T>, Vec<T>) {
+    fn grads_part(
+        &self,
+        xs: &[T],
+        dys: &[T],
+        d: Dims,
+        dx: Option<&mut [T]>,
+        through_relu: bool,
+    ) -> (Vec<T>, Vec<T>) {
+        if self.uses_taps(d.c) {
+            return self.grads_taps(xs, dys, d, dx, through_relu);
+        }
         crate::real::vectorized(
             #[inline(always)]
-            || self.grads_part_inner(xs, dys, d, dx),
+            || self.grads_part_inner(xs, dys, d, dx, through_relu),
         )
     }
 
@@ -290,6 +694,7 @@ impl<T: Real> Conv2d<T> {
         dys: &[T],
         d: Dims,
         mut dx: Option<&mut [T]>,
+        through_relu: bool,
     ) -> (Vec<T>, Vec<T>) {
         let Dims { c, h, w, oh, ow } = d;
         let (o, k, plane) = (self.weight.value.shape()[0], self.kernel, oh * ow);
@@ -350,13 +755,24 @@ impl<T: Real> Conv2d<T> {
                     }
                 }
             }
+            if through_relu {
+                mask_by_rectifier(dxs, &xs[b * c * h * w..][..c * h * w]);
+            }
         }
         (dw, db)
     }
 }
 
-/// `out[c][i] = acc[c][i] + bias[c]` over channels of `plane` values.
-fn add_bias<T: Real>(out: &mut [T], acc: &[T], bias: &[T], plane: usize) {
+/// A rectifier applied or not: `max(0, v)` as [`crate::layers::Relu`]
+/// computes it.
+#[inline(always)]
+fn activate<T: Real>(v: T, relu: bool) -> T {
+    if relu { v.max(T::ZERO) } else { v }
+}
+
+/// `out[c][i] = acc[c][i] + bias[c]` over channels of `plane` values,
+/// rectified when `relu`.
+fn add_bias<T: Real>(out: &mut [T], acc: &[T], bias: &[T], plane: usize, relu: bool) {
     crate::real::vectorized(
         #[inline(always)]
         || {
@@ -366,11 +782,21 @@ fn add_bias<T: Real>(out: &mut [T], acc: &[T], bias: &[T], plane: usize) {
                 .zip(bias)
             {
                 for (y, v) in row.iter_mut().zip(src) {
-                    *y = *v + b;
+                    *y = activate(*v + b, relu);
                 }
             }
         },
     )
+}
+
+/// `g ← g` where `x > 0`, else 0 (the gradient through the rectifier
+/// whose output is `x`), on one sample while it is in cache: branch-free, so
+/// it vectorises.
+#[inline(always)]
+fn mask_by_rectifier<T: Real>(g: &mut [T], x: &[T]) {
+    for (g, &v) in g.iter_mut().zip(x) {
+        *g = if v > T::ZERO { *g } else { T::ZERO };
+    }
 }
 
 /// `out[i] = src[2i]`, eight at a time so that the compiler turns it into

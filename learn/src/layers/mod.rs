@@ -14,7 +14,7 @@ pub mod lstm;
 pub mod pool;
 pub mod relu;
 
-pub use conv2d::Conv2d;
+pub use conv2d::{Conv2d, ConvAlgorithm};
 pub use embedding::Embedding;
 pub use group_norm::GroupNorm;
 pub use gru::{Gru, GruOutput};
