@@ -173,7 +173,8 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
     #[test]
-    fn group_norm_gradients(n in 1usize..3, groups in 1usize..3, per in 1usize..3, hw in 2usize..4, seed in any::<u64>()) {
+    // Spatial sizes up to 36 reach the eight-lane sums and their remainder.
+    fn group_norm_gradients(n in 1usize..3, groups in 1usize..3, per in 1usize..3, hw in 2usize..7, seed in any::<u64>()) {
         let c = groups * per;
         let mut layer = homeseek_learn::layers::GroupNorm::<f64>::new("gn", groups, c).unwrap();
         layer.weight.value = random(vec![c], seed ^ 3);
@@ -189,6 +190,40 @@ proptest! {
             prop_assert!((num - dx.data()[k]).abs() <= 1e-5 * num.abs().max(1e-2), "dx[{k}] {num} vs {}", dx.data()[k]);
         }
         check_param_grads(&layer, |l| project(&l.forward(&x).unwrap(), &r));
+    }
+
+    #[test]
+    fn group_norm_forward_is_the_definition(n in 1usize..4, groups in 1usize..4, per in 1usize..4, hw in 1usize..7, seed in any::<u64>()) {
+        let c = groups * per;
+        let mut layer = homeseek_learn::layers::GroupNorm::<f64>::new("gn", groups, c).unwrap();
+        layer.weight.value = random(vec![c], seed ^ 3);
+        layer.bias.value = random(vec![c], seed ^ 4);
+        let x = random(vec![n, c, hw, hw], seed);
+        let y = layer.forward(&x).unwrap();
+        let m = per * hw * hw;
+        for b in 0..n {
+            for g in 0..groups {
+                let v = &x.data()[(b * groups + g) * m..][..m];
+                let mean = v.iter().sum::<f64>() / m as f64;
+                let var = v.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / m as f64;
+                for (k, a) in v.iter().enumerate() {
+                    let ch = g * per + k / (hw * hw);
+                    let want = (a - mean) / (var + 1e-5).sqrt() * layer.weight.value.data()[ch] + layer.bias.value.data()[ch];
+                    let got = y.data()[(b * groups + g) * m + k];
+                    prop_assert!((got - want).abs() <= 1e-10 * want.abs().max(1.0), "{got} vs {want}");
+                }
+            }
+        }
+        // Two threads: the same output and input gradient, bit for bit.
+        let r = random(y.shape().to_vec(), seed ^ 1);
+        let (mut l1, mut l2) = (layer.clone(), layer.clone());
+        let dx1 = l1.backward(&x, &r).unwrap();
+        let (y2, dx2) = homeseek_learn::with_threads(2, || (layer.forward(&x).unwrap(), l2.backward(&x, &r).unwrap()));
+        prop_assert_eq!(y.data(), y2.data());
+        prop_assert_eq!(dx1.data(), dx2.data());
+        for (g1, g2) in l1.weight.grad.data().iter().zip(l2.weight.grad.data()) {
+            prop_assert!((g1 - g2).abs() <= 1e-12 * g1.abs().max(1.0));
+        }
     }
 
     #[test]

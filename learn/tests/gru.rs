@@ -343,3 +343,36 @@ fn lstm_gradients_over_padded_sequences() {
         }
     }
 }
+
+/// A rollout's single steps (which multiply by `weight_hh` as it is) give
+/// the outputs of one long forward pass (which transposes it first), on one
+/// thread and on two.
+#[test]
+fn single_steps_agree_with_a_whole_sequence() {
+    let (steps, n, inputs, hidden, layers) = (12, 3, 5, 130, 2);
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(9);
+    let (gru, x, h0) = random_gru(&mut rng, steps, n, inputs, hidden, layers);
+    let masks = vec![1.0f64; steps * n];
+    for threads in [1, 2] {
+        homeseek_learn::with_threads(threads, || {
+            let whole = gru.forward(&x, &h0, &masks).unwrap();
+            let mut h = h0.clone();
+            for t in 0..steps {
+                let xt = Tensor::from_vec(
+                    vec![1, n, inputs],
+                    x.data()[t * n * inputs..(t + 1) * n * inputs].to_vec(),
+                )
+                .unwrap();
+                let o = gru.forward(&xt, &h, &masks[..n]).unwrap();
+                let want = &whole.output.data()[t * n * hidden..(t + 1) * n * hidden];
+                for (a, b) in o.output.data().iter().zip(want) {
+                    assert!(
+                        (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+                        "step {t}: {a} vs {b}"
+                    );
+                }
+                h = o.hidden;
+            }
+        });
+    }
+}

@@ -50,65 +50,203 @@ impl<T: Real> GroupNorm<T> {
         Ok((x.shape()[0], c, x.shape()[2] * x.shape()[3]))
     }
 
-    /// Per (sample, group): mean and inverse standard deviation.
-    fn stats(&self, x: &Tensor<T>, n: usize, c: usize, hw: usize) -> Vec<(f64, f64)> {
-        let per = c / self.groups * hw;
-        (0..n * self.groups)
-            .map(|g| {
-                let v = &x.data()[g * per..][..per];
-                let mean = v.iter().map(|a| a.to_f64()).sum::<f64>() / per as f64;
-                let var = v.iter().map(|a| (a.to_f64() - mean).powi(2)).sum::<f64>() / per as f64;
-                (mean, 1.0 / (var + self.eps).sqrt())
-            })
-            .collect()
+    /// Mean and inverse standard deviation of one group's values (biased
+    /// variance, two passes).
+    #[inline(always)] // runs under `vectorized`
+    fn group_stats(&self, v: &[T]) -> (f64, f64) {
+        let per = v.len() as f64;
+        let mean = sum_lanes(v, |a| a).to_f64() / per;
+        let m = T::from_f64(mean);
+        let var = sum_lanes(v, |a| (a - m) * (a - m)).to_f64() / per;
+        (mean, 1.0 / (var + self.eps).sqrt())
+    }
+
+    /// Samples per thread: the batch is split over the threads asked for
+    /// (each sample is computed the same way either way).
+    fn samples_per_part(n: usize) -> usize {
+        n.div_ceil(crate::real::threads()).max(1)
     }
 
     /// The normalised output, same shape as `x`.
     pub fn forward(&self, x: &Tensor<T>) -> Result<Tensor<T>, LearnError> {
         let (n, c, hw) = self.dims(x)?;
-        let stats = self.stats(x, n, c, hw);
         let cpg = c / self.groups;
         let mut y = Tensor::zeros(x.shape().to_vec());
-        for (i, (v, out)) in x.data().iter().zip(y.data_mut().iter_mut()).enumerate() {
-            let ch = (i / hw) % c;
-            let (mean, inv) = stats[(i / hw / c) * self.groups + ch / cpg];
-            *out = T::from_f64((v.to_f64() - mean) * inv) * self.weight.value.data()[ch]
-                + self.bias.value.data()[ch];
+        let (gamma, beta) = (self.weight.value.data(), self.bias.value.data());
+        // Per group and channel, `y = a·x + b` with `a = γ/σ`, `b = β - μ·γ/σ`.
+        let run = |xs: &[T], ys: &mut [T]| {
+            crate::real::vectorized(
+                #[inline(always)]
+                || {
+                    for (sx, sy) in xs.chunks_exact(c * hw).zip(ys.chunks_exact_mut(c * hw)) {
+                        for (gi, (xg, yg)) in sx
+                            .chunks_exact(cpg * hw)
+                            .zip(sy.chunks_exact_mut(cpg * hw))
+                            .enumerate()
+                        {
+                            let (mean, inv) = self.group_stats(xg);
+                            for (k, (xc, yc)) in
+                                xg.chunks_exact(hw).zip(yg.chunks_exact_mut(hw)).enumerate()
+                            {
+                                let ch = gi * cpg + k;
+                                let a = inv * gamma[ch].to_f64();
+                                let (a, b) =
+                                    (T::from_f64(a), T::from_f64(beta[ch].to_f64() - mean * a));
+                                for (o, &v) in yc.iter_mut().zip(xc) {
+                                    *o = v * a + b;
+                                }
+                            }
+                        }
+                    }
+                },
+            )
+        };
+        let per = Self::samples_per_part(n);
+        if per < n {
+            use rayon::prelude::*;
+            x.data()
+                .par_chunks(per * c * hw)
+                .zip(y.data_mut().par_chunks_mut(per * c * hw))
+                .for_each(|(xs, ys)| run(xs, ys));
+        } else {
+            run(x.data(), y.data_mut());
         }
         Ok(y)
+    }
+
+    /// The scale and shift gradients (f64, per channel) of the samples in
+    /// `xs`, writing their input gradients into `dxs`.
+    fn backward_part(
+        &self,
+        xs: &[T],
+        dys: &[T],
+        dxs: &mut [T],
+        c: usize,
+        hw: usize,
+    ) -> (Vec<f64>, Vec<f64>) {
+        let cpg = c / self.groups;
+        let per = (cpg * hw) as f64;
+        let gamma = self.weight.value.data();
+        let (mut dgamma, mut dbeta) = (vec![0.0f64; c], vec![0.0f64; c]);
+        crate::real::vectorized(
+            #[inline(always)]
+            || {
+                for ((sx, sd), sdx) in xs
+                    .chunks_exact(c * hw)
+                    .zip(dys.chunks_exact(c * hw))
+                    .zip(dxs.chunks_exact_mut(c * hw))
+                {
+                    for (gi, ((xg, dg), dxg)) in sx
+                        .chunks_exact(cpg * hw)
+                        .zip(sd.chunks_exact(cpg * hw))
+                        .zip(sdx.chunks_exact_mut(cpg * hw))
+                        .enumerate()
+                    {
+                        let (mean, inv) = self.group_stats(xg);
+                        // Per channel: Σ dy and Σ dy·x̂ = σ⁻¹(Σ dy·x − μ Σ dy).
+                        let (mut sum_d, mut sum_dx) = (0.0f64, 0.0f64);
+                        for (k, (xc, dc)) in
+                            xg.chunks_exact(hw).zip(dg.chunks_exact(hw)).enumerate()
+                        {
+                            let ch = gi * cpg + k;
+                            let s1 = sum_lanes(dc, |d| d).to_f64();
+                            let s2 = sum_lanes2(dc, xc, |d, v| d * v).to_f64();
+                            let sxh = inv * (s2 - mean * s1);
+                            dgamma[ch] += sxh;
+                            dbeta[ch] += s1;
+                            let gm = gamma[ch].to_f64();
+                            sum_d += gm * s1;
+                            sum_dx += gm * sxh;
+                        }
+                        // dx = σ⁻¹(γ dy − Σγdy/m − x̂ Σγdy·x̂/m) = A·dy + B·x + C.
+                        let b = -inv * inv * sum_dx / per;
+                        let cc = -inv * sum_d / per - b * mean;
+                        let (bt, ct) = (T::from_f64(b), T::from_f64(cc));
+                        for (k, ((xc, dc), dxc)) in xg
+                            .chunks_exact(hw)
+                            .zip(dg.chunks_exact(hw))
+                            .zip(dxg.chunks_exact_mut(hw))
+                            .enumerate()
+                        {
+                            let a = T::from_f64(inv * gamma[gi * cpg + k].to_f64());
+                            for ((o, &d), &v) in dxc.iter_mut().zip(dc).zip(xc) {
+                                *o = a * d + bt * v + ct;
+                            }
+                        }
+                    }
+                }
+            },
+        );
+        (dgamma, dbeta)
     }
 
     /// Accumulates the scale and shift gradients and returns `dx`.
     pub fn backward(&mut self, x: &Tensor<T>, dy: &Tensor<T>) -> Result<Tensor<T>, LearnError> {
         let (n, c, hw) = self.dims(x)?;
         dy.expect_shape(x.shape(), "group-norm output gradient")?;
-        let stats = self.stats(x, n, c, hw);
-        let (cpg, per) = (c / self.groups, c / self.groups * hw);
         let mut dx = Tensor::zeros(x.shape().to_vec());
-        for (g, &(mean, inv)) in stats.iter().enumerate() {
-            let base = g * per;
-            // x̂ and dx̂ = dy · γ over the group.
-            let (mut sum_d, mut sum_dx) = (0.0f64, 0.0f64);
-            for k in 0..per {
-                let ch = (g % self.groups) * cpg + k / hw;
-                let xhat = (x.data()[base + k].to_f64() - mean) * inv;
-                let d = dy.data()[base + k].to_f64();
-                self.weight.grad.data_mut()[ch] += T::from_f64(d * xhat);
-                self.bias.grad.data_mut()[ch] += T::from_f64(d);
-                let dxhat = d * self.weight.value.data()[ch].to_f64();
-                sum_d += dxhat;
-                sum_dx += dxhat * xhat;
+        let per = Self::samples_per_part(n);
+        let this = &*self;
+        let parts: Vec<(Vec<f64>, Vec<f64>)> = if per < n {
+            use rayon::prelude::*;
+            x.data()
+                .par_chunks(per * c * hw)
+                .zip(dy.data().par_chunks(per * c * hw))
+                .zip(dx.data_mut().par_chunks_mut(per * c * hw))
+                .map(|((xs, dys), dxs)| this.backward_part(xs, dys, dxs, c, hw))
+                .collect()
+        } else {
+            vec![this.backward_part(x.data(), dy.data(), dx.data_mut(), c, hw)]
+        };
+        // Parts in order: a thread count always gives the same bits.
+        let (mut dg, mut db) = (vec![0.0f64; c], vec![0.0f64; c]);
+        for (pg, pb) in parts {
+            for ch in 0..c {
+                dg[ch] += pg[ch];
+                db[ch] += pb[ch];
             }
-            for k in 0..per {
-                let ch = (g % self.groups) * cpg + k / hw;
-                let xhat = (x.data()[base + k].to_f64() - mean) * inv;
-                let dxhat = dy.data()[base + k].to_f64() * self.weight.value.data()[ch].to_f64();
-                dx.data_mut()[base + k] =
-                    T::from_f64(inv * (dxhat - sum_d / per as f64 - xhat * sum_dx / per as f64));
-            }
+        }
+        for ch in 0..c {
+            let g = &mut self.weight.grad.data_mut()[ch];
+            *g += T::from_f64(dg[ch]);
+            let b = &mut self.bias.grad.data_mut()[ch];
+            *b += T::from_f64(db[ch]);
         }
         Ok(dx)
     }
+}
+
+/// `Σ f(v)` in eight interleaved partial sums (vectorisable; always added
+/// in the same order).
+#[inline(always)]
+fn sum_lanes<T: Real>(v: &[T], f: impl Fn(T) -> T) -> T {
+    let mut acc = [T::ZERO; 8];
+    let mut chunks = v.chunks_exact(8);
+    for c in &mut chunks {
+        for q in 0..8 {
+            acc[q] += f(c[q]);
+        }
+    }
+    for (q, x) in chunks.remainder().iter().enumerate() {
+        acc[q] += f(*x);
+    }
+    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
+}
+
+/// `Σ f(a, b)` over pairs, as [`sum_lanes`].
+#[inline(always)]
+fn sum_lanes2<T: Real>(a: &[T], b: &[T], f: impl Fn(T, T) -> T) -> T {
+    let mut acc = [T::ZERO; 8];
+    let (mut ca, mut cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        for q in 0..8 {
+            acc[q] += f(x[q], y[q]);
+        }
+    }
+    for (q, (x, y)) in ca.remainder().iter().zip(cb.remainder()).enumerate() {
+        acc[q] += f(*x, *y);
+    }
+    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
 }
 
 impl<T: Real> Module<T> for GroupNorm<T> {

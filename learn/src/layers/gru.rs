@@ -181,14 +181,18 @@ impl<T: Real> Gru<T> {
             let parts = unit_parts(hs);
             // Each part transposes its own weights (on the thread that will
             // use them, when there are several).
+            // Transposing costs about as much as a few steps' products save:
+            // short sequences (a rollout's single step) use the weights as
+            // they are.
+            let transpose = steps >= 8;
             let mut bufs: Vec<StepUnits<T>> = if parts.len() > 1 {
                 use rayon::prelude::*;
                 parts
                     .par_iter()
-                    .map(|u| StepUnits::new(layer, n, u.clone()))
+                    .map(|u| StepUnits::new(layer, n, u.clone(), transpose))
                     .collect()
             } else {
-                vec![StepUnits::new(layer, n, parts[0].clone())]
+                vec![StepUnits::new(layer, n, parts[0].clone(), transpose)]
             };
             for t in 0..steps {
                 let at = t * n * hs;
@@ -391,6 +395,7 @@ fn for_each_part<B: Send>(
 /// multiplies the transposed layout about twice as slowly at a step's few
 /// rows).
 struct StepUnits<T> {
+    /// Empty when the step multiplies by `weight_hh` as it is.
     weights: Vec<T>,
     gh: Vec<T>,
     out: Vec<T>,
@@ -401,14 +406,14 @@ struct StepUnits<T> {
 }
 
 impl<T: Real> StepUnits<T> {
-    fn new(layer: &GruLayer<T>, n: usize, units: Range<usize>) -> Self {
+    fn new(layer: &GruLayer<T>, n: usize, units: Range<usize>, transpose: bool) -> Self {
         let len = units.len();
         let hs = layer.weight_hh.value.shape()[1];
         let w = layer.weight_hh.value.data();
         // `[H, 3·units]`: the r, z and n rows of these units side by side,
         // so that a step is one product.
-        let mut weights = vec![T::ZERO; hs * 3 * len];
-        for g in 0..3 {
+        let mut weights = vec![T::ZERO; if transpose { hs * 3 * len } else { 0 }];
+        for g in (0..3).filter(|_| transpose) {
             for (jj, j) in units.clone().enumerate() {
                 let row = &w[(g * hs + j) * hs..(g * hs + j + 1) * hs];
                 for (k, v) in row.iter().enumerate() {
@@ -474,17 +479,40 @@ impl<T: Real> GruLayer<T> {
                     .copy_from_slice(&bias[g * hs + units.start..g * hs + units.end]);
             }
         }
-        T::gemm(
-            &mut buf.gh,
-            prev,
-            &buf.weights,
-            n,
-            hs,
-            3 * len,
-            false,
-            false,
-            true,
-        );
+        if buf.weights.is_empty() {
+            // Gate by gate from `weight_hh`'s own rows, into the gate's
+            // columns of `gh`.
+            let w = self.weight_hh.value.data();
+            for g in 0..3 {
+                let rows = g * hs + units.start..g * hs + units.end;
+                T::gemm_strided(
+                    &mut buf.gh[g * len..],
+                    3 * len,
+                    prev,
+                    hs,
+                    &w[rows.start * hs..rows.end * hs],
+                    hs,
+                    n,
+                    hs,
+                    len,
+                    false,
+                    true,
+                    true,
+                );
+            }
+        } else {
+            T::gemm(
+                &mut buf.gh,
+                prev,
+                &buf.weights,
+                n,
+                hs,
+                3 * len,
+                false,
+                false,
+                true,
+            );
+        }
         for b in 0..n {
             let g = &gi_t[b * 3 * hs..(b + 1) * 3 * hs];
             let gh = &buf.gh[b * 3 * len..(b + 1) * 3 * len];
