@@ -24,15 +24,28 @@ std::thread_local! {
 /// assert_eq!(with_threads(2, threads), 2);
 /// assert_eq!(threads(), 1);
 /// ```
-pub fn with_threads<R>(threads: usize, f: impl FnOnce() -> R) -> R {
+pub fn with_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
     struct Restore(usize);
     impl Drop for Restore {
         fn drop(&mut self) {
             THREADS.with(|t| t.set(self.0));
         }
     }
-    let _restore = Restore(THREADS.with(|t| t.replace(threads.max(1))));
-    f()
+    let threads = threads.max(1);
+    let run = || {
+        let _restore = Restore(THREADS.with(|t| t.replace(threads)));
+        f()
+    };
+    if threads == 1 || rayon::current_thread_index().is_some() {
+        run()
+    } else {
+        // On one of rayon's workers: every parallel part inside then forks
+        // and joins within the pool (the idle worker is spinning, and takes
+        // the other half at once), instead of this thread handing each one
+        // to the pool and sleeping until it is done. A GRU step's halves
+        // last about 100 us; the hand-over cost about as much.
+        rayon::scope(|_| run())
+    }
 }
 
 /// The thread count [`with_threads`] set for this thread (1 outside it,
@@ -69,6 +82,13 @@ pub trait Real:
     fn to_f64(self) -> f64;
     /// e^x.
     fn exp(self) -> Self;
+    /// e^x for activations: libm's for `f64`; for `f32` a Cephes-style
+    /// range reduction and degree-6 polynomial (relative error under 2.5e-7,
+    /// about 2 ulp, on `[-87, 88]`; clamped outside it; NaN stays NaN) made
+    /// of arithmetic only, so that loops of it vectorise.
+    fn exp_fast(self) -> Self {
+        self.exp()
+    }
     /// Natural logarithm.
     fn ln(self) -> Self;
     /// Square root.
@@ -111,8 +131,30 @@ pub trait Real:
     );
 }
 
+/// `e^x` in `f32` from arithmetic only (see [`Real::exp_fast`]).
+#[inline(always)]
+fn exp_f32(x: f32) -> f32 {
+    // x = n·ln 2 + r, |r| <= ln 2 / 2; e^x = 2^n · e^r.
+    let x = x.clamp(-87.3, 88.3);
+    // Round to nearest through the 1.5·2^23 trick (no libm call).
+    const SHIFT: f32 = 12_582_912.0;
+    let n = (x * core::f32::consts::LOG2_E + SHIFT) - SHIFT;
+    let r = x - n * 0.693_359_4 - n * -2.121_944_4e-4;
+    let p = 1.987_569_1e-4f32;
+    let p = p * r + 1.398_199_9e-3;
+    let p = p * r + 8.333_452e-3;
+    let p = p * r + 4.166_579_6e-2;
+    let p = p * r + 1.666_666_5e-1;
+    let p = p * r + 5.000_000_1e-1;
+    let y = p * r * r + r + 1.0;
+    // 2^n through the exponent bits; n is in [-126, 127] after the clamp
+    // (a NaN `x` gives n = 0 here, and NaN through `y`).
+    let scale = f32::from_bits((((n as i32) + 127) as u32) << 23);
+    y * scale
+}
+
 macro_rules! real {
-    ($t:ty) => {
+    ($t:ty, $fast:path) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -124,6 +166,9 @@ macro_rules! real {
             }
             fn exp(self) -> Self {
                 <$t>::exp(self)
+            }
+            fn exp_fast(self) -> Self {
+                $fast(self)
             }
             fn ln(self) -> Self {
                 <$t>::ln(self)
@@ -215,22 +260,21 @@ macro_rules! real {
         }
     };
 }
-real!(f32);
-real!(f64);
+real!(f32, exp_f32);
+real!(f64, f64::exp);
 
 /// The logistic function.
+#[inline(always)]
 pub fn sigmoid<T: Real>(v: T) -> T {
-    T::ONE / (T::ONE + (-v).exp())
+    T::ONE / (T::ONE + (-v).exp_fast())
 }
 
-/// The hyperbolic tangent (saturating to ±1 where e^(2v) overflows).
+/// The hyperbolic tangent, `1 - 2 / (e^(2v) + 1)`: branch-free, and ±1
+/// where e^(2v) overflows or vanishes.
+#[inline(always)]
 pub fn tanh<T: Real>(v: T) -> T {
-    let e = (v + v).exp();
-    if e.to_f64().is_infinite() {
-        T::ONE
-    } else {
-        (e - T::ONE) / (e + T::ONE)
-    }
+    let two = T::ONE + T::ONE;
+    T::ONE - two / ((v + v).exp_fast() + T::ONE)
 }
 
 /// Clears the upper halves of the vector registers (`vzeroupper`) after a
@@ -334,5 +378,32 @@ pub(crate) fn update_each<T: Real>(x: &mut [T], f: impl Fn(T) -> T + Sync) {
         x.par_chunks_mut(chunk).for_each(run);
     } else {
         run(x)
+    }
+}
+
+#[cfg(test)]
+mod exp_tests {
+    use super::*;
+
+    /// A relative error under 2.5e-7 (about 2 ulp) over the whole range,
+    /// NaN kept, saturating outside it.
+    #[test]
+    fn the_fast_exp_is_accurate() {
+        let (lo, hi) = (-87.0f64, 88.0f64);
+        let steps = 2_000_000;
+        let mut worst = 0.0f64;
+        for k in 0..=steps {
+            let x = (lo + (hi - lo) * k as f64 / steps as f64) as f32;
+            let want = (x as f64).exp();
+            let got = x.exp_fast() as f64;
+            let rel = ((got - want) / want).abs();
+            worst = worst.max(rel);
+        }
+        assert!(worst < 2.5e-7, "worst relative error {worst}");
+        assert!(worst > 0.0, "compared against something");
+        assert!(f32::NAN.exp_fast().is_nan());
+        assert!((200.0f32).exp_fast().is_finite() && (200.0f32).exp_fast() > 1e38);
+        assert!((-200.0f32).exp_fast() < 1e-37);
+        assert_eq!(0.0f32.exp_fast(), 1.0);
     }
 }

@@ -513,19 +513,39 @@ impl<T: Real> GruLayer<T> {
                 true,
             );
         }
-        for b in 0..n {
-            let g = &gi_t[b * 3 * hs..(b + 1) * 3 * hs];
-            let gh = &buf.gh[b * 3 * len..(b + 1) * 3 * len];
-            for (jj, j) in units.clone().enumerate() {
-                let q = b * len + jj;
-                let r = sigmoid(g[j] + gh[jj]);
-                let z = sigmoid(g[hs + j] + gh[len + jj]);
-                let hn = gh[2 * len + jj];
-                let nn = tanh(g[2 * hs + j] + r * hn);
-                buf.out[q] = (T::ONE - z) * nn + z * prev[b * hs + j];
-                (buf.r[q], buf.z[q], buf.n[q], buf.hn[q]) = (r, z, nn, hn);
-            }
-        }
+        // The gates, eight units at a time (the activations are arithmetic
+        // only, see `Real::exp_fast`).
+        crate::real::vectorized(
+            #[inline(always)]
+            || {
+                for b in 0..n {
+                    let g = &gi_t[b * 3 * hs..(b + 1) * 3 * hs];
+                    let gh = &buf.gh[b * 3 * len..(b + 1) * 3 * len];
+                    let (gr, gz, gn) = (
+                        &g[units.start..units.end],
+                        &g[hs + units.start..hs + units.end],
+                        &g[2 * hs + units.start..2 * hs + units.end],
+                    );
+                    let (hr, hz, hn) = (&gh[..len], &gh[len..2 * len], &gh[2 * len..]);
+                    let p = &prev[b * hs + units.start..b * hs + units.end];
+                    let q = b * len..(b + 1) * len;
+                    let (out, rr, zz, nn, hh) = (
+                        &mut buf.out[q.clone()],
+                        &mut buf.r[q.clone()],
+                        &mut buf.z[q.clone()],
+                        &mut buf.n[q.clone()],
+                        &mut buf.hn[q],
+                    );
+                    for jj in 0..len {
+                        let r = sigmoid(gr[jj] + hr[jj]);
+                        let z = sigmoid(gz[jj] + hz[jj]);
+                        let n_ = tanh(gn[jj] + r * hn[jj]);
+                        out[jj] = (T::ONE - z) * n_ + z * p[jj];
+                        (rr[jj], zz[jj], nn[jj], hh[jj]) = (r, z, n_, hn[jj]);
+                    }
+                }
+            },
+        );
     }
 
     /// One backward step for `units`: `dcur` is the gradient reaching this
