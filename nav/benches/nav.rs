@@ -53,6 +53,23 @@ fn bench(c: &mut Criterion) {
                 black_box(nav.find_path(&q[i].0, &q[i].1).unwrap())
             })
         });
+        // The peer reports the median over single queries (5 passes over
+        // the pairs): the same statistic, timed one query at a time.
+        let mut each = Vec::with_capacity(5 * q.len());
+        for _ in 0..5 {
+            for (a, b) in &q {
+                let t = std::time::Instant::now();
+                black_box(nav.find_path(a, b).unwrap());
+                each.push(t.elapsed().as_secs_f64());
+            }
+        }
+        each.sort_by(f64::total_cmp);
+        println!(
+            "peer_scene/find_path_cs{cs}: median {:.2} us, p90 {:.2} us per query (5 x {} pairs)",
+            each[each.len() / 2] * 1e6,
+            each[each.len() * 9 / 10] * 1e6,
+            q.len()
+        );
     }
     g.finish();
 
