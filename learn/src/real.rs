@@ -167,6 +167,7 @@ macro_rules! real {
             fn exp(self) -> Self {
                 <$t>::exp(self)
             }
+            #[inline(always)] // into the caller's vectorised loop
             fn exp_fast(self) -> Self {
                 $fast(self)
             }
