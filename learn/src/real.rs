@@ -11,9 +11,11 @@ std::thread_local! {
     static THREADS: Cell<usize> = const { Cell::new(1) };
 }
 
-/// Runs `f` with the layers it calls on this thread using up to `threads`
-/// threads of rayon's pool: large matrix products through faer, and
-/// convolutions split over the batch. 1 (the default) is fully sequential.
+/// Runs `f` with the layers it calls using up to `threads` threads of
+/// rayon's pool: large matrix products through faer, convolutions and
+/// group norms split over the batch, GRU steps split by hidden units. 1 (the
+/// default) is fully sequential, on this thread; with more, `f` runs on one
+/// of rayon's workers (hence `Send`) and this thread waits for it.
 /// Results are deterministic for a given thread count; a different count
 /// may change the float rounding of weight gradients (the batch splits into
 /// different partial sums).
