@@ -91,13 +91,13 @@ fn default_select_seed() -> u64 {
 /// Presets shipped in `pipeline/configs/`.
 #[derive(Clone, Copy, ValueEnum)]
 pub enum Preset {
-    /// A small study that finishes in minutes on two cores.
+    /// A small study that finishes in about a minute on two cores.
     Quick,
-    /// The quick model on more data, with a dataset-size sweep (about half
-    /// an hour on two cores).
+    /// The quick model on more data, with a dataset-size sweep (under a
+    /// quarter of an hour on two cores).
     Medium,
-    /// More homes, demonstrations, epochs, a larger model and a sweep
-    /// (hours).
+    /// More homes and demonstrations, 64×64 inputs, a 512-unit GRU and a
+    /// sweep (about half an hour on two cores, 8 GB of memory).
     Full,
 }
 
