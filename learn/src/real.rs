@@ -155,8 +155,51 @@ fn exp_f32(x: f32) -> f32 {
     y * scale
 }
 
+/// The one call into faer's product, for [`Real::gemm`] and
+/// [`Real::gemm_strided`]: row-major matrices with row strides, `[m, k, n]`.
+macro_rules! product {
+    ($name:ident, $t:ty) => {
+        #[allow(clippy::too_many_arguments)] // a BLAS-style signature
+        fn $name(
+            c: &mut [$t],
+            c_rs: usize,
+            a: &[$t],
+            a_rs: usize,
+            b: &[$t],
+            b_rs: usize,
+            [m, k, n]: [usize; 3],
+            ta: bool,
+            tb: bool,
+            accumulate: bool,
+            par: Par,
+        ) {
+            let a = if ta {
+                MatRef::from_row_major_slice_with_stride(a, k, m, a_rs).transpose()
+            } else {
+                MatRef::from_row_major_slice_with_stride(a, m, k, a_rs)
+            };
+            let b = if tb {
+                MatRef::from_row_major_slice_with_stride(b, n, k, b_rs).transpose()
+            } else {
+                MatRef::from_row_major_slice_with_stride(b, k, n, b_rs)
+            };
+            // The transpose of a column-major view: faer 0.24's
+            // `from_row_major_slice_with_stride_mut` swaps the strides (it
+            // builds a column-major matrix) and writes out of bounds.
+            let c = MatMut::from_column_major_slice_with_stride_mut(c, n, m, c_rs).transpose_mut();
+            let beta = if accumulate {
+                Accum::Add
+            } else {
+                Accum::Replace
+            };
+            faer::linalg::matmul::matmul(c, beta, a, b, 1.0, par);
+            clear_upper_state();
+        }
+    };
+}
+
 macro_rules! real {
-    ($t:ty, $fast:path) => {
+    ($t:ty, $fast:path, $product:ident) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -196,28 +239,19 @@ macro_rules! real {
                 tb: bool,
                 accumulate: bool,
             ) {
-                let a = if ta {
-                    MatRef::from_row_major_slice_with_stride(a, k, m, a_rs).transpose()
-                } else {
-                    MatRef::from_row_major_slice_with_stride(a, m, k, a_rs)
-                };
-                let b = if tb {
-                    MatRef::from_row_major_slice_with_stride(b, n, k, b_rs).transpose()
-                } else {
-                    MatRef::from_row_major_slice_with_stride(b, k, n, b_rs)
-                };
-                // The transpose of a column-major view: faer 0.24's
-                // `from_row_major_slice_with_stride_mut` swaps the strides
-                // (it builds a column-major matrix) and writes out of bounds.
-                let c =
-                    MatMut::from_column_major_slice_with_stride_mut(c, n, m, c_rs).transpose_mut();
-                let beta = if accumulate {
-                    Accum::Add
-                } else {
-                    Accum::Replace
-                };
-                faer::linalg::matmul::matmul(c, beta, a, b, 1.0, Par::Seq);
-                clear_upper_state();
+                $product(
+                    c,
+                    c_rs,
+                    a,
+                    a_rs,
+                    b,
+                    b_rs,
+                    [m, k, n],
+                    ta,
+                    tb,
+                    accumulate,
+                    Par::Seq,
+                );
             }
             fn gemm(
                 c: &mut [Self],
@@ -234,22 +268,6 @@ macro_rules! real {
                     a.len() == m * k && b.len() == k * n && c.len() == m * n,
                     "gemm shapes"
                 );
-                let a = if ta {
-                    MatRef::from_row_major_slice(a, k, m).transpose()
-                } else {
-                    MatRef::from_row_major_slice(a, m, k)
-                };
-                let b = if tb {
-                    MatRef::from_row_major_slice(b, n, k).transpose()
-                } else {
-                    MatRef::from_row_major_slice(b, k, n)
-                };
-                let c = MatMut::from_row_major_slice_mut(c, m, n);
-                let beta = if accumulate {
-                    Accum::Add
-                } else {
-                    Accum::Replace
-                };
                 // Small products are not worth waking the pool for.
                 let par = match threads() {
                     // Skinny products (a GRU step's few rows) lose more to
@@ -257,14 +275,16 @@ macro_rules! real {
                     t if t > 1 && m >= 64 && n >= 64 && m * n * k >= 1 << 20 => Par::rayon(t),
                     _ => Par::Seq,
                 };
-                faer::linalg::matmul::matmul(c, beta, a, b, 1.0, par);
-                clear_upper_state();
+                let (a_rs, b_rs) = (if ta { m } else { k }, if tb { k } else { n });
+                $product(c, n, a, a_rs, b, b_rs, [m, k, n], ta, tb, accumulate, par);
             }
         }
     };
 }
-real!(f32, exp_f32);
-real!(f64, f64::exp);
+product!(product_f32, f32);
+product!(product_f64, f64);
+real!(f32, exp_f32, product_f32);
+real!(f64, f64::exp, product_f64);
 
 /// The logistic function.
 #[inline(always)]

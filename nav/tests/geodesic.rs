@@ -7,6 +7,8 @@ use homeseek_nav::{NavError, NavMesh, NavMeshSettings};
 use proptest::prelude::*;
 use rand_core::SeedableRng;
 
+mod common;
+
 fn quad_floor(m: &mut TriMesh, w: f32, d: f32) {
     let c = [200, 200, 200, 255];
     let v = [(0.0, 0.0), (w, 0.0), (w, d), (0.0, d)]
@@ -15,31 +17,7 @@ fn quad_floor(m: &mut TriMesh, w: f32, d: f32) {
     m.push_triangle([v[0], v[3], v[2]], 1);
 }
 
-fn cuboid(m: &mut TriMesh, min: [f32; 3], max: [f32; 3]) {
-    let c = [90, 90, 90, 255];
-    let base = m.num_vertices() as u32;
-    for i in 0..8 {
-        m.push_vertex(
-            Point3::new(
-                if i & 1 == 0 { min[0] } else { max[0] },
-                if i & 2 == 0 { min[1] } else { max[1] },
-                if i & 4 == 0 { min[2] } else { max[2] },
-            ),
-            c,
-        );
-    }
-    for f in [
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-    ] {
-        m.push_triangle([base + f[0], base + f[1], base + f[2]], 2);
-        m.push_triangle([base + f[0], base + f[2], base + f[3]], 2);
-    }
-}
+use common::cuboid;
 
 fn xz(p: &Point3) -> Vector2 {
     Vector2::new(p.x, p.z)
@@ -156,28 +134,11 @@ fn oracle(nav: &NavMesh, a: Point3, b: Point3, island: u32) -> f32 {
         let steps = (len / 0.005).ceil().max(1.0) as usize;
         (0..=steps).all(|k| inside(p + (q - p) * (k as f32 / steps as f32)))
     };
-    let n = nodes.len();
-    let mut dist = vec![f32::INFINITY; n];
-    let mut done = vec![false; n];
-    dist[0] = 0.0;
-    for _ in 0..n {
-        let Some(u) = (0..n)
-            .filter(|&i| !done[i])
-            .min_by(|&i, &j| dist[i].total_cmp(&dist[j]))
-        else {
-            break;
-        };
-        if dist[u].is_infinite() {
-            break;
-        }
-        done[u] = true;
-        for v in 0..n {
-            if !done[v] && sees(nodes[u], nodes[v]) {
-                dist[v] = dist[v].min(dist[u] + (nodes[v] - nodes[u]).norm());
-            }
-        }
-    }
-    dist[1]
+    common::dijkstra_to_second(
+        nodes.len(),
+        |u, v| sees(nodes[u], nodes[v]),
+        |u, v| (nodes[v] - nodes[u]).norm(),
+    )
 }
 
 /// Random box obstacles on a 7 × 7 m floor.

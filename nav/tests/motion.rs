@@ -1,11 +1,12 @@
 //! `try_step`, the geodesic field and the greedy follower.
 
-use homeseek_geometry::math::{FORWARD, yaw_rotation};
 use homeseek_geometry::procgen::{HomeParams, generate_home};
 use homeseek_geometry::{Point3, TriMesh};
 use homeseek_nav::motion::collided;
-use homeseek_nav::{FollowerAction, GreedyGeodesicFollower, NavMesh, NavMeshSettings};
+use homeseek_nav::{GreedyGeodesicFollower, NavMesh, NavMeshSettings};
 use rand_core::{Rng, SeedableRng};
+
+mod common;
 
 fn floor(w: f32, d: f32) -> TriMesh {
     let mut m = TriMesh::new();
@@ -124,28 +125,10 @@ fn the_follower_reaches_goals_with_high_spl() {
             }
             done += 1;
             let mut follower = GreedyGeodesicFollower::default();
-            let (mut pos, mut yaw) = (
-                start,
-                (rng.next_u32() as f32 / u32::MAX as f32) * std::f32::consts::TAU,
-            );
-            let mut travelled = 0.0f32;
-            let mut success = false;
-            for _ in 0..500 {
-                match follower.next_action(&nav, &field, &pos, yaw).unwrap() {
-                    FollowerAction::Stop => {
-                        success = field.distance(&pos).unwrap() < follower.goal_radius;
-                        break;
-                    }
-                    FollowerAction::TurnLeft => yaw += follower.turn,
-                    FollowerAction::TurnRight => yaw -= follower.turn,
-                    FollowerAction::MoveForward => {
-                        let end = pos + yaw_rotation(yaw) * FORWARD * follower.forward;
-                        let next = nav.try_step(&pos, &end, false).unwrap();
-                        travelled += (next - pos).norm();
-                        pos = next;
-                    }
-                }
-            }
+            let yaw = (rng.next_u32() as f32 / u32::MAX as f32) * std::f32::consts::TAU;
+            let walk = common::follow(&nav, &field, &mut follower, start, yaw, 500);
+            let travelled = walk.travelled;
+            let success = walk.stopped && field.distance(&walk.end).unwrap() < follower.goal_radius;
             episodes += 1;
             if success {
                 successes += 1;
@@ -202,24 +185,14 @@ fn the_objectnav_follower_only_stops_on_success() {
             }
             episodes += 1;
             let mut f = GreedyGeodesicFollower::objectnav();
-            let (mut pos, mut yaw) = (
-                start,
-                rng.next_u32() as f32 / u32::MAX as f32 * std::f32::consts::TAU,
-            );
-            for _ in 0..500 {
-                match f.next_action(&nav, &field, &pos, yaw).unwrap() {
-                    FollowerAction::Stop => {
-                        assert!(field.distance(&pos).unwrap() < 0.1, "STOP without success");
-                        stops += 1;
-                        break;
-                    }
-                    FollowerAction::TurnLeft => yaw += f.turn,
-                    FollowerAction::TurnRight => yaw -= f.turn,
-                    FollowerAction::MoveForward => {
-                        let e = pos + yaw_rotation(yaw) * FORWARD * f.forward;
-                        pos = nav.try_step(&pos, &e, false).unwrap();
-                    }
-                }
+            let yaw = rng.next_u32() as f32 / u32::MAX as f32 * std::f32::consts::TAU;
+            let walk = common::follow(&nav, &field, &mut f, start, yaw, 500);
+            if walk.stopped {
+                assert!(
+                    field.distance(&walk.end).unwrap() < 0.1,
+                    "STOP without success"
+                );
+                stops += 1;
             }
         }
     }

@@ -3,11 +3,12 @@
 //! that follows segments through the polygons by sampling, sharing no code
 //! with the library beyond the navmesh itself.
 
-use homeseek_geometry::math::{FORWARD, yaw_rotation};
 use homeseek_geometry::{Point3, TriMesh, Vector2};
-use homeseek_nav::{FollowerAction, GreedyGeodesicFollower, NavError, NavMesh, NavMeshSettings};
+use homeseek_nav::{GreedyGeodesicFollower, NavError, NavMesh, NavMeshSettings};
 use proptest::prelude::*;
 use rand_core::SeedableRng;
+
+mod common;
 
 const GREY: [u8; 4] = [200, 200, 200, 255];
 
@@ -17,30 +18,7 @@ fn quad(m: &mut TriMesh, c: [Point3; 4]) {
     m.push_triangle([v[0], v[3], v[2]], 1);
 }
 
-fn cuboid(m: &mut TriMesh, min: [f32; 3], max: [f32; 3]) {
-    let base = m.num_vertices() as u32;
-    for i in 0..8 {
-        m.push_vertex(
-            Point3::new(
-                if i & 1 == 0 { min[0] } else { max[0] },
-                if i & 2 == 0 { min[1] } else { max[1] },
-                if i & 4 == 0 { min[2] } else { max[2] },
-            ),
-            GREY,
-        );
-    }
-    for f in [
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-    ] {
-        m.push_triangle([base + f[0], base + f[1], base + f[2]], 2);
-        m.push_triangle([base + f[0], base + f[2], base + f[3]], 2);
-    }
-}
+use common::cuboid;
 
 /// Height of the mezzanine's floor.
 const UPPER: f32 = 2.2;
@@ -208,29 +186,11 @@ fn oracle(nav: &NavMesh, a: Point3, b: Point3, island: u32) -> f32 {
             }
         }
     }
-    let n = nodes.len();
-    let mut dist = vec![f32::INFINITY; n];
-    let mut done = vec![false; n];
-    dist[0] = 0.0;
-    for _ in 0..n {
-        let Some(u) = (0..n)
-            .filter(|&i| !done[i])
-            .min_by(|&i, &j| dist[i].total_cmp(&dist[j]))
-        else {
-            break;
-        };
-        if dist[u].is_infinite() || u == 1 {
-            break;
-        }
-        done[u] = true;
-        for v in 0..n {
-            let d = dist[u] + (xz(&nodes[v]) - xz(&nodes[u])).norm();
-            if !done[v] && d < dist[v] && s.sees(&nodes[u], &nodes[v]) {
-                dist[v] = d;
-            }
-        }
-    }
-    dist[1]
+    common::dijkstra_to_second(
+        nodes.len(),
+        |u, v| s.sees(&nodes[u], &nodes[v]),
+        |u, v| (xz(&nodes[v]) - xz(&nodes[u])).norm(),
+    )
 }
 
 #[test]
@@ -344,24 +304,10 @@ fn the_greedy_follower_climbs_to_the_storey_above() {
     ] {
         let mut f = GreedyGeodesicFollower::default();
         let start = nav.snap_point(&start).unwrap().unwrap();
-        let (mut pos, mut yaw) = (start, yaw);
-        let geodesic = field.distance(&pos).unwrap();
+        let geodesic = field.distance(&start).unwrap();
         assert!(geodesic > 8.0, "{geodesic}");
-        let mut stopped = false;
-        for _ in 0..1000 {
-            match f.next_action(&nav, &field, &pos, yaw).unwrap() {
-                FollowerAction::Stop => {
-                    stopped = true;
-                    break;
-                }
-                FollowerAction::TurnLeft => yaw += f.turn,
-                FollowerAction::TurnRight => yaw -= f.turn,
-                FollowerAction::MoveForward => {
-                    let e = pos + yaw_rotation(yaw) * FORWARD * f.forward;
-                    pos = nav.try_step(&pos, &e, false).unwrap();
-                }
-            }
-        }
+        let walk = common::follow(&nav, &field, &mut f, start, yaw, 1000);
+        let (stopped, pos) = (walk.stopped, walk.end);
         assert!(stopped, "no STOP from {start:?}, at {pos:?}");
         assert!(
             field.distance(&pos).unwrap() < f.goal_radius && (pos.y - UPPER).abs() < 0.05,

@@ -194,11 +194,12 @@ impl<T: Real> Conv2d<T> {
         out
     }
 
-    /// Splits one sample into its stride phases: `r[(phase·c + ci)·len +
-    /// i·wp + j]` is input `(ci, s·(i + dmin) + py, s·(j + dmin) + px)`, zero
-    /// outside the input (`r` must be zero there already).
+    /// Calls `f(input, phase, run)` for every run of one row that a phase
+    /// image shares with the input: `input` indexes the sample at the run's
+    /// first input (its next ones are `s` apart), `phase` the phase buffer
+    /// (contiguous positions), `run` is the run's length.
     #[inline(always)] // runs under `vectorized`
-    fn phase_split(&self, x: &[T], d: Dims, ph: &Phases, r: &mut [T]) {
+    fn phase_rows(d: Dims, ph: &Phases, mut f: impl FnMut(usize, usize, usize)) {
         let Dims { c, h, w, .. } = d;
         let s = ph.s;
         for py in 0..s {
@@ -209,57 +210,53 @@ impl<T: Real> Conv2d<T> {
                     continue;
                 }
                 for ci in 0..c {
-                    let img = &x[ci * h * w..][..h * w];
-                    let dst = &mut r[((py * s + px) * c + ci) * ph.len..][..ph.hp * ph.wp];
+                    let base = ((py * s + px) * c + ci) * ph.len;
                     for (i, iy) in (ilo..ihi).zip((iy0..).step_by(s)) {
-                        let src = &img[iy * w..][..w];
-                        let out = &mut dst[i * ph.wp + jlo..i * ph.wp + jhi];
-                        match s {
-                            1 => out.copy_from_slice(&src[ix0..ix0 + out.len()]),
-                            2 => gather_even(out, &src[ix0..]),
-                            _ => {
-                                for (o, v) in out.iter_mut().zip(src[ix0..].iter().step_by(s)) {
-                                    *o = *v;
-                                }
-                            }
-                        }
+                        f((ci * h + iy) * w + ix0, base + i * ph.wp + jlo, jhi - jlo);
                     }
                 }
             }
         }
     }
 
+    /// Splits one sample into its stride phases: `r[(phase·c + ci)·len +
+    /// i·wp + j]` is input `(ci, s·(i + dmin) + py, s·(j + dmin) + px)`, zero
+    /// outside the input (`r` must be zero there already).
+    #[inline(always)] // runs under `vectorized`
+    fn phase_split(&self, x: &[T], d: Dims, ph: &Phases, r: &mut [T]) {
+        let s = ph.s;
+        Self::phase_rows(d, ph, |xi, ri, len| {
+            let (src, out) = (&x[xi..], &mut r[ri..ri + len]);
+            match s {
+                1 => out.copy_from_slice(&src[..len]),
+                2 => gather_even(out, src),
+                _ => {
+                    for (o, v) in out.iter_mut().zip(src.iter().step_by(s)) {
+                        *o = *v;
+                    }
+                }
+            }
+        });
+    }
+
     /// The inverse of [`Self::phase_split`], adding: `dx += ` the phase
     /// gradients at the positions that hold input.
     #[inline(always)] // runs under `vectorized`
     fn phase_merge_add(&self, dr: &[T], d: Dims, ph: &Phases, dx: &mut [T]) {
-        let Dims { c, h, w, .. } = d;
-        let s = ph.s;
-        for py in 0..s {
-            let (ilo, ihi, iy0) = ph.valid(py, h, ph.hp);
-            for px in 0..s {
-                let (jlo, jhi, ix0) = ph.valid(px, w, ph.wp);
-                if jlo == jhi {
-                    continue;
-                }
-                for ci in 0..c {
-                    let img = &mut dx[ci * h * w..][..h * w];
-                    let src = &dr[((py * s + px) * c + ci) * ph.len..][..ph.hp * ph.wp];
-                    for (i, iy) in (ilo..ihi).zip((iy0..).step_by(s)) {
-                        let dst = &mut img[iy * w..][..w];
-                        let run = &src[i * ph.wp + jlo..i * ph.wp + jhi];
-                        match s {
-                            2 => scatter_even_add(&mut dst[ix0..], run),
-                            _ => {
-                                for (d, v) in dst[ix0..].iter_mut().step_by(s).zip(run) {
-                                    *d += *v;
-                                }
-                            }
-                        }
+        let (s, w) = (ph.s, d.w);
+        Self::phase_rows(d, ph, |xi, ri, len| {
+            // The rest of this input row, so the strided writes stay in it.
+            let row_end = (xi / w + 1) * w;
+            let (dst, run) = (&mut dx[xi..row_end], &dr[ri..ri + len]);
+            match s {
+                2 => scatter_even_add(dst, run),
+                _ => {
+                    for (d, v) in dst.iter_mut().step_by(s).zip(run) {
+                        *d += *v;
                     }
                 }
             }
-        }
+        });
     }
 
     /// The forward pass of a run of samples by taps.
