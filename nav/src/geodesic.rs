@@ -575,7 +575,7 @@ impl NavMesh {
     }
 
     /// Point-in-convex-polygon with `EPS` tolerance outward.
-    fn contains_xz_tol(&self, poly: u32, p: Vector2) -> bool {
+    pub(crate) fn contains_xz_tol(&self, poly: u32, p: Vector2) -> bool {
         let vs = &self.polygons[poly as usize].vertices;
         let (mut pos, mut neg) = (false, false);
         for i in 0..vs.len() {

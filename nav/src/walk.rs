@@ -93,8 +93,7 @@ impl NavMesh {
 
     /// True when polygon `poly` holds surface point `p`.
     fn holds(&self, poly: u32, p: &Point3, tol_y: f32) -> bool {
-        let (lo, hi) = self.segment_interval(poly, xz(p), Vector2::zeros());
-        lo <= hi && (self.height_at(poly, p.x, p.z) - p.y).abs() <= tol_y
+        self.contains_xz_tol(poly, xz(p)) && (self.height_at(poly, p.x, p.z) - p.y).abs() <= tol_y
     }
 
     /// True when the straight segment between surface points `a` and `b`
