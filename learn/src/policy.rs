@@ -22,6 +22,12 @@ use crate::param::{Module, Param};
 use crate::real::Real;
 use crate::tensor::Tensor;
 
+/// The largest single size (channels, units, pixels a side, vocabulary) a
+/// [`PolicyConfig`] may have.
+pub const MAX_SIZE: usize = 1 << 16;
+/// The most parameters a [`PolicyConfig`] may describe (1 GiB of `f32`).
+pub const MAX_PARAMETERS: u64 = 1 << 28;
+
 /// A policy's architecture: everything a checkpoint needs to rebuild it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PolicyConfig {
@@ -124,7 +130,72 @@ impl PolicyConfig {
         if self.instruction_vocab > 0 && self.instruction_hidden == 0 {
             return bad("an instruction needs instruction_hidden > 0".into());
         }
+        // A checkpoint's config comes from a file: sizes that no machine
+        // could allocate are refused here, before any tensor is made.
+        let sizes = [
+            self.actions,
+            self.image_size[0],
+            self.image_size[1],
+            self.visual_features,
+            self.embed,
+            self.goal_categories,
+            self.instruction_vocab,
+            self.instruction_hidden,
+            self.hidden,
+        ];
+        if sizes
+            .iter()
+            .chain(&self.cnn_channels)
+            .any(|&s| s > MAX_SIZE)
+            || self.layers > 64
+            || self.cnn_channels.len() > 64
+        {
+            return bad(format!(
+                "a size is over {MAX_SIZE} (or over 64 layers): {self:?}"
+            ));
+        }
+        let params = self.parameter_bound();
+        if params > MAX_PARAMETERS {
+            return bad(format!(
+                "the policy would have about {params} parameters, over the {MAX_PARAMETERS} limit"
+            ));
+        }
         Ok(())
+    }
+
+    /// An upper bound on the parameter count (saturating), for
+    /// [`PolicyConfig::validate`].
+    fn parameter_bound(&self) -> u64 {
+        let m = |a: usize, b: usize| (a as u64).saturating_mul(b as u64);
+        let mut total: u64 = 0;
+        let mut add = |x: u64| total = total.saturating_add(x);
+        // Each convolution has stride 2.
+        let side = |s: usize| self.cnn_channels.iter().fold(s, |s, _| s.div_ceil(2));
+        let pixels = m(side(self.image_size[0]), side(self.image_size[1]));
+        for input in [(self.rgb, 3), (self.depth, 1), (self.semantic_mask, 1)] {
+            if !input.0 {
+                continue;
+            }
+            let mut c_in = input.1;
+            for &c in &self.cnn_channels {
+                add(m(c_in, c).saturating_mul(9).saturating_add(3 * c as u64));
+                c_in = c;
+            }
+            add(pixels.saturating_mul(m(c_in, self.visual_features)));
+        }
+        add(m(self.goal_categories + self.actions + 8, self.embed));
+        add(m(self.instruction_vocab, self.embed));
+        add(m(
+            self.instruction_hidden,
+            self.embed + self.instruction_hidden,
+        )
+        .saturating_mul(4));
+        let width = self.feature_size().saturating_add(self.hidden);
+        add(m(width, self.hidden)
+            .saturating_mul(3)
+            .saturating_mul(self.layers as u64));
+        add(m(self.hidden, self.actions));
+        total
     }
 
     /// Width of the GRU's input.

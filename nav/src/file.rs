@@ -29,6 +29,9 @@ use crate::navmesh::{NavMesh, Polygon};
 use crate::settings::NavMeshSettings;
 
 const MAGIC: &[u8; 8] = b"HSNAVMSH";
+/// The largest extent (m) along any axis of a navmesh this build loads:
+/// far beyond any building, small enough that derived tables stay small.
+pub const MAX_EXTENT: f32 = 4096.0;
 /// The format version this build writes and reads.
 pub const VERSION: u32 = 1;
 
@@ -229,6 +232,28 @@ impl NavMesh {
                 aabb: Aabb::EMPTY,
             });
         }
+        // Adjacency must be mutual and along a shared edge: the islands and
+        // every path search rely on it.
+        for (pi, p) in polygons.iter().enumerate() {
+            let k = p.vertices.len();
+            for (e, n) in p.neighbours.iter().enumerate() {
+                let Some(q) = n else { continue };
+                let (a, b) = (p.vertices[e], p.vertices[(e + 1) % k]);
+                let q = &polygons[*q as usize];
+                let back = (0..q.vertices.len()).any(|f| {
+                    let m = q.vertices.len();
+                    q.neighbours[f] == Some(pi as u32)
+                        && q.vertices[f] == b
+                        && q.vertices[(f + 1) % m] == a
+                });
+                if !back {
+                    return Err(NavError::Corrupt(format!(
+                        "polygon {pi} names polygon {} across edge {e}, which does not name it back",
+                        n.unwrap_or(0)
+                    )));
+                }
+            }
+        }
         let mut detail = Vec::with_capacity(nt);
         for _ in 0..nt {
             let mut t = [Point3::origin(); 3];
@@ -249,6 +274,19 @@ impl NavMesh {
         }
         if polygons.is_empty() {
             return Err(NavError::Corrupt("the navmesh has no polygons".into()));
+        }
+        // Derived tables (the point index's bins) grow with the extent, so
+        // a flipped exponent must fail here, not as a huge allocation.
+        let bounds = vertices
+            .iter()
+            .chain(detail.iter().flatten())
+            .fold(Aabb::EMPTY, |b, p| b.including_point(p));
+        let span = bounds.max - bounds.min;
+        if span.x > MAX_EXTENT || span.z > MAX_EXTENT || span.y > MAX_EXTENT {
+            return Err(NavError::Corrupt(format!(
+                "the navmesh spans {:.0} x {:.0} x {:.0} m, over the {MAX_EXTENT} m limit",
+                span.x, span.y, span.z
+            )));
         }
         Ok(NavMesh::assemble(settings, vertices, polygons, detail))
     }

@@ -35,6 +35,17 @@ use homeseek_geometry::{Point3, Vector2};
 use crate::error::NavError;
 use crate::navmesh::{GridIndex, NavMesh};
 
+/// A goal on the start's island that no path reaches: the island labels
+/// and the corner graph disagree, which only a damaged navmesh (polygons
+/// that overlap, neighbours that are not adjacent) can make happen.
+fn disconnected() -> NavError {
+    NavError::Corrupt(
+        "a goal on the start's island is unreachable: the polygons' adjacency \
+         disagrees with their geometry"
+            .into(),
+    )
+}
+
 /// Distances below this (metres) count as touching.
 const EPS: f32 = 1e-5;
 
@@ -767,7 +778,7 @@ impl NavMesh {
             return Ok(None);
         }
         if self.visibility.dist.is_empty() && !self.visibility.corners.is_empty() {
-            return Ok(Some(self.search(s.point, &targets, island)));
+            return self.search(s.point, &targets, island).map(Some);
         }
         // Goals in order of straight-line distance; each exact search is cut
         // off at the best length so far, so far goals cost almost nothing.
@@ -784,7 +795,7 @@ impl NavMesh {
                 best = Some((d, gi, g, via));
             }
         }
-        let (_, gi, g, via) = best.expect("a goal on the start's island is always reachable");
+        let (_, gi, g, via) = best.ok_or_else(disconnected)?;
         let mut points = vec![s.point];
         if let Some((i, j)) = via {
             let n = self.visibility.corners.len();
@@ -894,7 +905,12 @@ impl NavMesh {
     }
 
     /// Dijkstra over {start} ∪ corners ∪ goals on the floor plane.
-    fn search(&self, start: Point3, targets: &[(usize, Point3)], island: u32) -> MultiGoalPath {
+    fn search(
+        &self,
+        start: Point3,
+        targets: &[(usize, Point3)],
+        island: u32,
+    ) -> Result<MultiGoalPath, NavError> {
         let s2 = xz(&start);
         // Direct lines first: the best directly visible goal bounds the search.
         let mut best: Option<(f32, usize, Option<u32>)> = None; // (length, target, last corner)
@@ -951,7 +967,7 @@ impl NavMesh {
                 }
             }
         }
-        let (_, k, last) = best.expect("a goal on the start's island is always reachable");
+        let (_, k, last) = best.ok_or_else(disconnected)?;
         let (goal_index, goal) = targets[k];
         let mut chain = Vec::new();
         let mut c = last;
@@ -965,10 +981,10 @@ impl NavMesh {
         points.extend(chain);
         points.push(goal);
         let length = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
-        MultiGoalPath {
+        Ok(MultiGoalPath {
             path: GeodesicPath { points, length },
             goal: goal_index,
-        }
+        })
     }
 
     /// Number of reflex corners (visibility-graph nodes).

@@ -8,9 +8,9 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand, ValueEnum};
 use homeseek_geometry::formats::{LoadLimits, load_scene};
 use homeseek_tasks::{
-    Env, ObjectNavDataset, ObjectNavGenParams, PickPlaceDataset, PickPlaceEnv, PickPlaceGenParams,
-    SceneContext, TaskConfig, objectnav_dataset, pickplace_dataset, pickplace_shortest_path_demo,
-    shortest_path_demo,
+    DatasetLimits, Env, ObjectNavDataset, ObjectNavGenParams, PickPlaceDataset, PickPlaceEnv,
+    PickPlaceGenParams, SceneContext, TaskConfig, objectnav_dataset, pickplace_dataset,
+    pickplace_shortest_path_demo, shortest_path_demo,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use rand_pcg::Pcg64Mcg;
@@ -294,6 +294,17 @@ fn generate(a: GenArgs) -> Result<()> {
     Ok(())
 }
 
+/// Reads a dataset file's bytes, refusing one larger than the default
+/// [`DatasetLimits`] before reading it.
+pub(crate) fn read_dataset_file(path: &Path) -> Result<Vec<u8>> {
+    let what = path.display().to_string();
+    let len = std::fs::metadata(path)
+        .with_context(|| format!("reading {what}"))?
+        .len();
+    DatasetLimits::default().check_file_size(len, &what)?;
+    std::fs::read(path).with_context(|| format!("reading {what}"))
+}
+
 /// Reads a split: the split file, and each content file (sorted), or the
 /// split file's own episodes when it has no content folder.
 pub(crate) fn read_split(
@@ -301,8 +312,7 @@ pub(crate) fn read_split(
     split: &str,
 ) -> Result<(ObjectNavDataset, Vec<(PathBuf, ObjectNavDataset)>)> {
     let (split_file, content) = split_paths(root, split);
-    let bytes = std::fs::read(&split_file)
-        .with_context(|| format!("reading the split file {}", split_file.display()))?;
+    let bytes = read_dataset_file(&split_file).context("reading the split file")?;
     let header = ObjectNavDataset::from_json_gz(&bytes, &split_file.display().to_string())?;
     let mut parts = Vec::new();
     if content.is_dir() {
@@ -312,7 +322,7 @@ pub(crate) fn read_split(
             .collect();
         files.sort();
         for f in files {
-            let bytes = std::fs::read(&f).with_context(|| format!("reading {}", f.display()))?;
+            let bytes = read_dataset_file(&f)?;
             let d = ObjectNavDataset::from_json_gz(&bytes, &f.display().to_string())?;
             parts.push((f, d));
         }
@@ -443,8 +453,7 @@ pub(crate) fn episode_scene(
 
 fn pickplace_demos(a: &DemoArgs, root: &Path, out_root: &Path) -> Result<()> {
     let (split_file, content) = split_paths(root, &a.split);
-    let header_bytes = std::fs::read(&split_file)
-        .with_context(|| format!("reading the split file {}", split_file.display()))?;
+    let header_bytes = read_dataset_file(&split_file).context("reading the split file")?;
     let header = PickPlaceDataset::from_json_gz(&header_bytes, &split_file.display().to_string())?;
     let mut files: Vec<PathBuf> = std::fs::read_dir(&content)
         .with_context(|| format!("reading {}", content.display()))?
@@ -454,7 +463,7 @@ fn pickplace_demos(a: &DemoArgs, root: &Path, out_root: &Path) -> Result<()> {
     files.sort();
     let mut parts = Vec::new();
     for f in files {
-        let bytes = std::fs::read(&f).with_context(|| format!("reading {}", f.display()))?;
+        let bytes = read_dataset_file(&f)?;
         parts.push((
             f.clone(),
             PickPlaceDataset::from_json_gz(&bytes, &f.display().to_string())?,

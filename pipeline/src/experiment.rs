@@ -546,6 +546,14 @@ struct Trained {
     chosen_epoch: usize,
 }
 
+/// The action-sampling stream of one policy on one episode. Every (policy,
+/// episode) pair starts its own stream from the same seed, so no result
+/// depends on which policy or episode was evaluated first, and the two
+/// imitators are compared under common random numbers.
+fn sampling_stream() -> Pcg64Mcg {
+    Pcg64Mcg::new(7)
+}
+
 /// Mean success and SPL of `policy` on the selection episodes.
 fn selection_score(
     c: &ExperimentConfig,
@@ -556,7 +564,7 @@ fn selection_score(
     for (home, d) in select {
         let mut env = Env::new(&home.ctx, task_config(c))?;
         for e in &d.episodes {
-            let mut rng = Pcg64Mcg::new(7);
+            let mut rng = sampling_stream();
             let sample = c.sample_actions;
             ms.push(evaluate_episode(&mut env, policy, e, sample.then_some(&mut rng))?.metrics);
         }
@@ -666,10 +674,10 @@ fn eval_home(
     let mut map = None;
     let mut actions = [[0u64; 6]; 4];
     for e in &d.episodes {
-        let mut rng = Pcg64Mcg::new(7);
+        let (mut ra, mut rb) = (sampling_stream(), sampling_stream());
         let sample = c.sample_actions;
-        let a = evaluate_episode(&mut seeing, &checkpoints[0], e, sample.then_some(&mut rng))?;
-        let b = evaluate_episode(&mut seeing, &checkpoints[1], e, sample.then_some(&mut rng))?;
+        let a = evaluate_episode(&mut seeing, &checkpoints[0], e, sample.then_some(&mut ra))?;
+        let b = evaluate_episode(&mut seeing, &checkpoints[1], e, sample.then_some(&mut rb))?;
         let sp = Rollout::of_demo(&shortest_path_demo(&mut env, e)?)?;
         let ex = Rollout::of_demo(&explorer.demonstrate(&mut env, e)?)?;
         per_episode.push(serde_json::json!({
@@ -745,7 +753,7 @@ fn eval_policies(
                     let mut out = vec![Vec::new(); policies.len()];
                     for e in &d.episodes {
                         for (p, row) in policies.iter().zip(&mut out) {
-                            let mut rng = Pcg64Mcg::new(7);
+                            let mut rng = sampling_stream();
                             let sample = c.sample_actions;
                             row.push(
                                 evaluate_episode(&mut env, p, e, sample.then_some(&mut rng))?

@@ -8,7 +8,7 @@ use clap::Args;
 use homeseek_geometry::Point3;
 use homeseek_geometry::formats::{LoadLimits, load_scene};
 use homeseek_render::gpu::GpuRasterizer;
-use homeseek_render::{Camera, Outputs, Rasterizer};
+use homeseek_render::{Camera, Outputs, Rasterizer, RenderError};
 use serde::Serialize;
 
 #[derive(Args)]
@@ -43,7 +43,8 @@ pub struct RenderArgs {
     #[arg(long)]
     json: bool,
     /// Which renderer: the CPU rasterizer, or the wgpu backend (a GPU, or
-    /// Mesa's lavapipe where there is none).
+    /// Mesa's lavapipe or llvmpipe where there is none; without a usable
+    /// adapter it says why and renders on the CPU).
     #[arg(long, value_enum, default_value_t = Backend::Cpu)]
     backend: Backend,
 }
@@ -69,9 +70,13 @@ struct Report {
     hfov_deg: f32,
     vfov_deg: f32,
     position: [f32; 3],
+    /// The backend that drew the frame.
     backend: Backend,
-    /// The GPU adapter, with `--backend gpu`.
+    /// The GPU adapter, when the GPU drew it.
     adapter: Option<String>,
+    /// Why `--backend gpu` fell back to the CPU.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gpu_unavailable: Option<String>,
     files: Vec<PathBuf>,
 }
 
@@ -138,6 +143,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
         bail!("--pos {:?}: expected three numbers x,y,z", a.pos)
     };
     let scene = load_scene(&a.scene, None, &LoadLimits::default())?;
+    let mut unavailable = None;
     let cam = Camera::from_agent(
         a.width,
         a.height,
@@ -147,13 +153,29 @@ pub fn run(a: RenderArgs) -> Result<()> {
         a.tilt.to_radians(),
         a.sensor_height,
     )?;
-    let (frame, adapter) = match a.backend {
-        Backend::Cpu => (Rasterizer::new(&scene.mesh).render(&cam), None),
-        Backend::Gpu => {
-            let gpu = GpuRasterizer::new(&scene.mesh)
-                .with_context(|| format!("{}: --backend gpu", a.scene.display()))?;
+    // Without a usable adapter, `--backend gpu` says why and renders on
+    // the CPU (the reference the GPU backend is tested against).
+    let gpu = match a.backend {
+        Backend::Cpu => None,
+        Backend::Gpu => match GpuRasterizer::new(&scene.mesh) {
+            Ok(g) => Some(g),
+            Err(e @ (RenderError::Gpu(_) | RenderError::GpuUnsupported { .. })) => {
+                eprintln!("warning: the GPU backend is unavailable ({e}); rendering on the CPU");
+                unavailable = Some(e.to_string());
+                None
+            }
+            Err(e) => return Err(e.into()),
+        },
+    };
+    let (frame, adapter, backend) = match &gpu {
+        None => (
+            Rasterizer::new(&scene.mesh).render(&cam),
+            None,
+            Backend::Cpu,
+        ),
+        Some(gpu) => {
             let mut frames = gpu.render_batch(&[cam], Outputs::ALL)?;
-            (frames.remove(0), Some(gpu.adapter_name()))
+            (frames.remove(0), Some(gpu.adapter_name()), Backend::Gpu)
         }
     };
     std::fs::create_dir_all(&a.out)
@@ -227,8 +249,9 @@ pub fn run(a: RenderArgs) -> Result<()> {
         hfov_deg: a.hfov,
         vfov_deg: cam.vfov_deg(),
         position: (cam.pose * Point3::origin()).into(),
-        backend: a.backend,
+        backend,
         adapter,
+        gpu_unavailable: unavailable,
         files: vec![rgb_path, depth_npy, depth_png, sem_npy, sem_png],
     };
     if a.json {

@@ -58,7 +58,7 @@ pub fn replay(a: ReplayArgs) -> Result<()> {
         cfg.sensor.rgb = false;
         cfg.sensor.depth = false;
         for f in files {
-            let bytes = std::fs::read(&f).with_context(|| format!("reading {}", f.display()))?;
+            let bytes = crate::episodes::read_dataset_file(&f)?;
             let d = PickPlaceDataset::from_json_gz(&bytes, &f.display().to_string())?;
             let Some(first) = d.episodes.first() else {
                 continue;

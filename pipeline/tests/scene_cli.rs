@@ -111,3 +111,27 @@ fn bad_input_is_a_clear_error() {
         "{err}"
     );
 }
+
+#[test]
+fn a_closed_pipe_ends_the_program_quietly() {
+    // `homeseek scene gen ... --json | head -0`: the reader is gone before
+    // the first line is written.
+    let dir = temp_dir("pipe");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_homeseek"))
+        .args(["scene", "gen", "--rooms", "3", "--out"])
+        .arg(&dir)
+        .arg("--json")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "status {:?}, stderr {err}",
+        out.status
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}

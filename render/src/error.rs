@@ -40,4 +40,12 @@ pub enum RenderError {
     /// The GPU backend failed (no adapter, out of memory, a device error).
     #[error("GPU backend: {0}")]
     Gpu(String),
+    /// The adapter lacks a capability the GPU backend needs.
+    #[error("GPU backend: the adapter {adapter} lacks {missing}")]
+    GpuUnsupported {
+        /// The adapter's name and backend.
+        adapter: String,
+        /// What it lacks (a format, a limit, a feature).
+        missing: String,
+    },
 }

@@ -3,17 +3,26 @@
 //! A batch of cameras is drawn in one render pass into an atlas: each
 //! camera gets its own viewport, and one draw call per camera selects its
 //! matrices by instance index, so a whole batch is one submission and one
-//! read-back. Three colour targets come back: `Rgba8Unorm` colour, `R32Float`
-//! planar depth (interpolated in camera space, so exact at each pixel, and 0
-//! where nothing was drawn) and `R32Uint` instance ids. Depth testing uses
+//! read-back. Three colour targets come back: `Rgba8Unorm` colour, planar
+//! depth (interpolated in camera space, so exact at each pixel, and 0 where
+//! nothing was drawn; stored as the bits of an `f32` in an `R32Uint` target,
+//! since float targets are not renderable on GLES and WebGL2) and `R32Uint`
+//! instance ids. Cameras come from a uniform array (storage buffers are not
+//! readable from vertex shaders on every adapter). Depth testing uses
 //! reversed z with an infinite far plane (`z = near / depth`), which keeps
 //! full float precision at every distance; the far plane is applied per
 //! fragment.
 //!
 //! The adapter is whatever wgpu finds: a real GPU, or on a machine without
 //! one Mesa's software Vulkan driver (lavapipe; Debian's
-//! `mesa-vulkan-drivers`). `WGPU_BACKEND` (e.g. `vulkan`) and
-//! `WGPU_ADAPTER_NAME` choose among several, as everywhere in wgpu.
+//! `mesa-vulkan-drivers`) or its OpenGL one (llvmpipe through EGL;
+//! `libgl1-mesa-dri`, `libegl-mesa0`). `WGPU_BACKEND` (e.g. `vulkan`, `gl`)
+//! and `WGPU_ADAPTER_NAME` choose among several, as everywhere in wgpu;
+//! [`GpuRasterizer::with_backends`] chooses in code. Before it creates
+//! anything the backend checks what the adapter can do (render target
+//! formats, colour attachments, uniform buffer size), so an adapter that
+//! cannot run it gives [`RenderError::GpuUnsupported`] naming the missing
+//! capability, never a panic.
 //!
 //! ```no_run
 //! use homeseek_geometry::procgen::{generate_home, HomeParams};
@@ -42,6 +51,9 @@ use crate::camera::Camera;
 use crate::error::RenderError;
 use crate::frame::{Frame, Outputs};
 use crate::raster::Renderer;
+
+/// wgpu's backend set, for [`GpuRasterizer::with_backends`].
+pub use wgpu::Backends;
 
 /// The most pixels drawn in one submission (bounds the memory of the
 /// atlas and its read-back buffers: 28 bytes a pixel).
@@ -80,17 +92,88 @@ fn gpu_err(what: &str, e: impl core::fmt::Display) -> RenderError {
     RenderError::Gpu(format!("{what}: {e}"))
 }
 
+/// The colour targets, in attachment order: colour, planar depth (as the
+/// bits of an `f32`, so it works where float targets are not renderable,
+/// as on GLES and WebGL2) and instance ids.
+const TARGET_FORMATS: [wgpu::TextureFormat; 3] = [
+    wgpu::TextureFormat::Rgba8Unorm,
+    wgpu::TextureFormat::R32Uint,
+    wgpu::TextureFormat::R32Uint,
+];
+
+/// Cameras per submission: the shader reads them from a uniform array of
+/// this length (uniform buffers, unlike storage buffers in vertex shaders,
+/// exist on every adapter wgpu supports, GL and WebGL2 included).
+pub const CAMERAS_PER_SUBMISSION: usize = 64;
+
+/// What the backend needs of an adapter, checked before anything is made,
+/// so a missing capability is a typed error naming it, not a panic.
+fn check_capabilities(adapter: &wgpu::Adapter) -> Result<(), RenderError> {
+    let info = adapter.get_info();
+    let unsupported = |missing: String| RenderError::GpuUnsupported {
+        adapter: format!("{} ({:?})", info.name, info.backend),
+        missing,
+    };
+    let read_back = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
+    let needs = TARGET_FORMATS.map(|f| (f, read_back)).into_iter().chain([(
+        wgpu::TextureFormat::Depth32Float,
+        wgpu::TextureUsages::RENDER_ATTACHMENT,
+    )]);
+    for (format, usage) in needs {
+        let allowed = adapter.get_texture_format_features(format).allowed_usages;
+        if !allowed.contains(usage) {
+            return Err(unsupported(format!("{format:?} render targets")));
+        }
+    }
+    let limits = adapter.limits();
+    if limits.max_color_attachments < TARGET_FORMATS.len() as u32 {
+        return Err(unsupported(format!(
+            "{} colour attachments (it has {})",
+            TARGET_FORMATS.len(),
+            limits.max_color_attachments
+        )));
+    }
+    let uniform = (CAMERAS_PER_SUBMISSION * CAMERA_BYTES) as u64;
+    if limits.max_uniform_buffer_binding_size < uniform {
+        return Err(unsupported(format!(
+            "a {uniform}-byte uniform buffer (it allows {})",
+            limits.max_uniform_buffer_binding_size
+        )));
+    }
+    Ok(())
+}
+
 impl GpuRasterizer {
-    /// Finds an adapter, opens a device and uploads `mesh`.
+    /// Finds an adapter (`WGPU_BACKEND` and `WGPU_ADAPTER_NAME` choose, as
+    /// everywhere in wgpu), opens a device and uploads `mesh`.
     ///
-    /// Errors when there is no adapter (no GPU and no software driver), or
-    /// the mesh is empty or too large for one vertex buffer.
+    /// Errors when there is no adapter (no GPU and no software driver), the
+    /// adapter lacks a capability the backend needs
+    /// ([`RenderError::GpuUnsupported`] names it), or the mesh is empty or
+    /// too large for one vertex buffer.
     pub fn new(mesh: &TriMesh) -> Result<GpuRasterizer, RenderError> {
+        Self::with_instance(
+            mesh,
+            wgpu::InstanceDescriptor::new_without_display_handle_from_env(),
+        )
+    }
+
+    /// As [`GpuRasterizer::new`], on the given backends only (for example
+    /// `wgpu::Backends::GL` for OpenGL/GLES); the environment is ignored.
+    pub fn with_backends(mesh: &TriMesh, backends: Backends) -> Result<GpuRasterizer, RenderError> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = backends;
+        Self::with_instance(mesh, desc)
+    }
+
+    fn with_instance(
+        mesh: &TriMesh,
+        desc: wgpu::InstanceDescriptor,
+    ) -> Result<GpuRasterizer, RenderError> {
         if mesh.num_triangles() == 0 {
             return Err(RenderError::Gpu("the mesh has no triangles".into()));
         }
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let instance = wgpu::Instance::new(desc);
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::HighPerformance,
             ..Default::default()
@@ -101,6 +184,7 @@ impl GpuRasterizer {
                 e,
             )
         })?;
+        check_capabilities(&adapter)?;
         let info = adapter.get_info();
         let limits = adapter.limits();
         let max_side = limits.max_texture_dimension_2d;
@@ -113,6 +197,13 @@ impl GpuRasterizer {
             trace: wgpu::Trace::Off,
         }))
         .map_err(|e| gpu_err("the adapter refused a device", e))?;
+        // wgpu's default handler panics on any error outside an error
+        // scope. Every call here runs inside one; anything that still
+        // escapes (a lost device) is logged, never a panic in the caller.
+        device.on_uncaptured_error(std::sync::Arc::new(|e| {
+            std::eprintln!("homeseek-render: wgpu error outside a scope: {e}");
+        }));
+        let setup = device.push_error_scope(wgpu::ErrorFilter::Validation);
 
         let bytes = (mesh.num_triangles() as u64) * 3 * VERTEX_BYTES;
         if bytes > limits.max_buffer_size {
@@ -136,7 +227,7 @@ impl GpuRasterizer {
                 binding: 0,
                 visibility: wgpu::ShaderStages::VERTEX,
                 ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Storage { read_only: true },
+                    ty: wgpu::BufferBindingType::Uniform,
                     has_dynamic_offset: false,
                     min_binding_size: None,
                 },
@@ -203,15 +294,17 @@ impl GpuRasterizer {
                 module: &module,
                 entry_point: Some("fs"),
                 compilation_options: Default::default(),
-                targets: &[
-                    target(wgpu::TextureFormat::Rgba8Unorm),
-                    target(wgpu::TextureFormat::R32Float),
-                    target(wgpu::TextureFormat::R32Uint),
-                ],
+                targets: &TARGET_FORMATS.map(target),
             }),
             multiview_mask: None,
             cache: None,
         });
+        if let Some(e) = pollster::block_on(setup.pop()) {
+            return Err(RenderError::GpuUnsupported {
+                adapter: format!("{} ({:?})", info.name, info.backend),
+                missing: format!("a pipeline it accepts: {e}"),
+            });
+        }
         Ok(GpuRasterizer {
             device,
             queue,
@@ -265,7 +358,11 @@ impl GpuRasterizer {
         // a row of 4-byte texels is a multiple of 256 bytes.
         let cols = (self.max_side / w).max(1);
         let by_pixels = (MAX_BATCH_PIXELS / (w as u64 * h as u64)).max(1) as u32;
-        let per_batch = cols.saturating_mul(self.max_side / h).min(by_pixels).max(1);
+        let per_batch = cols
+            .saturating_mul(self.max_side / h)
+            .min(by_pixels)
+            .min(CAMERAS_PER_SUBMISSION as u32)
+            .max(1);
         let mut frames = Vec::with_capacity(cameras.len());
         for chunk in cameras.chunks(per_batch as usize) {
             let n = chunk.len() as u32;
@@ -296,13 +393,15 @@ impl GpuRasterizer {
             *guard = Some(self.make_targets(atlas));
         }
         let targets = guard.as_ref().expect("made above");
-        let camera_data: Vec<u8> = cameras.iter().flat_map(camera_bytes).collect();
+        // The shader's uniform array has a fixed length: pad to it.
+        let mut camera_data: Vec<u8> = cameras.iter().flat_map(camera_bytes).collect();
+        camera_data.resize(CAMERAS_PER_SUBMISSION * CAMERA_BYTES, 0);
         let camera_buffer = self
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("homeseek camera batch"),
                 contents: &camera_data,
-                usage: wgpu::BufferUsages::STORAGE,
+                usage: wgpu::BufferUsages::UNIFORM,
             });
         let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("homeseek cameras"),
@@ -474,9 +573,9 @@ impl GpuRasterizer {
         };
         Targets {
             size,
-            color: texture(wgpu::TextureFormat::Rgba8Unorm, out),
-            depth: texture(wgpu::TextureFormat::R32Float, out),
-            ids: texture(wgpu::TextureFormat::R32Uint, out),
+            color: texture(TARGET_FORMATS[0], out),
+            depth: texture(TARGET_FORMATS[1], out),
+            ids: texture(TARGET_FORMATS[2], out),
             zbuffer: texture(
                 wgpu::TextureFormat::Depth32Float,
                 wgpu::TextureUsages::RENDER_ATTACHMENT,

@@ -11,7 +11,8 @@ struct Cam {
     clip: vec4<f32>,
 };
 
-@group(0) @binding(0) var<storage, read> cams: array<Cam>;
+// As many as `CAMERAS_PER_SUBMISSION` in gpu.rs.
+@group(0) @binding(0) var<uniform> cams: array<Cam, 64>;
 
 struct VOut {
     @builtin(position) pos: vec4<f32>,
@@ -51,7 +52,8 @@ fn vs(
 
 struct FOut {
     @location(0) color: vec4<f32>,
-    @location(1) depth: f32,
+    // The depth's f32 bits (float targets are not renderable everywhere).
+    @location(1) depth: u32,
     @location(2) id: u32,
 };
 
@@ -62,7 +64,7 @@ fn fs(i: VOut) -> FOut {
     }
     var o: FOut;
     o.color = vec4<f32>(i.color, 1.0);
-    o.depth = i.depth;
+    o.depth = bitcast<u32>(i.depth);
     o.id = i.id;
     return o;
 }

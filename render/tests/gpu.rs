@@ -1,33 +1,94 @@
 //! The wgpu backend against the CPU rasterizer (the crate's tests build
-//! with `gpu` on). Without an adapter these tests print that they skip;
-//! CI runs them on Mesa's lavapipe with `HOMESEEK_REQUIRE_GPU=1`, so that a
-//! missing adapter fails there.
+//! with `gpu` on), on whatever adapter the environment picks and on the
+//! Vulkan and GL backends one by one. Where a backend has no adapter these
+//! tests print that they skip. `HOMESEEK_REQUIRE_GPU` makes a missing
+//! adapter a failure: `1` for the environment's adapter, or a list such as
+//! `vulkan,gl` for those backends too (CI installs Mesa's lavapipe and its
+//! GL driver and sets the list).
 
 use homeseek_geometry::TriMesh;
 use homeseek_geometry::procgen::{HomeParams, generate_home};
 use homeseek_nav::{NavMesh, NavMeshSettings};
-use homeseek_render::gpu::GpuRasterizer;
+use homeseek_render::gpu::{Backends, GpuRasterizer};
 use homeseek_render::{Camera, Outputs, Rasterizer, RenderError};
 use rand_core::{Rng, SeedableRng};
 
-fn gpu_for(mesh: &TriMesh) -> Option<GpuRasterizer> {
-    match GpuRasterizer::new(mesh) {
+/// Which adapter a test asks for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Backend {
+    /// Whatever `WGPU_BACKEND` and the machine give.
+    FromEnv,
+    Vulkan,
+    Gl,
+}
+
+fn required(backend: Backend) -> bool {
+    let Some(v) = std::env::var_os("HOMESEEK_REQUIRE_GPU") else {
+        return false;
+    };
+    let v = v.to_string_lossy().to_ascii_lowercase();
+    match backend {
+        Backend::FromEnv => true,
+        Backend::Vulkan => v.split(',').any(|b| b.trim() == "vulkan"),
+        Backend::Gl => v.split(',').any(|b| b.trim() == "gl"),
+    }
+}
+
+fn gpu_on(mesh: &TriMesh, backend: Backend) -> Option<GpuRasterizer> {
+    let made = match backend {
+        Backend::FromEnv => GpuRasterizer::new(mesh),
+        Backend::Vulkan => GpuRasterizer::with_backends(mesh, Backends::VULKAN),
+        Backend::Gl => GpuRasterizer::with_backends(mesh, Backends::GL),
+    };
+    match made {
         Ok(g) => {
-            println!("adapter: {}", g.adapter_name());
+            println!("{backend:?} adapter: {}", g.adapter_name());
             Some(g)
         }
-        Err(e) if std::env::var_os("HOMESEEK_REQUIRE_GPU").is_none() => {
-            println!("skipped, no adapter: {e}");
+        // Without an adapter, or with one that lacks a capability, the
+        // answer is a typed error, never a panic.
+        Err(e @ (RenderError::Gpu(_) | RenderError::GpuUnsupported { .. }))
+            if !required(backend) =>
+        {
+            println!("skipped, {backend:?}: {e}");
             None
         }
-        Err(e) => panic!("HOMESEEK_REQUIRE_GPU is set but: {e}"),
+        Err(e) => panic!("HOMESEEK_REQUIRE_GPU asks for {backend:?} but: {e}"),
     }
+}
+
+fn gpu_for(mesh: &TriMesh) -> Option<GpuRasterizer> {
+    gpu_on(mesh, Backend::FromEnv)
 }
 
 #[test]
 fn gpu_agrees_with_cpu() {
+    agrees_with_cpu(Backend::FromEnv, 4);
+}
+
+#[test]
+fn vulkan_agrees_with_cpu() {
+    agrees_with_cpu(Backend::Vulkan, 1);
+}
+
+#[test]
+fn gl_agrees_with_cpu() {
+    agrees_with_cpu(Backend::Gl, 1);
+}
+
+#[test]
+fn no_adapter_is_a_typed_error() {
+    let scene = generate_home(&HomeParams::default(), 3).unwrap();
+    match GpuRasterizer::with_backends(&scene.mesh, Backends::empty()) {
+        Err(RenderError::Gpu(m)) => assert!(m.contains("no GPU adapter"), "{m}"),
+        Err(e) => panic!("expected no adapter, got {e}"),
+        Ok(g) => panic!("no backends, yet an adapter: {}", g.adapter_name()),
+    }
+}
+
+fn agrees_with_cpu(backend: Backend, homes: u64) {
     let (mut pixels, mut depth_ok, mut sem_ok, mut hits) = (0usize, 0usize, 0usize, 0usize);
-    for seed in 0..4u64 {
+    for seed in 0..homes {
         let scene = generate_home(
             &HomeParams {
                 rooms: 5 + 2 * seed as usize,
@@ -36,7 +97,7 @@ fn gpu_agrees_with_cpu() {
             seed,
         )
         .unwrap();
-        let Some(gpu) = gpu_for(&scene.mesh) else {
+        let Some(gpu) = gpu_on(&scene.mesh, backend) else {
             return;
         };
         let nav = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();

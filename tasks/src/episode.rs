@@ -261,9 +261,19 @@ impl ObjectNavDataset {
         d
     }
 
-    /// Parses a `.json.gz` file's bytes (gzip, or plain JSON).
+    /// Parses a `.json.gz` file's bytes (gzip, or plain JSON) within the
+    /// default [`DatasetLimits`].
     pub fn from_json_gz(bytes: &[u8], what: &str) -> Result<Self, TaskError> {
-        let json = gunzip(bytes, what)?;
+        Self::from_json_gz_within(bytes, what, &DatasetLimits::default())
+    }
+
+    /// Parses a `.json.gz` file's bytes within `limits`.
+    pub fn from_json_gz_within(
+        bytes: &[u8],
+        what: &str,
+        limits: &DatasetLimits,
+    ) -> Result<Self, TaskError> {
+        let json = gunzip(bytes, what, limits)?;
         let d: ObjectNavDataset =
             serde_json::from_slice(&json).map_err(|e| TaskError::Dataset {
                 what: what.into(),
@@ -339,21 +349,80 @@ impl ObjectNavDataset {
     }
 }
 
-/// Decompresses gzip bytes; plain JSON passes through.
-pub(crate) fn gunzip(bytes: &[u8], what: &str) -> Result<Vec<u8>, TaskError> {
-    if bytes.starts_with(&[0x1f, 0x8b]) {
-        let mut out = Vec::new();
-        flate2::read::GzDecoder::new(bytes)
-            .take(4 << 30)
-            .read_to_end(&mut out)
-            .map_err(|e| TaskError::Dataset {
-                what: what.into(),
-                problem: format!("corrupt gzip: {e}"),
-            })?;
-        Ok(out)
-    } else {
-        Ok(bytes.to_vec())
+/// Size limits applied while reading a dataset, so a hostile file (a small
+/// gzip that inflates to gigabytes) fails in bounded memory with an error
+/// that names the limit, instead of exhausting the machine.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DatasetLimits {
+    /// Largest file read, in bytes (compressed, as on disk).
+    pub max_file_bytes: u64,
+    /// Most bytes a file may decompress to.
+    pub max_decompressed_bytes: u64,
+}
+
+impl Default for DatasetLimits {
+    /// 1 GiB on disk and 1 GiB decompressed: above Habitat-Web's largest
+    /// per-scene demonstration files, far below what a machine can hold.
+    fn default() -> Self {
+        DatasetLimits {
+            max_file_bytes: 1 << 30,
+            max_decompressed_bytes: 1 << 30,
+        }
     }
+}
+
+impl DatasetLimits {
+    /// Refuses `bytes` over [`DatasetLimits::max_file_bytes`].
+    ///
+    /// ```
+    /// use homeseek_tasks::DatasetLimits;
+    /// let tight = DatasetLimits { max_file_bytes: 4, ..DatasetLimits::default() };
+    /// assert!(tight.check_file_size(10, "a.json.gz").is_err());
+    /// assert!(tight.check_file_size(4, "a.json.gz").is_ok());
+    /// ```
+    pub fn check_file_size(&self, len: u64, what: &str) -> Result<(), TaskError> {
+        if len > self.max_file_bytes {
+            return Err(TaskError::Dataset {
+                what: what.into(),
+                problem: format!(
+                    "is {len} bytes, over the {}-byte limit (DatasetLimits::max_file_bytes)",
+                    self.max_file_bytes
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Decompresses gzip bytes within the limits; plain JSON passes through.
+pub(crate) fn gunzip(
+    bytes: &[u8],
+    what: &str,
+    limits: &DatasetLimits,
+) -> Result<Vec<u8>, TaskError> {
+    limits.check_file_size(bytes.len() as u64, what)?;
+    if !bytes.starts_with(&[0x1f, 0x8b]) {
+        return Ok(bytes.to_vec());
+    }
+    let cap = limits.max_decompressed_bytes;
+    let mut out = Vec::new();
+    // One byte past the limit tells "exactly at the limit" from "over it".
+    flate2::read::MultiGzDecoder::new(bytes)
+        .take(cap.saturating_add(1))
+        .read_to_end(&mut out)
+        .map_err(|e| TaskError::Dataset {
+            what: what.into(),
+            problem: format!("corrupt gzip: {e}"),
+        })?;
+    if out.len() as u64 > cap {
+        return Err(TaskError::Dataset {
+            what: what.into(),
+            problem: format!(
+                "decompresses to more than {cap} bytes (DatasetLimits::max_decompressed_bytes)"
+            ),
+        });
+    }
+    Ok(out)
 }
 
 /// Compresses bytes with gzip.

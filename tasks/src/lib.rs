@@ -32,7 +32,7 @@ pub use env::{
     TaskConfig,
 };
 pub use episode::{
-    AgentStateRecord, EpisodeInfo, ObjectGoal, ObjectNavDataset, ObjectNavEpisode,
+    AgentStateRecord, DatasetLimits, EpisodeInfo, ObjectGoal, ObjectNavDataset, ObjectNavEpisode,
     ObjectStateRecord, ReplayStep, SCHEMA_VERSION, ViewPoint,
 };
 pub use error::TaskError;

@@ -11,7 +11,7 @@ use rand_core::Rng;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use crate::episode::{ReplayStep, SCHEMA_VERSION, gunzip, gzip};
+use crate::episode::{DatasetLimits, ReplayStep, SCHEMA_VERSION, gunzip, gzip};
 use crate::error::TaskError;
 
 /// An object of a Pick-and-Place episode (the one to move, or the receptacle).
@@ -116,13 +116,34 @@ pub struct PickPlaceDataset {
 }
 
 impl PickPlaceDataset {
-    /// Parses `.json.gz` bytes (or plain JSON).
+    /// Parses `.json.gz` bytes (or plain JSON) within the default
+    /// [`DatasetLimits`].
     pub fn from_json_gz(bytes: &[u8], what: &str) -> Result<Self, TaskError> {
-        let json = gunzip(bytes, what)?;
-        serde_json::from_slice(&json).map_err(|e| TaskError::Dataset {
-            what: what.into(),
-            problem: format!("not a Pick-and-Place dataset: {e}"),
-        })
+        Self::from_json_gz_within(bytes, what, &DatasetLimits::default())
+    }
+
+    /// Parses `.json.gz` bytes within `limits`; a newer `homeseek_schema`
+    /// is refused.
+    pub fn from_json_gz_within(
+        bytes: &[u8],
+        what: &str,
+        limits: &DatasetLimits,
+    ) -> Result<Self, TaskError> {
+        let json = gunzip(bytes, what, limits)?;
+        let d: PickPlaceDataset =
+            serde_json::from_slice(&json).map_err(|e| TaskError::Dataset {
+                what: what.into(),
+                problem: format!("not a Pick-and-Place dataset: {e}"),
+            })?;
+        if let Some(v) = d.homeseek_schema
+            && v > SCHEMA_VERSION
+        {
+            return Err(TaskError::Dataset {
+                what: what.into(),
+                problem: format!("homeseek_schema {v} is newer than this build's {SCHEMA_VERSION}"),
+            });
+        }
+        Ok(d)
     }
 
     /// Writes gzip-compressed JSON.

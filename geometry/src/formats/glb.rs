@@ -13,15 +13,19 @@
 use std::collections::HashMap;
 use std::ops::Range;
 use std::string::String;
+use std::vec::Vec;
 
+use super::gltf_doc::{
+    Gltf, MODE_TRIANGLE_FAN, MODE_TRIANGLE_STRIP, MODE_TRIANGLES, SRC, instance_from_extras,
+    local_transform, node_name,
+};
 use super::{FormatError, ImportedMesh, LoadLimits};
 use crate::math::Point3;
 use crate::scene::Scene;
 
-const SRC: &str = "<glb>";
-
 /// What makes two primitives share vertices: the node (its transform) and
 /// the position, colour and UV accessors (or the material, without colours).
+/// The key's material is `None` for primitives without one.
 type VertexSource = (usize, usize, Option<usize>, Option<usize>, Option<usize>);
 
 /// Serialises the scene's mesh as a GLB file.
@@ -139,58 +143,6 @@ pub fn import_glb(bytes: &[u8], limits: &LoadLimits) -> Result<ImportedMesh, For
     )
 }
 
-fn instance_from_extras(extras: &gltf::json::Extras) -> Option<u32> {
-    let raw = extras.as_ref()?;
-    let v: serde_json::Value = serde_json::from_str(raw.get()).ok()?;
-    v.get("homeseek_instance_id")?
-        .as_u64()
-        .and_then(|i| u32::try_from(i).ok())
-}
-
-/// Checks that an accessor's bytes lie inside its buffer before anything reads them.
-fn check_accessor(
-    a: &gltf::Accessor<'_>,
-    buffers: &[Vec<u8>],
-    what: &str,
-) -> Result<(), FormatError> {
-    let err = |m: String| Err(FormatError::new(SRC, m));
-    if a.sparse().is_some() {
-        return err(format!(
-            "{what} accessor {} is sparse, which homeseek does not read",
-            a.index()
-        ));
-    }
-    let Some(view) = a.view() else {
-        return err(format!("{what} accessor {} has no buffer view", a.index()));
-    };
-    let buf = &buffers[view.buffer().index()];
-    let view_end = view.offset().checked_add(view.length());
-    if view_end.is_none_or(|e| e > buf.len()) {
-        return err(format!(
-            "buffer view {} runs past the end of its {}-byte buffer",
-            view.index(),
-            buf.len()
-        ));
-    }
-    let elem = a.size();
-    let stride = view.stride().unwrap_or(elem).max(elem);
-    if a.count() > 0 {
-        let need = (a.count() - 1)
-            .checked_mul(stride)
-            .and_then(|x| x.checked_add(elem))
-            .and_then(|x| x.checked_add(a.offset()));
-        if need.is_none_or(|n| n > view.length()) {
-            return err(format!(
-                "{what} accessor {} claims {} elements, more than its {}-byte buffer view holds",
-                a.index(),
-                a.count(),
-                view.length()
-            ));
-        }
-    }
-    Ok(())
-}
-
 /// Reads glTF 2.0 (binary or JSON); `resolve` fetches external buffers by URI.
 pub fn import_gltf(
     bytes: &[u8],
@@ -198,119 +150,68 @@ pub fn import_gltf(
     limits: &LoadLimits,
 ) -> Result<ImportedMesh, FormatError> {
     let err = |m: String| FormatError::new(SRC, m);
-    let g = gltf::Gltf::from_slice(bytes)
-        .map_err(|e| err(format!("not a valid glTF 2.0 file: {e}")))?;
-    let mut buffers = Vec::new();
-    for b in g.document.buffers() {
-        let data = match b.source() {
-            gltf::buffer::Source::Bin => g
-                .blob
-                .clone()
-                .ok_or_else(|| err("buffer 0 refers to a missing BIN chunk".into()))?,
-            gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
-                return Err(err(
-                    "embedded data: URIs are not supported; convert to .glb".into(),
-                ));
-            }
-            gltf::buffer::Source::Uri(uri) => resolve(uri).map_err(err)?,
-        };
-        if data.len() < b.length() {
-            return Err(err(format!(
-                "buffer {} declares {} bytes but has {}",
-                b.index(),
-                b.length(),
-                data.len()
-            )));
-        }
-        buffers.push(data);
-    }
+    let g = Gltf::parse(bytes, resolve)?;
     let mut out = ImportedMesh::default();
     let mut uvs: Vec<Option<[f32; 2]>> = Vec::new();
     let mut shared: HashMap<VertexSource, u32> = HashMap::new();
-    let roots: Vec<gltf::Node<'_>> = match g
-        .document
-        .default_scene()
-        .or_else(|| g.document.scenes().next())
-    {
-        Some(s) => s.nodes().collect(),
-        None => g.document.nodes().collect(),
-    };
-    let mut stack: Vec<(gltf::Node<'_>, nalgebra::Matrix4<f32>, usize)> = roots
+    // glTF's nodes form disjoint trees: each is visited once, so a file
+    // whose nodes share children or form a cycle is refused, not expanded.
+    let mut visited = vec![false; g.doc.nodes.len()];
+    let mut stack: Vec<(usize, nalgebra::Matrix4<f32>, usize)> = g
+        .roots()?
         .into_iter()
         .rev()
         .map(|n| (n, nalgebra::Matrix4::identity(), 0))
         .collect();
-    while let Some((node, parent, depth)) = stack.pop() {
+    while let Some((ni, parent, depth)) = stack.pop() {
         if depth > 64 {
             return Err(err("node hierarchy is deeper than 64 levels".into()));
         }
-        let local = nalgebra::Matrix4::from_column_slice(node.transform().matrix().as_flattened());
-        let world = parent * local;
-        if !world.iter().all(|v| v.is_finite()) {
+        let node = g.node(ni)?;
+        if std::mem::replace(&mut visited[ni], true) {
             return Err(err(format!(
-                "node {} has a non-finite transform",
-                node.index()
+                "node {ni} is reached twice (a shared child or a cycle)"
             )));
+        }
+        let world = parent * local_transform(node);
+        if !world.iter().all(|v| v.is_finite()) {
+            return Err(err(format!("node {ni} has a non-finite transform")));
         }
         let identity = world == nalgebra::Matrix4::identity();
         let first = out.mesh.num_triangles();
-        if let Some(mesh) = node.mesh() {
-            for prim in mesh.primitives() {
-                use gltf::mesh::Mode;
-                let mode = prim.mode();
+        if let Some(mi) = node.mesh {
+            let mesh = g.mesh(mi)?;
+            for (pi, prim) in mesh.primitives.iter().enumerate() {
+                let mode = prim.mode;
                 if !matches!(
                     mode,
-                    Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+                    MODE_TRIANGLES | MODE_TRIANGLE_STRIP | MODE_TRIANGLE_FAN
                 ) {
-                    continue;
+                    continue; // points and lines have no surface
                 }
-                let pos_acc = prim.get(&gltf::Semantic::Positions).ok_or_else(|| {
-                    err(format!(
-                        "mesh {} primitive {} has no POSITION",
-                        mesh.index(),
-                        prim.index()
-                    ))
-                })?;
-                check_accessor(&pos_acc, &buffers, "POSITION")?;
-                let col_acc = prim.get(&gltf::Semantic::Colors(0));
-                if let Some(a) = &col_acc {
-                    check_accessor(a, &buffers, "COLOR_0")?;
-                }
-                let uv_acc = prim.get(&gltf::Semantic::TexCoords(0));
-                if let Some(a) = &uv_acc {
-                    check_accessor(a, &buffers, "TEXCOORD_0")?;
-                }
-                if let Some(a) = prim.indices() {
-                    check_accessor(&a, &buffers, "index")?;
-                }
-                let nv = pos_acc.count();
-                if out.mesh.num_vertices() + nv > limits.max_vertices {
+                let pos = *prim
+                    .attributes
+                    .get("POSITION")
+                    .ok_or_else(|| err(format!("mesh {mi} primitive {pi} has no POSITION")))?;
+                let col = prim.attributes.get("COLOR_0").copied();
+                let uv = prim.attributes.get("TEXCOORD_0").copied();
+                let nv = g.count(pos, "POSITION")?;
+                if out.mesh.num_vertices().saturating_add(nv) > limits.max_vertices {
                     return Err(err(format!("more than {} vertices", limits.max_vertices)));
                 }
-                let reader = prim.reader(|b| buffers.get(b.index()).map(|v| v.as_slice()));
-                let material_color = {
-                    let f = prim.material().pbr_metallic_roughness().base_color_factor();
-                    f.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8)
-                };
                 let key = (
-                    node.index(),
-                    pos_acc.index(),
-                    col_acc.as_ref().map(|a| a.index()),
-                    uv_acc.as_ref().map(|a| a.index()),
-                    if col_acc.is_none() {
-                        prim.material().index()
-                    } else {
-                        None
-                    },
+                    ni,
+                    pos,
+                    col,
+                    uv,
+                    if col.is_none() { prim.material } else { None },
                 );
                 let base = match shared.get(&key) {
                     Some(&b) => b,
                     None => {
                         let b = out.mesh.num_vertices() as u32;
-                        let positions = reader
-                            .read_positions()
-                            .ok_or_else(|| err("unreadable POSITION".into()))?;
-                        for p in positions {
+                        let material_color = g.material_color(prim)?;
+                        for p in g.positions(pos)? {
                             let p = Point3::from(p);
                             let p = if identity {
                                 p
@@ -319,8 +220,8 @@ pub fn import_gltf(
                             };
                             out.mesh.positions.push(p);
                         }
-                        match reader.read_colors(0) {
-                            Some(c) => out.mesh.colors.extend(c.into_rgba_u8()),
+                        match col {
+                            Some(c) => out.mesh.colors.extend(g.colors(c)?),
                             None => out
                                 .mesh
                                 .colors
@@ -329,8 +230,8 @@ pub fn import_gltf(
                         if out.mesh.colors.len() != out.mesh.positions.len() {
                             return Err(err("COLOR_0 and POSITION counts differ".into()));
                         }
-                        match reader.read_tex_coords(0) {
-                            Some(t) => uvs.extend(t.into_f32().map(Some)),
+                        match uv {
+                            Some(t) => uvs.extend(g.tex_coords(t)?.into_iter().map(Some)),
                             None => uvs.extend(std::iter::repeat_n(None, nv)),
                         }
                         if uvs.len() != out.mesh.positions.len() {
@@ -340,13 +241,25 @@ pub fn import_gltf(
                         b
                     }
                 };
-                let idx: Vec<u32> = match reader.read_indices() {
-                    Some(i) => i.into_u32().collect(),
+                let idx: Vec<u32> = match prim.indices {
+                    Some(i) => g.indices(i)?,
                     None => (0..nv as u32).collect(),
                 };
+                let n_tris = match mode {
+                    MODE_TRIANGLES => idx.len() / 3,
+                    _ => idx.len().saturating_sub(2),
+                };
+                if out.mesh.num_triangles().saturating_add(n_tris) > limits.max_triangles {
+                    return Err(err(format!("more than {} triangles", limits.max_triangles)));
+                }
+                if let Some(bad) = idx.iter().find(|&&i| i as usize >= nv) {
+                    return Err(err(format!(
+                        "mesh {mi} primitive {pi} uses vertex {bad} but has {nv} vertices"
+                    )));
+                }
                 let tris: Vec<[u32; 3]> = match mode {
-                    Mode::Triangles => idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
-                    Mode::TriangleStrip => (2..idx.len())
+                    MODE_TRIANGLES => idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+                    MODE_TRIANGLE_STRIP => (2..idx.len())
                         .map(|i| {
                             if i % 2 == 0 {
                                 [idx[i - 2], idx[i - 1], idx[i]]
@@ -359,18 +272,8 @@ pub fn import_gltf(
                         .map(|i| [idx[0], idx[i - 1], idx[i]])
                         .collect(),
                 };
-                if out.mesh.num_triangles() + tris.len() > limits.max_triangles {
-                    return Err(err(format!("more than {} triangles", limits.max_triangles)));
-                }
-                if let Some(bad) = idx.iter().find(|&&i| i as usize >= nv) {
-                    return Err(err(format!(
-                        "mesh {} primitive {} uses vertex {bad} but has {nv} vertices",
-                        mesh.index(),
-                        prim.index()
-                    )));
-                }
-                let instance = instance_from_extras(prim.extras())
-                    .or_else(|| instance_from_extras(node.extras()))
+                let instance = instance_from_extras(&prim.extras)
+                    .or_else(|| instance_from_extras(&node.extras))
                     .unwrap_or(0);
                 for t in tris {
                     out.mesh.push_triangle(t.map(|i| i + base), instance);
@@ -379,14 +282,9 @@ pub fn import_gltf(
         }
         let range: Range<usize> = first..out.mesh.num_triangles();
         if !range.is_empty() {
-            out.parts.push((
-                node.name()
-                    .map(String::from)
-                    .unwrap_or_else(|| format!("node_{}", node.index())),
-                range,
-            ));
+            out.parts.push((node_name(node, ni), range));
         }
-        for child in node.children().collect::<Vec<_>>().into_iter().rev() {
+        for &child in node.children.iter().rev() {
             stack.push((child, world, depth + 1));
         }
     }

@@ -9,6 +9,7 @@
 //! file fails with an error that names it and the problem, in bounded memory.
 
 pub mod glb;
+mod gltf_doc;
 pub mod obj;
 pub mod semantic;
 
