@@ -123,3 +123,78 @@ fn main() -> ExitCode {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Cli;
+    use clap::Parser;
+
+    /// Words of one shell command (single and double quotes group words).
+    fn words(cmd: &str) -> Vec<String> {
+        let (mut out, mut cur, mut quote) = (Vec::new(), String::new(), None);
+        for ch in cmd.chars() {
+            match (quote, ch) {
+                (None, '\'' | '"') => quote = Some(ch),
+                (Some(q), c) if c == q => quote = None,
+                (None, c) if c.is_whitespace() => {
+                    if !cur.is_empty() {
+                        out.push(std::mem::take(&mut cur));
+                    }
+                }
+                (_, c) => cur.push(c),
+            }
+        }
+        if !cur.is_empty() {
+            out.push(cur);
+        }
+        out
+    }
+
+    /// Every `homeseek ...` command in the READMEs' `sh` blocks parses with
+    /// the binary's own argument parser: a renamed flag or subcommand fails
+    /// here instead of in a reader's terminal.
+    #[test]
+    fn the_readmes_commands_parse() {
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+        let mut readmes = vec![std::path::PathBuf::from(root).join("README.md")];
+        for dir in std::fs::read_dir(root).unwrap().flatten() {
+            let r = dir.path().join("README.md");
+            if r.is_file() {
+                readmes.push(r);
+            }
+        }
+        let (mut checked, mut bad) = (0, Vec::new());
+        for readme in &readmes {
+            let text = std::fs::read_to_string(readme).unwrap();
+            let mut in_sh = false;
+            for line in text.lines() {
+                let t = line.trim();
+                if t.starts_with("```") {
+                    in_sh = !in_sh && (t == "```sh" || t == "```bash");
+                    continue;
+                }
+                if !in_sh {
+                    continue;
+                }
+                let code = t.split(" #").next().unwrap_or("");
+                for part in code.split(['|', ';']).flat_map(|p| p.split("&&")) {
+                    let part = part.split(['>', '<']).next().unwrap_or("").trim();
+                    let args = if let Some(rest) = part.strip_prefix("homeseek ") {
+                        rest
+                    } else if let Some(rest) = part.strip_prefix("cargo run --release --bin homeseek -- ") {
+                        rest
+                    } else {
+                        continue;
+                    };
+                    let argv = std::iter::once("homeseek".to_string()).chain(words(args));
+                    checked += 1;
+                    if let Err(e) = Cli::try_parse_from(argv) {
+                        bad.push(format!("{}: `{part}`: {}", readme.display(), e.kind()));
+                    }
+                }
+            }
+        }
+        assert!(checked >= 20, "only {checked} commands found in the READMEs");
+        assert!(bad.is_empty(), "README commands that do not parse:\n{}", bad.join("\n"));
+    }
+}

@@ -223,7 +223,8 @@ impl Gltf {
         bytes: &[u8],
         resolve: &dyn Fn(&str) -> Result<Vec<u8>, String>,
     ) -> Result<Gltf, FormatError> {
-        let (json, bin) = container(bytes)?;
+        let (json, bin) = container(bytes)
+            .map_err(|e| err(format!("not a valid glTF 2.0 file: {}", e.problem)))?;
         let doc: Document = serde_json::from_slice(json)
             .map_err(|e| err(format!("not a valid glTF 2.0 file: {e}")))?;
         let version = doc.asset.as_ref().map(|a| a.version.as_str());
