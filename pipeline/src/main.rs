@@ -181,7 +181,9 @@ mod tests {
                     let part = part.split(['>', '<']).next().unwrap_or("").trim();
                     let args = if let Some(rest) = part.strip_prefix("homeseek ") {
                         rest
-                    } else if let Some(rest) = part.strip_prefix("cargo run --release --bin homeseek -- ") {
+                    } else if let Some(rest) =
+                        part.strip_prefix("cargo run --release --bin homeseek -- ")
+                    {
                         rest
                     } else {
                         continue;
@@ -194,7 +196,14 @@ mod tests {
                 }
             }
         }
-        assert!(checked >= 20, "only {checked} commands found in the READMEs");
-        assert!(bad.is_empty(), "README commands that do not parse:\n{}", bad.join("\n"));
+        assert!(
+            checked >= 20,
+            "only {checked} commands found in the READMEs"
+        );
+        assert!(
+            bad.is_empty(),
+            "README commands that do not parse:\n{}",
+            bad.join("\n")
+        );
     }
 }

@@ -94,3 +94,56 @@ fn render_writes_every_image_and_bad_input_is_an_error() {
     ]);
     assert!(!ok && err.contains("resolution"), "{err}");
 }
+
+#[test]
+fn gpu_backend_without_an_adapter_falls_back_to_the_cpu() {
+    let dir = temp_dir("render-nogpu");
+    let (ok, _, err) = homeseek(&[
+        "scene",
+        "gen",
+        "--seed",
+        "3",
+        "--rooms",
+        "3",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let glb = dir.join("home_000003.glb");
+    let out = dir.join("view");
+    // Metal does not exist on this platform: wgpu finds no adapter at all.
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_homeseek"))
+        .args([
+            "render",
+            glb.to_str().unwrap(),
+            "--pos",
+            "0,0,0",
+            "--width",
+            "32",
+            "--height",
+            "24",
+        ])
+        .args(["--backend", "gpu", "--json", "--out", out.to_str().unwrap()])
+        .env("WGPU_BACKEND", "metal")
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&run.stdout),
+        String::from_utf8_lossy(&run.stderr),
+    );
+    assert!(run.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("GPU backend is unavailable") && !stderr.contains("panicked"),
+        "{stderr}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["backend"], "cpu");
+    assert!(
+        v["gpu_unavailable"]
+            .as_str()
+            .unwrap()
+            .contains("no GPU adapter"),
+        "{v}"
+    );
+    assert!(out.join("rgb.png").is_file());
+}
