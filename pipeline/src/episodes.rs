@@ -8,9 +8,9 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand, ValueEnum};
 use homeseek_geometry::formats::{LoadLimits, load_scene};
 use homeseek_tasks::{
-    DatasetLimits, Env, ObjectNavDataset, ObjectNavGenParams, PickPlaceDataset, PickPlaceEnv,
-    PickPlaceGenParams, SceneContext, TaskConfig, objectnav_dataset, pickplace_dataset,
-    pickplace_shortest_path_demo, shortest_path_demo,
+    DatasetLimits, ObjectNavDataset, ObjectNavEnv, ObjectNavGenParams, PickPlaceDataset,
+    PickPlaceEnv, PickPlaceGenParams, SceneContext, TaskConfig, objectnav_dataset,
+    pickplace_dataset, pickplace_shortest_path_demo, shortest_path_demo,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use rand_pcg::Pcg64Mcg;
@@ -377,7 +377,7 @@ fn demos(a: DemoArgs) -> Result<()> {
         };
         let scene = episode_scene(&a.scenes, &first.episode_id, &first.scene_id)?;
         let ctx = SceneContext::new(scene, &blind())?;
-        let mut env = Env::new(&ctx, blind())?;
+        let mut env = ObjectNavEnv::new(&ctx, blind())?;
         let mut out = dataset.clone();
         out.homeseek_schema = Some(homeseek_tasks::SCHEMA_VERSION);
         for (i, e) in dataset.episodes.iter().enumerate() {

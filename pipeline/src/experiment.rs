@@ -16,7 +16,7 @@ use homeseek_learn::{
     Policy, PolicyConfig, PolicyInput, Tensor, Trainer, TrainerConfig, Trajectory,
 };
 use homeseek_tasks::{
-    Demonstration, Env, EpisodeMetrics, Explorer, ObjectNavDataset, ObjectNavEpisode,
+    Demonstration, Env, EpisodeMetrics, Explorer, ObjectNavDataset, ObjectNavEnv, ObjectNavEpisode,
     ObjectNavGenParams, Observations, SceneContext, TaskConfig, TaskKind, TopDownMap,
     inflection_coefficient, objectnav_dataset, replay_labels, shortest_path_demo,
     training_sequence,
@@ -275,7 +275,7 @@ fn stack(rows: &[PolicyInput<f32>]) -> Result<PolicyInput<f32>> {
 /// the observation of every recorded state: the training trajectory (inputs
 /// and labels; weights are filled in later from the dataset's coefficient).
 pub fn demo_trajectory(
-    env: &mut Env<'_>,
+    env: &mut ObjectNavEnv<'_>,
     episode: &ObjectNavEpisode,
     cfg: &PolicyConfig,
 ) -> Result<(Trajectory, Vec<u32>)> {
@@ -371,7 +371,7 @@ impl Rollout {
 /// Runs a policy on an episode (greedy or sampled): its measures, actions
 /// and path.
 pub fn evaluate_episode(
-    env: &mut Env<'_>,
+    env: &mut ObjectNavEnv<'_>,
     policy: &Policy<f32>,
     episode: &ObjectNavEpisode,
     rng: Option<&mut Pcg64Mcg>,
@@ -562,7 +562,7 @@ fn selection_score(
 ) -> Result<(f64, f64)> {
     let mut ms = Vec::new();
     for (home, d) in select {
-        let mut env = Env::new(&home.ctx, task_config(c))?;
+        let mut env = ObjectNavEnv::new(&home.ctx, task_config(c))?;
         for e in &d.episodes {
             let mut rng = sampling_stream();
             let sample = c.sample_actions;
@@ -588,7 +588,7 @@ fn train_one(
     let mut trajs = Vec::new();
     let mut label_seqs = Vec::new();
     for (h, demo) in demos {
-        let mut env = Env::new(&homes[*h].ctx, task_config(c))?;
+        let mut env = ObjectNavEnv::new(&homes[*h].ctx, task_config(c))?;
         let (t, labels) = demo_trajectory(&mut env, &demo.episode, policy_cfg)?;
         trajs.push(t);
         label_seqs.push(labels);
@@ -667,8 +667,8 @@ fn eval_home(
     explorer: &Explorer,
 ) -> Result<HomeEval> {
     let d = episodes(home, c.val_episodes_per_home, c.val_seed + 1000 + h as u64)?;
-    let mut seeing = Env::new(&home.ctx, task_config(c))?;
-    let mut env = Env::new(&home.ctx, blind(c))?;
+    let mut seeing = ObjectNavEnv::new(&home.ctx, task_config(c))?;
+    let mut env = ObjectNavEnv::new(&home.ctx, blind(c))?;
     let mut rows: [Vec<EpisodeMetrics>; 4] = Default::default();
     let mut per_episode = Vec::new();
     let mut map = None;
@@ -749,7 +749,7 @@ fn eval_policies(
             .map(|(h, home)| {
                 scope.spawn(move || -> Result<Vec<Vec<EpisodeMetrics>>> {
                     let d = episodes(home, c.val_episodes_per_home, c.val_seed + 1000 + h as u64)?;
-                    let mut env = Env::new(&home.ctx, task_config(c))?;
+                    let mut env = ObjectNavEnv::new(&home.ctx, task_config(c))?;
                     let mut out = vec![Vec::new(); policies.len()];
                     for e in &d.episodes {
                         for (p, row) in policies.iter().zip(&mut out) {
@@ -900,7 +900,7 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
     for (h, home) in train.iter().enumerate() {
         let d = episodes(home, c.demos_per_home * 5, c.train_seed + h as u64)?;
         let (ex_eps, rest) = d.episodes.split_at(c.demos_per_home.min(d.episodes.len()));
-        let mut env = Env::new(&home.ctx, blind(c))?;
+        let mut env = ObjectNavEnv::new(&home.ctx, blind(c))?;
         for e in ex_eps {
             let demo = explorer.demonstrate(&mut env, e)?;
             ex_steps += demo.metrics.steps as usize;
@@ -923,7 +923,7 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
         for (h, pool) in sp_pool.iter().enumerate() {
             let Some(e) = pool.get(round) else { continue };
             any = true;
-            let mut env = Env::new(&train[h].ctx, blind(c))?;
+            let mut env = ObjectNavEnv::new(&train[h].ctx, blind(c))?;
             let demo = shortest_path_demo(&mut env, e)?;
             sp_steps += demo.metrics.steps as usize;
             sp_demos.push((h, demo));

@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use homeseek_learn::{Checkpoint, Policy, PolicyConfig, Trainer, TrainerConfig};
-use homeseek_tasks::{Env, SceneContext, TaskConfig, inflection_coefficient, training_sequence};
+use homeseek_tasks::{
+    ObjectNavEnv, SceneContext, TaskConfig, inflection_coefficient, training_sequence,
+};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
@@ -115,7 +117,7 @@ pub fn train(a: TrainArgs) -> Result<()> {
         };
         let scene = episode_scene(&c.scenes, &first.episode_id, &first.scene_id)?;
         let ctx = SceneContext::new(scene, &tc)?;
-        let mut env = Env::new(&ctx, tc.clone())?;
+        let mut env = ObjectNavEnv::new(&ctx, tc.clone())?;
         for e in &d.episodes {
             if e.reference_replay.is_none() {
                 bail!(
@@ -222,7 +224,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         };
         let scene = episode_scene(&a.scenes, &first.episode_id, &first.scene_id)?;
         let ctx = SceneContext::new(scene, &tc)?;
-        let mut env = Env::new(&ctx, tc.clone())?;
+        let mut env = ObjectNavEnv::new(&ctx, tc.clone())?;
         for e in &d.episodes {
             let m = evaluate_episode(&mut env, &policy, e, a.sample.then_some(&mut rng))?.metrics;
             per.push(serde_json::json!({

@@ -14,8 +14,8 @@ use homeseek_physics::{ObjectSpec, PhysicsSettings, PhysicsWorld};
 use homeseek_render::gpu::GpuRasterizer;
 use homeseek_render::{Camera, Outputs, Rasterizer};
 use homeseek_tasks::{
-    Env, ObjectNavGenParams, PickPlaceDataset, PickPlaceEnv, SceneContext, TaskConfig,
-    objectnav_dataset, replay_objectnav, replay_pickplace,
+    Env, ObjectNavEnv, ObjectNavGenParams, PickPlaceDataset, PickPlaceEnv, SceneContext,
+    TaskConfig, objectnav_dataset,
 };
 use rand_pcg::Pcg64Mcg;
 
@@ -67,7 +67,7 @@ pub fn replay(a: ReplayArgs) -> Result<()> {
             let ctx = SceneContext::new(scene, &cfg)?;
             let mut env = PickPlaceEnv::new(&ctx, cfg.clone())?;
             for e in &d.episodes {
-                let r = replay_pickplace(&mut env, e, a.tolerance)
+                let r = homeseek_tasks::replay(&mut env, e, a.tolerance)
                     .with_context(|| format!("{}: episode {}", f.display(), e.episode_id))?;
                 diverged += usize::from(r.first_divergence.is_some());
                 reports.push(serde_json::json!({
@@ -92,9 +92,9 @@ pub fn replay(a: ReplayArgs) -> Result<()> {
             };
             let scene = episode_scene(&a.scenes, &first.episode_id, &first.scene_id)?;
             let ctx = SceneContext::new(scene, &cfg)?;
-            let mut env = Env::new(&ctx, cfg.clone())?;
+            let mut env = ObjectNavEnv::new(&ctx, cfg.clone())?;
             for e in &d.episodes {
-                let r = replay_objectnav(&mut env, e, a.tolerance)
+                let r = homeseek_tasks::replay(&mut env, e, a.tolerance)
                     .with_context(|| format!("{}: episode {}", f.display(), e.episode_id))?;
                 diverged += usize::from(r.first_divergence.is_some());
                 reports.push(serde_json::json!({
@@ -243,7 +243,7 @@ fn bench_one_thread(a: BenchArgs) -> Result<()> {
         &mut rng,
     )?;
     d.resolve_goals()?;
-    let mut env = Env::new(&ctx, cfg.clone())?;
+    let mut env = ObjectNavEnv::new(&ctx, cfg.clone())?;
     env.reset(&d.episodes[0])?;
     let mut k = 0u32;
     let env_rate = rate(s, || {

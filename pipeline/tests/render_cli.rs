@@ -3,21 +3,27 @@
 mod common;
 use common::*;
 
-#[test]
-fn render_writes_every_image_and_bad_input_is_an_error() {
-    let dir = temp_dir("render");
+/// A generated home (seed 3) in a scratch folder: (folder, its .glb).
+fn home(tag: &str, rooms: &str) -> (std::path::PathBuf, std::path::PathBuf) {
+    let dir = temp_dir(tag);
     let (ok, _, err) = homeseek(&[
         "scene",
         "gen",
         "--seed",
         "3",
         "--rooms",
-        "6",
+        rooms,
         "--out",
         dir.to_str().unwrap(),
     ]);
     assert!(ok, "{err}");
     let glb = dir.join("home_000003.glb");
+    (dir, glb)
+}
+
+#[test]
+fn render_writes_every_image_and_bad_input_is_an_error() {
+    let (dir, glb) = home("render", "6");
     let out = dir.join("view");
     let (ok, stdout, err) = homeseek(&[
         "render",
@@ -97,19 +103,7 @@ fn render_writes_every_image_and_bad_input_is_an_error() {
 
 #[test]
 fn gpu_backend_without_an_adapter_falls_back_to_the_cpu() {
-    let dir = temp_dir("render-nogpu");
-    let (ok, _, err) = homeseek(&[
-        "scene",
-        "gen",
-        "--seed",
-        "3",
-        "--rooms",
-        "3",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(ok, "{err}");
-    let glb = dir.join("home_000003.glb");
+    let (dir, glb) = home("render-nogpu", "3");
     let out = dir.join("view");
     // Metal does not exist on this platform: wgpu finds no adapter at all.
     let run = std::process::Command::new(env!("CARGO_BIN_EXE_homeseek"))

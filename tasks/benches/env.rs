@@ -60,7 +60,12 @@ fn with_view_points(ctx: &SceneContext, base: &ObjectNavEpisode, n: usize) -> Ob
 }
 
 /// Steps `iters` random non-STOP actions, resetting when an episode ends.
-fn run(env: &mut Env<'_>, episodes: &[ObjectNavEpisode], iters: u64, seed: u128) -> Duration {
+fn run(
+    env: &mut ObjectNavEnv<'_>,
+    episodes: &[ObjectNavEpisode],
+    iters: u64,
+    seed: u128,
+) -> Duration {
     let mut rng = Pcg64Mcg::new(seed);
     let mut k = 0;
     env.reset(&episodes[0]).unwrap();
@@ -81,14 +86,14 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10).measurement_time(Duration::from_secs(6));
     let rgbd = TaskConfig::objectnav().with_resolution(128, 128);
     let (ctx, d) = setup(&rgbd);
-    let mut env = Env::new(&ctx, rgbd.clone()).unwrap();
+    let mut env = ObjectNavEnv::new(&ctx, rgbd.clone()).unwrap();
     g.bench_function("objectnav_step_rgbd_128", |b| {
         b.iter_custom(|iters| run(&mut env, &d.episodes, iters, 1))
     });
     let mut blind = TaskConfig::objectnav();
     blind.sensor.rgb = false;
     blind.sensor.depth = false;
-    let mut env = Env::new(&ctx, blind).unwrap();
+    let mut env = ObjectNavEnv::new(&ctx, blind).unwrap();
     g.bench_function("objectnav_step_no_sensors", |b| {
         b.iter_custom(|iters| run(&mut env, &d.episodes, iters, 2))
     });

@@ -1,21 +1,141 @@
-//! The `Env`: an ObjectNav episode on a scene, its navmesh and the renderer,
-//! stepped as Habitat's `Env` (`reference/habitat.md` §1.2 and §5).
+//! What every task's environment shares: the [`Env`] trait that training,
+//! evaluation, replay, the browser client and the collection server drive,
+//! the task config, the scene context, observations, the agent's pose and
+//! its motion, and the sensors.
+//!
+//! Motion is one function for every task ([`body_motion`]): Habitat's step
+//! filter for moves, turns wrapped to (−π, π] with the height re-snapped, and
+//! looks; a task may veto a move's end (Pick-and-Place's cylinder test
+//! against objects).
 
-use homeseek_geometry::math::{Point3, Rotation, Vector3, yaw_of, yaw_rotation};
+use homeseek_geometry::math::{Point3, Rotation, Vector3, yaw_rotation};
 use homeseek_geometry::{Aabb, CategoryMap, MP3D_OBJECTNAV, Scene};
 use homeseek_nav::motion::collided;
-use homeseek_nav::{GeodesicField, NavMesh, NavMeshSettings};
-use homeseek_render::{Camera, Rasterizer, normalize_depth};
+use homeseek_nav::{NavMesh, NavMeshSettings};
+use homeseek_render::{Camera, normalize_depth};
 
 use crate::action::{Action, TaskKind};
-use crate::behavior::{
-    Beeline, GoalRoomTime, OccupancyCoverage, PanoramicTurns, Peeks, SightCoverage, TopDownMap,
-    exhaustive_search, locobot_seconds,
-};
-use crate::episode::{ObjectNavDataset, ObjectNavEpisode};
+use crate::behavior::TopDownMap;
 use crate::error::TaskError;
-use crate::measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};
-use crate::sensors::{compass, gps};
+use crate::schema::ReplayStep;
+
+/// An episode a task's [`Env`] runs: its id and its recorded steps.
+pub trait TaskEpisode {
+    /// The episode's id.
+    fn episode_id(&self) -> &str;
+    /// Its `reference_replay` (Habitat-Web's layout: step 0 the start
+    /// state, then the state after each action), if recorded.
+    fn reference_replay(&self) -> Option<&[ReplayStep]>;
+}
+
+/// One task's environment over a [`SceneContext`], with Habitat's life
+/// cycle: `reset` to an episode, then `step` until `done`.
+///
+/// Training, evaluation, replay and the collection tools drive a task only
+/// through this trait, so a new task is one implementation.
+/// [`ObjectNavEnv`](crate::ObjectNavEnv) and
+/// [`PickPlaceEnv`](crate::PickPlaceEnv) implement it.
+///
+/// ```
+/// use homeseek_tasks::{Action, Env, TaskError};
+/// /// Steps forward until the episode ends; returns the steps taken.
+/// fn walk<E: Env>(env: &mut E, episode: &E::Episode) -> Result<u32, TaskError> {
+///     env.reset(episode)?;
+///     let mut n = 0;
+///     while !env.done() {
+///         env.step(Action::MoveForward)?;
+///         n += 1;
+///     }
+///     Ok(n)
+/// }
+/// ```
+pub trait Env {
+    /// The task's episode type.
+    type Episode: TaskEpisode;
+    /// What one step returns (observations, done, measures, ...).
+    type Step;
+    /// The task's measures.
+    type Metrics: Clone + core::fmt::Debug;
+
+    /// The config.
+    fn config(&self) -> &TaskConfig;
+    /// The scene context.
+    fn context(&self) -> &SceneContext;
+    /// Starts `episode`: the agent at its start, every measure reset.
+    fn reset(&mut self, episode: &Self::Episode) -> Result<Observations, TaskError>;
+    /// Takes one action of the task's action space.
+    fn step(&mut self, action: Action) -> Result<Self::Step, TaskError>;
+    /// Takes the action with this id in the task's action space.
+    fn step_id(&mut self, id: u32) -> Result<Self::Step, TaskError> {
+        let action = self.config().kind.action(id)?;
+        self.step(action)
+    }
+    /// What the agent senses now.
+    fn observations(&self) -> Result<Observations, TaskError>;
+    /// The measures of the running episode.
+    fn metrics(&self) -> Option<Self::Metrics>;
+    /// The agent's pose, if an episode is running.
+    fn pose(&self) -> Option<AgentPose>;
+    /// Whether the running episode is over (STOP, or the step limit); true
+    /// before the first reset.
+    fn done(&self) -> bool;
+    /// The current state as the replay step that `action` led to (the
+    /// agent's state, and every object's for tasks with objects).
+    fn record(&self, action: Action) -> Option<ReplayStep>;
+}
+
+/// Applies a body action's motion to `pose`, as Habitat does for every
+/// task: a move goes through the navmesh's step filter (sliding as
+/// configured) and `accept` may veto its filtered end (a vetoed move leaves
+/// the pose where it was); a turn changes the yaw, wrapped to (−π, π], and
+/// re-snaps the height (Habitat runs the step filter with start == end for
+/// body actions); a look changes the tilt. Other actions do not move the
+/// body. Returns whether the action collided.
+pub(crate) fn body_motion(
+    pose: &mut AgentPose,
+    action: Action,
+    config: &TaskConfig,
+    nav: &NavMesh,
+    accept: impl FnOnce(&Point3) -> Result<bool, TaskError>,
+) -> Result<bool, TaskError> {
+    match action {
+        Action::MoveForward | Action::MoveBackward => {
+            let sign = if action == Action::MoveForward {
+                -1.0
+            } else {
+                1.0
+            };
+            let end = pose.position
+                + pose.rotation() * Vector3::new(0.0, 0.0, sign * config.forward_step);
+            let result = nav.try_step(&pose.position, &end, config.allow_sliding)?;
+            if !accept(&result)? {
+                return Ok(true);
+            }
+            let hit = collided(&pose.position, &end, &result);
+            pose.position = result;
+            Ok(hit)
+        }
+        Action::TurnLeft | Action::TurnRight => {
+            let sign = if action == Action::TurnLeft {
+                1.0
+            } else {
+                -1.0
+            };
+            pose.yaw = wrap(pose.yaw + sign * config.turn_deg.to_radians());
+            pose.position = nav.try_step(&pose.position, &pose.position, config.allow_sliding)?;
+            Ok(false)
+        }
+        Action::LookUp => {
+            pose.tilt += config.tilt_deg.to_radians();
+            Ok(false)
+        }
+        Action::LookDown => {
+            pose.tilt -= config.tilt_deg.to_radians();
+            Ok(false)
+        }
+        Action::Stop | Action::GrabRelease | Action::NoOp => Ok(false),
+    }
+}
 
 /// A camera sensor's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -151,7 +271,7 @@ impl TaskConfig {
 }
 
 /// A scene prepared for episodes: its navmesh and top-down map. Build it once
-/// per scene and run any number of [`Env`]s on it.
+/// per scene and run any number of environments ([`Env`]) on it.
 #[derive(Debug)]
 pub struct SceneContext {
     /// The scene.
@@ -212,56 +332,6 @@ pub struct Observations {
     pub previous_action: Option<u32>,
 }
 
-/// Every measure of the episode so far.
-#[derive(Clone, Debug, PartialEq)]
-pub struct EpisodeMetrics {
-    /// Actions taken.
-    pub steps: u32,
-    /// Geodesic to the nearest view point (infinite when unreachable).
-    pub distance_to_goal: f32,
-    /// 1 after a successful STOP.
-    pub success: f32,
-    /// SPL.
-    pub spl: f32,
-    /// SoftSPL.
-    pub soft_spl: f32,
-    /// Collided moves.
-    pub collisions: u32,
-    /// Distinct 2.5 m voxels visited.
-    pub occupancy_coverage: f32,
-    /// Fraction of the navigable map seen.
-    pub sight_coverage: f32,
-    /// Sight coverage above 0.75.
-    pub exhaustive_search: bool,
-    /// Steps spent in rooms holding a goal view point.
-    pub goal_room_time: f32,
-    /// Peeks (visits of at most 10 steps to a room and back).
-    pub peeks: u32,
-    /// Strict peeks (8 to 14 steps).
-    pub strict_peeks: u32,
-    /// Panoramic turns.
-    pub panoramic_turns: u32,
-    /// 1 when the episode ends in a beeline (counted for successes only).
-    pub beeline: f32,
-    /// The LoCoBot time of the actions so far (seconds).
-    pub locobot_seconds: f32,
-    /// The 3-D path length walked (metres).
-    pub path_length: f32,
-}
-
-/// The result of one step.
-#[derive(Clone, Debug, PartialEq)]
-pub struct StepResult {
-    /// What the agent senses now.
-    pub observations: Observations,
-    /// Whether the episode is over (STOP, or the step limit).
-    pub done: bool,
-    /// Whether the move was blocked.
-    pub collided: bool,
-    /// The measures after it.
-    pub metrics: EpisodeMetrics,
-}
-
 /// The agent's pose in an episode.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AgentPose {
@@ -277,281 +347,6 @@ impl AgentPose {
     /// The body rotation.
     pub fn rotation(&self) -> Rotation {
         yaw_rotation(self.yaw)
-    }
-}
-
-struct Running<'a> {
-    start: Point3,
-    start_rotation: Rotation,
-    pose: AgentPose,
-    field: GeodesicField<'a>,
-    objectgoal: u32,
-    steps: u32,
-    stop_called: bool,
-    previous_action: Option<u32>,
-    distance: DistanceToGoal,
-    success: Success,
-    spl: Spl,
-    soft_spl: SoftSpl,
-    collisions: Collisions,
-    occupancy: OccupancyCoverage,
-    sight: SightCoverage<'a>,
-    goal_room: GoalRoomTime,
-    peeks: Peeks,
-    panoramic: PanoramicTurns,
-    beeline: Beeline,
-    locobot: f32,
-}
-
-/// An ObjectNav environment over one [`SceneContext`].
-///
-/// ```no_run
-/// # use homeseek_tasks::*;
-/// # fn demo(ctx: &SceneContext, episode: &ObjectNavEpisode) -> Result<(), TaskError> {
-/// let mut env = Env::new(ctx, TaskConfig::objectnav().with_resolution(128, 128))?;
-/// let obs = env.reset(episode)?;
-/// let result = env.step(Action::MoveForward)?;
-/// println!("{} m to go", result.metrics.distance_to_goal);
-/// # Ok(()) }
-/// ```
-pub struct Env<'a> {
-    ctx: &'a SceneContext,
-    config: TaskConfig,
-    raster: Rasterizer<'a>,
-    run: Option<Running<'a>>,
-}
-
-impl<'a> Env<'a> {
-    /// An env for `config` on the scene. Only ObjectNav runs in the env yet.
-    pub fn new(ctx: &'a SceneContext, config: TaskConfig) -> Result<Self, TaskError> {
-        config.validate()?;
-        if config.kind != TaskKind::ObjectNav {
-            return Err(TaskError::Config(
-                "the Env runs ObjectNav; Pick-and-Place episodes use homeseek-physics directly for now"
-                    .into(),
-            ));
-        }
-        Ok(Env {
-            ctx,
-            config,
-            raster: Rasterizer::new(&ctx.scene.mesh),
-            run: None,
-        })
-    }
-
-    /// The config.
-    pub fn config(&self) -> &TaskConfig {
-        &self.config
-    }
-
-    /// The scene context.
-    pub fn context(&self) -> &'a SceneContext {
-        self.ctx
-    }
-
-    /// The agent's pose, if an episode is running.
-    pub fn pose(&self) -> Option<AgentPose> {
-        self.run.as_ref().map(|r| r.pose)
-    }
-
-    /// The goal field of the running episode (distances to its view points).
-    pub fn goal_field(&self) -> Option<&GeodesicField<'a>> {
-        self.run.as_ref().map(|r| &r.field)
-    }
-
-    /// Starts `episode` (its goals resolved: see
-    /// [`ObjectNavDataset::resolve_goals`]): the agent at the start, the
-    /// camera level, every measure reset.
-    pub fn reset(&mut self, episode: &ObjectNavEpisode) -> Result<Observations, TaskError> {
-        let (start, start_rotation) = episode.start()?;
-        let view_points = episode.view_points();
-        if view_points.is_empty() {
-            return Err(TaskError::InvalidEpisode {
-                episode: episode.episode_id.clone(),
-                problem: format!(
-                    "no goal view points for {:?} (goals not resolved, or none visible)",
-                    episode.object_category
-                ),
-            });
-        }
-        let dataset = ObjectNavDataset::default();
-        let (_, objectgoal) = dataset.category_of(episode, &self.config.categories)?;
-        let nav = &self.ctx.nav;
-        let position = nav.snap_point(&start)?.unwrap_or(start);
-        let field = nav.geodesic_field(&view_points)?;
-        let pose = AgentPose {
-            position,
-            yaw: yaw_of(&start_rotation),
-            tilt: 0.0,
-        };
-        let turn = self.config.turn_deg.to_radians();
-        let mut run = Running {
-            start: position,
-            start_rotation,
-            pose,
-            field,
-            objectgoal,
-            steps: 0,
-            stop_called: false,
-            previous_action: None,
-            distance: DistanceToGoal::default(),
-            success: Success::new(self.config.success_distance),
-            spl: Spl::new(self.config.success_distance),
-            soft_spl: SoftSpl::default(),
-            collisions: Collisions::default(),
-            occupancy: OccupancyCoverage::new(self.config.coverage_cell),
-            sight: SightCoverage::new(&self.ctx.map),
-            goal_room: GoalRoomTime::new(&self.ctx.rooms, &view_points),
-            peeks: Peeks::new(&self.ctx.rooms),
-            panoramic: PanoramicTurns::new(turn),
-            beeline: Beeline::default(),
-            locobot: 0.0,
-        };
-        let d = run.distance.reset(&run.field, &position)?;
-        let info = StepInfo {
-            step: 0,
-            action: None,
-            position,
-            yaw: pose.yaw,
-            collided: false,
-            stop_called: false,
-            distance_to_goal: d,
-        };
-        for m in measures_mut(&mut run) {
-            m.reset(&info);
-        }
-        self.run = Some(run);
-        self.observe()
-    }
-
-    /// Takes the action with this id in the task's action space.
-    pub fn step_id(&mut self, id: u32) -> Result<StepResult, TaskError> {
-        let action = self.config.kind.action(id)?;
-        self.step(action)
-    }
-
-    /// Takes one action.
-    pub fn step(&mut self, action: Action) -> Result<StepResult, TaskError> {
-        let id = self.config.kind.id(action)?;
-        let config = &self.config;
-        let nav = &self.ctx.nav;
-        let run = self
-            .run
-            .as_mut()
-            .ok_or(TaskError::Lifecycle("step called before reset"))?;
-        if run.stop_called || run.steps >= config.max_steps {
-            return Err(TaskError::Lifecycle(
-                "step called after the episode ended; call reset",
-            ));
-        }
-        let mut did_collide = false;
-        let pose = &mut run.pose;
-        match action {
-            Action::MoveForward | Action::MoveBackward => {
-                let sign = if action == Action::MoveForward {
-                    -1.0
-                } else {
-                    1.0
-                };
-                let end = pose.position
-                    + pose.rotation() * Vector3::new(0.0, 0.0, sign * config.forward_step);
-                let result = nav.try_step(&pose.position, &end, config.allow_sliding)?;
-                did_collide = collided(&pose.position, &end, &result);
-                pose.position = result;
-            }
-            Action::TurnLeft | Action::TurnRight => {
-                let sign = if action == Action::TurnLeft {
-                    1.0
-                } else {
-                    -1.0
-                };
-                pose.yaw = wrap(pose.yaw + sign * config.turn_deg.to_radians());
-                // A body action: Habitat runs the step filter with start == end,
-                // which re-snaps the height.
-                pose.position =
-                    nav.try_step(&pose.position, &pose.position, config.allow_sliding)?;
-            }
-            Action::LookUp => pose.tilt += config.tilt_deg.to_radians(),
-            Action::LookDown => pose.tilt -= config.tilt_deg.to_radians(),
-            Action::Stop => run.stop_called = true,
-            Action::GrabRelease | Action::NoOp => {}
-        }
-        run.steps += 1;
-        run.previous_action = Some(id);
-        run.locobot += locobot_seconds(action, config.turn_deg, config.forward_step);
-        let position = run.pose.position;
-        let d = run.distance.update(&run.field, &position)?;
-        let info = StepInfo {
-            step: run.steps,
-            action: Some(action),
-            position,
-            yaw: run.pose.yaw,
-            collided: did_collide,
-            stop_called: run.stop_called,
-            distance_to_goal: d,
-        };
-        for m in measures_mut(run) {
-            m.update(&info);
-        }
-        let done = run.stop_called || run.steps >= config.max_steps;
-        let metrics = self.metrics().expect("running");
-        Ok(StepResult {
-            observations: self.observe()?,
-            done,
-            collided: did_collide,
-            metrics,
-        })
-    }
-
-    /// The measures of the running episode.
-    pub fn metrics(&self) -> Option<EpisodeMetrics> {
-        let r = self.run.as_ref()?;
-        Some(EpisodeMetrics {
-            steps: r.steps,
-            distance_to_goal: r.distance.value(),
-            success: r.success.value(),
-            spl: r.spl.value(),
-            soft_spl: r.soft_spl.value(),
-            collisions: r.collisions.count,
-            occupancy_coverage: r.occupancy.value(),
-            sight_coverage: r.sight.value(),
-            exhaustive_search: exhaustive_search(r.sight.value()),
-            goal_room_time: r.goal_room.value(),
-            peeks: r.peeks.loose,
-            strict_peeks: r.peeks.strict,
-            panoramic_turns: r.panoramic.value() as u32,
-            beeline: r.beeline.value(),
-            locobot_seconds: r.locobot,
-            path_length: r.spl.walked(),
-        })
-    }
-
-    /// Whether the running episode is over.
-    pub fn done(&self) -> bool {
-        self.run
-            .as_ref()
-            .is_none_or(|r| r.stop_called || r.steps >= self.config.max_steps)
-    }
-
-    fn observe(&self) -> Result<Observations, TaskError> {
-        let r = self
-            .run
-            .as_ref()
-            .ok_or(TaskError::Lifecycle("no episode"))?;
-        let s = &self.config.sensor;
-        let (rgb, depth, semantic) =
-            render_sensors(s, &r.pose, |camera| self.raster.render(camera))?;
-        Ok(Observations {
-            size: [s.width, s.height],
-            rgb,
-            depth,
-            semantic,
-            gps: gps(&r.start, &r.start_rotation, &r.pose.position),
-            compass: compass(&r.start_rotation, &r.pose.rotation()),
-            objectgoal: r.objectgoal,
-            instruction_tokens: Vec::new(),
-            previous_action: r.previous_action,
-        })
     }
 }
 
@@ -591,23 +386,8 @@ pub(crate) fn render_sensors(
     ))
 }
 
-fn measures_mut<'r, 'a>(run: &'r mut Running<'a>) -> [&'r mut dyn Measure; 10] {
-    [
-        &mut run.success,
-        &mut run.spl,
-        &mut run.soft_spl,
-        &mut run.collisions,
-        &mut run.occupancy,
-        &mut run.sight,
-        &mut run.goal_room,
-        &mut run.peeks,
-        &mut run.panoramic,
-        &mut run.beeline,
-    ]
-}
-
 /// Wraps an angle to (−π, π].
-fn wrap(a: f32) -> f32 {
+pub(crate) fn wrap(a: f32) -> f32 {
     let tau = core::f32::consts::TAU;
     let mut a = a % tau;
     if a > core::f32::consts::PI {

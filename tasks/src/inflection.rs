@@ -8,8 +8,8 @@
 //! actions, so its weights lagged the labels by one step.
 
 use crate::action::TaskKind;
-use crate::episode::ReplayStep;
 use crate::error::TaskError;
+use crate::schema::ReplayStep;
 
 /// One trajectory's training labels (action ids) and per-step weights.
 #[derive(Clone, Debug, PartialEq)]

@@ -8,17 +8,14 @@
 
 mod action;
 mod behavior;
-mod demo;
 mod env;
-mod episode;
 mod error;
-mod explorer;
-mod generate;
 mod inflection;
 mod measures;
-mod pickplace;
-mod pickplace_env;
+pub mod objectnav;
+pub mod pickplace;
 mod replay;
+mod schema;
 mod sensors;
 
 pub use action::{Action, OBJECTNAV_ACTIONS, PICKPLACE_ACTIONS, TaskKind};
@@ -26,33 +23,21 @@ pub use behavior::{
     Beeline, GoalRoomTime, OccupancyCoverage, PanoramicTurns, Peeks, SightCoverage, TopDownMap,
     exhaustive_search, locobot_seconds,
 };
-pub use demo::{Demonstration, shortest_path_demo};
-pub use env::{
-    AgentPose, Env, EpisodeMetrics, Observations, SceneContext, SensorConfig, StepResult,
-    TaskConfig,
-};
-pub use episode::{
-    AgentStateRecord, DatasetLimits, EpisodeInfo, ObjectGoal, ObjectNavDataset, ObjectNavEpisode,
-    ObjectStateRecord, ReplayStep, SCHEMA_VERSION, ViewPoint,
-};
+pub use env::{AgentPose, Env, Observations, SceneContext, SensorConfig, TaskConfig, TaskEpisode};
 pub use error::TaskError;
-pub use explorer::{Explorer, room_prior};
-pub use generate::{
-    ObjectNavGenParams, objectnav_dataset, objectnav_episode, ratio_sample_rate, scene_goals,
-    view_points,
-};
 pub use inflection::{TrainingSequence, inflection_coefficient, replay_labels, training_sequence};
 pub use measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};
-pub use pickplace::{
-    INSTRUCTION_TOKENS, Instruction, PickPlaceDataset, PickPlaceEpisode, PickPlaceGenParams,
-    PickPlaceObject, instruction_text, instruction_tokens, instruction_vocabulary,
-    pickplace_dataset,
+pub use objectnav::{
+    Demonstration, EpisodeInfo, EpisodeMetrics, Explorer, ObjectGoal, ObjectNavDataset,
+    ObjectNavEnv, ObjectNavEpisode, ObjectNavGenParams, StepResult, ViewPoint, objectnav_dataset,
+    objectnav_episode, ratio_sample_rate, room_prior, scene_goals, shortest_path_demo, view_points,
 };
-pub use pickplace_env::{
-    DROP_ISLAND_RADIUS, PickPlaceDemonstration, PickPlaceEnv, PickPlaceMetrics, PickPlaceStep,
+pub use pickplace::{
+    DROP_ISLAND_RADIUS, INSTRUCTION_TOKENS, Instruction, PickPlaceDataset, PickPlaceDemonstration,
+    PickPlaceEnv, PickPlaceEpisode, PickPlaceGenParams, PickPlaceMetrics, PickPlaceObject,
+    PickPlaceStep, instruction_text, instruction_tokens, instruction_vocabulary, pickplace_dataset,
     pickplace_shortest_path_demo,
 };
-pub use replay::{
-    Divergence, PickPlaceReplayReport, ReplayReport, replay_objectnav, replay_pickplace,
-};
+pub use replay::{Divergence, ReplayReport, replay};
+pub use schema::{AgentStateRecord, DatasetLimits, ObjectStateRecord, ReplayStep, SCHEMA_VERSION};
 pub use sensors::{compass, gps, heading};

@@ -35,7 +35,7 @@ fn the_explorer_searches_like_a_person() {
         )
         .unwrap();
         d.resolve_goals().unwrap();
-        let mut env = Env::new(&ctx, cfg.clone()).unwrap();
+        let mut env = ObjectNavEnv::new(&ctx, cfg.clone()).unwrap();
         for e in &d.episodes {
             n += 1;
             let sp = shortest_path_demo(&mut env, e).unwrap();

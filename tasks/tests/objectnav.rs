@@ -38,7 +38,7 @@ fn generated_episodes_follow_the_rules_and_shortest_paths_succeed() {
             objectnav_dataset(&ctx.scene, &ctx.nav, &scene_id, 50, &params, &mut rng).unwrap();
         assert_eq!(dataset.episodes.len(), 50);
         dataset.resolve_goals().unwrap();
-        let mut env = Env::new(&ctx, blind()).unwrap();
+        let mut env = ObjectNavEnv::new(&ctx, blind()).unwrap();
         for e in &dataset.episodes {
             // Generation rules.
             let (start, _) = e.start().unwrap();
@@ -87,7 +87,7 @@ fn env_observations_lifecycle_and_bad_actions() {
     let mut d =
         objectnav_dataset(&ctx.scene, &ctx.nav, "homeseek/h.glb", 2, &params, &mut rng).unwrap();
     d.resolve_goals().unwrap();
-    let mut env = Env::new(&ctx, TaskConfig::objectnav().with_resolution(64, 48)).unwrap();
+    let mut env = ObjectNavEnv::new(&ctx, TaskConfig::objectnav().with_resolution(64, 48)).unwrap();
     assert!(matches!(
         env.step(Action::MoveForward),
         Err(TaskError::Lifecycle(_))
@@ -121,7 +121,7 @@ fn env_observations_lifecycle_and_bad_actions() {
     // A sensor mounted 0.3 m ahead sees a different picture from the same pose.
     let mut ahead = TaskConfig::objectnav().with_resolution(64, 48);
     ahead.sensor.offset = [0.0, -0.3];
-    let mut env2 = Env::new(&ctx, ahead).unwrap();
+    let mut env2 = ObjectNavEnv::new(&ctx, ahead).unwrap();
     let centred = env2.reset(&d.episodes[0]).unwrap();
     assert_ne!(centred.depth, obs.depth, "the offset moves the camera");
     assert_eq!(centred.gps, obs.gps, "but not the agent");
@@ -137,7 +137,7 @@ fn env_observations_lifecycle_and_bad_actions() {
     cfg.sensor.rgb = false;
     cfg.sensor.depth = false;
     cfg.max_steps = 3;
-    let mut env = Env::new(&ctx, cfg).unwrap();
+    let mut env = ObjectNavEnv::new(&ctx, cfg).unwrap();
     env.reset(&d.episodes[1]).unwrap();
     env.step(Action::TurnLeft).unwrap();
     env.step(Action::TurnLeft).unwrap();
@@ -154,25 +154,25 @@ fn replaying_a_demonstration_matches_and_a_tampered_one_diverges() {
     let mut d =
         objectnav_dataset(&ctx.scene, &ctx.nav, "homeseek/h.glb", 3, &params, &mut rng).unwrap();
     d.resolve_goals().unwrap();
-    let mut env = Env::new(&ctx, blind()).unwrap();
+    let mut env = ObjectNavEnv::new(&ctx, blind()).unwrap();
     let demo = shortest_path_demo(&mut env, &d.episodes[0]).unwrap();
-    let report = replay_objectnav(&mut env, &demo.episode, 1e-4).unwrap();
+    let report = replay(&mut env, &demo.episode, 1e-4).unwrap();
     assert_eq!(report.first_divergence, None);
     assert_eq!(report.metrics.success, 1.0);
     assert_eq!(report.unplayed, 0);
     // Swap the first forward move for a turn: the poses part at that step.
     let mut tampered = demo.episode.clone();
-    let replay = tampered.reference_replay.as_mut().unwrap();
-    let k = replay
+    let steps = tampered.reference_replay.as_mut().unwrap();
+    let k = steps
         .iter()
         .position(|s| s.action == "MOVE_FORWARD")
         .unwrap();
-    replay[k].action = "TURN_LEFT".into();
-    let report = replay_objectnav(&mut env, &tampered, 1e-4).unwrap();
+    steps[k].action = "TURN_LEFT".into();
+    let report = replay(&mut env, &tampered, 1e-4).unwrap();
     assert_eq!(report.first_divergence.unwrap().step, k);
     // An unknown action names itself and its step.
     replay_mut(&mut tampered, k, "JUMP");
-    let err = replay_objectnav(&mut env, &tampered, 1e-4).unwrap_err();
+    let err = replay(&mut env, &tampered, 1e-4).unwrap_err();
     assert!(
         err.to_string().contains("JUMP") && err.to_string().contains(&format!("step {k}")),
         "{err}"
@@ -191,7 +191,7 @@ fn demonstrations_give_aligned_labels_and_inflection_weights() {
     let mut d =
         objectnav_dataset(&ctx.scene, &ctx.nav, "homeseek/h.glb", 4, &params, &mut rng).unwrap();
     d.resolve_goals().unwrap();
-    let mut env = Env::new(&ctx, blind()).unwrap();
+    let mut env = ObjectNavEnv::new(&ctx, blind()).unwrap();
     let mut all = Vec::new();
     for e in &d.episodes {
         let demo = shortest_path_demo(&mut env, e).unwrap();

@@ -185,7 +185,7 @@ fn replaying_a_pickplace_demo_reproduces_every_object_pose() {
         .expect("a demonstration");
     // Headings go through an [x, y, z, w] quaternion in the file (1e-6 rad of
     // round-off); object positions must come back exactly.
-    let report = replay_pickplace(&mut env, &demo.episode, 1e-5).unwrap();
+    let report = replay(&mut env, &demo.episode, 1e-5).unwrap();
     assert_eq!(report.first_divergence, None);
     assert_eq!(
         report.max_object_error, 0.0,
@@ -194,13 +194,13 @@ fn replaying_a_pickplace_demo_reproduces_every_object_pose() {
     assert_eq!(report.metrics, demo.metrics);
     // Drop the release: the object never reaches the receptacle.
     let mut tampered = demo.episode.clone();
-    let replay = tampered.reference_replay.as_mut().unwrap();
-    let k = replay
+    let steps = tampered.reference_replay.as_mut().unwrap();
+    let k = steps
         .iter()
         .rposition(|s| s.action == "GRAB_RELEASE")
         .unwrap();
-    replay[k].action = "NO_OP".into();
-    let report = replay_pickplace(&mut env, &tampered, 1e-3).unwrap();
+    steps[k].action = "NO_OP".into();
+    let report = replay(&mut env, &tampered, 1e-3).unwrap();
     let div = report.first_divergence.unwrap();
     assert_eq!(div.step, k, "{div:?}");
     assert!(div.object_error > 0.05);

@@ -9,10 +9,9 @@ use homeseek_geometry::{
 use homeseek_nav::NavMesh;
 use rand_core::Rng;
 
-use crate::episode::{
-    AgentStateRecord, EpisodeInfo, ObjectGoal, ObjectNavDataset, ObjectNavEpisode, ViewPoint,
-};
 use crate::error::TaskError;
+use crate::objectnav::{EpisodeInfo, ObjectGoal, ObjectNavDataset, ObjectNavEpisode, ViewPoint};
+use crate::schema::AgentStateRecord;
 
 /// The rules of ObjectNav episode generation.
 #[derive(Clone, Debug, PartialEq)]

@@ -11,8 +11,8 @@ use rand_core::Rng;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use crate::episode::{DatasetLimits, ReplayStep, SCHEMA_VERSION, gunzip, gzip};
 use crate::error::TaskError;
+use crate::schema::{DatasetLimits, ReplayStep, SCHEMA_VERSION, check_schema, gzip, parse_json_gz};
 
 /// An object of a Pick-and-Place episode (the one to move, or the receptacle).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -67,6 +67,15 @@ pub struct PickPlaceEpisode {
     /// Other fields (`goals`, `info`, ...), kept.
     #[serde(flatten)]
     pub extra: BTreeMap<String, Value>,
+}
+
+impl crate::env::TaskEpisode for PickPlaceEpisode {
+    fn episode_id(&self) -> &str {
+        &self.episode_id
+    }
+    fn reference_replay(&self) -> Option<&[ReplayStep]> {
+        self.reference_replay.as_deref()
+    }
 }
 
 impl PickPlaceEpisode {
@@ -129,20 +138,8 @@ impl PickPlaceDataset {
         what: &str,
         limits: &DatasetLimits,
     ) -> Result<Self, TaskError> {
-        let json = gunzip(bytes, what, limits)?;
-        let d: PickPlaceDataset =
-            serde_json::from_slice(&json).map_err(|e| TaskError::Dataset {
-                what: what.into(),
-                problem: format!("not a Pick-and-Place dataset: {e}"),
-            })?;
-        if let Some(v) = d.homeseek_schema
-            && v > SCHEMA_VERSION
-        {
-            return Err(TaskError::Dataset {
-                what: what.into(),
-                problem: format!("homeseek_schema {v} is newer than this build's {SCHEMA_VERSION}"),
-            });
-        }
+        let d: PickPlaceDataset = parse_json_gz(bytes, what, limits, "a Pick-and-Place dataset")?;
+        check_schema(d.homeseek_schema, what)?;
         Ok(d)
     }
 

@@ -18,11 +18,11 @@ use homeseek_render::{Camera, Rasterizer};
 
 use crate::action::Action;
 use crate::behavior::SightCoverage;
-use crate::demo::Demonstration;
 use crate::env::Env;
-use crate::episode::{AgentStateRecord, ObjectNavEpisode, ReplayStep};
 use crate::error::TaskError;
 use crate::measures::{Measure, StepInfo};
+use crate::objectnav::{Demonstration, ObjectNavEnv, ObjectNavEpisode};
+use crate::schema::{AgentStateRecord, ReplayStep};
 
 /// The rooms where a category is usually found, most likely first.
 pub fn room_prior(category: ObjectCategory) -> &'static [RoomCategory] {
@@ -70,9 +70,9 @@ impl Default for Explorer {
 }
 
 struct Walk<'w, 'a> {
-    env: &'w mut Env<'a>,
+    env: &'w mut ObjectNavEnv<'a>,
     replay: Vec<ReplayStep>,
-    last: Option<crate::env::StepResult>,
+    last: Option<crate::objectnav::StepResult>,
 }
 
 impl Walk<'_, '_> {
@@ -96,13 +96,13 @@ impl Explorer {
     /// Runs one episode and returns it with its `reference_replay` and measures.
     pub fn demonstrate(
         &self,
-        env: &mut Env<'_>,
+        env: &mut ObjectNavEnv<'_>,
         episode: &ObjectNavEpisode,
     ) -> Result<Demonstration, TaskError> {
         env.reset(episode)?;
         let ctx = env.context();
         let nav = &ctx.nav;
-        let (category, _) = crate::episode::ObjectNavDataset::default()
+        let (category, _) = crate::objectnav::ObjectNavDataset::default()
             .category_of(episode, &env.config().categories)?;
         let goal_ids: BTreeSet<u32> = episode.goals.iter().map(|g| g.object_id).collect();
         let preferred = room_prior(category);

@@ -3,9 +3,10 @@
 use homeseek_nav::{FollowerAction, GreedyGeodesicFollower};
 
 use crate::action::Action;
-use crate::env::{Env, EpisodeMetrics};
-use crate::episode::{AgentStateRecord, ObjectNavEpisode, ReplayStep};
+use crate::env::Env;
 use crate::error::TaskError;
+use crate::objectnav::{EpisodeMetrics, ObjectNavEnv, ObjectNavEpisode};
+use crate::schema::ReplayStep;
 
 /// A finished demonstration: the episode with its `reference_replay`, and
 /// its measures.
@@ -17,15 +18,8 @@ pub struct Demonstration {
     pub metrics: EpisodeMetrics,
 }
 
-fn record(env: &Env<'_>, action: Action) -> ReplayStep {
-    let pose = env.pose().expect("running");
-    ReplayStep {
-        action: action.name().into(),
-        agent_state: Some(AgentStateRecord::new(&pose.position, &pose.rotation())),
-        object_states: None,
-        collision: None,
-        extra: Default::default(),
-    }
+fn record(env: &ObjectNavEnv<'_>, action: Action) -> ReplayStep {
+    env.record(action).expect("running")
 }
 
 /// The ObjectNav shortest-path demonstrator: the greedy geodesic follower
@@ -37,7 +31,7 @@ fn record(env: &Env<'_>, action: Action) -> ReplayStep {
 /// state, then one step per action with the state after it, the last one the
 /// STOP that ends the episode.
 pub fn shortest_path_demo(
-    env: &mut Env<'_>,
+    env: &mut ObjectNavEnv<'_>,
     episode: &ObjectNavEpisode,
 ) -> Result<Demonstration, TaskError> {
     env.reset(episode)?;

@@ -1,28 +1,29 @@
-//! The Pick-and-Place environment and its shortest-path demonstrator.
+//! The Pick-and-Place environment.
 //!
 //! Motion follows Habitat-Web's client: 0.15 m moves (forward and
 //! backward) through the navmesh with sliding, then the agent's cylinder is
 //! contact-tested at the target and a blocked move is skipped and reported as
-//! a collision; 5° turns and looks; `GRAB_RELEASE` is the magic pointer of
-//! `homeseek-physics`; every action advances physics by one 50 ms tick.
+//! a collision; 5° turns and looks (the shared [`body_motion`]);
+//! `GRAB_RELEASE` is the magic pointer of `homeseek-physics`; every action
+//! but STOP advances physics by one 50 ms tick.
 
 use std::collections::BTreeMap;
 
+use homeseek_geometry::TriMesh;
 use homeseek_geometry::math::{Point3, Pose, Rotation, Vector3, yaw_of, yaw_rotation};
-use homeseek_geometry::{RayCaster, TriMesh};
-use homeseek_nav::motion::collided;
-use homeseek_nav::{FollowerAction, GreedyGeodesicFollower};
 use homeseek_physics::{
     AgentBody, MagicPointer, PhysicsSettings, PhysicsWorld, PointerOutcome, PointerView,
 };
 use homeseek_render::Rasterizer;
 
 use crate::action::{Action, TaskKind};
-use crate::env::{AgentPose, Observations, SceneContext, SensorConfig, TaskConfig};
-use crate::episode::{AgentStateRecord, ObjectStateRecord, ReplayStep};
+use crate::env::{
+    AgentPose, Env, Observations, SceneContext, SensorConfig, TaskConfig, body_motion,
+    render_sensors,
+};
 use crate::error::TaskError;
-use crate::generate::{ObjectNavGenParams, view_points};
 use crate::pickplace::PickPlaceEpisode;
+use crate::schema::{AgentStateRecord, ObjectStateRecord, ReplayStep};
 
 impl TaskConfig {
     /// The Pick-and-Place config of the paper: 0.15 m moves forward and
@@ -168,12 +169,8 @@ impl<'a> PickPlaceEnv<'a> {
         })
     }
 
-    /// The config.
-    pub fn config(&self) -> &TaskConfig {
-        &self.config
-    }
-
-    /// The scene context.
+    /// The scene context, for as long as the context lives (the trait's
+    /// [`Env::context`] lends it for as long as the env is borrowed).
     pub fn context(&self) -> &'a SceneContext {
         self.ctx
     }
@@ -186,11 +183,6 @@ impl<'a> PickPlaceEnv<'a> {
     /// The physics world of the running episode, to add or move objects.
     pub fn world_mut(&mut self) -> Option<&mut PhysicsWorld> {
         self.run.as_mut().map(|r| &mut r.world)
-    }
-
-    /// The agent's pose.
-    pub fn pose(&self) -> Option<AgentPose> {
-        self.run.as_ref().map(|r| r.pose)
     }
 
     /// The magic pointer's view from the current pose with another yaw and tilt.
@@ -221,15 +213,8 @@ impl<'a> PickPlaceEnv<'a> {
         self.run.as_ref().map(|r| &r.pointer)
     }
 
-    /// Whether the episode is over.
-    pub fn done(&self) -> bool {
-        self.run
-            .as_ref()
-            .is_none_or(|r| r.stop_called || r.steps >= self.config.max_steps)
-    }
-
     /// Starts an episode: physics built from the scene, the agent at the start.
-    pub fn reset(&mut self, episode: &PickPlaceEpisode) -> Result<Observations, TaskError> {
+    fn start(&mut self, episode: &PickPlaceEpisode) -> Result<Observations, TaskError> {
         let bad = |problem: String| TaskError::InvalidEpisode {
             episode: episode.episode_id.clone(),
             problem,
@@ -307,14 +292,8 @@ impl<'a> PickPlaceEnv<'a> {
         self.observe()
     }
 
-    /// Takes the action with this id (Pick-and-Place's action space).
-    pub fn step_id(&mut self, id: u32) -> Result<PickPlaceStep, TaskError> {
-        let action = TaskKind::PickPlace.action(id)?;
-        self.step(action)
-    }
-
     /// Takes one action, then one physics tick.
-    pub fn step(&mut self, action: Action) -> Result<PickPlaceStep, TaskError> {
+    fn take(&mut self, action: Action) -> Result<PickPlaceStep, TaskError> {
         let id = TaskKind::PickPlace.id(action)?;
         if self.run.is_none() {
             return Err(TaskError::Lifecycle("step called before reset"));
@@ -332,37 +311,13 @@ impl<'a> PickPlaceEnv<'a> {
             self.view_at(r.pose.position, r.pose.yaw, r.pose.tilt)
         };
         let run = self.run.as_mut().expect("running");
-        let mut did_collide = false;
         let mut pointer = None;
         let before = run.pose.position;
+        let world = &run.world;
+        let did_collide = body_motion(&mut run.pose, action, &config, nav, |end| {
+            Ok(world.agent_collision(&body, end)?.is_none())
+        })?;
         match action {
-            Action::MoveForward | Action::MoveBackward => {
-                let sign = if action == Action::MoveForward {
-                    -1.0
-                } else {
-                    1.0
-                };
-                let end = run.pose.position
-                    + run.pose.rotation() * Vector3::new(0.0, 0.0, sign * config.forward_step);
-                let filtered = nav.try_step(&run.pose.position, &end, config.allow_sliding)?;
-                if run.world.agent_collision(&body, &filtered)?.is_some() {
-                    did_collide = true;
-                } else {
-                    did_collide = collided(&run.pose.position, &end, &filtered);
-                    run.pose.position = filtered;
-                }
-            }
-            Action::TurnLeft | Action::TurnRight => {
-                let sign = if action == Action::TurnLeft {
-                    1.0
-                } else {
-                    -1.0
-                };
-                let tau = core::f32::consts::TAU;
-                run.pose.yaw = (run.pose.yaw + sign * config.turn_deg.to_radians()).rem_euclid(tau);
-            }
-            Action::LookUp => run.pose.tilt += config.tilt_deg.to_radians(),
-            Action::LookDown => run.pose.tilt -= config.tilt_deg.to_radians(),
             Action::GrabRelease => {
                 let filter = |landing: &Point3| -> Result<(), String> {
                     let snapped = nav
@@ -386,8 +341,8 @@ impl<'a> PickPlaceEnv<'a> {
                 }
                 pointer = Some(outcome);
             }
-            Action::NoOp => {}
             Action::Stop => run.stop_called = true,
+            _ => {} // the body's motion, above
         }
         if action != Action::Stop {
             run.world.step();
@@ -406,12 +361,12 @@ impl<'a> PickPlaceEnv<'a> {
             done,
             collided: did_collide,
             pointer,
-            metrics: self.metrics().expect("running"),
+            metrics: self.measures().expect("running"),
         })
     }
 
     /// The measures of the running episode.
-    pub fn metrics(&self) -> Option<PickPlaceMetrics> {
+    fn measures(&self) -> Option<PickPlaceMetrics> {
         let r = self.run.as_ref()?;
         let o = r.world.object(r.object)?;
         let c = o.pose.translation.vector;
@@ -444,7 +399,7 @@ impl<'a> PickPlaceEnv<'a> {
     }
 
     /// The current state as a replay step (agent and object states).
-    pub fn record(&self, action: Action) -> Option<ReplayStep> {
+    fn recorded(&self, action: Action) -> Option<ReplayStep> {
         let r = self.run.as_ref()?;
         let objects = r
             .world
@@ -480,7 +435,7 @@ impl<'a> PickPlaceEnv<'a> {
             .as_ref()
             .ok_or(TaskError::Lifecycle("no episode"))?;
         let s = &self.config.sensor;
-        let (rgb, depth, semantic) = crate::env::render_sensors(s, &r.pose, |camera| {
+        let (rgb, depth, semantic) = render_sensors(s, &r.pose, |camera| {
             // The scene as physics has it now: static triangles plus each
             // object's triangles moved by its displacement (held ones hidden).
             let mut mesh = self.static_mesh.clone();
@@ -510,6 +465,50 @@ impl<'a> PickPlaceEnv<'a> {
     }
 }
 
+impl Env for PickPlaceEnv<'_> {
+    type Episode = PickPlaceEpisode;
+    type Step = PickPlaceStep;
+    type Metrics = PickPlaceMetrics;
+
+    fn config(&self) -> &TaskConfig {
+        &self.config
+    }
+
+    fn context(&self) -> &SceneContext {
+        self.ctx
+    }
+
+    fn reset(&mut self, episode: &PickPlaceEpisode) -> Result<Observations, TaskError> {
+        self.start(episode)
+    }
+
+    fn step(&mut self, action: Action) -> Result<PickPlaceStep, TaskError> {
+        self.take(action)
+    }
+
+    fn observations(&self) -> Result<Observations, TaskError> {
+        self.observe()
+    }
+
+    fn metrics(&self) -> Option<PickPlaceMetrics> {
+        self.measures()
+    }
+
+    fn pose(&self) -> Option<AgentPose> {
+        self.run.as_ref().map(|r| r.pose)
+    }
+
+    fn done(&self) -> bool {
+        self.run
+            .as_ref()
+            .is_none_or(|r| r.stop_called || r.steps >= self.config.max_steps)
+    }
+
+    fn record(&self, action: Action) -> Option<ReplayStep> {
+        self.recorded(action)
+    }
+}
+
 fn push_triangle(dst: &mut TriMesh, src: &TriMesh, t: usize) {
     let tri = src.triangles[t];
     let base = dst.positions.len() as u32;
@@ -519,261 +518,4 @@ fn push_triangle(dst: &mut TriMesh, src: &TriMesh, t: usize) {
     }
     dst.triangles.push([base, base + 1, base + 2]);
     dst.triangle_instances.push(src.triangle_instances[t]);
-}
-
-/// A finished Pick-and-Place demonstration.
-#[derive(Clone, Debug)]
-pub struct PickPlaceDemonstration {
-    /// The episode with its `reference_replay`.
-    pub episode: PickPlaceEpisode,
-    /// The final measures.
-    pub metrics: PickPlaceMetrics,
-}
-
-/// The Pick-and-Place shortest-path demonstrator the paper's users asked
-/// for: navigate to the object, turn and tilt until the crosshair is on it,
-/// grab, navigate to the receptacle, turn and tilt until the crosshair is on
-/// its top, release, wait for physics to settle it (10 NO_OPs), STOP.
-///
-/// Navigation is the greedy geodesic follower with the task's 0.15 m and 5°
-/// steps; aiming searches the turn and tilt combinations near the target
-/// for the fewest actions that put the pointer on it. An episode it cannot
-/// finish in the step limit is an error naming it.
-pub fn pickplace_shortest_path_demo(
-    env: &mut PickPlaceEnv<'_>,
-    episode: &PickPlaceEpisode,
-) -> Result<PickPlaceDemonstration, TaskError> {
-    env.reset(episode)?;
-    let fail = |problem: String| TaskError::Generation {
-        scene: episode.scene_id.clone(),
-        problem: format!("episode {}: {problem}", episode.episode_id),
-    };
-    let mut replay = vec![env.record(Action::Stop).expect("running")];
-    let object = episode.object()?.object_id;
-    let receptacle = episode.receptacle()?.object_id;
-    let scene = &env.context().scene;
-    let obj = scene.object(object).expect("checked by reset");
-    let rec = scene.object(receptacle).expect("checked by reset");
-
-    let mut act = |env: &mut PickPlaceEnv<'_>, a: Action, replay: &mut Vec<ReplayStep>| {
-        let r = env.step(a)?;
-        let mut s = env.record(a).expect("running");
-        s.collision = Some(r.collided);
-        replay.push(s);
-        Ok::<PickPlaceStep, TaskError>(r)
-    };
-
-    // Where to stand: the navigable points within 0.9 m from which a camera
-    // at the task's height sees the object (the ObjectNav view-point rule),
-    // so the walk never ends on the wrong side of a wall.
-    let caster = RayCaster::new(&scene.mesh);
-    let vp_params = ObjectNavGenParams {
-        sensor_height: env.config().sensor.sensor_height,
-        view_max_distance: 0.9,
-        ..ObjectNavGenParams::default()
-    };
-    // Of those, the ones nearest the object's centre (within 25 cm of the
-    // nearest), so a long sofa is approached at its middle.
-    let stands = |o: &homeseek_geometry::SceneObject| -> Result<Vec<Point3>, TaskError> {
-        let vps = view_points(scene, &env.context().nav, &caster, o, &vp_params)?;
-        let c = o.aabb.center();
-        let flat = |p: &Point3| ((p.x - c.x).powi(2) + (p.z - c.z).powi(2)).sqrt();
-        let pts: Vec<Point3> = vps
-            .iter()
-            .map(|v| Point3::from(v.agent_state.position))
-            .collect();
-        let nearest = pts.iter().map(flat).fold(f32::INFINITY, f32::min);
-        let near: Vec<Point3> = pts
-            .into_iter()
-            .filter(|p| flat(p) <= nearest + 0.25)
-            .collect();
-        Ok(if near.is_empty() { vec![c] } else { near })
-    };
-    let object_stands = stands(obj)?;
-    let receptacle_stands = stands(rec)?;
-
-    // 1. To the object, grab it.
-    let grabbed = approach_and_act(env, &object_stands, &mut replay, &mut act, |env, view| {
-        let r = env.run.as_ref().expect("running");
-        matches!(r.pointer.aim(&r.world, view), Ok(PointerOutcome::Grabbed { instance_id, .. }) if instance_id == object)
-    })?;
-    if !matches!(grabbed, Some(PointerOutcome::Grabbed { .. })) {
-        return Err(fail(format!("could not grab object {object}: {grabbed:?}")));
-    }
-
-    // 2. To the receptacle, release onto its top.
-    let surface = rec
-        .surfaces
-        .iter()
-        .max_by(|a, b| {
-            let e = |s: &homeseek_geometry::Surface| s.aabb.extents().x * s.aabb.extents().z;
-            e(a).total_cmp(&e(b))
-        })
-        .ok_or_else(|| fail(format!("receptacle {receptacle} has no surface")))?;
-    let (lo, hi) = (surface.aabb.min, surface.aabb.max);
-    let y = surface.height();
-    let center = rec.aabb.center();
-    let released = approach_and_act(
-        env,
-        &receptacle_stands,
-        &mut replay,
-        &mut act,
-        |env, view| {
-            let r = env.run.as_ref().expect("running");
-            let origin = Point3::from(view.camera.translation.vector);
-            let dir = view.camera.rotation * -Vector3::z();
-            r.world
-                .cast_ray(&origin, &dir, r.pointer.distance)
-                .is_some_and(|h| {
-                    h.instance_id == receptacle
-                        && h.normal.y >= r.pointer.min_support_normal
-                        && (h.point.y - y).abs() < 0.02
-                        && h.point.x > lo.x + 0.08
-                        && h.point.x < hi.x - 0.08
-                        && h.point.z > lo.z + 0.08
-                        && h.point.z < hi.z - 0.08
-                        && ((h.point.x - center.x).powi(2) + (h.point.z - center.z).powi(2)).sqrt()
-                            < 0.45
-                })
-        },
-    )?;
-    if !matches!(released, Some(PointerOutcome::Released { .. })) {
-        return Err(fail(format!(
-            "could not release on receptacle {receptacle}: {released:?}"
-        )));
-    }
-    for _ in 0..10 {
-        act(env, Action::NoOp, &mut replay)?;
-    }
-    let last = act(env, Action::Stop, &mut replay)?;
-    let mut episode = episode.clone();
-    episode.reference_replay = Some(replay);
-    Ok(PickPlaceDemonstration {
-        episode,
-        metrics: last.metrics,
-    })
-}
-
-type Act<'x> = dyn FnMut(&mut PickPlaceEnv<'_>, Action, &mut Vec<ReplayStep>) -> Result<PickPlaceStep, TaskError>
-    + 'x;
-
-/// Follows the geodesic to the navmesh points nearest `targets` until within
-/// `radius` of one.
-fn walk_to(
-    env: &mut PickPlaceEnv<'_>,
-    targets: &[Point3],
-    radius: f32,
-    replay: &mut Vec<ReplayStep>,
-    act: &mut Act<'_>,
-) -> Result<(), TaskError> {
-    let nav = &env.context().nav;
-    let mut goals = Vec::new();
-    for t in targets {
-        if let Some(p) = nav.snap_point(t)? {
-            goals.push(p);
-        }
-    }
-    let field = nav.geodesic_field(&goals)?;
-    let mut follower = GreedyGeodesicFollower::with_goal_radius(radius);
-    follower.forward = env.config().forward_step;
-    follower.turn = env.config().turn_deg.to_radians();
-    follower.sliding = env.config().allow_sliding;
-    let mut blocked = 0;
-    loop {
-        if env.done() {
-            return Err(TaskError::Lifecycle("the step limit ran out while walking"));
-        }
-        let pose = env.pose().expect("running");
-        let next = follower.next_action(nav, &field, &pose.position, pose.yaw)?;
-        let a = match next {
-            FollowerAction::Stop => return Ok(()),
-            FollowerAction::MoveForward => Action::MoveForward,
-            FollowerAction::TurnLeft => Action::TurnLeft,
-            FollowerAction::TurnRight => Action::TurnRight,
-        };
-        let r = act(env, a, replay)?;
-        if r.collided {
-            blocked += 1;
-            if blocked > 40 {
-                return Ok(()); // something dynamic is in the way: aim from here
-            }
-        }
-    }
-}
-
-/// Walks toward `targets` (stopping 0.35 m, then 0.2 m, then 0.1 m from the
-/// nearest), and from each stop aims and acts; returns the pointer's outcome
-/// of the first `GRAB_RELEASE` that grabbed or released, else the last one.
-fn approach_and_act(
-    env: &mut PickPlaceEnv<'_>,
-    targets: &[Point3],
-    replay: &mut Vec<ReplayStep>,
-    act: &mut Act<'_>,
-    hits: impl Fn(&PickPlaceEnv<'_>, &PointerView) -> bool,
-) -> Result<Option<PointerOutcome>, TaskError> {
-    let mut last = None;
-    for radius in [0.35, 0.2, 0.1] {
-        walk_to(env, targets, radius, replay, act)?;
-        if let Some(outcome) = aim_and_act(env, replay, act, &hits)? {
-            if matches!(
-                outcome,
-                PointerOutcome::Grabbed { .. } | PointerOutcome::Released { .. }
-            ) {
-                return Ok(Some(outcome));
-            }
-            last = Some(outcome);
-        }
-    }
-    Ok(last)
-}
-
-/// Finds the fewest turns and looks from the current pose after which `hits`
-/// holds, takes them and then `GRAB_RELEASE`; `None` when nothing from here works.
-fn aim_and_act(
-    env: &mut PickPlaceEnv<'_>,
-    replay: &mut Vec<ReplayStep>,
-    act: &mut Act<'_>,
-    hits: &impl Fn(&PickPlaceEnv<'_>, &PointerView) -> bool,
-) -> Result<Option<PointerOutcome>, TaskError> {
-    let turn = env.config().turn_deg.to_radians();
-    let tilt = env.config().tilt_deg.to_radians();
-    let pose = env.pose().expect("running");
-    let mut best: Option<(i32, i32, i32)> = None; // (cost, turns, looks)
-    let max_turn = (core::f32::consts::PI / turn).ceil() as i32;
-    let now = (pose.tilt / tilt).round() as i32;
-    for k in -max_turn..=max_turn {
-        for j in -14..=8 {
-            let looks = j - now;
-            let cost = k.abs() + looks.abs();
-            if best.is_some_and(|b| b.0 <= cost) {
-                continue;
-            }
-            let view = env
-                .view_with(pose.yaw + k as f32 * turn, j as f32 * tilt)
-                .expect("running");
-            if hits(env, &view) {
-                best = Some((cost, k, looks));
-            }
-        }
-    }
-    let Some((_, k, looks)) = best else {
-        return Ok(None);
-    };
-    let t = if k > 0 {
-        Action::TurnLeft
-    } else {
-        Action::TurnRight
-    };
-    for _ in 0..k.abs() {
-        act(env, t, replay)?;
-    }
-    let l = if looks > 0 {
-        Action::LookUp
-    } else {
-        Action::LookDown
-    };
-    for _ in 0..looks.abs() {
-        act(env, l, replay)?;
-    }
-    Ok(act(env, Action::GrabRelease, replay)?.pointer)
 }

@@ -1,0 +1,361 @@
+//! The ObjectNav environment: an episode on a scene, its navmesh and the
+//! renderer, stepped as Habitat's `Env` (`reference/habitat.md` §1.2 and §5).
+
+use homeseek_geometry::math::{Point3, Rotation, yaw_of};
+use homeseek_nav::GeodesicField;
+use homeseek_render::Rasterizer;
+
+use crate::action::{Action, TaskKind};
+use crate::behavior::{
+    Beeline, GoalRoomTime, OccupancyCoverage, PanoramicTurns, Peeks, SightCoverage,
+    exhaustive_search, locobot_seconds,
+};
+use crate::env::{
+    AgentPose, Env, Observations, SceneContext, TaskConfig, body_motion, render_sensors,
+};
+use crate::error::TaskError;
+use crate::measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};
+use crate::objectnav::{ObjectNavDataset, ObjectNavEpisode};
+use crate::schema::{AgentStateRecord, ReplayStep};
+use crate::sensors::{compass, gps};
+
+/// Every measure of the episode so far.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EpisodeMetrics {
+    /// Actions taken.
+    pub steps: u32,
+    /// Geodesic to the nearest view point (infinite when unreachable).
+    pub distance_to_goal: f32,
+    /// 1 after a successful STOP.
+    pub success: f32,
+    /// SPL.
+    pub spl: f32,
+    /// SoftSPL.
+    pub soft_spl: f32,
+    /// Collided moves.
+    pub collisions: u32,
+    /// Distinct 2.5 m voxels visited.
+    pub occupancy_coverage: f32,
+    /// Fraction of the navigable map seen.
+    pub sight_coverage: f32,
+    /// Sight coverage above 0.75.
+    pub exhaustive_search: bool,
+    /// Steps spent in rooms holding a goal view point.
+    pub goal_room_time: f32,
+    /// Peeks (visits of at most 10 steps to a room and back).
+    pub peeks: u32,
+    /// Strict peeks (8 to 14 steps).
+    pub strict_peeks: u32,
+    /// Panoramic turns.
+    pub panoramic_turns: u32,
+    /// 1 when the episode ends in a beeline (counted for successes only).
+    pub beeline: f32,
+    /// The LoCoBot time of the actions so far (seconds).
+    pub locobot_seconds: f32,
+    /// The 3-D path length walked (metres).
+    pub path_length: f32,
+}
+
+/// The result of one step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepResult {
+    /// What the agent senses now.
+    pub observations: Observations,
+    /// Whether the episode is over (STOP, or the step limit).
+    pub done: bool,
+    /// Whether the move was blocked.
+    pub collided: bool,
+    /// The measures after it.
+    pub metrics: EpisodeMetrics,
+}
+
+struct Running<'a> {
+    start: Point3,
+    start_rotation: Rotation,
+    pose: AgentPose,
+    field: GeodesicField<'a>,
+    objectgoal: u32,
+    steps: u32,
+    stop_called: bool,
+    previous_action: Option<u32>,
+    distance: DistanceToGoal,
+    success: Success,
+    spl: Spl,
+    soft_spl: SoftSpl,
+    collisions: Collisions,
+    occupancy: OccupancyCoverage,
+    sight: SightCoverage<'a>,
+    goal_room: GoalRoomTime,
+    peeks: Peeks,
+    panoramic: PanoramicTurns,
+    beeline: Beeline,
+    locobot: f32,
+}
+
+/// An ObjectNav environment over one [`SceneContext`].
+///
+/// ```no_run
+/// # use homeseek_tasks::*;
+/// # fn demo(ctx: &SceneContext, episode: &ObjectNavEpisode) -> Result<(), TaskError> {
+/// let mut env = ObjectNavEnv::new(ctx, TaskConfig::objectnav().with_resolution(128, 128))?;
+/// let obs = env.reset(episode)?;
+/// let result = env.step(Action::MoveForward)?;
+/// println!("{} m to go", result.metrics.distance_to_goal);
+/// # Ok(()) }
+/// ```
+pub struct ObjectNavEnv<'a> {
+    ctx: &'a SceneContext,
+    config: TaskConfig,
+    raster: Rasterizer<'a>,
+    run: Option<Running<'a>>,
+}
+
+impl<'a> ObjectNavEnv<'a> {
+    /// An env for `config` on the scene. Only ObjectNav runs in the env yet.
+    pub fn new(ctx: &'a SceneContext, config: TaskConfig) -> Result<Self, TaskError> {
+        config.validate()?;
+        if config.kind != TaskKind::ObjectNav {
+            return Err(TaskError::Config(
+                "ObjectNavEnv needs TaskConfig::objectnav(); Pick-and-Place runs in PickPlaceEnv"
+                    .into(),
+            ));
+        }
+        Ok(ObjectNavEnv {
+            ctx,
+            config,
+            raster: Rasterizer::new(&ctx.scene.mesh),
+            run: None,
+        })
+    }
+
+    /// The scene context, for as long as the context lives (the trait's
+    /// [`Env::context`] lends it for as long as the env is borrowed).
+    pub fn context(&self) -> &'a SceneContext {
+        self.ctx
+    }
+
+    /// The goal field of the running episode (distances to its view points).
+    pub fn goal_field(&self) -> Option<&GeodesicField<'a>> {
+        self.run.as_ref().map(|r| &r.field)
+    }
+
+    /// Starts `episode` (its goals resolved: see
+    /// [`ObjectNavDataset::resolve_goals`]): the agent at the start, the
+    /// camera level, every measure reset.
+    fn start(&mut self, episode: &ObjectNavEpisode) -> Result<Observations, TaskError> {
+        let (start, start_rotation) = episode.start()?;
+        let view_points = episode.view_points();
+        if view_points.is_empty() {
+            return Err(TaskError::InvalidEpisode {
+                episode: episode.episode_id.clone(),
+                problem: format!(
+                    "no goal view points for {:?} (goals not resolved, or none visible)",
+                    episode.object_category
+                ),
+            });
+        }
+        let dataset = ObjectNavDataset::default();
+        let (_, objectgoal) = dataset.category_of(episode, &self.config.categories)?;
+        let nav = &self.ctx.nav;
+        let position = nav.snap_point(&start)?.unwrap_or(start);
+        let field = nav.geodesic_field(&view_points)?;
+        let pose = AgentPose {
+            position,
+            yaw: yaw_of(&start_rotation),
+            tilt: 0.0,
+        };
+        let turn = self.config.turn_deg.to_radians();
+        let mut run = Running {
+            start: position,
+            start_rotation,
+            pose,
+            field,
+            objectgoal,
+            steps: 0,
+            stop_called: false,
+            previous_action: None,
+            distance: DistanceToGoal::default(),
+            success: Success::new(self.config.success_distance),
+            spl: Spl::new(self.config.success_distance),
+            soft_spl: SoftSpl::default(),
+            collisions: Collisions::default(),
+            occupancy: OccupancyCoverage::new(self.config.coverage_cell),
+            sight: SightCoverage::new(&self.ctx.map),
+            goal_room: GoalRoomTime::new(&self.ctx.rooms, &view_points),
+            peeks: Peeks::new(&self.ctx.rooms),
+            panoramic: PanoramicTurns::new(turn),
+            beeline: Beeline::default(),
+            locobot: 0.0,
+        };
+        let d = run.distance.reset(&run.field, &position)?;
+        let info = StepInfo {
+            step: 0,
+            action: None,
+            position,
+            yaw: pose.yaw,
+            collided: false,
+            stop_called: false,
+            distance_to_goal: d,
+        };
+        for m in measures_mut(&mut run) {
+            m.reset(&info);
+        }
+        self.run = Some(run);
+        self.observe()
+    }
+
+    /// Takes one action.
+    fn take(&mut self, action: Action) -> Result<StepResult, TaskError> {
+        let id = self.config.kind.id(action)?;
+        let config = &self.config;
+        let nav = &self.ctx.nav;
+        let run = self
+            .run
+            .as_mut()
+            .ok_or(TaskError::Lifecycle("step called before reset"))?;
+        if run.stop_called || run.steps >= config.max_steps {
+            return Err(TaskError::Lifecycle(
+                "step called after the episode ended; call reset",
+            ));
+        }
+        let did_collide = body_motion(&mut run.pose, action, config, nav, |_| Ok(true))?;
+        if action == Action::Stop {
+            run.stop_called = true;
+        }
+        run.steps += 1;
+        run.previous_action = Some(id);
+        run.locobot += locobot_seconds(action, config.turn_deg, config.forward_step);
+        let position = run.pose.position;
+        let d = run.distance.update(&run.field, &position)?;
+        let info = StepInfo {
+            step: run.steps,
+            action: Some(action),
+            position,
+            yaw: run.pose.yaw,
+            collided: did_collide,
+            stop_called: run.stop_called,
+            distance_to_goal: d,
+        };
+        for m in measures_mut(run) {
+            m.update(&info);
+        }
+        let done = run.stop_called || run.steps >= config.max_steps;
+        let metrics = self.measures().expect("running");
+        Ok(StepResult {
+            observations: self.observe()?,
+            done,
+            collided: did_collide,
+            metrics,
+        })
+    }
+
+    /// The measures of the running episode.
+    fn measures(&self) -> Option<EpisodeMetrics> {
+        let r = self.run.as_ref()?;
+        Some(EpisodeMetrics {
+            steps: r.steps,
+            distance_to_goal: r.distance.value(),
+            success: r.success.value(),
+            spl: r.spl.value(),
+            soft_spl: r.soft_spl.value(),
+            collisions: r.collisions.count,
+            occupancy_coverage: r.occupancy.value(),
+            sight_coverage: r.sight.value(),
+            exhaustive_search: exhaustive_search(r.sight.value()),
+            goal_room_time: r.goal_room.value(),
+            peeks: r.peeks.loose,
+            strict_peeks: r.peeks.strict,
+            panoramic_turns: r.panoramic.value() as u32,
+            beeline: r.beeline.value(),
+            locobot_seconds: r.locobot,
+            path_length: r.spl.walked(),
+        })
+    }
+
+    fn observe(&self) -> Result<Observations, TaskError> {
+        let r = self
+            .run
+            .as_ref()
+            .ok_or(TaskError::Lifecycle("no episode"))?;
+        let s = &self.config.sensor;
+        let (rgb, depth, semantic) =
+            render_sensors(s, &r.pose, |camera| self.raster.render(camera))?;
+        Ok(Observations {
+            size: [s.width, s.height],
+            rgb,
+            depth,
+            semantic,
+            gps: gps(&r.start, &r.start_rotation, &r.pose.position),
+            compass: compass(&r.start_rotation, &r.pose.rotation()),
+            objectgoal: r.objectgoal,
+            instruction_tokens: Vec::new(),
+            previous_action: r.previous_action,
+        })
+    }
+}
+
+impl Env for ObjectNavEnv<'_> {
+    type Episode = ObjectNavEpisode;
+    type Step = StepResult;
+    type Metrics = EpisodeMetrics;
+
+    fn config(&self) -> &TaskConfig {
+        &self.config
+    }
+
+    fn context(&self) -> &SceneContext {
+        self.ctx
+    }
+
+    fn reset(&mut self, episode: &ObjectNavEpisode) -> Result<Observations, TaskError> {
+        self.start(episode)
+    }
+
+    fn step(&mut self, action: Action) -> Result<StepResult, TaskError> {
+        self.take(action)
+    }
+
+    fn observations(&self) -> Result<Observations, TaskError> {
+        self.observe()
+    }
+
+    fn metrics(&self) -> Option<EpisodeMetrics> {
+        self.measures()
+    }
+
+    fn pose(&self) -> Option<AgentPose> {
+        self.run.as_ref().map(|r| r.pose)
+    }
+
+    fn done(&self) -> bool {
+        self.run
+            .as_ref()
+            .is_none_or(|r| r.stop_called || r.steps >= self.config.max_steps)
+    }
+
+    fn record(&self, action: Action) -> Option<ReplayStep> {
+        let pose = self.run.as_ref()?.pose;
+        Some(ReplayStep {
+            action: action.name().into(),
+            agent_state: Some(AgentStateRecord::new(&pose.position, &pose.rotation())),
+            object_states: None,
+            collision: None,
+            extra: Default::default(),
+        })
+    }
+}
+
+fn measures_mut<'r, 'a>(run: &'r mut Running<'a>) -> [&'r mut dyn Measure; 10] {
+    [
+        &mut run.success,
+        &mut run.spl,
+        &mut run.soft_spl,
+        &mut run.collisions,
+        &mut run.occupancy,
+        &mut run.sight,
+        &mut run.goal_room,
+        &mut run.peeks,
+        &mut run.panoramic,
+        &mut run.beeline,
+    ]
+}
