@@ -33,7 +33,7 @@ pub enum DemosCommand {
 pub enum Task {
     /// ObjectNav: find an instance of a category (MP3D's 21).
     Objectnav,
-    /// Pick-and-Place: "place the <object> on the <receptacle>".
+    /// Pick-and-Place: "place the OBJECT on the RECEPTACLE".
     Pickplace,
 }
 

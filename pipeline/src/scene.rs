@@ -62,7 +62,7 @@ pub struct InfoArgs {
 pub struct ImportArgs {
     /// The scene file (.glb, .gltf or .obj).
     file: PathBuf,
-    /// The semantic sidecar (default: <stem>.semantic.json beside the file, if any).
+    /// The semantic sidecar (default: STEM.semantic.json beside the file, if any).
     #[arg(long)]
     semantic: Option<PathBuf>,
     /// Output directory.
