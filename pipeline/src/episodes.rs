@@ -2,15 +2,16 @@
 //! Habitat's layout, `{out}/{split}/{split}.json.gz` (the category maps) plus
 //! `{out}/{split}/content/{scene}.json.gz` (each scene's episodes and goals).
 
+use crate::layout::{DatasetLayout, read_dataset_file, write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand, ValueEnum};
 use homeseek_geometry::formats::{LoadLimits, load_scene};
 use homeseek_tasks::{
-    DatasetLimits, ObjectNavDataset, ObjectNavEnv, ObjectNavGenParams, PickPlaceDataset,
-    PickPlaceEnv, PickPlaceGenParams, SceneContext, TaskConfig, objectnav_dataset,
-    pickplace_dataset, pickplace_shortest_path_demo, shortest_path_demo,
+    ObjectNavDataset, ObjectNavEnv, ObjectNavGenParams, PickPlaceDataset, PickPlaceEnv,
+    PickPlaceGenParams, SceneContext, TaskConfig, objectnav_dataset, pickplace_dataset,
+    pickplace_shortest_path_demo, shortest_path_demo,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use rand_pcg::Pcg64Mcg;
@@ -143,18 +144,6 @@ pub(crate) fn bar(len: u64, what: &str, hidden: bool) -> ProgressBar {
     b
 }
 
-pub(crate) fn write(path: &Path, bytes: &[u8]) -> Result<()> {
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
-}
-
-fn split_paths(root: &Path, split: &str) -> (PathBuf, PathBuf) {
-    let dir = root.join(split);
-    (dir.join(format!("{split}.json.gz")), dir.join("content"))
-}
-
 #[derive(Serialize)]
 struct SceneSummary {
     scene: String,
@@ -175,7 +164,8 @@ fn generate(a: GenArgs) -> Result<()> {
     let files = scene_files(&a.scenes)?;
     let params = ObjectNavGenParams::default();
     let pp_params = PickPlaceGenParams::default();
-    let (split_file, content) = split_paths(&out_root, &a.split);
+    let layout = DatasetLayout::new(&out_root);
+    let split_file = layout.split_file(&a.split);
     let mut sentences: Vec<String> = Vec::new();
     let progress = bar(files.len() as u64, "scenes", a.json);
     let mut summaries = Vec::new();
@@ -201,7 +191,7 @@ fn generate(a: GenArgs) -> Result<()> {
             .expect("a file")
             .to_string_lossy()
             .to_string();
-        let out = content.join(format!("{stem}.json.gz"));
+        let out = layout.content_file(&a.split, &stem);
         let (episodes, categories) = match a.task {
             Task::Objectnav => {
                 let dataset =
@@ -256,7 +246,7 @@ fn generate(a: GenArgs) -> Result<()> {
     match a.task {
         Task::Objectnav => {
             let header = ObjectNavDataset::with_categories(&params.categories);
-            write(&split_file, &header.to_json_gz())?;
+            layout.write_header(&a.split, &header.to_json_gz())?;
         }
         Task::Pickplace => {
             sentences.sort();
@@ -269,7 +259,7 @@ fn generate(a: GenArgs) -> Result<()> {
                 }),
                 ..Default::default()
             };
-            write(&split_file, &header.to_json_gz())?;
+            layout.write_header(&a.split, &header.to_json_gz())?;
         }
     }
     let total: usize = summaries.iter().map(|s| s.episodes).sum();
@@ -294,15 +284,12 @@ fn generate(a: GenArgs) -> Result<()> {
     Ok(())
 }
 
-/// Reads a dataset file's bytes, refusing one larger than the default
-/// [`DatasetLimits`] before reading it.
-pub(crate) fn read_dataset_file(path: &Path) -> Result<Vec<u8>> {
-    let what = path.display().to_string();
-    let len = std::fs::metadata(path)
-        .with_context(|| format!("reading {what}"))?
-        .len();
-    DatasetLimits::default().check_file_size(len, &what)?;
-    std::fs::read(path).with_context(|| format!("reading {what}"))
+/// A content file's scene stem: `content/home_000001.json.gz` → `home_000001`.
+fn scene_stem(file: &Path) -> String {
+    let name = file
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    name.strip_suffix(".json.gz").unwrap_or(&name).to_string()
 }
 
 /// Reads a split: the split file, and each content file (sorted), or the
@@ -311,17 +298,13 @@ pub(crate) fn read_split(
     root: &Path,
     split: &str,
 ) -> Result<(ObjectNavDataset, Vec<(PathBuf, ObjectNavDataset)>)> {
-    let (split_file, content) = split_paths(root, split);
+    let layout = DatasetLayout::new(root);
+    let split_file = layout.split_file(split);
     let bytes = read_dataset_file(&split_file).context("reading the split file")?;
     let header = ObjectNavDataset::from_json_gz(&bytes, &split_file.display().to_string())?;
     let mut parts = Vec::new();
-    if content.is_dir() {
-        let mut files: Vec<PathBuf> = std::fs::read_dir(&content)?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.to_string_lossy().ends_with(".json.gz"))
-            .collect();
-        files.sort();
-        for f in files {
+    if layout.content_dir(split).is_dir() {
+        for f in layout.content_files(split)? {
             let bytes = read_dataset_file(&f)?;
             let d = ObjectNavDataset::from_json_gz(&bytes, &f.display().to_string())?;
             parts.push((f, d));
@@ -366,7 +349,7 @@ fn demos(a: DemoArgs) -> Result<()> {
             a.split
         );
     }
-    let (out_split, out_content) = split_paths(&out_root, &a.split);
+    let out_layout = DatasetLayout::new(&out_root);
     let progress = bar(total as u64, "episodes", a.json);
     let mut sum = DemoSummary::default();
     let (mut spl, mut steps, mut length) = (0.0f64, 0.0f64, 0.0f64);
@@ -405,11 +388,11 @@ fn demos(a: DemoArgs) -> Result<()> {
             out.episodes[i] = kept;
             progress.inc(1);
         }
-        let name = file.file_name().expect("a file");
-        write(&out_content.join(name), &out.to_json_gz())?;
+        let stem = scene_stem(&file);
+        out_layout.write_content(&a.split, &stem, &out.to_json_gz())?;
     }
     progress.finish_and_clear();
-    write(&out_split, &header.to_json_gz())?;
+    out_layout.write_header(&a.split, &header.to_json_gz())?;
     let n = sum.episodes.max(1) as f64;
     sum.success_rate = sum.successes as f32 / n as f32;
     sum.mean_spl = (spl / n) as f32;
@@ -452,17 +435,12 @@ pub(crate) fn episode_scene(
 }
 
 fn pickplace_demos(a: &DemoArgs, root: &Path, out_root: &Path) -> Result<()> {
-    let (split_file, content) = split_paths(root, &a.split);
+    let layout = DatasetLayout::new(root);
+    let split_file = layout.split_file(&a.split);
     let header_bytes = read_dataset_file(&split_file).context("reading the split file")?;
     let header = PickPlaceDataset::from_json_gz(&header_bytes, &split_file.display().to_string())?;
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&content)
-        .with_context(|| format!("reading {}", content.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.to_string_lossy().ends_with(".json.gz"))
-        .collect();
-    files.sort();
     let mut parts = Vec::new();
-    for f in files {
+    for f in layout.content_files(&a.split)? {
         let bytes = read_dataset_file(&f)?;
         parts.push((
             f.clone(),
@@ -477,7 +455,7 @@ fn pickplace_demos(a: &DemoArgs, root: &Path, out_root: &Path) -> Result<()> {
             a.split
         );
     }
-    let (out_split, out_content) = split_paths(out_root, &a.split);
+    let out_layout = DatasetLayout::new(out_root);
     let progress = bar(total as u64, "episodes", a.json);
     let mut sum = DemoSummary::default();
     let (mut spl, mut steps, mut length) = (0.0f64, 0.0f64, 0.0f64);
@@ -511,11 +489,11 @@ fn pickplace_demos(a: &DemoArgs, root: &Path, out_root: &Path) -> Result<()> {
             }
             progress.inc(1);
         }
-        let name = file.file_name().expect("a file");
-        write(&out_content.join(name), &out.to_json_gz())?;
+        let stem = scene_stem(&file);
+        out_layout.write_content(&a.split, &stem, &out.to_json_gz())?;
     }
     progress.finish_and_clear();
-    write(&out_split, &header.to_json_gz())?;
+    out_layout.write_header(&a.split, &header.to_json_gz())?;
     let n = sum.episodes.max(1) as f64;
     let written = (n - failed.len() as f64).max(1.0);
     sum.success_rate = sum.successes as f32 / n as f32;

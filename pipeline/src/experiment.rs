@@ -26,6 +26,7 @@ use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
 use crate::figures::{METHODS, top_down_figure};
+use crate::layout::{DatasetLayout, write};
 
 /// An experiment: what `run` generates, trains and evaluates.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -518,13 +519,6 @@ fn episodes(home: &Home, count: usize, seed: u64) -> Result<ObjectNavDataset> {
     Ok(d)
 }
 
-fn write(path: &Path, bytes: &[u8]) -> Result<()> {
-    if let Some(d) = path.parent() {
-        std::fs::create_dir_all(d).with_context(|| format!("creating {}", d.display()))?;
-    }
-    std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
-}
-
 /// A policy's scores on the selection subset after an epoch.
 #[derive(Clone, Debug, Serialize)]
 pub struct SelectionPoint {
@@ -821,6 +815,17 @@ fn sweep_subsets(
 pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<RunTable> {
     let t0 = Instant::now();
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    // Every split the run writes is complete in Habitat's layout (header
+    // and content), so `eval`, `replay` and `train` read it as it is.
+    let datasets = DatasetLayout::new(dir.join("datasets/objectnav"));
+    let header = ObjectNavDataset::with_categories(&task_config(c).categories).to_json_gz();
+    let mut splits = vec!["train", "val"];
+    if c.select_every > 0 && c.select_homes > 0 {
+        splits.push("select");
+    }
+    for split in splits {
+        datasets.write_header(split, &header)?;
+    }
     write(
         &dir.join("config.toml"),
         toml::to_string_pretty(c)?.as_bytes(),
@@ -869,13 +874,7 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
                 c.select_episodes_per_home,
                 c.select_seed + 2000 + h as u64,
             )?;
-            write(
-                &dir.join(format!(
-                    "datasets/objectnav/select/content/{}.json.gz",
-                    home.ctx.scene.name
-                )),
-                &d.to_json_gz(),
-            )?;
+            datasets.write_content("select", &home.ctx.scene.name, &d.to_json_gz())?;
             select.push((home, d));
         }
         note(
@@ -906,13 +905,7 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
             ex_steps += demo.metrics.steps as usize;
             ex_demos.push((h, demo));
         }
-        write(
-            &dir.join(format!(
-                "datasets/objectnav/train/content/{}.json.gz",
-                home.ctx.scene.name
-            )),
-            &d.to_json_gz(),
-        )?;
+        datasets.write_content("train", &home.ctx.scene.name, &d.to_json_gz())?;
         sp_pool.push(rest.to_vec());
         bar.inc(1);
     }
@@ -1000,13 +993,7 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
                 "paths": METHODS.iter().zip(rollouts).map(|(m, r)| (m.0.to_string(), serde_json::json!(r.path))).collect::<serde_json::Map<_, _>>(),
             }));
         }
-        write(
-            &dir.join(format!(
-                "datasets/objectnav/val/content/{}.json.gz",
-                home.ctx.scene.name
-            )),
-            &r.dataset,
-        )?;
+        datasets.write_content("val", &home.ctx.scene.name, &r.dataset)?;
         per_episode.extend(r.per_episode);
         for (row, ms) in rows.iter_mut().zip(r.rows) {
             row.extend(ms);

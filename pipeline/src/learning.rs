@@ -12,8 +12,9 @@ use homeseek_tasks::{
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
-use crate::episodes::{bar, episode_scene, read_split, write};
+use crate::episodes::{bar, episode_scene, read_split};
 use crate::experiment::{Aggregate, demo_trajectory, evaluate_episode};
+use crate::layout::write;
 
 /// A training job (TOML).
 #[derive(Clone, Debug, Serialize, Deserialize)]

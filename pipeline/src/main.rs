@@ -47,6 +47,7 @@ fn print_line(args: std::fmt::Arguments<'_>) {
 mod episodes;
 mod experiment;
 mod figures;
+mod layout;
 mod learning;
 mod nav;
 mod render;

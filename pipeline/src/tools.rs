@@ -47,18 +47,12 @@ pub fn replay(a: ReplayArgs) -> Result<()> {
     let mut reports = Vec::new();
     let mut diverged = 0usize;
     if a.pickplace {
-        let content = a.episodes.join(&a.split).join("content");
-        let mut files: Vec<PathBuf> = std::fs::read_dir(&content)
-            .with_context(|| format!("reading {}", content.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.to_string_lossy().ends_with(".json.gz"))
-            .collect();
-        files.sort();
+        let files = crate::layout::DatasetLayout::new(&a.episodes).content_files(&a.split)?;
         let mut cfg = TaskConfig::pickplace();
         cfg.sensor.rgb = false;
         cfg.sensor.depth = false;
         for f in files {
-            let bytes = crate::episodes::read_dataset_file(&f)?;
+            let bytes = crate::layout::read_dataset_file(&f)?;
             let d = PickPlaceDataset::from_json_gz(&bytes, &f.display().to_string())?;
             let Some(first) = d.episodes.first() else {
                 continue;

@@ -153,6 +153,28 @@ fn a_tiny_run_writes_every_artefact() {
         .unwrap()
         .count();
     assert_eq!(content, 1);
+    // Every split of the run's datasets is complete: `eval` reads the run
+    // folder as it is, with the run's own checkpoint and scenes.
+    let s = |p: std::path::PathBuf| p.to_str().unwrap().to_string();
+    let (ok, out, err) = homeseek(&[
+        "eval",
+        "--checkpoint",
+        &s(run.join("checkpoints/explorer")),
+        "--episodes",
+        &s(run.join("datasets/objectnav")),
+        "--split",
+        "val",
+        "--scenes",
+        &s(run.join("scenes/val")),
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let agg: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(agg["episodes"], 2);
+    for split in ["train", "val", "select"] {
+        let f = run.join(format!("datasets/objectnav/{split}/{split}.json.gz"));
+        assert!(f.is_file(), "{}", f.display());
+    }
     // The config copy parses back.
     let back = std::fs::read_to_string(run.join("config.toml")).unwrap();
     assert!(back.contains("name = \"tiny\""));
