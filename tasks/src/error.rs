@@ -67,15 +67,15 @@ pub enum TaskError {
     #[error("{0}")]
     Lifecycle(&'static str),
     /// A navigation query failed.
-    #[error("navigation: {0}")]
+    #[error(transparent)]
     Nav(#[from] NavError),
     /// Rendering failed.
-    #[error("rendering: {0}")]
+    #[error(transparent)]
     Render(#[from] RenderError),
     /// Physics failed.
-    #[error("physics: {0}")]
+    #[error(transparent)]
     Physics(#[from] PhysicsError),
     /// A scene query failed.
-    #[error("scene: {0}")]
+    #[error(transparent)]
     Geometry(#[from] homeseek_geometry::GeometryError),
 }
