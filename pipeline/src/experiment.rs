@@ -21,7 +21,7 @@ use homeseek_tasks::{
     inflection_coefficient, objectnav_dataset, replay_labels, shortest_path_demo,
     training_sequence,
 };
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
@@ -466,6 +466,20 @@ struct Home {
     id: String,
 }
 
+/// A bar for one stage of the run, drawn under the others: `prefix`,
+/// position of `len`, a message (loss, accuracy), time and ETA.
+fn stage_bar(multi: &MultiProgress, len: u64, prefix: &str) -> ProgressBar {
+    let b = multi.add(ProgressBar::new(len));
+    b.set_style(
+        ProgressStyle::with_template(
+            "{prefix:>28} {bar:30} {pos}/{len} {msg}  {elapsed} (eta {eta})",
+        )
+        .expect("valid template"),
+    );
+    b.set_prefix(prefix.to_string());
+    b
+}
+
 fn progress(len: u64, what: &str, hidden: bool) -> ProgressBar {
     if hidden {
         return ProgressBar::hidden();
@@ -575,6 +589,7 @@ fn train_one(
     homes: &[Home],
     demos: &[(usize, Demonstration)],
     select: &[(Home, ObjectNavDataset)],
+    bar: &ProgressBar,
 ) -> Result<Trained> {
     if demos.is_empty() {
         bail!("no demonstrations to train on");
@@ -598,8 +613,15 @@ fn train_one(
     let mut curve = Vec::new();
     let mut best: Option<(f64, f64, usize, Policy<f32>, homeseek_learn::Checkpoint)> = None;
     let selecting = c.select_every > 0 && !select.is_empty();
+    bar.set_length(c.epochs as u64);
     for epoch in 1..=c.epochs {
-        last = Some(trainer.train_epoch(&mut policy, &trajs)?);
+        let stats = trainer.train_epoch(&mut policy, &trajs)?;
+        bar.set_message(format!(
+            "epoch {epoch}: loss {:.3}, accuracy {:.3}",
+            stats.loss, stats.accuracy
+        ));
+        bar.inc(1);
+        last = Some(stats);
         if selecting && (epoch % c.select_every == 0 || epoch == c.epochs) {
             let (success, spl) = selection_score(c, &policy, select)?;
             curve.push(SelectionPoint {
@@ -659,6 +681,7 @@ fn eval_home(
     home: &Home,
     checkpoints: &[Policy<f32>],
     explorer: &Explorer,
+    bar: &ProgressBar,
 ) -> Result<HomeEval> {
     let d = episodes(home, c.val_episodes_per_home, c.val_seed + 1000 + h as u64)?;
     let mut seeing = ObjectNavEnv::new(&home.ctx, task_config(c))?;
@@ -687,6 +710,7 @@ fn eval_home(
         if map.is_none() {
             map = Some((e.clone(), all.to_vec()));
         }
+        bar.inc(1);
     }
     Ok(HomeEval {
         dataset: d.to_json_gz(),
@@ -718,10 +742,16 @@ fn train_pair(
     homes: &[Home],
     [first, second]: [&[HomeDemo]; 2],
     select: &[(Home, ObjectNavDataset)],
+    multi: &MultiProgress,
+    what: &str,
 ) -> (Result<Trained>, Result<Trained>) {
+    let bars = [
+        stage_bar(multi, 0, &format!("training IL-SP{what}")),
+        stage_bar(multi, 0, &format!("training IL-EX{what}")),
+    ];
     std::thread::scope(|scope| {
-        let a = scope.spawn(|| train_one(c, policy_cfg, homes, first, select));
-        let b = scope.spawn(|| train_one(c, policy_cfg, homes, second, select));
+        let a = scope.spawn(|| train_one(c, policy_cfg, homes, first, select, &bars[0]));
+        let b = scope.spawn(|| train_one(c, policy_cfg, homes, second, select, &bars[1]));
         (
             a.join().expect("training thread"),
             b.join().expect("training thread"),
@@ -939,7 +969,20 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
 
     // Train one policy on each set, both at once (one core each; each run
     // is single-threaded and deterministic on its own).
-    let (sp, ex) = train_pair(c, &policy_cfg, &train, [&sp_demos, &ex_demos], &select);
+    let multi = if quiet {
+        MultiProgress::with_draw_target(ProgressDrawTarget::hidden())
+    } else {
+        MultiProgress::new()
+    };
+    let (sp, ex) = train_pair(
+        c,
+        &policy_cfg,
+        &train,
+        [&sp_demos, &ex_demos],
+        &select,
+        &multi,
+        "",
+    );
     let mut checkpoints = Vec::new();
     let mut selection = serde_json::Map::new();
     for (name, trained) in [("shortest_path", sp), ("explorer", ex)] {
@@ -960,6 +1003,11 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
         format!("evaluating on {} unseen homes", val.len()),
         &mut log,
     );
+    let eval_bar = stage_bar(
+        &multi,
+        (val.len() * c.val_episodes_per_home) as u64,
+        "evaluating (4 methods)",
+    );
     let results: Vec<Result<HomeEval>> = std::thread::scope(|scope| {
         let handles: Vec<_> = val
             .iter()
@@ -967,7 +1015,8 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
             .map(|(h, home)| {
                 let checkpoints = &checkpoints;
                 let explorer = &explorer;
-                scope.spawn(move || eval_home(c, h, home, checkpoints, explorer))
+                let bar = &eval_bar;
+                scope.spawn(move || eval_home(c, h, home, checkpoints, explorer, bar))
             })
             .collect();
         handles
@@ -1012,7 +1061,16 @@ pub fn run_experiment(c: &ExperimentConfig, dir: &Path, quiet: bool) -> Result<R
     let mut sweep = Vec::new();
     for &f in &c.sweep {
         let (ex_sub, sp_sub) = sweep_subsets(f, &ex_demos, &sp_demos);
-        let (sp_t, ex_t) = train_pair(c, &policy_cfg, &train, [&sp_sub, &ex_sub], &select);
+        let what = format!(" ({:.0}% of the data)", 100.0 * f);
+        let (sp_t, ex_t) = train_pair(
+            c,
+            &policy_cfg,
+            &train,
+            [&sp_sub, &ex_sub],
+            &select,
+            &multi,
+            &what,
+        );
         let (sp_t, ex_t) = (sp_t?, ex_t?);
         let ms = eval_policies(c, &val, &[sp_t.policy, ex_t.policy])?;
         let (a, b) = (Aggregate::of(&ms[0]), Aggregate::of(&ms[1]));
