@@ -30,6 +30,7 @@ pub mod navmesh;
 mod plane;
 pub mod query;
 pub mod settings;
+mod visibility;
 mod voxelize;
 mod walk;
 

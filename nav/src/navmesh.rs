@@ -55,7 +55,7 @@ pub struct NavMesh {
     pub(crate) islands: Vec<Island>,
     pub(crate) index: GridIndex,
     pub(crate) bounds: Aabb,
-    pub(crate) visibility: crate::geodesic::Visibility,
+    pub(crate) visibility: crate::visibility::Visibility,
 }
 
 /// Polygons binned on a uniform floor-plane grid, for point location.

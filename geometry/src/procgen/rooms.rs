@@ -4,6 +4,8 @@
 //! each optional piece and where it goes, then small pickable objects on the
 //! room's receptacles.
 
+use alloc::vec::Vec;
+
 use rand_core::Rng;
 
 use super::sampler::Sampler;
