@@ -171,6 +171,36 @@ impl Surface<'_> {
     }
 }
 
+/// Whether the walkable area pinches to a point at vertex `v`: the
+/// polygons around it fall into several fans that share no edge at `v`. A
+/// path cannot pass there (the library's invariant, and Detour's: no
+/// polygon adjacency crosses it), so such a vertex is no waypoint.
+fn is_pinch(nav: &NavMesh, v: u32) -> bool {
+    let polys = nav.polygons();
+    let around: Vec<usize> = (0..polys.len())
+        .filter(|&i| polys[i].vertices.contains(&v))
+        .collect();
+    let mut reached = vec![around[0]];
+    let mut frontier = vec![around[0]];
+    while let Some(i) = frontier.pop() {
+        let k = polys[i].vertices.len();
+        for e in 0..k {
+            // Edges of polygon i that end at v, and the neighbour across.
+            let (s, t) = (polys[i].vertices[e], polys[i].vertices[(e + 1) % k]);
+            if s != v && t != v {
+                continue;
+            }
+            if let Some(n) = polys[i].neighbours[e].map(|n| n as usize)
+                && !reached.contains(&n)
+            {
+                reached.push(n);
+                frontier.push(n);
+            }
+        }
+    }
+    reached.len() < around.len()
+}
+
 /// Dijkstra over every wall vertex of the island (nodes with their storey's
 /// height) on the floor-plane metric, visibility by [`Surface::sees`].
 fn oracle(nav: &NavMesh, a: Point3, b: Point3, island: u32) -> f32 {
@@ -178,7 +208,7 @@ fn oracle(nav: &NavMesh, a: Point3, b: Point3, island: u32) -> f32 {
     let mut nodes = vec![a, b];
     for p in nav.polygons().iter().filter(|p| p.island == island) {
         for i in 0..p.vertices.len() {
-            if p.neighbours[i].is_none() {
+            if p.neighbours[i].is_none() && !is_pinch(nav, p.vertices[i]) {
                 let v = nav.vertices()[p.vertices[i] as usize];
                 if !nodes.contains(&v) {
                     nodes.push(v);
