@@ -138,11 +138,25 @@ impl<'a> ObjectNavEnv<'a> {
     pub fn goal_field(&self) -> Option<&GeodesicField<'a>> {
         self.run.as_ref().map(|r| &r.field)
     }
+}
+
+impl Env for ObjectNavEnv<'_> {
+    type Episode = ObjectNavEpisode;
+    type Step = StepResult;
+    type Metrics = EpisodeMetrics;
+
+    fn config(&self) -> &TaskConfig {
+        &self.config
+    }
+
+    fn context(&self) -> &SceneContext {
+        self.ctx
+    }
 
     /// Starts `episode` (its goals resolved: see
     /// [`ObjectNavDataset::resolve_goals`]): the agent at the start, the
     /// camera level, every measure reset.
-    fn start(&mut self, episode: &ObjectNavEpisode) -> Result<Observations, TaskError> {
+    fn reset(&mut self, episode: &ObjectNavEpisode) -> Result<Observations, TaskError> {
         let (start, start_rotation) = episode.start()?;
         let view_points = episode.view_points();
         if view_points.is_empty() {
@@ -201,11 +215,11 @@ impl<'a> ObjectNavEnv<'a> {
             m.reset(&info);
         }
         self.run = Some(run);
-        self.observe()
+        self.observations()
     }
 
     /// Takes one action.
-    fn take(&mut self, action: Action) -> Result<StepResult, TaskError> {
+    fn step(&mut self, action: Action) -> Result<StepResult, TaskError> {
         let id = self.config.kind.id(action)?;
         let config = &self.config;
         let nav = &self.ctx.nav;
@@ -240,39 +254,16 @@ impl<'a> ObjectNavEnv<'a> {
             m.update(&info);
         }
         let done = run.stop_called || run.steps >= config.max_steps;
-        let metrics = self.measures().expect("running");
+        let metrics = self.metrics().expect("running");
         Ok(StepResult {
-            observations: self.observe()?,
+            observations: self.observations()?,
             done,
             collided: did_collide,
             metrics,
         })
     }
 
-    /// The measures of the running episode.
-    fn measures(&self) -> Option<EpisodeMetrics> {
-        let r = self.run.as_ref()?;
-        Some(EpisodeMetrics {
-            steps: r.steps,
-            distance_to_goal: r.distance.value(),
-            success: r.success.value(),
-            spl: r.spl.value(),
-            soft_spl: r.soft_spl.value(),
-            collisions: r.collisions.count,
-            occupancy_coverage: r.occupancy.value(),
-            sight_coverage: r.sight.value(),
-            exhaustive_search: exhaustive_search(r.sight.value()),
-            goal_room_time: r.goal_room.value(),
-            peeks: r.peeks.loose,
-            strict_peeks: r.peeks.strict,
-            panoramic_turns: r.panoramic.value() as u32,
-            beeline: r.beeline.value(),
-            locobot_seconds: r.locobot,
-            path_length: r.spl.walked(),
-        })
-    }
-
-    fn observe(&self) -> Result<Observations, TaskError> {
+    fn observations(&self) -> Result<Observations, TaskError> {
         let r = self
             .run
             .as_ref()
@@ -292,35 +283,28 @@ impl<'a> ObjectNavEnv<'a> {
             previous_action: r.previous_action,
         })
     }
-}
 
-impl Env for ObjectNavEnv<'_> {
-    type Episode = ObjectNavEpisode;
-    type Step = StepResult;
-    type Metrics = EpisodeMetrics;
-
-    fn config(&self) -> &TaskConfig {
-        &self.config
-    }
-
-    fn context(&self) -> &SceneContext {
-        self.ctx
-    }
-
-    fn reset(&mut self, episode: &ObjectNavEpisode) -> Result<Observations, TaskError> {
-        self.start(episode)
-    }
-
-    fn step(&mut self, action: Action) -> Result<StepResult, TaskError> {
-        self.take(action)
-    }
-
-    fn observations(&self) -> Result<Observations, TaskError> {
-        self.observe()
-    }
-
+    /// The measures of the running episode.
     fn metrics(&self) -> Option<EpisodeMetrics> {
-        self.measures()
+        let r = self.run.as_ref()?;
+        Some(EpisodeMetrics {
+            steps: r.steps,
+            distance_to_goal: r.distance.value(),
+            success: r.success.value(),
+            spl: r.spl.value(),
+            soft_spl: r.soft_spl.value(),
+            collisions: r.collisions.count,
+            occupancy_coverage: r.occupancy.value(),
+            sight_coverage: r.sight.value(),
+            exhaustive_search: exhaustive_search(r.sight.value()),
+            goal_room_time: r.goal_room.value(),
+            peeks: r.peeks.loose,
+            strict_peeks: r.peeks.strict,
+            panoramic_turns: r.panoramic.value() as u32,
+            beeline: r.beeline.value(),
+            locobot_seconds: r.locobot,
+            path_length: r.spl.walked(),
+        })
     }
 
     fn pose(&self) -> Option<AgentPose> {

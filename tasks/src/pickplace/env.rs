@@ -212,9 +212,23 @@ impl<'a> PickPlaceEnv<'a> {
     pub fn pointer(&self) -> Option<&MagicPointer> {
         self.run.as_ref().map(|r| &r.pointer)
     }
+}
+
+impl Env for PickPlaceEnv<'_> {
+    type Episode = PickPlaceEpisode;
+    type Step = PickPlaceStep;
+    type Metrics = PickPlaceMetrics;
+
+    fn config(&self) -> &TaskConfig {
+        &self.config
+    }
+
+    fn context(&self) -> &SceneContext {
+        self.ctx
+    }
 
     /// Starts an episode: physics built from the scene, the agent at the start.
-    fn start(&mut self, episode: &PickPlaceEpisode) -> Result<Observations, TaskError> {
+    fn reset(&mut self, episode: &PickPlaceEpisode) -> Result<Observations, TaskError> {
         let bad = |problem: String| TaskError::InvalidEpisode {
             episode: episode.episode_id.clone(),
             problem,
@@ -289,11 +303,11 @@ impl<'a> PickPlaceEnv<'a> {
             locobot: 0.0,
             tokens: episode.instruction.instruction_tokens.clone(),
         });
-        self.observe()
+        self.observations()
     }
 
     /// Takes one action, then one physics tick.
-    fn take(&mut self, action: Action) -> Result<PickPlaceStep, TaskError> {
+    fn step(&mut self, action: Action) -> Result<PickPlaceStep, TaskError> {
         let id = TaskKind::PickPlace.id(action)?;
         if self.run.is_none() {
             return Err(TaskError::Lifecycle("step called before reset"));
@@ -357,79 +371,15 @@ impl<'a> PickPlaceEnv<'a> {
             crate::behavior::locobot_seconds(action, config.turn_deg, config.forward_step);
         let done = run.stop_called || run.steps >= config.max_steps;
         Ok(PickPlaceStep {
-            observations: self.observe()?,
+            observations: self.observations()?,
             done,
             collided: did_collide,
             pointer,
-            metrics: self.measures().expect("running"),
+            metrics: self.metrics().expect("running"),
         })
     }
 
-    /// The measures of the running episode.
-    fn measures(&self) -> Option<PickPlaceMetrics> {
-        let r = self.run.as_ref()?;
-        let o = r.world.object(r.object)?;
-        let c = o.pose.translation.vector;
-        let d =
-            ((c.x - r.receptacle_center.x).powi(2) + (c.z - r.receptacle_center.z).powi(2)).sqrt();
-        let holding = r.pointer.held().is_some();
-        let success = r.stop_called
-            && !holding
-            && d <= self.config.success_distance
-            && c.y > r.receptacle_top;
-        let success = if success { 1.0 } else { 0.0 };
-        let ratio = if !r.optimal.is_finite() {
-            0.0
-        } else if r.optimal <= 0.0 && r.walked <= 0.0 {
-            1.0
-        } else {
-            r.optimal / r.optimal.max(r.walked)
-        };
-        Some(PickPlaceMetrics {
-            steps: r.steps,
-            success,
-            spl: success * ratio,
-            object_to_receptacle: d,
-            holding,
-            grabbed: r.grabbed,
-            collisions: r.collisions,
-            path_length: r.walked,
-            locobot_seconds: r.locobot,
-        })
-    }
-
-    /// The current state as a replay step (agent and object states).
-    fn recorded(&self, action: Action) -> Option<ReplayStep> {
-        let r = self.run.as_ref()?;
-        let objects = r
-            .world
-            .objects()
-            .iter()
-            .map(|o| ObjectStateRecord {
-                object_id: o.instance_id,
-                translation: {
-                    let t = o.pose.translation.vector;
-                    [t.x, t.y, t.z]
-                },
-                rotation: homeseek_geometry::math::quat_to_xyzw(&o.pose.rotation),
-                motion_type: Some(if o.held { "HELD" } else { "DYNAMIC" }.into()),
-            })
-            .collect();
-        let mut extra = BTreeMap::new();
-        extra.insert(
-            "gripped_object_id".to_string(),
-            serde_json::json!(r.pointer.held().map_or(-1, |h| h as i64)),
-        );
-        Some(ReplayStep {
-            action: action.name().into(),
-            agent_state: Some(AgentStateRecord::new(&r.pose.position, &r.pose.rotation())),
-            object_states: Some(objects),
-            collision: None,
-            extra,
-        })
-    }
-
-    fn observe(&self) -> Result<Observations, TaskError> {
+    fn observations(&self) -> Result<Observations, TaskError> {
         let r = self
             .run
             .as_ref()
@@ -463,35 +413,38 @@ impl<'a> PickPlaceEnv<'a> {
             previous_action: r.previous_action,
         })
     }
-}
 
-impl Env for PickPlaceEnv<'_> {
-    type Episode = PickPlaceEpisode;
-    type Step = PickPlaceStep;
-    type Metrics = PickPlaceMetrics;
-
-    fn config(&self) -> &TaskConfig {
-        &self.config
-    }
-
-    fn context(&self) -> &SceneContext {
-        self.ctx
-    }
-
-    fn reset(&mut self, episode: &PickPlaceEpisode) -> Result<Observations, TaskError> {
-        self.start(episode)
-    }
-
-    fn step(&mut self, action: Action) -> Result<PickPlaceStep, TaskError> {
-        self.take(action)
-    }
-
-    fn observations(&self) -> Result<Observations, TaskError> {
-        self.observe()
-    }
-
+    /// The measures of the running episode.
     fn metrics(&self) -> Option<PickPlaceMetrics> {
-        self.measures()
+        let r = self.run.as_ref()?;
+        let o = r.world.object(r.object)?;
+        let c = o.pose.translation.vector;
+        let d =
+            ((c.x - r.receptacle_center.x).powi(2) + (c.z - r.receptacle_center.z).powi(2)).sqrt();
+        let holding = r.pointer.held().is_some();
+        let success = r.stop_called
+            && !holding
+            && d <= self.config.success_distance
+            && c.y > r.receptacle_top;
+        let success = if success { 1.0 } else { 0.0 };
+        let ratio = if !r.optimal.is_finite() {
+            0.0
+        } else if r.optimal <= 0.0 && r.walked <= 0.0 {
+            1.0
+        } else {
+            r.optimal / r.optimal.max(r.walked)
+        };
+        Some(PickPlaceMetrics {
+            steps: r.steps,
+            success,
+            spl: success * ratio,
+            object_to_receptacle: d,
+            holding,
+            grabbed: r.grabbed,
+            collisions: r.collisions,
+            path_length: r.walked,
+            locobot_seconds: r.locobot,
+        })
     }
 
     fn pose(&self) -> Option<AgentPose> {
@@ -504,8 +457,35 @@ impl Env for PickPlaceEnv<'_> {
             .is_none_or(|r| r.stop_called || r.steps >= self.config.max_steps)
     }
 
+    /// The current state as a replay step (agent and object states).
     fn record(&self, action: Action) -> Option<ReplayStep> {
-        self.recorded(action)
+        let r = self.run.as_ref()?;
+        let objects = r
+            .world
+            .objects()
+            .iter()
+            .map(|o| ObjectStateRecord {
+                object_id: o.instance_id,
+                translation: {
+                    let t = o.pose.translation.vector;
+                    [t.x, t.y, t.z]
+                },
+                rotation: homeseek_geometry::math::quat_to_xyzw(&o.pose.rotation),
+                motion_type: Some(if o.held { "HELD" } else { "DYNAMIC" }.into()),
+            })
+            .collect();
+        let mut extra = BTreeMap::new();
+        extra.insert(
+            "gripped_object_id".to_string(),
+            serde_json::json!(r.pointer.held().map_or(-1, |h| h as i64)),
+        );
+        Some(ReplayStep {
+            action: action.name().into(),
+            agent_state: Some(AgentStateRecord::new(&r.pose.position, &r.pose.rotation())),
+            object_states: Some(objects),
+            collision: None,
+            extra,
+        })
     }
 }
 
