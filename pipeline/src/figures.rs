@@ -5,29 +5,20 @@
 use std::path::Path;
 
 use anyhow::Result;
+use homeseek_experiment::Method;
 use homeseek_tasks::TopDownMap;
 
 use crate::render::write_png;
 
-/// The four rows of every comparison, with their figure colours.
-pub const METHODS: [(&str, &str, [u8; 3]); 4] = [
-    ("il_shortest_path", "IL on shortest paths", [214, 39, 40]),
-    (
-        "il_explorer",
-        "IL on explorer demonstrations",
-        [31, 119, 180],
-    ),
-    (
-        "shortest_path_demonstrator",
-        "shortest-path demonstrator",
-        [255, 127, 14],
-    ),
-    (
-        "explorer_demonstrator",
-        "explorer demonstrator",
-        [44, 160, 44],
-    ),
-];
+/// A method's colour in every figure.
+pub fn colour(m: Method) -> [u8; 3] {
+    match m {
+        Method::IlShortestPath => [214, 39, 40],
+        Method::IlExplorer => [31, 119, 180],
+        Method::ShortestPathDemonstrator => [255, 127, 14],
+        Method::ExplorerDemonstrator => [44, 160, 44],
+    }
+}
 
 /// An RGB canvas.
 pub struct Canvas {
@@ -99,9 +90,9 @@ impl Canvas {
         }
     }
 
-    /// Grouped bars in the colours of [`METHODS`].
+    /// Grouped bars in the methods' colours ([`colour`]).
     pub fn bars(&mut self, groups: &[Vec<f64>]) {
-        self.bars_with(groups, &METHODS.map(|m| m.2));
+        self.bars_with(groups, &Method::ALL.map(colour));
     }
 
     /// Writes the canvas as an 8-bit RGB PNG.

@@ -5,15 +5,15 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use homeseek_learn::{Checkpoint, Policy, PolicyConfig, Trainer, TrainerConfig};
-use homeseek_tasks::{
-    ObjectNavEnv, SceneContext, TaskConfig, inflection_coefficient, training_sequence,
+use homeseek_experiment::{
+    ARTEFACT_SCHEMA, Aggregate, BehaviourCloning, EpochRecord, EvalEpisode, EvalMetrics,
+    TrainMetrics, demo_trajectory, evaluate_policy,
 };
-use rand_pcg::Pcg64Mcg;
+use homeseek_learn::{Checkpoint, PolicyConfig, Trainer, TrainerConfig};
+use homeseek_tasks::{ObjectNavEnv, SceneContext, TaskConfig};
 use serde::{Deserialize, Serialize};
 
 use crate::episodes::{bar, episode_scene, read_split};
-use crate::experiment::{Aggregate, demo_trajectory, evaluate_episode};
 use crate::layout::write;
 
 /// A training job (TOML).
@@ -107,8 +107,7 @@ pub fn train(a: TrainArgs) -> Result<()> {
     }
     let (_, parts) = read_split(&c.demos, &c.split)?;
     let tc = task_config(&c.policy);
-    let mut trajs = Vec::new();
-    let mut labels = Vec::new();
+    let mut demos = Vec::new();
     let total: usize = parts.iter().map(|p| p.1.episodes.len()).sum();
     let progress = bar(total as u64, "demonstrations rendered", a.json);
     for (file, mut d) in parts {
@@ -120,74 +119,61 @@ pub fn train(a: TrainArgs) -> Result<()> {
         let ctx = SceneContext::new(scene, &tc)?;
         let mut env = ObjectNavEnv::new(&ctx, tc.clone())?;
         for e in &d.episodes {
-            if e.reference_replay.is_none() {
-                bail!(
-                    "{}: episode {} has no reference_replay (is this a demonstration dataset?)",
-                    file.display(),
-                    e.episode_id
-                );
-            }
-            let (t, l) = demo_trajectory(&mut env, e, &c.policy)
-                .with_context(|| format!("{}: episode {}", file.display(), e.episode_id))?;
-            trajs.push(t);
-            labels.push(l);
+            demos.push(
+                demo_trajectory(&mut env, e, &c.policy)
+                    .with_context(|| format!("{}: episode {}", file.display(), e.episode_id))?,
+            );
             progress.inc(1);
         }
     }
     progress.finish_and_clear();
-    if trajs.is_empty() {
+    if demos.is_empty() {
         bail!(
             "{}: no demonstrations in split {:?}",
             c.demos.display(),
             c.split
         );
     }
-    let coef = inflection_coefficient(&labels).context("no actions")?;
-    for (t, l) in trajs.iter_mut().zip(&labels) {
-        t.weights = training_sequence(l.clone(), coef).weights;
-    }
-    let mut rng = Pcg64Mcg::new(c.trainer.seed as u128 + 17);
-    let mut policy = Policy::<f32>::new(&c.policy, &mut rng)?;
-    let mut trainer = Trainer::new(c.trainer.clone())?;
+    let mut bc = BehaviourCloning::new(demos, &c.policy, &c.trainer)?;
     let progress = bar(c.epochs as u64, "epochs", a.json);
-    let mut history = Vec::new();
+    let mut epochs = Vec::new();
     for _ in 0..c.epochs {
-        let s = trainer.train_epoch(&mut policy, &trajs)?;
-        history.push(
-            serde_json::json!({ "loss": s.loss, "accuracy": s.accuracy, "chunks": s.chunks }),
-        );
+        let s = bc.epoch()?;
+        progress.set_message(format!("loss {:.3}, accuracy {:.3}", s.loss, s.accuracy));
+        epochs.push(EpochRecord {
+            loss: s.loss,
+            accuracy: s.accuracy,
+            chunks: s.chunks,
+        });
         progress.inc(1);
     }
     progress.finish_and_clear();
-    let ckpt = trainer.checkpoint(&policy)?;
+    let ckpt = bc.checkpoint()?;
     let dir = c.out.join("checkpoints/policy");
     write(&dir.join("policy.safetensors"), &ckpt.tensors)?;
     write(&dir.join("checkpoint.json"), ckpt.meta.as_bytes())?;
     write(&c.out.join("train_config.toml"), text.as_bytes())?;
-    let summary = serde_json::json!({
-        "trajectories": trajs.len(),
-        "steps": labels.iter().map(Vec::len).sum::<usize>(),
-        "inflection_coefficient": coef,
-        "epochs": history,
-        "checkpoint": dir,
-    });
+    let summary = TrainMetrics {
+        homeseek_schema: ARTEFACT_SCHEMA,
+        trajectories: bc.trajectories(),
+        steps: bc.steps(),
+        inflection_coefficient: bc.coefficient(),
+        epochs,
+        checkpoint: dir.clone(),
+    };
     write(
         &c.out.join("train_metrics.json"),
-        serde_json::to_string_pretty(&summary)?.as_bytes(),
+        summary.to_json().as_bytes(),
     )?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        println!("{}", summary.to_json());
     } else {
-        let last = summary["epochs"]
-            .as_array()
-            .and_then(|h| h.last())
-            .cloned()
-            .unwrap_or_default();
+        let last = summary.epochs.last();
         println!(
-            "trained on {} demonstrations: final loss {}, accuracy {} -> {}",
-            trajs.len(),
-            last["loss"],
-            last["accuracy"],
+            "trained on {} demonstrations: final loss {:.3}, accuracy {:.3} -> {}",
+            summary.trajectories,
+            last.map_or(f64::NAN, |e| e.loss),
+            last.map_or(f64::NAN, |e| e.accuracy),
             dir.display()
         );
     }
@@ -216,8 +202,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     }
     let progress = bar(total as u64, "episodes", a.json);
     let mut all = Vec::new();
-    let mut per = Vec::new();
-    let mut rng = Pcg64Mcg::new(7);
+    let mut episodes = Vec::new();
     for (_, mut d) in parts {
         d.resolve_goals()?;
         let Some(first) = d.episodes.first() else {
@@ -226,21 +211,31 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         let scene = episode_scene(&a.scenes, &first.episode_id, &first.scene_id)?;
         let ctx = SceneContext::new(scene, &tc)?;
         let mut env = ObjectNavEnv::new(&ctx, tc.clone())?;
-        for e in &d.episodes {
-            let m = evaluate_episode(&mut env, &policy, e, a.sample.then_some(&mut rng))?.metrics;
-            per.push(serde_json::json!({
-                "scene": e.scene_id, "episode": e.episode_id, "success": m.success, "spl": m.spl,
-                "soft_spl": m.soft_spl, "steps": m.steps, "sight_coverage": m.sight_coverage,
-            }));
-            all.push(m);
+        // Each episode samples from its own stream, as in `homeseek run`,
+        // so a run's checkpoint scores here what it scored there.
+        for (e, r) in
+            d.episodes
+                .iter()
+                .zip(evaluate_policy(&mut env, &policy, &d.episodes, a.sample)?)
+        {
+            episodes.push(EvalEpisode {
+                scene: e.scene_id.clone(),
+                episode: e.episode_id.clone(),
+                rollout: r.record(),
+            });
+            all.push(r.metrics);
             progress.inc(1);
         }
     }
     progress.finish_and_clear();
     let agg = Aggregate::of(&all);
-    let out = serde_json::json!({ "aggregate": agg, "episodes": per });
+    let out = EvalMetrics {
+        homeseek_schema: ARTEFACT_SCHEMA,
+        aggregate: agg.clone(),
+        episodes,
+    };
     if let Some(p) = &a.out {
-        write(p, serde_json::to_string_pretty(&out)?.as_bytes())?;
+        write(p, out.to_json().as_bytes())?;
     }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&agg)?);

@@ -216,6 +216,33 @@ fn a_tiny_run_writes_every_artefact() {
         rep.to_str().unwrap(),
     ]);
     assert!(!ok && err.contains("nowhere"), "{err}");
+    // A metrics.json whose key was renamed, or that a newer homeseek wrote,
+    // is an error naming the file, never a report of NaNs.
+    let metrics_file = run.join("metrics.json");
+    let text = std::fs::read_to_string(&metrics_file).unwrap();
+    for (bad, says) in [
+        (
+            text.replacen("\"table\"", "\"tabel\"", 1),
+            "missing field `table`",
+        ),
+        (
+            text.replacen("\"homeseek_schema\": 1", "\"homeseek_schema\": 99", 1),
+            "newer homeseek",
+        ),
+    ] {
+        std::fs::write(&metrics_file, bad).unwrap();
+        let (ok, _, err) = homeseek(&[
+            "report",
+            run.to_str().unwrap(),
+            "--out",
+            rep.to_str().unwrap(),
+        ]);
+        assert!(
+            !ok && err.contains("metrics.json") && err.contains(says),
+            "{err}"
+        );
+    }
+    std::fs::write(&metrics_file, text).unwrap();
 
     // Bad input: a missing config, a malformed one.
     let (ok, _, err) = homeseek(&["run", "--config", dir.join("nope.toml").to_str().unwrap()]);
@@ -385,7 +412,7 @@ fn train_then_eval_from_the_command_line() {
 fn the_shipped_configs_parse() {
     for f in ["quick.toml", "medium.toml", "full.toml"] {
         let text = std::fs::read_to_string(
-            concat!(env!("CARGO_MANIFEST_DIR"), "/configs/").to_string() + f,
+            concat!(env!("CARGO_MANIFEST_DIR"), "/experiment/presets/").to_string() + f,
         )
         .unwrap();
         let v: toml::Value = toml::from_str(&text).unwrap();

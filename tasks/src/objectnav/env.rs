@@ -20,7 +20,7 @@ use crate::schema::{AgentStateRecord, ReplayStep};
 use crate::sensors::{compass, gps};
 
 /// Every measure of the episode so far.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct EpisodeMetrics {
     /// Actions taken.
     pub steps: u32,

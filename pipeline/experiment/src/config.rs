@@ -1,0 +1,251 @@
+//! What an experiment generates, trains and evaluates: [`ExperimentConfig`]
+//! and the presets shipped with the crate.
+
+use homeseek_geometry::MP3D_OBJECTNAV;
+use homeseek_learn::{PolicyConfig, TrainerConfig};
+use homeseek_tasks::TaskConfig;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{ExperimentError, Result};
+
+/// An experiment: training and unseen validation homes, ObjectNav
+/// episodes, explorer and shortest-path demonstrations matched in total
+/// steps, one policy imitating each, evaluation next to the demonstrators.
+///
+/// ```
+/// use homeseek_experiment::{ExperimentConfig, Preset};
+///
+/// let c = ExperimentConfig::preset(Preset::Quick);
+/// assert_eq!(c.name, "quick");
+/// // A config round-trips through its TOML form.
+/// let again = ExperimentConfig::from_toml(&c.to_toml()?, "quick.toml")?;
+/// assert_eq!(again.train_homes, c.train_homes);
+/// # Ok::<(), homeseek_experiment::ExperimentError>(())
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExperimentConfig {
+    /// Run name (the folder under `runs/`).
+    pub name: String,
+    /// Training homes.
+    pub train_homes: u64,
+    /// Seed of the first training home.
+    pub train_seed: u64,
+    /// Unseen validation homes.
+    pub val_homes: u64,
+    /// Seed of the first validation home (far from the training seeds).
+    pub val_seed: u64,
+    /// Rooms per home, `lo-hi`.
+    pub rooms: String,
+    /// Explorer demonstrations per training home.
+    pub demos_per_home: usize,
+    /// Validation episodes per home.
+    pub val_episodes_per_home: usize,
+    /// Camera resolution (square) the policies see.
+    pub image_size: usize,
+    /// Training epochs per policy.
+    pub epochs: usize,
+    /// The policy.
+    pub policy: PolicyConfig,
+    /// The trainer.
+    pub trainer: TrainerConfig,
+    /// Sample actions (true) or act greedily (false) in evaluation.
+    pub sample_actions: bool,
+    /// Checkpoint selection: every `select_every` epochs each policy is
+    /// evaluated on the episodes of `select_homes` further unseen homes
+    /// (neither trained on nor used in the final evaluation), and the best
+    /// checkpoint (success, then SPL) is the one evaluated and saved. 0
+    /// keeps the last epoch's.
+    #[serde(default)]
+    pub select_every: usize,
+    /// Homes of the selection subset.
+    #[serde(default)]
+    pub select_homes: u64,
+    /// Selection episodes per home.
+    #[serde(default = "default_select_episodes")]
+    pub select_episodes_per_home: usize,
+    /// Seed of the first selection home.
+    #[serde(default = "default_select_seed")]
+    pub select_seed: u64,
+    /// Dataset-size sweep: fractions in (0, 1) of the explorer
+    /// demonstrations (the first of each home) to train on as well, each
+    /// against shortest paths matched in steps; both imitators of every
+    /// size are evaluated on the unseen homes. Empty: no sweep.
+    #[serde(default)]
+    pub sweep: Vec<f64>,
+}
+
+fn default_select_episodes() -> usize {
+    4
+}
+
+fn default_select_seed() -> u64 {
+    50_000
+}
+
+/// The experiments shipped in `pipeline/experiment/presets/`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Preset {
+    /// A small study that finishes in about two minutes on two cores.
+    Quick,
+    /// The quick model on more data, with a dataset-size sweep (under a
+    /// quarter of an hour on two cores).
+    Medium,
+    /// More homes and demonstrations, 64×64 inputs, a 512-unit GRU and a
+    /// sweep (about half an hour on two cores, 8 GB of memory).
+    Full,
+}
+
+impl Preset {
+    /// Every preset, smallest first.
+    pub const ALL: [Preset; 3] = [Preset::Quick, Preset::Medium, Preset::Full];
+
+    /// The preset's TOML text.
+    pub fn text(self) -> &'static str {
+        match self {
+            Preset::Quick => include_str!("../presets/quick.toml"),
+            Preset::Medium => include_str!("../presets/medium.toml"),
+            Preset::Full => include_str!("../presets/full.toml"),
+        }
+    }
+}
+
+impl ExperimentConfig {
+    /// A shipped preset (validated when this crate is tested).
+    pub fn preset(p: Preset) -> ExperimentConfig {
+        ExperimentConfig::from_toml(p.text(), "the embedded preset")
+            .expect("the shipped presets are valid")
+    }
+
+    /// Parses and validates a config; errors name `what` (the file).
+    pub fn from_toml(text: &str, what: &str) -> Result<ExperimentConfig> {
+        let c: ExperimentConfig = toml::from_str(text).map_err(|e| ExperimentError::Config {
+            what: what.to_string(),
+            problem: format!("not a valid experiment config: {e}"),
+        })?;
+        c.validate(what)?;
+        Ok(c)
+    }
+
+    /// The config as TOML (what a run folder's `config.toml` holds).
+    pub fn to_toml(&self) -> Result<String> {
+        toml::to_string_pretty(self).map_err(|e| ExperimentError::Config {
+            what: self.name.clone(),
+            problem: format!("cannot be written as TOML: {e}"),
+        })
+    }
+
+    /// Checks everything a run relies on before anything is generated.
+    pub fn validate(&self, what: &str) -> Result<()> {
+        let bad = |problem: String| ExperimentError::Config {
+            what: what.to_string(),
+            problem,
+        };
+        self.policy
+            .validate()
+            .map_err(|e| bad(format!("policy: {e}")))?;
+        if self.train_homes == 0
+            || self.val_homes == 0
+            || self.demos_per_home == 0
+            || self.epochs == 0
+        {
+            return Err(bad(
+                "train_homes, val_homes, demos_per_home and epochs must be positive".into(),
+            ));
+        }
+        if self.image_size < 8 || self.image_size > 256 {
+            return Err(bad(format!(
+                "image_size must be 8 to 256, got {}",
+                self.image_size
+            )));
+        }
+        if let Some(f) = self.sweep.iter().find(|f| !(**f > 0.0 && **f < 1.0)) {
+            return Err(bad(format!("sweep fractions must lie in (0, 1), got {f}")));
+        }
+        self.room_range().map_err(&bad)?;
+        if self.name.is_empty() || self.name.contains(['/', '\\']) || self.name.starts_with('.') {
+            return Err(bad(format!(
+                "name {:?} must be a plain folder name",
+                self.name
+            )));
+        }
+        Ok(())
+    }
+
+    /// `rooms` as an inclusive range.
+    pub fn room_range(&self) -> core::result::Result<(usize, usize), String> {
+        let spec = &self.rooms;
+        let (a, b) = spec.split_once('-').unwrap_or((spec, spec));
+        let parse = |s: &str| {
+            s.trim()
+                .parse::<usize>()
+                .map_err(|_| format!("rooms {spec:?} must be `lo-hi`"))
+        };
+        let (a, b) = (parse(a)?, parse(b)?);
+        if a > b || a < 3 || b > 12 {
+            return Err(format!("rooms {spec:?} must lie in 3-12"));
+        }
+        Ok((a, b))
+    }
+
+    /// The policy as the experiment builds it: the config's, at the
+    /// camera's resolution, with ObjectNav's six actions and 21 goals.
+    pub fn policy_config(&self) -> PolicyConfig {
+        let mut p = self.policy.clone();
+        p.image_size = [self.image_size, self.image_size];
+        p.actions = 6;
+        p.goal_categories = MP3D_OBJECTNAV.entries.len();
+        p
+    }
+
+    /// The task the policies see: ObjectNav at the policy's resolution
+    /// with RGB, depth and semantics.
+    pub fn task_config(&self) -> TaskConfig {
+        let mut t =
+            TaskConfig::objectnav().with_resolution(self.image_size as u32, self.image_size as u32);
+        t.sensor.semantic = true;
+        t
+    }
+
+    /// The same task without sensors: what the demonstrators need.
+    pub fn blind_task_config(&self) -> TaskConfig {
+        let mut t = self.task_config();
+        t.sensor.rgb = false;
+        t.sensor.depth = false;
+        t.sensor.semantic = false;
+        t
+    }
+
+    /// Whether checkpoints are selected on further unseen homes.
+    pub fn selects(&self) -> bool {
+        self.select_every > 0 && self.select_homes > 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_preset_is_valid() {
+        for p in Preset::ALL {
+            let c = ExperimentConfig::from_toml(p.text(), "preset").unwrap();
+            assert!(c.train_homes > 0);
+        }
+    }
+
+    #[test]
+    fn bad_configs_name_the_problem() {
+        let mut c = ExperimentConfig::preset(Preset::Quick);
+        c.rooms = "2-5".into();
+        let e = c.validate("x.toml").unwrap_err().to_string();
+        assert!(e.starts_with("x.toml: rooms"), "{e}");
+        let mut c = ExperimentConfig::preset(Preset::Quick);
+        c.sweep = vec![1.5];
+        assert!(c.validate("x").unwrap_err().to_string().contains("(0, 1)"));
+        let mut c = ExperimentConfig::preset(Preset::Quick);
+        c.name = "../elsewhere".into();
+        assert!(c.validate("x").unwrap_err().to_string().contains("folder"));
+        let e = ExperimentConfig::from_toml("name = 3", "y.toml").unwrap_err();
+        assert!(e.to_string().starts_with("y.toml: not a valid"), "{e}");
+    }
+}

@@ -1,0 +1,121 @@
+//! The training demonstrations: the explorer on a few episodes per home,
+//! shortest paths on more until their total steps match.
+
+use std::collections::BTreeMap;
+
+use homeseek_tasks::{Demonstration, Explorer, ObjectNavDataset, ObjectNavEnv, shortest_path_demo};
+
+use crate::config::ExperimentConfig;
+use crate::error::Result;
+use crate::homes::{Home, episodes};
+use crate::progress::{Event, Observer, Stage};
+
+/// A demonstration and the index of the training home it was made in.
+pub(crate) type HomeDemo = (usize, Demonstration);
+
+/// Both demonstration sets and each home's episode dataset.
+pub(crate) struct Demonstrations {
+    pub(crate) explorer: Vec<HomeDemo>,
+    pub(crate) shortest_path: Vec<HomeDemo>,
+    pub(crate) datasets: Vec<ObjectNavDataset>,
+}
+
+/// Total actions of a set.
+pub(crate) fn steps_of(demos: &[HomeDemo]) -> usize {
+    demos.iter().map(|(_, d)| d.metrics.steps as usize).sum()
+}
+
+/// The explorer on `demos_per_home` episodes of each home; then shortest
+/// paths on the other episodes, round-robin over the homes, until their
+/// steps reach the explorer's.
+pub(crate) fn demonstrate(
+    c: &ExperimentConfig,
+    train: &[Home],
+    explorer: &Explorer,
+    observer: &dyn Observer,
+) -> Result<Demonstrations> {
+    let stage = Stage::Demonstrations;
+    observer.observe(Event::Begin {
+        stage,
+        total: train.len() as u64,
+    });
+    let mut ex_demos = Vec::new();
+    let mut ex_steps = 0usize;
+    let mut pool = Vec::new();
+    let mut datasets = Vec::new();
+    for (h, home) in train.iter().enumerate() {
+        let d = episodes(home, c.demos_per_home * 5, c.train_seed + h as u64)?;
+        let (ex_eps, rest) = d.episodes.split_at(c.demos_per_home.min(d.episodes.len()));
+        let mut env = ObjectNavEnv::new(&home.ctx, c.blind_task_config())?;
+        for e in ex_eps {
+            let demo = explorer.demonstrate(&mut env, e)?;
+            ex_steps += demo.metrics.steps as usize;
+            ex_demos.push((h, demo));
+        }
+        pool.push(rest.to_vec());
+        datasets.push(d);
+        observer.observe(Event::Advance { stage });
+    }
+    observer.observe(Event::End { stage });
+    let mut sp_demos = Vec::new();
+    let mut sp_steps = 0usize;
+    'fill: for round in 0.. {
+        let mut any = false;
+        for (h, episodes) in pool.iter().enumerate() {
+            let Some(e) = episodes.get(round) else {
+                continue;
+            };
+            any = true;
+            let mut env = ObjectNavEnv::new(&train[h].ctx, c.blind_task_config())?;
+            let demo = shortest_path_demo(&mut env, e)?;
+            sp_steps += demo.metrics.steps as usize;
+            sp_demos.push((h, demo));
+            if sp_steps >= ex_steps {
+                break 'fill;
+            }
+        }
+        if !any {
+            break;
+        }
+    }
+    Ok(Demonstrations {
+        explorer: ex_demos,
+        shortest_path: sp_demos,
+        datasets,
+    })
+}
+
+/// The first `fraction` of each home's explorer demonstrations, and
+/// shortest paths (in their round-robin order) matched to them in steps.
+pub(crate) fn sweep_subsets(
+    fraction: f64,
+    ex: &[HomeDemo],
+    sp: &[HomeDemo],
+) -> (Vec<HomeDemo>, Vec<HomeDemo>) {
+    let mut per_home = BTreeMap::<usize, usize>::new();
+    for (h, _) in ex {
+        *per_home.entry(*h).or_default() += 1;
+    }
+    let mut taken = BTreeMap::<usize, usize>::new();
+    let ex_sub: Vec<_> = ex
+        .iter()
+        .filter(|(h, _)| {
+            let want = ((per_home[h] as f64 * fraction).ceil() as usize).max(1);
+            let n = taken.entry(*h).or_default();
+            *n += 1;
+            *n <= want
+        })
+        .cloned()
+        .collect();
+    let steps = steps_of(&ex_sub);
+    let mut sp_sub = Vec::new();
+    let mut sp_steps = 0;
+    for d in sp {
+        if sp_steps >= steps {
+            break;
+        }
+        sp_steps += d.1.metrics.steps as usize;
+        sp_sub.push(d.clone());
+    }
+    (ex_sub, sp_sub)
+}

@@ -1,0 +1,72 @@
+//! The Habitat-Web experiment as a library.
+//!
+//! [`run`] takes an [`ExperimentConfig`] and returns [`RunResults`]:
+//! procedural training, validation and selection homes; ObjectNav
+//! episodes; explorer and shortest-path demonstrations matched in total
+//! steps; one CNN+GRU policy imitating each by behaviour cloning with
+//! inflection weighting, its checkpoint chosen on further unseen homes;
+//! both imitators and both demonstrators evaluated on the unseen homes
+//! with Habitat's measures and the paper's behaviour metrics; a
+//! dataset-size sweep. Progress reaches an [`Observer`]; nothing is
+//! written to disk, printed or drawn: the results hold every artefact
+//! (scenes, datasets, checkpoints, [`RunMetrics`]) for the caller to keep.
+//!
+//! The pieces are public for other front ends: [`observation_input`] and
+//! [`demo_trajectory`] turn observations into policy inputs,
+//! [`BehaviourCloning`] trains, [`evaluate_episode`] rolls a policy out,
+//! [`Aggregate`] is Habitat's aggregation, and the artefact types
+//! ([`RunMetrics`], [`TrainMetrics`], [`EvalMetrics`]) are what the
+//! `homeseek` binary writes and reads, under one schema version
+//! ([`ARTEFACT_SCHEMA`]).
+//!
+//! ```no_run
+//! use homeseek_experiment::{Event, ExperimentConfig, Method, Preset, run};
+//!
+//! let mut config = ExperimentConfig::preset(Preset::Quick);
+//! config.epochs = 3;
+//! let results = run(&config, &|e: Event<'_>| {
+//!     if let Event::Epoch { stage, epoch, loss, .. } = e {
+//!         eprintln!("{stage}: epoch {epoch}, loss {loss:.3}");
+//!     }
+//! })?;
+//! for (method, a) in results.table().iter() {
+//!     println!("{}: {:.1}% success, SPL {:.3}", method.label(), 100.0 * a.success, a.spl);
+//! }
+//! # Ok::<(), homeseek_experiment::ExperimentError>(())
+//! ```
+
+mod adapter;
+mod aggregate;
+mod artefacts;
+mod config;
+mod demos;
+mod error;
+mod evaluate;
+mod homes;
+mod imitation;
+mod method;
+mod progress;
+mod report;
+mod rollout;
+mod run;
+mod train;
+
+pub use adapter::{demo_trajectory, observation_input};
+pub use aggregate::Aggregate;
+pub use artefacts::{
+    ARTEFACT_SCHEMA, DemoSummary, EpisodeRecord, EpochRecord, EvalEpisode, EvalMetrics, PerSource,
+    RunMetrics, SelectionCurve, SelectionPoint, SubsetSize, SweepPoint, TrainMetrics,
+    TrajectoryRecord,
+};
+pub use config::{ExperimentConfig, Preset};
+pub use error::{ExperimentError, Result};
+pub use imitation::BehaviourCloning;
+pub use method::{Method, PerMethod, Source};
+pub use progress::{Event, Observer, Silent, Split, Stage};
+pub use report::{
+    action_row, demonstrations_table, finding_text, run_report, selection_rows, table_text,
+};
+pub use rollout::{
+    ACTION_NAMES, Rollout, RolloutRecord, evaluate_episode, evaluate_policy, sampling_stream,
+};
+pub use run::{RunResults, SceneEpisodes, TrajectoryMap, run};

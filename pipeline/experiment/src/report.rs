@@ -1,0 +1,211 @@
+//! A run's results as Markdown: the comparison table, the finding with its
+//! significance, behaviour metrics, actions, selection and the sweep.
+
+use crate::aggregate::Aggregate;
+use crate::artefacts::{DemoSummary, PerSource, RunMetrics, SelectionCurve};
+use crate::config::ExperimentConfig;
+use crate::method::PerMethod;
+use crate::rollout::ACTION_NAMES;
+
+/// The comparison table: a row per method.
+pub fn table_text(t: &PerMethod<Aggregate>) -> String {
+    let mut s = String::from(
+        "| method | episodes | success | SPL | steps | sight coverage |\n|---|---|---|---|---|---|\n",
+    );
+    for (m, a) in t.iter() {
+        s.push_str(&format!(
+            "| {} | {} | {:.1}% | {:.3} | {:.1} | {:.3} |\n",
+            m.label(),
+            a.episodes,
+            100.0 * a.success,
+            a.spl,
+            a.steps,
+            a.sight_coverage
+        ));
+    }
+    s
+}
+
+/// Whether the paper's finding holds: IL on explorer demonstrations
+/// against IL on shortest paths, with the success counts and a
+/// two-proportion z statistic so that small samples read as such.
+///
+/// ```
+/// use homeseek_experiment::{Aggregate, finding_text};
+///
+/// let a = |success, episodes| Aggregate { success, episodes, ..Aggregate::default() };
+/// let s = finding_text(&a(0.5, 100), &a(0.1, 100));
+/// assert!(s.contains("as in the paper") && s.contains("significant at the 5% level"));
+/// assert!(finding_text(&a(0.5, 4), &a(0.25, 4)).contains("NOT significant"));
+/// ```
+pub fn finding_text(explorer: &Aggregate, shortest: &Aggregate) -> String {
+    let (ka, kb) = (
+        (explorer.success * explorer.episodes as f64).round(),
+        (shortest.success * shortest.episodes as f64).round(),
+    );
+    let (na, nb) = (
+        explorer.episodes.max(1) as f64,
+        shortest.episodes.max(1) as f64,
+    );
+    let pooled = (ka + kb) / (na + nb);
+    let se = (pooled * (1.0 - pooled) * (1.0 / na + 1.0 / nb)).sqrt();
+    let z = if se > 0.0 {
+        (ka / na - kb / nb) / se
+    } else {
+        0.0
+    };
+    let verdict = if explorer.success > shortest.success {
+        "IL on explorer demonstrations beats IL on shortest paths here, as in the paper (31.6% vs 4.4%)"
+    } else if explorer.success < shortest.success {
+        "IL on shortest paths beats IL on explorer demonstrations here: the paper's finding is NOT reproduced"
+    } else {
+        "Both imitation policies score the same here: the paper's finding is neither reproduced nor contradicted"
+    };
+    let strength = if z.abs() >= 1.96 {
+        "the difference is significant at the 5% level"
+    } else {
+        "the difference is NOT significant at the 5% level, |z| < 1.96: too few episodes to call it"
+    };
+    format!(
+        "{verdict}: {ka} of {na} vs {kb} of {nb} episodes succeed (two-proportion z = {z:.2}; {strength})."
+    )
+}
+
+/// The paper's dataset table: per source its episodes, steps, success,
+/// SPL and coverage.
+pub fn demonstrations_table(d: &PerSource<DemoSummary>) -> String {
+    let mut out = String::from(
+        "| source | episodes | steps | success | SPL | OC | SC |\n|---|---|---|---|---|---|---|\n",
+    );
+    for (s, label) in [
+        (&d.shortest_path, "shortest paths"),
+        (&d.explorer, "explorer"),
+    ] {
+        let a = &s.aggregate;
+        out.push_str(&format!(
+            "| {label} | {} | {} | {:.1}% | {:.3} | {:.2} | {:.3} |\n",
+            s.episodes,
+            s.steps,
+            100.0 * a.success,
+            a.spl,
+            a.occupancy_coverage,
+            a.sight_coverage
+        ));
+    }
+    out
+}
+
+/// Table rows of the checkpoint selection: policy, epoch, success, SPL
+/// and whether it was chosen; empty when no selection ran.
+pub fn selection_rows(sel: &PerSource<SelectionCurve>) -> String {
+    let mut rows = String::new();
+    // The keys' order, as `metrics.json` lists them.
+    for (policy, v) in [
+        ("explorer", &sel.explorer),
+        ("shortest_path", &sel.shortest_path),
+    ] {
+        for p in &v.curve {
+            rows.push_str(&format!(
+                "| {policy} | {} | {:.1}% | {:.3} | {} |\n",
+                p.epoch,
+                100.0 * p.success,
+                p.spl,
+                if p.epoch == v.chosen_epoch { "yes" } else { "" }
+            ));
+        }
+    }
+    rows
+}
+
+/// One row of action fractions.
+pub fn action_row(label: &str, fractions: &[f64; 6]) -> String {
+    let cells: Vec<String> = fractions.iter().map(|f| format!("{f:.3}")).collect();
+    format!("| {label} | {} |\n", cells.join(" | "))
+}
+
+/// The run folder's `report.md`.
+pub fn run_report(c: &ExperimentConfig, m: &RunMetrics) -> String {
+    let t = &m.table;
+    let finding = finding_text(&t.il_explorer, &t.il_shortest_path);
+    let b = |a: &Aggregate| {
+        format!(
+            "| {:.2} | {:.3} | {:.3} | {:.1} | {:.2} | {:.2} | {:.2} |",
+            a.occupancy_coverage,
+            a.sight_coverage,
+            a.exhaustive_search,
+            a.goal_room_time,
+            a.peeks,
+            a.panoramic_turns,
+            a.beeline
+        )
+    };
+    let d = &m.demonstrations;
+    let mut out = format!(
+        "# homeseek run: {}\n\nTrain homes: {} (seeds from {}), unseen validation homes: {} (seeds from {}), {} rooms.\n\
+         Policy input {}×{} RGB-D + goal mask, {} epochs.\n\n",
+        c.name,
+        c.train_homes,
+        c.train_seed,
+        c.val_homes,
+        c.val_seed,
+        c.rooms,
+        c.image_size,
+        c.image_size,
+        c.epochs,
+    );
+    out.push_str("## Training demonstrations (the paper's dataset table)\n\n");
+    out.push_str(&demonstrations_table(d));
+    out.push_str(&format!(
+        "\n## Unseen homes\n\n{}\n{finding}\n\n",
+        table_text(t)
+    ));
+    out.push_str(&format!(
+        "## Behaviour metrics (unseen homes)\n\n| method | OC | SC | ES | GRTS | peeks | panoramic | beeline |\n|---|---|---|---|---|---|---|---|\n\
+         | IL on shortest paths {}\n| IL on explorer {}\n| shortest-path demonstrator {}\n| explorer demonstrator {}\n\n",
+        b(&t.il_shortest_path), b(&t.il_explorer), b(&t.shortest_path_demonstrator), b(&t.explorer_demonstrator),
+    ));
+    out.push_str(&format!(
+        "## Actions (fraction of all steps)\n\n| method | {} |\n|---|---|---|---|---|---|---|\n",
+        ACTION_NAMES.join(" | ")
+    ));
+    for (method, fractions) in m.actions.iter() {
+        out.push_str(&action_row(method.label(), fractions));
+    }
+    out.push_str(&action_row(
+        "training demonstrations: shortest paths",
+        &d.shortest_path.actions,
+    ));
+    out.push_str(&action_row(
+        "training demonstrations: explorer",
+        &d.explorer.actions,
+    ));
+    let sel = selection_rows(&m.selection);
+    if !sel.is_empty() {
+        out.push_str("\n## Checkpoint selection (further unseen homes)\n\n| policy | epoch | success | SPL | chosen |\n|---|---|---|---|---|\n");
+        out.push_str(&sel);
+    }
+    if !m.sweep.is_empty() {
+        out.push_str("\n## Success against dataset size (unseen homes)\n\n| fraction | explorer demonstrations | steps | IL on explorer | shortest-path demonstrations | IL on shortest paths |\n|---|---|---|---|---|---|\n");
+        for p in &m.sweep {
+            out.push_str(&format!(
+                "| {:?} | {} | {} | {:.1}% | {} | {:.1}% |\n",
+                p.fraction,
+                p.explorer.episodes,
+                p.explorer.steps,
+                100.0 * p.il_explorer.success,
+                p.shortest_path.episodes,
+                100.0 * p.il_shortest_path.success,
+            ));
+        }
+    }
+    if !m.trajectories.is_empty() {
+        out.push_str("\n## Trajectories (one episode per unseen home)\n\nRed: IL on shortest paths; blue: IL on explorer demonstrations; orange: the shortest-path demonstrator; green: the explorer. Black: start; gold: goal objects; grey: navigable.\n\n");
+        for tr in &m.trajectories {
+            out.push_str(&format!(
+                "![{} episode {}]({})\n",
+                tr.scene, tr.episode, tr.figure
+            ));
+        }
+    }
+    out
+}

@@ -1,0 +1,181 @@
+//! Episodes as agents play them: a policy's rollout, a demonstration read
+//! back, and the action-sampling stream.
+
+use std::collections::BTreeSet;
+
+use homeseek_learn::Policy;
+use homeseek_tasks::{
+    Demonstration, Env, EpisodeMetrics, ObjectNavEnv, ObjectNavEpisode, TaskKind,
+};
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+
+use crate::adapter::observation_input;
+use crate::error::Result;
+
+/// ObjectNav's actions in id order (the columns of action tables).
+pub const ACTION_NAMES: [&str; 6] = [
+    "STOP",
+    "MOVE_FORWARD",
+    "TURN_LEFT",
+    "TURN_RIGHT",
+    "LOOK_UP",
+    "LOOK_DOWN",
+];
+
+/// One episode as an agent played it: its measures, its actions (task ids)
+/// and the agent's positions from the start to the end.
+#[derive(Clone, Debug)]
+pub struct Rollout {
+    /// The final measures.
+    pub metrics: EpisodeMetrics,
+    /// The actions taken.
+    pub actions: Vec<u32>,
+    /// Feet positions, the start first.
+    pub path: Vec<[f32; 3]>,
+}
+
+impl Rollout {
+    /// A demonstration's rollout, read back from its recorded replay
+    /// (Habitat-Web's layout: a first STOP step holds the start state, then
+    /// one step per action with the state after it).
+    pub fn of_demo(d: &Demonstration) -> Result<Rollout> {
+        let steps = d.episode.reference_replay.as_deref().unwrap_or_default();
+        let mut actions = Vec::with_capacity(steps.len());
+        let mut path = Vec::with_capacity(steps.len());
+        for (k, s) in steps.iter().enumerate() {
+            if k > 0 {
+                let a = TaskKind::ObjectNav.action_by_name(&s.action)?;
+                actions.push(TaskKind::ObjectNav.id(a)?);
+            }
+            if let Some(st) = &s.agent_state {
+                path.push(st.position);
+            }
+        }
+        Ok(Rollout {
+            metrics: d.metrics.clone(),
+            actions,
+            path,
+        })
+    }
+
+    /// How often each of ObjectNav's six actions was taken.
+    pub fn action_counts(&self) -> [u64; 6] {
+        let mut n = [0u64; 6];
+        for &a in &self.actions {
+            if let Some(c) = n.get_mut(a as usize) {
+                *c += 1;
+            }
+        }
+        n
+    }
+
+    /// The rollout's entry in `metrics.json`.
+    pub fn record(&self) -> RolloutRecord {
+        let m = &self.metrics;
+        RolloutRecord {
+            success: m.success,
+            spl: m.spl,
+            soft_spl: m.soft_spl,
+            steps: m.steps,
+            distance_to_goal: m.distance_to_goal.is_finite().then_some(m.distance_to_goal),
+            occupancy_coverage: m.occupancy_coverage,
+            sight_coverage: m.sight_coverage,
+            peeks: m.peeks,
+            panoramic_turns: m.panoramic_turns,
+            beeline: m.beeline,
+            actions: self.action_counts(),
+        }
+    }
+}
+
+/// An episode's measures and action counts as `metrics.json` keeps them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RolloutRecord {
+    /// 1 after a successful STOP.
+    pub success: f32,
+    /// SPL.
+    pub spl: f32,
+    /// SoftSPL.
+    pub soft_spl: f32,
+    /// Actions taken.
+    pub steps: u32,
+    /// Geodesic to the nearest view point at the end (none when unreachable).
+    pub distance_to_goal: Option<f32>,
+    /// Distinct 2.5 m voxels visited.
+    pub occupancy_coverage: f32,
+    /// Fraction of the navigable map seen.
+    pub sight_coverage: f32,
+    /// Peeks.
+    pub peeks: u32,
+    /// Panoramic turns.
+    pub panoramic_turns: u32,
+    /// 1 when a successful episode ends in a beeline.
+    pub beeline: f32,
+    /// Count of each action (ids 0-5: [`ACTION_NAMES`]).
+    pub actions: [u64; 6],
+}
+
+/// The action-sampling stream of one policy on one episode. Every (policy,
+/// episode) pair starts its own stream from the same seed, so no result
+/// depends on which policy or episode was evaluated first, and policies
+/// are compared under common random numbers.
+pub fn sampling_stream() -> Pcg64Mcg {
+    Pcg64Mcg::new(7)
+}
+
+/// Runs a policy on an episode, acting greedily, or sampling from `rng`:
+/// its measures, actions and path.
+pub fn evaluate_episode(
+    env: &mut ObjectNavEnv<'_>,
+    policy: &Policy<f32>,
+    episode: &ObjectNavEpisode,
+    rng: Option<&mut Pcg64Mcg>,
+) -> Result<Rollout> {
+    let cfg = policy.config();
+    let goal_ids: BTreeSet<u32> = episode.goals.iter().map(|g| g.object_id).collect();
+    let mut obs = env.reset(episode)?;
+    let mut hidden = policy.initial_hidden(1);
+    let mut prev = cfg.actions;
+    let mut mask = 0.0;
+    let mut rng = rng;
+    let mut actions = Vec::new();
+    let mut path: Vec<[f32; 3]> = env.pose().map(|p| p.position.into()).into_iter().collect();
+    loop {
+        let x = observation_input(&obs, &goal_ids, prev, mask, cfg)?;
+        let a = policy.act(&x, &mut hidden, rng.as_deref_mut())?[0];
+        let r = env.step_id(a as u32)?;
+        actions.push(a as u32);
+        if let Some(p) = env.pose() {
+            path.push(p.position.into());
+        }
+        if r.done {
+            return Ok(Rollout {
+                metrics: r.metrics,
+                actions,
+                path,
+            });
+        }
+        obs = r.observations;
+        prev = a;
+        mask = 1.0;
+    }
+}
+
+/// Evaluates a policy on episodes of one scene, each episode with its own
+/// [`sampling_stream`] when `sample` (so the result does not depend on the
+/// episodes' order).
+pub fn evaluate_policy(
+    env: &mut ObjectNavEnv<'_>,
+    policy: &Policy<f32>,
+    episodes: &[ObjectNavEpisode],
+    sample: bool,
+) -> Result<Vec<Rollout>> {
+    episodes
+        .iter()
+        .map(|e| {
+            let mut rng = sampling_stream();
+            evaluate_episode(env, policy, e, sample.then_some(&mut rng))
+        })
+        .collect()
+}

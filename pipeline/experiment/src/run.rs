@@ -1,0 +1,332 @@
+//! The experiment from config to results: homes, demonstrations, two
+//! imitators, checkpoint selection, evaluation and the sweep.
+
+use std::sync::Mutex;
+use std::time::Instant;
+
+use homeseek_geometry::Scene;
+use homeseek_learn::Checkpoint;
+use homeseek_tasks::{Explorer, ObjectNavDataset, TopDownMap};
+
+use crate::aggregate::Aggregate;
+use crate::artefacts::{
+    ARTEFACT_SCHEMA, DemoSummary, PerSource, RunMetrics, SubsetSize, SweepPoint, TrajectoryRecord,
+};
+use crate::config::ExperimentConfig;
+use crate::demos::{HomeDemo, demonstrate, steps_of, sweep_subsets};
+use crate::error::Result;
+use crate::evaluate::{eval_homes, eval_policies};
+use crate::homes::{Home, episodes, make_homes};
+use crate::method::{Method, PerMethod};
+use crate::progress::{Event, Observer, Split, Stage};
+use crate::rollout::Rollout;
+use crate::train::train_pair;
+
+/// Everything a run produced, in memory: the caller decides what to keep
+/// and where (the `homeseek` binary writes a run folder of it).
+pub struct RunResults {
+    /// The config run.
+    pub config: ExperimentConfig,
+    /// The table and everything behind it (`metrics.json`).
+    pub metrics: RunMetrics,
+    /// Every home generated, by split.
+    pub homes: Vec<(Split, Scene)>,
+    /// Every split's episodes, one dataset per home, by split (Habitat's
+    /// content files; [`RunResults::split_header`] is the header).
+    pub datasets: Vec<SceneEpisodes>,
+    /// The chosen checkpoint of each imitator.
+    pub checkpoints: PerSource<Checkpoint>,
+    /// One episode per unseen home with every method's path, to draw.
+    pub maps: Vec<TrajectoryMap>,
+    /// The run's log, a line per note.
+    pub log: Vec<String>,
+}
+
+impl RunResults {
+    /// The comparison table.
+    pub fn table(&self) -> &PerMethod<Aggregate> {
+        &self.metrics.table
+    }
+
+    /// The header of every split: ObjectNav's category maps.
+    pub fn split_header(&self) -> ObjectNavDataset {
+        ObjectNavDataset::with_categories(&self.config.task_config().categories)
+    }
+
+    /// The splits the run made, in order.
+    pub fn splits(&self) -> Vec<Split> {
+        let mut s = vec![Split::Train, Split::Val];
+        if self.config.selects() {
+            s.push(Split::Select);
+        }
+        s
+    }
+}
+
+/// One home's episodes in a split.
+pub struct SceneEpisodes {
+    /// The split.
+    pub split: Split,
+    /// The scene's name (the content file's stem).
+    pub scene: String,
+    /// Its episodes.
+    pub dataset: ObjectNavDataset,
+}
+
+/// An unseen episode's top-down map and each method's path on it.
+pub struct TrajectoryMap {
+    /// The figure's path in the run folder (as `metrics.json` names it).
+    pub figure: String,
+    /// The navigable map at the start's floor (5 cm cells).
+    pub map: TopDownMap,
+    /// The start.
+    pub start: [f32; 3],
+    /// The goal objects' positions.
+    pub goals: Vec<[f32; 3]>,
+    /// Each method's feet positions.
+    pub paths: PerMethod<Vec<[f32; 3]>>,
+}
+
+/// Runs the experiment, telling `observer` of its progress. Nothing is
+/// written anywhere: the results hold every artefact.
+///
+/// ```no_run
+/// use homeseek_experiment::{ExperimentConfig, Method, Preset, Silent, run};
+///
+/// let results = run(&ExperimentConfig::preset(Preset::Quick), &Silent)?;
+/// let il = &results.table()[Method::IlExplorer];
+/// println!("IL on the explorer: {:.1}% success", 100.0 * il.success);
+/// # Ok::<(), homeseek_experiment::ExperimentError>(())
+/// ```
+pub fn run(c: &ExperimentConfig, observer: &dyn Observer) -> Result<RunResults> {
+    c.validate(&c.name)?;
+    let t0 = Instant::now();
+    let log = Mutex::new(Vec::new());
+    let note = |s: String| {
+        observer.observe(Event::Note(&s));
+        log.lock().unwrap_or_else(|p| p.into_inner()).push(s);
+    };
+    note(format!(
+        "generating {} training and {} unseen validation homes",
+        c.train_homes, c.val_homes
+    ));
+    let train = make_homes(c, Split::Train, c.train_seed, c.train_homes, observer)?;
+    let val = make_homes(c, Split::Val, c.val_seed, c.val_homes, observer)?;
+    let mut datasets = Vec::new();
+    // The checkpoint-selection subset: further unseen homes.
+    let mut select: Vec<(Home, ObjectNavDataset)> = Vec::new();
+    if c.selects() {
+        let homes = make_homes(c, Split::Select, c.select_seed, c.select_homes, observer)?;
+        for (h, home) in homes.into_iter().enumerate() {
+            let d = episodes(
+                &home,
+                c.select_episodes_per_home,
+                c.select_seed + 2000 + h as u64,
+            )?;
+            select.push((home, d));
+        }
+        note(format!(
+            "checkpoint selection every {} epochs on {} episodes of {} further unseen homes",
+            c.select_every,
+            select.iter().map(|s| s.1.episodes.len()).sum::<usize>(),
+            select.len()
+        ));
+    }
+
+    let explorer = Explorer::default();
+    let demos = demonstrate(c, &train, &explorer, observer)?;
+    let (ex_steps, sp_steps) = (steps_of(&demos.explorer), steps_of(&demos.shortest_path));
+    note(format!(
+        "demonstrations: explorer {} episodes / {ex_steps} steps, shortest path {} episodes / {sp_steps} steps",
+        demos.explorer.len(),
+        demos.shortest_path.len()
+    ));
+
+    let [sp, ex] = train_pair(
+        c,
+        &train,
+        [&demos.shortest_path, &demos.explorer],
+        &select,
+        None,
+        observer,
+    )?;
+    note(format!("trained on shortest_path: {}", sp.line));
+    note(format!("trained on explorer: {}", ex.line));
+
+    note(format!("evaluating on {} unseen homes", val.len()));
+    let evals = eval_homes(c, &val, [&sp.policy, &ex.policy], &explorer, observer)?;
+    let mut rows: PerMethod<Vec<_>> = PerMethod::default();
+    let mut actions: PerMethod<[u64; 6]> = PerMethod::default();
+    let mut trajectories = Vec::new();
+    let mut maps = Vec::new();
+    let mut records = Vec::new();
+    for (home, r) in val.iter().zip(evals) {
+        for m in Method::ALL {
+            for (a, b) in actions[m].iter_mut().zip(r.actions[m]) {
+                *a += b;
+            }
+            rows[m].extend(r.metrics[m].iter().cloned());
+        }
+        if let Some((e, rollouts)) = &r.first {
+            let map = trajectory_map(home, e, rollouts)?;
+            trajectories.push(TrajectoryRecord {
+                scene: home.id.clone(),
+                episode: e.episode_id.clone(),
+                figure: map.figure.clone(),
+                paths: map.paths.clone(),
+            });
+            maps.push(map);
+        }
+        records.extend(r.records);
+        datasets.push(SceneEpisodes {
+            split: Split::Val,
+            scene: home.ctx.scene.name.clone(),
+            dataset: r.dataset,
+        });
+    }
+    let table = PerMethod::from_fn(|m| Aggregate::of(&rows[m]));
+
+    // The dataset-size sweep: smaller sets, both imitators each.
+    let mut sweep = Vec::new();
+    for &f in &c.sweep {
+        let (ex_sub, sp_sub) = sweep_subsets(f, &demos.explorer, &demos.shortest_path);
+        let [sp_t, ex_t] = train_pair(c, &train, [&sp_sub, &ex_sub], &select, Some(f), observer)?;
+        let ms = eval_policies(
+            c,
+            &val,
+            &[&sp_t.policy, &ex_t.policy],
+            Stage::SweepEvaluation { fraction: f },
+            observer,
+        )?;
+        let (a, b) = (Aggregate::of(&ms[0]), Aggregate::of(&ms[1]));
+        note(format!(
+            "sweep {f}: explorer {} demonstrations, IL success {:.1}% (shortest paths {} demonstrations: {:.1}%)",
+            ex_sub.len(),
+            100.0 * b.success,
+            sp_sub.len(),
+            100.0 * a.success
+        ));
+        let size = |d: &[HomeDemo], epoch| SubsetSize {
+            episodes: d.len(),
+            steps: steps_of(d),
+            chosen_epoch: Some(epoch),
+        };
+        sweep.push(SweepPoint {
+            fraction: f,
+            explorer: size(&ex_sub, ex_t.selection.chosen_epoch),
+            shortest_path: size(&sp_sub, sp_t.selection.chosen_epoch),
+            il_shortest_path: a,
+            il_explorer: b,
+        });
+    }
+    if !sweep.is_empty() {
+        let size = |d: &[HomeDemo]| SubsetSize {
+            episodes: d.len(),
+            steps: steps_of(d),
+            chosen_epoch: None,
+        };
+        sweep.push(SweepPoint {
+            fraction: 1.0,
+            explorer: size(&demos.explorer),
+            shortest_path: size(&demos.shortest_path),
+            il_shortest_path: table.il_shortest_path.clone(),
+            il_explorer: table.il_explorer.clone(),
+        });
+    }
+    note(format!("finished in {:.0} s", t0.elapsed().as_secs_f64()));
+
+    let metrics = RunMetrics {
+        homeseek_schema: ARTEFACT_SCHEMA,
+        demonstrations: PerSource {
+            shortest_path: demo_summary(&demos.shortest_path)?,
+            explorer: demo_summary(&demos.explorer)?,
+        },
+        actions: PerMethod::from_fn(|m| fractions(&actions[m])),
+        selection: PerSource {
+            shortest_path: sp.selection,
+            explorer: ex.selection,
+        },
+        table,
+        sweep,
+        trajectories,
+        episodes: records,
+    };
+    for (home, d) in train.iter().zip(demos.datasets) {
+        datasets.push(SceneEpisodes {
+            split: Split::Train,
+            scene: home.ctx.scene.name.clone(),
+            dataset: d,
+        });
+    }
+    let mut homes: Vec<(Split, Scene)> = Vec::new();
+    for (split, hs) in [(Split::Train, train), (Split::Val, val)] {
+        homes.extend(hs.into_iter().map(|h| (split, h.ctx.scene)));
+    }
+    for (home, d) in select {
+        datasets.push(SceneEpisodes {
+            split: Split::Select,
+            scene: home.ctx.scene.name.clone(),
+            dataset: d,
+        });
+        homes.push((Split::Select, home.ctx.scene));
+    }
+    Ok(RunResults {
+        config: c.clone(),
+        metrics,
+        homes,
+        datasets,
+        checkpoints: PerSource {
+            shortest_path: sp.checkpoint,
+            explorer: ex.checkpoint,
+        },
+        maps,
+        log: log.into_inner().unwrap_or_else(|p| p.into_inner()),
+    })
+}
+
+/// A demonstration set as the paper's dataset table shows it.
+fn demo_summary(demos: &[HomeDemo]) -> Result<DemoSummary> {
+    let mut n = [0u64; 6];
+    let mut ms = Vec::new();
+    for (_, d) in demos {
+        for (a, k) in n.iter_mut().zip(Rollout::of_demo(d)?.action_counts()) {
+            *a += k;
+        }
+        ms.push(d.metrics.clone());
+    }
+    Ok(DemoSummary {
+        episodes: demos.len(),
+        steps: steps_of(demos),
+        aggregate: Aggregate::of(&ms),
+        actions: fractions(&n),
+    })
+}
+
+/// Counts as fractions of all actions.
+fn fractions(n: &[u64; 6]) -> [f64; 6] {
+    let total = n.iter().sum::<u64>().max(1) as f64;
+    n.map(|c| c as f64 / total)
+}
+
+/// The top-down map of one episode with every method's path.
+fn trajectory_map(
+    home: &Home,
+    episode: &homeseek_tasks::ObjectNavEpisode,
+    rollouts: &PerMethod<Rollout>,
+) -> Result<TrajectoryMap> {
+    let map = TopDownMap::new(&home.ctx.nav, episode.start_position[1], 0.05)?;
+    let figure = format!(
+        "figures/topdown_{}_{}.png",
+        home.ctx.scene.name,
+        episode
+            .episode_id
+            .replace(|ch: char| !ch.is_ascii_alphanumeric(), "_")
+    );
+    Ok(TrajectoryMap {
+        figure,
+        map,
+        start: episode.start_position,
+        goals: episode.goals.iter().map(|g| g.position).collect(),
+        paths: PerMethod::from_fn(|m| rollouts[m].path.clone()),
+    })
+}

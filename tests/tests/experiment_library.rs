@@ -1,0 +1,253 @@
+//! A tiny experiment run through `homeseek-experiment` alone: no CLI, no
+//! files. The results are typed, complete and consistent with each other,
+//! the observer sees every stage begin and end, the artefacts round-trip,
+//! and a second run is identical.
+
+use std::collections::BTreeMap;
+use std::sync::Mutex;
+
+use homeseek_experiment::{
+    ARTEFACT_SCHEMA, Event, ExperimentConfig, Method, RunMetrics, Source, Split, Stage,
+    demo_trajectory, evaluate_episode, run, sampling_stream,
+};
+use homeseek_learn::Trainer;
+use homeseek_tasks::{ObjectNavDataset, ObjectNavEnv, SceneContext};
+
+const TINY: &str = r#"
+name = "tiny"
+train_homes = 1
+train_seed = 3
+val_homes = 2
+val_seed = 900
+rooms = "3-4"
+demos_per_home = 3
+val_episodes_per_home = 2
+image_size = 16
+epochs = 2
+sample_actions = true
+select_every = 1
+select_homes = 1
+select_episodes_per_home = 2
+select_seed = 5000
+sweep = [0.5]
+
+[policy]
+actions = 6
+image_size = [16, 16]
+rgb = true
+depth = true
+semantic_mask = true
+cnn_channels = [8]
+cnn_groups = 4
+visual_features = 16
+embed = 8
+gps = true
+compass = true
+goal_categories = 21
+instruction_vocab = 0
+instruction_hidden = 0
+hidden = 32
+layers = 2
+
+[trainer]
+chunk = 16
+envs = 4
+lr = 1e-3
+max_grad_norm = 0.2
+seed = 0
+"#;
+
+/// What the observer saw: per stage (by its label) begins, units, ends,
+/// epochs; and the notes.
+#[derive(Default)]
+struct Seen {
+    stages: BTreeMap<String, [u64; 5]>,
+    notes: Vec<String>,
+}
+
+#[test]
+fn a_tiny_experiment_through_the_library() {
+    let config = ExperimentConfig::from_toml(TINY, "tiny.toml").unwrap();
+    let seen = Mutex::new(Seen::default());
+    let observer = |e: Event<'_>| {
+        let mut s = seen.lock().unwrap();
+        let mut at = |stage: Stage, k: usize, by: u64| {
+            s.stages.entry(stage.to_string()).or_default()[k] += by;
+        };
+        match e {
+            Event::Begin { stage, total } => {
+                at(stage, 0, 1);
+                at(stage, 4, total);
+            }
+            Event::Advance { stage } => at(stage, 1, 1),
+            Event::End { stage } => at(stage, 2, 1),
+            Event::Epoch { stage, loss, .. } => {
+                assert!(loss.is_finite());
+                at(stage, 3, 1)
+            }
+            Event::Note(line) => s.notes.push(line.to_string()),
+        }
+    };
+    let r = run(&config, &observer).unwrap();
+
+    // Every stage began once, advanced to its total and ended.
+    let seen = seen.into_inner().unwrap();
+    for (stage, [begun, units, ended, _, total]) in &seen.stages {
+        assert_eq!((*begun, *ended), (1, 1), "{stage}");
+        assert_eq!(units, total, "{stage}");
+    }
+    for stage in [
+        "train homes",
+        "val homes",
+        "select homes",
+        "homes demonstrated",
+        "training IL-SP",
+        "training IL-EX",
+        "evaluating (4 methods)",
+        "training IL-EX (50% of the data)",
+        "evaluating the sweep (50% of the data)",
+    ] {
+        assert!(seen.stages.contains_key(stage), "no stage {stage:?}");
+    }
+    assert_eq!(
+        seen.stages["training IL-SP"][3], 2,
+        "an epoch event per epoch"
+    );
+    assert_eq!(seen.stages["evaluating (4 methods)"][4], 4);
+    assert_eq!(seen.notes, r.log, "the log is the notes");
+
+    // The table: two unseen homes of two episodes each, every method.
+    let m = &r.metrics;
+    assert_eq!(m.homeseek_schema, ARTEFACT_SCHEMA);
+    for (method, a) in m.table.iter() {
+        assert_eq!(a.episodes, 4, "{method:?}");
+        assert!((0.0..=1.0).contains(&a.success) && (0.0..=1.0).contains(&a.spl));
+        let f: f64 = m.actions[method].iter().sum();
+        assert!(
+            (f - 1.0).abs() < 1e-9,
+            "{method:?} action fractions sum to {f}"
+        );
+    }
+    assert_eq!(m.table[Method::ShortestPathDemonstrator].success, 1.0);
+    // The table is the mean of the per-episode records.
+    assert_eq!(m.episodes.len(), 4);
+    for method in Method::ALL {
+        let mean = m
+            .episodes
+            .iter()
+            .map(|e| f64::from(e.methods[method].success))
+            .sum::<f64>()
+            / 4.0;
+        assert_eq!(mean, m.table[method].success, "{method:?}");
+    }
+    // Shortest paths are matched to the explorer's steps.
+    let d = &m.demonstrations;
+    assert_eq!(d.explorer.episodes, 3);
+    assert!(d.shortest_path.steps >= d.explorer.steps);
+    // Selection every epoch; the chosen epoch is on the curve.
+    for s in Source::ALL {
+        let sel = &m.selection[s];
+        assert_eq!(
+            sel.curve.iter().map(|p| p.epoch).collect::<Vec<_>>(),
+            [1, 2]
+        );
+        assert!(sel.curve.iter().any(|p| p.epoch == sel.chosen_epoch));
+    }
+    // The sweep: the half set, then the whole set.
+    assert_eq!(m.sweep.len(), 2);
+    assert_eq!(m.sweep[0].explorer.episodes, 2);
+    assert_eq!(m.sweep[1].fraction, 1.0);
+    assert_eq!(m.sweep[1].il_explorer, m.table.il_explorer);
+    assert_eq!(m.trajectories.len(), 2);
+    assert_eq!(r.maps.len(), 2);
+
+    // Homes and datasets of every split.
+    let count = |s: Split| r.homes.iter().filter(|(h, _)| *h == s).count();
+    assert_eq!(
+        [count(Split::Train), count(Split::Val), count(Split::Select)],
+        [1, 2, 1]
+    );
+    assert_eq!(r.splits(), [Split::Train, Split::Val, Split::Select]);
+    assert_eq!(r.datasets.len(), 4);
+
+    // The artefacts round-trip through their files' text.
+    let again = RunMetrics::from_json(&m.to_json(), "metrics.json").unwrap();
+    assert_eq!(&again, m);
+    let toml = r.config.to_toml().unwrap();
+    assert_eq!(
+        ExperimentConfig::from_toml(&toml, "config.toml").unwrap(),
+        config
+    );
+
+    // The saved checkpoint plays an unseen episode as it did in the run.
+    let policy = Trainer::load_policy(&r.checkpoints[Source::Explorer]).unwrap();
+    let val = r
+        .datasets
+        .iter()
+        .find(|d| d.split == Split::Val)
+        .expect("a val dataset");
+    let scene = r
+        .homes
+        .iter()
+        .find(|(s, h)| *s == Split::Val && h.name == val.scene)
+        .map(|(_, h)| h.clone())
+        .unwrap();
+    let bytes = val.dataset.to_json_gz();
+    let mut dataset = ObjectNavDataset::from_json_gz(&bytes, "val").unwrap();
+    dataset.resolve_goals().unwrap();
+    let ctx = SceneContext::new(scene, &config.task_config()).unwrap();
+    let mut env = ObjectNavEnv::new(&ctx, config.task_config()).unwrap();
+    let e = &dataset.episodes[0];
+    let mut rng = sampling_stream();
+    let replayed = evaluate_episode(&mut env, &policy, e, Some(&mut rng)).unwrap();
+    let record = m
+        .episodes
+        .iter()
+        .find(|x| x.episode == e.episode_id && x.scene == e.scene_id)
+        .expect("the episode's record");
+    assert_eq!(replayed.record(), record.methods[Method::IlExplorer]);
+
+    // An evaluation episode is no demonstration: rendering one as such is
+    // an error naming the episode.
+    let err = demo_trajectory(&mut env, e, policy.config()).unwrap_err();
+    assert!(err.to_string().contains(&e.episode_id), "{err}");
+
+    // Deterministic: the same config gives the same results.
+    let second = run(&config, &homeseek_experiment::Silent).unwrap();
+    assert_eq!(&second.metrics, m);
+    assert_eq!(
+        second.checkpoints[Source::ShortestPath].tensors,
+        r.checkpoints[Source::ShortestPath].tensors
+    );
+}
+
+#[test]
+fn a_bad_config_fails_before_anything_runs() {
+    let mut config = ExperimentConfig::from_toml(TINY, "tiny.toml").unwrap();
+    config.image_size = 4;
+    let began = Mutex::new(0);
+    let observer = |e: Event<'_>| {
+        if matches!(e, Event::Begin { .. }) {
+            *began.lock().unwrap() += 1;
+        }
+    };
+    let e = run(&config, &observer).err().expect("an invalid config");
+    assert!(e.to_string().contains("image_size"), "{e}");
+    assert_eq!(*began.lock().unwrap(), 0);
+}
+
+#[test]
+fn artefacts_refuse_newer_schemas_and_name_missing_keys() {
+    let newer = format!("{{\"homeseek_schema\": {}}}", ARTEFACT_SCHEMA + 1);
+    let e = RunMetrics::from_json(&newer, "runs/a/metrics.json").unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("runs/a/metrics.json: written by a newer homeseek"),
+        "{e}"
+    );
+    // A renamed key is an error naming the file and the key, never a NaN.
+    let e = RunMetrics::from_json("{\"tabel\": {}}", "m.json").unwrap_err();
+    assert!(e.to_string().contains("missing field `table`"), "{e}");
+    let e = RunMetrics::from_json("not json", "m.json").unwrap_err();
+    assert!(e.to_string().starts_with("m.json: "), "{e}");
+}
