@@ -42,4 +42,4 @@ pub use param::{Module, Param};
 pub use policy::{Policy, PolicyConfig, PolicyInput};
 pub use real::{Real, threads, with_threads};
 pub use tensor::Tensor;
-pub use trainer::{Checkpoint, EpochStats, Trainer, TrainerConfig, Trajectory};
+pub use trainer::{CHECKPOINT_FORMAT, Checkpoint, EpochStats, Trainer, TrainerConfig, Trajectory};

@@ -86,6 +86,10 @@ pub struct Trainer {
     epoch: u64,
 }
 
+/// The checkpoint format this build writes; `resume` reads it and refuses
+/// any other (a newer homeseek's, or a file that is no checkpoint).
+pub const CHECKPOINT_FORMAT: &str = "homeseek-learn checkpoint v1";
+
 #[derive(Serialize, Deserialize)]
 struct CheckpointMeta {
     format: String,
@@ -387,7 +391,7 @@ impl Trainer {
         };
         params.extend(extra.iter());
         let meta = CheckpointMeta {
-            format: "homeseek-learn checkpoint v1".into(),
+            format: CHECKPOINT_FORMAT.into(),
             policy: policy.config().clone(),
             trainer: self.config.clone(),
             epoch: self.epoch,
@@ -405,6 +409,12 @@ impl Trainer {
     pub fn resume(ckpt: &Checkpoint) -> Result<(Policy<f32>, Trainer), LearnError> {
         let meta: CheckpointMeta = serde_json::from_str(&ckpt.meta)
             .map_err(|e| LearnError::Checkpoint(format!("bad checkpoint metadata: {e}")))?;
+        if meta.format != CHECKPOINT_FORMAT {
+            return Err(LearnError::Checkpoint(format!(
+                "checkpoint format {:?}: this build reads {CHECKPOINT_FORMAT:?} (a newer homeseek's checkpoint?)",
+                meta.format
+            )));
+        }
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(0);
         let mut policy = Policy::<f32>::new(&meta.policy, &mut rng)?;
         let mut trainer = Trainer::new(meta.trainer)?;

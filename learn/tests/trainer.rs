@@ -175,9 +175,16 @@ fn resumes_bit_for_bit(threads: usize) {
     let mut bad = ckpt.clone();
     bad.tensors.truncate(100);
     assert!(Trainer::resume(&bad).is_err());
-    let mut bad = ckpt;
+    let mut bad = ckpt.clone();
     bad.meta = "{".into();
     assert!(Trainer::resume(&bad).is_err());
+    // A newer format is refused by name, not half-read.
+    let mut newer = ckpt;
+    newer.meta = newer
+        .meta
+        .replace(homeseek_learn::CHECKPOINT_FORMAT, "homeseek-learn checkpoint v2");
+    let e = Trainer::resume(&newer).err().expect("a newer format").to_string();
+    assert!(e.contains("checkpoint v2") && e.contains("newer"), "{e}");
 }
 
 #[test]
