@@ -180,10 +180,14 @@ fn resumes_bit_for_bit(threads: usize) {
     assert!(Trainer::resume(&bad).is_err());
     // A newer format is refused by name, not half-read.
     let mut newer = ckpt;
-    newer.meta = newer
-        .meta
-        .replace(homeseek_learn::CHECKPOINT_FORMAT, "homeseek-learn checkpoint v2");
-    let e = Trainer::resume(&newer).err().expect("a newer format").to_string();
+    newer.meta = newer.meta.replace(
+        homeseek_learn::CHECKPOINT_FORMAT,
+        "homeseek-learn checkpoint v2",
+    );
+    let Err(e) = Trainer::resume(&newer) else {
+        panic!("a newer format was read");
+    };
+    let e = e.to_string();
     assert!(e.contains("checkpoint v2") && e.contains("newer"), "{e}");
 }
 

@@ -61,7 +61,14 @@ impl NavMesh {
                 let (g, island) = (*g, *island);
                 if island == vis.corners[c].1 {
                     let l = (g - pos(c)).norm();
-                    if l < *d && self.sees_between(&vis.corner_surface[c], g3, island) {
+                    if l < *d
+                        && self.visibility.sees_between(
+                            &self.mesh,
+                            &vis.corner_surface[c],
+                            g3,
+                            island,
+                        )
+                    {
                         *d = l;
                     }
                 }
@@ -125,7 +132,7 @@ impl GeodesicField<'_> {
         // |a c| + field(c) is the best of them.
         let vis = &nav.visibility;
         let mut taut = Vec::new();
-        nav.taut_corners(a, island, &mut taut);
+        nav.visibility.taut_corners(a, island, &mut taut);
         let mut corners: Vec<(f32, usize)> = taut
             .iter()
             .map(|&c| c as usize)
@@ -134,7 +141,10 @@ impl GeodesicField<'_> {
             .collect();
         corners.sort_by(|x, y| x.0.total_cmp(&y.0));
         for &(d, c) in &corners {
-            if nav.sees_between(&s.point, &vis.corner_surface[c], island) {
+            if nav
+                .visibility
+                .sees_between(&nav.mesh, &s.point, &vis.corner_surface[c], island)
+            {
                 best = d;
                 break;
             }
@@ -151,7 +161,10 @@ impl GeodesicField<'_> {
             .collect();
         order.sort_by(|x, y| x.0.total_cmp(&y.0));
         for &(d, i) in &order {
-            if nav.sees_between(&s.point, &self.goals[i].1, island) {
+            if nav
+                .visibility
+                .sees_between(&nav.mesh, &s.point, &self.goals[i].1, island)
+            {
                 best = d;
                 break;
             }

@@ -25,7 +25,8 @@ use core::fmt::Write as _;
 use homeseek_geometry::{Aabb, Point3};
 
 use crate::error::NavError;
-use crate::navmesh::{NavMesh, Polygon};
+use crate::navmesh::NavMesh;
+use crate::polymesh::Polygon;
 use crate::settings::NavMeshSettings;
 
 const MAGIC: &[u8; 8] = b"HSNAVMSH";

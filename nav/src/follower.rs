@@ -108,7 +108,7 @@ impl GreedyGeodesicFollower {
     /// +Y, 0 facing -Z), toward the goals of `field`.
     ///
     /// Candidates are `[LEFT]*k + [FORWARD]` and `[RIGHT]*k + [FORWARD]` for
-    /// `k·turn < π`, each simulated through [`NavMesh::try_step`] and scored
+    /// `k·turn < π`, each simulated through [`PolyMesh::try_step`](crate::PolyMesh::try_step) and scored
     /// `(geo − geo_after)/forward − 0.0125·k − collision_cost·collided −
     /// 0.05·(wall within close_to_obstacle)`; the best (above −0.25) gives the
     /// first action. An unreachable goal, or no acceptable candidate, is an error.

@@ -45,9 +45,6 @@ fn disconnected() -> NavError {
     )
 }
 
-/// Distances below this (metres) count as touching.
-pub(crate) const EPS: f32 = 1e-5;
-
 /// A shortest path: its corners from start to end, and its length.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GeodesicPath {
@@ -171,7 +168,7 @@ impl NavMesh {
         if direct >= cutoff {
             return None;
         }
-        if self.sees_between(a3, b3, island) {
+        if self.visibility.sees_between(&self.mesh, a3, b3, island) {
             return Some((direct, None));
         }
         let vis = &self.visibility;
@@ -184,13 +181,13 @@ impl NavMesh {
         // visibility is tested only on the few that pop before the search
         // ends.
         let mut taut = Vec::new();
-        self.taut_corners(b, island, &mut taut);
+        self.visibility.taut_corners(b, island, &mut taut);
         let ends: Vec<(u32, f32)> = taut
             .iter()
             .map(|&j| (j, (b - pos(j as usize)).norm()))
             .collect();
         taut.clear();
-        self.taut_corners(a, island, &mut taut);
+        self.visibility.taut_corners(a, island, &mut taut);
         let mut order: BinaryHeap<Entry> = taut
             .iter()
             .map(|&c| {
@@ -207,7 +204,10 @@ impl NavMesh {
                 break;
             }
             let i = i as usize;
-            if !self.sees_between(a3, surface(i), island) {
+            if !self
+                .visibility
+                .sees_between(&self.mesh, a3, surface(i), island)
+            {
                 continue;
             }
             let ai = (pos(i) - a).norm();
@@ -225,11 +225,15 @@ impl NavMesh {
                 }
                 let j = j as usize;
                 if end[j] & 1 == 0 {
-                    end[j] |= 1 | if self.sees_between(surface(j), b3, island) {
-                        2
-                    } else {
-                        0
-                    };
+                    end[j] |=
+                        1 | if self
+                            .visibility
+                            .sees_between(&self.mesh, surface(j), b3, island)
+                        {
+                            2
+                        } else {
+                            0
+                        };
                 }
                 if end[j] & 2 != 0 {
                     best = (ai + rest, Some((i as u32, j as u32)));
@@ -253,7 +257,9 @@ impl NavMesh {
         let mut best: Option<(f32, usize, Option<u32>)> = None; // (length, target, last corner)
         for (k, (_, g)) in targets.iter().enumerate() {
             let d = (xz(g) - s2).norm();
-            if best.is_none_or(|b| d < b.0) && self.sees_between(&start, g, island) {
+            if best.is_none_or(|b| d < b.0)
+                && self.visibility.sees_between(&self.mesh, &start, g, island)
+            {
                 best = Some((d, k, None));
             }
         }
@@ -272,7 +278,12 @@ impl NavMesh {
             if best.is_some_and(|b| d >= b.0) {
                 continue;
             }
-            if self.sees_between(&start, &self.visibility.corner_surface[c], island) {
+            if self.visibility.sees_between(
+                &self.mesh,
+                &start,
+                &self.visibility.corner_surface[c],
+                island,
+            ) {
                 dist[c] = d;
                 heap.push(Entry(d, c as u32));
             }
@@ -291,7 +302,9 @@ impl NavMesh {
             let p = xz(surface);
             for (k, (_, g)) in targets.iter().enumerate() {
                 let total = d + (xz(g) - p).norm();
-                if best.is_none_or(|b| total < b.0) && self.sees_between(surface, g, island) {
+                if best.is_none_or(|b| total < b.0)
+                    && self.visibility.sees_between(&self.mesh, surface, g, island)
+                {
                     best = Some((total, k, Some(c as u32)));
                 }
             }

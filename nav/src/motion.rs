@@ -8,7 +8,7 @@ use alloc::vec::Vec;
 use homeseek_geometry::{Point3, Vector2};
 
 use crate::error::NavError;
-use crate::navmesh::NavMesh;
+use crate::polymesh::PolyMesh;
 
 /// Habitat's collision rule for a filtered move: the agent collided when it
 /// moved less than asked, `|moved|² + 1e-5 < |requested|²` (squared lengths;
@@ -25,7 +25,7 @@ pub fn collided(start: &Point3, requested: &Point3, result: &Point3) -> bool {
     (result - start).norm_squared() + 1e-5 < (requested - start).norm_squared()
 }
 
-impl NavMesh {
+impl PolyMesh {
     /// Moves from `start` toward `end` along the navmesh, as Habitat's
     /// `try_step` (`sliding = true`) and `try_step_no_sliding` (`false`, the
     /// ObjectNav setting, as in the challenge-era Recast fork):

@@ -1,112 +1,36 @@
-//! The navigation mesh: convex polygons with adjacency, a detail mesh for
-//! heights, islands, and the Recast build that makes them.
+//! The navigation mesh in layers: the polygons ([`PolyMesh`]: adjacency,
+//! detail heights, islands, the point index) and, built from them, the
+//! visibility structure behind exact geodesics (`visibility`). This file
+//! composes the two and holds the Recast build that makes the polygons;
+//! paths and fields (`geodesic`, `field`) sit on top.
 
 use alloc::vec;
 use alloc::vec::Vec;
-use core::ops::Range;
+use core::ops::Deref;
 
 use homeseek_geometry::{Aabb, Point3, TriMesh};
 use rerecast::{AreaType, BuildContoursFlags, DetailNavmesh, HeightfieldBuilder, PolygonNavmesh};
 
 use crate::error::NavError;
+use crate::polymesh::triangle_area;
+pub use crate::polymesh::{Island, PolyMesh, Polygon};
 use crate::settings::NavMeshSettings;
+use crate::visibility::Visibility;
 
-/// One convex polygon of the navmesh.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Polygon {
-    /// Its corners, indices into [`NavMesh::vertices`], in order around it.
-    pub vertices: Vec<u32>,
-    /// For edge `i` (from corner `i` to `i + 1`): the polygon across it, or
-    /// `None` where the edge is a wall (a boundary of the walkable area).
-    pub neighbours: Vec<Option<u32>>,
-    /// The island (connected piece) it belongs to.
-    pub island: u32,
-    /// Its surface area (m², from the detail mesh).
-    pub area: f32,
-    /// Its detail triangles, a range of [`NavMesh::detail_triangles`].
-    pub detail: Range<u32>,
-    /// Its bounds.
-    pub aabb: Aabb,
-}
-
-/// A connected piece of the navmesh. Furniture tops and small patches are
-/// islands of their own, which is why episode generators filter by radius.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Island {
-    /// Index, 0 for the largest by area.
-    pub id: u32,
-    /// Total walkable area (m²).
-    pub area: f32,
-    /// Largest distance from `centroid` to one of its polygon corners (Habitat's `island_radius`).
-    pub radius: f32,
-    /// Centroid of its polygon corners.
-    pub centroid: Point3,
-    /// Number of polygons.
-    pub polygons: u32,
-}
-
-/// A navigation mesh built from a scene.
+/// A navigation mesh built from a scene: its polygons ([`PolyMesh`], to
+/// which it dereferences, so every point query is a navmesh query) and the
+/// visibility structure its exact geodesics search.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NavMesh {
-    pub(crate) settings: NavMeshSettings,
-    pub(crate) vertices: Vec<Point3>,
-    pub(crate) polygons: Vec<Polygon>,
-    pub(crate) detail: Vec<[Point3; 3]>,
-    pub(crate) islands: Vec<Island>,
-    pub(crate) index: GridIndex,
-    pub(crate) bounds: Aabb,
-    pub(crate) visibility: crate::visibility::Visibility,
+    pub(crate) mesh: PolyMesh,
+    pub(crate) visibility: Visibility,
 }
 
-/// Polygons binned on a uniform floor-plane grid, for point location.
-#[derive(Clone, Debug, PartialEq)]
-pub(crate) struct GridIndex {
-    pub(crate) x0: f32,
-    pub(crate) z0: f32,
-    pub(crate) nx: usize,
-    pub(crate) nz: usize,
-    pub(crate) bins: Vec<Vec<u32>>,
-}
+impl Deref for NavMesh {
+    type Target = PolyMesh;
 
-impl GridIndex {
-    /// Bin size (m). A constant, so that binning a coordinate is a
-    /// subtraction and a truncation (the visibility test bins every row of
-    /// every segment it tests).
-    pub(crate) const CELL: f32 = 1.0;
-
-    fn new(bounds: &Aabb, polygons: &[Polygon]) -> Self {
-        let cell = Self::CELL;
-        let nx = (libm::ceilf((bounds.max.x - bounds.min.x) / cell) as usize).max(1);
-        let nz = (libm::ceilf((bounds.max.z - bounds.min.z) / cell) as usize).max(1);
-        let mut g = GridIndex {
-            x0: bounds.min.x,
-            z0: bounds.min.z,
-            nx,
-            nz,
-            bins: vec![Vec::new(); nx * nz],
-        };
-        for (i, p) in polygons.iter().enumerate() {
-            let (xs, zs) = g.span(p.aabb.min.x, p.aabb.max.x, p.aabb.min.z, p.aabb.max.z);
-            for iz in zs.clone() {
-                for ix in xs.clone() {
-                    g.bins[iz * nx + ix].push(i as u32);
-                }
-            }
-        }
-        g
-    }
-
-    /// Bin ranges covering `[x0, x1] × [z0, z1]` (clamped to the grid).
-    pub(crate) fn span(&self, x0: f32, x1: f32, z0: f32, z1: f32) -> (Range<usize>, Range<usize>) {
-        // Truncating a non-negative value is its floor (and NaN clamps to 0
-        // either way), without libm's software floor.
-        let f = |v: f32, o: f32, n: usize| {
-            (((v - o) * (1.0 / Self::CELL)).max(0.0) as usize).min(n - 1)
-        };
-        (
-            f(x0, self.x0, self.nx)..f(x1, self.x0, self.nx) + 1,
-            f(z0, self.z0, self.nz)..f(z1, self.z0, self.nz) + 1,
-        )
+    fn deref(&self) -> &PolyMesh {
+        &self.mesh
     }
 }
 
@@ -115,10 +39,6 @@ fn stage<E: core::fmt::Display>(stage: &'static str) -> impl Fn(E) -> NavError {
         stage,
         message: alloc::format!("{e}"),
     }
-}
-
-fn triangle_area(t: &[Point3; 3]) -> f32 {
-    0.5 * (t[1] - t[0]).cross(&(t[2] - t[0])).norm()
 }
 
 impl NavMesh {
@@ -386,146 +306,115 @@ impl NavMesh {
         }
     }
 
-    /// Derives areas, bounds, islands, the point index and the visibility
-    /// graph from stored vertices, polygons and detail triangles.
+    /// The polygon layer, then the visibility structure built from it.
     pub(crate) fn assemble(
         settings: NavMeshSettings,
         vertices: Vec<Point3>,
-        mut polygons: Vec<Polygon>,
+        polygons: Vec<Polygon>,
         detail: Vec<[Point3; 3]>,
     ) -> NavMesh {
-        for p in &mut polygons {
-            let mut aabb = Aabb::from_points(p.vertices.iter().map(|&v| &vertices[v as usize]));
-            let mut area = 0.0;
-            for t in &detail[p.detail.start as usize..p.detail.end as usize] {
-                aabb = t.iter().fold(aabb, |b, q| b.including_point(q));
-                area += triangle_area(t);
-            }
-            p.aabb = aabb;
-            p.area = area;
-        }
-        let islands = label_islands(&mut polygons, &vertices);
-        let bounds = polygons.iter().fold(Aabb::EMPTY, |b, p| b.union(&p.aabb));
-        let index = GridIndex::new(&bounds, &polygons);
-        let mut nav = NavMesh {
-            settings,
-            vertices,
-            polygons,
-            detail,
-            islands,
-            index,
-            bounds,
-            visibility: Default::default(),
-        };
-        nav.build_visibility();
-        nav
+        let mesh = PolyMesh::assemble(settings, vertices, polygons, detail);
+        let visibility = Visibility::build(&mesh, false);
+        NavMesh { mesh, visibility }
     }
 
-    /// The settings it was built with.
-    pub fn settings(&self) -> &NavMeshSettings {
-        &self.settings
-    }
-
-    /// Polygon corner positions.
-    pub fn vertices(&self) -> &[Point3] {
-        &self.vertices
-    }
-
-    /// The polygons.
-    pub fn polygons(&self) -> &[Polygon] {
-        &self.polygons
-    }
-
-    /// The detail triangles (heights), grouped by polygon.
-    pub fn detail_triangles(&self) -> &[[Point3; 3]] {
-        &self.detail
-    }
-
-    /// Islands, largest first.
-    pub fn islands(&self) -> &[Island] {
-        &self.islands
-    }
-
-    /// Total walkable area (m²).
-    pub fn navigable_area(&self) -> f32 {
-        self.islands.iter().map(|i| i.area).sum()
-    }
-
-    /// Bounds of the walkable surface.
-    pub fn bounds(&self) -> Aabb {
-        self.bounds
-    }
-
-    /// The island with this index.
-    pub fn island(&self, id: u32) -> Result<&Island, NavError> {
-        self.islands.get(id as usize).ok_or(NavError::NoSuchIsland {
-            island: id,
-            count: self.islands.len(),
-        })
+    /// The polygon layer.
+    pub fn polygon_mesh(&self) -> &PolyMesh {
+        &self.mesh
     }
 }
 
-/// Connected components over polygon adjacency, numbered largest area first.
-fn label_islands(polygons: &mut [Polygon], vertices: &[Point3]) -> Vec<Island> {
-    let mut comp = vec![u32::MAX; polygons.len()];
-    let mut groups: Vec<Vec<usize>> = Vec::new();
-    for start in 0..polygons.len() {
-        if comp[start] != u32::MAX {
-            continue;
-        }
-        let id = groups.len() as u32;
-        let mut members = vec![start];
-        comp[start] = id;
-        let mut k = 0;
-        while k < members.len() {
-            let p = members[k];
-            k += 1;
-            for n in polygons[p].neighbours.iter().flatten() {
-                if comp[*n as usize] == u32::MAX {
-                    comp[*n as usize] = id;
-                    members.push(*n as usize);
-                }
+/// The layers together: the visibility structure's fast paths against the
+/// definitions they stand for.
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plane::xz;
+    use homeseek_geometry::Vector2;
+    use homeseek_geometry::procgen::{HomeParams, generate_home};
+    use proptest::prelude::*;
+    use rand_core::SeedableRng;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+        /// The block scan keeps exactly the corners `taut` keeps, in order.
+        #[test]
+        fn the_taut_scan_keeps_the_taut_corners(seed in 0u64..4, x in -2.0f32..14.0, z in -2.0f32..14.0) {
+            let scene = generate_home(&HomeParams { rooms: 8, ..HomeParams::default() }, seed).unwrap();
+            let nav = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
+            let p = Vector2::new(x, z);
+            for island in 0..nav.islands.len() as u32 {
+                let mut got = Vec::new();
+                nav.visibility.taut_corners(p, island, &mut got);
+                let want: Vec<u32> = (0..nav.visibility.corners.len())
+                    .filter(|&c| nav.visibility.corners[c].1 == island && nav.visibility.taut(c, p))
+                    .map(|c| c as u32)
+                    .collect();
+                prop_assert_eq!(got, want);
             }
         }
-        groups.push(members);
     }
-    let mut islands: Vec<(f32, Vec<usize>)> = groups
-        .into_iter()
-        .map(|g| (g.iter().map(|&p| polygons[p].area).sum(), g))
-        .collect();
-    // Largest first; ties keep discovery order so the numbering is deterministic.
-    islands.sort_by(|a, b| b.0.total_cmp(&a.0));
-    islands
-        .into_iter()
-        .enumerate()
-        .map(|(id, (area, members))| {
-            let mut corners: Vec<u32> = members
-                .iter()
-                .flat_map(|&p| polygons[p].vertices.iter().copied())
-                .collect();
-            corners.sort_unstable();
-            corners.dedup();
-            let centroid = Point3::from(
-                corners
-                    .iter()
-                    .map(|&v| vertices[v as usize].coords)
-                    .sum::<homeseek_geometry::Vector3>()
-                    / corners.len() as f32,
+
+    /// On one storey both visibility tests apply: treating every island as
+    /// layered (the walk everywhere) must give the same geodesics.
+    #[test]
+    fn the_walk_gives_the_floor_plane_geodesics_on_one_storey() {
+        for seed in 0..4u64 {
+            let scene = generate_home(&HomeParams::default(), seed).unwrap();
+            let plane = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
+            assert!(!plane.visibility.layered[0]);
+            let mut walked = plane.clone();
+            walked.visibility = Visibility::build(&walked.mesh, true);
+            assert!(walked.visibility.layered[0]);
+            assert_eq!(plane.visibility.corners, walked.visibility.corners);
+            // The same corner graph (edges and lengths).
+            let (mut disagree, mut edges) = (0, 0);
+            for (g, h) in plane.visibility.graph.iter().zip(&walked.visibility.graph) {
+                edges += g.len();
+                disagree += g.iter().filter(|e| !h.contains(e)).count();
+                disagree += h.iter().filter(|e| !g.contains(e)).count();
+            }
+            assert!(edges > 20, "home {seed}: only {edges} corner edges");
+            assert_eq!(
+                disagree, 0,
+                "home {seed}: {disagree} of {edges} edges differ"
             );
-            let radius = corners
-                .iter()
-                .map(|&v| (vertices[v as usize] - centroid).norm())
-                .fold(0.0, f32::max);
-            for &p in &members {
-                polygons[p].island = id as u32;
+            let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+            let mut pts = Vec::new();
+            for _ in 0..40 {
+                pts.push(
+                    plane
+                        .random_navigable_point(&mut rng, Some(0))
+                        .unwrap()
+                        .point,
+                );
             }
-            Island {
-                id: id as u32,
-                area,
-                radius,
-                centroid,
-                polygons: members.len() as u32,
+            for w in pts.chunks(2) {
+                let p = plane.find_path(&w[0], &w[1]).unwrap().unwrap();
+                let q = walked.find_path(&w[0], &w[1]).unwrap().unwrap();
+                assert!(
+                    (p.length - q.length).abs() <= 1e-4 * p.length.max(1.0),
+                    "home {seed}: {} vs {}",
+                    p.length,
+                    q.length
+                );
+                assert_eq!(
+                    plane.visibility.sees(&plane.mesh, xz(&w[0]), xz(&w[1]), 0),
+                    walked.walk_sees(&w[0], &w[1], 0)
+                );
             }
-        })
-        .collect()
+            let goals = &pts[..10];
+            for a in &pts[10..] {
+                let p = plane.find_path_to_any(a, goals).unwrap().unwrap();
+                let q = walked.find_path_to_any(a, goals).unwrap().unwrap();
+                assert!((p.path.length - q.path.length).abs() <= 1e-4 * p.path.length.max(1.0));
+                let f = walked.geodesic_field(goals).unwrap().distance(a).unwrap();
+                assert!(
+                    (f - q.path.length).abs() <= 1e-3,
+                    "{f} vs {}",
+                    q.path.length
+                );
+            }
+        }
+    }
 }

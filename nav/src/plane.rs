@@ -2,6 +2,10 @@
 
 use homeseek_geometry::{Point3, Vector2};
 
+/// Distances below this (metres) count as touching: the tolerance of every
+/// floor-plane test (segment visibility, point in polygon, the storey walk).
+pub(crate) const EPS: f32 = 1e-5;
+
 /// A point's floor-plane coordinates `(x, z)`.
 #[inline]
 pub(crate) fn xz(p: &Point3) -> Vector2 {

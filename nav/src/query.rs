@@ -8,7 +8,8 @@ use homeseek_geometry::{Point3, Vector2, math::is_finite_point};
 use rand_core::Rng;
 
 use crate::error::NavError;
-use crate::navmesh::NavMesh;
+use crate::plane::EPS;
+use crate::polymesh::PolyMesh;
 
 /// A point on the navmesh and the polygon it lies in.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -23,7 +24,7 @@ pub struct NavPoint {
 /// (Detour's `findNearestPoly` extents in Habitat: 2 m, 4 m, 2 m).
 pub const PROJECTION_EXTENTS: [f32; 3] = [2.0, 4.0, 2.0];
 
-impl NavMesh {
+impl PolyMesh {
     fn check(p: &Point3) -> Result<(), NavError> {
         if is_finite_point(p) {
             Ok(())
@@ -298,5 +299,47 @@ impl NavMesh {
             }
         }
         Ok(best)
+    }
+
+    /// True when the floor-plane point lies in a polygon of the island.
+    pub(crate) fn inside_island(&self, p: Vector2, island: u32) -> bool {
+        let (xs, zs) = self.index.span(p.x, p.x, p.y, p.y);
+        for iz in zs {
+            for ix in xs.clone() {
+                for &poly in &self.index.bins[iz * self.index.nx + ix] {
+                    if self.polygons[poly as usize].island == island
+                        && self.contains_xz_tol(poly, p)
+                    {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+
+    /// Point-in-convex-polygon with `EPS` tolerance outward.
+    pub(crate) fn contains_xz_tol(&self, poly: u32, p: Vector2) -> bool {
+        let vs = &self.polygons[poly as usize].vertices;
+        let (mut pos, mut neg) = (false, false);
+        for i in 0..vs.len() {
+            let a = xz(&self.vertices[vs[i] as usize]);
+            let b = xz(&self.vertices[vs[(i + 1) % vs.len()] as usize]);
+            let len = (b - a).norm().max(1e-12);
+            let d = cross(b - a, p - a) / len;
+            pos |= d > EPS;
+            neg |= d < -EPS;
+        }
+        !(pos && neg)
+    }
+
+    /// The surface point over floor-plane point `p`, the navmesh's height
+    /// near `near_y` (or `p` at `near_y` where nothing projects).
+    pub(crate) fn surface_point(&self, p: Vector2, near_y: f32) -> Point3 {
+        let probe = Point3::new(p.x, near_y, p.y);
+        match self.project(&probe) {
+            Ok(Some(n)) => Point3::new(p.x, n.point.y, p.y),
+            _ => probe,
+        }
     }
 }

@@ -1,5 +1,5 @@
-//! The visibility structure behind exact geodesics, built once with the
-//! navmesh: walls binned on the point index's grid, the reflex corners of
+//! The visibility structure behind exact geodesics, built once from the
+//! polygon layer ([`PolyMesh`]) and reading nothing else: walls binned on the point index's grid, the reflex corners of
 //! each island with their surface points and walls, pinch points, the
 //! corner-to-corner visibility graph and (for islands of modest size) the
 //! all-pairs corner distances; and the exact segment-in-domain test
@@ -15,8 +15,8 @@ use core::ops::Range;
 
 use homeseek_geometry::{Point3, Vector2};
 
-use crate::geodesic::EPS;
-use crate::navmesh::{GridIndex, NavMesh};
+use crate::plane::EPS;
+use crate::polymesh::{GridIndex, PolyMesh};
 
 /// The visibility structure of the navmesh, built with it.
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -52,7 +52,7 @@ pub(crate) struct Visibility {
     pub(crate) island_corners: Vec<Range<u32>>,
     /// The tautness data of every corner in columns (position, then its
     /// two unit wall directions), so the scan over an island's corners in
-    /// [`NavMesh::taut_corners`] runs several corners per instruction.
+    /// [`Visibility::taut_corners`] runs several corners per instruction.
     pub(crate) taut_columns: [Vec<f32>; 6],
     /// Visibility graph between corners: `(corner, floor-plane distance)`.
     pub(crate) graph: Vec<Vec<(u32, f32)>>,
@@ -150,22 +150,18 @@ impl Ord for Entry {
     }
 }
 
-impl NavMesh {
-    /// Builds the wall list, reflex corners and corner visibility graph.
-    pub(crate) fn build_visibility(&mut self) {
-        self.build_visibility_as(false);
-    }
-
-    /// [`Self::build_visibility`], with every island treated as having
-    /// several storeys when `all_layered` (tests compare the two methods on
-    /// one-storey meshes, where both apply).
-    pub(crate) fn build_visibility_as(&mut self, all_layered: bool) {
+impl Visibility {
+    /// Builds the wall list, reflex corners and corner visibility graph of
+    /// a polygon mesh; with `all_layered`, every island is treated as having
+    /// several storeys (tests compare the two segment tests on one-storey
+    /// meshes, where both apply).
+    pub(crate) fn build(mesh: &PolyMesh, all_layered: bool) -> Visibility {
         let mut vis = Visibility::default();
-        let n_islands = self.islands.len();
+        let n_islands = mesh.islands.len();
         // Walls and, per vertex, the interior angle summed over its polygons.
-        let mut angle = vec![0.0f32; self.vertices.len()];
-        let mut on_wall = vec![false; self.vertices.len()];
-        for p in &self.polygons {
+        let mut angle = vec![0.0f32; mesh.vertices.len()];
+        let mut on_wall = vec![false; mesh.vertices.len()];
+        for p in &mesh.polygons {
             let k = p.vertices.len();
             for i in 0..k {
                 let (prev, cur, next) = (
@@ -173,15 +169,15 @@ impl NavMesh {
                     p.vertices[i],
                     p.vertices[(i + 1) % k],
                 );
-                let v = xz(&self.vertices[cur as usize]);
+                let v = xz(&mesh.vertices[cur as usize]);
                 let (a, b) = (
-                    xz(&self.vertices[prev as usize]) - v,
-                    xz(&self.vertices[next as usize]) - v,
+                    xz(&mesh.vertices[prev as usize]) - v,
+                    xz(&mesh.vertices[next as usize]) - v,
                 );
                 angle[cur as usize] += libm::atan2f(cross(a, b).abs(), a.dot(&b));
                 if p.neighbours[i].is_none() {
                     vis.walls
-                        .push((v, xz(&self.vertices[next as usize]), p.island));
+                        .push((v, xz(&mesh.vertices[next as usize]), p.island));
                     vis.wall_vertices.push((cur, next));
                     on_wall[cur as usize] = true;
                     on_wall[next as usize] = true;
@@ -193,14 +189,14 @@ impl NavMesh {
             .iter()
             .map(|(a, b, _)| 1.0 / (b - a).norm().max(1e-12))
             .collect();
-        let mut wall_bins: Vec<Vec<u32>> = vec![Vec::new(); self.index.bins.len()];
+        let mut wall_bins: Vec<Vec<u32>> = vec![Vec::new(); mesh.index.bins.len()];
         for (w, (a, b, _)) in vis.walls.iter().enumerate() {
-            let (xs, zs) = self
+            let (xs, zs) = mesh
                 .index
                 .span(a.x.min(b.x), a.x.max(b.x), a.y.min(b.y), a.y.max(b.y));
             for iz in zs {
                 for ix in xs.clone() {
-                    wall_bins[iz * self.index.nx + ix].push(w as u32);
+                    wall_bins[iz * mesh.index.nx + ix].push(w as u32);
                 }
             }
         }
@@ -221,13 +217,13 @@ impl NavMesh {
         // A vertex is a reflex corner when it is on a wall and the walkable
         // angle around it exceeds a half turn. Islands are taken from the
         // polygons that use the vertex.
-        let mut island_of_vertex = vec![u32::MAX; self.vertices.len()];
-        for p in &self.polygons {
+        let mut island_of_vertex = vec![u32::MAX; mesh.vertices.len()];
+        for p in &mesh.polygons {
             for &v in &p.vertices {
                 island_of_vertex[v as usize] = p.island;
             }
         }
-        for v in 0..self.vertices.len() {
+        for v in 0..mesh.vertices.len() {
             if on_wall[v]
                 && angle[v] > core::f32::consts::PI + 1e-3
                 && island_of_vertex[v] != u32::MAX
@@ -247,16 +243,16 @@ impl NavMesh {
         vis.corner_pos = vis
             .corners
             .iter()
-            .map(|&(v, _)| xz(&self.vertices[v as usize]))
+            .map(|&(v, _)| xz(&mesh.vertices[v as usize]))
             .collect();
         vis.layered = (0..n_islands as u32)
-            .map(|i| all_layered || self.island_overlaps(i))
+            .map(|i| all_layered || mesh.island_overlaps(i))
             .collect();
         vis.corner_walls = vis
             .corners
             .iter()
             .map(|&(v, island)| {
-                let p = xz(&self.vertices[v as usize]);
+                let p = xz(&mesh.vertices[v as usize]);
                 let layered = vis.layered[island as usize];
                 let dirs: Vec<Vector2> = vis
                     .walls
@@ -296,49 +292,48 @@ impl NavMesh {
             vis.corner_walls.iter().map(|w| w[1].x).collect(),
             vis.corner_walls.iter().map(|w| w[1].y).collect(),
         ];
-        vis.pinches = self.pinch_points();
-        self.visibility = vis;
+        vis.pinches = mesh.pinch_points();
         // Where a path through each corner reports it: projected once here
         // rather than on every query.
-        self.visibility.corner_surface = self
-            .visibility
+        vis.corner_surface = vis
             .corners
             .iter()
             .map(|&(v, _)| {
-                let v = self.vertices[v as usize];
-                self.surface_point(xz(&v), v.y)
+                let v = mesh.vertices[v as usize];
+                mesh.surface_point(xz(&v), v.y)
             })
             .collect();
         // Corner-to-corner visibility, once per unordered pair.
-        let n = self.visibility.corners.len();
+        let n = vis.corners.len();
         let mut graph = vec![Vec::new(); n];
         for i in 0..n {
-            let ii = self.visibility.corners[i].1;
-            let si = self.visibility.corner_surface[i];
+            let ii = vis.corners[i].1;
+            let si = vis.corner_surface[i];
             for j in i + 1..n {
-                if self.visibility.corners[j].1 != ii {
+                if vis.corners[j].1 != ii {
                     continue;
                 }
-                let sj = self.visibility.corner_surface[j];
-                if self.sees_between(&si, &sj, ii) {
+                let sj = vis.corner_surface[j];
+                if vis.sees_between(mesh, &si, &sj, ii) {
                     let d = (xz(&sj) - xz(&si)).norm();
                     graph[i].push((j as u32, d));
                     graph[j].push((i as u32, d));
                 }
             }
         }
-        self.visibility.graph = graph;
+        vis.graph = graph;
         if n <= ALL_PAIRS_LIMIT {
-            self.all_pairs();
+            vis.all_pairs();
         }
+        vis
     }
 
     /// Dijkstra from every corner over the visibility graph.
     fn all_pairs(&mut self) {
-        let n = self.visibility.corners.len();
+        let n = self.corners.len();
         let mut dist = vec![f32::INFINITY; n * n];
         let mut next = vec![u32::MAX; n * n];
-        let graph = &self.visibility.graph;
+        let graph = &self.graph;
         let mut heap = BinaryHeap::new();
         let mut first = vec![u32::MAX; n];
         for src in 0..n {
@@ -364,99 +359,8 @@ impl NavMesh {
             }
             next[src * n..(src + 1) * n].copy_from_slice(&first);
         }
-        self.visibility.dist = dist;
-        self.visibility.next = next;
-    }
-
-    /// True when two polygons of the island overlap on the floor plane.
-    fn island_overlaps(&self, island: u32) -> bool {
-        for (bi, bin) in self.index.bins.iter().enumerate() {
-            let _ = bi;
-            for (k, &a) in bin.iter().enumerate() {
-                let pa = &self.polygons[a as usize];
-                if pa.island != island {
-                    continue;
-                }
-                for &b in &bin[k + 1..] {
-                    let pb = &self.polygons[b as usize];
-                    if pb.island == island && self.polygons_overlap(a, b) {
-                        return true;
-                    }
-                }
-            }
-        }
-        false
-    }
-
-    /// True when the interiors of two convex polygons overlap on the floor
-    /// plane (separating-axis test over both polygons' edges).
-    fn polygons_overlap(&self, a: u32, b: u32) -> bool {
-        let pts = |p: u32| -> Vec<Vector2> {
-            self.polygons[p as usize]
-                .vertices
-                .iter()
-                .map(|&v| xz(&self.vertices[v as usize]))
-                .collect()
-        };
-        let (pa, pb) = (pts(a), pts(b));
-        for poly in [&pa, &pb] {
-            for i in 0..poly.len() {
-                let e = poly[(i + 1) % poly.len()] - poly[i];
-                let axis = Vector2::new(-e.y, e.x);
-                let proj = |q: &[Vector2]| {
-                    q.iter()
-                        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), p| {
-                            (lo.min(axis.dot(p)), hi.max(axis.dot(p)))
-                        })
-                };
-                let (a0, a1) = proj(&pa);
-                let (b0, b1) = proj(&pb);
-                let tol = EPS * axis.norm();
-                if a1 <= b0 + tol || b1 <= a0 + tol {
-                    return false;
-                }
-            }
-        }
-        true
-    }
-
-    /// Vertices whose incident polygons fall into more than one group when
-    /// joined only across edges that contain the vertex.
-    fn pinch_points(&self) -> Vec<Vector2> {
-        let mut around: Vec<Vec<u32>> = vec![Vec::new(); self.vertices.len()];
-        for (pi, p) in self.polygons.iter().enumerate() {
-            for &v in &p.vertices {
-                around[v as usize].push(pi as u32);
-            }
-        }
-        let mut out = Vec::new();
-        for (v, polys) in around.iter().enumerate() {
-            if polys.len() < 2 {
-                continue;
-            }
-            // Flood from the first polygon across edges through `v`.
-            let mut reached = vec![polys[0]];
-            let mut k = 0;
-            while k < reached.len() {
-                let p = &self.polygons[reached[k] as usize];
-                k += 1;
-                let n = p.vertices.len();
-                for i in 0..n {
-                    let (a, b) = (p.vertices[i], p.vertices[(i + 1) % n]);
-                    if (a as usize == v || b as usize == v)
-                        && let Some(nb) = p.neighbours[i]
-                        && polys.contains(&nb)
-                        && !reached.contains(&nb)
-                    {
-                        reached.push(nb);
-                    }
-                }
-            }
-            if reached.len() < polys.len() {
-                out.push(xz(&self.vertices[v]));
-            }
-        }
-        out
+        self.dist = dist;
+        self.next = next;
     }
 
     /// True when a shortest path from `p` can bend around corner `c`: both of
@@ -466,8 +370,8 @@ impl NavMesh {
     /// visibility test.
     #[cfg(test)]
     pub(crate) fn taut(&self, c: usize, p: Vector2) -> bool {
-        let [w1, w2] = self.visibility.corner_walls[c];
-        let v = self.visibility.corner_pos[c] - p;
+        let [w1, w2] = self.corner_walls[c];
+        let v = self.corner_pos[c] - p;
         let vl2 = v.norm_squared();
         // `|v|` times the sines of the angles to each (unit) wall;
         // near-collinear (a sine under 1e-4) counts as taut, so rounding can
@@ -482,7 +386,7 @@ impl NavMesh {
     /// blocks that the compiler runs several corners per instruction.
     pub(crate) fn taut_corners(&self, p: Vector2, island: u32, out: &mut Vec<u32>) {
         const BLOCK: usize = 64;
-        let vis = &self.visibility;
+        let vis = self;
         let Some(r) = vis.island_corners.get(island as usize) else {
             return;
         };
@@ -519,38 +423,6 @@ impl NavMesh {
         }
     }
 
-    /// True when the floor-plane point lies in a polygon of the island.
-    fn inside_island(&self, p: Vector2, island: u32) -> bool {
-        let (xs, zs) = self.index.span(p.x, p.x, p.y, p.y);
-        for iz in zs {
-            for ix in xs.clone() {
-                for &poly in &self.index.bins[iz * self.index.nx + ix] {
-                    if self.polygons[poly as usize].island == island
-                        && self.contains_xz_tol(poly, p)
-                    {
-                        return true;
-                    }
-                }
-            }
-        }
-        false
-    }
-
-    /// Point-in-convex-polygon with `EPS` tolerance outward.
-    pub(crate) fn contains_xz_tol(&self, poly: u32, p: Vector2) -> bool {
-        let vs = &self.polygons[poly as usize].vertices;
-        let (mut pos, mut neg) = (false, false);
-        for i in 0..vs.len() {
-            let a = xz(&self.vertices[vs[i] as usize]);
-            let b = xz(&self.vertices[vs[(i + 1) % vs.len()] as usize]);
-            let len = (b - a).norm().max(1e-12);
-            let d = cross(b - a, p - a) / len;
-            pos |= d > EPS;
-            neg |= d < -EPS;
-        }
-        !(pos && neg)
-    }
-
     /// True when the segment `a → b` lies in the island's walkable area;
     /// `a` and `b` must be on the island (projected points or corners).
     ///
@@ -558,11 +430,11 @@ impl NavMesh {
     /// piece between the points where it touches walls must lie inside (its
     /// midpoint is tested), which handles paths grazing corners and running
     /// along walls.
-    pub(crate) fn sees(&self, a: Vector2, b: Vector2, island: u32) -> bool {
+    pub(crate) fn sees(&self, mesh: &PolyMesh, a: Vector2, b: Vector2, island: u32) -> bool {
         let ab = b - a;
         let len = ab.norm();
         if len < EPS {
-            return self.inside_island(a, island);
+            return mesh.inside_island(a, island);
         }
         // Touch parameters along the segment; a wall reached twice through
         // two bins just adds a duplicate, which the dedup below removes.
@@ -575,7 +447,7 @@ impl NavMesh {
             Vector2::new(a.x.min(b.x) - EPS, a.y.min(b.y) - EPS),
             Vector2::new(a.x.max(b.x) + EPS, a.y.max(b.y) + EPS),
         );
-        let g = &self.index;
+        let g = &mesh.index;
         // Visit only the bins the segment crosses: row by row, the x-range of
         // the segment within the row's z-band (with a touch of margin).
         let (_, zs) = g.span(a.x, a.x, a.y.min(b.y), a.y.max(b.y));
@@ -599,7 +471,7 @@ impl NavMesh {
             // Only the bins of this row that the segment's piece in it spans.
             let (xa, xb) = (a.x + ab.x * t0, a.x + ab.x * t1);
             let (xs, _) = g.span(xa.min(xb) - EPS, xa.max(xb) + EPS, z0, z0);
-            let vis = &self.visibility;
+            let vis = self;
             let run = vis.bin_start[iz * g.nx + xs.start] as usize
                 ..vis.bin_start[iz * g.nx + xs.end] as usize;
             for &BinWall {
@@ -643,7 +515,7 @@ impl NavMesh {
                 }
             }
         }
-        for &q in &self.visibility.pinches {
+        for &q in &self.pinches {
             if q.x < lo.x || q.x > hi.x || q.y < lo.y || q.y > hi.y {
                 continue;
             }
@@ -669,43 +541,25 @@ impl NavMesh {
                 return true;
             }
             let m = a + ab * ((w[0] + w[1]) * 0.5);
-            self.inside_island(m, island)
+            mesh.inside_island(m, island)
         })
     }
 
-    fn surface_point(&self, p: Vector2, near_y: f32) -> Point3 {
-        let probe = Point3::new(p.x, near_y, p.y);
-        match self.project(&probe) {
-            Ok(Some(n)) => Point3::new(p.x, n.point.y, p.y),
-            _ => probe,
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::NavMeshSettings;
-    use homeseek_geometry::procgen::{HomeParams, generate_home};
-    use proptest::prelude::*;
-
-    proptest! {
-        #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
-        /// The block scan keeps exactly the corners `taut` keeps, in order.
-        #[test]
-        fn the_taut_scan_keeps_the_taut_corners(seed in 0u64..4, x in -2.0f32..14.0, z in -2.0f32..14.0) {
-            let scene = generate_home(&HomeParams { rooms: 8, ..HomeParams::default() }, seed).unwrap();
-            let nav = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
-            let p = Vector2::new(x, z);
-            for island in 0..nav.islands.len() as u32 {
-                let mut got = Vec::new();
-                nav.taut_corners(p, island, &mut got);
-                let want: Vec<u32> = (0..nav.visibility.corners.len())
-                    .filter(|&c| nav.visibility.corners[c].1 == island && nav.taut(c, p))
-                    .map(|c| c as u32)
-                    .collect();
-                prop_assert_eq!(got, want);
-            }
+    /// Visibility between two surface points on `island`: the floor-plane
+    /// test where the island has one storey, the walk where it has several.
+    /// Both points must be on the island (projected points or corners).
+    #[inline]
+    pub(crate) fn sees_between(
+        &self,
+        mesh: &PolyMesh,
+        a: &Point3,
+        b: &Point3,
+        island: u32,
+    ) -> bool {
+        if self.layered[island as usize] {
+            mesh.walk_sees(a, b, island)
+        } else {
+            self.sees(mesh, xz(a), xz(b), island)
         }
     }
 }

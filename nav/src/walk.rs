@@ -2,7 +2,7 @@
 //!
 //! Where an island's polygons overlap on the floor plane (a floor above a
 //! floor, joined by stairs or a ramp), a floor-plane point no longer names
-//! one place, so the wall-crossing test of [`NavMesh::sees`] does not apply:
+//! one place, so the floor-plane wall-crossing test (`visibility`) does not apply:
 //! a wall of the storey above says nothing about a segment below it. The
 //! walkable surface is still flat in the floor-plane metric (every polygon
 //! maps one-to-one onto the plane and neighbours join along shared edges),
@@ -16,14 +16,12 @@ use alloc::vec::Vec;
 
 use homeseek_geometry::{Point3, Vector2};
 
-use crate::navmesh::NavMesh;
-use crate::plane::{cross, xz};
+// `EPS` is the floor-plane test's tolerance, so both tests agree on
+// grazing segments.
+use crate::plane::{EPS, cross, xz};
+use crate::polymesh::PolyMesh;
 
-/// Distances below this (metres) count as touching (the floor-plane test's
-/// tolerance, so both tests agree on grazing segments).
-const EPS: f32 = 1e-5;
-
-impl NavMesh {
+impl PolyMesh {
     /// How far apart in height two surface points at one floor-plane spot
     /// must be to lie on different storeys. Storeys are at least an agent
     /// height apart (the clearance the build demands), while one storey's
@@ -144,88 +142,5 @@ impl NavMesh {
             }
         }
         false
-    }
-
-    /// Visibility between two surface points on `island`: the floor-plane
-    /// test where the island has one storey, the walk where it has several.
-    /// Both points must be on the island (projected points or corners).
-    #[inline]
-    pub(crate) fn sees_between(&self, a: &Point3, b: &Point3, island: u32) -> bool {
-        if self.visibility.layered[island as usize] {
-            self.walk_sees(a, b, island)
-        } else {
-            self.sees(xz(a), xz(b), island)
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::NavMeshSettings;
-    use homeseek_geometry::procgen::{HomeParams, generate_home};
-    use rand_core::SeedableRng;
-
-    /// On one storey both visibility tests apply: treating every island as
-    /// layered (the walk everywhere) must give the same geodesics.
-    #[test]
-    fn the_walk_gives_the_floor_plane_geodesics_on_one_storey() {
-        for seed in 0..4u64 {
-            let scene = generate_home(&HomeParams::default(), seed).unwrap();
-            let plane = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
-            assert!(!plane.visibility.layered[0]);
-            let mut walked = plane.clone();
-            walked.build_visibility_as(true);
-            assert!(walked.visibility.layered[0]);
-            assert_eq!(plane.visibility.corners, walked.visibility.corners);
-            // The same corner graph (edges and lengths).
-            let (mut disagree, mut edges) = (0, 0);
-            for (g, h) in plane.visibility.graph.iter().zip(&walked.visibility.graph) {
-                edges += g.len();
-                disagree += g.iter().filter(|e| !h.contains(e)).count();
-                disagree += h.iter().filter(|e| !g.contains(e)).count();
-            }
-            assert!(edges > 20, "home {seed}: only {edges} corner edges");
-            assert_eq!(
-                disagree, 0,
-                "home {seed}: {disagree} of {edges} edges differ"
-            );
-            let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
-            let mut pts = Vec::new();
-            for _ in 0..40 {
-                pts.push(
-                    plane
-                        .random_navigable_point(&mut rng, Some(0))
-                        .unwrap()
-                        .point,
-                );
-            }
-            for w in pts.chunks(2) {
-                let p = plane.find_path(&w[0], &w[1]).unwrap().unwrap();
-                let q = walked.find_path(&w[0], &w[1]).unwrap().unwrap();
-                assert!(
-                    (p.length - q.length).abs() <= 1e-4 * p.length.max(1.0),
-                    "home {seed}: {} vs {}",
-                    p.length,
-                    q.length
-                );
-                assert_eq!(
-                    plane.sees(xz(&w[0]), xz(&w[1]), 0),
-                    walked.walk_sees(&w[0], &w[1], 0)
-                );
-            }
-            let goals = &pts[..10];
-            for a in &pts[10..] {
-                let p = plane.find_path_to_any(a, goals).unwrap().unwrap();
-                let q = walked.find_path_to_any(a, goals).unwrap().unwrap();
-                assert!((p.path.length - q.path.length).abs() <= 1e-4 * p.path.length.max(1.0));
-                let f = walked.geodesic_field(goals).unwrap().distance(a).unwrap();
-                assert!(
-                    (f - q.path.length).abs() <= 1e-3,
-                    "{f} vs {}",
-                    q.path.length
-                );
-            }
-        }
     }
 }

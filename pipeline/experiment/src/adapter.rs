@@ -147,7 +147,7 @@ fn stack(rows: &[PolicyInput<f32>]) -> Result<PolicyInput<f32>> {
 
 /// Replays a demonstration through the env with its sensors on, rendering
 /// the observation of every recorded state: the training trajectory (inputs
-/// and labels; weights are 1 until [`crate::inflection_weights`] sets them)
+/// and labels; weights are 1 until [`crate::BehaviourCloning`] sets them)
 /// and the labels as task action ids.
 pub fn demo_trajectory(
     env: &mut ObjectNavEnv<'_>,
