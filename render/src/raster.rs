@@ -25,6 +25,7 @@
 //! order, so the threaded frames are bit-identical to the single-threaded
 //! ones.
 
+use alloc::borrow::Cow;
 use alloc::vec;
 use alloc::vec::Vec;
 
@@ -98,7 +99,9 @@ struct Cluster {
 /// assert!(frames[0].rgb.is_empty() && frames[0].depth.len() == 32 * 32);
 /// ```
 pub struct Rasterizer<'a> {
-    mesh: &'a TriMesh,
+    /// Borrowed from the caller, or owned ([`Rasterizer::owning`]) by a
+    /// renderer that outlives the mesh's builder.
+    mesh: Cow<'a, TriMesh>,
     shade: Vec<f32>,
     /// Triangle indices in cluster order.
     order: Vec<u32>,
@@ -193,7 +196,37 @@ impl<'a> Rasterizer<'a> {
             cl.vertices = (first as u32, cluster_vertices.len() as u32);
         }
         Rasterizer {
-            mesh,
+            mesh: Cow::Borrowed(mesh),
+            shade,
+            order,
+            local,
+            cluster_vertices,
+            clusters,
+            options,
+        }
+    }
+
+    /// Prepares a mesh it keeps: a renderer that can live as long as its
+    /// owner (an env that rebuilds its scene's mesh when objects move).
+    ///
+    /// ```
+    /// use homeseek_geometry::TriMesh;
+    /// use homeseek_render::{Rasterizer, RasterOptions};
+    /// let raster = Rasterizer::owning(TriMesh::new(), RasterOptions::default());
+    /// assert_eq!(raster.mesh().num_triangles(), 0);
+    /// ```
+    pub fn owning(mesh: TriMesh, options: RasterOptions) -> Rasterizer<'static> {
+        let Rasterizer {
+            shade,
+            order,
+            local,
+            cluster_vertices,
+            clusters,
+            options,
+            ..
+        } = Rasterizer::with_options(&mesh, options);
+        Rasterizer {
+            mesh: Cow::Owned(mesh),
             shade,
             order,
             local,
@@ -205,7 +238,7 @@ impl<'a> Rasterizer<'a> {
 
     /// The mesh being rendered.
     pub fn mesh(&self) -> &TriMesh {
-        self.mesh
+        &self.mesh
     }
 
     /// RGB, depth and semantic ids for `camera`.
@@ -260,6 +293,7 @@ impl<'a> Rasterizer<'a> {
         clusters: &[Cluster],
         mut emit: impl FnMut(&[[f32; 3]; 3], u32, &DepthPlane),
     ) {
+        let mesh: &TriMesh = &self.mesh;
         let cam = &view.camera;
         let (near, far) = (cam.near, cam.far);
         let whole = Rect {
@@ -278,7 +312,7 @@ impl<'a> Rasterizer<'a> {
             }
             let verts = &self.cluster_vertices[cl.vertices.0 as usize..cl.vertices.1 as usize];
             for ((&v, c), sc) in verts.iter().zip(cam_v.iter_mut()).zip(scr_v.iter_mut()) {
-                let p = self.mesh.positions[v as usize];
+                let p = mesh.positions[v as usize];
                 *c = view.to_camera([p.x, p.y, p.z]);
                 *sc = view.project(*c);
             }
@@ -421,6 +455,7 @@ impl<'a> Rasterizer<'a> {
 
     /// Pass 3: the visibility buffer to the images asked for.
     fn resolve(&self, view: &View, z: &[f32], ids: &[u32], outputs: Outputs) -> Frame {
+        let mesh: &TriMesh = &self.mesh;
         let cam = &view.camera;
         let depth = if outputs.depth {
             z.iter()
@@ -435,7 +470,7 @@ impl<'a> Rasterizer<'a> {
                     if id == 0 {
                         0
                     } else {
-                        self.mesh.triangle_instances[(id - 1) as usize]
+                        mesh.triangle_instances[(id - 1) as usize]
                     }
                 })
                 .collect()
@@ -462,14 +497,13 @@ impl<'a> Rasterizer<'a> {
                     }
                     if id != cached {
                         let t = (id - 1) as usize;
-                        let tri = self.mesh.triangles[t];
+                        let tri = mesh.triangles[t];
                         tri_vecs = barycentric_vectors(tri.map(|v| {
-                            let p = self.mesh.positions[v as usize];
+                            let p = mesh.positions[v as usize];
                             view.to_camera([p.x, p.y, p.z])
                         }));
                         let shade = self.shade[t];
-                        let col =
-                            tri.map(|v| self.mesh.colors[v as usize].map(|c| c as f32 * shade));
+                        let col = tri.map(|v| mesh.colors[v as usize].map(|c| c as f32 * shade));
                         for k in 0..3 {
                             base[k] = col[0][k];
                             du[k] = col[1][k] - col[0][k];

@@ -107,6 +107,52 @@ fn bench(c: &mut Criterion) {
             b.iter_custom(|iters| run(&mut env, &eps, iters, 3))
         });
     }
+    // Pick-and-Place with RGB-D: physics ticks every step, and the frame
+    // shows the objects where physics has them.
+    let pp = TaskConfig::pickplace().with_resolution(128, 128);
+    let scene = generate_home(
+        &HomeParams {
+            rooms: 8,
+            ..HomeParams::default()
+        },
+        7,
+    )
+    .unwrap();
+    let pctx = SceneContext::new(scene, &pp).unwrap();
+    let mut rng = Pcg64Mcg::new(4);
+    let pd = pickplace_dataset(
+        &pctx.scene,
+        &pctx.nav,
+        "homeseek/home_000007.glb",
+        10,
+        &PickPlaceGenParams::default(),
+        &mut rng,
+    )
+    .unwrap();
+    let mut env = PickPlaceEnv::new(&pctx, pp).unwrap();
+    g.bench_function("pickplace_step_rgbd_128", |b| {
+        b.iter_custom(|iters| {
+            let mut rng = Pcg64Mcg::new(5);
+            let mut k = 0;
+            env.reset(&pd.episodes[0]).unwrap();
+            let t0 = std::time::Instant::now();
+            for _ in 0..iters {
+                if env.done() {
+                    k = (k + 1) % pd.episodes.len();
+                    env.reset(&pd.episodes[k]).unwrap();
+                }
+                // Forward, back, turns.
+                let a = [
+                    Action::MoveForward,
+                    Action::MoveBackward,
+                    Action::TurnLeft,
+                    Action::TurnRight,
+                ][(rng.next_u32() % 4) as usize];
+                black_box(env.step(a).unwrap());
+            }
+            t0.elapsed()
+        })
+    });
     g.finish();
 }
 

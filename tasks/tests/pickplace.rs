@@ -206,3 +206,99 @@ fn replaying_a_pickplace_demo_reproduces_every_object_pose() {
     assert!(div.object_error > 0.05);
     assert_eq!(report.metrics.success, 0.0);
 }
+
+/// Frames come from a rasterizer kept between steps and rebuilt only when
+/// an object moved: every frame of a demonstration (grab, carry, release,
+/// settle) must equal a fresh render of the scene as physics has it then.
+#[test]
+fn frames_show_the_objects_where_physics_has_them() {
+    let (ctx, d) = setup(4, 8);
+    let mut blind_env = PickPlaceEnv::new(&ctx, blind()).unwrap();
+    let demo = d
+        .episodes
+        .iter()
+        .find_map(|e| {
+            pickplace_shortest_path_demo(&mut blind_env, e)
+                .ok()
+                .filter(|d| d.metrics.success > 0.5)
+        })
+        .expect("a successful demonstration");
+    let labels = replay_labels(
+        TaskKind::PickPlace,
+        demo.episode.reference_replay.as_ref().unwrap(),
+    )
+    .unwrap();
+    let mut config = TaskConfig::pickplace().with_resolution(48, 36);
+    config.sensor.semantic = true;
+    let mut env = PickPlaceEnv::new(&ctx, config.clone()).unwrap();
+    let scene = &ctx.scene;
+    // The oracle: static triangles, then each pickable object's triangles
+    // moved by its displacement unless held, rendered from scratch.
+    let fresh = |env: &PickPlaceEnv<'_>| {
+        let world = env.world().unwrap();
+        let pickable: Vec<_> = scene.objects.iter().filter(|o| o.pickable).collect();
+        let owned = |t: usize| pickable.iter().any(|o| o.triangles.contains(&t));
+        let mut mesh = homeseek_geometry::TriMesh::new();
+        let push = |m: &mut homeseek_geometry::TriMesh, t: usize| {
+            let tri = scene.mesh.triangles[t];
+            let base = m.positions.len() as u32;
+            for &v in &tri {
+                m.positions.push(scene.mesh.positions[v as usize]);
+                m.colors.push(scene.mesh.colors[v as usize]);
+            }
+            m.triangles.push([base, base + 1, base + 2]);
+            m.triangle_instances.push(scene.mesh.triangle_instances[t]);
+        };
+        for t in (0..scene.mesh.num_triangles()).filter(|&t| !owned(t)) {
+            push(&mut mesh, t);
+        }
+        for o in world.objects().iter().filter(|o| !o.held) {
+            let Some(obj) = pickable.iter().find(|p| p.instance_id == o.instance_id) else {
+                continue;
+            };
+            let mut m = homeseek_geometry::TriMesh::new();
+            for t in obj.triangles.clone() {
+                push(&mut m, t);
+            }
+            m.transform(&o.displacement());
+            mesh.append(&m);
+        }
+        let pose = env.pose().unwrap();
+        let s = &config.sensor;
+        let camera = homeseek_render::Camera::from_agent(
+            s.width,
+            s.height,
+            s.hfov_deg,
+            s.camera_base(&pose),
+            pose.yaw,
+            pose.tilt,
+            s.sensor_height,
+        )
+        .unwrap();
+        homeseek_render::Rasterizer::new(&mesh).render(&camera)
+    };
+    let mut obs = env.reset(&demo.episode).unwrap();
+    let mut moved_frames = 0;
+    for (k, &a) in labels.iter().enumerate() {
+        let want = fresh(&env);
+        let differ = |a: &[u32], b: &[u32]| a.iter().zip(b).filter(|(x, y)| x != y).count();
+        let semantic = obs.semantic.as_deref().unwrap();
+        assert_eq!(semantic.len(), want.semantic.len());
+        let n = differ(semantic, &want.semantic);
+        assert_eq!(n, 0, "step {k}: {n} semantic pixels differ");
+        assert!(obs.rgb.as_ref() == Some(&want.rgb), "step {k}: RGB differs");
+        if env
+            .world()
+            .unwrap()
+            .objects()
+            .iter()
+            .any(|o| !o.sleeping || o.held)
+        {
+            moved_frames += 1;
+        }
+        if k + 1 < labels.len() {
+            obs = env.step_id(a).unwrap().observations;
+        }
+    }
+    assert!(moved_frames > 0, "the object never moved");
+}

@@ -7,6 +7,7 @@
 //! `GRAB_RELEASE` is the magic pointer of `homeseek-physics`; every action
 //! but STOP advances physics by one 50 ms tick.
 
+use std::cell::RefCell;
 use std::collections::BTreeMap;
 
 use homeseek_geometry::TriMesh;
@@ -14,7 +15,7 @@ use homeseek_geometry::math::{Point3, Pose, Rotation, Vector3, yaw_of, yaw_rotat
 use homeseek_physics::{
     AgentBody, MagicPointer, PhysicsSettings, PhysicsWorld, PointerOutcome, PointerView,
 };
-use homeseek_render::Rasterizer;
+use homeseek_render::{RasterOptions, Rasterizer};
 
 use crate::action::{Action, TaskKind};
 use crate::env::{
@@ -112,6 +113,20 @@ struct PpRun {
     tokens: Vec<u32>,
 }
 
+/// An object as a frame shows it: where physics had it (its displacement
+/// from the scene's pose) and whether it was held (and so hidden).
+type ObjectView = (u32, Pose, bool);
+
+/// The scene as the last frame drew it: each pickable object's view, the
+/// object's triangles moved there, and the rasterizer over the static
+/// triangles plus those. A frame whose objects have not moved reuses the
+/// rasterizer; one where some moved re-moves only those.
+struct RenderCache {
+    objects: Vec<ObjectView>,
+    moved: BTreeMap<u32, (Pose, TriMesh)>,
+    raster: Rasterizer<'static>,
+}
+
 /// A Pick-and-Place environment over one [`SceneContext`].
 pub struct PickPlaceEnv<'a> {
     ctx: &'a SceneContext,
@@ -119,6 +134,7 @@ pub struct PickPlaceEnv<'a> {
     body: AgentBody,
     static_mesh: TriMesh,
     object_meshes: BTreeMap<u32, TriMesh>,
+    render: RefCell<Option<RenderCache>>,
     run: Option<PpRun>,
 }
 
@@ -165,8 +181,50 @@ impl<'a> PickPlaceEnv<'a> {
             body,
             static_mesh,
             object_meshes,
+            render: RefCell::new(None),
             run: None,
         })
+    }
+
+    /// Renders `camera`'s view of the scene as physics has it now: static
+    /// triangles plus each pickable object's triangles moved by its
+    /// displacement, held ones hidden. The composed mesh and its rasterizer
+    /// are rebuilt only when an object moved since the last frame, and then
+    /// only the moved objects' triangles are transformed again.
+    fn render_world(
+        &self,
+        world: &PhysicsWorld,
+        camera: &homeseek_render::Camera,
+    ) -> homeseek_render::Frame {
+        let objects: Vec<ObjectView> = world
+            .objects()
+            .iter()
+            .filter(|o| self.object_meshes.contains_key(&o.instance_id))
+            .map(|o| (o.instance_id, o.displacement(), o.held))
+            .collect();
+        let mut cache = self.render.borrow_mut();
+        if cache.as_ref().is_none_or(|c| c.objects != objects) {
+            let mut moved = cache.take().map(|c| c.moved).unwrap_or_default();
+            let mut mesh = self.static_mesh.clone();
+            for &(id, displacement, held) in &objects {
+                if held {
+                    continue;
+                }
+                let stale = moved.get(&id).is_none_or(|(at, _)| *at != displacement);
+                if stale {
+                    let mut m = self.object_meshes[&id].clone();
+                    m.transform(&displacement);
+                    moved.insert(id, (displacement, m));
+                }
+                mesh.append(&moved[&id].1);
+            }
+            *cache = Some(RenderCache {
+                objects,
+                moved,
+                raster: Rasterizer::owning(mesh, RasterOptions::default()),
+            });
+        }
+        cache.as_ref().expect("just built").raster.render(camera)
     }
 
     /// The scene context, for as long as the context lives (the trait's
@@ -385,22 +443,8 @@ impl Env for PickPlaceEnv<'_> {
             .as_ref()
             .ok_or(TaskError::Lifecycle("no episode"))?;
         let s = &self.config.sensor;
-        let (rgb, depth, semantic) = render_sensors(s, &r.pose, |camera| {
-            // The scene as physics has it now: static triangles plus each
-            // object's triangles moved by its displacement (held ones hidden).
-            let mut mesh = self.static_mesh.clone();
-            for o in r.world.objects() {
-                if o.held {
-                    continue;
-                }
-                if let Some(m) = self.object_meshes.get(&o.instance_id) {
-                    let mut moved = m.clone();
-                    moved.transform(&o.displacement());
-                    mesh.append(&moved);
-                }
-            }
-            Rasterizer::new(&mesh).render(camera)
-        })?;
+        let (rgb, depth, semantic) =
+            render_sensors(s, &r.pose, |camera| self.render_world(&r.world, camera))?;
         Ok(Observations {
             size: [s.width, s.height],
             rgb,
