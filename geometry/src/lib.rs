@@ -31,6 +31,7 @@ pub mod convert;
 pub mod error;
 #[cfg(feature = "std")]
 pub mod formats;
+pub mod instance;
 pub mod math;
 pub mod mesh;
 pub mod obb;
@@ -43,8 +44,9 @@ pub use category::{
     CategoryMap, GIBSON_OBJECTNAV, HM3D_OBJECTNAV, MP3D_OBJECTNAV, ObjectCategory, RoomCategory,
 };
 pub use error::GeometryError;
+pub use instance::InstanceId;
 pub use math::{Point3, Pose, Rotation, Vector2, Vector3};
-pub use mesh::{NO_INSTANCE, Rgba, TriMesh};
+pub use mesh::{Rgba, TriMesh};
 pub use obb::Obb;
 pub use query::{RayCaster, RayHit};
 pub use scene::{Level, Room, Scene, SceneObject, SceneSummary, Support, Surface};

@@ -4,12 +4,8 @@ use alloc::vec::Vec;
 
 use crate::aabb::Aabb;
 use crate::error::GeometryError;
+use crate::instance::InstanceId;
 use crate::math::{Point3, Pose, Vector3, is_finite_point};
-
-/// The instance id of triangles that belong to no semantic object.
-///
-/// Habitat's semantic sensor reports 0 for such pixels; homeseek does the same.
-pub const NO_INSTANCE: u32 = 0;
 
 /// An RGBA colour, 8 bits per channel.
 pub type Rgba = [u8; 4];
@@ -19,16 +15,16 @@ pub type Rgba = [u8; 4];
 /// Every vertex has a position and a colour (`colors.len() == positions.len()`);
 /// texture coordinates are kept where a file provides them. Every triangle has
 /// a semantic instance id (`triangle_instances.len() == triangles.len()`),
-/// [`NO_INSTANCE`] for unlabelled geometry. Triangles are counter-clockwise
+/// [`InstanceId::NONE`] for unlabelled geometry. Triangles are counter-clockwise
 /// seen from their front side.
 ///
 /// ```
-/// use homeseek_geometry::{TriMesh, Point3};
+/// use homeseek_geometry::{InstanceId, Point3, TriMesh};
 /// let mut m = TriMesh::new();
 /// let a = m.push_vertex(Point3::new(0.0, 0.0, 0.0), [255, 0, 0, 255]);
 /// let b = m.push_vertex(Point3::new(1.0, 0.0, 0.0), [255, 0, 0, 255]);
 /// let c = m.push_vertex(Point3::new(0.0, 0.0, -1.0), [255, 0, 0, 255]);
-/// m.push_triangle([a, b, c], 7);
+/// m.push_triangle([a, b, c], InstanceId(7));
 /// assert_eq!(m.face_normal(0).unwrap().y, 1.0); // faces up
 /// m.validate().unwrap();
 /// ```
@@ -43,7 +39,7 @@ pub struct TriMesh {
     /// Triangles as vertex indices.
     pub triangles: Vec<[u32; 3]>,
     /// Semantic instance id of each triangle.
-    pub triangle_instances: Vec<u32>,
+    pub triangle_instances: Vec<InstanceId>,
 }
 
 impl TriMesh {
@@ -79,7 +75,7 @@ impl TriMesh {
     }
 
     /// Adds a triangle with its instance id.
-    pub fn push_triangle(&mut self, t: [u32; 3], instance: u32) {
+    pub fn push_triangle(&mut self, t: [u32; 3], instance: InstanceId) {
         self.triangles.push(t);
         self.triangle_instances.push(instance);
     }
@@ -94,9 +90,9 @@ impl TriMesh {
     /// (a closed, consistently wound mesh).
     ///
     /// ```
-    /// use homeseek_geometry::TriMesh;
+    /// use homeseek_geometry::{InstanceId, TriMesh};
     /// let mut m = TriMesh::new();
-    /// m.push_cuboid([-1.0, 0.0, -1.0], [1.0, 2.0, 1.0], [200, 200, 200, 255], 3);
+    /// m.push_cuboid([-1.0, 0.0, -1.0], [1.0, 2.0, 1.0], [200, 200, 200, 255], InstanceId(3));
     /// assert_eq!((m.num_vertices(), m.num_triangles()), (8, 12));
     /// // Every face points away from the centre.
     /// for t in 0..12 {
@@ -105,7 +101,7 @@ impl TriMesh {
     ///     assert!(m.face_normal(t).unwrap().dot(&out) > 0.0);
     /// }
     /// ```
-    pub fn push_cuboid(&mut self, min: [f32; 3], max: [f32; 3], color: Rgba, instance: u32) {
+    pub fn push_cuboid(&mut self, min: [f32; 3], max: [f32; 3], color: Rgba, instance: InstanceId) {
         let base = self.num_vertices() as u32;
         for i in 0..8 {
             let p = Point3::new(

@@ -3,6 +3,7 @@
 //! The BVH is parry3d's (`parry3d::shape::TriMesh`); homeseek only keeps the
 //! per-triangle instance ids beside it and speaks nalgebra at its surface.
 
+use crate::instance::InstanceId;
 use alloc::vec::Vec;
 
 use crate::convert::{point_to_parry, vector_to_parry};
@@ -24,7 +25,7 @@ pub struct RayHit {
     /// Index of the triangle in the mesh.
     pub triangle: usize,
     /// The triangle's semantic instance id.
-    pub instance_id: u32,
+    pub instance_id: InstanceId,
 }
 
 /// A BVH over a mesh's triangles for closest-hit ray casts.
@@ -41,7 +42,7 @@ pub struct RayHit {
 pub struct RayCaster {
     bvh: Option<parry3d::shape::TriMesh>,
     normals: Vec<Vector3>,
-    instances: Vec<u32>,
+    instances: Vec<InstanceId>,
 }
 
 impl RayCaster {

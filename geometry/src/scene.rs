@@ -1,5 +1,6 @@
 //! Scenes: static geometry plus semantics (levels, rooms, objects).
 
+use crate::instance::InstanceId;
 use alloc::collections::BTreeMap;
 use alloc::format;
 use alloc::string::String;
@@ -10,7 +11,7 @@ use crate::aabb::Aabb;
 use crate::category::{ObjectCategory, RoomCategory};
 use crate::error::GeometryError;
 use crate::math::{Point3, is_finite_point};
-use crate::mesh::{NO_INSTANCE, TriMesh};
+use crate::mesh::TriMesh;
 use crate::obb::Obb;
 
 /// One storey of a building.
@@ -50,7 +51,7 @@ pub enum Support {
     /// Hangs on a wall.
     Wall,
     /// Rests on another object's surface (the instance id).
-    Object(u32),
+    Object(InstanceId),
 }
 
 /// A flat, horizontal surface objects can be placed on: `aabb.min.y == aabb.max.y`.
@@ -71,7 +72,7 @@ impl Surface {
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneObject {
     /// The instance id its triangles carry and the semantic sensor reports (never 0).
-    pub instance_id: u32,
+    pub instance_id: InstanceId,
     /// Its category.
     pub category: ObjectCategory,
     /// Axis-aligned bounds.
@@ -139,7 +140,7 @@ pub struct SceneSummary {
 
 impl Scene {
     /// The object with this instance id.
-    pub fn object(&self, instance_id: u32) -> Option<&SceneObject> {
+    pub fn object(&self, instance_id: InstanceId) -> Option<&SceneObject> {
         self.objects
             .binary_search_by_key(&instance_id, |o| o.instance_id)
             .ok()
@@ -147,7 +148,7 @@ impl Scene {
     }
 
     /// The category of an instance id (what a semantic pixel means).
-    pub fn category_of(&self, instance_id: u32) -> Option<ObjectCategory> {
+    pub fn category_of(&self, instance_id: InstanceId) -> Option<ObjectCategory> {
         self.object(instance_id).map(|o| o.category)
     }
 
@@ -230,7 +231,7 @@ impl Scene {
         }
         for (t, id) in m.triangles.iter().zip(&m.triangle_instances) {
             h.u32s(t);
-            h.u32s(&[*id]);
+            h.u32s(&[id.get()]);
         }
         for l in &self.levels {
             h.u32s(&[l.index]);
@@ -242,7 +243,7 @@ impl Scene {
         }
         for o in &self.objects {
             h.u32s(&[
-                o.instance_id,
+                o.instance_id.get(),
                 o.category as u32,
                 o.room.map_or(u32::MAX, |r| r),
                 o.level,
@@ -257,7 +258,7 @@ impl Scene {
                 Support::Unknown => u32::MAX,
                 Support::Floor => u32::MAX - 1,
                 Support::Wall => u32::MAX - 2,
-                Support::Object(id) => id,
+                Support::Object(id) => id.get(),
             }]);
             h.aabb(&o.aabb);
             h.f32s(&[o.obb.center.x, o.obb.center.y, o.obb.center.z]);
@@ -308,7 +309,7 @@ impl Scene {
         let mut prev = None;
         for o in &self.objects {
             let id = o.instance_id;
-            if id == NO_INSTANCE {
+            if id == InstanceId::NONE {
                 return bad(format!(
                     "a {} object has instance id 0, which means 'no object'",
                     o.category

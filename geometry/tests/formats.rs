@@ -1,5 +1,6 @@
 //! Scene files: glTF round trips, OBJ import with a sidecar, hostile input.
 
+use homeseek_geometry::InstanceId;
 use std::path::PathBuf;
 
 use homeseek_geometry::formats::{LoadLimits, glb, load_scene, obj, save_scene, semantic};
@@ -46,7 +47,7 @@ fn mesh_strategy() -> impl Strategy<Value = TriMesh> {
                 );
             }
             for (t, id) in tris {
-                m.push_triangle(t, id);
+                m.push_triangle(t, InstanceId(id));
             }
             m
         })
@@ -136,9 +137,15 @@ fn obj_with_materials_and_a_sidecar() {
     assert_eq!(scene.mesh.num_triangles(), 3);
     assert_eq!(scene.mesh.colors[0], [128, 64, 0, 255]);
     assert_eq!(scene.mesh.colors[4], [255, 0, 0, 255]);
-    assert_eq!(scene.mesh.triangle_instances, vec![1, 1, 2]);
-    assert_eq!(scene.category_of(2), Some(ObjectCategory::Chair));
-    assert_eq!(scene.object(2).unwrap().triangles, 2..3);
+    assert_eq!(
+        scene.mesh.triangle_instances,
+        vec![InstanceId(1), InstanceId(1), InstanceId(2)]
+    );
+    assert_eq!(
+        scene.category_of(InstanceId(2)),
+        Some(ObjectCategory::Chair)
+    );
+    assert_eq!(scene.object(InstanceId(2)).unwrap().triangles, 2..3);
     assert_eq!(scene.room_at(&Point3::new(2.0, 1.0, -2.0)).unwrap().id, 0);
 }
 

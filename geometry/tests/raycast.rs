@@ -1,5 +1,6 @@
 //! The BVH ray cast (parry3d underneath) equals brute force over random meshes.
 
+use homeseek_geometry::InstanceId;
 use homeseek_geometry::{Point3, RayCaster, TriMesh, Vector3};
 use proptest::prelude::*;
 
@@ -37,7 +38,7 @@ fn mesh() -> impl Strategy<Value = TriMesh> {
         let mut m = TriMesh::new();
         for (corners, id) in tris {
             let v = corners.map(|(x, y, z)| m.push_vertex(Point3::new(x, y, z), [0, 0, 0, 255]));
-            m.push_triangle(v, id);
+            m.push_triangle(v, InstanceId(id));
         }
         m
     })

@@ -1,6 +1,7 @@
 //! Exact geodesics: equal to a brute-force visibility-graph oracle on random
 //! layouts, and metric properties on procedural homes.
 
+use homeseek_geometry::InstanceId;
 use homeseek_geometry::procgen::{HomeParams, generate_home};
 use homeseek_geometry::{Point3, TriMesh, Vector2};
 use homeseek_nav::{NavError, NavMesh, NavMeshSettings};
@@ -13,8 +14,8 @@ fn quad_floor(m: &mut TriMesh, w: f32, d: f32) {
     let c = [200, 200, 200, 255];
     let v = [(0.0, 0.0), (w, 0.0), (w, d), (0.0, d)]
         .map(|(x, z)| m.push_vertex(Point3::new(x, 0.0, z), c));
-    m.push_triangle([v[0], v[2], v[1]], 1);
-    m.push_triangle([v[0], v[3], v[2]], 1);
+    m.push_triangle([v[0], v[2], v[1]], InstanceId(1));
+    m.push_triangle([v[0], v[3], v[2]], InstanceId(1));
 }
 
 use common::cuboid;
@@ -261,8 +262,8 @@ fn unreachable_and_bad_queries() {
     let c = [200, 200, 200, 255];
     let v = [(20.0, 0.0), (24.0, 0.0), (24.0, 4.0), (20.0, 4.0)]
         .map(|(x, z)| m.push_vertex(Point3::new(x, 0.0, z), c));
-    m.push_triangle([v[0], v[2], v[1]], 1);
-    m.push_triangle([v[0], v[3], v[2]], 1);
+    m.push_triangle([v[0], v[2], v[1]], InstanceId(1));
+    m.push_triangle([v[0], v[3], v[2]], InstanceId(1));
     let nav = NavMesh::build(&m, &NavMeshSettings::objectnav()).unwrap();
     assert_eq!(nav.islands().len(), 2);
     let (a, b) = (Point3::new(2.0, 0.0, 2.0), Point3::new(22.0, 0.0, 2.0));

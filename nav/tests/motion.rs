@@ -1,5 +1,6 @@
 //! `try_step`, the geodesic field and the greedy follower.
 
+use homeseek_geometry::InstanceId;
 use homeseek_geometry::procgen::{HomeParams, generate_home};
 use homeseek_geometry::{Point3, TriMesh};
 use homeseek_nav::motion::collided;
@@ -13,8 +14,8 @@ fn floor(w: f32, d: f32) -> TriMesh {
     let c = [200, 200, 200, 255];
     let v = [(0.0, 0.0), (w, 0.0), (w, d), (0.0, d)]
         .map(|(x, z)| m.push_vertex(Point3::new(x, 0.0, z), c));
-    m.push_triangle([v[0], v[2], v[1]], 1);
-    m.push_triangle([v[0], v[3], v[2]], 1);
+    m.push_triangle([v[0], v[2], v[1]], InstanceId(1));
+    m.push_triangle([v[0], v[3], v[2]], InstanceId(1));
     m
 }
 

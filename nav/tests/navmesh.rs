@@ -1,5 +1,6 @@
 //! Navmesh build and point queries on procedural homes and small layouts.
 
+use homeseek_geometry::InstanceId;
 use homeseek_geometry::procgen::{HomeParams, generate_home};
 use homeseek_geometry::{ObjectCategory, Point3, RayCaster, TriMesh, Vector3};
 use homeseek_nav::{NavError, NavMesh, NavMeshSettings};
@@ -14,8 +15,8 @@ fn floor(w: f32, d: f32) -> TriMesh {
     let cc = m.push_vertex(Point3::new(w, 0.0, d), c);
     let dd = m.push_vertex(Point3::new(0.0, 0.0, d), c);
     // Counter-clockwise seen from above (+Y): normal up.
-    m.push_triangle([a, cc, b], 1);
-    m.push_triangle([a, dd, cc], 1);
+    m.push_triangle([a, cc, b], InstanceId(1));
+    m.push_triangle([a, dd, cc], InstanceId(1));
     m
 }
 
@@ -233,7 +234,7 @@ fn bad_input_gives_errors_not_panics() {
     let a = wall.push_vertex(Point3::new(0.0, 0.0, 0.0), c);
     let b = wall.push_vertex(Point3::new(2.0, 0.0, 0.0), c);
     let d = wall.push_vertex(Point3::new(0.0, 2.0, 0.0), c);
-    wall.push_triangle([a, b, d], 1);
+    wall.push_triangle([a, b, d], InstanceId(1));
     assert!(matches!(
         NavMesh::build(&wall, &s),
         Err(NavError::NoWalkableSurface { .. })
@@ -377,7 +378,7 @@ fn a_channel_rerecast_cannot_triangulate_closes_under_one_more_cell_of_erosion()
         [0.539_542_56, 0.0, 2.664_841_4],
         [1.310_693_6, 1.0, 4.319_531_4],
         [90, 90, 90, 255],
-        2,
+        InstanceId(2),
     );
     let nav = NavMesh::build(&m, &NavMeshSettings::objectnav()).unwrap();
     // The floor less a 0.25 m border and the box's footprint with its

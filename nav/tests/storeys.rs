@@ -3,6 +3,7 @@
 //! that follows segments through the polygons by sampling, sharing no code
 //! with the library beyond the navmesh itself.
 
+use homeseek_geometry::InstanceId;
 use homeseek_geometry::{Point3, TriMesh, Vector2};
 use homeseek_nav::{GreedyGeodesicFollower, NavError, NavMesh, NavMeshSettings};
 use proptest::prelude::*;
@@ -14,8 +15,8 @@ const GREY: [u8; 4] = [200, 200, 200, 255];
 
 fn quad(m: &mut TriMesh, c: [Point3; 4]) {
     let v = c.map(|p| m.push_vertex(p, GREY));
-    m.push_triangle([v[0], v[2], v[1]], 1);
-    m.push_triangle([v[0], v[3], v[2]], 1);
+    m.push_triangle([v[0], v[2], v[1]], InstanceId(1));
+    m.push_triangle([v[0], v[3], v[2]], InstanceId(1));
 }
 
 use common::cuboid;

@@ -10,6 +10,7 @@
 //!
 //! Determinism (`enhanced-determinism`) is on in every run, as it is in the crate.
 
+use homeseek_geometry::InstanceId;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -36,7 +37,7 @@ fn plane() -> Scene {
         Point3::new(-20.0, -0.5, -20.0),
         Point3::new(20.0, 0.0, 20.0),
     );
-    let triangles = common::push_box(&mut mesh, &aabb, 1);
+    let triangles = common::push_box(&mut mesh, &aabb, InstanceId(1));
     Scene {
         name: "plane".into(),
         mesh,
@@ -52,7 +53,7 @@ fn plane() -> Scene {
             aabb,
         }],
         objects: vec![SceneObject {
-            instance_id: 1,
+            instance_id: InstanceId(1),
             category: ObjectCategory::Floor,
             aabb,
             obb: Obb::from_aabb(&aabb),
@@ -84,7 +85,7 @@ fn boxes_world(settings: PhysicsSettings) -> PhysicsWorld {
                     yaw_rotation(unit(&mut rng) * std::f32::consts::PI),
                 );
                 let half = Vector3::new(0.1, 0.1, 0.1);
-                let mut spec = ObjectSpec::cuboid(id, ObjectCategory::Box, half, pose);
+                let mut spec = ObjectSpec::cuboid(InstanceId(id), ObjectCategory::Box, half, pose);
                 spec.mass = Some(1.0);
                 match world.spawn(spec) {
                     Ok(()) => break,
@@ -114,7 +115,12 @@ fn home_world() -> PhysicsWorld {
         );
         let half = Vector3::new(0.04, 0.06, 0.04) + Vector3::repeat(unit(&mut rng) * 0.05);
         let pose = Pose::from_parts(p.coords.into(), yaw_rotation(unit(&mut rng) * 6.0));
-        match world.spawn(ObjectSpec::cuboid(id, ObjectCategory::Box, half, pose)) {
+        match world.spawn(ObjectSpec::cuboid(
+            InstanceId(id),
+            ObjectCategory::Box,
+            half,
+            pose,
+        )) {
             Ok(()) | Err(PhysicsError::SpawnBlocked { .. }) => id += 1,
             Err(e) => panic!("{e}"),
         }

@@ -1,5 +1,6 @@
 //! The agent's body for Pick-and-Place moves.
 
+use homeseek_geometry::InstanceId;
 use homeseek_geometry::math::{Point3, Pose, is_finite_point};
 use rapier3d::prelude::SharedShape;
 
@@ -49,7 +50,7 @@ impl PhysicsWorld {
         &self,
         agent: &AgentBody,
         feet: &Point3,
-    ) -> Result<Option<u32>, PhysicsError> {
+    ) -> Result<Option<InstanceId>, PhysicsError> {
         if !is_finite_point(feet) {
             return Err(PhysicsError::NotFinite {
                 what: "agent position".into(),

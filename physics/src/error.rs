@@ -1,5 +1,6 @@
 //! The crate's error type.
 
+use homeseek_geometry::InstanceId;
 use thiserror::Error;
 
 /// What went wrong building or changing a [`crate::PhysicsWorld`].
@@ -27,7 +28,7 @@ pub enum PhysicsError {
     #[error("object {instance_id}: mass must be positive and finite, got {mass}")]
     InvalidMass {
         /// The object.
-        instance_id: u32,
+        instance_id: InstanceId,
         /// The mass given (kg).
         mass: f32,
     },
@@ -35,7 +36,7 @@ pub enum PhysicsError {
     #[error("object {instance_id}: degenerate shape ({problem})")]
     DegenerateShape {
         /// The object.
-        instance_id: u32,
+        instance_id: InstanceId,
         /// What is degenerate about it.
         problem: String,
     },
@@ -46,7 +47,7 @@ pub enum PhysicsError {
     )]
     SpawnBlocked {
         /// The object.
-        instance_id: u32,
+        instance_id: InstanceId,
         /// What it collides with, described.
         blocker: String,
         /// How far it was lifted before giving up (metres).
@@ -54,10 +55,10 @@ pub enum PhysicsError {
     },
     /// The instance id is already in use by another object of the world.
     #[error("instance id {0} is already used by another object")]
-    DuplicateInstance(u32),
+    DuplicateInstance(InstanceId),
     /// No dynamic object has this instance id.
     #[error("no dynamic object with instance id {0}")]
-    UnknownObject(u32),
+    UnknownObject(InstanceId),
     /// The static geometry could not be turned into a collider.
     #[error("static geometry of {what}: {problem}")]
     StaticGeometry {

@@ -32,4 +32,4 @@ pub use error::PhysicsError;
 pub use placement::{SupportPolygon, fit_footprint};
 pub use pointer::{AnyLanding, DropBlocked, DropFilter, MagicPointer, PointerOutcome, PointerView};
 pub use settings::PhysicsSettings;
-pub use world::{ARCHITECTURE, ObjectSpec, ObjectState, PhysicsWorld, WorldHit};
+pub use world::{ObjectSpec, ObjectState, PhysicsWorld, WorldHit};

@@ -9,6 +9,7 @@
 //! recorded episode replays to the same poses.
 
 use core::fmt;
+use homeseek_geometry::InstanceId;
 
 use homeseek_geometry::ObjectCategory;
 use homeseek_geometry::math::{Point3, Pose, Vector3, is_finite_pose, yaw_of, yaw_rotation};
@@ -33,14 +34,14 @@ pub enum DropBlocked {
     /// The object would still overlap something after every lift.
     Colliding {
         /// What it overlaps (instance id; 0 for the architecture).
-        with: u32,
+        with: InstanceId,
         /// How many lifts were tried.
         lifts: u32,
     },
     /// Its footprint does not fit on the support the crosshair points at.
     DoesNotFit {
         /// The support's instance id.
-        support: u32,
+        support: InstanceId,
     },
     /// The landing spot is on another floor than the agent.
     WrongFloor {
@@ -83,25 +84,25 @@ pub enum PointerOutcome {
     /// The object is now held (and out of the world).
     Grabbed {
         /// Its instance id.
-        instance_id: u32,
+        instance_id: InstanceId,
         /// Its category.
         category: ObjectCategory,
     },
     /// The held object is back in the world; physics settles it from `pose`.
     Released {
         /// Its instance id.
-        instance_id: u32,
+        instance_id: InstanceId,
         /// Where it was put.
         pose: Pose,
         /// What it was put on or dropped over (instance id), if known.
-        support: Option<u32>,
+        support: Option<InstanceId>,
     },
     /// The crosshair points at nothing within the grab distance.
     NothingInReach,
     /// The crosshair points at a pickable object beyond the grab distance.
     OutOfReach {
         /// The object.
-        instance_id: u32,
+        instance_id: InstanceId,
         /// How far it is (metres).
         distance: f32,
     },
@@ -109,7 +110,7 @@ pub enum PointerOutcome {
     /// geometry, furniture, or a receptacle).
     NotPickable {
         /// What it points at.
-        instance_id: u32,
+        instance_id: InstanceId,
         /// Its category, if it has one.
         category: Option<ObjectCategory>,
     },
@@ -180,7 +181,7 @@ pub struct MagicPointer {
     /// A hit surface whose normal has at least this upward component is a
     /// surface to rest on (0.9); steeper hits drop the object in front of them.
     pub min_support_normal: f32,
-    held: Option<u32>,
+    held: Option<InstanceId>,
 }
 
 impl Default for MagicPointer {
@@ -206,7 +207,7 @@ const SUPPORT_SEARCH: f32 = 20.0;
 
 impl MagicPointer {
     /// The held object's instance id.
-    pub fn held(&self) -> Option<u32> {
+    pub fn held(&self) -> Option<InstanceId> {
         self.held
     }
 
@@ -510,7 +511,7 @@ impl PhysicsWorld {
     }
 
     /// Whether a dynamic object is a receptacle (and so not grabbable).
-    pub(crate) fn dynamic_is_receptacle(&self, instance_id: u32) -> bool {
+    pub(crate) fn dynamic_is_receptacle(&self, instance_id: InstanceId) -> bool {
         self.dynamics
             .get(&instance_id)
             .is_some_and(|d| d.receptacle)

@@ -1,5 +1,6 @@
 //! The rigid-body world: static scene geometry and dynamic objects.
 
+use homeseek_geometry::InstanceId;
 use std::collections::BTreeMap;
 
 use homeseek_geometry::convert::{
@@ -16,14 +17,11 @@ use rapier3d::prelude::{
 use crate::error::PhysicsError;
 use crate::settings::PhysicsSettings;
 
-/// Instance id of static triangles that belong to no object.
-pub const ARCHITECTURE: u32 = 0;
-
 /// How a dynamic object is described before it enters the world.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjectSpec {
     /// Its instance id (the semantic sensor's value); unique in the world, not 0.
-    pub instance_id: u32,
+    pub instance_id: InstanceId,
     /// Its category.
     pub category: ObjectCategory,
     /// Points of its shape in its own frame; the collider is their convex hull.
@@ -41,13 +39,13 @@ impl ObjectSpec {
     ///
     /// ```
     /// use homeseek_geometry::math::{Pose, Vector3};
-    /// use homeseek_geometry::ObjectCategory;
+    /// use homeseek_geometry::{InstanceId, ObjectCategory};
     /// use homeseek_physics::ObjectSpec;
-    /// let spec = ObjectSpec::cuboid(7, ObjectCategory::Box, Vector3::new(0.1, 0.1, 0.1), Pose::identity());
+    /// let spec = ObjectSpec::cuboid(InstanceId(7), ObjectCategory::Box, Vector3::new(0.1, 0.1, 0.1), Pose::identity());
     /// assert_eq!(spec.points.len(), 8);
     /// ```
     pub fn cuboid(
-        instance_id: u32,
+        instance_id: InstanceId,
         category: ObjectCategory,
         half_extents: Vector3,
         pose: Pose,
@@ -73,7 +71,7 @@ impl ObjectSpec {
 
     /// The spec of a scene object: its triangles' vertices in the frame of its
     /// oriented box (centre and yaw), which is where its frame starts.
-    pub fn from_scene_object(scene: &Scene, instance_id: u32) -> Result<Self, PhysicsError> {
+    pub fn from_scene_object(scene: &Scene, instance_id: InstanceId) -> Result<Self, PhysicsError> {
         let object = scene
             .object(instance_id)
             .ok_or(PhysicsError::UnknownObject(instance_id))?;
@@ -100,7 +98,7 @@ impl ObjectSpec {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ObjectState {
     /// Its instance id.
-    pub instance_id: u32,
+    pub instance_id: InstanceId,
     /// Its category.
     pub category: ObjectCategory,
     /// Its frame in the world (where it was held last, while held).
@@ -124,8 +122,8 @@ impl ObjectState {
 /// What a ray hit in the world.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WorldHit {
-    /// The instance id of what was hit ([`ARCHITECTURE`] for unlabelled static triangles).
-    pub instance_id: u32,
+    /// The instance id of what was hit ([`InstanceId::NONE`] for unlabelled static triangles).
+    pub instance_id: InstanceId,
     /// Distance along the (unit) ray.
     pub distance: f32,
     /// The hit point.
@@ -194,8 +192,8 @@ const PROBE_SHRINK: f32 = 0.003;
 pub struct PhysicsWorld {
     pub(crate) settings: PhysicsSettings,
     pub(crate) world: rapier3d::prelude::PhysicsWorld,
-    pub(crate) statics: BTreeMap<u32, StaticPart>,
-    pub(crate) dynamics: BTreeMap<u32, Dynamic>,
+    pub(crate) statics: BTreeMap<InstanceId, StaticPart>,
+    pub(crate) dynamics: BTreeMap<InstanceId, Dynamic>,
     ticks: u64,
 }
 
@@ -257,7 +255,7 @@ impl PhysicsWorld {
         }
         let loose: Vec<usize> = (0..mesh.num_triangles()).filter(|&t| !owned[t]).collect();
         if !loose.is_empty() {
-            world.add_static(scene, ARCHITECTURE, None, false, &[], loose)?;
+            world.add_static(scene, InstanceId::NONE, None, false, &[], loose)?;
         }
         for object in scene.objects.iter().filter(|o| !o.pickable) {
             world.add_static(
@@ -279,7 +277,7 @@ impl PhysicsWorld {
     fn add_static(
         &mut self,
         scene: &Scene,
-        instance_id: u32,
+        instance_id: InstanceId,
         category: Option<ObjectCategory>,
         receptacle: bool,
         surfaces: &[Surface],
@@ -329,7 +327,7 @@ impl PhysicsWorld {
         let collider = builder
             .friction(self.settings.friction)
             .restitution(self.settings.restitution)
-            .user_data(instance_id as u128);
+            .user_data(u128::from(instance_id.get()));
         self.world.insert_collider(collider, None);
         self.statics.insert(
             instance_id,
@@ -351,7 +349,7 @@ impl PhysicsWorld {
     /// see [`PhysicsWorld::from_scene`] for the lift fix-up.
     pub fn spawn(&mut self, spec: ObjectSpec) -> Result<(), PhysicsError> {
         let id = spec.instance_id;
-        if id == ARCHITECTURE || self.statics.contains_key(&id) || self.dynamics.contains_key(&id) {
+        if id.is_none() || self.statics.contains_key(&id) || self.dynamics.contains_key(&id) {
             return Err(PhysicsError::DuplicateInstance(id));
         }
         if !is_finite_pose(&spec.pose) {
@@ -414,15 +412,15 @@ impl PhysicsWorld {
     }
 
     /// Puts a dynamic object's body into the world at `pose`, at rest.
-    pub(crate) fn insert_body(&mut self, id: u32, dynamic: &mut Dynamic, pose: &Pose) {
+    pub(crate) fn insert_body(&mut self, id: InstanceId, dynamic: &mut Dynamic, pose: &Pose) {
         let body = RigidBodyBuilder::dynamic()
             .pose(pose_to_parry(pose))
             .ccd_enabled(self.settings.ccd)
-            .user_data(id as u128);
+            .user_data(u128::from(id.get()));
         let mut collider = ColliderBuilder::new(dynamic.shape.clone())
             .friction(self.settings.friction)
             .restitution(self.settings.restitution)
-            .user_data(id as u128);
+            .user_data(u128::from(id.get()));
         collider = match dynamic.mass {
             Some(m) => collider.mass(m),
             None => collider.density(self.settings.density),
@@ -433,7 +431,7 @@ impl PhysicsWorld {
     }
 
     /// Takes a dynamic object's body out of the world (it keeps its last pose).
-    pub(crate) fn remove_body(&mut self, id: u32) -> Result<(), PhysicsError> {
+    pub(crate) fn remove_body(&mut self, id: InstanceId) -> Result<(), PhysicsError> {
         let dynamic = self
             .dynamics
             .get_mut(&id)
@@ -502,13 +500,13 @@ impl PhysicsWorld {
     }
 
     /// One dynamic object's state.
-    pub fn object(&self, instance_id: u32) -> Option<ObjectState> {
+    pub fn object(&self, instance_id: InstanceId) -> Option<ObjectState> {
         self.dynamics
             .get(&instance_id)
             .map(|d| self.state_of(instance_id, d))
     }
 
-    fn state_of(&self, instance_id: u32, d: &Dynamic) -> ObjectState {
+    fn state_of(&self, instance_id: InstanceId, d: &Dynamic) -> ObjectState {
         let body = d.body.and_then(|h| self.world.bodies.get(h));
         ObjectState {
             instance_id,
@@ -521,7 +519,7 @@ impl PhysicsWorld {
     }
 
     /// The bounds of a dynamic object's hull in its own frame.
-    pub fn object_local_bounds(&self, instance_id: u32) -> Option<Aabb> {
+    pub fn object_local_bounds(&self, instance_id: InstanceId) -> Option<Aabb> {
         self.dynamics.get(&instance_id).map(|d| d.local_aabb)
     }
 
@@ -541,7 +539,7 @@ impl PhysicsWorld {
             }
         };
         for o in self.objects() {
-            eat(o.instance_id);
+            eat(o.instance_id.get());
             let t = o.pose.translation.vector;
             let q = o.pose.rotation.quaternion();
             for v in [t.x, t.y, t.z, q.i, q.j, q.k, q.w] {
@@ -576,7 +574,7 @@ impl PhysicsWorld {
             else {
                 continue;
             };
-            let id = co.user_data as u32;
+            let id = InstanceId(co.user_data as u32);
             let better = best.is_none_or(|b| {
                 hit.time_of_impact < b.distance
                     || (hit.time_of_impact == b.distance && id < b.instance_id)
@@ -601,13 +599,13 @@ impl PhysicsWorld {
         &self,
         shape: &dyn rapier3d::prelude::Shape,
         pose: &Pose,
-        skip: Option<u32>,
-    ) -> Option<u32> {
+        skip: Option<InstanceId>,
+    ) -> Option<InstanceId> {
         let pos = pose_to_parry(pose);
         let aabb = shape.compute_aabb(&pos);
-        let mut found: Option<u32> = None;
+        let mut found: Option<InstanceId> = None;
         for (_, co) in self.world.colliders.iter() {
-            let id = co.user_data as u32;
+            let id = InstanceId(co.user_data as u32);
             if Some(id) == skip && co.parent().is_some() {
                 continue;
             }
@@ -634,10 +632,10 @@ impl PhysicsWorld {
         &self,
         shape: &dyn rapier3d::prelude::Shape,
         pose: &Pose,
-    ) -> Option<u32> {
+    ) -> Option<InstanceId> {
         let pos = pose_to_parry(pose);
         let aabb = shape.compute_aabb(&pos);
-        let mut found: Option<u32> = None;
+        let mut found: Option<InstanceId> = None;
         for d in self.dynamics.values() {
             let Some(body) = d.body.and_then(|h| self.world.bodies.get(h)) else {
                 continue;
@@ -646,7 +644,7 @@ impl PhysicsWorld {
                 let Some(co) = self.world.colliders.get(ch) else {
                     continue;
                 };
-                let id = co.user_data as u32;
+                let id = InstanceId(co.user_data as u32);
                 if aabb.intersects(&co.compute_aabb())
                     && rapier3d::parry::query::intersection_test(
                         &pos,
@@ -666,13 +664,13 @@ impl PhysicsWorld {
 
     /// Whether a dynamic object's hull would overlap anything at `pose`
     /// (resting contact does not count); returns what it overlaps.
-    pub fn object_overlap_at(&self, instance_id: u32, pose: &Pose) -> Option<u32> {
+    pub fn object_overlap_at(&self, instance_id: InstanceId, pose: &Pose) -> Option<InstanceId> {
         let d = self.dynamics.get(&instance_id)?;
         self.overlap(d.probe.as_ref(), pose, Some(instance_id))
     }
 
     /// Human words for a collider's owner, for errors and reasons.
-    pub(crate) fn describe(&self, instance_id: u32) -> String {
+    pub(crate) fn describe(&self, instance_id: InstanceId) -> String {
         if let Some(s) = self.statics.get(&instance_id) {
             return match s.category {
                 Some(c) => format!("object {instance_id} ({})", c.name()),
@@ -686,7 +684,7 @@ impl PhysicsWorld {
     }
 
     /// The category of an instance, static or dynamic.
-    pub fn category_of(&self, instance_id: u32) -> Option<ObjectCategory> {
+    pub fn category_of(&self, instance_id: InstanceId) -> Option<ObjectCategory> {
         self.dynamics
             .get(&instance_id)
             .map(|d| d.category)
@@ -694,12 +692,12 @@ impl PhysicsWorld {
     }
 
     /// Whether an instance is static geometry (architecture or furniture).
-    pub fn is_static(&self, instance_id: u32) -> bool {
+    pub fn is_static(&self, instance_id: InstanceId) -> bool {
         self.statics.contains_key(&instance_id)
     }
 
     /// Whether an instance is a receptacle (static or dynamic).
-    pub fn is_receptacle(&self, instance_id: u32) -> bool {
+    pub fn is_receptacle(&self, instance_id: InstanceId) -> bool {
         self.statics.get(&instance_id).is_some_and(|s| s.receptacle)
             || self
                 .dynamics
@@ -710,7 +708,7 @@ impl PhysicsWorld {
     /// Sets a dynamic object's velocity (a push or a throw) and wakes it.
     pub fn set_object_velocity(
         &mut self,
-        instance_id: u32,
+        instance_id: InstanceId,
         linear: &Vector3,
     ) -> Result<(), PhysicsError> {
         if !homeseek_geometry::math::is_finite_vector(linear) {

@@ -3,6 +3,7 @@
 mod common;
 
 use common::*;
+use homeseek_geometry::InstanceId;
 use homeseek_geometry::math::Point3;
 use homeseek_physics::{
     AgentBody, AnyLanding, DropBlocked, MagicPointer, PhysicsSettings, PhysicsWorld,
@@ -214,7 +215,7 @@ fn blocked_drops_say_why_and_keep_the_object() {
     assert!(matches!(
         pointer2.grab(&mut world2, &view).unwrap(),
         PointerOutcome::Grabbed {
-            instance_id: 50,
+            instance_id: InstanceId(50),
             ..
         }
     ));
@@ -238,7 +239,7 @@ fn outcome_message(o: &PointerOutcome) -> String {
 fn world_with_big_box() -> PhysicsWorld {
     let mut world = world();
     let spec = homeseek_physics::ObjectSpec::cuboid(
-        50,
+        InstanceId(50),
         homeseek_geometry::ObjectCategory::Box,
         homeseek_geometry::Vector3::new(1.0, 0.1, 1.0),
         common::agent_at(Point3::new(-3.0, 0.1, 0.0)),

@@ -3,6 +3,7 @@
 mod common;
 
 use common::*;
+use homeseek_geometry::InstanceId;
 use homeseek_geometry::math::{Point3, Pose, Vector3};
 use homeseek_geometry::procgen::{HomeParams, generate_home};
 use homeseek_geometry::{ObjectCategory, Scene};
@@ -19,7 +20,7 @@ fn home(seed: u64) -> Scene {
 
 /// Spawns `n` boxes and mugs at random spots in the home's rooms, 0.5 to 2 m
 /// up, and returns their ids.
-fn spawn_clutter(world: &mut PhysicsWorld, scene: &Scene, n: usize, seed: u64) -> Vec<u32> {
+fn spawn_clutter(world: &mut PhysicsWorld, scene: &Scene, n: usize, seed: u64) -> Vec<InstanceId> {
     let mut rng = Pcg64Mcg::new(seed as u128 | 1);
     let mut unit = move || (rng.next_u32() >> 8) as f32 / (1u32 << 24) as f32;
     let mut ids = Vec::new();
@@ -41,11 +42,11 @@ fn spawn_clutter(world: &mut PhysicsWorld, scene: &Scene, n: usize, seed: u64) -
             p.coords.into(),
             homeseek_geometry::math::yaw_rotation(unit() * 6.0),
         );
-        let spec = ObjectSpec::cuboid(next_id, ObjectCategory::Box, half, pose);
+        let spec = ObjectSpec::cuboid(InstanceId(next_id), ObjectCategory::Box, half, pose);
         next_id += 1;
         // Spots inside furniture are refused with SpawnBlocked: try another.
         match world.spawn(spec) {
-            Ok(()) => ids.push(next_id - 1),
+            Ok(()) => ids.push(InstanceId(next_id - 1)),
             Err(PhysicsError::SpawnBlocked { .. }) => continue,
             Err(e) => panic!("{e}"),
         }
@@ -203,7 +204,12 @@ fn replaying_a_sequence_twice_gives_identical_bits() {
 fn bad_input_is_an_error_or_a_documented_fix_up() {
     let mut world = PhysicsWorld::from_scene(&test_room(), PhysicsSettings::default()).unwrap();
     let cube = |id: u32, pose: Pose| {
-        ObjectSpec::cuboid(id, ObjectCategory::Box, Vector3::new(0.1, 0.1, 0.1), pose)
+        ObjectSpec::cuboid(
+            InstanceId(id),
+            ObjectCategory::Box,
+            Vector3::new(0.1, 0.1, 0.1),
+            pose,
+        )
     };
     // NaN and infinite poses.
     let mut nan = agent_at(Point3::new(0.0, 1.0, 0.0));
@@ -227,7 +233,7 @@ fn bad_input_is_an_error_or_a_documented_fix_up() {
             matches!(
                 err,
                 PhysicsError::InvalidMass {
-                    instance_id: 21,
+                    instance_id: InstanceId(21),
                     ..
                 }
             ),
@@ -255,7 +261,7 @@ fn bad_input_is_an_error_or_a_documented_fix_up() {
         matches!(
             err,
             PhysicsError::SpawnBlocked {
-                instance_id: 24,
+                instance_id: InstanceId(24),
                 ..
             }
         ),
@@ -269,7 +275,7 @@ fn bad_input_is_an_error_or_a_documented_fix_up() {
     // Duplicate ids.
     assert_eq!(
         world.spawn(cube(25, agent_at(Point3::new(3.0, 1.0, 3.0)))),
-        Err(PhysicsError::DuplicateInstance(25))
+        Err(PhysicsError::DuplicateInstance(InstanceId(25)))
     );
     // Bad settings.
     let bad = PhysicsSettings {
@@ -285,7 +291,7 @@ fn bad_input_is_an_error_or_a_documented_fix_up() {
         let p = o.pose.translation.vector;
         assert!(p.y > 0.0 && p.y < 0.2, "object {} at {p:?}", o.instance_id);
     }
-    let sheet = world.object(23).unwrap();
+    let sheet = world.object(InstanceId(23)).unwrap();
     assert!(sheet.sleeping);
     // A NaN camera is an error.
     let mut pointer = MagicPointer::default();
@@ -296,5 +302,9 @@ fn bad_input_is_an_error_or_a_documented_fix_up() {
         agent: agent_at(Point3::origin()),
     };
     assert!(pointer.grab(&mut world, &view).is_err());
-    assert!(world.set_object_velocity(99, &Vector3::x()).is_err());
+    assert!(
+        world
+            .set_object_velocity(InstanceId(99), &Vector3::x())
+            .is_err()
+    );
 }

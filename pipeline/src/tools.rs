@@ -263,7 +263,7 @@ fn bench_one_thread(a: BenchArgs) -> Result<()> {
             );
             if world
                 .spawn(ObjectSpec::cuboid(
-                    id,
+                    homeseek_geometry::InstanceId(id),
                     homeseek_geometry::ObjectCategory::Box,
                     homeseek_geometry::Vector3::new(0.08, 0.08, 0.08),
                     pose,

@@ -612,7 +612,7 @@ fn vertex_bytes(mesh: &TriMesh) -> Vec<u8> {
             for ch in &c[..3] {
                 out.extend_from_slice(&((*ch as f32 * shade / 255.0).min(1.0)).to_le_bytes());
             }
-            out.extend_from_slice(&mesh.triangle_instances[t].to_le_bytes());
+            out.extend_from_slice(&mesh.triangle_instances[t].get().to_le_bytes());
         }
     }
     out

@@ -470,7 +470,7 @@ impl<'a> Rasterizer<'a> {
                     if id == 0 {
                         0
                     } else {
-                        mesh.triangle_instances[(id - 1) as usize]
+                        mesh.triangle_instances[(id - 1) as usize].get()
                     }
                 })
                 .collect()

@@ -1,6 +1,7 @@
 //! The rasterizer against the geometry crate's ray caster, camera
 //! intrinsics, and bad input.
 
+use homeseek_geometry::InstanceId;
 use homeseek_geometry::procgen::{HomeParams, generate_home};
 use homeseek_geometry::{Point3, Pose, RayCaster};
 use homeseek_nav::{NavMesh, NavMeshSettings};
@@ -35,7 +36,7 @@ fn depth_and_semantics_match_ray_casts() {
                     let (o, d, planar) = cam.pixel_ray(x, y);
                     let hit = caster.cast(&o, &d, 1000.0).unwrap();
                     let (want_depth, want_id) =
-                        hit.map_or((0.0, 0), |h| (h.distance * planar, h.instance_id));
+                        hit.map_or((0.0, 0), |h| (h.distance * planar, h.instance_id.get()));
                     pixels += 1;
                     hits += (want_depth > 0.0) as usize;
                     depth_ok += ((frame.depth[i] - want_depth).abs() <= 1e-3) as usize;
@@ -212,7 +213,7 @@ fn outputs_select_images() {
 /// A closed box, wound counter-clockwise seen from outside.
 fn closed_box(half: f32) -> homeseek_geometry::TriMesh {
     let mut m = homeseek_geometry::TriMesh::new();
-    m.push_cuboid([-half; 3], [half; 3], [200, 100, 50, 255], 1);
+    m.push_cuboid([-half; 3], [half; 3], [200, 100, 50, 255], InstanceId(1));
     m
 }
 

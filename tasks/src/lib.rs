@@ -7,6 +7,7 @@
 //! `Env` that composes scene, navmesh, physics and renderer.
 
 mod action;
+mod agent_run;
 mod behavior;
 mod env;
 mod error;

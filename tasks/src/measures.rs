@@ -126,28 +126,42 @@ impl Measure for Success {
 /// (distance to goal at reset, recomputed live) and the 3-D length `P`
 /// walked so far.
 #[derive(Clone, Debug, Default)]
-struct PathRatio {
+pub(crate) struct PathRatio {
     optimal: f32,
     walked: f32,
     prev: Option<Point3>,
 }
 
 impl PathRatio {
+    /// At `at`, with `optimal` the shortest length the task can be done in.
+    pub(crate) fn starting(optimal: f32, at: Point3) -> PathRatio {
+        PathRatio {
+            optimal,
+            walked: 0.0,
+            prev: Some(at),
+        }
+    }
     fn reset(&mut self, at: &StepInfo) {
-        self.optimal = at.distance_to_goal;
-        self.walked = 0.0;
-        self.prev = Some(at.position);
+        *self = PathRatio::starting(at.distance_to_goal, at.position);
     }
     fn update(&mut self, at: &StepInfo) {
-        if let Some(p) = self.prev {
-            self.walked += (at.position - p).norm();
+        self.walk_to(at.position);
+    }
+    /// Adds the straight 3-D step from the last position to `p`.
+    pub(crate) fn walk_to(&mut self, p: Point3) {
+        if let Some(q) = self.prev {
+            self.walked += (p - q).norm();
         }
-        self.prev = Some(at.position);
+        self.prev = Some(p);
+    }
+    /// The 3-D length walked so far.
+    pub(crate) fn walked(&self) -> f32 {
+        self.walked
     }
     /// `L / max(L, P)`, defined for the edge cases: 1 when both are 0 (the
     /// agent started on the goal and did not move), 0 when `L` is infinite
     /// or NaN (an unreachable goal).
-    fn ratio(&self) -> f32 {
+    pub(crate) fn ratio(&self) -> f32 {
         let (l, p) = (self.optimal, self.walked);
         if !l.is_finite() {
             return 0.0;
@@ -189,7 +203,7 @@ impl Spl {
 
     /// The length walked so far.
     pub fn walked(&self) -> f32 {
-        self.path.walked
+        self.path.walked()
     }
 }
 

@@ -8,6 +8,7 @@
 //! evaluation. Fields homeseek does not interpret are kept (`extra`) and
 //! written back unchanged.
 
+use homeseek_geometry::InstanceId;
 use std::collections::BTreeMap;
 use std::io::{Read, Write};
 
@@ -48,7 +49,7 @@ impl AgentStateRecord {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ObjectStateRecord {
     /// Its id.
-    pub object_id: u32,
+    pub object_id: InstanceId,
     /// Position.
     #[serde(alias = "position")]
     pub translation: [f32; 3],

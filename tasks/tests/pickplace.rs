@@ -1,5 +1,6 @@
 //! Pick-and-Place end to end: episodes, the env's rules, the demonstrator.
 
+use homeseek_geometry::InstanceId;
 use homeseek_geometry::math::{Point3, Pose, Vector3};
 use homeseek_geometry::procgen::{HomeParams, generate_home};
 use homeseek_tasks::*;
@@ -117,7 +118,7 @@ fn env_rules_and_bad_input() {
     let pose = env.pose().unwrap();
     let ahead = pose.position + pose.rotation() * Vector3::new(0.0, 0.0, -0.3);
     let spec = homeseek_physics::ObjectSpec::cuboid(
-        9000,
+        InstanceId(9000),
         homeseek_geometry::ObjectCategory::Box,
         Vector3::new(0.15, 0.3, 0.15),
         Pose::from_parts(
@@ -129,7 +130,7 @@ fn env_rules_and_bad_input() {
     let y0 = env
         .world()
         .unwrap()
-        .object(9000)
+        .object(InstanceId(9000))
         .unwrap()
         .pose
         .translation
@@ -140,7 +141,7 @@ fn env_rules_and_bad_input() {
     let y1 = env
         .world()
         .unwrap()
-        .object(9000)
+        .object(InstanceId(9000))
         .unwrap()
         .pose
         .translation
@@ -166,7 +167,7 @@ fn env_rules_and_bad_input() {
     assert!(env.step(Action::NoOp).is_err());
     // An episode naming an object the scene lacks.
     let mut bad = e.clone();
-    bad.objects[0].object_id = 123_456;
+    bad.objects[0].object_id = InstanceId(123_456);
     let err = env.reset(&bad).unwrap_err();
     assert!(err.to_string().contains("123456"), "{err}");
     let mut bad = e.clone();

@@ -55,7 +55,7 @@ fn physics_sequence(seed: u64, ticks: u32) -> Option<u64> {
         );
         let pose = Pose::from_parts(p.coords.into(), yaw_rotation(k as f32 * 0.5));
         let half = Vector3::new(0.05, 0.07, 0.04);
-        let id = 10_000 + k;
+        let id = homeseek_geometry::InstanceId(10_000 + k);
         k += 1;
         if world
             .spawn(ObjectSpec::cuboid(id, ObjectCategory::Box, half, pose))
@@ -72,7 +72,7 @@ fn physics_sequence(seed: u64, ticks: u32) -> Option<u64> {
     let first = world
         .objects()
         .into_iter()
-        .find(|o| o.instance_id < 10_000)?;
+        .find(|o| o.instance_id.get() < 10_000)?;
     let t = first.pose.translation.vector;
     let down = Pose::from_parts(
         Vector3::new(t.x, t.y + 0.6, t.z).into(),

@@ -10,6 +10,7 @@
 //! not decoded). Exporting and importing a scene gives back the same mesh bit
 //! for bit.
 
+use crate::instance::InstanceId;
 use std::collections::HashMap;
 use std::ops::Range;
 use std::string::String;
@@ -274,7 +275,7 @@ pub fn import_gltf(
                 };
                 let instance = instance_from_extras(&prim.extras)
                     .or_else(|| instance_from_extras(&node.extras))
-                    .unwrap_or(0);
+                    .map_or(InstanceId::NONE, InstanceId);
                 for t in tris {
                     out.mesh.push_triangle(t.map(|i| i + base), instance);
                 }

@@ -10,6 +10,7 @@
 //! is an error naming its line, so hostile text gives an error, never a
 //! panic, in memory bounded by the input and the [`LoadLimits`].
 
+use crate::instance::InstanceId;
 use std::collections::HashMap;
 use std::string::String;
 use std::vec::Vec;
@@ -165,7 +166,7 @@ pub fn import_obj(
                 }
                 for k in 1..corners.len() - 1 {
                     out.mesh
-                        .push_triangle([corners[0], corners[k], corners[k + 1]], 0);
+                        .push_triangle([corners[0], corners[k], corners[k + 1]], InstanceId::NONE);
                 }
             }
             "o" | "g" => {

@@ -28,6 +28,7 @@
 //! checked on load against the category. Rooms and objects may be empty (an
 //! imported scan without annotations).
 
+use crate::instance::InstanceId;
 use serde::{Deserialize, Serialize};
 use std::string::String;
 
@@ -91,7 +92,7 @@ enum SupportDto {
     Unknown,
     Floor,
     Wall,
-    Object { instance_id: u32 },
+    Object { instance_id: InstanceId },
 }
 
 #[derive(Serialize, Deserialize)]
@@ -102,7 +103,7 @@ struct RangeDto {
 
 #[derive(Serialize, Deserialize)]
 struct ObjectDto {
-    instance_id: u32,
+    instance_id: InstanceId,
     category: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     mpcat40: Option<u32>,

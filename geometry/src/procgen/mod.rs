@@ -31,6 +31,7 @@ mod sampler;
 mod shapes;
 pub mod walkable;
 
+use crate::instance::InstanceId;
 use alloc::format;
 use alloc::string::String;
 use alloc::vec::Vec;
@@ -337,13 +338,13 @@ impl<'p> Builder<'p> {
         let id = self.next_id();
         let first = self.mesh.num_triangles();
         let mut mesh = mesh;
-        mesh.triangle_instances.fill(id);
+        mesh.triangle_instances.fill(InstanceId(id));
         self.mesh.append(&mesh);
         let triangles = first..self.mesh.num_triangles();
         let aabb = self.mesh.triangles_aabb(triangles.clone());
         let receptacle = !surfaces.is_empty();
         self.objects.push(SceneObject {
-            instance_id: id,
+            instance_id: InstanceId(id),
             category,
             aabb,
             obb,

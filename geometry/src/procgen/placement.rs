@@ -2,6 +2,7 @@
 //! offers (against a wall, in a corner, free, on a wall, around a table, on
 //! a receptacle's surface) and the checks a pose must pass to be kept.
 
+use crate::instance::InstanceId;
 use rand_core::Rng;
 
 use super::*;
@@ -115,7 +116,7 @@ impl Builder<'_> {
                 })
                 .collect();
             let support = match (mode, on) {
-                (_, Some(p)) => Support::Object(p),
+                (_, Some(p)) => Support::Object(InstanceId(p)),
                 (Mode::WallMounted(..), _) => Support::Wall,
                 _ => Support::Floor,
             };
@@ -125,7 +126,7 @@ impl Builder<'_> {
                 rotation: crate::math::yaw_rotation(turn.yaw()),
             };
             let (category, pickable) = (item.category, item.pickable);
-            let mesh = item.parts.place(turn, at, 0);
+            let mesh = item.parts.place(turn, at, InstanceId::NONE);
             let id = self.add_object(
                 mesh,
                 category,

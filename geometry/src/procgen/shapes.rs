@@ -4,6 +4,7 @@
 //! origin, the floor is `y = 0` and the object's front faces `+Z`. Placement
 //! rotates by quarter turns (exactly, by swapping coordinates) and translates.
 
+use crate::instance::InstanceId;
 use alloc::vec::Vec;
 
 use crate::math::Point3;
@@ -56,7 +57,7 @@ impl Parts {
 
     /// An axis-aligned box `[min, max]` with outward, counter-clockwise faces.
     pub(crate) fn cuboid(&mut self, min: [f32; 3], max: [f32; 3], color: Rgba) {
-        self.mesh.push_cuboid(min, max, color, 0);
+        self.mesh.push_cuboid(min, max, color, InstanceId::NONE);
     }
 
     /// A horizontal rectangle at `min.y` seen from below (its normal is -Y).
@@ -67,8 +68,8 @@ impl Parts {
         let b = m.push_vertex(Point3::new(max[0], y, min[2]), color);
         let c = m.push_vertex(Point3::new(max[0], y, max[2]), color);
         let d = m.push_vertex(Point3::new(min[0], y, max[2]), color);
-        m.push_triangle([a, b, c], 0);
-        m.push_triangle([a, c, d], 0);
+        m.push_triangle([a, b, c], InstanceId::NONE);
+        m.push_triangle([a, c, d], InstanceId::NONE);
     }
 
     /// A box given by its footprint centre, size and vertical range.
@@ -121,10 +122,10 @@ impl Parts {
                 base + 2 * j + 1,
             );
             // Angle grows counter-clockwise seen from above (toward -z).
-            m.push_triangle([b0, b1, t1], 0);
-            m.push_triangle([b0, t1, t0], 0);
-            m.push_triangle([tc, t0, t1], 0);
-            m.push_triangle([bc, b1, b0], 0);
+            m.push_triangle([b0, b1, t1], InstanceId::NONE);
+            m.push_triangle([b0, t1, t0], InstanceId::NONE);
+            m.push_triangle([tc, t0, t1], InstanceId::NONE);
+            m.push_triangle([bc, b1, b0], InstanceId::NONE);
         }
     }
 
@@ -148,22 +149,25 @@ impl Parts {
         let bottom = m.push_vertex(Point3::new(c[0], c[1] - r, c[2]), color);
         let ring_v = |ring: u32, i: u32| base + 1 + (ring - 1) * segments + (i % segments);
         for i in 0..segments {
-            m.push_triangle([top, ring_v(1, i), ring_v(1, i + 1)], 0);
-            m.push_triangle([bottom, ring_v(rings - 1, i + 1), ring_v(rings - 1, i)], 0);
+            m.push_triangle([top, ring_v(1, i), ring_v(1, i + 1)], InstanceId::NONE);
+            m.push_triangle(
+                [bottom, ring_v(rings - 1, i + 1), ring_v(rings - 1, i)],
+                InstanceId::NONE,
+            );
         }
         for ring in 1..rings - 1 {
             for i in 0..segments {
                 let (a, b) = (ring_v(ring, i), ring_v(ring, i + 1));
                 let (cc, d) = (ring_v(ring + 1, i), ring_v(ring + 1, i + 1));
-                m.push_triangle([a, cc, d], 0);
-                m.push_triangle([a, d, b], 0);
+                m.push_triangle([a, cc, d], InstanceId::NONE);
+                m.push_triangle([a, d, b], InstanceId::NONE);
             }
         }
     }
 
     /// Moves the parts into world space (quarter-turn yaw, then translation),
     /// stamps `instance` on every triangle and returns the mesh.
-    pub(crate) fn place(mut self, turn: Quarter, at: [f32; 3], instance: u32) -> TriMesh {
+    pub(crate) fn place(mut self, turn: Quarter, at: [f32; 3], instance: InstanceId) -> TriMesh {
         for p in &mut self.mesh.positions {
             let (x, z) = turn.apply(p.x, p.z);
             *p = Point3::new(x + at[0], p.y + at[1], z + at[2]);

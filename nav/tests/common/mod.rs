@@ -3,6 +3,7 @@
 
 #![allow(dead_code)] // each test file uses its own share
 
+use homeseek_geometry::InstanceId;
 use homeseek_geometry::math::{FORWARD, yaw_rotation};
 use homeseek_geometry::{Point3, TriMesh};
 use homeseek_nav::{FollowerAction, GeodesicField, GreedyGeodesicFollower, NavMesh};
@@ -29,8 +30,8 @@ pub fn cuboid(m: &mut TriMesh, min: [f32; 3], max: [f32; 3]) {
         [0, 2, 3, 1],
         [4, 5, 7, 6],
     ] {
-        m.push_triangle([base + f[0], base + f[1], base + f[2]], 2);
-        m.push_triangle([base + f[0], base + f[2], base + f[3]], 2);
+        m.push_triangle([base + f[0], base + f[1], base + f[2]], InstanceId(2));
+        m.push_triangle([base + f[0], base + f[2], base + f[3]], InstanceId(2));
     }
 }
 

@@ -1,6 +1,7 @@
 //! A small hand-made room for exact physics tests.
 #![allow(dead_code)]
 
+use homeseek_geometry::InstanceId;
 use homeseek_geometry::math::{Point3, Pose, Vector3};
 use homeseek_geometry::{
     Aabb, Level, Obb, ObjectCategory, Room, RoomCategory, Scene, SceneObject, Support, Surface,
@@ -8,7 +9,7 @@ use homeseek_geometry::{
 };
 
 /// Appends a closed, outward-facing box to `mesh` and returns its triangle range.
-pub fn push_box(mesh: &mut TriMesh, aabb: &Aabb, instance: u32) -> core::ops::Range<usize> {
+pub fn push_box(mesh: &mut TriMesh, aabb: &Aabb, instance: InstanceId) -> core::ops::Range<usize> {
     let start = mesh.num_triangles();
     let c = aabb.center();
     let mut v = [0u32; 8];
@@ -44,7 +45,7 @@ pub fn push_box(mesh: &mut TriMesh, aabb: &Aabb, instance: u32) -> core::ops::Ra
 }
 
 fn object(
-    instance_id: u32,
+    instance_id: InstanceId,
     category: ObjectCategory,
     aabb: Aabb,
     triangles: core::ops::Range<usize>,
@@ -65,13 +66,13 @@ fn object(
 }
 
 /// Instance ids of the test room.
-pub const FLOOR: u32 = 1;
+pub const FLOOR: InstanceId = InstanceId(1);
 /// The wall at x = 5.
-pub const WALL: u32 = 2;
+pub const WALL: InstanceId = InstanceId(2);
 /// The table (top at 0.75 m, x 1..2.2, z −0.4..0.4).
-pub const TABLE: u32 = 3;
+pub const TABLE: InstanceId = InstanceId(3);
 /// The mug on the floor at (−1, 0, 0).
-pub const MUG: u32 = 4;
+pub const MUG: InstanceId = InstanceId(4);
 /// The table's top height.
 pub const TABLE_TOP: f32 = 0.75;
 

@@ -3,6 +3,7 @@
 
 use std::collections::BTreeSet;
 
+use homeseek_geometry::InstanceId;
 use homeseek_learn::{PolicyConfig, PolicyInput, Tensor, Trajectory};
 use homeseek_tasks::{Env, ObjectNavEnv, ObjectNavEpisode, Observations, TaskKind, replay_labels};
 
@@ -17,6 +18,7 @@ use crate::error::{ExperimentError, Result};
 /// ```
 /// use std::collections::BTreeSet;
 /// use homeseek_experiment::observation_input;
+/// use homeseek_geometry::InstanceId;
 /// use homeseek_learn::PolicyConfig;
 /// use homeseek_tasks::Observations;
 ///
@@ -33,14 +35,14 @@ use crate::error::{ExperimentError, Result};
 ///     instruction_tokens: Vec::new(),
 ///     previous_action: None,
 /// };
-/// let row = observation_input(&obs, &BTreeSet::from([7]), cfg.actions, 0.0, &cfg)?;
+/// let row = observation_input(&obs, &BTreeSet::from([InstanceId(7)]), cfg.actions, 0.0, &cfg)?;
 /// assert_eq!(row.semantic_mask.unwrap().data(), &[1.0, 0.0, 1.0, 0.0]);
 /// assert_eq!(&row.rgb.unwrap().data()[..4], &[1.0; 4]);
 /// # Ok::<(), homeseek_experiment::ExperimentError>(())
 /// ```
 pub fn observation_input(
     obs: &Observations,
-    goal_ids: &BTreeSet<u32>,
+    goal_ids: &BTreeSet<InstanceId>,
     prev_action: usize,
     mask: f32,
     cfg: &PolicyConfig,
@@ -76,7 +78,13 @@ pub fn observation_input(
         (Some(s), true) => Some(Tensor::from_vec(
             vec![1, 1, h, w],
             s.iter()
-                .map(|id| if goal_ids.contains(id) { 1.0 } else { 0.0 })
+                .map(|&id| {
+                    if goal_ids.contains(&InstanceId(id)) {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                })
                 .collect(),
         )?),
         (_, false) => None,
@@ -167,7 +175,7 @@ pub fn demo_trajectory(
             episode.episode_id
         )));
     }
-    let goal_ids: BTreeSet<u32> = episode.goals.iter().map(|g| g.object_id).collect();
+    let goal_ids: BTreeSet<InstanceId> = episode.goals.iter().map(|g| g.object_id).collect();
     let mut obs = env.reset(episode)?;
     let mut rows = Vec::with_capacity(labels.len());
     let start = cfg.actions;

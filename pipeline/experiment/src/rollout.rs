@@ -3,6 +3,7 @@
 
 use std::collections::BTreeSet;
 
+use homeseek_geometry::InstanceId;
 use homeseek_learn::Policy;
 use homeseek_tasks::{
     Demonstration, Env, EpisodeMetrics, ObjectNavEnv, ObjectNavEpisode, TaskKind,
@@ -133,7 +134,7 @@ pub fn evaluate_episode(
     rng: Option<&mut Pcg64Mcg>,
 ) -> Result<Rollout> {
     let cfg = policy.config();
-    let goal_ids: BTreeSet<u32> = episode.goals.iter().map(|g| g.object_id).collect();
+    let goal_ids: BTreeSet<InstanceId> = episode.goals.iter().map(|g| g.object_id).collect();
     let mut obs = env.reset(episode)?;
     let mut hidden = policy.initial_hidden(1);
     let mut prev = cfg.actions;

@@ -1,14 +1,14 @@
 //! The ObjectNav environment: an episode on a scene, its navmesh and the
 //! renderer, stepped as Habitat's `Env` (`reference/habitat.md` §1.2 and §5).
 
-use homeseek_geometry::math::{Point3, Rotation, yaw_of};
 use homeseek_nav::GeodesicField;
 use homeseek_render::Rasterizer;
 
 use crate::action::{Action, TaskKind};
+use crate::agent_run::AgentRun;
 use crate::behavior::{
     Beeline, GoalRoomTime, OccupancyCoverage, PanoramicTurns, Peeks, SightCoverage,
-    exhaustive_search, locobot_seconds,
+    exhaustive_search,
 };
 use crate::env::{
     AgentPose, Env, Observations, SceneContext, TaskConfig, body_motion, render_sensors,
@@ -16,8 +16,7 @@ use crate::env::{
 use crate::error::TaskError;
 use crate::measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};
 use crate::objectnav::{ObjectNavDataset, ObjectNavEpisode};
-use crate::schema::{AgentStateRecord, ReplayStep};
-use crate::sensors::{compass, gps};
+use crate::schema::ReplayStep;
 
 /// Every measure of the episode so far.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -70,14 +69,9 @@ pub struct StepResult {
 }
 
 struct Running<'a> {
-    start: Point3,
-    start_rotation: Rotation,
-    pose: AgentPose,
+    agent: AgentRun,
     field: GeodesicField<'a>,
     objectgoal: u32,
-    steps: u32,
-    stop_called: bool,
-    previous_action: Option<u32>,
     distance: DistanceToGoal,
     success: Success,
     spl: Spl,
@@ -89,7 +83,6 @@ struct Running<'a> {
     peeks: Peeks,
     panoramic: PanoramicTurns,
     beeline: Beeline,
-    locobot: f32,
 }
 
 /// An ObjectNav environment over one [`SceneContext`].
@@ -173,21 +166,13 @@ impl Env for ObjectNavEnv<'_> {
         let nav = &self.ctx.nav;
         let position = nav.snap_point(&start)?.unwrap_or(start);
         let field = nav.geodesic_field(&view_points)?;
-        let pose = AgentPose {
-            position,
-            yaw: yaw_of(&start_rotation),
-            tilt: 0.0,
-        };
+        let agent = AgentRun::new(position, start_rotation);
+        let yaw = agent.pose.yaw;
         let turn = self.config.turn_deg.to_radians();
         let mut run = Running {
-            start: position,
-            start_rotation,
-            pose,
+            agent,
             field,
             objectgoal,
-            steps: 0,
-            stop_called: false,
-            previous_action: None,
             distance: DistanceToGoal::default(),
             success: Success::new(self.config.success_distance),
             spl: Spl::new(self.config.success_distance),
@@ -199,14 +184,13 @@ impl Env for ObjectNavEnv<'_> {
             peeks: Peeks::new(&self.ctx.rooms),
             panoramic: PanoramicTurns::new(turn),
             beeline: Beeline::default(),
-            locobot: 0.0,
         };
         let d = run.distance.reset(&run.field, &position)?;
         let info = StepInfo {
             step: 0,
             action: None,
             position,
-            yaw: pose.yaw,
+            yaw,
             collided: false,
             stop_called: false,
             distance_to_goal: d,
@@ -227,33 +211,24 @@ impl Env for ObjectNavEnv<'_> {
             .run
             .as_mut()
             .ok_or(TaskError::Lifecycle("step called before reset"))?;
-        if run.stop_called || run.steps >= config.max_steps {
-            return Err(TaskError::Lifecycle(
-                "step called after the episode ended; call reset",
-            ));
-        }
-        let did_collide = body_motion(&mut run.pose, action, config, nav, |_| Ok(true))?;
-        if action == Action::Stop {
-            run.stop_called = true;
-        }
-        run.steps += 1;
-        run.previous_action = Some(id);
-        run.locobot += locobot_seconds(action, config.turn_deg, config.forward_step);
-        let position = run.pose.position;
+        run.agent.check_running(config)?;
+        let did_collide = body_motion(&mut run.agent.pose, action, config, nav, |_| Ok(true))?;
+        run.agent.count(action, id, config);
+        let position = run.agent.pose.position;
         let d = run.distance.update(&run.field, &position)?;
         let info = StepInfo {
-            step: run.steps,
+            step: run.agent.steps,
             action: Some(action),
             position,
-            yaw: run.pose.yaw,
+            yaw: run.agent.pose.yaw,
             collided: did_collide,
-            stop_called: run.stop_called,
+            stop_called: run.agent.stop_called,
             distance_to_goal: d,
         };
         for m in measures_mut(run) {
             m.update(&info);
         }
-        let done = run.stop_called || run.steps >= config.max_steps;
+        let done = run.agent.done(config);
         let metrics = self.metrics().expect("running");
         Ok(StepResult {
             observations: self.observations()?,
@@ -270,17 +245,17 @@ impl Env for ObjectNavEnv<'_> {
             .ok_or(TaskError::Lifecycle("no episode"))?;
         let s = &self.config.sensor;
         let (rgb, depth, semantic) =
-            render_sensors(s, &r.pose, |camera| self.raster.render(camera))?;
+            render_sensors(s, &r.agent.pose, |camera| self.raster.render(camera))?;
         Ok(Observations {
             size: [s.width, s.height],
             rgb,
             depth,
             semantic,
-            gps: gps(&r.start, &r.start_rotation, &r.pose.position),
-            compass: compass(&r.start_rotation, &r.pose.rotation()),
+            gps: r.agent.gps(),
+            compass: r.agent.compass(),
             objectgoal: r.objectgoal,
             instruction_tokens: Vec::new(),
-            previous_action: r.previous_action,
+            previous_action: r.agent.previous_action,
         })
     }
 
@@ -288,7 +263,7 @@ impl Env for ObjectNavEnv<'_> {
     fn metrics(&self) -> Option<EpisodeMetrics> {
         let r = self.run.as_ref()?;
         Some(EpisodeMetrics {
-            steps: r.steps,
+            steps: r.agent.steps,
             distance_to_goal: r.distance.value(),
             success: r.success.value(),
             spl: r.spl.value(),
@@ -302,26 +277,24 @@ impl Env for ObjectNavEnv<'_> {
             strict_peeks: r.peeks.strict,
             panoramic_turns: r.panoramic.value() as u32,
             beeline: r.beeline.value(),
-            locobot_seconds: r.locobot,
+            locobot_seconds: r.agent.locobot,
             path_length: r.spl.walked(),
         })
     }
 
     fn pose(&self) -> Option<AgentPose> {
-        self.run.as_ref().map(|r| r.pose)
+        self.run.as_ref().map(|r| r.agent.pose)
     }
 
     fn done(&self) -> bool {
-        self.run
-            .as_ref()
-            .is_none_or(|r| r.stop_called || r.steps >= self.config.max_steps)
+        self.run.as_ref().is_none_or(|r| r.agent.done(&self.config))
     }
 
     fn record(&self, action: Action) -> Option<ReplayStep> {
-        let pose = self.run.as_ref()?.pose;
+        let agent = &self.run.as_ref()?.agent;
         Some(ReplayStep {
             action: action.name().into(),
-            agent_state: Some(AgentStateRecord::new(&pose.position, &pose.rotation())),
+            agent_state: Some(agent.state_record()),
             object_states: None,
             collision: None,
             extra: Default::default(),

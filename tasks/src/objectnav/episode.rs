@@ -2,6 +2,7 @@
 //! (`ObjectNav-v1`, with `reference_replay` as `-v2`), so Habitat's and
 //! Habitat-Web's files load here and homeseek's load there.
 
+use homeseek_geometry::InstanceId;
 use std::collections::BTreeMap;
 
 use homeseek_geometry::math::{Point3, Rotation, quat_from_xyzw};
@@ -33,7 +34,7 @@ pub struct ObjectGoal {
     #[serde(default)]
     pub radius: Option<f32>,
     /// Its instance id in the scene.
-    pub object_id: u32,
+    pub object_id: InstanceId,
     /// A name (`"<level>_<room>_<id>"` in MP3D).
     #[serde(default)]
     pub object_name: Option<String>,
@@ -64,7 +65,7 @@ pub struct EpisodeInfo {
     pub euclidean_distance: Option<f32>,
     /// That goal's instance id.
     #[serde(default)]
-    pub closest_goal_object_id: Option<u32>,
+    pub closest_goal_object_id: Option<InstanceId>,
     /// Other fields, kept.
     #[serde(flatten)]
     pub extra: BTreeMap<String, Value>,

@@ -104,7 +104,7 @@ impl Explorer {
         let nav = &ctx.nav;
         let (category, _) = crate::objectnav::ObjectNavDataset::default()
             .category_of(episode, &env.config().categories)?;
-        let goal_ids: BTreeSet<u32> = episode.goals.iter().map(|g| g.object_id).collect();
+        let goal_ids: BTreeSet<u32> = episode.goals.iter().map(|g| g.object_id.get()).collect();
         let preferred = room_prior(category);
         let config = env.config().clone();
         let raster = Rasterizer::new(&ctx.scene.mesh);
@@ -232,7 +232,7 @@ impl Explorer {
             let vps: Vec<Point3> = episode
                 .goals
                 .iter()
-                .filter(|g| g.object_id == id)
+                .filter(|g| g.object_id.get() == id)
                 .flat_map(|g| g.view_points.iter())
                 .map(|v| Point3::from(v.agent_state.position))
                 .collect();

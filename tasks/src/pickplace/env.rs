@@ -7,24 +7,27 @@
 //! `GRAB_RELEASE` is the magic pointer of `homeseek-physics`; every action
 //! but STOP advances physics by one 50 ms tick.
 
+use homeseek_geometry::InstanceId;
 use std::cell::RefCell;
 use std::collections::BTreeMap;
 
 use homeseek_geometry::TriMesh;
-use homeseek_geometry::math::{Point3, Pose, Rotation, Vector3, yaw_of, yaw_rotation};
+use homeseek_geometry::math::{Point3, Pose, Vector3, yaw_rotation};
 use homeseek_physics::{
     AgentBody, MagicPointer, PhysicsSettings, PhysicsWorld, PointerOutcome, PointerView,
 };
 use homeseek_render::{RasterOptions, Rasterizer};
 
 use crate::action::{Action, TaskKind};
+use crate::agent_run::AgentRun;
 use crate::env::{
     AgentPose, Env, Observations, SceneContext, SensorConfig, TaskConfig, body_motion,
     render_sensors,
 };
 use crate::error::TaskError;
+use crate::measures::PathRatio;
 use crate::pickplace::PickPlaceEpisode;
-use crate::schema::{AgentStateRecord, ObjectStateRecord, ReplayStep};
+use crate::schema::{ObjectStateRecord, ReplayStep};
 
 impl TaskConfig {
     /// The Pick-and-Place config of the paper: 0.15 m moves forward and
@@ -94,28 +97,22 @@ pub struct PickPlaceStep {
 }
 
 struct PpRun {
+    agent: AgentRun,
     world: PhysicsWorld,
     pointer: MagicPointer,
-    start: Point3,
-    start_rotation: Rotation,
-    pose: AgentPose,
-    steps: u32,
-    stop_called: bool,
-    previous_action: Option<u32>,
-    object: u32,
+    object: InstanceId,
     receptacle_center: Point3,
     receptacle_top: f32,
-    optimal: f32,
-    walked: f32,
+    /// SPL's `L / max(L, P)`, `L` = start → object + object → receptacle.
+    path: PathRatio,
     grabbed: bool,
     collisions: u32,
-    locobot: f32,
     tokens: Vec<u32>,
 }
 
 /// An object as a frame shows it: where physics had it (its displacement
 /// from the scene's pose) and whether it was held (and so hidden).
-type ObjectView = (u32, Pose, bool);
+type ObjectView = (InstanceId, Pose, bool);
 
 /// The scene as the last frame drew it: each pickable object's view, the
 /// object's triangles moved there, and the rasterizer over the static
@@ -123,7 +120,7 @@ type ObjectView = (u32, Pose, bool);
 /// rasterizer; one where some moved re-moves only those.
 struct RenderCache {
     objects: Vec<ObjectView>,
-    moved: BTreeMap<u32, (Pose, TriMesh)>,
+    moved: BTreeMap<InstanceId, (Pose, TriMesh)>,
     raster: Rasterizer<'static>,
 }
 
@@ -133,7 +130,7 @@ pub struct PickPlaceEnv<'a> {
     config: TaskConfig,
     body: AgentBody,
     static_mesh: TriMesh,
-    object_meshes: BTreeMap<u32, TriMesh>,
+    object_meshes: BTreeMap<InstanceId, TriMesh>,
     render: RefCell<Option<RenderCache>>,
     run: Option<PpRun>,
 }
@@ -246,7 +243,7 @@ impl<'a> PickPlaceEnv<'a> {
     /// The magic pointer's view from the current pose with another yaw and tilt.
     pub fn view_with(&self, yaw: f32, tilt: f32) -> Option<PointerView> {
         let r = self.run.as_ref()?;
-        Some(self.view_at(r.pose.position, yaw, tilt))
+        Some(self.view_at(r.agent.pose.position, yaw, tilt))
     }
 
     fn view_at(&self, position: Point3, yaw: f32, tilt: f32) -> PointerView {
@@ -331,18 +328,9 @@ impl Env for PickPlaceEnv<'_> {
             _ => f32::INFINITY,
         };
         self.run = Some(PpRun {
+            agent: AgentRun::new(position, start_rotation),
             world,
             pointer: MagicPointer::default(),
-            start: position,
-            start_rotation,
-            pose: AgentPose {
-                position,
-                yaw: yaw_of(&start_rotation),
-                tilt: 0.0,
-            },
-            steps: 0,
-            stop_called: false,
-            previous_action: None,
             object,
             receptacle_center: rec.aabb.center(),
             // "Above its top": above its placement surface. Habitat-Web's
@@ -354,11 +342,9 @@ impl Env for PickPlaceEnv<'_> {
                 .map(|s| s.height())
                 .fold(None, |m: Option<f32>, h| Some(m.map_or(h, |m| m.max(h))))
                 .unwrap_or(rec.aabb.max.y),
-            optimal,
-            walked: 0.0,
+            path: PathRatio::starting(optimal, position),
             grabbed: false,
             collisions: 0,
-            locobot: 0.0,
             tokens: episode.instruction.instruction_tokens.clone(),
         });
         self.observations()
@@ -370,23 +356,22 @@ impl Env for PickPlaceEnv<'_> {
         if self.run.is_none() {
             return Err(TaskError::Lifecycle("step called before reset"));
         }
-        if self.done() {
-            return Err(TaskError::Lifecycle(
-                "step called after the episode ended; call reset",
-            ));
-        }
+        self.run
+            .as_ref()
+            .expect("running")
+            .agent
+            .check_running(&self.config)?;
         let nav = &self.ctx.nav;
         let config = self.config.clone();
         let body = self.body;
         let view = {
             let r = self.run.as_ref().expect("running");
-            self.view_at(r.pose.position, r.pose.yaw, r.pose.tilt)
+            self.view_at(r.agent.pose.position, r.agent.pose.yaw, r.agent.pose.tilt)
         };
         let run = self.run.as_mut().expect("running");
         let mut pointer = None;
-        let before = run.pose.position;
         let world = &run.world;
-        let did_collide = body_motion(&mut run.pose, action, &config, nav, |end| {
+        let did_collide = body_motion(&mut run.agent.pose, action, &config, nav, |end| {
             Ok(world.agent_collision(&body, end)?.is_none())
         })?;
         match action {
@@ -413,21 +398,17 @@ impl Env for PickPlaceEnv<'_> {
                 }
                 pointer = Some(outcome);
             }
-            Action::Stop => run.stop_called = true,
-            _ => {} // the body's motion, above
+            _ => {} // the body's motion, above; STOP is counted below
         }
         if action != Action::Stop {
             run.world.step();
         }
-        run.walked += (run.pose.position - before).norm();
+        run.path.walk_to(run.agent.pose.position);
         if did_collide {
             run.collisions += 1;
         }
-        run.steps += 1;
-        run.previous_action = Some(id);
-        run.locobot +=
-            crate::behavior::locobot_seconds(action, config.turn_deg, config.forward_step);
-        let done = run.stop_called || run.steps >= config.max_steps;
+        run.agent.count(action, id, &config);
+        let done = run.agent.done(&config);
         Ok(PickPlaceStep {
             observations: self.observations()?,
             done,
@@ -443,18 +424,19 @@ impl Env for PickPlaceEnv<'_> {
             .as_ref()
             .ok_or(TaskError::Lifecycle("no episode"))?;
         let s = &self.config.sensor;
-        let (rgb, depth, semantic) =
-            render_sensors(s, &r.pose, |camera| self.render_world(&r.world, camera))?;
+        let (rgb, depth, semantic) = render_sensors(s, &r.agent.pose, |camera| {
+            self.render_world(&r.world, camera)
+        })?;
         Ok(Observations {
             size: [s.width, s.height],
             rgb,
             depth,
             semantic,
-            gps: crate::sensors::gps(&r.start, &r.start_rotation, &r.pose.position),
-            compass: crate::sensors::compass(&r.start_rotation, &r.pose.rotation()),
+            gps: r.agent.gps(),
+            compass: r.agent.compass(),
             objectgoal: 0,
             instruction_tokens: r.tokens.clone(),
-            previous_action: r.previous_action,
+            previous_action: r.agent.previous_action,
         })
     }
 
@@ -466,39 +448,30 @@ impl Env for PickPlaceEnv<'_> {
         let d =
             ((c.x - r.receptacle_center.x).powi(2) + (c.z - r.receptacle_center.z).powi(2)).sqrt();
         let holding = r.pointer.held().is_some();
-        let success = r.stop_called
+        let success = r.agent.stop_called
             && !holding
             && d <= self.config.success_distance
             && c.y > r.receptacle_top;
         let success = if success { 1.0 } else { 0.0 };
-        let ratio = if !r.optimal.is_finite() {
-            0.0
-        } else if r.optimal <= 0.0 && r.walked <= 0.0 {
-            1.0
-        } else {
-            r.optimal / r.optimal.max(r.walked)
-        };
         Some(PickPlaceMetrics {
-            steps: r.steps,
+            steps: r.agent.steps,
             success,
-            spl: success * ratio,
+            spl: success * r.path.ratio(),
             object_to_receptacle: d,
             holding,
             grabbed: r.grabbed,
             collisions: r.collisions,
-            path_length: r.walked,
-            locobot_seconds: r.locobot,
+            path_length: r.path.walked(),
+            locobot_seconds: r.agent.locobot,
         })
     }
 
     fn pose(&self) -> Option<AgentPose> {
-        self.run.as_ref().map(|r| r.pose)
+        self.run.as_ref().map(|r| r.agent.pose)
     }
 
     fn done(&self) -> bool {
-        self.run
-            .as_ref()
-            .is_none_or(|r| r.stop_called || r.steps >= self.config.max_steps)
+        self.run.as_ref().is_none_or(|r| r.agent.done(&self.config))
     }
 
     /// The current state as a replay step (agent and object states).
@@ -521,11 +494,11 @@ impl Env for PickPlaceEnv<'_> {
         let mut extra = BTreeMap::new();
         extra.insert(
             "gripped_object_id".to_string(),
-            serde_json::json!(r.pointer.held().map_or(-1, |h| h as i64)),
+            serde_json::json!(r.pointer.held().map_or(-1, |h| i64::from(h.get()))),
         );
         Some(ReplayStep {
             action: action.name().into(),
-            agent_state: Some(AgentStateRecord::new(&r.pose.position, &r.pose.rotation())),
+            agent_state: Some(r.agent.state_record()),
             object_states: Some(objects),
             collision: None,
             extra,

@@ -2,6 +2,7 @@
 //! (`reference/habitat_web.md` §1.7 and §3), instructions and their tokens,
 //! and episode generation on homeseek scenes.
 
+use homeseek_geometry::InstanceId;
 use std::collections::BTreeMap;
 
 use homeseek_geometry::math::{Point3, quat_to_xyzw, yaw_rotation};
@@ -18,7 +19,7 @@ use crate::schema::{DatasetLimits, ReplayStep, SCHEMA_VERSION, check_schema, gzi
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PickPlaceObject {
     /// Its id: homeseek writes the scene's instance id.
-    pub object_id: u32,
+    pub object_id: InstanceId,
     /// Habitat-Web's object config path; homeseek writes `"homeseek/<category>"`.
     pub object_template: String,
     /// Its position.
