@@ -374,31 +374,29 @@ impl Env for PickPlaceEnv<'_> {
         let did_collide = body_motion(&mut run.agent.pose, action, &config, nav, |end| {
             Ok(world.agent_collision(&body, end)?.is_none())
         })?;
-        match action {
-            Action::GrabRelease => {
-                let filter = |landing: &Point3| -> Result<(), String> {
-                    let snapped = nav
-                        .snap_point(landing)
-                        .map_err(|e| e.to_string())?
-                        .ok_or_else(|| "the landing spot is off the navmesh".to_string())?;
-                    let r = nav.island_radius_at(&snapped).map_err(|e| e.to_string())?;
-                    if r < DROP_ISLAND_RADIUS {
-                        return Err(format!(
-                            "the landing spot's island radius {r:.2} m is under {DROP_ISLAND_RADIUS} m"
-                        ));
-                    }
-                    Ok(())
-                };
-                let outcome = run
-                    .pointer
-                    .grab_or_release(&mut run.world, &view, &filter)?;
-                if matches!(outcome, PointerOutcome::Grabbed { instance_id, .. } if instance_id == run.object)
-                {
-                    run.grabbed = true;
+        // Other actions are the body's motion, above; STOP is counted below.
+        if action == Action::GrabRelease {
+            let filter = |landing: &Point3| -> Result<(), String> {
+                let snapped = nav
+                    .snap_point(landing)
+                    .map_err(|e| e.to_string())?
+                    .ok_or_else(|| "the landing spot is off the navmesh".to_string())?;
+                let r = nav.island_radius_at(&snapped).map_err(|e| e.to_string())?;
+                if r < DROP_ISLAND_RADIUS {
+                    return Err(format!(
+                        "the landing spot's island radius {r:.2} m is under {DROP_ISLAND_RADIUS} m"
+                    ));
                 }
-                pointer = Some(outcome);
+                Ok(())
+            };
+            let outcome = run
+                .pointer
+                .grab_or_release(&mut run.world, &view, &filter)?;
+            if matches!(outcome, PointerOutcome::Grabbed { instance_id, .. } if instance_id == run.object)
+            {
+                run.grabbed = true;
             }
-            _ => {} // the body's motion, above; STOP is counted below
+            pointer = Some(outcome);
         }
         if action != Action::Stop {
             run.world.step();
