@@ -22,6 +22,7 @@
 
 mod agent;
 mod error;
+mod object;
 mod placement;
 mod pointer;
 mod settings;

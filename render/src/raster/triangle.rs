@@ -1,0 +1,310 @@
+//! One triangle at a time: a camera's view (world to camera to screen,
+//! frustum planes), near-plane clipping, the per-pixel depth plane and the
+//! scan conversion over a tile, with the small vector helpers they share.
+use super::Cluster;
+use crate::camera::Camera;
+
+/// A camera's view of the mesh: the world-to-camera transform, every
+/// vertex in camera space and on screen, and the frustum planes.
+pub(super) struct View {
+    pub(super) camera: Camera,
+    pub(super) rot: [[f32; 3]; 3],
+    pub(super) trans: [f32; 3],
+    /// Inward frustum planes `n·p + d >= 0` in camera space.
+    pub(super) planes: [[f32; 4]; 6],
+}
+
+impl View {
+    #[inline]
+    pub(super) fn new(camera: &Camera) -> View {
+        let inv = camera.pose.inverse();
+        let m = inv.rotation.to_rotation_matrix();
+        let m = m.matrix();
+        let rot = [0, 1, 2].map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]]);
+        let t = inv.translation.vector;
+        let trans = [t.x, t.y, t.z];
+        let mut view = View {
+            camera: *camera,
+            rot,
+            trans,
+            planes: [[0.0; 4]; 6],
+        };
+        let c = camera;
+        let (w, h) = (c.width as f32, c.height as f32);
+        view.planes = [
+            [0.0, 0.0, -1.0, -c.near],
+            [0.0, 0.0, 1.0, c.far],
+            [c.fx, 0.0, -c.cx, 0.0],
+            [-c.fx, 0.0, -(w - c.cx), 0.0],
+            [0.0, -c.fy, -c.cy, 0.0],
+            [0.0, c.fy, -(h - c.cy), 0.0],
+        ];
+        view
+    }
+
+    #[inline]
+    pub(super) fn to_camera(&self, p: [f32; 3]) -> [f32; 3] {
+        let r = &self.rot;
+        let row = |i: usize| r[i][0] * p[0] + r[i][1] * p[1] + r[i][2] * p[2] + self.trans[i];
+        [row(0), row(1), row(2)]
+    }
+
+    #[inline]
+    pub(super) fn project(&self, c: [f32; 3]) -> [f32; 3] {
+        let iz = 1.0 / -c[2];
+        let cam = &self.camera;
+        [cam.cx + cam.fx * c[0] * iz, cam.cy - cam.fy * c[1] * iz, iz]
+    }
+
+    /// Conservative box-against-frustum test in camera space.
+    #[inline]
+    pub(super) fn box_visible(&self, cl: &Cluster) -> bool {
+        let c = self.to_camera(cl.center);
+        let r = &self.rot;
+        let ext = |i: usize| {
+            r[i][0].abs() * cl.half[0] + r[i][1].abs() * cl.half[1] + r[i][2].abs() * cl.half[2]
+        };
+        let e = [ext(0), ext(1), ext(2)];
+        self.planes.iter().all(|p| {
+            p[0] * c[0]
+                + p[1] * c[1]
+                + p[2] * c[2]
+                + p[3]
+                + p[0].abs() * e[0]
+                + p[1].abs() * e[1]
+                + p[2].abs() * e[2]
+                >= 0.0
+        })
+    }
+
+    /// `(1/far, 1/near)`: the accepted range of the z-buffer's `1/depth`.
+    #[inline]
+    pub(super) fn depth_range(&self) -> (f32, f32) {
+        (1.0 / self.camera.far, 1.0 / self.camera.near)
+    }
+}
+
+/// A triangle on screen `[x, y, 1/depth]`, its index and depth plane.
+#[cfg(feature = "rayon")]
+pub(super) type ScreenTriangle = ([[f32; 3]; 3], u32, DepthPlane);
+
+/// `1/depth` over the screen for a triangle's plane: with the plane
+/// `n·p = k` in camera space and the pixel ray `d = ((x - cx)/fx,
+/// -(y - cy)/fy, -1)`, depth is `k / n·d`, so `1/depth` is linear in the
+/// pixel coordinates. Taken from the camera-space triangle (not the
+/// projected or clipped one) it keeps full precision for triangles reaching
+/// far off screen.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct DepthPlane {
+    pub(super) gx: f32,
+    pub(super) gy: f32,
+    pub(super) g0: f32,
+    pub(super) cx: f32,
+    pub(super) cy: f32,
+}
+
+impl DepthPlane {
+    #[inline]
+    pub(super) fn new(cam: &Camera, n: [f32; 3], k: f32) -> DepthPlane {
+        DepthPlane {
+            gx: n[0] / (cam.fx * k),
+            gy: -n[1] / (cam.fy * k),
+            g0: -n[2] / k,
+            cx: cam.cx,
+            cy: cam.cy,
+        }
+    }
+
+    /// `1/depth` at `x = cx` on the row through `y`.
+    #[inline]
+    pub(super) fn row(&self, y: f32) -> f32 {
+        self.g0 + self.gy * (y - self.cy)
+    }
+}
+
+/// A pixel rectangle `[x0, x1) × [y0, y1)`.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Rect {
+    pub(super) x0: u32,
+    pub(super) y0: u32,
+    pub(super) x1: u32,
+    pub(super) y1: u32,
+}
+
+impl Rect {
+    #[cfg(feature = "rayon")]
+    #[inline]
+    pub(super) fn whole(w: u32, h: u32) -> Rect {
+        Rect {
+            x0: 0,
+            y0: 0,
+            x1: w,
+            y1: h,
+        }
+    }
+}
+
+/// The inclusive range of pixels inside `rect` whose centres lie in the
+/// triangle's screen box, or `None` when there are none.
+#[inline]
+pub(super) fn pixel_box(s: &[[f32; 3]; 3], rect: Rect) -> Option<(u32, u32, u32, u32)> {
+    let min_x = s[0][0].min(s[1][0]).min(s[2][0]);
+    let max_x = s[0][0].max(s[1][0]).max(s[2][0]);
+    let min_y = s[0][1].min(s[1][1]).min(s[2][1]);
+    let max_y = s[0][1].max(s[1][1]).max(s[2][1]);
+    // Pixel px is covered when px + 0.5 lies in [min, max].
+    let x0 = ceil(min_x - 0.5).max(rect.x0 as f32);
+    let x1 = floor(max_x - 0.5).min(rect.x1 as f32 - 1.0);
+    let y0 = ceil(min_y - 0.5).max(rect.y0 as f32);
+    let y1 = floor(max_y - 0.5).min(rect.y1 as f32 - 1.0);
+    // Also false for NaN.
+    if x0 <= x1 && y0 <= y1 {
+        Some((x0 as u32, y0 as u32, x1 as u32, y1 as u32))
+    } else {
+        None
+    }
+}
+
+/// Scans one screen triangle over the pixels of `rect`: the buffers are
+/// `rect`-local, row-major. Keeps the nearest `1/depth` within `range` and
+/// writes `id` where it wins. Each row's span and each pixel's `1/depth`
+/// come from the triangle and the pixel centre alone, so any tiling gives
+/// the same result.
+#[inline]
+pub(super) fn raster_triangle(
+    s: &[[f32; 3]; 3],
+    plane: &DepthPlane,
+    id: u32,
+    rect: Rect,
+    z: &mut [f32],
+    ids: &mut [u32],
+    (far_inv, near_inv): (f32, f32),
+) {
+    let Some((x0, y0, x1, y1)) = pixel_box(s, rect) else {
+        return;
+    };
+    let [a, b, c] = *s;
+    let area = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+    if area.abs() <= 1e-12 || area.is_nan() {
+        return;
+    }
+    let sign = if area > 0.0 { 1.0 } else { -1.0 };
+    let stride = (rect.x1 - rect.x0) as usize;
+    // Edges as (from, to); inside is where every edge function has the
+    // area's sign.
+    let edges = [(b, c), (c, a), (a, b)];
+    // Spans widen by this many pixels on each side, so that the pixel
+    // centres on an edge shared by two triangles are covered by at least
+    // one of them whatever the rounding.
+    const SLACK: f32 = 1e-4;
+    let (bx0, bx1) = (x0 as f32, x1 as f32);
+    for py in y0..=y1 {
+        let y = py as f32 + 0.5;
+        let (mut lo, mut hi) = (bx0 + 0.5, bx1 + 0.5);
+        let mut empty = false;
+        for (p, q) in edges {
+            // e(x) = (q.x - p.x)(y - p.y) - (q.y - p.y)(x - p.x)
+            let r = (q[0] - p[0]) * (y - p[1]);
+            let d = (q[1] - p[1]) * sign;
+            if d > 0.0 {
+                hi = hi.min(p[0] + r * sign / d + SLACK);
+            } else if d < 0.0 {
+                lo = lo.max(p[0] + r * sign / d - SLACK);
+            } else if r * sign < 0.0 {
+                empty = true;
+            }
+        }
+        if empty || lo > hi || lo.is_nan() || hi.is_nan() {
+            continue;
+        }
+        let first = ceil(lo - 0.5).max(bx0) as u32;
+        let last = floor(hi - 0.5).min(bx1) as u32;
+        if first > last {
+            continue;
+        }
+        let base = plane.row(y);
+        let row = (py - rect.y0) as usize * stride;
+        let zs = &mut z[row + (first - rect.x0) as usize..=row + (last - rect.x0) as usize];
+        let is = &mut ids[row + (first - rect.x0) as usize..=row + (last - rect.x0) as usize];
+        for (k, (zp, ip)) in zs.iter_mut().zip(is.iter_mut()).enumerate() {
+            let iz = base + plane.gx * ((first + k as u32) as f32 + 0.5 - plane.cx);
+            if iz > *zp && iz >= far_inv && iz <= near_inv {
+                *zp = iz;
+                *ip = id;
+            }
+        }
+    }
+}
+
+/// For the ray from the camera centre along `d` and the camera-space
+/// triangle `p`, the barycentric coordinates of the hit are `u = d·A / d·D`
+/// and `v = d·B / d·D` (Möller-Trumbore with the triple products
+/// rearranged): returns `(A, B, D)`.
+#[inline]
+pub(super) fn barycentric_vectors(p: [[f32; 3]; 3]) -> ([f32; 3], [f32; 3], [f32; 3]) {
+    let e1 = sub(p[1], p[0]);
+    let e2 = sub(p[2], p[0]);
+    let tv = [-p[0][0], -p[0][1], -p[0][2]];
+    (cross(e2, tv), cross(tv, e1), cross(e2, e1))
+}
+
+/// Clips a camera-space triangle to the half-space in front of the near
+/// plane (`-z >= near`), giving 0, 3 or 4 vertices (Sutherland-Hodgman).
+#[inline]
+pub(super) fn clip_near(v: &[[f32; 3]; 3], near: f32) -> ([[f32; 3]; 4], usize) {
+    let inside = |c: &[f32; 3]| -c[2] >= near;
+    let mut out = [[0.0; 3]; 4];
+    let mut n = 0;
+    for i in 0..3 {
+        let (a, b) = (v[i], v[(i + 1) % 3]);
+        if inside(&a) {
+            out[n] = a;
+            n += 1;
+        }
+        if inside(&a) != inside(&b) {
+            let t = (-near - a[2]) / (b[2] - a[2]);
+            let lerp = |k: usize| a[k] + (b[k] - a[k]) * t;
+            out[n] = [lerp(0), lerp(1), lerp(2)];
+            // Exactly on the plane, whatever the rounding of t.
+            out[n][2] = -near;
+            n += 1;
+        }
+    }
+    (out, n)
+}
+
+/// `floor` for the rasterizer's ranges, inlined (libm's is a call):
+/// exact for every f32; NaN and infinities pass through.
+#[inline]
+pub(super) fn floor(x: f32) -> f32 {
+    // Beyond 2^23 every f32 is an integer.
+    if x.abs() >= 8_388_608.0 || x.is_nan() {
+        return x;
+    }
+    let i = x as i32 as f32;
+    if i > x { i - 1.0 } else { i }
+}
+
+#[inline]
+pub(super) fn ceil(x: f32) -> f32 {
+    -floor(-x)
+}
+
+#[inline]
+pub(super) fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+#[inline]
+pub(super) fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[inline]
+pub(super) fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
