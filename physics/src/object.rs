@@ -24,7 +24,7 @@ pub struct ObjectSpec {
     pub points: Vec<Point3>,
     /// Where its frame starts in the world.
     pub pose: Pose,
-    /// Mass in kg, or `None` for [`PhysicsSettings::density`] times the hull's volume.
+    /// Mass in kg, or `None` for [`PhysicsSettings::density`](crate::PhysicsSettings::density) times the hull's volume.
     pub mass: Option<f32>,
     /// Other objects go on it, so the magic pointer does not pick it up.
     pub receptacle: bool,
