@@ -250,4 +250,25 @@ fn artefacts_refuse_newer_schemas_and_name_missing_keys() {
     assert!(e.to_string().contains("missing field `table`"), "{e}");
     let e = RunMetrics::from_json("not json", "m.json").unwrap_err();
     assert!(e.to_string().starts_with("m.json: "), "{e}");
+    // The cause is printed once: the message holds it, and no source repeats it.
+    assert!(std::error::Error::source(&e).is_none());
+    // A trainer that cannot train is a config error before anything runs,
+    // naming the config and the field, its cause printed once.
+    let mut config = ExperimentConfig::from_toml(TINY, "tiny.toml").unwrap();
+    config.trainer.chunk = 0;
+    let e = run(&config, &homeseek_experiment::Silent)
+        .err()
+        .expect("a trainer that cannot train");
+    assert!(e.to_string().starts_with("tiny: trainer: "), "{e}");
+    let mut chain = vec![e.to_string()];
+    let mut cause = std::error::Error::source(&e);
+    while let Some(c) = cause {
+        chain.push(c.to_string());
+        cause = c.source();
+    }
+    for (k, a) in chain.iter().enumerate() {
+        for b in &chain[k + 1..] {
+            assert!(!a.contains(b.as_str()), "{a:?} repeats {b:?}");
+        }
+    }
 }

@@ -31,9 +31,9 @@ fn parse<T: DeserializeOwned>(text: &str, what: &str) -> Result<T> {
         #[serde(default = "first_version")]
         homeseek_schema: u32,
     }
-    let artefact = |source| ExperimentError::Artefact {
+    let artefact = |error| ExperimentError::Artefact {
         what: what.to_string(),
-        source,
+        error,
     };
     let probe: Probe = serde_json::from_str(text).map_err(artefact)?;
     if probe.homeseek_schema > ARTEFACT_SCHEMA {

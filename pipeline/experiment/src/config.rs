@@ -143,6 +143,8 @@ impl ExperimentConfig {
         self.policy
             .validate()
             .map_err(|e| bad(format!("policy: {e}")))?;
+        homeseek_learn::Trainer::new(self.trainer.clone())
+            .map_err(|e| bad(format!("trainer: {e}")))?;
         if self.train_homes == 0
             || self.val_homes == 0
             || self.demos_per_home == 0

@@ -33,14 +33,15 @@ pub enum ExperimentError {
         /// The newest version this build reads.
         supported: u32,
     },
-    /// An artefact that is not what its type says.
-    #[error("{what}: {source}")]
+    /// An artefact that is not what its type says. The parser's complaint
+    /// is part of the message, not a separate cause, so a printed chain
+    /// says it once.
+    #[error("{what}: {error}")]
     Artefact {
         /// The artefact.
         what: String,
         /// The parser's complaint.
-        #[source]
-        source: serde_json::Error,
+        error: serde_json::Error,
     },
     /// Training one of the two imitators failed.
     #[error("training on the {demonstrations} demonstrations")]
