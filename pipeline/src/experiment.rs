@@ -20,6 +20,8 @@ use crate::layout::{DatasetLayout, write};
 /// The presets shipped with the experiment library.
 #[derive(Clone, Copy, ValueEnum)]
 pub enum PresetArg {
+    /// A smoke test of every stage in seconds (its numbers mean nothing).
+    Tiny,
     /// A small study that finishes in about two minutes on two cores.
     Quick,
     /// The quick model on more data, with a dataset-size sweep (under a
@@ -33,6 +35,7 @@ pub enum PresetArg {
 impl From<PresetArg> for Preset {
     fn from(p: PresetArg) -> Preset {
         match p {
+            PresetArg::Tiny => Preset::Tiny,
             PresetArg::Quick => Preset::Quick,
             PresetArg::Medium => Preset::Medium,
             PresetArg::Full => Preset::Full,

@@ -3,49 +3,8 @@
 mod common;
 use common::*;
 
-const TINY: &str = r#"
-name = "tiny"
-train_homes = 1
-train_seed = 3
-val_homes = 1
-val_seed = 900
-rooms = "3-4"
-demos_per_home = 3
-val_episodes_per_home = 2
-image_size = 16
-epochs = 2
-sample_actions = true
-select_every = 1
-select_homes = 1
-select_episodes_per_home = 2
-select_seed = 5000
-sweep = [0.5]
-
-[policy]
-actions = 6
-image_size = [16, 16]
-rgb = true
-depth = true
-semantic_mask = true
-cnn_channels = [8]
-cnn_groups = 4
-visual_features = 16
-embed = 8
-gps = true
-compass = true
-goal_categories = 21
-instruction_vocab = 0
-instruction_hidden = 0
-hidden = 32
-layers = 2
-
-[trainer]
-chunk = 16
-envs = 4
-lr = 1e-3
-max_grad_norm = 0.2
-seed = 0
-"#;
+/// The tiny preset: one training home, two unseen homes of two episodes.
+const TINY: &str = homeseek_experiment::Preset::Tiny.text();
 
 #[test]
 fn a_tiny_run_writes_every_artefact() {
@@ -73,7 +32,7 @@ fn a_tiny_run_writes_every_artefact() {
         let s = table[row]["success"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&s), "{row}");
         assert!(table[row]["spl"].as_f64().is_some());
-        assert_eq!(table[row]["episodes"], 2);
+        assert_eq!(table[row]["episodes"], 4);
     }
     assert_eq!(table["shortest_path_demonstrator"]["success"], 1.0);
     let run = runs.join("tiny");
@@ -82,7 +41,7 @@ fn a_tiny_run_writes_every_artefact() {
     }
     let metrics: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(run.join("metrics.json")).unwrap()).unwrap();
-    assert_eq!(metrics["episodes"].as_array().unwrap().len(), 2);
+    assert_eq!(metrics["episodes"].as_array().unwrap().len(), 4);
     // Every episode's actions add up to its steps.
     for e in metrics["episodes"].as_array().unwrap() {
         for row in ["il_explorer", "shortest_path_demonstrator"] {
@@ -125,7 +84,7 @@ fn a_tiny_run_writes_every_artefact() {
     assert!((0.0..=1.0).contains(&sweep[0]["il_explorer"]["success"].as_f64().unwrap()));
     // A top-down map per unseen home, with four paths from the start.
     let traj = metrics["trajectories"].as_array().unwrap();
-    assert_eq!(traj.len(), 1);
+    assert_eq!(traj.len(), 2);
     let fig = run.join(traj[0]["figure"].as_str().unwrap());
     assert_eq!(&std::fs::read(&fig).unwrap()[1..4], b"PNG");
     for row in ["il_shortest_path", "explorer_demonstrator"] {
@@ -152,7 +111,7 @@ fn a_tiny_run_writes_every_artefact() {
     let content = std::fs::read_dir(run.join("datasets/objectnav/val/content"))
         .unwrap()
         .count();
-    assert_eq!(content, 1);
+    assert_eq!(content, 2);
     // Every split of the run's datasets is complete: `eval` reads the run
     // folder as it is, with the run's own checkpoint and scenes.
     let s = |p: std::path::PathBuf| p.to_str().unwrap().to_string();
@@ -170,7 +129,7 @@ fn a_tiny_run_writes_every_artefact() {
     ]);
     assert!(ok, "{err}");
     let agg: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert_eq!(agg["episodes"], 2);
+    assert_eq!(agg["episodes"], 4);
     for split in ["train", "val", "select"] {
         let f = run.join(format!("datasets/objectnav/{split}/{split}.json.gz"));
         assert!(f.is_file(), "{}", f.display());
@@ -208,7 +167,7 @@ fn a_tiny_run_writes_every_artefact() {
         .filter_map(|e| e.ok())
         .filter(|e| e.file_name().to_string_lossy().contains("topdown_"))
         .collect();
-    assert_eq!(maps.len(), 1);
+    assert_eq!(maps.len(), 2);
     let (ok, _, err) = homeseek(&[
         "report",
         dir.join("nowhere").to_str().unwrap(),
@@ -410,7 +369,7 @@ fn train_then_eval_from_the_command_line() {
 
 #[test]
 fn the_shipped_configs_parse() {
-    for f in ["quick.toml", "medium.toml", "full.toml"] {
+    for f in ["tiny.toml", "quick.toml", "medium.toml", "full.toml"] {
         let text = std::fs::read_to_string(
             concat!(env!("CARGO_MANIFEST_DIR"), "/experiment/presets/").to_string() + f,
         )

@@ -135,6 +135,25 @@ impl<'a> Rasterizer<'a> {
 
     /// Prepares `mesh` for rendering.
     pub fn with_options(mesh: &'a TriMesh, options: RasterOptions) -> Self {
+        Self::prepare(Cow::Borrowed(mesh), options)
+    }
+
+    /// Prepares a mesh it keeps: a renderer that can live as long as its
+    /// owner (an env that rebuilds its scene's mesh when objects move).
+    ///
+    /// ```
+    /// use homeseek_geometry::TriMesh;
+    /// use homeseek_render::{Rasterizer, RasterOptions};
+    /// let raster = Rasterizer::owning(TriMesh::new(), RasterOptions::default());
+    /// assert_eq!(raster.mesh().num_triangles(), 0);
+    /// ```
+    pub fn owning(mesh: TriMesh, options: RasterOptions) -> Rasterizer<'static> {
+        Rasterizer::prepare(Cow::Owned(mesh), options)
+    }
+
+    /// Shading, clusters and their local vertex lists, borrowed or owned.
+    fn prepare(held: Cow<'a, TriMesh>, options: RasterOptions) -> Self {
+        let mesh: &TriMesh = &held;
         let l = light();
         let shade = (0..mesh.num_triangles())
             .map(|i| {
@@ -204,37 +223,7 @@ impl<'a> Rasterizer<'a> {
             cl.vertices = (first as u32, cluster_vertices.len() as u32);
         }
         Rasterizer {
-            mesh: Cow::Borrowed(mesh),
-            shade,
-            order,
-            local,
-            cluster_vertices,
-            clusters,
-            options,
-        }
-    }
-
-    /// Prepares a mesh it keeps: a renderer that can live as long as its
-    /// owner (an env that rebuilds its scene's mesh when objects move).
-    ///
-    /// ```
-    /// use homeseek_geometry::TriMesh;
-    /// use homeseek_render::{Rasterizer, RasterOptions};
-    /// let raster = Rasterizer::owning(TriMesh::new(), RasterOptions::default());
-    /// assert_eq!(raster.mesh().num_triangles(), 0);
-    /// ```
-    pub fn owning(mesh: TriMesh, options: RasterOptions) -> Rasterizer<'static> {
-        let Rasterizer {
-            shade,
-            order,
-            local,
-            cluster_vertices,
-            clusters,
-            options,
-            ..
-        } = Rasterizer::with_options(&mesh, options);
-        Rasterizer {
-            mesh: Cow::Owned(mesh),
+            mesh: held,
             shade,
             order,
             local,

@@ -13,49 +13,7 @@ use homeseek_experiment::{
 use homeseek_learn::Trainer;
 use homeseek_tasks::{ObjectNavDataset, ObjectNavEnv, SceneContext};
 
-const TINY: &str = r#"
-name = "tiny"
-train_homes = 1
-train_seed = 3
-val_homes = 2
-val_seed = 900
-rooms = "3-4"
-demos_per_home = 3
-val_episodes_per_home = 2
-image_size = 16
-epochs = 2
-sample_actions = true
-select_every = 1
-select_homes = 1
-select_episodes_per_home = 2
-select_seed = 5000
-sweep = [0.5]
-
-[policy]
-actions = 6
-image_size = [16, 16]
-rgb = true
-depth = true
-semantic_mask = true
-cnn_channels = [8]
-cnn_groups = 4
-visual_features = 16
-embed = 8
-gps = true
-compass = true
-goal_categories = 21
-instruction_vocab = 0
-instruction_hidden = 0
-hidden = 32
-layers = 2
-
-[trainer]
-chunk = 16
-envs = 4
-lr = 1e-3
-max_grad_norm = 0.2
-seed = 0
-"#;
+const TINY: &str = homeseek_experiment::Preset::Tiny.text();
 
 /// What the observer saw: per stage (by its label) begins, units, ends,
 /// epochs; and the notes.

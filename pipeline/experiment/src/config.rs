@@ -85,6 +85,8 @@ fn default_select_seed() -> u64 {
 /// The experiments shipped in `pipeline/experiment/presets/`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Preset {
+    /// A smoke test of every stage in seconds (its numbers mean nothing).
+    Tiny,
     /// A small study that finishes in about two minutes on two cores.
     Quick,
     /// The quick model on more data, with a dataset-size sweep (under a
@@ -97,11 +99,12 @@ pub enum Preset {
 
 impl Preset {
     /// Every preset, smallest first.
-    pub const ALL: [Preset; 3] = [Preset::Quick, Preset::Medium, Preset::Full];
+    pub const ALL: [Preset; 4] = [Preset::Tiny, Preset::Quick, Preset::Medium, Preset::Full];
 
     /// The preset's TOML text.
-    pub fn text(self) -> &'static str {
+    pub const fn text(self) -> &'static str {
         match self {
+            Preset::Tiny => include_str!("../presets/tiny.toml"),
             Preset::Quick => include_str!("../presets/quick.toml"),
             Preset::Medium => include_str!("../presets/medium.toml"),
             Preset::Full => include_str!("../presets/full.toml"),
