@@ -3,6 +3,15 @@
 //! dining room, a toilet and a sink in a bathroom, ...), with the chance of
 //! each optional piece and where it goes, then small pickable objects on the
 //! room's receptacles.
+//!
+//! The priors are written as code, one arm per room type, rather than as a
+//! table of (category, probability, mode) rows: later pieces depend on
+//! earlier ones (cushions on the sofa that was placed, chairs around the
+//! table, a counter beside the sink, stools facing the counter's wall, a
+//! failed dining room when no chair fits), sizes depend on the room's
+//! extent, and the order of the random draws is each home's identity, so a
+//! table interpreter would have to encode all of that and reproduce the
+//! draw order exactly to keep every seed's home.
 
 use alloc::vec::Vec;
 
