@@ -1,4 +1,5 @@
-//! Every loader against hostile bytes: valid files with bytes flipped and
+//! Every loader against hostile bytes (scenes, navmeshes, datasets,
+//! checkpoints, run artefacts): valid files with bytes flipped and
 //! tails cut off, and plain garbage. Each must return a value or an error,
 //! never panic, and stay within its limits.
 //!
@@ -11,6 +12,10 @@
 
 use std::sync::OnceLock;
 
+use homeseek_experiment::{
+    ARTEFACT_SCHEMA, EpochRecord, EvalEpisode, EvalMetrics, ExperimentConfig, Preset, RunMetrics,
+    TrainMetrics,
+};
 use homeseek_geometry::formats::{LoadLimits, glb, obj, semantic};
 use homeseek_geometry::procgen::{HomeParams, generate_home};
 use homeseek_geometry::{Point3, Scene};
@@ -169,6 +174,42 @@ fn checkpoint() -> &'static Checkpoint {
 }
 
 /// Queries a loaded navmesh the way `homeseek nav path` does.
+/// The run artefacts of the tiny experiment, as their files hold them.
+fn run_artefacts() -> &'static [String; 3] {
+    static A: OnceLock<[String; 3]> = OnceLock::new();
+    A.get_or_init(|| {
+        let config = ExperimentConfig::preset(Preset::Tiny);
+        let r = homeseek_experiment::run(&config, &homeseek_experiment::Silent).unwrap();
+        let m = &r.metrics;
+        let eval = EvalMetrics {
+            homeseek_schema: ARTEFACT_SCHEMA,
+            aggregate: m.table.il_explorer.clone(),
+            episodes: m
+                .episodes
+                .iter()
+                .map(|e| EvalEpisode {
+                    scene: e.scene.clone(),
+                    episode: e.episode.clone(),
+                    rollout: e.methods.il_explorer.clone(),
+                })
+                .collect(),
+        };
+        let train = TrainMetrics {
+            homeseek_schema: ARTEFACT_SCHEMA,
+            trajectories: 3,
+            steps: 90,
+            inflection_coefficient: 2.5,
+            epochs: vec![EpochRecord {
+                loss: 1.7,
+                accuracy: 0.4,
+                chunks: 2,
+            }],
+            checkpoint: "runs/x/checkpoints/policy".into(),
+        };
+        [m.to_json(), train.to_json(), eval.to_json()]
+    })
+}
+
 fn exercise(nav: &NavMesh) {
     let b = nav.bounds();
     let (a, c) = (b.min, b.max);
@@ -246,6 +287,16 @@ proptest! {
             Checkpoint { tensors: d.apply(&good.tensors), meta: good.meta.clone() }
         };
         let _ = Trainer::resume(&ckpt);
+    }
+
+    #[test]
+    fn run_artefacts_json(d in damage(), which in 0usize..3) {
+        let text = String::from_utf8_lossy(&d.apply(run_artefacts()[which].as_bytes())).into_owned();
+        match which {
+            0 => drop(RunMetrics::from_json(&text, "metrics.json")),
+            1 => drop(TrainMetrics::from_json(&text, "train_metrics.json")),
+            _ => drop(EvalMetrics::from_json(&text, "eval.json")),
+        }
     }
 }
 
