@@ -4,8 +4,10 @@
 //! only the determinism probe: built as a `wasm32-unknown-unknown` cdylib and
 //! run under Node by `.ci/run`, it must give the same scene fingerprints as
 //! the native build (`tests/tests/determinism.rs` holds the golden values),
-//! and the same physics (object poses after a scripted sequence of throws,
-//! a grab and a release).
+//! the same physics (object poses after a scripted sequence of throws, a
+//! grab and a release), and the same ObjectNav episodes (navmesh, episode
+//! generation, exact geodesics, the demonstrators, every measure and every
+//! rendered RGB, depth and semantic pixel): what the browser client runs.
 
 use homeseek_geometry::ObjectCategory;
 use homeseek_geometry::math::{Point3, Pose, Vector3, yaw_rotation};
@@ -111,4 +113,122 @@ fn physics_sequence(seed: u64, ticks: u32) -> Option<u64> {
         world.step();
     }
     Some(world.state_hash())
+}
+
+/// The ObjectNav fingerprint of the 4-room home for `seed`: its navmesh,
+/// `episodes` generated episodes, each played by the shortest-path
+/// demonstrator and the explorer with 24×24 RGB-D and semantic sensors; an
+/// FNV-1a hash over every step's pose and observation bits and every
+/// episode's measures. 0 when any step fails. Exported unmangled for the
+/// wasm probe.
+#[allow(unsafe_code)] // `no_mangle` is the only way to export a plain wasm function
+#[unsafe(no_mangle)]
+pub extern "C" fn homeseek_objectnav_fingerprint(seed: u64, episodes: u32) -> u64 {
+    objectnav_sequence(seed, episodes as usize).unwrap_or(0)
+}
+
+/// FNV-1a, 64 bits.
+struct Fnv(u64);
+
+impl Fnv {
+    fn bytes(&mut self, b: &[u8]) {
+        for &x in b {
+            self.0 = (self.0 ^ u64::from(x)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    fn f32s(&mut self, v: &[f32]) {
+        for x in v {
+            self.bytes(&x.to_bits().to_le_bytes());
+        }
+    }
+    fn u32s(&mut self, v: &[u32]) {
+        for x in v {
+            self.bytes(&x.to_le_bytes());
+        }
+    }
+}
+
+fn objectnav_sequence(seed: u64, count: usize) -> Option<u64> {
+    use homeseek_tasks::{
+        Env, Explorer, ObjectNavEnv, ObjectNavGenParams, Observations, SceneContext, TaskConfig,
+        TaskKind, objectnav_dataset, replay_labels, shortest_path_demo,
+    };
+    let scene = generate_home(
+        &HomeParams {
+            rooms: 4,
+            ..HomeParams::default()
+        },
+        seed,
+    )
+    .ok()?;
+    let mut config = TaskConfig::objectnav().with_resolution(24, 24);
+    config.sensor.semantic = true;
+    let ctx = SceneContext::new(scene, &config).ok()?;
+    let mut rng = rand_pcg::Pcg64Mcg::new(u128::from(seed) | 1);
+    let mut d = objectnav_dataset(
+        &ctx.scene,
+        &ctx.nav,
+        "homeseek/probe.glb",
+        count,
+        &ObjectNavGenParams::default(),
+        &mut rng,
+    )
+    .ok()?;
+    d.resolve_goals().ok()?;
+    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+    h.bytes(&ctx.nav.to_bytes());
+    let mut blind = ObjectNavEnv::new(&ctx, {
+        let mut b = config.clone();
+        b.sensor.rgb = false;
+        b.sensor.depth = false;
+        b.sensor.semantic = false;
+        b
+    })
+    .ok()?;
+    let mut seeing = ObjectNavEnv::new(&ctx, config).ok()?;
+    let explorer = Explorer::default();
+    let frame = |h: &mut Fnv, o: &Observations| {
+        for p in o.rgb.iter().flatten() {
+            h.bytes(p);
+        }
+        h.f32s(o.depth.as_deref().unwrap_or_default());
+        h.u32s(o.semantic.as_deref().unwrap_or_default());
+        h.f32s(&o.gps);
+        h.f32s(&[o.compass]);
+    };
+    for e in &d.episodes {
+        for demo in [
+            shortest_path_demo(&mut blind, e).ok()?,
+            explorer.demonstrate(&mut blind, e).ok()?,
+        ] {
+            let m = &demo.metrics;
+            h.u32s(&[m.steps, m.peeks, m.panoramic_turns, m.collisions]);
+            h.f32s(&[
+                m.distance_to_goal,
+                m.success,
+                m.spl,
+                m.soft_spl,
+                m.occupancy_coverage,
+                m.sight_coverage,
+                m.goal_room_time,
+                m.beeline,
+                m.path_length,
+            ]);
+            // The recorded actions again, now rendering every view.
+            let labels =
+                replay_labels(TaskKind::ObjectNav, demo.episode.reference_replay.as_ref()?).ok()?;
+            let first = seeing.reset(e).ok()?;
+            frame(&mut h, &first);
+            for a in labels {
+                let r = seeing.step_id(a).ok()?;
+                frame(&mut h, &r.observations);
+                let p = seeing.pose()?;
+                h.f32s(&[p.position.x, p.position.y, p.position.z, p.yaw, p.tilt]);
+                if r.done {
+                    break;
+                }
+            }
+        }
+    }
+    Some(h.0)
 }

@@ -6,11 +6,18 @@
 //! sequence (drops, throws, a grab, a Clarabel-placed release): rapier's
 //! `enhanced-determinism` and our fixed iteration orders make them equal.
 //!
-//! A deliberate change to the generator or the physics changes them: regenerate with
+//! The ObjectNav values hash every pose, measure and RGB, depth and semantic
+//! pixel of two demonstrators' episodes in a home: navigation, episode
+//! generation, the renderer and the measures, as the browser client runs them.
+//!
+//! A deliberate change to the generator, the physics, the navmesh, the
+//! renderer or a measure changes them: regenerate with
 //! `cargo test --release -p homeseek-tests --test determinism -- --nocapture`
 //! and copy the printed table here and into `tests/wasm/golden.json`.
 
-use homeseek_tests::{homeseek_home_fingerprint, homeseek_physics_fingerprint};
+use homeseek_tests::{
+    homeseek_home_fingerprint, homeseek_objectnav_fingerprint, homeseek_physics_fingerprint,
+};
 
 /// `(seed, rooms, fingerprint)`.
 pub const GOLDEN: [(u64, u32, u64); 4] = [
@@ -64,6 +71,29 @@ fn native_physics_matches_the_golden_values() {
         assert!(
             json.contains(&format!("[{s}, {t}, \"{h}\"]")),
             "wasm/golden.json lacks {s} {t} {h}"
+        );
+    }
+}
+
+/// `(seed, episodes, fingerprint)` of `homeseek_objectnav_fingerprint`.
+pub const OBJECTNAV_GOLDEN: [(u64, u32, u64); 2] =
+    [(1, 2, 11627296776691728895), (5, 2, 12306092730077081148)];
+
+#[test]
+fn native_objectnav_matches_the_golden_values() {
+    let got: Vec<(u64, u32, u64)> = OBJECTNAV_GOLDEN
+        .iter()
+        .map(|&(s, n, _)| (s, n, homeseek_objectnav_fingerprint(s, n)))
+        .collect();
+    println!("{got:?}");
+    assert!(got.iter().all(|g| g.2 != 0), "an episode failed: {got:?}");
+    assert_eq!(got, OBJECTNAV_GOLDEN.to_vec());
+    let json =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/wasm/golden.json")).unwrap();
+    for (s, n, h) in OBJECTNAV_GOLDEN {
+        assert!(
+            json.contains(&format!("[{s}, {n}, \"{h}\"]")),
+            "wasm/golden.json lacks {s} {n} {h}"
         );
     }
 }

@@ -1,6 +1,7 @@
-// Runs the wasm32 build of homeseek-tests and checks that procedural homes
-// and the scripted physics sequence give the same fingerprints as the native
-// build (tests/wasm/golden.json).
+// Runs the wasm32 build of homeseek-tests and checks that procedural homes,
+// the scripted physics sequence and ObjectNav episodes (navmesh, geodesics,
+// demonstrators, measures, rendered sensors) give the same fingerprints as
+// the native build (tests/wasm/golden.json).
 // Usage: node tests/wasm/determinism.mjs path/to/homeseek_tests.wasm
 import { readFileSync } from "node:fs";
 
@@ -37,6 +38,10 @@ for (const [seed, rooms, want] of golden.homes) {
 const physics = instance.exports.homeseek_physics_fingerprint;
 for (const [seed, ticks, want] of golden.physics) {
   check(`physics seed ${seed} ticks ${ticks}`, BigInt.asUintN(64, physics(BigInt(seed), ticks)).toString(), want);
+}
+const objectnav = instance.exports.homeseek_objectnav_fingerprint;
+for (const [seed, episodes, want] of golden.objectnav) {
+  check(`objectnav seed ${seed} episodes ${episodes}`, BigInt.asUintN(64, objectnav(BigInt(seed), episodes)).toString(), want);
 }
 console.log(`wasm determinism: ${total - failed} passed, ${failed} failed`);
 process.exit(failed ? 1 : 0);
