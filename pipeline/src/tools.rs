@@ -14,8 +14,8 @@ use homeseek_physics::{ObjectSpec, PhysicsSettings, PhysicsWorld};
 use homeseek_render::gpu::GpuRasterizer;
 use homeseek_render::{Camera, Outputs, Rasterizer};
 use homeseek_tasks::{
-    Env, ObjectNavEnv, ObjectNavGenParams, PickPlaceDataset, PickPlaceEnv, SceneContext,
-    TaskConfig, objectnav_dataset,
+    Action, Env, ObjectNavEnv, ObjectNavGenParams, PickPlaceDataset, PickPlaceEnv,
+    PickPlaceGenParams, SceneContext, TaskConfig, objectnav_dataset, pickplace_dataset,
 };
 use rand_pcg::Pcg64Mcg;
 
@@ -247,6 +247,37 @@ fn bench_one_thread(a: BenchArgs) -> Result<()> {
         k = k.wrapping_add(1);
         std::hint::black_box(env.step_id(1 + k % 3).expect("step"));
     });
+    // Pick-and-Place with physics and RGB-D 128x128 in the same home.
+    let pp = TaskConfig::pickplace().with_resolution(128, 128);
+    let pctx = SceneContext::new(scene.clone(), &pp)?;
+    let pd = pickplace_dataset(
+        &pctx.scene,
+        &pctx.nav,
+        "homeseek/b.glb",
+        3,
+        &PickPlaceGenParams::default(),
+        &mut Pcg64Mcg::new(4),
+    )?;
+    let first = pd
+        .episodes
+        .first()
+        .context("the benchmark home has no Pick-and-Place episode")?;
+    let mut pp_env = PickPlaceEnv::new(&pctx, pp)?;
+    pp_env.reset(first)?;
+    let moves = [
+        Action::MoveForward,
+        Action::MoveBackward,
+        Action::TurnLeft,
+        Action::TurnRight,
+    ];
+    let mut k = 0usize;
+    let pp_rate = rate(s, || {
+        if pp_env.done() {
+            pp_env.reset(first).expect("reset");
+        }
+        k = k.wrapping_add(1);
+        std::hint::black_box(pp_env.step(moves[k % 4]).expect("step"));
+    });
     let mut world = PhysicsWorld::from_scene(&scene, PhysicsSettings::default())?;
     let mut id = 10_000;
     for room in &scene.rooms {
@@ -320,6 +351,7 @@ fn bench_one_thread(a: BenchArgs) -> Result<()> {
             "render_fps": { "128x128": f128, "256x256": f256, "640x480": f640 },
             "render_gpu": gpu,
             "objectnav_env_steps_per_s_rgbd_128": env_rate,
+            "pickplace_env_steps_per_s_rgbd_128": pp_rate,
             "physics_ticks_per_s": { "objects": objects, "ticks_per_s": ticks },
             "bc_train_timesteps_per_s_objectnav_policy_64": train_rate,
         }))?

@@ -397,6 +397,7 @@ fn bench_prints_json_figures() {
     for key in [
         "procgen_homes_per_s",
         "objectnav_env_steps_per_s_rgbd_128",
+        "pickplace_env_steps_per_s_rgbd_128",
         "bc_train_timesteps_per_s_objectnav_policy_64",
     ] {
         assert!(v[key].as_f64().unwrap() > 0.0, "{key}");
