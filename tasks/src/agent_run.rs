@@ -8,7 +8,7 @@ use homeseek_geometry::math::{Point3, Rotation, yaw_of};
 
 use crate::action::Action;
 use crate::behavior::locobot_seconds;
-use crate::env::{AgentPose, TaskConfig};
+use crate::env::{AgentPose, Observations, SensorConfig, TaskConfig, render_sensors};
 use crate::error::TaskError;
 use crate::schema::AgentStateRecord;
 use crate::sensors::{compass, gps};
@@ -84,6 +84,30 @@ impl AgentRun {
     /// Habitat's `compass`: the heading relative to the start.
     pub(crate) fn compass(&self) -> f32 {
         compass(&self.start_rotation, &self.pose.rotation())
+    }
+
+    /// What the agent senses now: the images `render` draws from its camera
+    /// (only those `sensor` asks for), GPS, compass, the previous action,
+    /// and the task's goal sensors (`objectgoal`, `instruction_tokens`).
+    pub(crate) fn observations(
+        &self,
+        sensor: &SensorConfig,
+        render: impl FnOnce(&homeseek_render::Camera) -> homeseek_render::Frame,
+        objectgoal: u32,
+        instruction_tokens: Vec<u32>,
+    ) -> Result<Observations, TaskError> {
+        let (rgb, depth, semantic) = render_sensors(sensor, &self.pose, render)?;
+        Ok(Observations {
+            size: [sensor.width, sensor.height],
+            rgb,
+            depth,
+            semantic,
+            gps: self.gps(),
+            compass: self.compass(),
+            objectgoal,
+            instruction_tokens,
+            previous_action: self.previous_action,
+        })
     }
 
     /// The agent's state as a replay records it.

@@ -29,18 +29,27 @@ pub const GOLDEN: [(u64, u32, u64); 4] = [
 
 #[test]
 fn native_fingerprints_match_the_golden_values() {
-    let got: Vec<(u64, u32, u64)> = GOLDEN
-        .iter()
-        .map(|&(s, r, _)| (s, r, homeseek_home_fingerprint(s, r)))
-        .collect();
-    println!("{got:?}");
+    let got = native(&GOLDEN, homeseek_home_fingerprint);
     assert_eq!(got, GOLDEN.to_vec());
+    in_wasm_golden(&GOLDEN);
+}
+
+/// Each golden row's input run natively: `(input, input, value)`, printed
+/// for regenerating the tables.
+fn native(golden: &[(u64, u32, u64)], f: extern "C" fn(u64, u32) -> u64) -> Vec<(u64, u32, u64)> {
+    let got: Vec<_> = golden.iter().map(|&(a, b, _)| (a, b, f(a, b))).collect();
+    println!("{got:?}");
+    got
+}
+
+/// Every golden row is in `tests/wasm/golden.json`, which the wasm probe checks.
+fn in_wasm_golden(golden: &[(u64, u32, u64)]) {
     let json =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/wasm/golden.json")).unwrap();
-    for (s, r, f) in GOLDEN {
+    for (a, b, v) in golden {
         assert!(
-            json.contains(&format!("[{s}, {r}, \"{f}\"]")),
-            "wasm/golden.json lacks {s} {r} {f}"
+            json.contains(&format!("[{a}, {b}, \"{v}\"]")),
+            "wasm/golden.json lacks {a} {b} {v}"
         );
     }
 }
@@ -55,24 +64,13 @@ pub const PHYSICS_GOLDEN: [(u64, u32, u64); 4] = [
 
 #[test]
 fn native_physics_matches_the_golden_values() {
-    let got: Vec<(u64, u32, u64)> = PHYSICS_GOLDEN
-        .iter()
-        .map(|&(s, t, _)| (s, t, homeseek_physics_fingerprint(s, t)))
-        .collect();
-    println!("{got:?}");
+    let got = native(&PHYSICS_GOLDEN, homeseek_physics_fingerprint);
     assert!(
         got.iter().all(|g| g.2 != 0),
         "a scripted sequence failed: {got:?}"
     );
     assert_eq!(got, PHYSICS_GOLDEN.to_vec());
-    let json =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/wasm/golden.json")).unwrap();
-    for (s, t, h) in PHYSICS_GOLDEN {
-        assert!(
-            json.contains(&format!("[{s}, {t}, \"{h}\"]")),
-            "wasm/golden.json lacks {s} {t} {h}"
-        );
-    }
+    in_wasm_golden(&PHYSICS_GOLDEN);
 }
 
 /// `(seed, episodes, fingerprint)` of `homeseek_objectnav_fingerprint`.
@@ -81,19 +79,8 @@ pub const OBJECTNAV_GOLDEN: [(u64, u32, u64); 2] =
 
 #[test]
 fn native_objectnav_matches_the_golden_values() {
-    let got: Vec<(u64, u32, u64)> = OBJECTNAV_GOLDEN
-        .iter()
-        .map(|&(s, n, _)| (s, n, homeseek_objectnav_fingerprint(s, n)))
-        .collect();
-    println!("{got:?}");
+    let got = native(&OBJECTNAV_GOLDEN, homeseek_objectnav_fingerprint);
     assert!(got.iter().all(|g| g.2 != 0), "an episode failed: {got:?}");
     assert_eq!(got, OBJECTNAV_GOLDEN.to_vec());
-    let json =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/wasm/golden.json")).unwrap();
-    for (s, n, h) in OBJECTNAV_GOLDEN {
-        assert!(
-            json.contains(&format!("[{s}, {n}, \"{h}\"]")),
-            "wasm/golden.json lacks {s} {n} {h}"
-        );
-    }
+    in_wasm_golden(&OBJECTNAV_GOLDEN);
 }

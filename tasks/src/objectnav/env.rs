@@ -10,9 +10,7 @@ use crate::behavior::{
     Beeline, GoalRoomTime, OccupancyCoverage, PanoramicTurns, Peeks, SightCoverage,
     exhaustive_search,
 };
-use crate::env::{
-    AgentPose, Env, Observations, SceneContext, TaskConfig, body_motion, render_sensors,
-};
+use crate::env::{AgentPose, Env, Observations, SceneContext, TaskConfig, body_motion};
 use crate::error::TaskError;
 use crate::measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};
 use crate::objectnav::{ObjectNavDataset, ObjectNavEpisode};
@@ -243,20 +241,12 @@ impl Env for ObjectNavEnv<'_> {
             .run
             .as_ref()
             .ok_or(TaskError::Lifecycle("no episode"))?;
-        let s = &self.config.sensor;
-        let (rgb, depth, semantic) =
-            render_sensors(s, &r.agent.pose, |camera| self.raster.render(camera))?;
-        Ok(Observations {
-            size: [s.width, s.height],
-            rgb,
-            depth,
-            semantic,
-            gps: r.agent.gps(),
-            compass: r.agent.compass(),
-            objectgoal: r.objectgoal,
-            instruction_tokens: Vec::new(),
-            previous_action: r.agent.previous_action,
-        })
+        r.agent.observations(
+            &self.config.sensor,
+            |camera| self.raster.render(camera),
+            r.objectgoal,
+            Vec::new(),
+        )
     }
 
     /// The measures of the running episode.

@@ -22,7 +22,6 @@ use crate::action::{Action, TaskKind};
 use crate::agent_run::AgentRun;
 use crate::env::{
     AgentPose, Env, Observations, SceneContext, SensorConfig, TaskConfig, body_motion,
-    render_sensors,
 };
 use crate::error::TaskError;
 use crate::measures::PathRatio;
@@ -421,21 +420,12 @@ impl Env for PickPlaceEnv<'_> {
             .run
             .as_ref()
             .ok_or(TaskError::Lifecycle("no episode"))?;
-        let s = &self.config.sensor;
-        let (rgb, depth, semantic) = render_sensors(s, &r.agent.pose, |camera| {
-            self.render_world(&r.world, camera)
-        })?;
-        Ok(Observations {
-            size: [s.width, s.height],
-            rgb,
-            depth,
-            semantic,
-            gps: r.agent.gps(),
-            compass: r.agent.compass(),
-            objectgoal: 0,
-            instruction_tokens: r.tokens.clone(),
-            previous_action: r.agent.previous_action,
-        })
+        r.agent.observations(
+            &self.config.sensor,
+            |camera| self.render_world(&r.world, camera),
+            0,
+            r.tokens.clone(),
+        )
     }
 
     /// The measures of the running episode.
