@@ -47,6 +47,7 @@ fn print_line(args: std::fmt::Arguments<'_>) {
 mod episodes;
 mod experiment;
 mod figures;
+mod http;
 mod layout;
 mod learning;
 mod nav;
@@ -54,6 +55,7 @@ mod render;
 mod report;
 mod scene;
 mod tools;
+mod view;
 
 #[derive(Parser)]
 #[command(
@@ -94,6 +96,9 @@ enum Command {
     Eval(learning::EvalArgs),
     /// Step a demonstration dataset through the Env and report divergences.
     Replay(tools::ReplayArgs),
+    /// The browser client, served locally: play a scene's episodes from
+    /// the keyboard, replay recordings beside a top-down map.
+    View(view::ViewArgs),
     /// Quick single-thread throughput of each layer, as JSON.
     Bench(tools::BenchArgs),
     /// A Markdown report with figures from one or more run folders.
@@ -113,6 +118,7 @@ fn main() -> ExitCode {
         Command::Train(a) => learning::train(a),
         Command::Eval(a) => learning::eval(a),
         Command::Replay(a) => tools::replay(a),
+        Command::View(a) => view::view(a),
         Command::Bench(a) => tools::bench(a),
         Command::Report(a) => report::report(a),
     };

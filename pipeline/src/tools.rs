@@ -24,8 +24,17 @@ use crate::episodes::{episode_scene, read_split};
 #[derive(Args)]
 pub struct ReplayArgs {
     /// A demonstration dataset root (`{split}/{split}.json.gz` + `content/`).
+    #[arg(
+        long,
+        required_unless_present = "recording",
+        conflicts_with = "recording"
+    )]
+    episodes: Option<PathBuf>,
+    /// Browser recordings (`homeseek.recording` JSON, from `homeseek view
+    /// --record` or the collection server) to replay and require bit for
+    /// bit: every agent, sensor and object pose, collision, grab and drop.
     #[arg(long)]
-    episodes: PathBuf,
+    recording: Vec<PathBuf>,
     /// Its split.
     #[arg(long, default_value = "train")]
     split: String,
@@ -44,10 +53,13 @@ pub struct ReplayArgs {
 }
 
 pub fn replay(a: ReplayArgs) -> Result<()> {
+    let Some(episodes) = a.episodes.clone() else {
+        return replay_recordings(&a);
+    };
     let mut reports = Vec::new();
     let mut diverged = 0usize;
     if a.pickplace {
-        let files = crate::layout::DatasetLayout::new(&a.episodes).content_files(&a.split)?;
+        let files = crate::layout::DatasetLayout::new(&episodes).content_files(&a.split)?;
         let mut cfg = TaskConfig::pickplace();
         cfg.sensor.rgb = false;
         cfg.sensor.depth = false;
@@ -75,7 +87,7 @@ pub fn replay(a: ReplayArgs) -> Result<()> {
             }
         }
     } else {
-        let (_, parts) = read_split(&a.episodes, &a.split)?;
+        let (_, parts) = read_split(&episodes, &a.split)?;
         let mut cfg = TaskConfig::objectnav();
         cfg.sensor.rgb = false;
         cfg.sensor.depth = false;
@@ -102,11 +114,7 @@ pub fn replay(a: ReplayArgs) -> Result<()> {
         }
     }
     if reports.is_empty() {
-        bail!(
-            "{}: no episodes in split {:?}",
-            a.episodes.display(),
-            a.split
-        );
+        bail!("{}: no episodes in split {:?}", episodes.display(), a.split);
     }
     if a.json {
         println!(
@@ -127,6 +135,50 @@ pub fn replay(a: ReplayArgs) -> Result<()> {
             reports.len(),
             a.tolerance
         );
+    }
+    Ok(())
+}
+
+/// Replays browser recordings natively through the client's own session
+/// and requires every step bit for bit; fails naming the first recording,
+/// step and field that does not reproduce.
+fn replay_recordings(a: &ReplayArgs) -> Result<()> {
+    let mut reports = Vec::new();
+    for f in &a.recording {
+        let bytes = crate::layout::read_dataset_file(f)?;
+        let rec = homeseek_client::Recording::from_json(&bytes)
+            .with_context(|| f.display().to_string())?;
+        let file = episode_scene(&a.scenes, &rec.header.episode_id, &rec.header.scene_id)?;
+        let config = TaskConfig::objectnav();
+        let nav = homeseek_nav::NavMesh::build(&file.mesh, &config.navmesh)?;
+        let assets = homeseek_client::SceneAssets::from_scene(&file, &nav);
+        let ctx = assets.context(&config)?;
+        let v = homeseek_client::verify(&ctx, &assets.hashes(), &rec)
+            .with_context(|| f.display().to_string())?;
+        reports.push(serde_json::json!({
+            "file": f.display().to_string(), "recording": v.recording_id,
+            "task": rec.header.task, "episode": rec.header.episode_id,
+            "steps": v.steps, "bit_exact": true, "finished": v.finished,
+            "success": v.result.success, "spl": v.result.spl,
+        }));
+    }
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({ "recordings": reports }))?
+        );
+    } else {
+        for r in &reports {
+            println!(
+                "{}: {} episode {}: {} steps reproduced bit for bit, success {}, SPL {:.3}",
+                r["file"].as_str().unwrap_or_default(),
+                r["task"].as_str().unwrap_or_default(),
+                r["episode"],
+                r["steps"],
+                r["success"],
+                r["spl"].as_f64().unwrap_or(0.0)
+            );
+        }
     }
     Ok(())
 }

@@ -71,7 +71,13 @@ pub trait Env {
         self.step(action)
     }
     /// What the agent senses now.
-    fn observations(&self) -> Result<Observations, TaskError>;
+    fn observations(&self) -> Result<Observations, TaskError> {
+        self.observations_with(&self.config().sensor)
+    }
+    /// What a camera with other settings would sense now: the browser
+    /// client steps a blind env and renders its 640×480 view only when it
+    /// shows a frame.
+    fn observations_with(&self, sensor: &SensorConfig) -> Result<Observations, TaskError>;
     /// The measures of the running episode.
     fn metrics(&self) -> Option<Self::Metrics>;
     /// The agent's pose, if an episode is running.

@@ -10,7 +10,9 @@ use crate::behavior::{
     Beeline, GoalRoomTime, OccupancyCoverage, PanoramicTurns, Peeks, SightCoverage,
     exhaustive_search,
 };
-use crate::env::{AgentPose, Env, Observations, SceneContext, TaskConfig, body_motion};
+use crate::env::{
+    AgentPose, Env, Observations, SceneContext, SensorConfig, TaskConfig, body_motion,
+};
 use crate::error::TaskError;
 use crate::measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};
 use crate::objectnav::{ObjectNavDataset, ObjectNavEpisode};
@@ -236,13 +238,13 @@ impl Env for ObjectNavEnv<'_> {
         })
     }
 
-    fn observations(&self) -> Result<Observations, TaskError> {
+    fn observations_with(&self, sensor: &SensorConfig) -> Result<Observations, TaskError> {
         let r = self
             .run
             .as_ref()
             .ok_or(TaskError::Lifecycle("no episode"))?;
         r.agent.observations(
-            &self.config.sensor,
+            sensor,
             |camera| self.raster.render(camera),
             r.objectgoal,
             Vec::new(),

@@ -415,13 +415,13 @@ impl Env for PickPlaceEnv<'_> {
         })
     }
 
-    fn observations(&self) -> Result<Observations, TaskError> {
+    fn observations_with(&self, sensor: &SensorConfig) -> Result<Observations, TaskError> {
         let r = self
             .run
             .as_ref()
             .ok_or(TaskError::Lifecycle("no episode"))?;
         r.agent.observations(
-            &self.config.sensor,
+            sensor,
             |camera| self.render_world(&r.world, camera),
             0,
             r.tokens.clone(),

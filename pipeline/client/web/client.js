@@ -1,0 +1,345 @@
+// homeseek's page glue: fetches the scene, the wasm and an episode or a
+// recording, forwards keys and ticks to the wasm (homeseek-client's App,
+// where every rule lives), draws what it answers, and keeps the
+// recording's chunks in localStorage until the server acknowledges them.
+"use strict";
+
+const $ = (id) => document.getElementById(id);
+const params = new URLSearchParams(location.search);
+// What the browser tests and benchmarks read.
+const state = (window.homeseek = { state: "loading", hud: null, frames: 0, uploaded: 0, pending: 0, error: null, timings: { ticks: [] } });
+
+let wasm = null;
+
+function fail(e) {
+  const text = e instanceof Error ? e.message : String(e);
+  state.state = "error";
+  state.error = text;
+  $("error").textContent = text;
+  $("error").hidden = false;
+  $("loading").hidden = true;
+}
+
+async function fetchOk(url, init) {
+  let r;
+  try {
+    r = await fetch(url, init);
+  } catch (e) {
+    throw new Error(`${url}: ${e.message}`);
+  }
+  if (!r.ok) {
+    let why = await r.text();
+    try { why = JSON.parse(why).error ?? why; } catch (_) {}
+    throw new Error(`${url}: ${r.status} ${why}`);
+  }
+  return r;
+}
+const bytes = async (url) => new Uint8Array(await (await fetchOk(url)).arrayBuffer());
+const json = async (url) => (await fetchOk(url)).json();
+
+// One command to the wasm: slot 0 the command, slots 1-4 its inputs.
+function call(command, inputs = {}) {
+  const enc = new TextEncoder();
+  const put = (slot, data) => {
+    const ptr = wasm.hs_input(slot, data.length);
+    if (ptr === 0 && data.length > 0) throw new Error(`input ${slot} is too large (${data.length} bytes)`);
+    new Uint8Array(wasm.memory.buffer, ptr, data.length).set(data);
+  };
+  put(0, enc.encode(JSON.stringify(command)));
+  for (const [slot, data] of Object.entries(inputs)) put(Number(slot), data);
+  const len = wasm.hs_call();
+  const out = new TextDecoder().decode(new Uint8Array(wasm.memory.buffer, wasm.hs_output(), len));
+  const answer = JSON.parse(out);
+  if (!answer.ok) throw new Error(answer.error);
+  return answer;
+}
+
+async function loadWasm() {
+  const module = await WebAssembly.compile(await bytes("homeseek_client.wasm"));
+  // The physics crate's solver times itself through wasm-bindgen's
+  // imports; the times never change an answer, so they are stubbed. Any
+  // other import would be a dependency on the page: refuse it.
+  const imports = {};
+  for (const imp of WebAssembly.Module.imports(module)) {
+    if (!imp.module.startsWith("__wbindgen")) throw new Error(`the wasm imports ${imp.module}.${imp.name}`);
+    (imports[imp.module] ??= {})[imp.name] = () => 0;
+  }
+  wasm = (await WebAssembly.instantiate(module, imports)).exports;
+}
+
+function drawFrame() {
+  const ptr = wasm.hs_frame();
+  if (!ptr) return;
+  const px = new Uint8ClampedArray(wasm.memory.buffer, ptr, 640 * 480 * 4).slice();
+  $("frame").getContext("2d").putImageData(new ImageData(px, 640, 480), 0, 0);
+  state.frames += 1;
+}
+
+function drawMap(size) {
+  const ptr = wasm.hs_map();
+  if (!ptr || !size) return;
+  const [w, h] = size;
+  const canvas = $("map");
+  canvas.width = w;
+  canvas.height = h;
+  const px = new Uint8ClampedArray(wasm.memory.buffer, ptr, w * h * 4).slice();
+  canvas.getContext("2d").putImageData(new ImageData(px, w, h), 0, 0);
+}
+
+function showHud(hud) {
+  state.hud = hud;
+  $("instruction").textContent = hud.instruction;
+  $("steps").textContent = hud.steps;
+  $("steps-left").textContent = Math.max(0, hud.max_steps - hud.steps);
+  const pp = hud.task === "pickplace";
+  $("inventory").hidden = !pp;
+  $("crosshair").hidden = !pp;
+  $("crosshair").classList.toggle("on", !!(hud.target && hud.target.in_reach));
+  $("target-label").hidden = $("target").hidden = !pp;
+  $("target").textContent = hud.target ? `${hud.target.name}${hud.target.in_reach ? "" : " (too far)"}` : "–";
+  $("slot").textContent = hud.held ?? "nothing";
+  $("slot").classList.toggle("empty", !hud.held);
+  $("message").textContent = hud.message ?? (hud.collided ? "Bump." : "");
+  $("submit").disabled = hud.done || state.mode !== "play";
+  if (hud.done && hud.result) {
+    const ok = hud.result.success > 0;
+    $("banner").hidden = false;
+    $("banner").textContent = `${ok ? "Success" : "Not a success"} after ${hud.result.steps} steps (SPL ${hud.result.spl.toFixed(2)}).`;
+  }
+}
+
+// ---- the recording's chunks: kept until acknowledged ---------------------
+let store = null; // { key, recording_id, chunks: [chunk...], acked: [seq...] }
+
+function saveStore() {
+  try { localStorage.setItem(store.key, JSON.stringify(store)); } catch (e) { $("upload").textContent = `Cannot keep the recording in this browser: ${e.message}`; }
+}
+
+function collectChunks() {
+  for (;;) {
+    const { chunk } = call({ op: "take_chunk" });
+    if (!chunk) break;
+    store.chunks.push(chunk);
+  }
+  saveStore();
+  upload();
+}
+
+let uploading = false;
+async function upload() {
+  if (uploading) return;
+  uploading = true;
+  try {
+    for (const chunk of store.chunks) {
+      if (store.acked.includes(chunk.seq)) continue;
+      await fetchOk("api/chunks", { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(chunk) });
+      store.acked.push(chunk.seq);
+      state.uploaded = store.acked.length;
+      saveStore();
+    }
+    const done = store.chunks.some((c) => c.last) && store.acked.length === store.chunks.length;
+    state.pending = store.chunks.length - store.acked.length;
+    $("upload").textContent = done ? "Recording saved." : `${store.acked.length} of ${store.chunks.length} parts saved`;
+    if (done) {
+      localStorage.removeItem(store.key);
+      state.saved = store.recording_id;
+    }
+  } catch (e) {
+    state.pending = store.chunks.length - store.acked.length;
+    $("upload").textContent = `Not saved yet (${e.message}); retrying.`;
+    setTimeout(upload, 2000);
+  } finally {
+    uploading = false;
+  }
+}
+
+// ---- play mode --------------------------------------------------------------
+let tickMs = 143;
+let timer = null;
+let lastAction = 0;
+
+function tick() {
+  timer = null;
+  const t0 = performance.now();
+  let answer;
+  try {
+    answer = call({ op: "tick", now: Date.now() });
+  } catch (e) {
+    return fail(e);
+  }
+  if (answer.action) {
+    drawFrame();
+    showHud(answer.hud);
+    lastAction = performance.now();
+    state.timings.ticks.push(lastAction - t0);
+    if (state.keyDownAt !== undefined) {
+      state.timings.keyToFrame = lastAction - state.keyDownAt;
+      state.keyDownAt = undefined;
+    }
+    collectChunks();
+  }
+  if (!state.hud.done) timer = setTimeout(tick, tickMs);
+}
+
+const GAME_KEYS = new Set(["KeyW", "KeyS", "KeyA", "KeyD", "ArrowLeft", "ArrowRight", "ArrowUp", "ArrowDown", "Space"]);
+
+function onKey(e, down) {
+  if (e.code === "KeyH" && down) return toggleHelp();
+  if (!GAME_KEYS.has(e.code) || !$("help").hidden || !$("confirm").hidden) return;
+  e.preventDefault();
+  if (e.repeat) return;
+  const { used } = call({ op: "key", code: e.code, down });
+  // A press after a quiet spell acts at once instead of at the next tick.
+  if (used && down && timer !== null && performance.now() - lastAction >= tickMs) {
+    state.keyDownAt = performance.now();
+    clearTimeout(timer);
+    tick();
+  }
+}
+
+function toggleHelp() {
+  $("help").hidden = !$("help").hidden;
+}
+
+async function play(manifest, task, index) {
+  state.mode = "play";
+  const entry = manifest.episodes[task]?.[index];
+  if (!entry) throw new Error(`no ${task} episode ${index} on this server`);
+  const episode = new TextEncoder().encode(JSON.stringify(await json(`api/episodes/${task}/${index}`)));
+  const key = `homeseek:${manifest.scene.name}:${task}:${entry.id}`;
+  const kept = JSON.parse(localStorage.getItem(key) ?? "null");
+  let answer;
+  if (kept && kept.chunks.length && !kept.chunks.some((c) => c.last)) {
+    try {
+      answer = call({ op: "start", recording_id: kept.recording_id, now: Date.now(), chunks: kept.chunks }, { 4: episode });
+      store = kept;
+      $("message").textContent = `Resumed where you left off (${answer.resumed_steps} steps).`;
+    } catch (e) {
+      console.warn("the kept recording does not resume:", e);
+    }
+  }
+  if (!answer) {
+    const id = (crypto.randomUUID ? crypto.randomUUID() : `${Date.now()}-${Math.random()}`.replace(/[^0-9a-z-]/gi, ""));
+    answer = call({ op: "start", recording_id: id, now: Date.now() }, { 4: episode });
+    store = { key, recording_id: id, chunks: [], acked: [] };
+  }
+  state.recording_id = store.recording_id;
+  tickMs = answer.tick_ms;
+  document.body.classList.toggle("pickplace", task === "pickplace");
+  drawFrame();
+  showHud(answer.hud);
+  collectChunks();
+  addEventListener("keydown", (e) => onKey(e, true));
+  addEventListener("keyup", (e) => onKey(e, false));
+  addEventListener("blur", () => call({ op: "blur" }));
+  $("submit").onclick = () => { $("confirm").hidden = false; $("confirm-yes").focus(); };
+  $("confirm-no").onclick = () => { $("confirm").hidden = true; };
+  $("confirm-yes").onclick = () => {
+    $("confirm").hidden = true;
+    try {
+      showHud(call({ op: "submit", now: Date.now() }).hud);
+      collectChunks();
+    } catch (e) { fail(e); }
+  };
+  if (!localStorage.getItem("homeseek:help-seen")) {
+    $("help").hidden = false;
+    localStorage.setItem("homeseek:help-seen", "1");
+  }
+  timer = setTimeout(tick, tickMs);
+}
+
+// ---- replay mode ------------------------------------------------------------
+async function replay(manifest, index) {
+  state.mode = "replay";
+  const entry = manifest.replays[index];
+  if (!entry) throw new Error(`no replay ${index} on this server`);
+  const recording = await bytes(`api/replays/${index}`);
+  let view = call({ op: "playback", exact: entry.exact !== false }, { 4: recording });
+  $("replay-controls").hidden = false;
+  $("submit").hidden = true;
+  const show = (v) => {
+    view = v;
+    drawFrame();
+    drawMap(v.map_size);
+    showHud(v.hud);
+    $("scrub").max = v.steps - 1;
+    $("scrub").value = v.step;
+    $("replay-step").textContent = `step ${v.step} / ${v.steps - 1}`;
+    $("replay-action").textContent = v.action ?? "";
+    state.replayStep = v.step;
+  };
+  show(view);
+  let playing = null;
+  const stop = () => { clearInterval(playing); playing = null; $("play").textContent = "▶"; };
+  const advance = () => {
+    try {
+      const v = call({ op: "advance" });
+      show(v);
+      if (!v.more || v.step >= v.steps - 1) stop();
+    } catch (e) { stop(); fail(e); }
+  };
+  $("play").onclick = () => {
+    if (playing) return stop();
+    $("play").textContent = "⏸";
+    playing = setInterval(advance, entry.tick_ms ?? 100);
+  };
+  $("step").onclick = () => { stop(); advance(); };
+  $("restart").onclick = () => { stop(); try { show(call({ op: "seek", step: 0 })); } catch (e) { fail(e); } };
+  $("scrub").oninput = () => { stop(); try { show(call({ op: "seek", step: Number($("scrub").value) })); } catch (e) { fail(e); } };
+  addEventListener("keydown", (e) => {
+    if (e.code === "KeyP") $("play").click();
+    if (e.code === "Period") $("step").click();
+  });
+}
+
+// ---- the menu ---------------------------------------------------------------
+function menu(manifest) {
+  $("menu").hidden = false;
+  $("menu-scene").textContent = manifest.scene.name;
+  const list = (el, items, href) => {
+    for (const [i, it] of items.entries()) {
+      const li = document.createElement("li");
+      const a = document.createElement("a");
+      a.href = href(i);
+      a.textContent = it.label;
+      li.append(a);
+      el.append(li);
+    }
+    if (!items.length) el.append(Object.assign(document.createElement("li"), { textContent: "none" }));
+  };
+  list($("menu-objectnav"), manifest.episodes.objectnav, (i) => `?task=objectnav&episode=${i}`);
+  list($("menu-pickplace"), manifest.episodes.pickplace, (i) => `?task=pickplace&episode=${i}`);
+  list($("menu-replays"), manifest.replays, (i) => `?replay=${i}`);
+  state.state = "menu";
+}
+
+async function boot() {
+  const t0 = performance.now();
+  $("help-button").onclick = toggleHelp;
+  $("help-close").onclick = toggleHelp;
+  const manifest = await json("api/manifest");
+  $("title").textContent = manifest.scene.name;
+  if (!params.has("episode") && !params.has("replay")) return menu(manifest);
+  $("stage").hidden = false;
+  const [, glb, semantic, navmesh] = await Promise.all([
+    loadWasm(),
+    bytes(manifest.scene.glb),
+    bytes(manifest.scene.semantic),
+    bytes(manifest.scene.navmesh),
+  ]);
+  call({ op: "load", name: manifest.scene.name }, { 1: glb, 2: semantic, 3: navmesh });
+  if (params.has("replay")) {
+    await replay(manifest, Number(params.get("replay")));
+    $("title").textContent = `${manifest.scene.name} · replay ${manifest.replays[Number(params.get("replay"))].label}`;
+  } else {
+    const task = params.get("task") ?? "objectnav";
+    await play(manifest, task, Number(params.get("episode")));
+    $("title").textContent = `${manifest.scene.name} · ${task === "pickplace" ? "Pick-and-Place" : "ObjectNav"} episode ${manifest.episodes[task][Number(params.get("episode"))].id}`;
+  }
+  $("loading").hidden = true;
+  state.timings.firstFrame = performance.now() - t0;
+  state.timings.sinceNavigation = performance.now();
+  state.state = "ready";
+}
+
+boot().catch(fail);
