@@ -516,6 +516,7 @@ fn take_chunk(site: &Site, body: &[u8]) -> Response {
                 answer["verified"] = serde_json::to_value(&v).expect("serialises");
             }
             Err(e) => {
+                eprintln!("homeseek view: recording {id} rejected: {e}");
                 answer["verified"] = serde_json::Value::Null;
                 answer["rejected"] = serde_json::json!(e.to_string());
             }

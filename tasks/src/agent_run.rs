@@ -92,7 +92,10 @@ impl AgentRun {
     pub(crate) fn observations(
         &self,
         sensor: &SensorConfig,
-        render: impl FnOnce(&homeseek_render::Camera) -> homeseek_render::Frame,
+        render: impl FnOnce(
+            &homeseek_render::Camera,
+            homeseek_render::Outputs,
+        ) -> homeseek_render::Frame,
         objectgoal: u32,
         instruction_tokens: Vec<u32>,
     ) -> Result<Observations, TaskError> {

@@ -12,7 +12,7 @@ use homeseek_geometry::math::{Point3, Rotation, Vector3, yaw_rotation};
 use homeseek_geometry::{Aabb, CategoryMap, MP3D_OBJECTNAV, Scene};
 use homeseek_nav::motion::collided;
 use homeseek_nav::{NavMesh, NavMeshSettings};
-use homeseek_render::{Camera, normalize_depth};
+use homeseek_render::{Camera, Outputs, normalize_depth};
 
 use crate::action::{Action, TaskKind};
 use crate::behavior::TopDownMap;
@@ -357,13 +357,14 @@ impl AgentPose {
 }
 
 /// RGB, depth (normalised if configured) and semantic images of the
-/// sensors that are on, rendered from `pose` by `render`.
+/// sensors that are on, rendered from `pose` by `render`, which is asked for
+/// only those outputs.
 pub(crate) type SensorImages = (Option<Vec<[u8; 3]>>, Option<Vec<f32>>, Option<Vec<u32>>);
 
 pub(crate) fn render_sensors(
     s: &SensorConfig,
     pose: &AgentPose,
-    render: impl FnOnce(&Camera) -> homeseek_render::Frame,
+    render: impl FnOnce(&Camera, Outputs) -> homeseek_render::Frame,
 ) -> Result<SensorImages, TaskError> {
     if !(s.rgb || s.depth || s.semantic) {
         return Ok((None, None, None));
@@ -377,7 +378,12 @@ pub(crate) fn render_sensors(
         pose.tilt,
         s.sensor_height,
     )?;
-    let frame = render(&camera);
+    let outputs = Outputs {
+        rgb: s.rgb,
+        depth: s.depth,
+        semantic: s.semantic,
+    };
+    let mut frame = render(&camera, outputs);
     let depth = s.depth.then(|| {
         if s.normalize_depth {
             normalize_depth(&frame.depth, s.depth_range[0], s.depth_range[1])
@@ -386,7 +392,7 @@ pub(crate) fn render_sensors(
         }
     });
     Ok((
-        s.rgb.then(|| frame.rgb.clone()),
+        s.rgb.then(|| core::mem::take(&mut frame.rgb)),
         depth,
         s.semantic.then_some(frame.semantic),
     ))

@@ -98,8 +98,8 @@ pub struct Inputs {
 
 enum Mode {
     Idle,
-    Play(Session<'static>),
-    Replay(Playback<'static>),
+    Play(Box<Session<'static>>),
+    Replay(Box<Playback<'static>>),
 }
 
 /// The client's state: one scene per page, one episode or replay at a time.
@@ -212,7 +212,7 @@ impl App {
                 self.frame = Some(session.frame_rgba(FRAME_WIDTH, FRAME_HEIGHT)?);
                 let hud = session.hud();
                 let steps = session.steps().len();
-                self.mode = Mode::Play(session);
+                self.mode = Mode::Play(Box::new(session));
                 self.map = None;
                 Ok(
                     json!({ "hud": hud, "tick_ms": tick_ms(task.kind()), "resumed_steps": steps - 1 }),
@@ -260,7 +260,7 @@ impl App {
                 let (ctx, _) = self.ctx()?;
                 let recording = Recording::from_json(&inputs.payload)?;
                 let p = Playback::new(ctx, recording, exact)?;
-                self.mode = Mode::Replay(p);
+                self.mode = Mode::Replay(Box::new(p));
                 self.replay_view()
             }
             Command::Advance => {

@@ -24,10 +24,10 @@ use crate::error::ClientError;
 use crate::recording::{CHUNK_FORMAT, Recording};
 use crate::recording::{Chunk, EpisodeSpec, RecordingHeader, STEPS_PER_CHUNK, Task};
 
-/// The environment of one task.
+/// The environment of one task (boxed: they differ in size tenfold).
 enum TaskEnv<'a> {
-    ObjectNav(ObjectNavEnv<'a>),
-    PickPlace(PickPlaceEnv<'a>),
+    ObjectNav(Box<ObjectNavEnv<'a>>),
+    PickPlace(Box<PickPlaceEnv<'a>>),
 }
 
 /// What one step did, beyond the pose.
@@ -140,12 +140,12 @@ impl<'a> Session<'a> {
         let config = task_config(episode.task());
         let env = match &episode {
             EpisodeSpec::ObjectNav(e) => {
-                let mut env = ObjectNavEnv::new(ctx, config)?;
+                let mut env = Box::new(ObjectNavEnv::new(ctx, config)?);
                 env.reset(e)?;
                 TaskEnv::ObjectNav(env)
             }
             EpisodeSpec::PickPlace(e) => {
-                let mut env = PickPlaceEnv::new(ctx, config)?;
+                let mut env = Box::new(PickPlaceEnv::new(ctx, config)?);
                 env.reset(e)?;
                 TaskEnv::PickPlace(env)
             }
@@ -251,8 +251,10 @@ impl<'a> Session<'a> {
     }
 
     /// Requires the session's step `i` to equal `want` in every field but
-    /// the timestamp, numbers compared by their JSON text (so -0.0 and 0.0
-    /// differ as their bits do). A lenient session (replaying a dataset's
+    /// the timestamp. Numbers compare by value: every pose is an `f32`, and
+    /// an `f32` read back from its JSON equals the original exactly when its
+    /// bits do, except that 0 and -0 are one (JavaScript's JSON, which the
+    /// page's chunks pass through, writes both as `0`). A lenient session (replaying a dataset's
     /// demonstration, which lacks the client's own fields) compares only
     /// the fields the recording has.
     pub(crate) fn compare(&self, i: usize, want: &ReplayStep) -> Result<(), ClientError> {
@@ -433,7 +435,8 @@ impl<'a> Session<'a> {
     }
 
     /// The camera the page shows: the task's sensor (640×480, HFOV 79°, at
-    /// the task's height) at `width` × `height`, RGB and instance ids.
+    /// the task's height) at `width` × `height`, RGB, and for
+    /// Pick-and-Place instance ids.
     fn view_sensor(&self, width: u32, height: u32) -> SensorConfig {
         let mut s = match self.header.task {
             Task::ObjectNav => TaskConfig::objectnav(),
@@ -444,7 +447,8 @@ impl<'a> Session<'a> {
         s.height = height;
         s.rgb = true;
         s.depth = false;
-        s.semantic = true;
+        // Instance ids only where an object can be outlined.
+        s.semantic = self.header.task == Task::PickPlace;
         s
     }
 
@@ -718,8 +722,8 @@ fn difference(path: &str, have: &Value, want: &Value, exact: bool) -> Option<Str
     };
     let show = |v: &Value| {
         let s = v.to_string();
-        if s.len() > 200 {
-            format!("{}...", &s[..s.floor_char_boundary(200)])
+        if s.chars().count() > 200 {
+            format!("{}...", s.chars().take(200).collect::<String>())
         } else {
             s
         }
@@ -761,12 +765,23 @@ fn difference(path: &str, have: &Value, want: &Value, exact: bool) -> Option<Str
             .zip(w)
             .enumerate()
             .find_map(|(i, (hv, wv))| difference(&at(&i.to_string()), hv, wv, exact)),
-        _ if have.to_string() == want.to_string() => None,
+        (Value::Number(h), Value::Number(w)) if same_number(h, w) => None,
+        _ if have == want => None,
         _ => Some(format!(
             "{} replays as {} but was recorded as {}",
             if path.is_empty() { "the step" } else { path },
             show(have),
             show(want)
         )),
+    }
+}
+
+/// Whether two JSON numbers are the same value: integers exactly, other
+/// numbers as `f64` (0 and -0 alike).
+fn same_number(a: &serde_json::Number, b: &serde_json::Number) -> bool {
+    match (a.as_i64(), b.as_i64(), a.as_u64(), b.as_u64()) {
+        (Some(x), Some(y), _, _) => x == y,
+        (_, _, Some(x), Some(y)) => x == y,
+        _ => a.as_f64() == b.as_f64(),
     }
 }

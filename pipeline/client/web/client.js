@@ -132,14 +132,21 @@ async function upload() {
   try {
     for (const chunk of store.chunks) {
       if (store.acked.includes(chunk.seq)) continue;
-      await fetchOk("api/chunks", { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(chunk) });
+      const answer = await (await fetchOk("api/chunks", { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(chunk) })).json();
+      if (answer.rejected) {
+        // The server replayed the finished recording and it did not
+        // reproduce: say so; the chunks stay here for a look.
+        state.rejected = answer.rejected;
+        $("upload").textContent = `The server could not verify this recording: ${answer.rejected}`;
+        return;
+      }
       store.acked.push(chunk.seq);
       state.uploaded = store.acked.length;
       saveStore();
     }
     const done = store.chunks.some((c) => c.last) && store.acked.length === store.chunks.length;
     state.pending = store.chunks.length - store.acked.length;
-    $("upload").textContent = done ? "Recording saved." : `${store.acked.length} of ${store.chunks.length} parts saved`;
+    $("upload").textContent = done ? "Recording saved." : store.chunks.length ? `${store.acked.length} of ${store.chunks.length} parts saved` : "";
     if (done) {
       localStorage.removeItem(store.key);
       state.saved = store.recording_id;
@@ -168,12 +175,15 @@ function tick() {
     return fail(e);
   }
   if (answer.action) {
+    // The wasm's share: the step, its 640×480 frame and the HUD.
+    (state.timings.wasm ??= []).push(performance.now() - t0);
+    if (answer.action !== "NO_OP") state.actions = (state.actions ?? 0) + 1;
     drawFrame();
     showHud(answer.hud);
     lastAction = performance.now();
     state.timings.ticks.push(lastAction - t0);
     if (state.keyDownAt !== undefined) {
-      state.timings.keyToFrame = lastAction - state.keyDownAt;
+      (state.timings.keyToFrame ??= []).push(lastAction - state.keyDownAt);
       state.keyDownAt = undefined;
     }
     collectChunks();
@@ -191,7 +201,7 @@ function onKey(e, down) {
   const { used } = call({ op: "key", code: e.code, down });
   // A press after a quiet spell acts at once instead of at the next tick.
   if (used && down && timer !== null && performance.now() - lastAction >= tickMs) {
-    state.keyDownAt = performance.now();
+    state.keyDownAt = e.timeStamp;
     clearTimeout(timer);
     tick();
   }
@@ -207,15 +217,21 @@ async function play(manifest, task, index) {
   if (!entry) throw new Error(`no ${task} episode ${index} on this server`);
   const episode = new TextEncoder().encode(JSON.stringify(await json(`api/episodes/${task}/${index}`)));
   const key = `homeseek:${manifest.scene.name}:${task}:${entry.id}`;
-  const kept = JSON.parse(localStorage.getItem(key) ?? "null");
+  let kept = null;
+  try {
+    kept = JSON.parse(localStorage.getItem(key) ?? "null");
+  } catch (e) {
+    console.warn("the kept recording is not JSON; starting afresh:", e);
+  }
   let answer;
-  if (kept && kept.chunks.length && !kept.chunks.some((c) => c.last)) {
+  if (kept && Array.isArray(kept.chunks) && Array.isArray(kept.acked) && kept.chunks.length && !kept.chunks.some((c) => c.last)) {
     try {
       answer = call({ op: "start", recording_id: kept.recording_id, now: Date.now(), chunks: kept.chunks }, { 4: episode });
       store = kept;
       $("message").textContent = `Resumed where you left off (${answer.resumed_steps} steps).`;
     } catch (e) {
-      console.warn("the kept recording does not resume:", e);
+      console.warn("the kept recording does not resume; starting afresh:", e);
+      $("message").textContent = `Could not resume the kept recording (${e.message}); starting again.`;
     }
   }
   if (!answer) {
@@ -270,7 +286,7 @@ async function replay(manifest, index) {
   };
   show(view);
   let playing = null;
-  const stop = () => { clearInterval(playing); playing = null; $("play").textContent = "▶"; };
+  const stop = () => { clearInterval(playing); playing = null; $("play").textContent = "Play"; };
   const advance = () => {
     try {
       const v = call({ op: "advance" });
@@ -280,7 +296,7 @@ async function replay(manifest, index) {
   };
   $("play").onclick = () => {
     if (playing) return stop();
-    $("play").textContent = "⏸";
+    $("play").textContent = "Pause";
     playing = setInterval(advance, entry.tick_ms ?? 100);
   };
   $("step").onclick = () => { stop(); advance(); };

@@ -245,7 +245,7 @@ impl Env for ObjectNavEnv<'_> {
             .ok_or(TaskError::Lifecycle("no episode"))?;
         r.agent.observations(
             sensor,
-            |camera| self.raster.render(camera),
+            |camera, outputs| self.raster.render_with(camera, outputs),
             r.objectgoal,
             Vec::new(),
         )

@@ -191,6 +191,7 @@ impl<'a> PickPlaceEnv<'a> {
         &self,
         world: &PhysicsWorld,
         camera: &homeseek_render::Camera,
+        outputs: homeseek_render::Outputs,
     ) -> homeseek_render::Frame {
         let objects: Vec<ObjectView> = world
             .objects()
@@ -220,7 +221,11 @@ impl<'a> PickPlaceEnv<'a> {
                 raster: Rasterizer::owning(mesh, RasterOptions::default()),
             });
         }
-        cache.as_ref().expect("just built").raster.render(camera)
+        cache
+            .as_ref()
+            .expect("just built")
+            .raster
+            .render_with(camera, outputs)
     }
 
     /// The scene context, for as long as the context lives (the trait's
@@ -422,7 +427,7 @@ impl Env for PickPlaceEnv<'_> {
             .ok_or(TaskError::Lifecycle("no episode"))?;
         r.agent.observations(
             sensor,
-            |camera| self.render_world(&r.world, camera),
+            |camera, outputs| self.render_world(&r.world, camera, outputs),
             0,
             r.tokens.clone(),
         )
