@@ -285,7 +285,7 @@ fn generate(a: GenArgs) -> Result<()> {
 }
 
 /// A content file's scene stem: `content/home_000001.json.gz` → `home_000001`.
-fn scene_stem(file: &Path) -> String {
+pub(crate) fn scene_stem(file: &Path) -> String {
     let name = file
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());

@@ -65,6 +65,11 @@ pub struct EvalArgs {
     /// Where to write per-episode and aggregate measures (JSON).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Where to write the policy's trajectories as a dataset (the episodes
+    /// with a `reference_replay` each, the layout `demos gen` writes), for
+    /// `homeseek view --episodes` to replay beside the map.
+    #[arg(long)]
+    trajectories: Option<PathBuf>,
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
@@ -77,6 +82,28 @@ fn task_config(policy: &PolicyConfig) -> TaskConfig {
     t.sensor.depth = policy.depth;
     t.sensor.semantic = policy.semantic_mask;
     t
+}
+
+/// The `reference_replay` of a rollout: its actions stepped again through a
+/// blind env (the same steps bit for bit, the measures aside), the start
+/// state first, as a demonstration records it.
+fn trajectory(
+    env: &mut ObjectNavEnv<'_>,
+    episode: &homeseek_tasks::ObjectNavEpisode,
+    actions: &[u32],
+) -> Result<Vec<homeseek_tasks::ReplayStep>> {
+    use homeseek_tasks::{Action, Env};
+    env.reset(episode)?;
+    let mut steps = vec![env.record(Action::Stop).context("a running episode")?];
+    for &id in actions {
+        let r = env.step_id(id)?;
+        let action = homeseek_tasks::TaskKind::ObjectNav.action(id)?;
+        steps.push(env.record(action).context("a running episode")?);
+        if r.done {
+            break;
+        }
+    }
+    Ok(steps)
 }
 
 /// Loads a checkpoint folder.
@@ -191,7 +218,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         );
     }
     let tc = task_config(policy.config());
-    let (_, parts) = read_split(&a.episodes, &a.split)?;
+    let (header, parts) = read_split(&a.episodes, &a.split)?;
     let total: usize = parts.iter().map(|p| p.1.episodes.len()).sum();
     if total == 0 {
         bail!(
@@ -203,7 +230,12 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     let progress = bar(total as u64, "episodes", a.json);
     let mut all = Vec::new();
     let mut episodes = Vec::new();
-    for (_, mut d) in parts {
+    let traj = a
+        .trajectories
+        .as_ref()
+        .map(crate::layout::DatasetLayout::new);
+    for (file, mut d) in parts {
+        let raw = d.clone();
         d.resolve_goals()?;
         let Some(first) = d.episodes.first() else {
             continue;
@@ -213,11 +245,28 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         let mut env = ObjectNavEnv::new(&ctx, tc.clone())?;
         // Each episode samples from its own stream, as in `homeseek run`,
         // so a run's checkpoint scores here what it scored there.
-        for (e, r) in
-            d.episodes
-                .iter()
-                .zip(evaluate_policy(&mut env, &policy, &d.episodes, a.sample)?)
-        {
+        let rollouts = evaluate_policy(&mut env, &policy, &d.episodes, a.sample)?;
+        if let Some(out) = &traj {
+            let mut blind = tc.clone();
+            blind.sensor.rgb = false;
+            blind.sensor.depth = false;
+            blind.sensor.semantic = false;
+            let mut replayer = ObjectNavEnv::new(&ctx, blind)?;
+            let mut written = raw;
+            for (e, (resolved, r)) in written
+                .episodes
+                .iter_mut()
+                .zip(d.episodes.iter().zip(&rollouts))
+            {
+                e.reference_replay = Some(trajectory(&mut replayer, resolved, &r.actions)?);
+            }
+            out.write_content(
+                &a.split,
+                &crate::episodes::scene_stem(&file),
+                &written.to_json_gz(),
+            )?;
+        }
+        for (e, r) in d.episodes.iter().zip(rollouts) {
             episodes.push(EvalEpisode {
                 scene: e.scene_id.clone(),
                 episode: e.episode_id.clone(),
@@ -228,6 +277,11 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         }
     }
     progress.finish_and_clear();
+    if let Some(out) = &traj {
+        let mut h = header;
+        h.episodes.clear();
+        out.write_header(&a.split, &h.to_json_gz())?;
+    }
     let agg = Aggregate::of(&all);
     let out = EvalMetrics {
         homeseek_schema: ARTEFACT_SCHEMA,

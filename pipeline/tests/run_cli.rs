@@ -298,15 +298,46 @@ fn train_then_eval_from_the_command_line() {
         &p(&s),
         "--out",
         &p(&evald),
+        "--trajectories",
+        &p(&dir.join("trajectories")),
         "--json",
     ]);
     assert!(ok, "{err}");
     let agg: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(agg["episodes"], 6);
+    // The policy's trajectories are a dataset whose replays reproduce them
+    // (what `homeseek view --episodes` plays back beside the map).
+    let (ok, out, err) = homeseek(&[
+        "replay",
+        "--episodes",
+        &p(&dir.join("trajectories")),
+        "--split",
+        "train",
+        "--scenes",
+        &p(&s),
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let r: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(r["episodes"], 6);
+    assert_eq!(r["diverged"], 0);
     assert!((0.0..=1.0).contains(&agg["success"].as_f64().unwrap()));
     let full: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&evald).unwrap()).unwrap();
     assert_eq!(full["episodes"].as_array().unwrap().len(), 6);
+    let steps: Vec<u64> = full["episodes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["steps"].as_u64().unwrap())
+        .collect();
+    let replayed: Vec<u64> = r["replays"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["steps"].as_u64().unwrap())
+        .collect();
+    assert_eq!(replayed, steps, "each trajectory has the rollout's steps");
     // The demonstrations replay exactly through the Env.
     let (ok, out, err) = homeseek(&[
         "replay",
