@@ -342,6 +342,34 @@ fn the_browser_client_plays_both_tasks_and_every_recording_replays_natively_bit_
     assert_eq!(r["bit_exact"], true);
     assert_eq!(r["success"], 1.0, "{r}");
 
+    // A reload mid-episode resumes from the chunks the page kept: 31 turns
+    // cut one chunk (the start and 29 actions); the reload replays it, and
+    // the episode goes on to one recording that replays bit for bit.
+    let resume_index = (on_index + 1) % manifest["episodes"]["objectnav"].as_array().unwrap().len();
+    let url = format!("{base}?task=objectnav&episode={resume_index}");
+    open(&b, &url);
+    press_all(&b, &[Action::TurnLeft; 31], |_, _| {});
+    b.wait_for(
+        "the first chunk to be acknowledged",
+        "return window.homeseek.uploaded >= 1",
+        Duration::from_secs(20),
+    );
+    open(&b, &url);
+    let resumed = b.eval(
+        "return [window.homeseek.hud.steps, document.getElementById('message').textContent]",
+        json!([]),
+    );
+    assert_eq!(resumed[0], 29, "{resumed}");
+    assert!(
+        resumed[1].as_str().unwrap().starts_with("Resumed"),
+        "{resumed}"
+    );
+    press_all(&b, &[Action::TurnRight; 3], |_, _| {});
+    let resumed_id = submit(&b);
+    let r = replay_natively(&record.join(format!("{resumed_id}.json")), &scenes);
+    assert_eq!(r["bit_exact"], true);
+    assert_eq!(r["steps"], 34, "the start, 29 kept turns, 3 more, STOP");
+
     // Replay mode with the map, on the ObjectNav recording.
     let manifest = get_json(port, "/api/manifest");
     let index = manifest["replays"]

@@ -224,14 +224,15 @@ async function play(manifest, task, index) {
     console.warn("the kept recording is not JSON; starting afresh:", e);
   }
   let answer;
+  let resumedNote = "";
   if (kept && Array.isArray(kept.chunks) && Array.isArray(kept.acked) && kept.chunks.length && !kept.chunks.some((c) => c.last)) {
     try {
       answer = call({ op: "start", recording_id: kept.recording_id, now: Date.now(), chunks: kept.chunks }, { 4: episode });
       store = kept;
-      $("message").textContent = `Resumed where you left off (${answer.resumed_steps} steps).`;
+      resumedNote = `Resumed where you left off (${answer.resumed_steps} steps).`;
     } catch (e) {
       console.warn("the kept recording does not resume; starting afresh:", e);
-      $("message").textContent = `Could not resume the kept recording (${e.message}); starting again.`;
+      resumedNote = `Could not resume the kept recording (${e.message}); starting again.`;
     }
   }
   if (!answer) {
@@ -244,6 +245,7 @@ async function play(manifest, task, index) {
   document.body.classList.toggle("pickplace", task === "pickplace");
   drawFrame();
   showHud(answer.hud);
+  if (resumedNote) $("message").textContent = resumedNote;
   collectChunks();
   addEventListener("keydown", (e) => onKey(e, true));
   addEventListener("keyup", (e) => onKey(e, false));
