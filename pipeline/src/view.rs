@@ -141,10 +141,14 @@ fn build_site(a: &ViewArgs, wasm: Vec<u8>) -> Result<Site> {
     episodes.insert(Task::PickPlace, Vec::new());
     let mut replays = Vec::new();
     for root in &a.episodes {
-        for spec in read_episodes(root, &a.split)? {
+        let all = read_episodes(root, &a.split)?;
+        let total = all.len();
+        let mut kept = 0;
+        for spec in all {
             if spec.scene_id().rsplit('/').next() != Some(scene_file.as_str()) {
                 continue;
             }
+            kept += 1;
             let id = spec.episode_id().to_string();
             if let Some(steps) = spec.reference_replay().filter(|s| !s.is_empty()) {
                 let rec = Recording {
@@ -170,6 +174,12 @@ fn build_site(a: &ViewArgs, wasm: Vec<u8>) -> Result<Site> {
                 .get_mut(&spec.task())
                 .expect("both tasks")
                 .push((Entry { id, label }, spec.without_replay()));
+        }
+        if kept == 0 {
+            eprintln!(
+                "homeseek view: none of the {total} episodes of {} is in {scene_file}",
+                root.display()
+            );
         }
     }
     if a.episodes.is_empty() {

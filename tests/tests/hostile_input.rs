@@ -1,5 +1,6 @@
 //! Every loader against hostile bytes (scenes, navmeshes, datasets,
-//! checkpoints, run artefacts): valid files with bytes flipped and
+//! checkpoints, run artefacts, the browser client's chunks, recordings and
+//! page commands): valid files with bytes flipped and
 //! tails cut off, and plain garbage. Each must return a value or an error,
 //! never panic, and stay within its limits.
 //!
@@ -151,6 +152,67 @@ fn pickplace_bytes() -> &'static Vec<u8> {
     })
 }
 
+/// A browser recording of a short ObjectNav episode on the fuzz home (its
+/// shortest path played through the client's session), the home's client
+/// context, and the recording's first chunk as JSON.
+struct ClientFixture {
+    assets: homeseek_client::SceneAssets,
+    ctx: homeseek_tasks::SceneContext,
+    recording: String,
+    chunk: String,
+}
+
+fn client() -> &'static ClientFixture {
+    use homeseek_client::{EpisodeSpec, Recording, RecordingHeader, SceneAssets, Session};
+    use homeseek_tasks::{ObjectNavEnv, TaskConfig, TaskKind, shortest_path_demo};
+    static C: OnceLock<ClientFixture> = OnceLock::new();
+    C.get_or_init(|| {
+        let assets = SceneAssets::from_scene(home(), home_nav());
+        let ctx = assets.context(&TaskConfig::objectnav()).unwrap();
+        let mut d = ObjectNavDataset::from_json_gz(&objectnav_bytes().0, "fixture").unwrap();
+        d.resolve_goals().unwrap();
+        let mut blind = TaskConfig::objectnav();
+        blind.sensor.rgb = false;
+        blind.sensor.depth = false;
+        let mut env = ObjectNavEnv::new(&ctx, blind).unwrap();
+        let demo = shortest_path_demo(&mut env, &d.episodes[0]).unwrap();
+        drop(env);
+        let episode = EpisodeSpec::ObjectNav(d.episodes[0].clone());
+        let h = assets.hashes();
+        let header = RecordingHeader {
+            homeseek_schema: homeseek_tasks::SCHEMA_VERSION,
+            recording_id: "fuzz".into(),
+            task: episode.task(),
+            episode_id: episode.episode_id().into(),
+            scene_id: episode.scene_id().into(),
+            scene_sha256: h.scene_sha256,
+            navmesh_sha256: h.navmesh_sha256,
+            homeseek_version: homeseek_client::HOMESEEK_VERSION.into(),
+            started_ms: 0.0,
+        };
+        let (recording, chunk) = {
+            let mut s = Session::start(&ctx, &episode, header).unwrap();
+            for step in &demo.episode.reference_replay.unwrap()[1..] {
+                let a = TaskKind::ObjectNav.action_by_name(&step.action).unwrap();
+                s.apply(a, 1.0).unwrap();
+            }
+            let chunk = serde_json::to_string(&s.take_chunk().unwrap()).unwrap();
+            let rec = Recording {
+                format: homeseek_client::RECORDING_FORMAT.into(),
+                header: s.header().clone(),
+                episode: episode.with_replay(s.steps().to_vec()),
+            };
+            (rec.to_json(), chunk)
+        };
+        ClientFixture {
+            assets,
+            ctx,
+            recording,
+            chunk,
+        }
+    })
+}
+
 fn checkpoint() -> &'static Checkpoint {
     static C: OnceLock<Checkpoint> = OnceLock::new();
     C.get_or_init(|| {
@@ -287,6 +349,46 @@ proptest! {
             Checkpoint { tensors: d.apply(&good.tensors), meta: good.meta.clone() }
         };
         let _ = Trainer::resume(&ckpt);
+    }
+
+    #[test]
+    fn client_recording_and_its_replay(d in damage()) {
+        let c = client();
+        if let Ok(r) = homeseek_client::Recording::from_json(&d.apply(c.recording.as_bytes())) {
+            let _ = homeseek_client::verify(&c.ctx, &c.assets.hashes(), &r);
+        }
+    }
+
+    #[test]
+    fn client_chunk_and_resume(d in damage()) {
+        let c = client();
+        if let Ok(chunk) = homeseek_client::Chunk::from_json(&d.apply(c.chunk.as_bytes())) {
+            let r = homeseek_client::Recording::from_json(c.recording.as_bytes()).unwrap();
+            let _ = homeseek_client::Session::resume(&c.ctx, &r.episode, &[chunk]);
+        }
+    }
+
+    #[test]
+    fn client_page_commands(d in damage(), which in 0usize..3) {
+        let good = [
+            r#"{"op":"start","recording_id":"x","now":1}"#,
+            r#"{"op":"key","code":"KeyW","down":true}"#,
+            r#"{"op":"playback","exact":true}"#,
+        ];
+        let c = client();
+        let mut app = homeseek_client::App::default();
+        let load = homeseek_client::Inputs {
+            glb: c.assets.glb.clone(),
+            semantic: c.assets.semantic.clone(),
+            navmesh: c.assets.navmesh.clone(),
+            payload: Vec::new(),
+        };
+        let ok = app.call(br#"{"op":"load","name":"home"}"#, &load);
+        prop_assert!(ok.contains("\"ok\":true"), "{}", ok);
+        let payload = d.apply(c.recording.as_bytes());
+        let answer = app.call(&d.apply(good[which].as_bytes()), &homeseek_client::Inputs { payload, ..Default::default() });
+        let parsed: serde_json::Value = serde_json::from_str(&answer).unwrap();
+        prop_assert!(parsed["ok"].is_boolean(), "{}", answer);
     }
 
     #[test]

@@ -63,7 +63,7 @@ pub fn map_image(
         }
     };
     for g in goals {
-        dot(&mut px, g.x, g.z, 3, GOAL);
+        dot(&mut px, g.x, g.z, 1, GOAL);
     }
     // The path as line segments sampled every half cell.
     for seg in path.windows(2) {
