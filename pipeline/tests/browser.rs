@@ -415,13 +415,18 @@ fn the_browser_client_plays_both_tasks_and_every_recording_replays_natively_bit_
         json!([]),
     );
     assert!(e.as_str().unwrap().contains("newer"), "{e}");
-    // A kept recording that is not JSON: the episode starts afresh.
+    // A kept recording that is garbage: the episode starts afresh.
     b.eval(
-        "localStorage.setItem(`homeseek:${arguments[0]}:objectnav:${arguments[1]}`, '{not json');",
+        "kv.set(`homeseek:${arguments[0]}:objectnav:${arguments[1]}`, '{not a recording').then(() => { window.keptGarbage = true; });",
         json!([
             manifest["scene"]["name"],
             manifest["episodes"]["objectnav"][on_index]["id"]
         ]),
+    );
+    b.wait_for(
+        "the garbage to be kept",
+        "return window.keptGarbage",
+        Duration::from_secs(10),
     );
     open(&b, &format!("{base}?task=objectnav&episode={on_index}"));
     assert_eq!(b.eval("return window.homeseek.hud.steps", json!([])), 0);

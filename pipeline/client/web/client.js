@@ -1,7 +1,7 @@
 // homeseek's page glue: fetches the scene, the wasm and an episode or a
 // recording, forwards keys and ticks to the wasm (homeseek-client's App,
 // where every rule lives), draws what it answers, and keeps the
-// recording's chunks in localStorage until the server acknowledges them.
+// recording's chunks in IndexedDB until the server acknowledges them.
 "use strict";
 
 const $ = (id) => document.getElementById(id);
@@ -109,10 +109,37 @@ function showHud(hud) {
 }
 
 // ---- the recording's chunks: kept until acknowledged ---------------------
+// In IndexedDB (a long Pick-and-Place recording outgrows localStorage's
+// 5 MB), one entry per episode being played.
+const kv = (() => {
+  let db = null;
+  const open = () =>
+    new Promise((resolve, reject) => {
+      const r = indexedDB.open("homeseek", 1);
+      r.onupgradeneeded = () => r.result.createObjectStore("recordings");
+      r.onsuccess = () => resolve(r.result);
+      r.onerror = () => reject(r.error);
+    });
+  const run = async (mode, f) => {
+    db ??= await open();
+    return new Promise((resolve, reject) => {
+      const t = db.transaction("recordings", mode);
+      const req = f(t.objectStore("recordings"));
+      t.oncomplete = () => resolve(req.result);
+      t.onerror = () => reject(t.error);
+    });
+  };
+  return {
+    get: (k) => run("readonly", (s) => s.get(k)),
+    set: (k, v) => run("readwrite", (s) => s.put(v, k)),
+    del: (k) => run("readwrite", (s) => s.delete(k)),
+  };
+})();
+
 let store = null; // { key, recording_id, chunks: [chunk...], acked: [seq...] }
 
 function saveStore() {
-  try { localStorage.setItem(store.key, JSON.stringify(store)); } catch (e) { $("upload").textContent = `Cannot keep the recording in this browser: ${e.message}`; }
+  kv.set(store.key, store).catch((e) => { $("upload").textContent = `Cannot keep the recording in this browser: ${e.message}`; });
 }
 
 function collectChunks() {
@@ -148,7 +175,7 @@ async function upload() {
     state.pending = store.chunks.length - store.acked.length;
     $("upload").textContent = done ? "Recording saved." : store.chunks.length ? `${store.acked.length} of ${store.chunks.length} parts saved` : "";
     if (done) {
-      localStorage.removeItem(store.key);
+      await kv.del(store.key);
       state.saved = store.recording_id;
     }
   } catch (e) {
@@ -219,9 +246,9 @@ async function play(manifest, task, index) {
   const key = `homeseek:${manifest.scene.name}:${task}:${entry.id}`;
   let kept = null;
   try {
-    kept = JSON.parse(localStorage.getItem(key) ?? "null");
+    kept = await kv.get(key);
   } catch (e) {
-    console.warn("the kept recording is not JSON; starting afresh:", e);
+    console.warn("cannot read the kept recordings; starting afresh:", e);
   }
   let answer;
   let resumedNote = "";
