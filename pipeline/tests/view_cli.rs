@@ -111,6 +111,34 @@ fn view_serves_the_client_takes_chunks_carefully_and_its_demonstrations_replay()
         p(&demos),
     ]);
     assert!(ok, "{err}");
+    let pp_episodes = dir.join("pp-episodes");
+    let pp_demos = dir.join("pp-demos");
+    let (ok, _, err) = homeseek(&[
+        "episodes",
+        "gen",
+        "--task",
+        "pickplace",
+        "--scenes",
+        p(&scenes),
+        "--count",
+        "2",
+        "--out",
+        p(&pp_episodes),
+    ]);
+    assert!(ok, "{err}");
+    let (ok, _, err) = homeseek(&[
+        "demos",
+        "gen",
+        "--task",
+        "pickplace",
+        "--episodes",
+        p(&pp_episodes),
+        "--scenes",
+        p(&scenes),
+        "--out",
+        p(&pp_demos),
+    ]);
+    assert!(ok, "{err}");
     // The viewer does not look inside the wasm; a stand-in will do here.
     let wasm = dir.join("stand-in.wasm");
     std::fs::write(&wasm, b"\0asm\x01\0\0\0").unwrap();
@@ -119,6 +147,8 @@ fn view_serves_the_client_takes_chunks_carefully_and_its_demonstrations_replay()
         p(&scene),
         "--episodes",
         p(&demos),
+        "--episodes",
+        p(&pp_demos),
         "--wasm",
         p(&wasm),
         "--record",
@@ -150,13 +180,18 @@ fn view_serves_the_client_takes_chunks_carefully_and_its_demonstrations_replay()
         3
     );
     let replays = manifest["replays"].as_array().unwrap();
-    assert_eq!(replays.len(), 3, "each demonstration is offered for replay");
+    assert_eq!(
+        manifest["episodes"]["pickplace"].as_array().unwrap().len(),
+        2
+    );
+    assert_eq!(replays.len(), 5, "each demonstration is offered for replay");
     assert_eq!(replays[0]["exact"], false);
     let (status, body) = http_get(port, "/api/episodes/objectnav/9");
     assert_eq!(status, 404, "{}", String::from_utf8_lossy(&body));
 
-    // The demonstrations replay through the client's session on the bytes
-    // the page is served, every recorded pose as recorded.
+    // The demonstrations (ObjectNav's, then Pick-and-Place's with every
+    // object's pose) replay through the client's session on the bytes the
+    // page is served, every recorded pose as recorded.
     let assets = SceneAssets {
         name: manifest["scene"]["name"].as_str().unwrap().into(),
         glb: get(port, "/data/scene.glb"),
