@@ -365,10 +365,38 @@ fn the_browser_client_plays_both_tasks_and_every_recording_replays_natively_bit_
         "{resumed}"
     );
     press_all(&b, &[Action::TurnRight; 3], |_, _| {});
+    // A held key repeats at the task's tick (ObjectNav's 143 ms): a second
+    // held gives the press and several repeats, and nothing after release.
+    let before = b
+        .eval("return window.homeseek.actions", json!([]))
+        .as_u64()
+        .unwrap();
+    b.hold("a", 1000);
+    std::thread::sleep(Duration::from_millis(400));
+    let held = b
+        .eval("return window.homeseek.actions", json!([]))
+        .as_u64()
+        .unwrap()
+        - before;
+    assert!(
+        (3..=10).contains(&held),
+        "a one-second hold took {held} actions"
+    );
+    std::thread::sleep(Duration::from_millis(400));
+    let after = b
+        .eval("return window.homeseek.actions", json!([]))
+        .as_u64()
+        .unwrap()
+        - before;
+    assert_eq!(after, held, "nothing repeats after the release");
     let resumed_id = submit(&b);
     let r = replay_natively(&record.join(format!("{resumed_id}.json")), &scenes);
     assert_eq!(r["bit_exact"], true);
-    assert_eq!(r["steps"], 34, "the start, 29 kept turns, 3 more, STOP");
+    assert_eq!(
+        r["steps"].as_u64().unwrap(),
+        34 + held,
+        "the start, 29 kept turns, 3 more, the held ones, STOP"
+    );
 
     // Replay mode with the map, on the ObjectNav recording.
     let manifest = get_json(port, "/api/manifest");

@@ -166,6 +166,21 @@ impl Browser {
         );
     }
 
+    /// Holds `key` down for `ms` milliseconds, then releases it.
+    pub fn hold(&self, key: &str, ms: u64) {
+        self.request(
+            "POST",
+            &self.path("/actions"),
+            Some(
+                json!({ "actions": [{ "type": "key", "id": "keyboard", "actions": [
+                    { "type": "keyDown", "value": key },
+                    { "type": "pause", "duration": ms },
+                    { "type": "keyUp", "value": key },
+                ]}]}),
+            ),
+        );
+    }
+
     /// Clicks the element `css` selects.
     pub fn click(&self, css: &str) {
         let e = self.request(
