@@ -18,8 +18,8 @@ use homeseek_client::{
 use homeseek_geometry::formats::{LoadLimits, load_scene};
 use homeseek_nav::NavMesh;
 use homeseek_tasks::{
-    ObjectNavDataset, ObjectNavGenParams, PickPlaceDataset, PickPlaceGenParams, SCHEMA_VERSION,
-    SceneContext, TaskConfig, objectnav_dataset, pickplace_dataset,
+    ObjectNavDataset, ObjectNavGenParams, PickPlaceDataset, PickPlaceGenParams, SceneContext,
+    TaskConfig, objectnav_dataset, pickplace_dataset,
 };
 use rand_pcg::Pcg64Mcg;
 
@@ -273,17 +273,7 @@ fn label(spec: &EpisodeSpec) -> String {
 /// The header a dataset's demonstration is replayed under: this scene's
 /// hashes (the dataset names its scene by id only), no client time.
 fn synthetic_header(spec: &EpisodeSpec, hashes: &AssetHashes) -> RecordingHeader {
-    RecordingHeader {
-        homeseek_schema: SCHEMA_VERSION,
-        recording_id: sanitize(spec.episode_id()),
-        task: spec.task(),
-        episode_id: spec.episode_id().into(),
-        scene_id: spec.scene_id().into(),
-        scene_sha256: hashes.scene_sha256.clone(),
-        navmesh_sha256: hashes.navmesh_sha256.clone(),
-        homeseek_version: homeseek_client::HOMESEEK_VERSION.into(),
-        started_ms: 0.0,
-    }
+    RecordingHeader::new(sanitize(spec.episode_id()), spec, hashes, 0.0)
 }
 
 fn sanitize(id: &str) -> String {

@@ -178,18 +178,7 @@ fn client() -> &'static ClientFixture {
         let demo = shortest_path_demo(&mut env, &d.episodes[0]).unwrap();
         drop(env);
         let episode = EpisodeSpec::ObjectNav(d.episodes[0].clone());
-        let h = assets.hashes();
-        let header = RecordingHeader {
-            homeseek_schema: homeseek_tasks::SCHEMA_VERSION,
-            recording_id: "fuzz".into(),
-            task: episode.task(),
-            episode_id: episode.episode_id().into(),
-            scene_id: episode.scene_id().into(),
-            scene_sha256: h.scene_sha256,
-            navmesh_sha256: h.navmesh_sha256,
-            homeseek_version: homeseek_client::HOMESEEK_VERSION.into(),
-            started_ms: 0.0,
-        };
+        let header = RecordingHeader::new("fuzz", &episode, &assets.hashes(), 0.0);
         let (recording, chunk) = {
             let mut s = Session::start(&ctx, &episode, header).unwrap();
             for step in &demo.episode.reference_replay.unwrap()[1..] {

@@ -5,10 +5,10 @@
 
 use std::time::Instant;
 
-use homeseek_client::{EpisodeSpec, Key, RecordingHeader, SceneAssets, Session, Task};
+use homeseek_client::{EpisodeSpec, Key, RecordingHeader, SceneAssets, Session};
 use homeseek_geometry::procgen::{HomeParams, generate_home};
 use homeseek_nav::NavMesh;
-use homeseek_tasks::{ObjectNavGenParams, SCHEMA_VERSION, TaskConfig, objectnav_dataset};
+use homeseek_tasks::{ObjectNavGenParams, TaskConfig, objectnav_dataset};
 
 fn main() {
     let scene = generate_home(
@@ -34,18 +34,7 @@ fn main() {
     .unwrap();
     d.resolve_goals().unwrap();
     let episode = EpisodeSpec::ObjectNav(d.episodes.remove(0));
-    let h = assets.hashes();
-    let header = RecordingHeader {
-        homeseek_schema: SCHEMA_VERSION,
-        recording_id: "bench".into(),
-        task: Task::ObjectNav,
-        episode_id: episode.episode_id().into(),
-        scene_id: episode.scene_id().into(),
-        scene_sha256: h.scene_sha256,
-        navmesh_sha256: h.navmesh_sha256,
-        homeseek_version: homeseek_client::HOMESEEK_VERSION.into(),
-        started_ms: 0.0,
-    };
+    let header = RecordingHeader::new("bench", &episode, &assets.hashes(), 0.0);
     let mut s = Session::start(&ctx, &episode, header).unwrap();
     let (mut step, mut frame, mut hud) = (0.0, 0.0, 0.0);
     let n = 60;

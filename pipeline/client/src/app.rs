@@ -183,17 +183,7 @@ impl App {
                 let (ctx, hashes) = self.ctx()?;
                 let episode = EpisodeSpec::from_json(&inputs.payload)?;
                 let session = if chunks.is_empty() {
-                    let header = RecordingHeader {
-                        homeseek_schema: SCHEMA_VERSION,
-                        recording_id,
-                        task: episode.task(),
-                        episode_id: episode.episode_id().to_string(),
-                        scene_id: episode.scene_id().to_string(),
-                        scene_sha256: hashes.scene_sha256.clone(),
-                        navmesh_sha256: hashes.navmesh_sha256.clone(),
-                        homeseek_version: HOMESEEK_VERSION.to_string(),
-                        started_ms: now,
-                    };
+                    let header = RecordingHeader::new(recording_id, &episode, &hashes, now);
                     Session::start(ctx, &episode, header)?
                 } else {
                     let chunks = chunks

@@ -231,6 +231,28 @@ impl Chunk {
 }
 
 impl RecordingHeader {
+    /// The header of a new recording `recording_id` of `episode` on the
+    /// scene whose digests are `hashes`, by this build, started at
+    /// `started_ms` (client time).
+    pub fn new(
+        recording_id: impl Into<String>,
+        episode: &EpisodeSpec,
+        hashes: &crate::assets::AssetHashes,
+        started_ms: f64,
+    ) -> Self {
+        RecordingHeader {
+            homeseek_schema: SCHEMA_VERSION,
+            recording_id: recording_id.into(),
+            task: episode.task(),
+            episode_id: episode.episode_id().to_string(),
+            scene_id: episode.scene_id().to_string(),
+            scene_sha256: hashes.scene_sha256.clone(),
+            navmesh_sha256: hashes.navmesh_sha256.clone(),
+            homeseek_version: HOMESEEK_VERSION.to_string(),
+            started_ms,
+        }
+    }
+
     fn check(&self, what: &str) -> Result<(), ClientError> {
         if self.homeseek_schema > SCHEMA_VERSION {
             return Err(ClientError::input(

@@ -508,25 +508,34 @@ impl<'a> Session<'a> {
         })
     }
 
+    /// Habitat's measures now, as the HUD shows them at the end.
+    fn result(&self) -> EpisodeResult {
+        let (success, spl, steps) = match &self.env {
+            TaskEnv::ObjectNav(e) => {
+                let m = e.metrics().expect("running");
+                (m.success, m.spl, m.steps)
+            }
+            TaskEnv::PickPlace(e) => {
+                let m = e.metrics().expect("running");
+                (m.success, m.spl, m.steps)
+            }
+        };
+        EpisodeResult {
+            success,
+            spl,
+            steps,
+        }
+    }
+
     /// The HUD's facts now.
     pub fn hud(&self) -> Hud {
-        let (instruction, max_steps, steps, result, held) = match (&self.env, &self.episode) {
-            (TaskEnv::ObjectNav(e), EpisodeSpec::ObjectNav(ep)) => {
-                let m = e.metrics().expect("running");
-                (
-                    format!("Find a {}", ep.object_category.replace('_', " ")),
-                    e.config().max_steps,
-                    m.steps,
-                    EpisodeResult {
-                        success: m.success,
-                        spl: m.spl,
-                        steps: m.steps,
-                    },
-                    None,
-                )
-            }
+        let (instruction, max_steps, held) = match (&self.env, &self.episode) {
+            (TaskEnv::ObjectNav(e), EpisodeSpec::ObjectNav(ep)) => (
+                format!("Find a {}", ep.object_category.replace('_', " ")),
+                e.config().max_steps,
+                None,
+            ),
             (TaskEnv::PickPlace(e), EpisodeSpec::PickPlace(ep)) => {
-                let m = e.metrics().expect("running");
                 let text = &ep.instruction.instruction_text;
                 let mut chars = text.chars();
                 let instruction = chars
@@ -537,20 +546,12 @@ impl<'a> Session<'a> {
                     .pointer()
                     .and_then(|p| p.held())
                     .map(|id| self.object_name(id));
-                (
-                    instruction,
-                    e.config().max_steps,
-                    m.steps,
-                    EpisodeResult {
-                        success: m.success,
-                        spl: m.spl,
-                        steps: m.steps,
-                    },
-                    held,
-                )
+                (instruction, e.config().max_steps, held)
             }
             _ => unreachable!("the env is built from the episode"),
         };
+        let result = self.result();
+        let steps = result.steps;
         let done = self.done();
         Hud {
             task: self.header.task,
@@ -683,30 +684,12 @@ pub fn verify(
     }
     let mut s = Session::start(ctx, &recording.episode, h.clone())?;
     s.replay(recording.steps())?;
-    let hud = s.hud();
-    let m = match &s.env {
-        TaskEnv::ObjectNav(e) => {
-            let m = e.metrics().expect("running");
-            EpisodeResult {
-                success: m.success,
-                spl: m.spl,
-                steps: m.steps,
-            }
-        }
-        TaskEnv::PickPlace(e) => {
-            let m = e.metrics().expect("running");
-            EpisodeResult {
-                success: m.success,
-                spl: m.spl,
-                steps: m.steps,
-            }
-        }
-    };
+    let m = s.result();
     Ok(Verification {
         recording_id: h.recording_id.clone(),
         steps: s.steps.len(),
         result: m,
-        finished: hud.done,
+        finished: s.done(),
     })
 }
 

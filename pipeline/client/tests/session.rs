@@ -31,18 +31,7 @@ fn home(seed: u64) -> (SceneAssets, SceneContext) {
 }
 
 fn header(assets: &SceneAssets, episode: &EpisodeSpec, id: &str) -> RecordingHeader {
-    let h = assets.hashes();
-    RecordingHeader {
-        homeseek_schema: SCHEMA_VERSION,
-        recording_id: id.into(),
-        task: episode.task(),
-        episode_id: episode.episode_id().into(),
-        scene_id: episode.scene_id().into(),
-        scene_sha256: h.scene_sha256,
-        navmesh_sha256: h.navmesh_sha256,
-        homeseek_version: homeseek_client::HOMESEEK_VERSION.into(),
-        started_ms: 1_000.0,
-    }
+    RecordingHeader::new(id, episode, &assets.hashes(), 1_000.0)
 }
 
 /// An ObjectNav episode of the home long enough for two chunks before a
