@@ -1,8 +1,9 @@
 //! The browser client's speed in headless Chromium (Debian's, through
 //! chromedriver) against `homeseek view` on loopback, on a 12-room home:
 //! the wasm's size, cold load to the first interactive frame, the time of
-//! a tick (one action, its 640×480 frame rendered by the CPU rasterizer in
-//! wasm, drawn to the canvas), and key press to new frame. Prints JSON.
+//! an ObjectNav tick (one action, its 640×480 frame rendered by the CPU
+//! rasterizer in wasm, drawn to the canvas), key press to new frame, and a
+//! Pick-and-Place tick (with its physics tick). Prints JSON.
 //!
 //! `cargo build --release -p homeseek-client --target wasm32-unknown-unknown`
 //! first; then `cargo bench -p homeseek-pipeline --bench browser`.
@@ -85,6 +86,22 @@ fn main() {
         std::thread::sleep(Duration::from_millis(160));
     }
     let t = b.eval("return window.homeseek.timings", json!([]));
+    // Pick-and-Place: a physics tick and instance ids for the outline too.
+    b.goto(&format!(
+        "http://127.0.0.1:{port}/?task=pickplace&episode=0"
+    ));
+    b.wait_for("ready", ready, Duration::from_secs(60));
+    b.eval("document.getElementById('help').hidden = true", json!([]));
+    for k in 0..40u64 {
+        b.tap(if k % 12 < 6 { "a" } else { "d" });
+        b.wait_for(
+            "the action",
+            &format!("return (window.homeseek.actions ?? 0) >= {}", k + 1),
+            Duration::from_secs(10),
+        );
+        std::thread::sleep(Duration::from_millis(60));
+    }
+    let pp = b.eval("return window.homeseek.timings", json!([]));
     let stats = |v: &Value| {
         let mut x: Vec<f64> = v
             .as_array()
@@ -110,6 +127,7 @@ fn main() {
             "cold_load_to_first_frame_ms": cold,
             "wasm_step_and_640x480_frame_ms": stats(&t["wasm"]),
             "tick_with_canvas_draw_ms": stats(&t["ticks"]),
+            "pickplace_wasm_step_physics_and_frame_ms": stats(&pp["wasm"]),
             "key_to_frame_ms": stats(&t["keyToFrame"]),
         }))
         .unwrap()
