@@ -1,0 +1,49 @@
+//! The database schema, as numbered migrations applied in order, each in
+//! one transaction, recorded in `homeseek_migrations`. The SQL is the
+//! subset SQLite and PostgreSQL share (TEXT, BIGINT, primary keys), so one
+//! code path serves both.
+
+/// `(version, statements)`, oldest first. Never edit a released one: add
+/// the next.
+pub(crate) const MIGRATIONS: &[(i64, &[&str])] = &[(
+    1,
+    &[
+        // One row per recording the server has seen a chunk of; `header` is
+        // the first chunk's header, which every later chunk must repeat.
+        "CREATE TABLE recordings (
+            recording_id TEXT PRIMARY KEY,
+            task TEXT NOT NULL,
+            episode_id TEXT NOT NULL,
+            header TEXT NOT NULL,
+            state TEXT NOT NULL,
+            created_ms BIGINT NOT NULL,
+            submitted_ms BIGINT
+        )",
+        // Every acknowledged chunk, as the canonical JSON it was checked as.
+        "CREATE TABLE chunks (
+            recording_id TEXT NOT NULL REFERENCES recordings (recording_id),
+            seq BIGINT NOT NULL,
+            first_step BIGINT NOT NULL,
+            steps BIGINT NOT NULL,
+            last BIGINT NOT NULL,
+            body TEXT NOT NULL,
+            PRIMARY KEY (recording_id, seq)
+        )",
+        // A recording whose last chunk arrived: assembled, awaiting or past
+        // validation by replay.
+        "CREATE TABLE submissions (
+            recording_id TEXT PRIMARY KEY REFERENCES recordings (recording_id),
+            recording TEXT NOT NULL,
+            steps BIGINT NOT NULL,
+            validation TEXT NOT NULL,
+            reason TEXT,
+            validated_ms BIGINT
+        )",
+        "CREATE INDEX submissions_by_validation ON submissions (validation)",
+    ],
+)];
+
+/// The newest schema version this build knows.
+pub(crate) fn latest() -> i64 {
+    MIGRATIONS.last().map_or(0, |m| m.0)
+}
