@@ -3,9 +3,12 @@
 //! The collection server's library. Today: the store, where the browser
 //! client's recordings arrive chunk by chunk (idempotent, ordered, one
 //! header per recording), are committed whole in one transaction when the
-//! last chunk arrives, and carry their validation state; on SQLite by
+//! last chunk arrives, and carry their validation state, on SQLite by
 //! default and PostgreSQL by URL, through one code path and numbered
-//! migrations.
+//! migrations; and validation by replay (`validate`: bit for bit through
+//! the client's own session, then the paper's collection rule, and flags
+//! for stalls, idling and loops), run by a pool of blocking workers
+//! (`validate_pending`).
 //!
 //! ```
 //! # tokio::runtime::Runtime::new().unwrap().block_on(async {
@@ -21,6 +24,10 @@
 mod error;
 mod migrations;
 mod store;
+mod validate;
+mod worker;
 
 pub use error::CollectError;
 pub use store::{Store, Stored, Validation};
+pub use validate::{IDLE_MS, LOOP_VISITS, OBJECTNAV_REACH, Report, STALL_COLLISIONS, validate};
+pub use worker::{Scenes, validate_pending};

@@ -39,6 +39,8 @@ pub enum Validation {
     Pending,
     /// Replayed bit for bit, and the task's rule holds.
     Valid,
+    /// Valid, but a researcher should look first (why).
+    Flagged(String),
     /// Refused, with the reason.
     Invalid(String),
 }
@@ -48,6 +50,7 @@ impl Validation {
         match self {
             Validation::Pending => ("pending", None),
             Validation::Valid => ("valid", None),
+            Validation::Flagged(why) => ("flagged", Some(why)),
             Validation::Invalid(why) => ("invalid", Some(why)),
         }
     }
@@ -316,6 +319,7 @@ impl Store {
         let reason: Option<String> = r.try_get(2)?;
         let v = match state.as_str() {
             "valid" => Validation::Valid,
+            "flagged" => Validation::Flagged(reason.unwrap_or_default()),
             "invalid" => Validation::Invalid(reason.unwrap_or_default()),
             _ => Validation::Pending,
         };
