@@ -23,11 +23,13 @@
 
 mod error;
 mod migrations;
+mod participant;
 mod store;
 mod validate;
 mod worker;
 
 pub use error::CollectError;
+pub use participant::{Arrival, Claims, Completion, MTURK_PREVIEW, Signer};
 pub use store::{Store, Stored, Validation};
 pub use validate::{IDLE_MS, LOOP_VISITS, OBJECTNAV_REACH, Report, STALL_COLLISIONS, validate};
 pub use worker::{Scenes, validate_pending};
