@@ -93,11 +93,20 @@ fn connection(
     stream.set_read_timeout(Some(Duration::from_secs(15)))?;
     stream.set_write_timeout(Some(Duration::from_secs(30)))?;
     let mut reader = BufReader::new(stream.try_clone()?);
-    let response = match read_request(&mut reader, max_body) {
-        Ok(req) => handler(req),
-        Err(r) => r,
-    };
-    write_response(stream, &response)
+    match read_request(&mut reader, max_body) {
+        Ok(req) => write_response(&stream, &handler(req)),
+        Err(refusal) => {
+            write_response(&stream, &refusal)?;
+            // Closing with the refused body unread would reset the
+            // connection, and a reset can destroy the answer before the
+            // client reads it: finish sending, then drain what it still
+            // sends (bounded in bytes and time).
+            stream.shutdown(std::net::Shutdown::Write)?;
+            stream.set_read_timeout(Some(Duration::from_secs(2)))?;
+            let _ = std::io::copy(&mut reader.take(256 << 20), &mut std::io::sink());
+            Ok(())
+        }
+    }
 }
 
 fn read_request(reader: &mut BufReader<TcpStream>, max_body: usize) -> Result<Request, Response> {
@@ -166,7 +175,7 @@ fn read_request(reader: &mut BufReader<TcpStream>, max_body: usize) -> Result<Re
     })
 }
 
-fn write_response(mut stream: TcpStream, r: &Response) -> std::io::Result<()> {
+fn write_response(mut stream: &TcpStream, r: &Response) -> std::io::Result<()> {
     let reason = match r.status {
         200 => "OK",
         400 => "Bad Request",
