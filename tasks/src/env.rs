@@ -213,6 +213,13 @@ pub struct TaskConfig {
     pub coverage_cell: f32,
     /// Top-down map cell for sight coverage (0.05 m).
     pub map_cell: f32,
+    /// Whether ObjectNav keeps the paper's behaviour metrics (occupancy and
+    /// sight coverage, goal-room time, peeks, panoramic turns, beeline) up
+    /// to date each step; Habitat's measures (distance, Success, SPL,
+    /// SoftSPL, collisions) are always kept. Sight coverage is most of a
+    /// blind step's time, so a replay that only checks poses (the
+    /// collection server's validation) turns them off; they then read 0.
+    pub behaviour_metrics: bool,
 }
 
 impl TaskConfig {
@@ -244,6 +251,7 @@ impl TaskConfig {
             navmesh: NavMeshSettings::objectnav(),
             coverage_cell: 2.5,
             map_cell: 0.05,
+            behaviour_metrics: true,
         }
     }
 

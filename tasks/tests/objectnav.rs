@@ -221,3 +221,68 @@ fn demonstrations_give_aligned_labels_and_inflection_weights() {
     }
     assert_eq!(inflection_coefficient(&[]), None);
 }
+
+#[test]
+fn without_behaviour_metrics_the_motion_and_habitats_measures_are_the_same() {
+    let ctx = context(3, 6);
+    let mut rng = Pcg64Mcg::new(7);
+    let mut d = objectnav_dataset(
+        &ctx.scene,
+        &ctx.nav,
+        "homeseek/h.glb",
+        6,
+        &ObjectNavGenParams::default(),
+        &mut rng,
+    )
+    .unwrap();
+    d.resolve_goals().unwrap();
+    let mut lean = blind();
+    lean.behaviour_metrics = false;
+    let mut full_env = ObjectNavEnv::new(&ctx, blind()).unwrap();
+    let mut lean_env = ObjectNavEnv::new(&ctx, lean).unwrap();
+    let explorer = Explorer::default();
+    for e in &d.episodes {
+        let demo = explorer.demonstrate(&mut full_env, e).unwrap();
+        let labels = replay_labels(
+            TaskKind::ObjectNav,
+            demo.episode.reference_replay.as_ref().unwrap(),
+        )
+        .unwrap();
+        full_env.reset(e).unwrap();
+        lean_env.reset(e).unwrap();
+        for &a in &labels {
+            let (f, l) = (full_env.step_id(a).unwrap(), lean_env.step_id(a).unwrap());
+            assert_eq!(full_env.pose(), lean_env.pose());
+            assert_eq!(f.collided, l.collided);
+            let (fm, lm) = (&f.metrics, &l.metrics);
+            assert_eq!(
+                (
+                    fm.distance_to_goal,
+                    fm.success,
+                    fm.spl,
+                    fm.soft_spl,
+                    fm.collisions,
+                    fm.steps
+                ),
+                (
+                    lm.distance_to_goal,
+                    lm.success,
+                    lm.spl,
+                    lm.soft_spl,
+                    lm.collisions,
+                    lm.steps
+                )
+            );
+            if f.done {
+                break;
+            }
+        }
+        let lm = lean_env.metrics().unwrap();
+        assert_eq!(
+            (lm.sight_coverage, lm.peeks, lm.panoramic_turns),
+            (0.0, 0, 0),
+            "off means not kept"
+        );
+        assert!(full_env.metrics().unwrap().sight_coverage > 0.0);
+    }
+}

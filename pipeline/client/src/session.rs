@@ -38,7 +38,8 @@ struct StepFacts {
 }
 
 /// The rules a session runs by: the task's config without sensors (the env
-/// steps blind; frames are rendered on demand at `view`).
+/// steps blind; frames are rendered on demand at `view`) and without the
+/// behaviour metrics (Habitat's measures stay).
 fn task_config(task: Task) -> TaskConfig {
     let mut c = match task {
         Task::ObjectNav => TaskConfig::objectnav(),
@@ -47,6 +48,9 @@ fn task_config(task: Task) -> TaskConfig {
     c.sensor.rgb = false;
     c.sensor.depth = false;
     c.sensor.semantic = false;
+    // Neither the HUD nor validation shows them, and sight coverage alone
+    // is half of a replayed step.
+    c.behaviour_metrics = false;
     c
 }
 

@@ -195,7 +195,8 @@ impl Env for ObjectNavEnv<'_> {
             stop_called: false,
             distance_to_goal: d,
         };
-        for m in measures_mut(&mut run) {
+        let n = self.measure_count();
+        for m in measures_mut(&mut run).into_iter().take(n) {
             m.reset(&info);
         }
         self.run = Some(run);
@@ -225,7 +226,12 @@ impl Env for ObjectNavEnv<'_> {
             stop_called: run.agent.stop_called,
             distance_to_goal: d,
         };
-        for m in measures_mut(run) {
+        let n = if config.behaviour_metrics {
+            MEASURES
+        } else {
+            HABITAT_MEASURES
+        };
+        for m in measures_mut(run).into_iter().take(n) {
             m.update(&info);
         }
         let done = run.agent.done(config);
@@ -294,7 +300,23 @@ impl Env for ObjectNavEnv<'_> {
     }
 }
 
-fn measures_mut<'r, 'a>(run: &'r mut Running<'a>) -> [&'r mut dyn Measure; 10] {
+/// How many of [`measures_mut`]'s measures are Habitat's (the rest are the
+/// paper's behaviour metrics), and how many there are.
+const HABITAT_MEASURES: usize = 4;
+const MEASURES: usize = 10;
+
+impl ObjectNavEnv<'_> {
+    fn measure_count(&self) -> usize {
+        if self.config.behaviour_metrics {
+            MEASURES
+        } else {
+            HABITAT_MEASURES
+        }
+    }
+}
+
+/// Every measure: Habitat's first, then the behaviour metrics.
+fn measures_mut<'r, 'a>(run: &'r mut Running<'a>) -> [&'r mut dyn Measure; MEASURES] {
     [
         &mut run.success,
         &mut run.spl,
