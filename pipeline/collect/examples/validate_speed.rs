@@ -64,10 +64,27 @@ fn main() {
         assert_eq!(r.steps, rec.steps().len());
     }
     let per = t0.elapsed().as_secs_f64() / n as f64;
+    // Baseline in the same run: the tasks crate's replay of the same steps
+    // through an ObjectNavEnv keeping every measure (the behaviour metrics
+    // too), as `homeseek replay --episodes` does.
+    let mut config = TaskConfig::objectnav();
+    config.sensor.rgb = false;
+    config.sensor.depth = false;
+    let mut env = homeseek_tasks::ObjectNavEnv::new(&ctx, config).unwrap();
+    let EpisodeSpec::ObjectNav(with_replay) = &rec.episode else {
+        unreachable!()
+    };
+    let t0 = Instant::now();
+    for _ in 0..n {
+        let r = homeseek_tasks::replay(&mut env, with_replay, 1e-3).unwrap();
+        assert!(r.first_divergence.is_none());
+    }
+    let base = t0.elapsed().as_secs_f64() / n as f64;
     println!(
-        "{{\"steps\": {}, \"ms_per_episode\": {:.1}, \"episodes_per_s_per_core\": {:.2}}}",
+        "{{\"steps\": {}, \"ms_per_episode\": {:.1}, \"episodes_per_s_per_core\": {:.2}, \"baseline_replay_with_every_measure_ms\": {:.1}}}",
         rec.steps().len(),
         per * 1000.0,
-        1.0 / per
+        1.0 / per,
+        base * 1000.0
     );
 }
