@@ -14,7 +14,7 @@
 //! # tokio::runtime::Runtime::new().unwrap().block_on(async {
 //! let path = std::env::temp_dir().join(format!("homeseek-collect-doc-{}.db", std::process::id()));
 //! let store = homeseek_collect::Store::open(path.to_str().unwrap()).await.unwrap();
-//! assert_eq!(store.schema_version().await.unwrap(), 1);
+//! assert_eq!(store.schema_version().await.unwrap(), 2);
 //! assert_eq!(store.counts().await.unwrap(), (0, 0));
 //! # store.close().await;
 //! # let _ = std::fs::remove_file(&path);
@@ -25,11 +25,13 @@ mod error;
 mod migrations;
 mod participant;
 mod store;
+mod study;
 mod validate;
 mod worker;
 
 pub use error::CollectError;
 pub use participant::{Arrival, Claims, Completion, MTURK_PREVIEW, Signer};
 pub use store::{Store, Stored, Validation};
+pub use study::{Assignment, NoAssignment, StudySpec};
 pub use validate::{IDLE_MS, LOOP_VISITS, OBJECTNAV_REACH, Report, STALL_COLLISIONS, validate};
 pub use worker::{Scenes, validate_pending};

@@ -5,12 +5,13 @@
 
 /// `(version, statements)`, oldest first. Never edit a released one: add
 /// the next.
-pub(crate) const MIGRATIONS: &[(i64, &[&str])] = &[(
-    1,
-    &[
-        // One row per recording the server has seen a chunk of; `header` is
-        // the first chunk's header, which every later chunk must repeat.
-        "CREATE TABLE recordings (
+pub(crate) const MIGRATIONS: &[(i64, &[&str])] = &[
+    (
+        1,
+        &[
+            // One row per recording the server has seen a chunk of; `header` is
+            // the first chunk's header, which every later chunk must repeat.
+            "CREATE TABLE recordings (
             recording_id TEXT PRIMARY KEY,
             task TEXT NOT NULL,
             episode_id TEXT NOT NULL,
@@ -19,8 +20,8 @@ pub(crate) const MIGRATIONS: &[(i64, &[&str])] = &[(
             created_ms BIGINT NOT NULL,
             submitted_ms BIGINT
         )",
-        // Every acknowledged chunk, as the canonical JSON it was checked as.
-        "CREATE TABLE chunks (
+            // Every acknowledged chunk, as the canonical JSON it was checked as.
+            "CREATE TABLE chunks (
             recording_id TEXT NOT NULL REFERENCES recordings (recording_id),
             seq BIGINT NOT NULL,
             first_step BIGINT NOT NULL,
@@ -29,9 +30,9 @@ pub(crate) const MIGRATIONS: &[(i64, &[&str])] = &[(
             body TEXT NOT NULL,
             PRIMARY KEY (recording_id, seq)
         )",
-        // A recording whose last chunk arrived: assembled, awaiting or past
-        // validation by replay.
-        "CREATE TABLE submissions (
+            // A recording whose last chunk arrived: assembled, awaiting or past
+            // validation by replay.
+            "CREATE TABLE submissions (
             recording_id TEXT PRIMARY KEY REFERENCES recordings (recording_id),
             recording TEXT NOT NULL,
             steps BIGINT NOT NULL,
@@ -39,9 +40,52 @@ pub(crate) const MIGRATIONS: &[(i64, &[&str])] = &[(
             reason TEXT,
             validated_ms BIGINT
         )",
-        "CREATE INDEX submissions_by_validation ON submissions (validation)",
-    ],
-)];
+            "CREATE INDEX submissions_by_validation ON submissions (validation)",
+        ],
+    ),
+    (
+        2,
+        &[
+            // A study: one task's episodes, each wanted `quota` times, with the
+            // per-participant limits and how long a reservation holds.
+            "CREATE TABLE studies (
+            study_id TEXT PRIMARY KEY,
+            task TEXT NOT NULL,
+            quota BIGINT NOT NULL,
+            per_day BIGINT NOT NULL,
+            total BIGINT NOT NULL,
+            reservation_ms BIGINT NOT NULL,
+            created_ms BIGINT NOT NULL
+        )",
+            "CREATE TABLE study_episodes (
+            study_id TEXT NOT NULL REFERENCES studies (study_id),
+            episode_id TEXT NOT NULL,
+            position BIGINT NOT NULL,
+            episode TEXT NOT NULL,
+            PRIMARY KEY (study_id, episode_id)
+        )",
+            "CREATE TABLE participants (
+            participant TEXT PRIMARY KEY,
+            blocked BIGINT NOT NULL,
+            reason TEXT,
+            first_seen_ms BIGINT NOT NULL
+        )",
+            // Who plays which episode: `reserved` until it expires (neither
+            // platform reports a returned task) or is `submitted`.
+            "CREATE TABLE assignments (
+            assignment_id TEXT PRIMARY KEY,
+            study_id TEXT NOT NULL REFERENCES studies (study_id),
+            episode_id TEXT NOT NULL,
+            participant TEXT NOT NULL REFERENCES participants (participant),
+            state TEXT NOT NULL,
+            reserved_ms BIGINT NOT NULL,
+            expires_ms BIGINT NOT NULL
+        )",
+            "CREATE INDEX assignments_by_episode ON assignments (study_id, episode_id, state)",
+            "CREATE INDEX assignments_by_participant ON assignments (participant, reserved_ms)",
+        ],
+    ),
+];
 
 /// The newest schema version this build knows.
 pub(crate) fn latest() -> i64 {

@@ -58,11 +58,11 @@ impl Validation {
 
 /// The collection's database.
 pub struct Store {
-    pool: AnyPool,
+    pub(crate) pool: AnyPool,
     /// Writes go one at a time: SQLite allows one writer anyway, and it
     /// keeps the read-then-write of a chunk free of races on both backends
     /// (the primary keys stay the last word).
-    write: Mutex<()>,
+    pub(crate) write: Mutex<()>,
 }
 
 impl Store {
@@ -386,7 +386,8 @@ impl Store {
     }
 }
 
-fn now_ms() -> i64 {
+/// The server's clock, ms since the Unix epoch.
+pub(crate) fn now_ms() -> i64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_millis() as i64)

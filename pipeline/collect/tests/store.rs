@@ -122,7 +122,7 @@ async fn chunks_in_any_order_commit_once_and_resent_ones_are_acknowledged() {
     let f = fixture("rec-a");
     for url in databases("order").await {
         let store = Store::open(&url).await.unwrap();
-        assert_eq!(store.schema_version().await.unwrap(), 1);
+        assert_eq!(store.schema_version().await.unwrap(), 2);
         let n = f.chunks.len();
         for (i, c) in f.chunks.iter().rev().enumerate() {
             let want = if i + 1 == n {
@@ -289,7 +289,7 @@ async fn a_reopened_store_keeps_every_acknowledged_chunk_and_refuses_a_newer_sch
         match Store::open(&url).await {
             Err(CollectError::NewerSchema {
                 found: 99,
-                known: 1,
+                known: 2,
             }) => {}
             Err(e) => panic!("{e}"),
             Ok(_) => panic!("a newer schema was accepted"),
