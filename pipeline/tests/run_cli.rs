@@ -307,18 +307,21 @@ fn train_then_eval_from_the_command_line() {
     assert_eq!(agg["episodes"], 6);
     // The policy's trajectories are a dataset whose replays reproduce them
     // (what `homeseek view --episodes` plays back beside the map).
-    let (ok, out, err) = homeseek(&[
-        "replay",
-        "--episodes",
-        &p(&dir.join("trajectories")),
-        "--split",
-        "train",
-        "--scenes",
-        &p(&s),
-        "--json",
-    ]);
-    assert!(ok, "{err}");
-    let r: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let replay_json = |root: &std::path::Path| -> serde_json::Value {
+        let (ok, out, err) = homeseek(&[
+            "replay",
+            "--episodes",
+            &p(root),
+            "--split",
+            "train",
+            "--scenes",
+            &p(&s),
+            "--json",
+        ]);
+        assert!(ok, "{err}");
+        serde_json::from_str(&out).unwrap()
+    };
+    let r = replay_json(&dir.join("trajectories"));
     assert_eq!(r["episodes"], 6);
     assert_eq!(r["diverged"], 0);
     assert!((0.0..=1.0).contains(&agg["success"].as_f64().unwrap()));
@@ -339,18 +342,7 @@ fn train_then_eval_from_the_command_line() {
         .collect();
     assert_eq!(replayed, steps, "each trajectory has the rollout's steps");
     // The demonstrations replay exactly through the Env.
-    let (ok, out, err) = homeseek(&[
-        "replay",
-        "--episodes",
-        &p(&demos),
-        "--split",
-        "train",
-        "--scenes",
-        &p(&s),
-        "--json",
-    ]);
-    assert!(ok, "{err}");
-    let r: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let r = replay_json(&demos);
     assert_eq!(r["episodes"], 6);
     assert_eq!(r["diverged"], 0);
     // A checkpoint whose config does not match its weights: an error naming

@@ -396,7 +396,10 @@ impl<'a> Session<'a> {
         }
         .ok_or(ClientError::Lifecycle("no episode is running"))?;
         let pose = self.pose();
-        let sensor = self.view_sensor(64, 48);
+        let sensor = match &self.env {
+            TaskEnv::ObjectNav(e) => e.config().sensor,
+            TaskEnv::PickPlace(e) => e.config().sensor,
+        };
         let base = sensor.camera_base(&pose);
         let camera = yaw_rotation(pose.yaw) * pitch_rotation(pose.tilt);
         if let Some(agent) = &mut step.agent_state {

@@ -52,8 +52,9 @@ pub enum Arrival {
 /// MTurk's placeholder assignment id while a worker previews a HIT.
 pub const MTURK_PREVIEW: &str = "ASSIGNMENT_ID_NOT_AVAILABLE";
 
-fn id(what: &str, v: Option<&str>) -> Result<String, CollectError> {
-    let v = v.ok_or_else(|| CollectError::Refused(format!("the link has no {what}")))?;
+/// Refuses an id that is not 1-64 of `A-Z a-z 0-9 - _` (it is not echoed:
+/// it may be anything a stranger typed).
+pub(crate) fn check_id(what: &str, v: &str) -> Result<(), CollectError> {
     if v.is_empty()
         || v.len() > 64
         || !v
@@ -65,6 +66,12 @@ fn id(what: &str, v: Option<&str>) -> Result<String, CollectError> {
             v.chars().count()
         )));
     }
+    Ok(())
+}
+
+fn id(what: &str, v: Option<&str>) -> Result<String, CollectError> {
+    let v = v.ok_or_else(|| CollectError::Refused(format!("the link has no {what}")))?;
+    check_id(what, v)?;
     Ok(v.to_string())
 }
 

@@ -8,6 +8,7 @@ use homeseek_client::EpisodeSpec;
 use sqlx::Row;
 
 use crate::error::CollectError;
+use crate::participant::check_id;
 use crate::store::{Store, now_ms};
 
 /// A study's settings.
@@ -47,20 +48,6 @@ pub enum NoAssignment {
     TotalLimit,
     /// Every episode they have not played is at its quota or reserved.
     NoneLeft,
-}
-
-fn check_id(what: &str, v: &str) -> Result<(), CollectError> {
-    if v.is_empty()
-        || v.len() > 64
-        || !v
-            .bytes()
-            .all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_')
-    {
-        return Err(CollectError::Refused(format!(
-            "{what} {v:?} must be 1-64 of A-Z a-z 0-9 - _"
-        )));
-    }
-    Ok(())
 }
 
 const DAY_MS: i64 = 24 * 3600 * 1000;

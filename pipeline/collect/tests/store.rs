@@ -3,56 +3,14 @@
 //! a missing one is a failure, elsewhere a loud skip). Each test gets its
 //! own database.
 
-use std::sync::atomic::{AtomicU32, Ordering};
+mod common;
 
-use homeseek_client::{Chunk, EpisodeSpec, RecordingHeader, SceneAssets, Session};
+use homeseek_client::{Chunk, EpisodeSpec, RecordingHeader, Session};
 use homeseek_collect::{CollectError, Store, Stored, Validation};
-use homeseek_geometry::procgen::{HomeParams, generate_home};
-use homeseek_nav::NavMesh;
 use homeseek_tasks::{
     ObjectNavEnv, ObjectNavGenParams, TaskConfig, TaskKind, objectnav_dataset, shortest_path_demo,
 };
 use sqlx::Row;
-
-static NEXT: AtomicU32 = AtomicU32::new(0);
-
-/// A fresh database URL per backend.
-async fn databases(tag: &str) -> Vec<String> {
-    let n = NEXT.fetch_add(1, Ordering::Relaxed);
-    let dir =
-        std::env::temp_dir().join(format!("homeseek-collect-{}-{tag}-{n}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let mut urls = vec![format!("sqlite:{}", dir.join("collect.db").display())];
-    match std::env::var("HOMESEEK_TEST_POSTGRES") {
-        Ok(admin) => {
-            sqlx::any::install_default_drivers();
-            let mut c = <sqlx::AnyConnection as sqlx::Connection>::connect(&admin)
-                .await
-                .unwrap();
-            let name = format!("homeseek_{}_{tag}_{n}", std::process::id());
-            sqlx::query(sqlx::AssertSqlSafe(format!(
-                "DROP DATABASE IF EXISTS {name}"
-            )))
-            .execute(&mut c)
-            .await
-            .unwrap();
-            sqlx::query(sqlx::AssertSqlSafe(format!("CREATE DATABASE {name}")))
-                .execute(&mut c)
-                .await
-                .unwrap();
-            let base = admin.rsplit_once('/').map_or(admin.as_str(), |(b, _)| b);
-            urls.push(format!("{base}/{name}"));
-        }
-        Err(_) if std::env::var("CI").as_deref() == Ok("true") => {
-            panic!("CI must run the store's tests on PostgreSQL: set HOMESEEK_TEST_POSTGRES");
-        }
-        Err(_) => eprintln!(
-            "\n!!! SKIPPED the PostgreSQL half of the store tests: set HOMESEEK_TEST_POSTGRES=postgres://USER@HOST:PORT/DB\n"
-        ),
-    }
-    urls
-}
 
 /// A real recording: an ObjectNav episode of at least 50 steps played by
 /// the shortest-path demonstrator through the client's session, cut into
@@ -63,17 +21,7 @@ struct Fixture {
 }
 
 fn fixture(id: &str) -> Fixture {
-    let scene = generate_home(
-        &HomeParams {
-            rooms: 5,
-            ..HomeParams::default()
-        },
-        3,
-    )
-    .unwrap();
-    let nav = NavMesh::build(&scene.mesh, &TaskConfig::objectnav().navmesh).unwrap();
-    let assets = SceneAssets::from_scene(&scene, &nav);
-    let ctx = assets.context(&TaskConfig::objectnav()).unwrap();
+    let common::Home { assets, ctx } = common::home();
     let mut rng = rand_pcg::Pcg64Mcg::new(11);
     let mut d = objectnav_dataset(
         &ctx.scene,
@@ -120,7 +68,7 @@ fn fixture(id: &str) -> Fixture {
 #[tokio::test]
 async fn chunks_in_any_order_commit_once_and_resent_ones_are_acknowledged() {
     let f = fixture("rec-a");
-    for url in databases("order").await {
+    for url in common::databases("order").await {
         let store = Store::open(&url).await.unwrap();
         assert_eq!(store.schema_version().await.unwrap(), 2);
         let n = f.chunks.len();
@@ -176,7 +124,7 @@ async fn chunks_in_any_order_commit_once_and_resent_ones_are_acknowledged() {
 #[tokio::test]
 async fn conflicts_forgeries_and_gaps_store_nothing() {
     let f = fixture("rec-b");
-    for url in databases("conflict").await {
+    for url in common::databases("conflict").await {
         let store = Store::open(&url).await.unwrap();
         store.put_chunk(&f.episode, &f.chunks[0]).await.unwrap();
         // The same number with other content.
@@ -247,7 +195,7 @@ async fn conflicts_forgeries_and_gaps_store_nothing() {
 #[tokio::test]
 async fn a_reopened_store_keeps_every_acknowledged_chunk_and_refuses_a_newer_schema() {
     let f = fixture("rec-c");
-    for url in databases("reopen").await {
+    for url in common::databases("reopen").await {
         let half = f.chunks.len() / 2;
         {
             let store = Store::open(&url).await.unwrap();
@@ -300,7 +248,7 @@ async fn a_reopened_store_keeps_every_acknowledged_chunk_and_refuses_a_newer_sch
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn many_recordings_at_once_are_each_stored_exactly_once() {
     let f = fixture("rec-d");
-    for url in databases("many").await {
+    for url in common::databases("many").await {
         let store = std::sync::Arc::new(Store::open(&url).await.unwrap());
         let mut tasks = Vec::new();
         for r in 0..16 {

@@ -1,43 +1,11 @@
 //! Studies and assignment on SQLite and (when `HOMESEEK_TEST_POSTGRES` is
 //! set; in CI it must be) PostgreSQL.
 
+mod common;
+
 use homeseek_client::EpisodeSpec;
 use homeseek_collect::{CollectError, NoAssignment, Store, StudySpec};
 use homeseek_tasks::ObjectNavEpisode;
-
-async fn databases(tag: &str) -> Vec<String> {
-    let dir = std::env::temp_dir().join(format!("homeseek-study-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let mut urls = vec![format!("sqlite:{}", dir.join("c.db").display())];
-    match std::env::var("HOMESEEK_TEST_POSTGRES") {
-        Ok(admin) => {
-            sqlx::any::install_default_drivers();
-            let mut c = <sqlx::AnyConnection as sqlx::Connection>::connect(&admin)
-                .await
-                .unwrap();
-            let name = format!("homeseek_study_{}_{tag}", std::process::id());
-            for sql in [
-                format!("DROP DATABASE IF EXISTS {name}"),
-                format!("CREATE DATABASE {name}"),
-            ] {
-                sqlx::query(sqlx::AssertSqlSafe(sql))
-                    .execute(&mut c)
-                    .await
-                    .unwrap();
-            }
-            let base = admin.rsplit_once('/').map_or(admin.as_str(), |(b, _)| b);
-            urls.push(format!("{base}/{name}"));
-        }
-        Err(_) if std::env::var("CI").as_deref() == Ok("true") => {
-            panic!("CI must run the study tests on PostgreSQL: set HOMESEEK_TEST_POSTGRES")
-        }
-        Err(_) => eprintln!(
-            "\n!!! SKIPPED the PostgreSQL half of the study tests: set HOMESEEK_TEST_POSTGRES\n"
-        ),
-    }
-    urls
-}
 
 fn episode(id: &str) -> EpisodeSpec {
     let e: ObjectNavEpisode = serde_json::from_value(serde_json::json!({
@@ -61,7 +29,7 @@ fn spec(id: &str, quota: i64, per_day: i64, total: i64) -> StudySpec {
 
 #[tokio::test]
 async fn quotas_reservations_and_never_the_same_episode_twice() {
-    for url in databases("quota").await {
+    for url in common::databases("quota").await {
         let store = Store::open(&url).await.unwrap();
         let eps: Vec<_> = ["e0", "e1", "e2"].into_iter().map(episode).collect();
         store
@@ -126,7 +94,7 @@ async fn quotas_reservations_and_never_the_same_episode_twice() {
 
 #[tokio::test]
 async fn limits_blocks_and_bad_studies() {
-    for url in databases("limits").await {
+    for url in common::databases("limits").await {
         let store = Store::open(&url).await.unwrap();
         let eps: Vec<_> = (0..6).map(|k| episode(&format!("e{k}"))).collect();
         store

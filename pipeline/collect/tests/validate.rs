@@ -1,35 +1,17 @@
 //! Validation by replay against the paper's collection rules, with the
 //! flags that send a recording to a researcher.
 
-use homeseek_client::{EpisodeSpec, Recording, RecordingHeader, SceneAssets, Session};
+mod common;
+
+use homeseek_client::{EpisodeSpec, Recording, RecordingHeader, Session};
 use homeseek_collect::{Validation, validate};
-use homeseek_geometry::procgen::{HomeParams, generate_home};
-use homeseek_nav::NavMesh;
 use homeseek_tasks::{
-    Action, ObjectNavEnv, ObjectNavGenParams, PickPlaceEnv, PickPlaceGenParams, SceneContext,
-    TaskConfig, TaskKind, objectnav_dataset, pickplace_dataset, pickplace_shortest_path_demo,
+    Action, ObjectNavEnv, ObjectNavGenParams, PickPlaceEnv, PickPlaceGenParams, TaskConfig,
+    TaskKind, objectnav_dataset, pickplace_dataset, pickplace_shortest_path_demo,
     shortest_path_demo,
 };
 
-struct Home {
-    assets: SceneAssets,
-    ctx: SceneContext,
-}
-
-fn home() -> Home {
-    let scene = generate_home(
-        &HomeParams {
-            rooms: 5,
-            ..HomeParams::default()
-        },
-        3,
-    )
-    .unwrap();
-    let nav = NavMesh::build(&scene.mesh, &TaskConfig::objectnav().navmesh).unwrap();
-    let assets = SceneAssets::from_scene(&scene, &nav);
-    let ctx = assets.context(&TaskConfig::objectnav()).unwrap();
-    Home { assets, ctx }
-}
+use common::{Home, home};
 
 fn blind(mut c: TaskConfig) -> TaskConfig {
     c.sensor.rgb = false;

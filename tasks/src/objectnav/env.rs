@@ -195,7 +195,7 @@ impl Env for ObjectNavEnv<'_> {
             stop_called: false,
             distance_to_goal: d,
         };
-        let n = self.measure_count();
+        let n = measure_count(&self.config);
         for m in measures_mut(&mut run).into_iter().take(n) {
             m.reset(&info);
         }
@@ -226,11 +226,7 @@ impl Env for ObjectNavEnv<'_> {
             stop_called: run.agent.stop_called,
             distance_to_goal: d,
         };
-        let n = if config.behaviour_metrics {
-            MEASURES
-        } else {
-            HABITAT_MEASURES
-        };
+        let n = measure_count(config);
         for m in measures_mut(run).into_iter().take(n) {
             m.update(&info);
         }
@@ -305,13 +301,12 @@ impl Env for ObjectNavEnv<'_> {
 const HABITAT_MEASURES: usize = 4;
 const MEASURES: usize = 10;
 
-impl ObjectNavEnv<'_> {
-    fn measure_count(&self) -> usize {
-        if self.config.behaviour_metrics {
-            MEASURES
-        } else {
-            HABITAT_MEASURES
-        }
+/// How many of [`measures_mut`]'s measures `config` keeps up to date.
+fn measure_count(config: &TaskConfig) -> usize {
+    if config.behaviour_metrics {
+        MEASURES
+    } else {
+        HABITAT_MEASURES
     }
 }
 
