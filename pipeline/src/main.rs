@@ -44,6 +44,7 @@ fn print_line(args: std::fmt::Arguments<'_>) {
     }
 }
 
+mod collect;
 mod episodes;
 mod experiment;
 mod figures;
@@ -99,6 +100,10 @@ enum Command {
     /// The browser client, served locally: play a scene's episodes from
     /// the keyboard, replay recordings beside a top-down map.
     View(view::ViewArgs),
+    /// A crowdsourcing study: create it from episodes, serve it to
+    /// participants (MTurk, Prolific, invite links), review, export.
+    #[command(subcommand)]
+    Collect(collect::CollectCommand),
     /// Quick single-thread throughput of each layer, as JSON.
     Bench(tools::BenchArgs),
     /// A Markdown report with figures from one or more run folders.
@@ -119,6 +124,7 @@ fn main() -> ExitCode {
         Command::Eval(a) => learning::eval(a),
         Command::Replay(a) => tools::replay(a),
         Command::View(a) => view::view(a),
+        Command::Collect(c) => collect::run(c),
         Command::Bench(a) => tools::bench(a),
         Command::Report(a) => report::report(a),
     };

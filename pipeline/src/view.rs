@@ -85,7 +85,7 @@ struct Site {
 /// The wasm's default place: `target/wasm32-unknown-unknown/release/`
 /// beside the `target/release/` the binary runs from, else under the
 /// current folder's `target/`.
-fn default_wasm() -> PathBuf {
+pub(crate) fn default_wasm() -> PathBuf {
     let rel = Path::new("wasm32-unknown-unknown/release").join(web::WASM_NAME);
     std::env::current_exe()
         .ok()
@@ -294,7 +294,7 @@ fn sanitize(id: &str) -> String {
 /// Every episode of a dataset root's split, or of one content file; the
 /// task is told by the first episode's fields (an `instruction` is
 /// Pick-and-Place's).
-fn read_episodes(path: &Path, split: &str) -> Result<Vec<EpisodeSpec>> {
+pub(crate) fn read_episodes(path: &Path, split: &str) -> Result<Vec<EpisodeSpec>> {
     let files = if path.is_dir() {
         let layout = DatasetLayout::new(path);
         let mut f = vec![layout.split_file(split)];

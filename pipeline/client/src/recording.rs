@@ -56,6 +56,21 @@ impl Task {
             Task::PickPlace => "pickplace",
         }
     }
+
+    /// The task [`Task::name`] names.
+    ///
+    /// ```
+    /// use homeseek_client::Task;
+    /// assert_eq!(Task::parse("pickplace"), Some(Task::PickPlace));
+    /// assert_eq!(Task::parse("PickPlace"), None);
+    /// ```
+    pub fn parse(name: &str) -> Option<Task> {
+        match name {
+            "objectnav" => Some(Task::ObjectNav),
+            "pickplace" => Some(Task::PickPlace),
+            _ => None,
+        }
+    }
 }
 
 /// An episode of either task, as the page is given it (goals inline).

@@ -30,7 +30,7 @@ async function fetchOk(url, init) {
   if (!r.ok) {
     let why = await r.text();
     try { why = JSON.parse(why).error ?? why; } catch (_) {}
-    throw new Error(`${url}: ${r.status} ${why}`);
+    throw Object.assign(new Error(`${url}: ${r.status} ${why}`), { status: r.status, reason: why });
   }
   return r;
 }
@@ -137,18 +137,28 @@ const kv = (() => {
 })();
 
 let store = null; // { key, recording_id, chunks: [chunk...], acked: [seq...] }
+// Where chunks go: a function that sends one and answers the server's
+// reply (throwing on failure, with the HTTP status as `status`), or null
+// for an episode that is not kept (a study's training episode).
+let sink = null;
+let onSaved = null;
+const postChunk = async (chunk) =>
+  (await fetchOk("api/chunks", { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(chunk) })).json();
 
 function saveStore() {
   kv.set(store.key, store).catch((e) => { $("upload").textContent = `Cannot keep the recording in this browser: ${e.message}`; });
 }
 
 function collectChunks() {
+  let taken = false;
   for (;;) {
     const { chunk } = call({ op: "take_chunk" });
     if (!chunk) break;
-    store.chunks.push(chunk);
+    if (sink) store.chunks.push(chunk);
+    taken = true;
   }
-  saveStore();
+  if (!sink) return;
+  if (taken) saveStore();
   upload();
 }
 
@@ -159,7 +169,7 @@ async function upload() {
   try {
     for (const chunk of store.chunks) {
       if (store.acked.includes(chunk.seq)) continue;
-      const answer = await (await fetchOk("api/chunks", { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(chunk) })).json();
+      const answer = await sink(chunk);
       if (answer.rejected) {
         // The server replayed the finished recording and it did not
         // reproduce: say so; the chunks stay here for a look.
@@ -177,11 +187,19 @@ async function upload() {
     if (done) {
       await kv.del(store.key);
       state.saved = store.recording_id;
+      if (onSaved) onSaved(store.recording_id);
     }
   } catch (e) {
     state.pending = store.chunks.length - store.acked.length;
-    $("upload").textContent = `Not saved yet (${e.message}); retrying.`;
-    setTimeout(upload, 2000);
+    if (e.status >= 400 && e.status < 500 && e.status !== 408 && e.status !== 429) {
+      // Refused for good (not ours, malformed, in conflict): retrying
+      // cannot help; the chunks stay in this browser.
+      state.rejected = e.reason ?? e.message;
+      $("upload").textContent = `The server refused this recording: ${state.rejected}`;
+    } else {
+      $("upload").textContent = `Not saved yet (${e.message}); retrying.`;
+      setTimeout(upload, 2000);
+    }
   } finally {
     uploading = false;
   }
@@ -216,6 +234,11 @@ function tick() {
     collectChunks();
   }
   if (!state.hud.done) timer = setTimeout(tick, tickMs);
+  else if (onDone) {
+    const f = onDone;
+    onDone = null;
+    f(state.hud);
+  }
 }
 
 const GAME_KEYS = new Set(["KeyW", "KeyS", "KeyA", "KeyD", "ArrowLeft", "ArrowRight", "ArrowUp", "ArrowDown", "Space"]);
@@ -238,12 +261,27 @@ function toggleHelp() {
   $("help").hidden = !$("help").hidden;
 }
 
+let onDone = null;
+
 async function play(manifest, task, index) {
-  state.mode = "play";
   const entry = manifest.episodes[task]?.[index];
   if (!entry) throw new Error(`no ${task} episode ${index} on this server`);
-  const episode = new TextEncoder().encode(JSON.stringify(await json(`api/episodes/${task}/${index}`)));
-  const key = `homeseek:${manifest.scene.name}:${task}:${entry.id}`;
+  const episode = await json(`api/episodes/${task}/${index}`);
+  await playEpisode({ episode, task, key: `homeseek:${manifest.scene.name}:${task}:${entry.id}`, upload: postChunk });
+}
+
+// Plays one episode: `episode` the EpisodeSpec JSON; `key` where its
+// chunks are kept in this browser; `upload(chunk)` sends one (null: not
+// kept); `recordingId` the id to record under (else a fresh one);
+// `serverChunks` what the server already holds, to resume from when this
+// browser kept nothing; `done(hud)` when the episode ends, `saved(id)` when
+// its last chunk is acknowledged.
+async function playEpisode({ episode: spec, task, key, upload: send, recordingId, serverChunks, done, saved }) {
+  state.mode = "play";
+  sink = send ?? null;
+  onDone = done ?? null;
+  onSaved = saved ?? null;
+  const episode = new TextEncoder().encode(JSON.stringify(spec));
   let kept = null;
   try {
     kept = await kv.get(key);
@@ -252,6 +290,11 @@ async function play(manifest, task, index) {
   }
   let answer;
   let resumedNote = "";
+  if (recordingId && kept && kept.recording_id !== recordingId) kept = null;
+  if (!(kept && Array.isArray(kept.chunks) && kept.chunks.length) && Array.isArray(serverChunks) && serverChunks.length) {
+    // Another browser (or a cleared one) began it: take up what the server holds.
+    kept = { key, recording_id: recordingId ?? serverChunks[0].header.recording_id, chunks: serverChunks, acked: serverChunks.map((c) => c.seq) };
+  }
   if (kept && Array.isArray(kept.chunks) && Array.isArray(kept.acked) && kept.chunks.length && !kept.chunks.some((c) => c.last)) {
     try {
       answer = call({ op: "start", recording_id: kept.recording_id, now: Date.now(), chunks: kept.chunks }, { 4: episode });
@@ -263,7 +306,7 @@ async function play(manifest, task, index) {
     }
   }
   if (!answer) {
-    const id = (crypto.randomUUID ? crypto.randomUUID() : `${Date.now()}-${Math.random()}`.replace(/[^0-9a-z-]/gi, ""));
+    const id = recordingId ?? (crypto.randomUUID ? crypto.randomUUID() : `${Date.now()}-${Math.random()}`.replace(/[^0-9a-z-]/gi, ""));
     answer = call({ op: "start", recording_id: id, now: Date.now() }, { 4: episode });
     store = { key, recording_id: id, chunks: [], acked: [] };
   }
@@ -295,10 +338,15 @@ async function play(manifest, task, index) {
 
 // ---- replay mode ------------------------------------------------------------
 async function replay(manifest, index) {
-  state.mode = "replay";
   const entry = manifest.replays[index];
   if (!entry) throw new Error(`no replay ${index} on this server`);
-  const recording = await bytes(`api/replays/${index}`);
+  await replayRecording(await bytes(`api/replays/${index}`), entry);
+}
+
+// Replays a recording (its JSON bytes) beside the map: `exact` checks every
+// step against the recording, `tick_ms` paces Play.
+async function replayRecording(recording, entry = {}) {
+  state.mode = "replay";
   let view = call({ op: "playback", exact: entry.exact !== false }, { 4: recording });
   $("replay-controls").hidden = false;
   $("submit").hidden = true;
@@ -366,13 +414,7 @@ async function boot() {
   $("title").textContent = manifest.scene.name;
   if (!params.has("episode") && !params.has("replay")) return menu(manifest);
   $("stage").hidden = false;
-  const [, glb, semantic, navmesh] = await Promise.all([
-    loadWasm(),
-    bytes(manifest.scene.glb),
-    bytes(manifest.scene.semantic),
-    bytes(manifest.scene.navmesh),
-  ]);
-  call({ op: "load", name: manifest.scene.name }, { 1: glb, 2: semantic, 3: navmesh });
+  await loadScene(manifest.scene);
   if (params.has("replay")) {
     await replay(manifest, Number(params.get("replay")));
     $("title").textContent = `${manifest.scene.name} · replay ${manifest.replays[Number(params.get("replay"))].label}`;
@@ -387,4 +429,19 @@ async function boot() {
   state.state = "ready";
 }
 
-boot().catch(fail);
+// Fetches the wasm (once) and a scene's files (`{name, glb, semantic,
+// navmesh}`: their addresses), and loads the scene.
+async function loadScene(scene) {
+  const [, glb, semantic, navmesh] = await Promise.all([
+    wasm ? null : loadWasm(),
+    bytes(scene.glb),
+    bytes(scene.semantic),
+    bytes(scene.navmesh),
+  ]);
+  call({ op: "load", name: scene.name }, { 1: glb, 2: semantic, 3: navmesh });
+}
+
+// What the collection server's pages (study.js, review.js) build on.
+window.homeseekClient = { state, call, fail, fetchOk, json, bytes, loadScene, playEpisode, replayRecording, drawFrame, showHud };
+
+if (document.body.dataset.page === "view") boot().catch(fail);

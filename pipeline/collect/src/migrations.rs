@@ -85,6 +85,45 @@ pub(crate) const MIGRATIONS: &[(i64, &[&str])] = &[
             "CREATE INDEX assignments_by_participant ON assignments (participant, reserved_ms)",
         ],
     ),
+    (
+        3,
+        &[
+            // What a participant sees around the episodes, and how they finish.
+            "ALTER TABLE studies ADD COLUMN per_session BIGINT NOT NULL DEFAULT 1",
+            "ALTER TABLE studies ADD COLUMN completion_code TEXT NOT NULL DEFAULT ''",
+            "ALTER TABLE studies ADD COLUMN training TEXT",
+            "ALTER TABLE studies ADD COLUMN consent TEXT NOT NULL DEFAULT ''",
+            "ALTER TABLE studies ADD COLUMN instructions TEXT NOT NULL DEFAULT ''",
+            // The export's salt: participants are exported as a salted hash.
+            "ALTER TABLE studies ADD COLUMN salt TEXT NOT NULL DEFAULT ''",
+            // One visit from a platform: an MTurk assignment, a Prolific
+            // session, an invite code in a study. `nonce` counts the tokens
+            // issued (only the newest writes); `stage` is where the flow is.
+            "CREATE TABLE sessions (
+            session_id TEXT PRIMARY KEY,
+            study_id TEXT NOT NULL REFERENCES studies (study_id),
+            participant TEXT NOT NULL REFERENCES participants (participant),
+            arrival TEXT NOT NULL,
+            nonce BIGINT NOT NULL,
+            stage TEXT NOT NULL,
+            done BIGINT NOT NULL,
+            feedback TEXT,
+            completion_code TEXT,
+            created_ms BIGINT NOT NULL,
+            finished_ms BIGINT
+        )",
+            "ALTER TABLE assignments ADD COLUMN session_id TEXT",
+            // The validation report and the researcher's decision.
+            "ALTER TABLE submissions ADD COLUMN success BIGINT",
+            "ALTER TABLE submissions ADD COLUMN spl DOUBLE PRECISION",
+            "ALTER TABLE submissions ADD COLUMN flags TEXT",
+            "ALTER TABLE submissions ADD COLUMN review TEXT NOT NULL DEFAULT 'unreviewed'",
+            "ALTER TABLE submissions ADD COLUMN review_reason TEXT",
+            "ALTER TABLE submissions ADD COLUMN reviewed_ms BIGINT",
+            // Server-wide settings: the token secret, the admin token.
+            "CREATE TABLE settings (name TEXT PRIMARY KEY, value TEXT NOT NULL)",
+        ],
+    ),
 ];
 
 /// The newest schema version this build knows.

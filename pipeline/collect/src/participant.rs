@@ -169,10 +169,13 @@ impl Arrival {
                 assignment_id: assignment_id.clone().unwrap_or_default(),
                 code: code.to_string(),
             },
-            Arrival::Prolific { .. } => Completion::Redirect(format!(
-                "https://app.prolific.com/submissions/complete?cc={code}"
-            )),
-            Arrival::Invite { .. } => Completion::Code(code.to_string()),
+            Arrival::Prolific { .. } => Completion::Redirect {
+                url: format!("https://app.prolific.com/submissions/complete?cc={code}"),
+                code: code.to_string(),
+            },
+            Arrival::Invite { .. } => Completion::Code {
+                code: code.to_string(),
+            },
         }
     }
 }
@@ -182,6 +185,7 @@ impl Arrival {
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Completion {
     /// POST a form to MTurk (`assignmentId` and the code as an answer).
+    #[serde(rename = "mturk_form")]
     MTurkForm {
         /// The form's action.
         action: String,
@@ -191,9 +195,17 @@ pub enum Completion {
         code: String,
     },
     /// Send the browser to this address (Prolific's completion URL).
-    Redirect(String),
+    Redirect {
+        /// The address.
+        url: String,
+        /// The completion code in it (shown too, to paste if need be).
+        code: String,
+    },
     /// Show this code to copy.
-    Code(String),
+    Code {
+        /// The code.
+        code: String,
+    },
 }
 
 /// What a session token says: who, since when, until when, and a number
@@ -251,6 +263,26 @@ impl Signer {
         let body = URL_SAFE_NO_PAD.encode(serde_json::to_vec(claims).expect("claims serialise"));
         let tag = URL_SAFE_NO_PAD.encode(self.mac(body.as_bytes()).finalize().into_bytes());
         format!("{body}.{tag}")
+    }
+
+    /// A completion code for `session`: 12 upper-case hex digits of its
+    /// MAC, so a researcher holding the secret can tell a real one from a
+    /// guess, and no two sessions share one.
+    ///
+    /// ```
+    /// use homeseek_collect::Signer;
+    /// let s = Signer::new(&[7u8; 32]).unwrap();
+    /// let c = s.code("mturk:3ASSIGN");
+    /// assert_eq!(c.len(), 12);
+    /// assert_ne!(c, s.code("mturk:3OTHER"));
+    /// ```
+    pub fn code(&self, session: &str) -> String {
+        let mac = self.mac(format!("completion:{session}").as_bytes()).finalize();
+        mac.into_bytes()
+            .iter()
+            .take(6)
+            .map(|b| format!("{b:02X}"))
+            .collect()
     }
 
     /// The claims of `token` if this server signed it and it has not
@@ -347,13 +379,16 @@ mod tests {
         .unwrap();
         assert_eq!(
             prolific.completion("C0DE"),
-            Completion::Redirect("https://app.prolific.com/submissions/complete?cc=C0DE".into())
+            Completion::Redirect {
+                url: "https://app.prolific.com/submissions/complete?cc=C0DE".into(),
+                code: "C0DE".into()
+            }
         );
         assert_eq!(
             Arrival::from_query(&[("invite", "lab-7")])
                 .unwrap()
                 .completion("X"),
-            Completion::Code("X".into())
+            Completion::Code { code: "X".into() }
         );
         // A preview has no worker and starts nothing.
         let preview = Arrival::from_query(&[

@@ -19,6 +19,7 @@ use tokio::sync::Mutex;
 
 use crate::error::CollectError;
 use crate::migrations::{MIGRATIONS, latest};
+use crate::validate::Report;
 
 /// What storing a chunk did.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -282,6 +283,24 @@ impl Store {
         .bind(id)
         .execute(&mut *tx)
         .await?;
+        // A study's recording is its assignment's (same id): in the same
+        // transaction the assignment counts for good (even if its
+        // reservation lapsed meanwhile: the work was done) and its session
+        // has one more episode done.
+        let done = sqlx::query(
+            "UPDATE assignments SET state = 'submitted' WHERE assignment_id = $1 AND state <> 'submitted'",
+        )
+        .bind(id)
+        .execute(&mut *tx)
+        .await?;
+        if done.rows_affected() > 0 {
+            sqlx::query(
+                "UPDATE sessions SET done = done + 1 WHERE session_id = (SELECT session_id FROM assignments WHERE assignment_id = $1)",
+            )
+            .bind(id)
+            .execute(&mut *tx)
+            .await?;
+        }
         tx.commit().await?;
         Ok(Stored::Submitted)
     }
@@ -365,6 +384,61 @@ impl Store {
             )));
         }
         Ok(())
+    }
+
+    /// Records a validation report: the verdict, the collection rule's
+    /// outcome, Habitat's SPL and the flags.
+    pub async fn record_report(&self, report: &Report) -> Result<(), CollectError> {
+        let (state, reason) = report.validation.column();
+        let _w = self.write.lock().await;
+        let done = sqlx::query(
+            "UPDATE submissions SET validation = $1, reason = $2, validated_ms = $3, success = $4, spl = $5, flags = $6 WHERE recording_id = $7",
+        )
+        .bind(state)
+        .bind(reason)
+        .bind(now_ms())
+        .bind(i64::from(report.collection_success))
+        .bind(f64::from(report.spl))
+        .bind(report.flags.join("; "))
+        .bind(report.recording_id.as_str())
+        .execute(&self.pool)
+        .await?;
+        if done.rows_affected() == 0 {
+            return Err(CollectError::Refused(format!(
+                "no submission {}",
+                report.recording_id
+            )));
+        }
+        Ok(())
+    }
+
+    /// The server-wide setting `name`, set to `make()` first if it has
+    /// none: the token secret and the admin token stay the same across
+    /// restarts (a participant's token outlives a crash).
+    pub async fn setting_or(
+        &self,
+        name: &str,
+        make: impl FnOnce() -> Result<String, CollectError>,
+    ) -> Result<String, CollectError> {
+        let get = || {
+            sqlx::query("SELECT value FROM settings WHERE name = $1")
+                .bind(name)
+                .fetch_optional(&self.pool)
+        };
+        if let Some(r) = get().await? {
+            return Ok(r.try_get(0)?);
+        }
+        let _w = self.write.lock().await;
+        if let Some(r) = get().await? {
+            return Ok(r.try_get(0)?);
+        }
+        let value = make()?;
+        sqlx::query("INSERT INTO settings (name, value) VALUES ($1, $2)")
+            .bind(name)
+            .bind(value.as_str())
+            .execute(&self.pool)
+            .await?;
+        Ok(value)
     }
 
     /// How many chunks and submissions the database holds.

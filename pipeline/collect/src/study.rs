@@ -12,7 +12,7 @@ use crate::participant::check_id;
 use crate::store::{Store, now_ms};
 
 /// A study's settings.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct StudySpec {
     /// Its id (1-64 of `A-Z a-z 0-9 - _`).
     pub study_id: String,
@@ -24,6 +24,73 @@ pub struct StudySpec {
     pub total: i64,
     /// How long a reservation holds (ms).
     pub reservation_ms: i64,
+    /// Task episodes in one visit (an MTurk assignment, a Prolific
+    /// session): Habitat-Web bound a HIT to one episode.
+    pub per_session: i64,
+    /// The code a finished participant is given: Prolific's study
+    /// completion code; empty, a code per session (HMAC of its id under the
+    /// server's secret, so a researcher can check one).
+    pub completion_code: String,
+    /// The consent text (plain text, paragraphs split by blank lines);
+    /// empty, [`DEFAULT_CONSENT`].
+    pub consent: String,
+    /// The instructions (plain text); empty, the task's default.
+    pub instructions: String,
+    /// The training episode every participant plays first, never kept as
+    /// data (not one of the study's episodes); `None` skips training.
+    pub training: Option<EpisodeSpec>,
+}
+
+/// The consent a study shows when it names none.
+pub const DEFAULT_CONSENT: &str = "This is a research study about how people search homes. \
+You will steer a virtual robot through a simulated home with the keyboard.\n\n\
+What you do in the virtual home (your key presses and where the robot goes) is recorded and kept. \
+Nothing else is: no camera, no microphone, no name. Your platform id is stored to pay you and to \
+keep you from being given the same home twice, and it is replaced by an anonymous code in any data \
+that is shared.\n\n\
+Taking part is voluntary; you can stop at any time by closing the page.";
+
+/// The instructions for `task` when a study names none.
+pub fn default_instructions(task: homeseek_client::Task) -> &'static str {
+    match task {
+        homeseek_client::Task::ObjectNav => {
+            "Find the object named at the top and stand close to it (within about a metre), looking at it, \
+then press Submit.\n\nW moves forward, A and D (or the arrow keys) turn, the up and down arrows look up \
+and down. Hold a key to keep going. Explore: open doors lead to other rooms. H shows the keys again.\n\n\
+You first play one practice episode, which is not kept."
+        }
+        homeseek_client::Task::PickPlace => {
+            "Find the object named at the top, pick it up, carry it to the receptacle and put it on it, then \
+press Submit.\n\nW and S move forward and back, A and D turn, the arrows look around, Space picks up what \
+the crosshair outlines (when it is near enough) and puts down what you hold. H shows the keys again.\n\n\
+You first play one practice episode, which is not kept."
+        }
+    }
+}
+
+impl StudySpec {
+    /// A study `study_id` with the defaults: one demonstration per episode,
+    /// Habitat-Web's 100 episodes per participant a day, 1,000 in all, an
+    /// hour's reservation, one episode per visit, a training episode none.
+    ///
+    /// ```
+    /// let s = homeseek_collect::StudySpec::new("hm3d-pilot");
+    /// assert_eq!((s.quota, s.per_day, s.reservation_ms), (1, 100, 3_600_000));
+    /// ```
+    pub fn new(study_id: impl Into<String>) -> StudySpec {
+        StudySpec {
+            study_id: study_id.into(),
+            quota: 1,
+            per_day: 100,
+            total: 1000,
+            reservation_ms: 3_600_000,
+            per_session: 1,
+            completion_code: String::new(),
+            consent: String::new(),
+            instructions: String::new(),
+            training: None,
+        }
+    }
 }
 
 /// An episode reserved for a participant.
@@ -60,17 +127,49 @@ impl Store {
         episodes: &[EpisodeSpec],
     ) -> Result<(), CollectError> {
         check_id("study id", &spec.study_id)?;
-        if spec.quota < 1 || spec.per_day < 1 || spec.total < 1 || spec.reservation_ms < 1000 {
+        if spec.quota < 1
+            || spec.per_day < 1
+            || spec.total < 1
+            || spec.per_session < 1
+            || spec.reservation_ms < 1000
+        {
             return Err(CollectError::Refused(
-                "quota, per_day and total must be at least 1 and the reservation at least 1 s"
+                "quota, per_day, total and per_session must be at least 1 and the reservation at least 1 s"
                     .into(),
             ));
+        }
+        if !spec.completion_code.is_empty() {
+            check_id("completion code", &spec.completion_code)?;
+        }
+        for (what, text) in [
+            ("consent", &spec.consent),
+            ("instructions", &spec.instructions),
+        ] {
+            if text.len() > 20_000 {
+                return Err(CollectError::Refused(format!(
+                    "the {what} text has {} bytes; at most 20000",
+                    text.len()
+                )));
+            }
         }
         let task = episodes
             .first()
             .ok_or_else(|| CollectError::Refused("a study needs episodes".into()))?
             .task();
         let mut ids = std::collections::BTreeSet::new();
+        if let Some(t) = &spec.training {
+            if t.task() != task {
+                return Err(CollectError::Refused(
+                    "the training episode is of another task than the study's".into(),
+                ));
+            }
+            if episodes.iter().any(|e| e.episode_id() == t.episode_id()) {
+                return Err(CollectError::Refused(format!(
+                    "the training episode {:?} is one of the study's episodes; it is never kept, so pick another",
+                    t.episode_id()
+                )));
+            }
+        }
         for e in episodes {
             check_id("episode id", e.episode_id())?;
             if e.task() != task {
@@ -88,7 +187,7 @@ impl Store {
         let _w = self.write.lock().await;
         let mut tx = self.pool.begin().await?;
         sqlx::query(
-            "INSERT INTO studies (study_id, task, quota, per_day, total, reservation_ms, created_ms) VALUES ($1, $2, $3, $4, $5, $6, $7)",
+            "INSERT INTO studies (study_id, task, quota, per_day, total, reservation_ms, created_ms, per_session, completion_code, training, consent, instructions, salt) VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13)",
         )
         .bind(spec.study_id.as_str())
         .bind(task.name())
@@ -97,6 +196,16 @@ impl Store {
         .bind(spec.total)
         .bind(spec.reservation_ms)
         .bind(now_ms())
+        .bind(spec.per_session)
+        .bind(spec.completion_code.as_str())
+        .bind(
+            spec.training
+                .as_ref()
+                .map(|t| serde_json::to_string(&t.without_replay()).expect("an episode serialises")),
+        )
+        .bind(spec.consent.as_str())
+        .bind(spec.instructions.as_str())
+        .bind(random_hex(16)?)
         .execute(&mut *tx)
         .await
         .map_err(|e| match e {
@@ -116,6 +225,26 @@ impl Store {
         }
         tx.commit().await?;
         Ok(())
+    }
+
+    /// The scene ids every study's episodes (and training episodes) name,
+    /// sorted: what a server must load.
+    pub async fn study_scenes(&self) -> Result<Vec<String>, CollectError> {
+        let mut out = std::collections::BTreeSet::new();
+        for sql in [
+            "SELECT episode FROM study_episodes",
+            "SELECT training FROM studies WHERE training IS NOT NULL",
+        ] {
+            for r in sqlx::query(sql).fetch_all(&self.pool).await? {
+                let text: String = r.try_get(0)?;
+                out.insert(
+                    EpisodeSpec::from_json(text.as_bytes())?
+                        .scene_id()
+                        .to_string(),
+                );
+            }
+        }
+        Ok(out.into_iter().collect())
     }
 
     /// Puts `participant` on the block list (or takes them off).
@@ -146,6 +275,19 @@ impl Store {
         &self,
         study_id: &str,
         participant: &str,
+        now_ms: i64,
+    ) -> Result<Result<Assignment, NoAssignment>, CollectError> {
+        self.assign_for(study_id, participant, None, now_ms).await
+    }
+
+    /// [`Store::assign`] on behalf of a session: a reservation it hands
+    /// out or hands back belongs to that session from then on (a new tab
+    /// takes the episode over).
+    pub(crate) async fn assign_for(
+        &self,
+        study_id: &str,
+        participant: &str,
+        session: Option<&str>,
         now_ms: i64,
     ) -> Result<Result<Assignment, NoAssignment>, CollectError> {
         let _w = self.write.lock().await;
@@ -189,6 +331,13 @@ impl Store {
         .await?
         {
             let a = assignment(&r)?;
+            if let Some(session) = session {
+                sqlx::query("UPDATE assignments SET session_id = $1 WHERE assignment_id = $2")
+                    .bind(session)
+                    .bind(a.assignment_id.as_str())
+                    .execute(&mut *tx)
+                    .await?;
+            }
             tx.commit().await?;
             return Ok(Ok(a));
         }
@@ -242,7 +391,7 @@ impl Store {
         let assignment_id = format!("{study_id}-{episode_id}-{}", n + 1);
         let expires = now_ms + hold;
         sqlx::query(
-            "INSERT INTO assignments (assignment_id, study_id, episode_id, participant, state, reserved_ms, expires_ms) VALUES ($1, $2, $3, $4, 'reserved', $5, $6)",
+            "INSERT INTO assignments (assignment_id, study_id, episode_id, participant, state, reserved_ms, expires_ms, session_id) VALUES ($1, $2, $3, $4, 'reserved', $5, $6, $7)",
         )
         .bind(assignment_id.as_str())
         .bind(study_id)
@@ -250,6 +399,7 @@ impl Store {
         .bind(participant)
         .bind(now_ms)
         .bind(expires)
+        .bind(session)
         .execute(&mut *tx)
         .await?;
         let text: String = pick.try_get(1)?;
@@ -289,7 +439,15 @@ fn assignment(r: &sqlx::any::AnyRow) -> Result<Assignment, CollectError> {
     })
 }
 
-async fn upsert_participant(
+/// `bytes` random bytes from the operating system, in hex.
+pub(crate) fn random_hex(bytes: usize) -> Result<String, CollectError> {
+    let mut b = vec![0u8; bytes];
+    getrandom::fill(&mut b)
+        .map_err(|e| CollectError::Refused(format!("the system's random source failed: {e}")))?;
+    Ok(b.iter().map(|x| format!("{x:02x}")).collect())
+}
+
+pub(crate) async fn upsert_participant(
     tx: &mut sqlx::Transaction<'_, sqlx::Any>,
     participant: &str,
     now_ms: i64,

@@ -5,8 +5,8 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use homeseek_client::AssetHashes;
-use homeseek_tasks::SceneContext;
+use homeseek_client::{AssetHashes, SceneAssets};
+use homeseek_tasks::{SceneContext, TaskConfig};
 use tokio::task::JoinSet;
 
 use crate::error::CollectError;
@@ -18,6 +18,8 @@ use crate::validate::{Report, validate};
 #[derive(Clone, Default)]
 pub struct Scenes {
     by_name: BTreeMap<String, (Arc<SceneContext>, AssetHashes)>,
+    /// The files a page fetches, by scene name (the file's stem).
+    assets: BTreeMap<String, Arc<SceneAssets>>,
 }
 
 impl Scenes {
@@ -30,6 +32,42 @@ impl Scenes {
     pub fn insert(&mut self, file_name: impl Into<String>, ctx: SceneContext, hashes: AssetHashes) {
         self.by_name
             .insert(file_name.into(), (Arc::new(ctx), hashes));
+    }
+
+    /// Adds a scene from its served files (the server's way: the page
+    /// fetches these very bytes, and validation replays on them).
+    pub fn insert_assets(
+        &mut self,
+        assets: SceneAssets,
+        config: &TaskConfig,
+    ) -> Result<(), CollectError> {
+        let ctx = assets.context(config)?;
+        let hashes = assets.hashes();
+        self.insert(format!("{}.glb", assets.name), ctx, hashes);
+        self.assets.insert(assets.name.clone(), Arc::new(assets));
+        Ok(())
+    }
+
+    /// The served files of the scene a `scene_id` names.
+    pub fn assets_for(&self, scene_id: &str) -> Option<&Arc<SceneAssets>> {
+        let base = scene_id.rsplit('/').next().unwrap_or(scene_id);
+        self.assets
+            .get(base.rsplit_once('.').map_or(base, |(stem, _)| stem))
+    }
+
+    /// The served files of the scene called `name`.
+    pub fn assets(&self, name: &str) -> Option<&Arc<SceneAssets>> {
+        self.assets.get(name)
+    }
+
+    /// How many scenes.
+    pub fn len(&self) -> usize {
+        self.by_name.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.by_name.is_empty()
     }
 
     /// The scene a recording's `scene_id` names (by its last path part).
@@ -76,9 +114,7 @@ pub async fn validate_pending(
         };
         let report =
             done.map_err(|e| CollectError::Refused(format!("a validation worker failed: {e}")))?;
-        store
-            .set_validation(&report.recording_id, &report.validation)
-            .await?;
+        store.record_report(&report).await?;
         reports.push(report);
     }
     Ok(reports)

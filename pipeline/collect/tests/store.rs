@@ -70,7 +70,7 @@ async fn chunks_in_any_order_commit_once_and_resent_ones_are_acknowledged() {
     let f = fixture("rec-a");
     for url in common::databases("order").await {
         let store = Store::open(&url).await.unwrap();
-        assert_eq!(store.schema_version().await.unwrap(), 2);
+        assert_eq!(store.schema_version().await.unwrap(), 3);
         let n = f.chunks.len();
         for (i, c) in f.chunks.iter().rev().enumerate() {
             let want = if i + 1 == n {

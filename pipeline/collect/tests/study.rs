@@ -19,11 +19,11 @@ fn episode(id: &str) -> EpisodeSpec {
 
 fn spec(id: &str, quota: i64, per_day: i64, total: i64) -> StudySpec {
     StudySpec {
-        study_id: id.into(),
         quota,
         per_day,
         total,
         reservation_ms: 60_000,
+        ..StudySpec::new(id)
     }
 }
 

@@ -70,3 +70,132 @@ pub fn home() -> Home {
     let ctx = assets.context(&TaskConfig::objectnav()).unwrap();
     Home { assets, ctx }
 }
+
+/// `n` ObjectNav episodes of the home (scene id `homeseek/<name>.glb`) with
+/// the shortest path's actions to each goal.
+pub fn objectnav_episodes(
+    h: &Home,
+    n: usize,
+) -> Vec<(homeseek_client::EpisodeSpec, Vec<homeseek_tasks::Action>)> {
+    use homeseek_tasks::{ObjectNavEnv, ObjectNavGenParams, TaskKind, objectnav_dataset};
+    let mut rng = rand_pcg::Pcg64Mcg::new(11);
+    let mut d = objectnav_dataset(
+        &h.ctx.scene,
+        &h.ctx.nav,
+        &format!("homeseek/{}.glb", h.assets.name),
+        n,
+        &ObjectNavGenParams::default(),
+        &mut rng,
+    )
+    .unwrap();
+    d.resolve_goals().unwrap();
+    let mut blind = TaskConfig::objectnav();
+    blind.sensor.rgb = false;
+    blind.sensor.depth = false;
+    let mut env = ObjectNavEnv::new(&h.ctx, blind).unwrap();
+    d.episodes
+        .into_iter()
+        .map(|e| {
+            let demo = homeseek_tasks::shortest_path_demo(&mut env, &e).unwrap();
+            let actions = demo.episode.reference_replay.unwrap()[1..]
+                .iter()
+                .map(|s| TaskKind::ObjectNav.action_by_name(&s.action).unwrap())
+                .collect();
+            (homeseek_client::EpisodeSpec::ObjectNav(e), actions)
+        })
+        .collect()
+}
+
+/// A tiny HTTP/1.1 client for the server tests: one request per
+/// connection, the status and the body.
+pub mod http {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+
+    /// What came back.
+    #[derive(Debug)]
+    pub struct Reply {
+        pub status: u16,
+        pub headers: String,
+        pub body: Vec<u8>,
+    }
+
+    impl Reply {
+        pub fn json(&self) -> serde_json::Value {
+            serde_json::from_slice(&self.body).unwrap_or_else(|e| {
+                panic!(
+                    "status {}: not JSON ({e}): {}",
+                    self.status,
+                    String::from_utf8_lossy(&self.body)
+                )
+            })
+        }
+    }
+
+    /// `method path` on `addr` with an optional bearer token and body.
+    pub async fn request(
+        addr: std::net::SocketAddr,
+        method: &str,
+        path: &str,
+        token: Option<&str>,
+        body: Option<&[u8]>,
+    ) -> std::io::Result<Reply> {
+        let mut s = tokio::net::TcpStream::connect(addr).await?;
+        let mut head = format!("{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n");
+        if let Some(t) = token {
+            head += &format!("Authorization: Bearer {t}\r\n");
+        }
+        if let Some(b) = body {
+            head += &format!(
+                "Content-Type: application/json\r\nContent-Length: {}\r\n",
+                b.len()
+            );
+        }
+        head += "\r\n";
+        s.write_all(head.as_bytes()).await?;
+        if let Some(b) = body {
+            // A server may answer (413) and close before the body is all
+            // sent: read its answer regardless.
+            let _ = s.write_all(b).await;
+        }
+        let mut raw = Vec::new();
+        s.read_to_end(&mut raw).await?;
+        let split = raw
+            .windows(4)
+            .position(|w| w == b"\r\n\r\n")
+            .ok_or_else(|| std::io::Error::other("no header end"))?;
+        let headers = String::from_utf8_lossy(&raw[..split]).into_owned();
+        let status: u16 = headers
+            .split_whitespace()
+            .nth(1)
+            .and_then(|s| s.parse().ok())
+            .ok_or_else(|| std::io::Error::other("no status"))?;
+        let mut body = raw[split + 4..].to_vec();
+        if headers
+            .to_ascii_lowercase()
+            .contains("transfer-encoding: chunked")
+        {
+            body = dechunk(&body);
+        }
+        Ok(Reply {
+            status,
+            headers,
+            body,
+        })
+    }
+
+    fn dechunk(mut b: &[u8]) -> Vec<u8> {
+        let mut out = Vec::new();
+        loop {
+            let Some(eol) = b.windows(2).position(|w| w == b"\r\n") else {
+                return out;
+            };
+            let n = usize::from_str_radix(std::str::from_utf8(&b[..eol]).unwrap().trim(), 16)
+                .unwrap_or(0);
+            if n == 0 {
+                return out;
+            }
+            out.extend_from_slice(&b[eol + 2..eol + 2 + n]);
+            b = &b[eol + 2 + n + 2..];
+        }
+    }
+}
