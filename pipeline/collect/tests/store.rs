@@ -237,7 +237,7 @@ async fn a_reopened_store_keeps_every_acknowledged_chunk_and_refuses_a_newer_sch
         match Store::open(&url).await {
             Err(CollectError::NewerSchema {
                 found: 99,
-                known: 2,
+                known: 3,
             }) => {}
             Err(e) => panic!("{e}"),
             Ok(_) => panic!("a newer schema was accepted"),

@@ -26,7 +26,7 @@ pub async fn databases(tag: &str) -> Vec<String> {
             let mut c = <sqlx::AnyConnection as sqlx::Connection>::connect(&admin)
                 .await
                 .unwrap();
-            let name = format!("homeseek_{}_{tag}_{n}", std::process::id());
+            let name = format!("homeseek_{}_{}_{n}", std::process::id(), tag.replace('-', "_"));
             sqlx::query(sqlx::AssertSqlSafe(format!(
                 "DROP DATABASE IF EXISTS {name}"
             )))
