@@ -410,3 +410,64 @@ async fn hostile_requests_are_refused_with_a_reason() {
     assert!(limited > 0, "60 requests at once against a burst of 30");
     srv.stop().await.store().close().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_crowd_at_once_gets_each_episode_at_most_its_quota_times() {
+    let h = Arc::new(home());
+    for url in databases("server-crowd").await {
+        let store = Store::open(&url).await.unwrap();
+        let eps = objectnav_episodes(&h, 6);
+        let spec = StudySpec {
+            quota: 2,
+            per_session: 2,
+            ..StudySpec::new("crowd")
+        };
+        let specs: Vec<EpisodeSpec> = eps.iter().map(|e| e.0.clone()).collect();
+        store.create_study(&spec, &specs).await.unwrap();
+        let solutions: common::crowd::Solutions = eps
+            .iter()
+            .map(|(e, a)| (e.episode_id().to_string(), a.clone()))
+            .collect();
+        let solutions = Arc::new(solutions);
+        let srv = Server::start(store, &h, RateLimit::default()).await;
+        // 8 people want 2 episodes each: 16 wanted, 12 to give.
+        let mut crowd = tokio::task::JoinSet::new();
+        for k in 0..8 {
+            crowd.spawn(common::crowd::participant(
+                srv.addr,
+                "crowd".into(),
+                format!("p{k}"),
+                h.clone(),
+                solutions.clone(),
+                Duration::ZERO,
+            ));
+        }
+        let mut played = 0;
+        while let Some(r) = crowd.join_next().await {
+            played += r.unwrap().unwrap().1;
+        }
+        assert_eq!(played, 12, "{url}: every demonstration wanted, and no more");
+        let store = srv.collector.store();
+        let d = store.dashboard("crowd", std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_millis() as i64).await.unwrap();
+        assert!(d.quotas.iter().all(|q| q.submitted == 2), "{:?}", d.quotas);
+        let people = store.participant_stats("crowd").await.unwrap();
+        assert_eq!(people.len(), 8);
+        for i in 0..200 {
+            let pending = store
+                .submissions(&homeseek_collect::Filter { validation: Some("pending".into()), ..Default::default() })
+                .await
+                .unwrap();
+            if pending.is_empty() {
+                break;
+            }
+            assert!(i < 199, "validation did not finish");
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        let valid = store
+            .submissions(&homeseek_collect::Filter { study: Some("crowd".into()), validation: Some("valid".into()), ..Default::default() })
+            .await
+            .unwrap();
+        assert_eq!(valid.len(), 12, "every one replays bit for bit");
+        srv.stop().await.store().close().await;
+    }
+}

@@ -199,3 +199,149 @@ pub mod http {
         }
     }
 }
+
+/// A simulated participant: arrives from Prolific, consents, reads,
+/// practises, plays each episode the server gives (the shortest path after
+/// a look around, played natively through the client's session) uploading
+/// every chunk as the page does, answers the feedback, and returns every
+/// request's endpoint and latency.
+pub mod crowd {
+    use std::collections::BTreeMap;
+    use std::net::SocketAddr;
+    use std::sync::Arc;
+    use std::time::{Duration, Instant};
+
+    use homeseek_client::{EpisodeSpec, RecordingHeader, Session};
+    use homeseek_tasks::Action;
+    use serde_json::{Value, json};
+
+    use super::Home;
+    use super::http::request;
+
+    /// Each episode's solving actions, by episode id.
+    pub type Solutions = BTreeMap<String, Vec<Action>>;
+
+    /// `(endpoint, latency)` of every request.
+    pub type Timings = Vec<(&'static str, Duration)>;
+
+    async fn call(
+        addr: SocketAddr,
+        times: &mut Timings,
+        what: &'static str,
+        method: &str,
+        path: &str,
+        token: Option<&str>,
+        body: Option<Value>,
+    ) -> Result<Value, String> {
+        let bytes = body.map(|b| serde_json::to_vec(&b).unwrap());
+        // A 429 is the server asking for patience: wait and resend.
+        for _ in 0..50 {
+            let t0 = Instant::now();
+            let r = request(addr, method, path, token, bytes.as_deref())
+                .await
+                .map_err(|e| format!("{what}: {e}"))?;
+            times.push((what, t0.elapsed()));
+            if r.status == 429 {
+                tokio::time::sleep(Duration::from_millis(200)).await;
+                continue;
+            }
+            if !(200..300).contains(&r.status) {
+                return Err(format!(
+                    "{what}: {} {}",
+                    r.status,
+                    String::from_utf8_lossy(&r.body)
+                ));
+            }
+            return Ok(r.json());
+        }
+        Err(format!("{what}: rate-limited 50 times"))
+    }
+
+    /// Runs participant `who` through study `study`; `pace` is the pause
+    /// between two chunks (a person plays 30 steps in about 4 s).
+    pub async fn participant(
+        addr: SocketAddr,
+        study: String,
+        who: String,
+        home: Arc<Home>,
+        solutions: Arc<Solutions>,
+        pace: Duration,
+    ) -> Result<(Timings, usize), String> {
+        let mut t = Vec::new();
+        let a = call(
+            addr,
+            &mut t,
+            "arrive",
+            "POST",
+            "/api/arrive",
+            None,
+            Some(json!({ "study": study, "query": {
+                "PROLIFIC_PID": who, "STUDY_ID": study, "SESSION_ID": format!("{who}-1") } })),
+        )
+        .await?;
+        let token = a["token"].as_str().ok_or("no token")?.to_string();
+        let tk = Some(token.as_str());
+        let mut f = call(addr, &mut t, "consent", "POST", "/api/consent", tk, Some(json!({ "agree": true }))).await?;
+        if f["stage"] == "instructions" {
+            f = call(addr, &mut t, "instructions", "POST", "/api/instructions", tk, Some(json!({}))).await?;
+        }
+        if f["stage"] == "training" {
+            f = call(addr, &mut t, "training", "POST", "/api/training", tk, Some(json!({}))).await?;
+        }
+        let mut episodes = 0;
+        while f["stage"] == "task" {
+            let e = &f["episode"];
+            let id = e["recording_id"].as_str().ok_or("no recording id")?.to_string();
+            let spec: EpisodeSpec =
+                serde_json::from_value(e["spec"].clone()).map_err(|e| e.to_string())?;
+            let actions = solutions
+                .get(spec.episode_id())
+                .ok_or("an unknown episode")?
+                .clone();
+            let home = home.clone();
+            let chunks = tokio::task::spawn_blocking(move || {
+                let mut s = Session::start(
+                    &home.ctx,
+                    &spec,
+                    RecordingHeader::new(id, &spec, &home.assets.hashes(), 0.0),
+                )
+                .unwrap();
+                let mut chunks = Vec::new();
+                let looks = [Action::TurnLeft; 36];
+                for (k, &a) in looks.iter().chain(&actions).enumerate() {
+                    if s.done() {
+                        break;
+                    }
+                    s.apply(a, (k + 1) as f64 * 140.0).unwrap();
+                    chunks.extend(s.take_chunk());
+                }
+                chunks.extend(s.take_chunk());
+                chunks
+            })
+            .await
+            .map_err(|e| e.to_string())?;
+            for c in &chunks {
+                tokio::time::sleep(pace).await;
+                call(addr, &mut t, "chunk", "POST", "/api/chunks", tk, Some(serde_json::to_value(c).unwrap())).await?;
+            }
+            episodes += 1;
+            f = call(addr, &mut t, "flow", "GET", "/api/flow", tk, None).await?;
+        }
+        if f["stage"] == "feedback" {
+            f = call(
+                addr,
+                &mut t,
+                "feedback",
+                "POST",
+                "/api/feedback",
+                tk,
+                Some(json!({ "difficulty": 2, "controls_ok": true })),
+            )
+            .await?;
+        }
+        if f["stage"] != "done" && f["stage"] != "unavailable" {
+            return Err(format!("{who} ended at {}", f["stage"]));
+        }
+        Ok((t, episodes))
+    }
+}

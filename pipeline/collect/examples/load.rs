@@ -1,0 +1,122 @@
+//! The collection server under a crowd: N participants (200 by default)
+//! arrive at once over loopback and each goes through the whole visit
+//! (arrival, consent, instructions, practice, one episode uploaded chunk by
+//! chunk, feedback), on SQLite and, when `HOMESEEK_TEST_POSTGRES` names a
+//! server, PostgreSQL. Prints each endpoint's latency percentiles and how
+//! long validation by replay took to catch up.
+//!
+//! `cargo run --release -p homeseek-collect --example load -- [participants]
+//! [ms between two chunks] [seconds over which the crowd arrives]`: by
+//! default 200 participants arriving over 20 s, a chunk every 4 s as a
+//! person playing at ObjectNav's 7 steps a second uploads them; `200 0 0` is
+//! the stress case, everyone at once with no pause.
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use homeseek_client::EpisodeSpec;
+use homeseek_collect::{Collector, Filter, RateLimit, Scenes, ServerConfig, Store, StudySpec};
+use homeseek_tasks::TaskConfig;
+
+fn pct(v: &mut [Duration], p: f64) -> f64 {
+    v.sort_unstable();
+    let i = ((v.len() as f64 - 1.0) * p).round() as usize;
+    v[i].as_secs_f64() * 1000.0
+}
+
+#[tokio::main(flavor = "multi_thread")]
+async fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let n: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(200);
+    let pace = Duration::from_millis(args.get(2).and_then(|a| a.parse().ok()).unwrap_or(4000));
+    let ramp = Duration::from_secs_f64(args.get(3).and_then(|a| a.parse().ok()).unwrap_or(20.0));
+    let h = Arc::new(common::home());
+    let eps = common::objectnav_episodes(&h, 51);
+    let solutions: common::crowd::Solutions = eps
+        .iter()
+        .map(|(e, a)| (e.episode_id().to_string(), a.clone()))
+        .collect();
+    let solutions = Arc::new(solutions);
+    for url in common::databases("load").await {
+        let backend = if url.starts_with("sqlite") { "SQLite" } else { "PostgreSQL" };
+        let store = Store::open(&url).await.unwrap();
+        let specs: Vec<EpisodeSpec> = eps[1..].iter().map(|e| e.0.clone()).collect();
+        store
+            .create_study(
+                &StudySpec {
+                    quota: n.div_ceil(specs.len()) as i64,
+                    training: Some(eps[0].0.clone()),
+                    ..StudySpec::new("load")
+                },
+                &specs,
+            )
+            .await
+            .unwrap();
+        let mut scenes = Scenes::new();
+        scenes.insert_assets(h.assets.clone(), &TaskConfig::objectnav()).unwrap();
+        let mut config = ServerConfig::new(b"\0asm\x01\0\0\0".to_vec());
+        // Every simulated participant shares the loopback address: the
+        // per-address limit would throttle the arrivals of the whole crowd.
+        config.rate = RateLimit { per_second: 1e6, burst: 1e6 };
+        let c = Collector::new(store, scenes, config).await.unwrap();
+        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let addr = listener.local_addr().unwrap();
+        let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+        let server = tokio::spawn(c.clone().serve(listener, async {
+            let _ = rx.await;
+        }));
+        let t0 = Instant::now();
+        let mut crowd = tokio::task::JoinSet::new();
+        for k in 0..n {
+            let start = ramp.mul_f64(k as f64 / n as f64);
+            let (h, solutions) = (h.clone(), solutions.clone());
+            crowd.spawn(async move {
+                tokio::time::sleep(start).await;
+                common::crowd::participant(addr, "load".into(), format!("p{k}"), h, solutions, pace).await
+            });
+        }
+        let mut by: BTreeMap<&str, Vec<Duration>> = BTreeMap::new();
+        let mut played = 0;
+        while let Some(r) = crowd.join_next().await {
+            let (times, e) = r.unwrap().unwrap();
+            played += e;
+            for (what, d) in times {
+                by.entry(what).or_default().push(d);
+            }
+        }
+        let uploaded = t0.elapsed();
+        loop {
+            let pending = c
+                .store()
+                .submissions(&Filter { validation: Some("pending".into()), limit: Some(1), ..Filter::default() })
+                .await
+                .unwrap();
+            if pending.is_empty() {
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        let validated = t0.elapsed();
+        let mut all: Vec<Duration> = by.values().flatten().copied().collect();
+        println!(
+            "{backend}: {n} participants arriving over {:.0} s, a chunk every {:.1} s: {played} episodes, {} requests in {:.1} s; all validated after {:.1} s",
+            ramp.as_secs_f64(),
+            pace.as_secs_f64(),
+            all.len(),
+            uploaded.as_secs_f64(),
+            validated.as_secs_f64()
+        );
+        println!("  {:<13} {:>6} {:>8} {:>8} {:>8}", "endpoint", "count", "p50 ms", "p95 ms", "p99 ms");
+        for (what, v) in by.iter_mut() {
+            println!("  {what:<13} {:>6} {:>8.1} {:>8.1} {:>8.1}", v.len(), pct(v, 0.5), pct(v, 0.95), pct(v, 0.99));
+        }
+        println!("  {:<13} {:>6} {:>8.1} {:>8.1} {:>8.1}", "all", all.len(), pct(&mut all, 0.5), pct(&mut all, 0.95), pct(&mut all, 0.99));
+        let _ = tx.send(());
+        server.await.unwrap().unwrap();
+        c.store().close().await;
+    }
+}
