@@ -297,6 +297,17 @@ async fn feedback(State(c): State<Arc<Collector>>, headers: HeaderMap, body: Byt
     let (_, visit) = c.visit_of(&headers).await?;
     let answers: Feedback = parse("feedback", &body)?;
     answers.check()?;
+    // The page may answer straight after its last upload: settle the flow
+    // (a visit with all its episodes done is at the feedback) first.
+    let visit = if visit.stage == Stage::Task {
+        flow_of(&c, visit.clone()).await?;
+        c.store
+            .visit(&visit.session_id)
+            .await?
+            .ok_or_else(|| ApiError::new(StatusCode::UNAUTHORIZED, "unknown session"))?
+    } else {
+        visit
+    };
     if visit.stage == Stage::Feedback {
         let texts = c
             .store
