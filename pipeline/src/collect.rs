@@ -197,7 +197,10 @@ async fn study(a: StudyArgs) -> Result<()> {
             .map(|t| format!(", practice on episode {}", t.episode_id()))
             .unwrap_or_default()
     );
-    println!("participants arrive at /study/{}?invite=CODE, or from MTurk or Prolific with their parameters", a.id);
+    println!(
+        "participants arrive at /study/{}?invite=CODE, or from MTurk or Prolific with their parameters",
+        a.id
+    );
     Ok(())
 }
 
@@ -237,7 +240,7 @@ async fn serve(a: ServeArgs) -> Result<()> {
         .clone()
         .or_else(|| std::env::var("HOMESEEK_ADMIN_TOKEN").ok());
     config.workers = a.workers.max(1);
-    if !(a.rate > 0.0) {
+    if a.rate.is_nan() || a.rate <= 0.0 {
         bail!("--rate must be positive");
     }
     config.rate = RateLimit {
@@ -254,7 +257,9 @@ async fn serve(a: ServeArgs) -> Result<()> {
         ids.len(),
         a.db
     );
-    println!("participants: http://{addr}/study/<study>?invite=<code> (or MTurk's and Prolific's parameters)");
+    println!(
+        "participants: http://{addr}/study/<study>?invite=<code> (or MTurk's and Prolific's parameters)"
+    );
     println!(
         "review: http://{addr}/admin (admin token {})",
         collector.admin_token()
@@ -305,7 +310,9 @@ async fn export(a: ExportArgs) -> Result<()> {
         .with_context(|| format!("exporting study {}", a.study))?;
     store.close().await;
     // Written beside, then renamed: a reader never sees half a dataset.
-    let tmp = a.out.with_extension(format!("partial-{}", std::process::id()));
+    let tmp = a
+        .out
+        .with_extension(format!("partial-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
     let layout = DatasetLayout::new(&tmp);
     layout.write_header(&a.split, &e.header)?;

@@ -40,7 +40,16 @@ fn p(path: &Path) -> &str {
 
 fn serve(db: &Path, scenes: &Path, wasm: &Path) -> Server {
     let mut child = Command::new(env!("CARGO_BIN_EXE_homeseek"))
-        .args(["collect", "serve", "--db", p(db), "--scenes", p(scenes), "--wasm", p(wasm)])
+        .args([
+            "collect",
+            "serve",
+            "--db",
+            p(db),
+            "--scenes",
+            p(scenes),
+            "--wasm",
+            p(wasm),
+        ])
         .args(["--admin-token", ADMIN, "--listen", "127.0.0.1:0"])
         .stdout(Stdio::piped())
         .spawn()
@@ -55,10 +64,20 @@ fn serve(db: &Path, scenes: &Path, wasm: &Path) -> Server {
     Server(child, port)
 }
 
-fn call(port: u16, method: &str, path: &str, token: Option<&str>, body: Option<&Value>) -> (u16, Value) {
+fn call(
+    port: u16,
+    method: &str,
+    path: &str,
+    token: Option<&str>,
+    body: Option<&Value>,
+) -> (u16, Value) {
     let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
-    let body = body.map(|b| serde_json::to_vec(b).unwrap()).unwrap_or_default();
-    let auth = token.map(|t| format!("Authorization: Bearer {t}\r\n")).unwrap_or_default();
+    let body = body
+        .map(|b| serde_json::to_vec(b).unwrap())
+        .unwrap_or_default();
+    let auth = token
+        .map(|t| format!("Authorization: Bearer {t}\r\n"))
+        .unwrap_or_default();
     write!(
         s,
         "{method} {path} HTTP/1.1\r\nHost: 127.0.0.1\r\n{auth}Content-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
@@ -67,7 +86,10 @@ fn call(port: u16, method: &str, path: &str, token: Option<&str>, body: Option<&
     .unwrap();
     s.write_all(&body).unwrap();
     let (status, bytes) = read_response(s);
-    (status, serde_json::from_slice(&bytes).unwrap_or(Value::Null))
+    (
+        status,
+        serde_json::from_slice(&bytes).unwrap_or(Value::Null),
+    )
 }
 
 fn ok(r: (u16, Value)) -> Value {
@@ -84,24 +106,81 @@ fn a_study_survives_a_killed_server_and_its_export_trains_a_policy() {
     let wasm = dir.join("client.wasm");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(&wasm, b"\0asm\x01\0\0\0").unwrap();
-    let (ok_, _, err) = homeseek(&["scene", "gen", "--seed", "4", "--rooms", "5", "--out", p(&scenes)]);
+    let (ok_, _, err) = homeseek(&[
+        "scene",
+        "gen",
+        "--seed",
+        "4",
+        "--rooms",
+        "5",
+        "--out",
+        p(&scenes),
+    ]);
     assert!(ok_, "{err}");
-    let (ok_, _, err) = homeseek(&["episodes", "gen", "--scenes", p(&scenes), "--count", "4", "--out", p(&eps)]);
+    let (ok_, _, err) = homeseek(&[
+        "episodes",
+        "gen",
+        "--scenes",
+        p(&scenes),
+        "--count",
+        "4",
+        "--out",
+        p(&eps),
+    ]);
     assert!(ok_, "{err}");
-    let (ok_, out, err) = homeseek(&["collect", "study", "--db", p(&db), "--id", "s1", "--episodes", p(&eps)]);
+    let (ok_, out, err) = homeseek(&[
+        "collect",
+        "study",
+        "--db",
+        p(&db),
+        "--id",
+        "s1",
+        "--episodes",
+        p(&eps),
+    ]);
     assert!(ok_, "{err}");
-    assert!(out.contains("3 objectnav episodes") && out.contains("practice on episode"), "{out}");
+    assert!(
+        out.contains("3 objectnav episodes") && out.contains("practice on episode"),
+        "{out}"
+    );
     // The same id twice is refused by name.
-    let (ok_, _, err) = homeseek(&["collect", "study", "--db", p(&db), "--id", "s1", "--episodes", p(&eps)]);
+    let (ok_, _, err) = homeseek(&[
+        "collect",
+        "study",
+        "--db",
+        p(&db),
+        "--id",
+        "s1",
+        "--episodes",
+        p(&eps),
+    ]);
     assert!(!ok_ && err.contains("exists"), "{err}");
 
     let srv = serve(&db, &scenes, &wasm);
-    let a = ok(call(srv.1, "POST", "/api/arrive", None, Some(&json!({ "study": "s1", "query": {
-        "workerId": "A1TESTWORKER", "assignmentId": "3ASSIGN", "hitId": "3HIT", "turkSubmitTo": "https://workersandbox.mturk.com" } }))));
+    let a = ok(call(
+        srv.1,
+        "POST",
+        "/api/arrive",
+        None,
+        Some(&json!({ "study": "s1", "query": {
+        "workerId": "A1TESTWORKER", "assignmentId": "3ASSIGN", "hitId": "3HIT", "turkSubmitTo": "https://workersandbox.mturk.com" } })),
+    ));
     let token = a["token"].as_str().unwrap().to_string();
     let t = Some(token.as_str());
-    ok(call(srv.1, "POST", "/api/consent", t, Some(&json!({ "agree": true }))));
-    ok(call(srv.1, "POST", "/api/instructions", t, Some(&json!({}))));
+    ok(call(
+        srv.1,
+        "POST",
+        "/api/consent",
+        t,
+        Some(&json!({ "agree": true })),
+    ));
+    ok(call(
+        srv.1,
+        "POST",
+        "/api/instructions",
+        t,
+        Some(&json!({})),
+    ));
     let f = ok(call(srv.1, "POST", "/api/training", t, Some(&json!({}))));
     let rec_id = f["episode"]["recording_id"].as_str().unwrap().to_string();
     let spec: EpisodeSpec = serde_json::from_value(f["episode"]["spec"].clone()).unwrap();
@@ -112,7 +191,9 @@ fn a_study_survives_a_killed_server_and_its_export_trains_a_policy() {
     let nav = NavMesh::build(&scene.mesh, &TaskConfig::objectnav().navmesh).unwrap();
     let assets = SceneAssets::from_scene(&scene, &nav);
     let ctx = assets.context(&TaskConfig::objectnav()).unwrap();
-    let EpisodeSpec::ObjectNav(e) = &spec else { panic!("an ObjectNav study") };
+    let EpisodeSpec::ObjectNav(e) = &spec else {
+        panic!("an ObjectNav study")
+    };
     let mut blind = TaskConfig::objectnav();
     blind.sensor.rgb = false;
     blind.sensor.depth = false;
@@ -122,7 +203,12 @@ fn a_study_survives_a_killed_server_and_its_export_trains_a_policy() {
         .iter()
         .map(|s| TaskKind::ObjectNav.action_by_name(&s.action).unwrap())
         .collect();
-    let mut s = Session::start(&ctx, &spec, RecordingHeader::new(rec_id.as_str(), &spec, &assets.hashes(), 0.0)).unwrap();
+    let mut s = Session::start(
+        &ctx,
+        &spec,
+        RecordingHeader::new(rec_id.as_str(), &spec, &assets.hashes(), 0.0),
+    )
+    .unwrap();
     let mut chunks = Vec::new();
     for (k, &a) in [Action::TurnLeft; 36].iter().chain(&actions).enumerate() {
         if s.done() {
@@ -136,7 +222,13 @@ fn a_study_survives_a_killed_server_and_its_export_trains_a_policy() {
     let chunk = |c: &homeseek_client::Chunk| serde_json::to_value(c).unwrap();
 
     // The first chunk is acknowledged; then the server dies without a word.
-    ok(call(srv.1, "POST", "/api/chunks", t, Some(&chunk(&chunks[0]))));
+    ok(call(
+        srv.1,
+        "POST",
+        "/api/chunks",
+        t,
+        Some(&chunk(&chunks[0])),
+    ));
     drop(srv);
     let srv = serve(&db, &scenes, &wasm);
     // The same token, the same episode, what was acknowledged is held.
@@ -144,15 +236,30 @@ fn a_study_survives_a_killed_server_and_its_export_trains_a_policy() {
     assert_eq!(f["episode"]["recording_id"], rec_id.as_str());
     assert_eq!(f["episode"]["chunks"].as_array().unwrap().len(), 1);
     let a = Some(ADMIN);
-    let listed = ok(call(srv.1, "GET", "/api/admin/submissions?study=s1", a, None));
-    assert!(listed["submissions"].as_array().unwrap().is_empty(), "no partial submission");
+    let listed = ok(call(
+        srv.1,
+        "GET",
+        "/api/admin/submissions?study=s1",
+        a,
+        None,
+    ));
+    assert!(
+        listed["submissions"].as_array().unwrap().is_empty(),
+        "no partial submission"
+    );
     // The page resends what it did not see acknowledged.
     for c in &chunks {
         ok(call(srv.1, "POST", "/api/chunks", t, Some(&chunk(c))));
     }
     let mut row = Value::Null;
     for _ in 0..300 {
-        let l = ok(call(srv.1, "GET", "/api/admin/submissions?study=s1", a, None));
+        let l = ok(call(
+            srv.1,
+            "GET",
+            "/api/admin/submissions?study=s1",
+            a,
+            None,
+        ));
         row = l["submissions"][0].clone();
         if row["validation"] != "pending" {
             break;
@@ -161,25 +268,83 @@ fn a_study_survives_a_killed_server_and_its_export_trains_a_policy() {
     }
     assert_eq!(row["validation"], "valid", "{row}");
     assert_eq!(row["participant"], "mturk:A1TESTWORKER");
-    let f = ok(call(srv.1, "POST", "/api/feedback", t, Some(&json!({ "difficulty": 1, "controls_ok": true }))));
+    let f = ok(call(
+        srv.1,
+        "POST",
+        "/api/feedback",
+        t,
+        Some(&json!({ "difficulty": 1, "controls_ok": true })),
+    ));
     assert_eq!(f["completion"]["kind"], "mturk_form");
-    assert_eq!(f["completion"]["action"], "https://workersandbox.mturk.com/mturk/externalSubmit");
+    assert_eq!(
+        f["completion"]["action"],
+        "https://workersandbox.mturk.com/mturk/externalSubmit"
+    );
     assert_eq!(f["completion"]["assignment_id"], "3ASSIGN");
-    assert_eq!(ok(call(srv.1, "POST", "/api/admin/approve-valid/s1", a, Some(&json!({}))))["approved"], 1);
+    assert_eq!(
+        ok(call(
+            srv.1,
+            "POST",
+            "/api/admin/approve-valid/s1",
+            a,
+            Some(&json!({}))
+        ))["approved"],
+        1
+    );
     drop(srv);
 
     // Export, then train on it.
     let out = dir.join("human_demos");
-    let (ok_, text, err) = homeseek(&["collect", "export", "--db", p(&db), "--study", "s1", "--out", p(&out)]);
+    let (ok_, text, err) = homeseek(&[
+        "collect",
+        "export",
+        "--db",
+        p(&db),
+        "--study",
+        "s1",
+        "--out",
+        p(&out),
+    ]);
     assert!(ok_, "{err}");
-    assert!(text.contains("1 approved objectnav demonstrations by 1 participants"), "{text}");
-    let (ok_, _, err) = homeseek(&["collect", "export", "--db", p(&db), "--study", "s1", "--out", p(&out)]);
-    assert!(!ok_ && err.contains("not empty"), "an export never overwrites: {err}");
-    let raw = std::fs::read(out.join("train/content").read_dir().unwrap().next().unwrap().unwrap().path()).unwrap();
+    assert!(
+        text.contains("1 approved objectnav demonstrations by 1 participants"),
+        "{text}"
+    );
+    let (ok_, _, err) = homeseek(&[
+        "collect",
+        "export",
+        "--db",
+        p(&db),
+        "--study",
+        "s1",
+        "--out",
+        p(&out),
+    ]);
+    assert!(
+        !ok_ && err.contains("not empty"),
+        "an export never overwrites: {err}"
+    );
+    let raw = std::fs::read(
+        out.join("train/content")
+            .read_dir()
+            .unwrap()
+            .next()
+            .unwrap()
+            .unwrap()
+            .path(),
+    )
+    .unwrap();
     let mut text = String::new();
     std::io::Read::read_to_string(&mut flate2::read::GzDecoder::new(&raw[..]), &mut text).unwrap();
-    assert!(!text.contains("A1TESTWORKER"), "the worker id stays in the database");
-    let policy = homeseek_experiment::Preset::Tiny.text().split("[policy]").nth(1).unwrap();
+    assert!(
+        !text.contains("A1TESTWORKER"),
+        "the worker id stays in the database"
+    );
+    let policy = homeseek_experiment::Preset::Tiny
+        .text()
+        .split("[policy]")
+        .nth(1)
+        .unwrap();
     let cfg = dir.join("train.toml");
     std::fs::write(
         &cfg,
@@ -194,5 +359,8 @@ fn a_study_survives_a_killed_server_and_its_export_trains_a_policy() {
     let (ok_, text, err) = homeseek(&["train", "--config", p(&cfg), "--json"]);
     assert!(ok_, "{err}");
     let summary: Value = serde_json::from_str(&text).unwrap();
-    assert_eq!(summary["trajectories"], 1, "the human demonstration trained the policy");
+    assert_eq!(
+        summary["trajectories"], 1,
+        "the human demonstration trained the policy"
+    );
 }

@@ -42,7 +42,11 @@ async fn main() {
         .collect();
     let solutions = Arc::new(solutions);
     for url in common::databases("load").await {
-        let backend = if url.starts_with("sqlite") { "SQLite" } else { "PostgreSQL" };
+        let backend = if url.starts_with("sqlite") {
+            "SQLite"
+        } else {
+            "PostgreSQL"
+        };
         let store = Store::open(&url).await.unwrap();
         let specs: Vec<EpisodeSpec> = eps[1..].iter().map(|e| e.0.clone()).collect();
         store
@@ -57,11 +61,16 @@ async fn main() {
             .await
             .unwrap();
         let mut scenes = Scenes::new();
-        scenes.insert_assets(h.assets.clone(), &TaskConfig::objectnav()).unwrap();
+        scenes
+            .insert_assets(h.assets.clone(), &TaskConfig::objectnav())
+            .unwrap();
         let mut config = ServerConfig::new(b"\0asm\x01\0\0\0".to_vec());
         // Every simulated participant shares the loopback address: the
         // per-address limit would throttle the arrivals of the whole crowd.
-        config.rate = RateLimit { per_second: 1e6, burst: 1e6 };
+        config.rate = RateLimit {
+            per_second: 1e6,
+            burst: 1e6,
+        };
         let c = Collector::new(store, scenes, config).await.unwrap();
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
         let addr = listener.local_addr().unwrap();
@@ -76,7 +85,8 @@ async fn main() {
             let (h, solutions) = (h.clone(), solutions.clone());
             crowd.spawn(async move {
                 tokio::time::sleep(start).await;
-                common::crowd::participant(addr, "load".into(), format!("p{k}"), h, solutions, pace).await
+                common::crowd::participant(addr, "load".into(), format!("p{k}"), h, solutions, pace)
+                    .await
             });
         }
         let mut by: BTreeMap<&str, Vec<Duration>> = BTreeMap::new();
@@ -92,7 +102,11 @@ async fn main() {
         loop {
             let pending = c
                 .store()
-                .submissions(&Filter { validation: Some("pending".into()), limit: Some(1), ..Filter::default() })
+                .submissions(&Filter {
+                    validation: Some("pending".into()),
+                    limit: Some(1),
+                    ..Filter::default()
+                })
                 .await
                 .unwrap();
             if pending.is_empty() {
@@ -110,11 +124,27 @@ async fn main() {
             uploaded.as_secs_f64(),
             validated.as_secs_f64()
         );
-        println!("  {:<13} {:>6} {:>8} {:>8} {:>8}", "endpoint", "count", "p50 ms", "p95 ms", "p99 ms");
+        println!(
+            "  {:<13} {:>6} {:>8} {:>8} {:>8}",
+            "endpoint", "count", "p50 ms", "p95 ms", "p99 ms"
+        );
         for (what, v) in by.iter_mut() {
-            println!("  {what:<13} {:>6} {:>8.1} {:>8.1} {:>8.1}", v.len(), pct(v, 0.5), pct(v, 0.95), pct(v, 0.99));
+            println!(
+                "  {what:<13} {:>6} {:>8.1} {:>8.1} {:>8.1}",
+                v.len(),
+                pct(v, 0.5),
+                pct(v, 0.95),
+                pct(v, 0.99)
+            );
         }
-        println!("  {:<13} {:>6} {:>8.1} {:>8.1} {:>8.1}", "all", all.len(), pct(&mut all, 0.5), pct(&mut all, 0.95), pct(&mut all, 0.99));
+        println!(
+            "  {:<13} {:>6} {:>8.1} {:>8.1} {:>8.1}",
+            "all",
+            all.len(),
+            pct(&mut all, 0.5),
+            pct(&mut all, 0.95),
+            pct(&mut all, 0.99)
+        );
         let _ = tx.send(());
         server.await.unwrap().unwrap();
         c.store().close().await;

@@ -277,7 +277,9 @@ impl Signer {
     /// assert_ne!(c, s.code("mturk:3OTHER"));
     /// ```
     pub fn code(&self, session: &str) -> String {
-        let mac = self.mac(format!("completion:{session}").as_bytes()).finalize();
+        let mac = self
+            .mac(format!("completion:{session}").as_bytes())
+            .finalize();
         mac.into_bytes()
             .iter()
             .take(6)

@@ -421,11 +421,12 @@ impl Store {
         }
         d.success_rate = (validated > 0).then(|| succeeded as f64 / validated as f64);
         d.median_steps = median(steps);
-        d.participants = sqlx::query("SELECT COUNT(DISTINCT participant) FROM sessions WHERE study_id = $1")
-            .bind(study)
-            .fetch_one(&self.pool)
-            .await?
-            .try_get(0)?;
+        d.participants =
+            sqlx::query("SELECT COUNT(DISTINCT participant) FROM sessions WHERE study_id = $1")
+                .bind(study)
+                .fetch_one(&self.pool)
+                .await?
+                .try_get(0)?;
         let rows = sqlx::query(
             "SELECT e.episode_id,
                     (SELECT COUNT(*) FROM assignments a WHERE a.study_id = e.study_id AND a.episode_id = e.episode_id AND a.state = 'submitted'),

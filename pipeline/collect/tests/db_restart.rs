@@ -36,7 +36,9 @@ async fn uploads_wait_out_a_database_restart() {
         if std::env::var("CI").as_deref() == Ok("true") {
             panic!("CI must run the database restart test: set HOMESEEK_TEST_PG_CTL");
         }
-        eprintln!("\n!!! SKIPPED the database restart test: set HOMESEEK_TEST_PG_CTL to a command taking stop|start\n");
+        eprintln!(
+            "\n!!! SKIPPED the database restart test: set HOMESEEK_TEST_PG_CTL to a command taking stop|start\n"
+        );
         return;
     }
     let h = Arc::new(home());
@@ -48,10 +50,17 @@ async fn uploads_wait_out_a_database_restart() {
     let store = Store::open(&url).await.unwrap();
     let eps = objectnav_episodes(&h, 2);
     let specs: Vec<EpisodeSpec> = eps.iter().map(|e| e.0.clone()).collect();
-    store.create_study(&StudySpec::new("restart"), &specs).await.unwrap();
+    store
+        .create_study(&StudySpec::new("restart"), &specs)
+        .await
+        .unwrap();
     let mut scenes = Scenes::new();
-    scenes.insert_assets(h.assets.clone(), &TaskConfig::objectnav()).unwrap();
-    let c = Collector::new(store, scenes, ServerConfig::new(b"\0asm".to_vec())).await.unwrap();
+    scenes
+        .insert_assets(h.assets.clone(), &TaskConfig::objectnav())
+        .unwrap();
+    let c = Collector::new(store, scenes, ServerConfig::new(b"\0asm".to_vec()))
+        .await
+        .unwrap();
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
     let addr = listener.local_addr().unwrap();
     let (tx, rx) = tokio::sync::oneshot::channel::<()>();
@@ -60,17 +69,36 @@ async fn uploads_wait_out_a_database_restart() {
     }));
     let post = |path: &'static str, token: Option<String>, body: Value| async move {
         let b = serde_json::to_vec(&body).unwrap();
-        request(addr, "POST", path, token.as_deref(), Some(&b)).await.unwrap()
+        request(addr, "POST", path, token.as_deref(), Some(&b))
+            .await
+            .unwrap()
     };
-    let a = post("/api/arrive", None, json!({ "study": "restart", "query": { "invite": "r1" } })).await.json();
+    let a = post(
+        "/api/arrive",
+        None,
+        json!({ "study": "restart", "query": { "invite": "r1" } }),
+    )
+    .await
+    .json();
     let t = a["token"].as_str().unwrap().to_string();
     post("/api/consent", Some(t.clone()), json!({ "agree": true })).await;
-    let f = post("/api/instructions", Some(t.clone()), json!({})).await.json();
+    let f = post("/api/instructions", Some(t.clone()), json!({}))
+        .await
+        .json();
     assert_eq!(f["stage"], "task", "{f}");
     let id = f["episode"]["recording_id"].as_str().unwrap().to_string();
     let spec: EpisodeSpec = serde_json::from_value(f["episode"]["spec"].clone()).unwrap();
-    let actions = &eps.iter().find(|e| e.0.episode_id() == spec.episode_id()).unwrap().1;
-    let mut s = Session::start(&h.ctx, &spec, RecordingHeader::new(id.as_str(), &spec, &h.assets.hashes(), 0.0)).unwrap();
+    let actions = &eps
+        .iter()
+        .find(|e| e.0.episode_id() == spec.episode_id())
+        .unwrap()
+        .1;
+    let mut s = Session::start(
+        &h.ctx,
+        &spec,
+        RecordingHeader::new(id.as_str(), &spec, &h.assets.hashes(), 0.0),
+    )
+    .unwrap();
     let mut chunks = Vec::new();
     for (k, &a) in [Action::TurnLeft; 36].iter().chain(actions).enumerate() {
         if s.done() {
@@ -81,7 +109,10 @@ async fn uploads_wait_out_a_database_restart() {
     }
     chunks.extend(s.take_chunk());
     let chunk = |k: usize| serde_json::to_value(&chunks[k]).unwrap();
-    assert_eq!(post("/api/chunks", Some(t.clone()), chunk(0)).await.status, 200);
+    assert_eq!(
+        post("/api/chunks", Some(t.clone()), chunk(0)).await.status,
+        200
+    );
 
     pg_ctl("stop");
     let down = post("/api/chunks", Some(t.clone()), chunk(1)).await;
@@ -99,7 +130,10 @@ async fn uploads_wait_out_a_database_restart() {
     }
     assert!(back.is_some(), "the server did not recover");
     for k in 2..chunks.len() {
-        assert_eq!(post("/api/chunks", Some(t.clone()), chunk(k)).await.status, 200);
+        assert_eq!(
+            post("/api/chunks", Some(t.clone()), chunk(k)).await.status,
+            200
+        );
     }
     let mut v = Validation::Pending;
     for _ in 0..300 {
@@ -112,7 +146,11 @@ async fn uploads_wait_out_a_database_restart() {
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
     assert_eq!(v, Validation::Valid);
-    assert_eq!(c.store().chunks(&id).await.unwrap().len(), chunks.len(), "each chunk once");
+    assert_eq!(
+        c.store().chunks(&id).await.unwrap().len(),
+        chunks.len(),
+        "each chunk once"
+    );
     let _ = tx.send(());
     server.await.unwrap().unwrap();
     c.store().close().await;

@@ -153,7 +153,11 @@ async fn a_participant_from_an_invite_goes_through_the_whole_flow() {
 
         // Arrival: a token and the consent text.
         let a = ok(&srv
-            .post("/api/arrive", None, &json!({ "study": "pilot", "query": { "invite": "alice" } }))
+            .post(
+                "/api/arrive",
+                None,
+                &json!({ "study": "pilot", "query": { "invite": "alice" } }),
+            )
             .await);
         assert_eq!(a["stage"], "consent", "{url}");
         assert!(a["consent"].as_str().unwrap().contains("voluntary"));
@@ -169,11 +173,17 @@ async fn a_participant_from_an_invite_goes_through_the_whole_flow() {
         let f = ok(&srv.post("/api/instructions", t, &json!({})).await);
         assert_eq!(f["stage"], "training");
         assert_eq!(f["episode"]["kind"], "training");
-        assert!(f["episode"]["recording_id"].is_null(), "practice is not kept");
+        assert!(
+            f["episode"]["recording_id"].is_null(),
+            "practice is not kept"
+        );
         let scene = f["episode"]["scene"]["glb"].as_str().unwrap().to_string();
         let glb = srv.get(&format!("/{scene}"), None).await;
         assert_eq!(glb.status, 200);
-        assert_eq!(glb.body, h.assets.glb, "the page gets the very bytes validation replays on");
+        assert_eq!(
+            glb.body, h.assets.glb,
+            "the page gets the very bytes validation replays on"
+        );
 
         let f = ok(&srv.post("/api/training", t, &json!({})).await);
         assert_eq!(f["stage"], "task");
@@ -192,7 +202,10 @@ async fn a_participant_from_an_invite_goes_through_the_whole_flow() {
         let first = ok(&srv.post("/api/chunks", t, &chunk_json(&chunks[0])).await);
         assert_eq!(first["duplicate"], false);
         let again = ok(&srv.post("/api/chunks", t, &chunk_json(&chunks[0])).await);
-        assert_eq!(again["duplicate"], true, "a resent chunk is acknowledged, not stored twice");
+        assert_eq!(
+            again["duplicate"], true,
+            "a resent chunk is acknowledged, not stored twice"
+        );
         let f = ok(&srv.get("/api/flow", t).await);
         assert_eq!(f["episode"]["recording_id"], rec_id.as_str());
         assert_eq!(f["episode"]["chunks"].as_array().unwrap().len(), 1);
@@ -200,7 +213,10 @@ async fn a_participant_from_an_invite_goes_through_the_whole_flow() {
         // The same chunk number with other content is a conflict.
         let mut other = chunks[0].clone();
         other.steps[1].agent_state.as_mut().unwrap().position[0] += 0.5;
-        assert_eq!(srv.post("/api/chunks", t, &chunk_json(&other)).await.status, 409);
+        assert_eq!(
+            srv.post("/api/chunks", t, &chunk_json(&other)).await.status,
+            409
+        );
 
         for c in &chunks[1..] {
             let r = ok(&srv.post("/api/chunks", t, &chunk_json(c)).await);
@@ -217,11 +233,21 @@ async fn a_participant_from_an_invite_goes_through_the_whole_flow() {
         let f = ok(&srv.get("/api/flow", t).await);
         assert_eq!(f["stage"], "feedback");
         assert_eq!(
-            srv.post("/api/feedback", t, &json!({ "difficulty": 9, "controls_ok": true })).await.status,
+            srv.post(
+                "/api/feedback",
+                t,
+                &json!({ "difficulty": 9, "controls_ok": true })
+            )
+            .await
+            .status,
             422
         );
         let f = ok(&srv
-            .post("/api/feedback", t, &json!({ "difficulty": 2, "controls_ok": true, "comments": "fine" }))
+            .post(
+                "/api/feedback",
+                t,
+                &json!({ "difficulty": 2, "controls_ok": true, "comments": "fine" }),
+            )
             .await);
         assert_eq!(f["stage"], "done");
         assert_eq!(f["completion"]["kind"], "code");
@@ -229,27 +255,45 @@ async fn a_participant_from_an_invite_goes_through_the_whole_flow() {
         assert_eq!(code.len(), 12);
         // Finishing again shows the same code.
         let g = ok(&srv
-            .post("/api/feedback", t, &json!({ "difficulty": 2, "controls_ok": true }))
+            .post(
+                "/api/feedback",
+                t,
+                &json!({ "difficulty": 2, "controls_ok": true }),
+            )
             .await);
         assert_eq!(g["completion"]["code"], code);
 
         // The researcher's side.
         assert_eq!(srv.get("/api/admin/submissions", None).await.status, 401);
-        assert_eq!(srv.get("/api/admin/submissions", Some("admin-token-for-the-testZ")).await.status, 401);
+        assert_eq!(
+            srv.get("/api/admin/submissions", Some("admin-token-for-the-testZ"))
+                .await
+                .status,
+            401
+        );
         let a = Some(ADMIN);
-        let list = ok(&srv.get("/api/admin/submissions?study=pilot&validation=valid", a).await);
+        let list = ok(&srv
+            .get("/api/admin/submissions?study=pilot&validation=valid", a)
+            .await);
         let rows = list["submissions"].as_array().unwrap();
         assert_eq!(rows.len(), 1);
         assert_eq!(rows[0]["participant"], "invite:alice");
         assert_eq!(rows[0]["success"], true);
         assert_eq!(
-            ok(&srv.get("/api/admin/submissions?study=pilot&min_steps=100000", a).await)["submissions"]
+            ok(&srv
+                .get("/api/admin/submissions?study=pilot&min_steps=100000", a)
+                .await)["submissions"]
                 .as_array()
                 .unwrap()
                 .len(),
             0
         );
-        assert_eq!(srv.get("/api/admin/submissions?validation=nonsense", a).await.status, 422);
+        assert_eq!(
+            srv.get("/api/admin/submissions?validation=nonsense", a)
+                .await
+                .status,
+            422
+        );
         let d = ok(&srv.get("/api/admin/dashboard/pilot", a).await);
         assert_eq!(d["submitted"], 1);
         assert_eq!(d["per_hour"][23], 1);
@@ -260,27 +304,48 @@ async fn a_participant_from_an_invite_goes_through_the_whole_flow() {
         assert!(r["scene"]["glb"].is_string());
         // A rejection needs a reason; an approval of what is not valid is refused.
         assert_eq!(
-            srv.post("/api/admin/review", a, &json!({ "ids": [rec_id], "decision": "reject", "reason": " " })).await.status,
+            srv.post(
+                "/api/admin/review",
+                a,
+                &json!({ "ids": [rec_id], "decision": "reject", "reason": " " })
+            )
+            .await
+            .status,
             422
         );
         assert_eq!(
-            ok(&srv.post("/api/admin/approve-valid/pilot", a, &json!({})).await)["approved"],
+            ok(&srv
+                .post("/api/admin/approve-valid/pilot", a, &json!({}))
+                .await)["approved"],
             1
         );
         let people = ok(&srv.get("/api/admin/participants/pilot", a).await);
         assert_eq!(people["participants"][0]["approved"], 1);
-        assert_eq!(people["participants"][0]["median_steps"], rows[0]["steps"].as_f64().unwrap());
+        assert_eq!(
+            people["participants"][0]["median_steps"],
+            rows[0]["steps"].as_f64().unwrap()
+        );
 
         let collector = srv.stop().await;
         let export = collector.store().export("pilot").await.unwrap();
         assert_eq!((export.episodes, export.participants), (1, 1));
-        let d = homeseek_tasks::ObjectNavDataset::from_json_gz(&export.content[0].1, "export").unwrap();
+        let d =
+            homeseek_tasks::ObjectNavDataset::from_json_gz(&export.content[0].1, "export").unwrap();
         let e = &d.episodes[0];
-        assert_eq!(e.reference_replay.as_ref().unwrap().len(), chunks.iter().map(|c| c.steps.len()).sum::<usize>());
+        assert_eq!(
+            e.reference_replay.as_ref().unwrap().len(),
+            chunks.iter().map(|c| c.steps.len()).sum::<usize>()
+        );
         let who = e.extra["homeseek_participant"].as_str().unwrap();
         assert_eq!(who.len(), 16);
-        let text = String::from_utf8_lossy(&flate2::read::GzDecoder::new(&export.content[0].1[..]).bytes().collect::<Result<Vec<u8>, _>>().unwrap()).into_owned();
-        assert!(!text.contains("alice"), "the platform id never leaves the database");
+        let mut text = String::new();
+        flate2::read::GzDecoder::new(&export.content[0].1[..])
+            .read_to_string(&mut text)
+            .unwrap();
+        assert!(
+            !text.contains("alice"),
+            "the platform id never leaves the database"
+        );
         collector.store().close().await;
     }
 }
@@ -301,38 +366,79 @@ async fn writes_are_only_ever_to_ones_own_current_episode() {
                     .post("/api/arrive", None, &json!({ "study": "own", "query": { "PROLIFIC_PID": who, "STUDY_ID": "st", "SESSION_ID": format!("s-{who}") } }))
                     .await);
                 let t = a["token"].as_str().unwrap().to_string();
-                ok(&srv.post("/api/consent", Some(&t), &json!({ "agree": true })).await);
+                ok(&srv
+                    .post("/api/consent", Some(&t), &json!({ "agree": true }))
+                    .await);
                 ok(&srv.post("/api/instructions", Some(&t), &json!({})).await);
                 let f = ok(&srv.post("/api/training", Some(&t), &json!({})).await);
-                (t, f["episode"]["recording_id"].as_str().unwrap().to_string(), f)
+                (
+                    t,
+                    f["episode"]["recording_id"].as_str().unwrap().to_string(),
+                    f,
+                )
             }
         };
         let (ta, ra, fa) = arrive("alice").await;
         let (tb, rb, _) = arrive("bob").await;
         assert_ne!(ra, rb, "two participants, two episodes");
         let episode: EpisodeSpec = serde_json::from_value(fa["episode"]["spec"].clone()).unwrap();
-        let actions = &eps.iter().find(|(e, _)| e.episode_id() == episode.episode_id()).unwrap().1;
+        let actions = &eps
+            .iter()
+            .find(|(e, _)| e.episode_id() == episode.episode_id())
+            .unwrap()
+            .1;
         let alices = play(&h, &episode, actions, &ra);
         // Bob cannot write Alice's episode, nor a made-up one.
-        assert_eq!(srv.post("/api/chunks", Some(&tb), &chunk_json(&alices[0])).await.status, 403);
+        assert_eq!(
+            srv.post("/api/chunks", Some(&tb), &chunk_json(&alices[0]))
+                .await
+                .status,
+            403
+        );
         let forged = play(&h, &episode, actions, "made-up-id");
-        assert_eq!(srv.post("/api/chunks", Some(&ta), &chunk_json(&forged[0])).await.status, 403);
+        assert_eq!(
+            srv.post("/api/chunks", Some(&ta), &chunk_json(&forged[0]))
+                .await
+                .status,
+            403
+        );
         // No token, a forged one, an altered one.
-        assert_eq!(srv.post("/api/chunks", None, &chunk_json(&alices[0])).await.status, 401);
-        assert_eq!(srv.post("/api/chunks", Some("x.y"), &chunk_json(&alices[0])).await.status, 401);
+        assert_eq!(
+            srv.post("/api/chunks", None, &chunk_json(&alices[0]))
+                .await
+                .status,
+            401
+        );
+        assert_eq!(
+            srv.post("/api/chunks", Some("x.y"), &chunk_json(&alices[0]))
+                .await
+                .status,
+            401
+        );
         let mut bent = ta.clone().into_bytes();
         bent[3] ^= 1;
         let bent = String::from_utf8(bent).unwrap();
-        assert_eq!(srv.post("/api/chunks", Some(&bent), &chunk_json(&alices[0])).await.status, 401);
+        assert_eq!(
+            srv.post("/api/chunks", Some(&bent), &chunk_json(&alices[0]))
+                .await
+                .status,
+            401
+        );
         // Arriving again (a new tab) retires the old tab's token.
         let again = ok(&srv
             .post("/api/arrive", None, &json!({ "study": "own", "query": { "PROLIFIC_PID": "alice", "STUDY_ID": "st", "SESSION_ID": "s-alice" } }))
             .await);
-        let r = srv.post("/api/chunks", Some(&ta), &chunk_json(&alices[0])).await;
+        let r = srv
+            .post("/api/chunks", Some(&ta), &chunk_json(&alices[0]))
+            .await;
         assert_eq!(r.status, 401);
         assert!(r.json()["error"].as_str().unwrap().contains("another tab"));
         let ta2 = again["token"].as_str().unwrap();
-        assert_eq!(again["episode"]["recording_id"], ra.as_str(), "the new tab resumes the episode");
+        assert_eq!(
+            again["episode"]["recording_id"],
+            ra.as_str(),
+            "the new tab resumes the episode"
+        );
         for c in &alices {
             ok(&srv.post("/api/chunks", Some(ta2), &chunk_json(c)).await);
         }
@@ -340,13 +446,29 @@ async fn writes_are_only_ever_to_ones_own_current_episode() {
         let late = play(&h, &episode, &actions[..2], &ra);
         let mut late0 = late[0].clone();
         late0.seq = alices.len() as u32 + 3;
-        assert!(srv.post("/api/chunks", Some(ta2), &chunk_json(&late0)).await.status >= 400);
+        assert!(
+            srv.post("/api/chunks", Some(ta2), &chunk_json(&late0))
+                .await
+                .status
+                >= 400
+        );
         // A Prolific participant finishes with the completion redirect.
         let f = ok(&srv.get("/api/flow", Some(ta2)).await);
         assert_eq!(f["stage"], "feedback");
-        let f = ok(&srv.post("/api/feedback", Some(ta2), &json!({ "difficulty": 3, "controls_ok": false })).await);
+        let f = ok(&srv
+            .post(
+                "/api/feedback",
+                Some(ta2),
+                &json!({ "difficulty": 3, "controls_ok": false }),
+            )
+            .await);
         assert_eq!(f["completion"]["kind"], "redirect");
-        assert!(f["completion"]["url"].as_str().unwrap().starts_with("https://app.prolific.com/submissions/complete?cc="));
+        assert!(
+            f["completion"]["url"]
+                .as_str()
+                .unwrap()
+                .starts_with("https://app.prolific.com/submissions/complete?cc=")
+        );
         srv.stop().await.store().close().await;
     }
 }
@@ -357,7 +479,15 @@ async fn hostile_requests_are_refused_with_a_reason() {
     let url = databases("server-hostile").await.remove(0);
     let store = Store::open(&url).await.unwrap();
     study(&store, &h, "hostile", 1).await;
-    let srv = Server::start(store, &h, RateLimit { per_second: 5.0, burst: 30.0 }).await;
+    let srv = Server::start(
+        store,
+        &h,
+        RateLimit {
+            per_second: 5.0,
+            burst: 30.0,
+        },
+    )
+    .await;
     // An MTurk preview starts nothing.
     let p = ok(&srv
         .post("/api/arrive", None, &json!({ "study": "hostile", "query": {
@@ -367,21 +497,36 @@ async fn hostile_requests_are_refused_with_a_reason() {
     assert!(p.get("token").is_none());
     for (body, status) in [
         (json!({ "study": "nope", "query": { "invite": "a" } }), 404),
-        (json!({ "study": "hostile", "query": { "invite": "a'; DROP TABLE sessions; --" } }), 422),
-        (json!({ "study": "hostile", "query": { "workerId": "A1", "assignmentId": "3A", "hitId": "3H", "turkSubmitTo": "https://evil.example" } }), 422),
+        (
+            json!({ "study": "hostile", "query": { "invite": "a'; DROP TABLE sessions; --" } }),
+            422,
+        ),
+        (
+            json!({ "study": "hostile", "query": { "workerId": "A1", "assignmentId": "3A", "hitId": "3H", "turkSubmitTo": "https://evil.example" } }),
+            422,
+        ),
         (json!({ "study": "hostile", "query": {} }), 422),
         (json!({ "study": "hostile" }), 400),
         (json!([1, 2, 3]), 400),
     ] {
         let r = srv.post("/api/arrive", None, &body).await;
-        assert_eq!(r.status, status, "{body}: {}", String::from_utf8_lossy(&r.body));
+        assert_eq!(
+            r.status,
+            status,
+            "{body}: {}",
+            String::from_utf8_lossy(&r.body)
+        );
         assert!(r.json()["error"].is_string());
     }
-    let junk = request(srv.addr, "POST", "/api/arrive", None, Some(b"{not json")).await.unwrap();
+    let junk = request(srv.addr, "POST", "/api/arrive", None, Some(b"{not json"))
+        .await
+        .unwrap();
     assert_eq!(junk.status, 400);
     // Bodies over the chunk limit are cut off before they are read.
     let huge = vec![b' '; homeseek_client::MAX_CHUNK_BYTES + 100 * 1024];
-    let r = request(srv.addr, "POST", "/api/chunks", Some("t"), Some(&huge)).await.unwrap();
+    let r = request(srv.addr, "POST", "/api/chunks", Some("t"), Some(&huge))
+        .await
+        .unwrap();
     assert_eq!(r.status, 413);
     // Scene files by name only.
     for path in [
@@ -448,13 +593,25 @@ async fn a_crowd_at_once_gets_each_episode_at_most_its_quota_times() {
         }
         assert_eq!(played, 12, "{url}: every demonstration wanted, and no more");
         let store = srv.collector.store();
-        let d = store.dashboard("crowd", std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_millis() as i64).await.unwrap();
+        let d = store
+            .dashboard(
+                "crowd",
+                std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .unwrap()
+                    .as_millis() as i64,
+            )
+            .await
+            .unwrap();
         assert!(d.quotas.iter().all(|q| q.submitted == 2), "{:?}", d.quotas);
         let people = store.participant_stats("crowd").await.unwrap();
         assert_eq!(people.len(), 8);
         for i in 0..200 {
             let pending = store
-                .submissions(&homeseek_collect::Filter { validation: Some("pending".into()), ..Default::default() })
+                .submissions(&homeseek_collect::Filter {
+                    validation: Some("pending".into()),
+                    ..Default::default()
+                })
                 .await
                 .unwrap();
             if pending.is_empty() {
@@ -464,7 +621,11 @@ async fn a_crowd_at_once_gets_each_episode_at_most_its_quota_times() {
             tokio::time::sleep(Duration::from_millis(100)).await;
         }
         let valid = store
-            .submissions(&homeseek_collect::Filter { study: Some("crowd".into()), validation: Some("valid".into()), ..Default::default() })
+            .submissions(&homeseek_collect::Filter {
+                study: Some("crowd".into()),
+                validation: Some("valid".into()),
+                ..Default::default()
+            })
             .await
             .unwrap();
         assert_eq!(valid.len(), 12, "every one replays bit for bit");

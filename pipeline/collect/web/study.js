@@ -36,6 +36,7 @@
     flowState.flow = flow;
     flowState.stage = flow.stage;
     $("loading").hidden = true;
+    $("title").textContent = `study ${study}`;
     switch (flow.stage) {
       case "consent":
         show("flow-consent");

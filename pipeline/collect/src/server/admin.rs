@@ -169,7 +169,9 @@ async fn block(State(c): State<Arc<Collector>>, headers: HeaderMap, body: Bytes)
         .split_once(':')
         .ok_or_else(|| ApiError::bad("a participant is platform:id, as listed"))?;
     if !matches!(platform, "mturk" | "prolific" | "invite") {
-        return Err(ApiError::bad("a participant's platform is mturk, prolific or invite"));
+        return Err(ApiError::bad(
+            "a participant's platform is mturk, prolific or invite",
+        ));
     }
     check_id("participant id", id)?;
     if let Some(r) = &b.reason

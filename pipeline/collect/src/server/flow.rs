@@ -46,7 +46,9 @@ struct ArriveBody {
 async fn arrive(State(c): State<Arc<Collector>>, body: Bytes) -> Answer {
     let b: ArriveBody = parse("arrival", &body)?;
     if b.query.len() > 32 || b.query.iter().any(|(k, v)| k.len() > 64 || v.len() > 256) {
-        return Err(ApiError::bad("the link's parameters are too many or too long"));
+        return Err(ApiError::bad(
+            "the link's parameters are too many or too long",
+        ));
     }
     let params: Vec<(&str, &str)> = b
         .query
@@ -155,8 +157,8 @@ async fn flow_of(c: &Collector, mut visit: Visit) -> Result<Value, ApiError> {
             Stage::Feedback => None,
             Stage::Done => {
                 let code = visit.completion_code.clone().unwrap_or_default();
-                v["completion"] = serde_json::to_value(visit.arrival.completion(&code))
-                    .expect("serialises");
+                v["completion"] =
+                    serde_json::to_value(visit.arrival.completion(&code)).expect("serialises");
                 None
             }
             Stage::Declined => {
@@ -272,11 +274,7 @@ async fn chunk(State(c): State<Arc<Collector>>, headers: HeaderMap, body: Bytes)
             format!("recording {id} is not an episode this session holds"),
         )
     };
-    let (owner, session, episode) = c
-        .store
-        .assignment_owner(&id)
-        .await?
-        .ok_or_else(not_yours)?;
+    let (owner, session, episode) = c.store.assignment_owner(&id).await?.ok_or_else(not_yours)?;
     if owner != visit.participant || session.as_deref() != Some(visit.session_id.as_str()) {
         return Err(not_yours());
     }

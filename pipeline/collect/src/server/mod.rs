@@ -153,15 +153,14 @@ impl Collector {
     pub async fn validation_loop(self: Arc<Self>, shutdown: impl Future<Output = ()>) {
         tokio::pin!(shutdown);
         loop {
-            let idle = match validate_pending(&self.store, &self.scenes, 32, self.config.workers)
-                .await
-            {
-                Ok(reports) => reports.is_empty(),
-                Err(e) => {
-                    eprintln!("homeseek collect: validation: {e}");
-                    true
-                }
-            };
+            let idle =
+                match validate_pending(&self.store, &self.scenes, 32, self.config.workers).await {
+                    Ok(reports) => reports.is_empty(),
+                    Err(e) => {
+                        eprintln!("homeseek collect: validation: {e}");
+                        true
+                    }
+                };
             if idle {
                 tokio::select! {
                     _ = self.wake.notified() => {}
@@ -208,7 +207,10 @@ impl Collector {
     /// this server's, unexpired, and the session's newest.
     pub(crate) async fn visit_of(&self, headers: &HeaderMap) -> Result<(Claims, Visit), ApiError> {
         let token = bearer(headers).ok_or_else(|| {
-            ApiError::new(StatusCode::UNAUTHORIZED, "no session token: reload the page")
+            ApiError::new(
+                StatusCode::UNAUTHORIZED,
+                "no session token: reload the page",
+            )
         })?;
         let claims = self
             .signer

@@ -39,14 +39,23 @@ pub(super) fn routes() -> Router<Arc<Collector>> {
         .route("/admin.js", get(|| async { js(ADMIN_JS) }))
         .route(
             "/style.css",
-            get(|| async { ([(header::CONTENT_TYPE, "text/css; charset=utf-8")], web::STYLE_CSS) }),
+            get(|| async {
+                (
+                    [(header::CONTENT_TYPE, "text/css; charset=utf-8")],
+                    web::STYLE_CSS,
+                )
+            }),
         )
         .route(&format!("/{}", web::WASM_NAME), get(wasm))
         .route("/data/scenes/{name}/{file}", get(scene_file))
 }
 
 fn js(text: &'static str) -> Response {
-    ([(header::CONTENT_TYPE, "text/javascript; charset=utf-8")], text).into_response()
+    (
+        [(header::CONTENT_TYPE, "text/javascript; charset=utf-8")],
+        text,
+    )
+        .into_response()
 }
 
 async fn home() -> Html<&'static str> {
@@ -88,7 +97,10 @@ async fn wasm(State(c): State<Arc<Collector>>, headers: HeaderMap) -> Response {
         c.config.wasm.clone().into_response()
     };
     let h = r.headers_mut();
-    h.insert(header::CONTENT_TYPE, HeaderValue::from_static("application/wasm"));
+    h.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("application/wasm"),
+    );
     h.insert(header::VARY, HeaderValue::from_static("accept-encoding"));
     if gzip {
         h.insert(header::CONTENT_ENCODING, HeaderValue::from_static("gzip"));

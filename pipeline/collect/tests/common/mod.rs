@@ -26,7 +26,11 @@ pub async fn databases(tag: &str) -> Vec<String> {
             let mut c = <sqlx::AnyConnection as sqlx::Connection>::connect(&admin)
                 .await
                 .unwrap();
-            let name = format!("homeseek_{}_{}_{n}", std::process::id(), tag.replace('-', "_"));
+            let name = format!(
+                "homeseek_{}_{}_{n}",
+                std::process::id(),
+                tag.replace('-', "_")
+            );
             sqlx::query(sqlx::AssertSqlSafe(format!(
                 "DROP DATABASE IF EXISTS {name}"
             )))
@@ -281,17 +285,47 @@ pub mod crowd {
         .await?;
         let token = a["token"].as_str().ok_or("no token")?.to_string();
         let tk = Some(token.as_str());
-        let mut f = call(addr, &mut t, "consent", "POST", "/api/consent", tk, Some(json!({ "agree": true }))).await?;
+        let mut f = call(
+            addr,
+            &mut t,
+            "consent",
+            "POST",
+            "/api/consent",
+            tk,
+            Some(json!({ "agree": true })),
+        )
+        .await?;
         if f["stage"] == "instructions" {
-            f = call(addr, &mut t, "instructions", "POST", "/api/instructions", tk, Some(json!({}))).await?;
+            f = call(
+                addr,
+                &mut t,
+                "instructions",
+                "POST",
+                "/api/instructions",
+                tk,
+                Some(json!({})),
+            )
+            .await?;
         }
         if f["stage"] == "training" {
-            f = call(addr, &mut t, "training", "POST", "/api/training", tk, Some(json!({}))).await?;
+            f = call(
+                addr,
+                &mut t,
+                "training",
+                "POST",
+                "/api/training",
+                tk,
+                Some(json!({})),
+            )
+            .await?;
         }
         let mut episodes = 0;
         while f["stage"] == "task" {
             let e = &f["episode"];
-            let id = e["recording_id"].as_str().ok_or("no recording id")?.to_string();
+            let id = e["recording_id"]
+                .as_str()
+                .ok_or("no recording id")?
+                .to_string();
             let spec: EpisodeSpec =
                 serde_json::from_value(e["spec"].clone()).map_err(|e| e.to_string())?;
             let actions = solutions
@@ -322,7 +356,16 @@ pub mod crowd {
             .map_err(|e| e.to_string())?;
             for c in &chunks {
                 tokio::time::sleep(pace).await;
-                call(addr, &mut t, "chunk", "POST", "/api/chunks", tk, Some(serde_json::to_value(c).unwrap())).await?;
+                call(
+                    addr,
+                    &mut t,
+                    "chunk",
+                    "POST",
+                    "/api/chunks",
+                    tk,
+                    Some(serde_json::to_value(c).unwrap()),
+                )
+                .await?;
             }
             episodes += 1;
             f = call(addr, &mut t, "flow", "GET", "/api/flow", tk, None).await?;

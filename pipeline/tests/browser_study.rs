@@ -1,0 +1,295 @@
+//! A study in a real browser, as an MTurk worker meets it: headless
+//! Chromium opens `homeseek collect serve`'s study page with MTurk's
+//! parameters, consents, reads the instructions, plays the practice
+//! episode (not kept), plays the study's episode by key presses to a
+//! successful Submit, answers the feedback form, and is shown MTurk's
+//! external-submit form with its assignment and completion code; the server
+//! has meanwhile validated the recording by replay.
+//!
+//! Needs `chromium`, `chromium-driver` and the client's wasm, as the other
+//! browser test; skips loudly without them, fails under `CI=true`.
+
+mod common;
+#[path = "common/webdriver.rs"]
+#[allow(dead_code)]
+mod webdriver;
+
+use std::io::BufRead;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+use common::{homeseek, temp_dir};
+use homeseek_client::EpisodeSpec;
+use homeseek_geometry::formats::{LoadLimits, load_scene};
+use homeseek_tasks::{
+    Action, ObjectNavEnv, SceneContext, TaskConfig, TaskKind, shortest_path_demo,
+};
+use serde_json::{Value, json};
+use webdriver::{Browser, read_response};
+
+const ADMIN: &str = "browser-study-admin-token";
+
+fn skip(why: &str) {
+    if std::env::var("CI").as_deref() == Ok("true") {
+        panic!("the browser study test cannot run in CI: {why}");
+    }
+    eprintln!("\n!!! SKIPPED the browser study test: {why}\n");
+}
+
+struct Server(Child);
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn admin_get(port: u16, path: &str) -> Value {
+    use std::io::Write;
+    let mut s = std::net::TcpStream::connect(("127.0.0.1", port)).unwrap();
+    write!(s, "GET {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nAuthorization: Bearer {ADMIN}\r\nConnection: close\r\n\r\n").unwrap();
+    let (status, body) = read_response(s);
+    assert_eq!(status, 200, "{path}");
+    serde_json::from_slice(&body).unwrap()
+}
+
+fn key(a: Action) -> &'static str {
+    match a {
+        Action::MoveForward => "w",
+        Action::TurnLeft => "a",
+        Action::TurnRight => "d",
+        Action::LookUp => "\u{E013}",
+        Action::LookDown => "\u{E015}",
+        other => panic!("{other:?} has no ObjectNav key"),
+    }
+}
+
+fn stage(b: &Browser, want: &str) {
+    b.wait_for(
+        &format!("the {want} stage"),
+        &format!("return window.homeseekFlow && window.homeseekFlow.stage === '{want}'"),
+        Duration::from_secs(60),
+    );
+}
+
+fn ready(b: &Browser) {
+    b.wait_for(
+        "the episode to be ready",
+        "return window.homeseek && window.homeseek.state === 'ready'",
+        Duration::from_secs(60),
+    );
+    b.eval("document.getElementById('help').hidden = true", json!([]));
+}
+
+fn submit(b: &Browser) {
+    b.click("#submit");
+    b.wait_for(
+        "the confirmation",
+        "return !document.getElementById('confirm').hidden",
+        Duration::from_secs(5),
+    );
+    b.click("#confirm-yes");
+}
+
+#[test]
+fn an_mturk_worker_goes_from_consent_to_the_submit_form() {
+    let Some((chromium, driver)) = webdriver::find() else {
+        return skip("no chromium and chromedriver (apt-get install chromium chromium-driver)");
+    };
+    let wasm = Path::new(env!("CARGO_BIN_EXE_homeseek"))
+        .parent()
+        .and_then(Path::parent)
+        .unwrap()
+        .join("wasm32-unknown-unknown/release/homeseek_client.wasm");
+    if !wasm.exists() {
+        return skip(&format!("no {}", wasm.display()));
+    }
+    let dir = temp_dir("browser-study");
+    let scenes = dir.join("scenes");
+    let eps = dir.join("episodes");
+    let db = dir.join("collect.db");
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let (ok, _, err) = homeseek(&[
+        "scene",
+        "gen",
+        "--seed",
+        "3",
+        "--rooms",
+        "5",
+        "--out",
+        &s(&scenes),
+    ]);
+    assert!(ok, "{err}");
+    let (ok, _, err) = homeseek(&[
+        "episodes",
+        "gen",
+        "--scenes",
+        &s(&scenes),
+        "--count",
+        "6",
+        "--out",
+        &s(&eps),
+    ]);
+    assert!(ok, "{err}");
+    let (ok, _, err) = homeseek(&[
+        "collect",
+        "study",
+        "--db",
+        &s(&db),
+        "--id",
+        "hm-pilot",
+        "--episodes",
+        &s(&eps),
+    ]);
+    assert!(ok, "{err}");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_homeseek"))
+        .args([
+            "collect",
+            "serve",
+            "--db",
+            &s(&db),
+            "--scenes",
+            &s(&scenes),
+            "--wasm",
+            &s(&wasm),
+        ])
+        .args(["--admin-token", ADMIN, "--listen", "127.0.0.1:0"])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufReader::new(child.stdout.take().unwrap()).lines();
+    let port: u16 = loop {
+        let l = lines.next().expect("the address").unwrap();
+        if let Some(r) = l.strip_prefix("review: http://127.0.0.1:") {
+            break r.split('/').next().unwrap().parse().unwrap();
+        }
+    };
+    let _server = Server(child);
+
+    // Every episode's plan, computed natively: the server picks which.
+    let scene = load_scene(
+        &scenes.join("home_000003.glb"),
+        None,
+        &LoadLimits::default(),
+    )
+    .unwrap();
+    let mut blind = TaskConfig::objectnav();
+    blind.sensor.rgb = false;
+    blind.sensor.depth = false;
+    let ctx = SceneContext::new(scene, &blind).unwrap();
+    let mut env = ObjectNavEnv::new(&ctx, blind).unwrap();
+    let mut plan = |spec: &EpisodeSpec| -> Vec<Action> {
+        let EpisodeSpec::ObjectNav(e) = spec else {
+            panic!("ObjectNav")
+        };
+        let d = shortest_path_demo(&mut env, e).unwrap();
+        d.episode.reference_replay.unwrap()[1..]
+            .iter()
+            .map(|s| TaskKind::ObjectNav.action_by_name(&s.action).unwrap())
+            .filter(|&a| a != Action::Stop)
+            .collect()
+    };
+
+    let b = Browser::launch(&chromium, &driver, 1000, 760);
+    b.goto(&format!(
+        "http://127.0.0.1:{port}/study/hm-pilot?workerId=A1BROWSER&assignmentId=3ASG&hitId=3HIT&turkSubmitTo=https%3A%2F%2Fworkersandbox.mturk.com"
+    ));
+    stage(&b, "consent");
+    b.click("#consent-yes");
+    stage(&b, "instructions");
+    b.click("#instructions-ok");
+    stage(&b, "training");
+    ready(&b);
+    // The practice: a few steps, then Submit; nothing of it is kept.
+    for _ in 0..3 {
+        b.tap("a");
+    }
+    submit(&b);
+    stage(&b, "task");
+    ready(&b);
+    let spec: EpisodeSpec =
+        serde_json::from_value(b.eval("return window.homeseekFlow.flow.episode.spec", json!([])))
+            .unwrap();
+    let keys = plan(&spec);
+    for (k, &a) in keys.iter().enumerate() {
+        b.tap(key(a));
+        b.wait_for(
+            &format!("action {k}"),
+            &format!("return (window.homeseek.actions ?? 0) >= {}", k + 1),
+            Duration::from_secs(20),
+        );
+    }
+    submit(&b);
+    stage(&b, "feedback");
+    b.click("input[name=difficulty][value='2']");
+    b.click("input[name=controls][value=yes]");
+    b.click("#feedback-send");
+    stage(&b, "done");
+    let form = b.eval(
+        "const f = document.getElementById('mturk-form'); return [f.action, f.elements.assignmentId.value, f.elements.code.value, f.hidden]",
+        json!([]),
+    );
+    assert_eq!(
+        form[0], "https://workersandbox.mturk.com/mturk/externalSubmit",
+        "{form}"
+    );
+    assert_eq!(form[1], "3ASG");
+    assert_eq!(form[2].as_str().unwrap().len(), 12);
+    assert_eq!(form[3], false, "the worker sees the submit button");
+    if let Ok(shots) = std::env::var("HOMESEEK_SCREENSHOTS") {
+        std::fs::write(Path::new(&shots).join("study_done.png"), b.screenshot()).unwrap();
+    }
+
+    // One submission, the study episode's, validated by replay; the
+    // practice left nothing.
+    let mut row = Value::Null;
+    for _ in 0..300 {
+        let l = admin_get(port, "/api/admin/submissions?study=hm-pilot");
+        assert_eq!(l["submissions"].as_array().unwrap().len(), 1, "{l}");
+        row = l["submissions"][0].clone();
+        if row["validation"] != "pending" {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    assert_eq!(row["validation"], "valid", "{row}");
+    assert_eq!(row["success"], true);
+    assert_eq!(row["participant"], "mturk:A1BROWSER");
+    assert_eq!(row["episode_id"], spec.episode_id());
+
+    // The review page replays it beside the map.
+    b.goto(&format!("http://127.0.0.1:{port}/admin"));
+    b.eval(
+        &format!("sessionStorage.setItem('homeseek:admin', '{ADMIN}')"),
+        json!([]),
+    );
+    b.goto(&format!(
+        "http://127.0.0.1:{port}/review/{}",
+        row["recording_id"].as_str().unwrap()
+    ));
+    ready(&b);
+    let facts = b.eval(
+        "return document.getElementById('review-facts').textContent",
+        json!([]),
+    );
+    assert!(
+        facts.as_str().unwrap().contains("mturk:A1BROWSER"),
+        "{facts}"
+    );
+    b.click("#approve");
+    b.wait_for(
+        "the approval",
+        "return document.getElementById('review-status').textContent === 'Saved.'",
+        Duration::from_secs(10),
+    );
+    if let Ok(shots) = std::env::var("HOMESEEK_SCREENSHOTS") {
+        std::fs::write(Path::new(&shots).join("review.png"), b.screenshot()).unwrap();
+    }
+    let l = admin_get(
+        port,
+        "/api/admin/submissions?study=hm-pilot&review=approved",
+    );
+    assert_eq!(l["submissions"].as_array().unwrap().len(), 1);
+}
