@@ -2,18 +2,21 @@
 //! `homeseek-experiment` library. This file parses the arguments, draws
 //! the library's progress as bars, and writes the run folder.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use homeseek_experiment::{
-    Event, ExperimentConfig, Observer, Preset, RunResults, Source, Stage, TrajectoryMap,
-    run_report, table_text,
+    Event, ExperimentConfig, HumanDemonstrations, Observer, Preset, RunResults, Source, Stage,
+    TrajectoryMap, run_report, table_text_for,
 };
 use homeseek_geometry::formats::save_scene;
+use homeseek_tasks::ObjectNavEpisode;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+use crate::episodes::{episode_scene, read_split};
 use crate::figures::{colour, top_down_figure};
 use crate::layout::{DatasetLayout, write};
 
@@ -54,9 +57,56 @@ pub struct RunArgs {
     /// Where runs go (`<runs>/<name>/`).
     #[arg(long, default_value = "runs")]
     runs: PathBuf,
+    /// People's demonstrations to imitate in place of the explorer's: a
+    /// dataset root as `homeseek collect export` writes it (ObjectNav, with
+    /// `reference_replay`); the training homes are theirs.
+    #[arg(long)]
+    human_demos: Option<PathBuf>,
+    /// The split of `--human-demos`.
+    #[arg(long, default_value = "train")]
+    human_split: String,
+    /// The folder of the scenes `--human-demos` names.
+    #[arg(long, default_value = "data/scene_datasets/homeseek")]
+    human_scenes: PathBuf,
     /// Print the comparison table as JSON.
     #[arg(long)]
     json: bool,
+}
+
+/// Reads an exported study: every demonstration with its home.
+fn human_demonstrations(a: &RunArgs, root: &Path) -> Result<HumanDemonstrations> {
+    let (_, parts) = read_split(root, &a.human_split)?;
+    let mut by_scene: BTreeMap<String, (homeseek_geometry::Scene, Vec<ObjectNavEpisode>)> =
+        BTreeMap::new();
+    for (file, mut d) in parts {
+        d.resolve_goals()
+            .with_context(|| format!("{}", file.display()))?;
+        for e in d.episodes {
+            if e.reference_replay.as_ref().is_none_or(|r| r.len() < 2) {
+                bail!(
+                    "{}: episode {} has no reference_replay: not a demonstration",
+                    file.display(),
+                    e.episode_id
+                );
+            }
+            let key = e.scene_basename().to_string();
+            if !by_scene.contains_key(&key) {
+                let scene = episode_scene(&a.human_scenes, &e.episode_id, &e.scene_id)?;
+                by_scene.insert(key.clone(), (scene, Vec::new()));
+            }
+            by_scene.get_mut(&key).expect("inserted").1.push(e);
+        }
+    }
+    if by_scene.is_empty() {
+        bail!(
+            "{}: no demonstrations in split {:?}",
+            root.display(),
+            a.human_split
+        );
+    }
+    Ok(HumanDemonstrations {
+        homes: by_scene.into_values().collect(),
+    })
 }
 
 /// The library's events as progress bars (with ETA) and log lines on
@@ -210,12 +260,24 @@ pub fn run(a: RunArgs) -> Result<()> {
     };
     let dir = a.runs.join(&c.name);
     let bars = Bars::new(a.json);
-    let results = homeseek_experiment::run(&c, &bars)?;
+    let results = match &a.human_demos {
+        None => homeseek_experiment::run(&c, &bars)?,
+        Some(root) => {
+            let human = human_demonstrations(&a, root)?;
+            homeseek_experiment::run_with_humans(&c, &human, &bars)?
+        }
+    };
     write_run_folder(&results, &dir)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(results.table())?);
     } else {
-        println!("{}", table_text(results.table()));
+        println!(
+            "{}",
+            table_text_for(
+                results.table(),
+                results.metrics.human_demonstrations.is_some()
+            )
+        );
         println!(
             "run folder: {} (config.toml, metrics.json, report.md, checkpoints/)",
             dir.display()

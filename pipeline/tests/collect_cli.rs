@@ -363,4 +363,45 @@ fn a_study_survives_a_killed_server_and_its_export_trains_a_policy() {
         summary["trajectories"], 1,
         "the human demonstration trained the policy"
     );
+
+    // And the experiment, with the people's demonstrations in the
+    // explorer's place.
+    let runs = dir.join("runs");
+    let (ok_, text, err) = homeseek(&[
+        "run",
+        "--preset",
+        "tiny",
+        "--runs",
+        p(&runs),
+        "--json",
+        "--human-demos",
+        p(&out),
+        "--human-scenes",
+        p(&scenes),
+    ]);
+    assert!(ok_, "{err}");
+    let table: Value = serde_json::from_str(&text).unwrap();
+    assert!(table["il_explorer"]["episodes"].as_u64().unwrap() > 0);
+    let run = runs.read_dir().unwrap().next().unwrap().unwrap().path();
+    let metrics: Value =
+        serde_json::from_slice(&std::fs::read(run.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(metrics["human_demonstrations"], 1);
+    assert_eq!(metrics["demonstrations"]["explorer"]["episodes"], 1);
+    let report = std::fs::read_to_string(run.join("report.md")).unwrap();
+    assert!(report.contains("IL on human demonstrations"), "{report}");
+    let (ok_, _, err) = homeseek(&[
+        "run",
+        "--preset",
+        "tiny",
+        "--runs",
+        p(&runs),
+        "--human-demos",
+        p(&eps),
+        "--human-scenes",
+        p(&scenes),
+    ]);
+    assert!(
+        !ok_ && err.contains("no reference_replay"),
+        "episodes without demonstrations are refused: {err}"
+    );
 }

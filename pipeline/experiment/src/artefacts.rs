@@ -85,6 +85,10 @@ pub struct RunMetrics {
     /// The schema version ([`ARTEFACT_SCHEMA`] when written by this build).
     #[serde(default = "first_version")]
     pub homeseek_schema: u32,
+    /// When the explorer's source was people's demonstrations (a
+    /// `homeseek collect export`): how many. Absent for the explorer's own.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub human_demonstrations: Option<usize>,
     /// The four methods on the unseen homes.
     pub table: PerMethod<Aggregate>,
     /// The training demonstrations (the paper's dataset table).

@@ -57,6 +57,22 @@ pub(crate) fn demonstrate(
         observer.observe(Event::Advance { stage });
     }
     observer.observe(Event::End { stage });
+    let shortest_path = fill_shortest_paths(c, train, &pool, ex_steps)?;
+    Ok(Demonstrations {
+        explorer: ex_demos,
+        shortest_path,
+        datasets,
+    })
+}
+
+/// Shortest paths on `pool`'s episodes, round-robin over the homes, until
+/// their steps reach `target`.
+fn fill_shortest_paths(
+    c: &ExperimentConfig,
+    train: &[Home],
+    pool: &[Vec<homeseek_tasks::ObjectNavEpisode>],
+    target: usize,
+) -> Result<Vec<HomeDemo>> {
     let mut sp_demos = Vec::new();
     let mut sp_steps = 0usize;
     'fill: for round in 0.. {
@@ -70,7 +86,7 @@ pub(crate) fn demonstrate(
             let demo = shortest_path_demo(&mut env, e)?;
             sp_steps += demo.metrics.steps as usize;
             sp_demos.push((h, demo));
-            if sp_steps >= ex_steps {
+            if sp_steps >= target {
                 break 'fill;
             }
         }
@@ -78,9 +94,73 @@ pub(crate) fn demonstrate(
             break;
         }
     }
+    Ok(sp_demos)
+}
+
+/// People's demonstrations (a `homeseek collect export`) in place of the
+/// explorer's: each is stepped through the Env with its recorded actions
+/// (its measures are the Env's, the replay stays the recording), then
+/// shortest paths on freshly drawn episodes of the same homes are matched
+/// to them in steps.
+pub(crate) fn demonstrate_humans(
+    c: &ExperimentConfig,
+    train: &[Home],
+    human: &[Vec<homeseek_tasks::ObjectNavEpisode>],
+    observer: &dyn Observer,
+) -> Result<Demonstrations> {
+    use homeseek_tasks::{Env, TaskKind};
+    let stage = Stage::Demonstrations;
+    observer.observe(Event::Begin {
+        stage,
+        total: train.len() as u64,
+    });
+    let mut demos = Vec::new();
+    let mut steps = 0usize;
+    let mut pool = Vec::new();
+    let mut datasets = Vec::new();
+    for (h, (home, recorded)) in train.iter().zip(human).enumerate() {
+        let mut env = ObjectNavEnv::new(&home.ctx, c.blind_task_config())?;
+        for e in recorded {
+            let replay = e.reference_replay.as_deref().unwrap_or_default();
+            let bad = |problem: String| crate::error::ExperimentError::Config {
+                what: format!("human demonstration {} in {}", e.episode_id, e.scene_id),
+                problem,
+            };
+            if replay.len() < 2 {
+                return Err(bad("its reference_replay has no actions".into()));
+            }
+            env.reset(e)?;
+            let mut metrics = None;
+            for s in &replay[1..] {
+                let a = TaskKind::ObjectNav
+                    .action_by_name(&s.action)
+                    .map_err(|err| bad(err.to_string()))?;
+                let r = env.step(a)?;
+                if r.done {
+                    metrics = Some(r.metrics);
+                    break;
+                }
+            }
+            let metrics = metrics.ok_or_else(|| bad("it never ends (no STOP)".into()))?;
+            steps += metrics.steps as usize;
+            demos.push((
+                h,
+                homeseek_tasks::Demonstration {
+                    episode: e.clone(),
+                    metrics,
+                },
+            ));
+        }
+        let d = episodes(home, c.demos_per_home * 5, c.train_seed + h as u64)?;
+        pool.push(d.episodes.clone());
+        datasets.push(d);
+        observer.observe(Event::Advance { stage });
+    }
+    observer.observe(Event::End { stage });
+    let shortest_path = fill_shortest_paths(c, train, &pool, steps)?;
     Ok(Demonstrations {
-        explorer: ex_demos,
-        shortest_path: sp_demos,
+        explorer: demos,
+        shortest_path,
         datasets,
     })
 }

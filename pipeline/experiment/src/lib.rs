@@ -65,8 +65,11 @@ pub use method::{Method, PerMethod, Source};
 pub use progress::{Event, Observer, Silent, Split, Stage};
 pub use report::{
     action_row, demonstrations_table, finding_text, run_report, selection_rows, table_text,
+    table_text_for,
 };
 pub use rollout::{
     ACTION_NAMES, Rollout, RolloutRecord, evaluate_episode, evaluate_policy, sampling_stream,
 };
-pub use run::{RunResults, SceneEpisodes, TrajectoryMap, run};
+pub use run::{
+    HumanDemonstrations, RunResults, SceneEpisodes, TrajectoryMap, run, run_with_humans,
+};

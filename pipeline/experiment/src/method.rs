@@ -43,6 +43,21 @@ impl Method {
             Method::ExplorerDemonstrator => "explorer demonstrator",
         }
     }
+
+    /// The name in reports of a run whose explorer source was people's
+    /// demonstrations (`human`): the explorer's imitator is theirs.
+    ///
+    /// ```
+    /// use homeseek_experiment::Method;
+    /// assert_eq!(Method::IlExplorer.label_for(true), "IL on human demonstrations");
+    /// assert_eq!(Method::ExplorerDemonstrator.label_for(true), "explorer demonstrator");
+    /// ```
+    pub fn label_for(self, human: bool) -> &'static str {
+        match (self, human) {
+            (Method::IlExplorer, true) => "IL on human demonstrations",
+            _ => self.label(),
+        }
+    }
 }
 
 /// The demonstrations a policy imitates.

@@ -9,13 +9,19 @@ use crate::rollout::ACTION_NAMES;
 
 /// The comparison table: a row per method.
 pub fn table_text(t: &PerMethod<Aggregate>) -> String {
+    table_text_for(t, false)
+}
+
+/// The comparison table of a run whose explorer source was people's
+/// demonstrations when `human` (the imitator's row says so).
+pub fn table_text_for(t: &PerMethod<Aggregate>, human: bool) -> String {
     let mut s = String::from(
         "| method | episodes | success | SPL | steps | sight coverage |\n|---|---|---|---|---|---|\n",
     );
     for (m, a) in t.iter() {
         s.push_str(&format!(
             "| {} | {} | {:.1}% | {:.3} | {:.1} | {:.3} |\n",
-            m.label(),
+            m.label_for(human),
             a.episodes,
             100.0 * a.success,
             a.spl,
@@ -154,10 +160,17 @@ pub fn run_report(c: &ExperimentConfig, m: &RunMetrics) -> String {
         c.epochs,
     );
     out.push_str("## Training demonstrations (the paper's dataset table)\n\n");
+    if let Some(n) = m.human_demonstrations {
+        out.push_str(&format!(
+            "The explorer's place in this run is taken by {n} human demonstrations (a `homeseek collect export`): \
+             below, the training demonstrations, the imitator and the sweep named after the explorer are those people's; \
+             the explorer demonstrator row is the explorer itself on the unseen homes, for reference.\n\n"
+        ));
+    }
     out.push_str(&demonstrations_table(d));
     out.push_str(&format!(
         "\n## Unseen homes\n\n{}\n{finding}\n\n",
-        table_text(t)
+        table_text_for(t, m.human_demonstrations.is_some())
     ));
     out.push_str(&format!(
         "## Behaviour metrics (unseen homes)\n\n| method | OC | SC | ES | GRTS | peeks | panoramic | beeline |\n|---|---|---|---|---|---|---|---|\n\

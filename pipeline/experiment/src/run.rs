@@ -13,7 +13,7 @@ use crate::artefacts::{
     ARTEFACT_SCHEMA, DemoSummary, PerSource, RunMetrics, SubsetSize, SweepPoint, TrajectoryRecord,
 };
 use crate::config::ExperimentConfig;
-use crate::demos::{HomeDemo, demonstrate, steps_of, sweep_subsets};
+use crate::demos::{HomeDemo, demonstrate, demonstrate_humans, steps_of, sweep_subsets};
 use crate::error::Result;
 use crate::evaluate::{eval_homes, eval_policies};
 use crate::homes::{Home, episodes, make_homes};
@@ -99,6 +99,46 @@ pub struct TrajectoryMap {
 /// # Ok::<(), homeseek_experiment::ExperimentError>(())
 /// ```
 pub fn run(c: &ExperimentConfig, observer: &dyn Observer) -> Result<RunResults> {
+    run_inner(c, None, observer)
+}
+
+/// People's demonstrations, to imitate in place of the explorer's: the
+/// homes they were collected in, each with its demonstrations (ObjectNav
+/// episodes whose `reference_replay` a person made), as `homeseek collect
+/// export` writes them.
+#[derive(Clone, Debug)]
+pub struct HumanDemonstrations {
+    /// `(home, its demonstrations)`.
+    pub homes: Vec<(Scene, Vec<homeseek_tasks::ObjectNavEpisode>)>,
+}
+
+/// The experiment with people's demonstrations in place of the explorer's:
+/// the imitator of the explorer's source learns from `human`, in the homes
+/// they were collected in (the config's training homes are not generated),
+/// against shortest paths in those homes matched in steps; the evaluation
+/// on the config's unseen homes is unchanged, and the explorer still plays
+/// there as a reference.
+///
+/// ```no_run
+/// use homeseek_experiment::{ExperimentConfig, HumanDemonstrations, Preset, Silent, run_with_humans};
+/// # fn load() -> HumanDemonstrations { unimplemented!() }
+/// let human: HumanDemonstrations = load(); // from a `homeseek collect export`
+/// let results = run_with_humans(&ExperimentConfig::preset(Preset::Quick), &human, &Silent)?;
+/// # Ok::<(), homeseek_experiment::ExperimentError>(())
+/// ```
+pub fn run_with_humans(
+    c: &ExperimentConfig,
+    human: &HumanDemonstrations,
+    observer: &dyn Observer,
+) -> Result<RunResults> {
+    run_inner(c, Some(human), observer)
+}
+
+fn run_inner(
+    c: &ExperimentConfig,
+    human: Option<&HumanDemonstrations>,
+    observer: &dyn Observer,
+) -> Result<RunResults> {
     c.validate(&c.name)?;
     let t0 = Instant::now();
     let log = Mutex::new(Vec::new());
@@ -106,11 +146,30 @@ pub fn run(c: &ExperimentConfig, observer: &dyn Observer) -> Result<RunResults> 
         observer.observe(Event::Note(&s));
         log.lock().unwrap_or_else(|p| p.into_inner()).push(s);
     };
-    note(format!(
-        "generating {} training and {} unseen validation homes",
-        c.train_homes, c.val_homes
-    ));
-    let train = make_homes(c, Split::Train, c.train_seed, c.train_homes, observer)?;
+    let train = match human {
+        None => {
+            note(format!(
+                "generating {} training and {} unseen validation homes",
+                c.train_homes, c.val_homes
+            ));
+            make_homes(c, Split::Train, c.train_seed, c.train_homes, observer)?
+        }
+        Some(hd) => {
+            note(format!(
+                "{} human demonstrations in {} homes; generating {} unseen validation homes",
+                hd.homes.iter().map(|h| h.1.len()).sum::<usize>(),
+                hd.homes.len(),
+                c.val_homes
+            ));
+            let mut homes = Vec::new();
+            for (scene, _) in &hd.homes {
+                let id = format!("homeseek/{}.glb", scene.name);
+                let ctx = homeseek_tasks::SceneContext::new(scene.clone(), &c.task_config())?;
+                homes.push(Home { ctx, id });
+            }
+            homes
+        }
+    };
     let val = make_homes(c, Split::Val, c.val_seed, c.val_homes, observer)?;
     let mut datasets = Vec::new();
     // The checkpoint-selection subset: further unseen homes.
@@ -134,10 +193,17 @@ pub fn run(c: &ExperimentConfig, observer: &dyn Observer) -> Result<RunResults> 
     }
 
     let explorer = Explorer::default();
-    let demos = demonstrate(c, &train, &explorer, observer)?;
+    let demos = match human {
+        None => demonstrate(c, &train, &explorer, observer)?,
+        Some(hd) => {
+            let recorded: Vec<_> = hd.homes.iter().map(|h| h.1.clone()).collect();
+            demonstrate_humans(c, &train, &recorded, observer)?
+        }
+    };
     let (ex_steps, sp_steps) = (steps_of(&demos.explorer), steps_of(&demos.shortest_path));
     note(format!(
-        "demonstrations: explorer {} episodes / {ex_steps} steps, shortest path {} episodes / {sp_steps} steps",
+        "demonstrations: {} {} episodes / {ex_steps} steps, shortest path {} episodes / {sp_steps} steps",
+        if human.is_some() { "human" } else { "explorer" },
         demos.explorer.len(),
         demos.shortest_path.len()
     ));
@@ -237,6 +303,7 @@ pub fn run(c: &ExperimentConfig, observer: &dyn Observer) -> Result<RunResults> 
 
     let metrics = RunMetrics {
         homeseek_schema: ARTEFACT_SCHEMA,
+        human_demonstrations: human.map(|_| demos.explorer.len()),
         demonstrations: PerSource {
             shortest_path: demo_summary(&demos.shortest_path)?,
             explorer: demo_summary(&demos.explorer)?,
