@@ -197,6 +197,9 @@ fn an_mturk_worker_goes_from_consent_to_the_submit_form() {
         "http://127.0.0.1:{port}/study/hm-pilot?workerId=A1BROWSER&assignmentId=3ASG&hitId=3HIT&turkSubmitTo=https%3A%2F%2Fworkersandbox.mturk.com"
     ));
     stage(&b, "consent");
+    if let Ok(shots) = std::env::var("HOMESEEK_SCREENSHOTS") {
+        std::fs::write(Path::new(&shots).join("study_consent.png"), b.screenshot()).unwrap();
+    }
     b.click("#consent-yes");
     stage(&b, "instructions");
     b.click("#instructions-ok");

@@ -145,6 +145,23 @@ async fn main() {
             pct(&mut all, 0.95),
             pct(&mut all, 0.99)
         );
+        // The floor, same run: a page with no database behind it.
+        let mut floor = Vec::new();
+        for _ in 0..500 {
+            let t = Instant::now();
+            common::http::request(addr, "GET", "/", None, None)
+                .await
+                .unwrap();
+            floor.push(t.elapsed());
+        }
+        println!(
+            "  {:<13} {:>6} {:>8.1} {:>8.1} {:>8.1}",
+            "GET / (floor)",
+            floor.len(),
+            pct(&mut floor, 0.5),
+            pct(&mut floor, 0.95),
+            pct(&mut floor, 0.99)
+        );
         let _ = tx.send(());
         server.await.unwrap().unwrap();
         c.store().close().await;

@@ -1,22 +1,31 @@
 //! # homeseek-collect
 //!
-//! The collection server's library. Today: the store, where the browser
-//! client's recordings arrive chunk by chunk (idempotent, ordered, one
-//! header per recording), are committed whole in one transaction when the
-//! last chunk arrives, and carry their validation state, on SQLite by
-//! default and PostgreSQL by URL, through one code path and numbered
-//! migrations; and validation by replay (`validate`: bit for bit through
-//! the client's own session, then the paper's collection rule, and flags
-//! for stalls, idling and loops), run by a pool of blocking workers
-//! (`validate_pending`).
+//! The collection server: participants from MTurk, Prolific or an invite
+//! link go through a study (consent, instructions, a practice episode that
+//! is never kept, the study's episodes, feedback, the way back to their
+//! platform) in the browser client, uploading their recordings chunk by
+//! chunk; every submission is validated by replaying it natively, bit for
+//! bit, against the paper's collection rule; a researcher reviews it beside
+//! the top-down map; approved ones are exported as a Habitat dataset.
+//!
+//! The layers, each a module: the [`Store`] (SQLite or PostgreSQL, numbered
+//! migrations, idempotent chunks, a submission committed in one
+//! transaction), studies and assignment ([`StudySpec`], quotas, limits,
+//! reservations), participants ([`Arrival`], [`Signer`]) and their visits
+//! ([`Visit`], [`Stage`]), validation by replay ([`validate`], run by
+//! [`validate_pending`]), review ([`Filter`], [`Decision`], [`Dashboard`])
+//! and export ([`Export`]), and the HTTP [`server`] (axum) over them.
 //!
 //! ```
 //! # tokio::runtime::Runtime::new().unwrap().block_on(async {
+//! use homeseek_collect::{Collector, Scenes, ServerConfig, Store, StudySpec};
 //! let path = std::env::temp_dir().join(format!("homeseek-collect-doc-{}.db", std::process::id()));
-//! let store = homeseek_collect::Store::open(path.to_str().unwrap()).await.unwrap();
+//! let store = Store::open(path.to_str().unwrap()).await.unwrap();
 //! assert_eq!(store.schema_version().await.unwrap(), 3);
 //! assert_eq!(store.counts().await.unwrap(), (0, 0));
-//! # store.close().await;
+//! let collector = Collector::new(store, Scenes::new(), ServerConfig::new(b"\0asm".to_vec())).await.unwrap();
+//! let _app = collector.router(); // serve it, or `collector.serve(listener, shutdown)`
+//! # collector.store().close().await;
 //! # let _ = std::fs::remove_file(&path);
 //! # });
 //! ```
