@@ -632,3 +632,100 @@ async fn a_crowd_at_once_gets_each_episode_at_most_its_quota_times() {
         srv.stop().await.store().close().await;
     }
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn damaged_uploads_are_refused_and_store_nothing() {
+    use rand_core::Rng;
+    let h = home();
+    let url = databases("server-fuzz").await.remove(0);
+    let store = Store::open(&url).await.unwrap();
+    let eps = study(&store, &h, "fuzz", 1).await;
+    let srv = Server::start(
+        store,
+        &h,
+        RateLimit {
+            per_second: 1e6,
+            burst: 1e6,
+        },
+    )
+    .await;
+    let a = ok(&srv
+        .post(
+            "/api/arrive",
+            None,
+            &json!({ "study": "fuzz", "query": { "invite": "f" } }),
+        )
+        .await);
+    let t = a["token"].as_str().unwrap().to_string();
+    ok(&srv
+        .post("/api/consent", Some(&t), &json!({ "agree": true }))
+        .await);
+    ok(&srv.post("/api/instructions", Some(&t), &json!({})).await);
+    let f = ok(&srv.post("/api/training", Some(&t), &json!({})).await);
+    let id = f["episode"]["recording_id"].as_str().unwrap().to_string();
+    let spec: EpisodeSpec = serde_json::from_value(f["episode"]["spec"].clone()).unwrap();
+    let actions = &eps
+        .iter()
+        .find(|(e, _)| e.episode_id() == spec.episode_id())
+        .unwrap()
+        .1;
+    let chunks = play(&h, &spec, actions, &id);
+    let good = serde_json::to_vec(&chunks[0]).unwrap();
+    let mut rng = rand_pcg::Pcg64Mcg::new(0x5eed);
+    let mut accepted = 0;
+    for k in 0..300 {
+        let mut b = good.clone();
+        match k % 4 {
+            // Flip a few bytes.
+            0 | 1 => {
+                for _ in 0..1 + rng.next_u32() % 4 {
+                    let i = rng.next_u32() as usize % b.len();
+                    b[i] = rng.next_u32() as u8;
+                }
+            }
+            // Cut it short.
+            2 => b.truncate(rng.next_u32() as usize % b.len()),
+            // Splice a number where one was.
+            _ => {
+                let text = String::from_utf8_lossy(&b).replacen(
+                    "0.",
+                    "1e308",
+                    1 + (rng.next_u32() % 3) as usize,
+                );
+                b = text.into_bytes();
+            }
+        }
+        let r = request(srv.addr, "POST", "/api/chunks", Some(&t), Some(&b))
+            .await
+            .unwrap();
+        assert!(
+            r.status < 500,
+            "damaged chunk {k} got {}: {}",
+            r.status,
+            String::from_utf8_lossy(&r.body)
+        );
+        if r.status == 200 {
+            accepted += 1;
+        } else {
+            assert!(r.json()["error"].is_string());
+        }
+    }
+    // Whatever went in is a chunk the store checked; a damaged first chunk
+    // that still parsed may hold seq 0, and then the good one conflicts or
+    // duplicates, but never does a submission appear half-made.
+    let held = srv.collector.store().chunks(&id).await.unwrap();
+    assert!(
+        held.len() <= 1 + accepted,
+        "{} held, {accepted} accepted",
+        held.len()
+    );
+    assert!(
+        srv.collector
+            .store()
+            .submission(&id)
+            .await
+            .unwrap()
+            .is_none()
+    );
+    srv.stop().await.store().close().await;
+}
