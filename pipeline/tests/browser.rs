@@ -29,17 +29,6 @@ use homeseek_tasks::{
 use serde_json::{Value, json};
 use webdriver::{Browser, http_get};
 
-fn skip(why: &str) {
-    if std::env::var("CI").as_deref() == Ok("true") {
-        panic!("the browser test cannot run in CI: {why}");
-    }
-    eprintln!(
-        "\n!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!\n\
-         !!! SKIPPED the browser client test: {why}\n\
-         !!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!\n"
-    );
-}
-
 /// `homeseek view`, killed on drop.
 struct Server {
     child: Child,
@@ -180,20 +169,10 @@ fn replay_natively(recording: &Path, scenes: &Path) -> Value {
 
 #[test]
 fn the_browser_client_plays_both_tasks_and_every_recording_replays_natively_bit_for_bit() {
-    let Some((chromium, driver)) = webdriver::find() else {
-        return skip("no chromium and chromedriver (apt-get install chromium chromium-driver)");
+    let (chromium, driver, wasm) = match webdriver::prerequisites(env!("CARGO_BIN_EXE_homeseek")) {
+        Ok(p) => p,
+        Err(why) => return webdriver::skip("the browser client test", &why),
     };
-    let wasm = Path::new(env!("CARGO_BIN_EXE_homeseek"))
-        .parent()
-        .and_then(Path::parent)
-        .unwrap()
-        .join("wasm32-unknown-unknown/release/homeseek_client.wasm");
-    if !wasm.exists() {
-        return skip(&format!(
-            "no {} (cargo build --release -p homeseek-client --target wasm32-unknown-unknown)",
-            wasm.display()
-        ));
-    }
     let dir = temp_dir("browser");
     let scenes = dir.join("scenes");
     let (ok, _, err) = homeseek(&[

@@ -30,13 +30,6 @@ use webdriver::{Browser, read_response};
 
 const ADMIN: &str = "browser-study-admin-token";
 
-fn skip(why: &str) {
-    if std::env::var("CI").as_deref() == Ok("true") {
-        panic!("the browser study test cannot run in CI: {why}");
-    }
-    eprintln!("\n!!! SKIPPED the browser study test: {why}\n");
-}
-
 struct Server(Child);
 
 impl Drop for Server {
@@ -95,17 +88,10 @@ fn submit(b: &Browser) {
 
 #[test]
 fn an_mturk_worker_goes_from_consent_to_the_submit_form() {
-    let Some((chromium, driver)) = webdriver::find() else {
-        return skip("no chromium and chromedriver (apt-get install chromium chromium-driver)");
+    let (chromium, driver, wasm) = match webdriver::prerequisites(env!("CARGO_BIN_EXE_homeseek")) {
+        Ok(p) => p,
+        Err(why) => return webdriver::skip("the browser study test", &why),
     };
-    let wasm = Path::new(env!("CARGO_BIN_EXE_homeseek"))
-        .parent()
-        .and_then(Path::parent)
-        .unwrap()
-        .join("wasm32-unknown-unknown/release/homeseek_client.wasm");
-    if !wasm.exists() {
-        return skip(&format!("no {}", wasm.display()));
-    }
     let dir = temp_dir("browser-study");
     let scenes = dir.join("scenes");
     let eps = dir.join("episodes");
@@ -295,4 +281,20 @@ fn an_mturk_worker_goes_from_consent_to_the_submit_form() {
         "/api/admin/submissions?study=hm-pilot&review=approved",
     );
     assert_eq!(l["submissions"].as_array().unwrap().len(), 1);
+
+    // The list and the dashboard (the token kept from before).
+    b.goto(&format!("http://127.0.0.1:{port}/admin"));
+    b.wait_for(
+        "the admin page",
+        "return window.homeseekAdmin && window.homeseekAdmin.ready",
+        Duration::from_secs(20),
+    );
+    let seen = b.eval(
+        "const a = window.homeseekAdmin; return [a.submissions.length, a.dashboard.submitted, a.participants[0].approved, document.querySelectorAll('#submissions tr').length]",
+        json!([]),
+    );
+    assert_eq!(seen, json!([1, 1, 1, 2]), "one row under the header");
+    if let Ok(shots) = std::env::var("HOMESEEK_SCREENSHOTS") {
+        std::fs::write(Path::new(&shots).join("admin.png"), b.screenshot()).unwrap();
+    }
 }

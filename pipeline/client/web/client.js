@@ -34,6 +34,17 @@ async function fetchOk(url, init) {
   }
   return r;
 }
+// A JSON API call with a bearer token (the collection server's pages): GET
+// without a body, POST with one; the answer parsed.
+async function apiCall(path, token, body) {
+  const init = { headers: { authorization: `Bearer ${token}` } };
+  if (body !== undefined) {
+    init.method = "POST";
+    init.headers["content-type"] = "application/json";
+    init.body = JSON.stringify(body);
+  }
+  return (await fetchOk(path, init)).json();
+}
 const bytes = async (url) => new Uint8Array(await (await fetchOk(url)).arrayBuffer());
 const json = async (url) => (await fetchOk(url)).json();
 
@@ -442,6 +453,6 @@ async function loadScene(scene) {
 }
 
 // What the collection server's pages (study.js, review.js) build on.
-window.homeseekClient = { state, call, fail, fetchOk, json, bytes, loadScene, playEpisode, replayRecording, drawFrame, showHud };
+window.homeseekClient = { state, call, fail, fetchOk, apiCall, json, bytes, loadScene, playEpisode, replayRecording, drawFrame, showHud };
 
 if (document.body.dataset.page === "view") boot().catch(fail);

@@ -14,9 +14,9 @@ use std::time::Duration;
 
 use common::http::request;
 use common::{databases, home, objectnav_episodes};
-use homeseek_client::{EpisodeSpec, RecordingHeader, Session};
+use homeseek_client::EpisodeSpec;
 use homeseek_collect::{Collector, Scenes, ServerConfig, Store, StudySpec, Validation};
-use homeseek_tasks::{Action, TaskConfig};
+use homeseek_tasks::TaskConfig;
 use serde_json::{Value, json};
 
 fn pg_ctl(what: &str) {
@@ -93,21 +93,7 @@ async fn uploads_wait_out_a_database_restart() {
         .find(|e| e.0.episode_id() == spec.episode_id())
         .unwrap()
         .1;
-    let mut s = Session::start(
-        &h.ctx,
-        &spec,
-        RecordingHeader::new(id.as_str(), &spec, &h.assets.hashes(), 0.0),
-    )
-    .unwrap();
-    let mut chunks = Vec::new();
-    for (k, &a) in [Action::TurnLeft; 36].iter().chain(actions).enumerate() {
-        if s.done() {
-            break;
-        }
-        s.apply(a, (k + 1) as f64 * 150.0).unwrap();
-        chunks.extend(s.take_chunk());
-    }
-    chunks.extend(s.take_chunk());
+    let chunks = common::play_chunks(&h, &spec, actions, &id);
     let chunk = |k: usize| serde_json::to_value(&chunks[k]).unwrap();
     assert_eq!(
         post("/api/chunks", Some(t.clone()), chunk(0)).await.status,

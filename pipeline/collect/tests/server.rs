@@ -11,8 +11,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use common::http::{Reply, request};
-use common::{Home, databases, home, objectnav_episodes};
-use homeseek_client::{EpisodeSpec, RecordingHeader, Session};
+use common::{Home, databases, home, objectnav_episodes, play_chunks};
+use homeseek_client::EpisodeSpec;
 use homeseek_collect::{Collector, RateLimit, Scenes, ServerConfig, Store, StudySpec};
 use homeseek_tasks::{Action, TaskConfig};
 use serde_json::{Value, json};
@@ -61,6 +61,25 @@ impl Server {
             .unwrap()
     }
 
+    /// Arrives at `study` from a link with `query`, consents, reads and
+    /// practises: the token and the flow at the first task episode.
+    async fn enter(&self, study: &str, query: Value) -> (String, Value) {
+        let a = ok(&self
+            .post(
+                "/api/arrive",
+                None,
+                &json!({ "study": study, "query": query }),
+            )
+            .await);
+        let t = a["token"].as_str().unwrap().to_string();
+        ok(&self
+            .post("/api/consent", Some(&t), &json!({ "agree": true }))
+            .await);
+        ok(&self.post("/api/instructions", Some(&t), &json!({})).await);
+        let f = ok(&self.post("/api/training", Some(&t), &json!({})).await);
+        (t, f)
+    }
+
     async fn stop(mut self) -> Arc<Collector> {
         let _ = self.stop.take().unwrap().send(());
         self.task.await.unwrap().unwrap();
@@ -96,35 +115,6 @@ async fn study(
     let specs: Vec<EpisodeSpec> = eps.iter().map(|e| e.0.clone()).collect();
     store.create_study(&spec, &specs).await.unwrap();
     eps
-}
-
-/// Plays `actions` (then Submit) through the client's session as
-/// `recording_id`, and returns the chunks the page would upload.
-fn play(
-    h: &Home,
-    episode: &EpisodeSpec,
-    actions: &[Action],
-    recording_id: &str,
-) -> Vec<homeseek_client::Chunk> {
-    let mut s = Session::start(
-        &h.ctx,
-        episode,
-        RecordingHeader::new(recording_id, episode, &h.assets.hashes(), 0.0),
-    )
-    .unwrap();
-    let mut chunks = Vec::new();
-    // Three turns on the spot first (12 turns of 30° each): the same path,
-    // long enough for several chunks.
-    let looks = [Action::TurnLeft; 36];
-    for (k, &a) in looks.iter().chain(actions).enumerate() {
-        if s.done() {
-            break;
-        }
-        s.apply(a, (k + 1) as f64 * 150.0).unwrap();
-        chunks.extend(s.take_chunk());
-    }
-    chunks.extend(s.take_chunk());
-    chunks
 }
 
 fn chunk_json(c: &homeseek_client::Chunk) -> Value {
@@ -193,7 +183,7 @@ async fn a_participant_from_an_invite_goes_through_the_whole_flow() {
             .iter()
             .find(|(e, _)| e.episode_id() == episode.episode_id())
             .unwrap();
-        let chunks = play(&h, &episode, actions, &rec_id);
+        let chunks = play_chunks(&h, &episode, actions, &rec_id);
         assert!(chunks.len() >= 2, "a multi-chunk upload");
         assert!(chunks.last().unwrap().last);
 
@@ -362,20 +352,11 @@ async fn writes_are_only_ever_to_ones_own_current_episode() {
         let arrive = |who: &'static str| {
             let srv = &srv;
             async move {
-                let a = ok(&srv
-                    .post("/api/arrive", None, &json!({ "study": "own", "query": { "PROLIFIC_PID": who, "STUDY_ID": "st", "SESSION_ID": format!("s-{who}") } }))
-                    .await);
-                let t = a["token"].as_str().unwrap().to_string();
-                ok(&srv
-                    .post("/api/consent", Some(&t), &json!({ "agree": true }))
-                    .await);
-                ok(&srv.post("/api/instructions", Some(&t), &json!({})).await);
-                let f = ok(&srv.post("/api/training", Some(&t), &json!({})).await);
-                (
-                    t,
-                    f["episode"]["recording_id"].as_str().unwrap().to_string(),
-                    f,
-                )
+                let (t, f) = srv
+                    .enter("own", json!({ "PROLIFIC_PID": who, "STUDY_ID": "st", "SESSION_ID": format!("s-{who}") }))
+                    .await;
+                let id = f["episode"]["recording_id"].as_str().unwrap().to_string();
+                (t, id, f)
             }
         };
         let (ta, ra, fa) = arrive("alice").await;
@@ -387,7 +368,7 @@ async fn writes_are_only_ever_to_ones_own_current_episode() {
             .find(|(e, _)| e.episode_id() == episode.episode_id())
             .unwrap()
             .1;
-        let alices = play(&h, &episode, actions, &ra);
+        let alices = play_chunks(&h, &episode, actions, &ra);
         // Bob cannot write Alice's episode, nor a made-up one.
         assert_eq!(
             srv.post("/api/chunks", Some(&tb), &chunk_json(&alices[0]))
@@ -395,7 +376,7 @@ async fn writes_are_only_ever_to_ones_own_current_episode() {
                 .status,
             403
         );
-        let forged = play(&h, &episode, actions, "made-up-id");
+        let forged = play_chunks(&h, &episode, actions, "made-up-id");
         assert_eq!(
             srv.post("/api/chunks", Some(&ta), &chunk_json(&forged[0]))
                 .await
@@ -443,7 +424,7 @@ async fn writes_are_only_ever_to_ones_own_current_episode() {
             ok(&srv.post("/api/chunks", Some(ta2), &chunk_json(c)).await);
         }
         // After submission nothing more goes in.
-        let late = play(&h, &episode, &actions[..2], &ra);
+        let late = play_chunks(&h, &episode, &actions[..2], &ra);
         let mut late0 = late[0].clone();
         late0.seq = alices.len() as u32 + 3;
         assert!(
@@ -649,19 +630,7 @@ async fn damaged_uploads_are_refused_and_store_nothing() {
         },
     )
     .await;
-    let a = ok(&srv
-        .post(
-            "/api/arrive",
-            None,
-            &json!({ "study": "fuzz", "query": { "invite": "f" } }),
-        )
-        .await);
-    let t = a["token"].as_str().unwrap().to_string();
-    ok(&srv
-        .post("/api/consent", Some(&t), &json!({ "agree": true }))
-        .await);
-    ok(&srv.post("/api/instructions", Some(&t), &json!({})).await);
-    let f = ok(&srv.post("/api/training", Some(&t), &json!({})).await);
+    let (t, f) = srv.enter("fuzz", json!({ "invite": "f" })).await;
     let id = f["episode"]["recording_id"].as_str().unwrap().to_string();
     let spec: EpisodeSpec = serde_json::from_value(f["episode"]["spec"].clone()).unwrap();
     let actions = &eps
@@ -669,7 +638,7 @@ async fn damaged_uploads_are_refused_and_store_nothing() {
         .find(|(e, _)| e.episode_id() == spec.episode_id())
         .unwrap()
         .1;
-    let chunks = play(&h, &spec, actions, &id);
+    let chunks = play_chunks(&h, &spec, actions, &id);
     let good = serde_json::to_vec(&chunks[0]).unwrap();
     let mut rng = rand_pcg::Pcg64Mcg::new(0x5eed);
     let mut accepted = 0;

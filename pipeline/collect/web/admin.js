@@ -6,18 +6,7 @@
   const $ = (id) => document.getElementById(id);
   const state = (window.homeseekAdmin = { ready: false });
   let token = sessionStorage.getItem("homeseek:admin") ?? "";
-  const api = async (path, body) => {
-    const init = { headers: { authorization: `Bearer ${token}` } };
-    if (body !== undefined) {
-      init.method = "POST";
-      init.headers["content-type"] = "application/json";
-      init.body = JSON.stringify(body);
-    }
-    const r = await fetch(path, init);
-    const j = await r.json();
-    if (!r.ok) throw Object.assign(new Error(j.error ?? r.status), { status: r.status });
-    return j;
-  };
+  const api = (path, body) => window.homeseekClient.apiCall(path, token, body);
   const fail = (e) => {
     $("error").textContent = e.message;
     $("error").hidden = false;

@@ -7,15 +7,7 @@
   const $ = (id) => document.getElementById(id);
   const id = decodeURIComponent(location.pathname.split("/").filter(Boolean)[1] ?? "");
   const token = sessionStorage.getItem("homeseek:admin") ?? "";
-  const api = async (path, body) => {
-    const init = { headers: { authorization: `Bearer ${token}` } };
-    if (body !== undefined) {
-      init.method = "POST";
-      init.headers["content-type"] = "application/json";
-      init.body = JSON.stringify(body);
-    }
-    return (await hc.fetchOk(path, init)).json();
-  };
+  const api = (path, body) => hc.apiCall(path, token, body);
   const facts = (row, validation) => {
     const dl = $("review-facts");
     dl.replaceChildren();

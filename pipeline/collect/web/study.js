@@ -14,15 +14,7 @@
   // What the browser tests read.
   const flowState = (window.homeseekFlow = { stage: "loading" });
 
-  const api = async (path, body) => {
-    const init = { headers: { authorization: `Bearer ${token}` } };
-    if (body !== undefined) {
-      init.method = "POST";
-      init.headers["content-type"] = "application/json";
-      init.body = JSON.stringify(body);
-    }
-    return (await hc.fetchOk(path, init)).json();
-  };
+  const api = (path, body) => hc.apiCall(path, token, body);
 
   const show = (id) => {
     for (const s of document.querySelectorAll("#flow > div")) s.hidden = s.id !== id;

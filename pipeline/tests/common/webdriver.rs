@@ -21,6 +21,39 @@ pub fn find() -> Option<(String, String)> {
     Some((browser.into(), driver.into()))
 }
 
+/// What a browser test needs: Chromium, its driver, and the client's wasm
+/// built beside the target folder of `exe` (the `homeseek` binary under
+/// test); or why it cannot run.
+pub fn prerequisites(exe: &str) -> Result<(String, String, std::path::PathBuf), String> {
+    let (browser, driver) =
+        find().ok_or("no chromium and chromedriver (apt-get install chromium chromium-driver)")?;
+    let wasm = std::path::Path::new(exe)
+        .parent()
+        .and_then(std::path::Path::parent)
+        .ok_or("the binary has no target folder")?
+        .join("wasm32-unknown-unknown/release/homeseek_client.wasm");
+    if !wasm.exists() {
+        return Err(format!(
+            "no {} (cargo build --release -p homeseek-client --target wasm32-unknown-unknown)",
+            wasm.display()
+        ));
+    }
+    Ok((browser, driver, wasm))
+}
+
+/// Says loudly that the browser test `what` skipped and why; under
+/// `CI=true` it fails instead.
+pub fn skip(what: &str, why: &str) {
+    if std::env::var("CI").as_deref() == Ok("true") {
+        panic!("{what} cannot run in CI: {why}");
+    }
+    eprintln!(
+        "\n!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!\n\
+         !!! SKIPPED {what}: {why}\n\
+         !!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!\n"
+    );
+}
+
 /// A headless Chromium session; the driver is killed on drop.
 pub struct Browser {
     driver: Child,

@@ -110,6 +110,35 @@ pub fn objectnav_episodes(
         .collect()
 }
 
+/// Plays `actions` (three turns on the spot first, 36 turns of 30°: the
+/// same path, long enough for several chunks) through the client's session
+/// as `recording_id`, 150 ms apart, and returns the chunks the page would
+/// upload (the last marked so when the actions end the episode).
+pub fn play_chunks(
+    h: &Home,
+    episode: &homeseek_client::EpisodeSpec,
+    actions: &[homeseek_tasks::Action],
+    recording_id: &str,
+) -> Vec<homeseek_client::Chunk> {
+    let mut s = homeseek_client::Session::start(
+        &h.ctx,
+        episode,
+        homeseek_client::RecordingHeader::new(recording_id, episode, &h.assets.hashes(), 0.0),
+    )
+    .unwrap();
+    let mut chunks = Vec::new();
+    let looks = [homeseek_tasks::Action::TurnLeft; 36];
+    for (k, &a) in looks.iter().chain(actions).enumerate() {
+        if s.done() {
+            break;
+        }
+        s.apply(a, (k + 1) as f64 * 150.0).unwrap();
+        chunks.extend(s.take_chunk());
+    }
+    chunks.extend(s.take_chunk());
+    chunks
+}
+
 /// A tiny HTTP/1.1 client for the server tests: one request per
 /// connection, the status and the body.
 pub mod http {
@@ -215,7 +244,7 @@ pub mod crowd {
     use std::sync::Arc;
     use std::time::{Duration, Instant};
 
-    use homeseek_client::{EpisodeSpec, RecordingHeader, Session};
+    use homeseek_client::EpisodeSpec;
     use homeseek_tasks::Action;
     use serde_json::{Value, json};
 
@@ -334,23 +363,7 @@ pub mod crowd {
                 .clone();
             let home = home.clone();
             let chunks = tokio::task::spawn_blocking(move || {
-                let mut s = Session::start(
-                    &home.ctx,
-                    &spec,
-                    RecordingHeader::new(id, &spec, &home.assets.hashes(), 0.0),
-                )
-                .unwrap();
-                let mut chunks = Vec::new();
-                let looks = [Action::TurnLeft; 36];
-                for (k, &a) in looks.iter().chain(&actions).enumerate() {
-                    if s.done() {
-                        break;
-                    }
-                    s.apply(a, (k + 1) as f64 * 140.0).unwrap();
-                    chunks.extend(s.take_chunk());
-                }
-                chunks.extend(s.take_chunk());
-                chunks
+                super::play_chunks(&home, &spec, &actions, &id)
             })
             .await
             .map_err(|e| e.to_string())?;
