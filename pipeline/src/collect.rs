@@ -27,6 +27,20 @@ pub enum CollectCommand {
     /// Write a study's approved demonstrations as a dataset (the layout
     /// `demos gen` writes), participants anonymised.
     Export(ExportArgs),
+    /// Print a study's review decisions as CSV, to approve and reject on
+    /// the platform (MTurk's batch columns: AssignmentId, WorkerId,
+    /// Approve, Reject).
+    Decisions(DecisionsArgs),
+}
+
+#[derive(Args)]
+pub struct DecisionsArgs {
+    /// The database: a SQLite file, or `postgres://...`.
+    #[arg(long, default_value = "collect.db")]
+    db: String,
+    /// The study.
+    #[arg(long)]
+    study: String,
 }
 
 #[derive(Args)]
@@ -132,6 +146,13 @@ pub fn run(c: CollectCommand) -> Result<()> {
         CollectCommand::Study(a) => rt.block_on(study(a)),
         CollectCommand::Serve(a) => rt.block_on(serve(a)),
         CollectCommand::Export(a) => rt.block_on(export(a)),
+        CollectCommand::Decisions(a) => rt.block_on(async {
+            let store = open(&a.db).await?;
+            let csv = store.decisions_csv(&a.study).await?;
+            store.close().await;
+            print!("{csv}");
+            Ok(())
+        }),
     }
 }
 

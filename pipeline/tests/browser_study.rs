@@ -128,6 +128,8 @@ fn an_mturk_worker_goes_from_consent_to_the_submit_form() {
         "hm-pilot",
         "--episodes",
         &s(&eps),
+        "--per-session",
+        "2",
     ]);
     assert!(ok, "{err}");
     let mut child = Command::new(env!("CARGO_BIN_EXE_homeseek"))
@@ -152,7 +154,7 @@ fn an_mturk_worker_goes_from_consent_to_the_submit_form() {
             break r.split('/').next().unwrap().parse().unwrap();
         }
     };
-    let _server = Server(child);
+    let server = Server(child);
 
     // Every episode's plan, computed natively: the server picks which.
     let scene = load_scene(
@@ -196,21 +198,34 @@ fn an_mturk_worker_goes_from_consent_to_the_submit_form() {
         b.tap("a");
     }
     submit(&b);
-    stage(&b, "task");
-    ready(&b);
-    let spec: EpisodeSpec =
-        serde_json::from_value(b.eval("return window.homeseekFlow.flow.episode.spec", json!([])))
-            .unwrap();
-    let keys = plan(&spec);
-    for (k, &a) in keys.iter().enumerate() {
-        b.tap(key(a));
+    // Two episodes, each played by key presses to a successful Submit;
+    // the page reloads after each is saved and the server gives the next.
+    let mut played = Vec::new();
+    for n in 0..2 {
         b.wait_for(
-            &format!("action {k}"),
-            &format!("return (window.homeseek.actions ?? 0) >= {}", k + 1),
-            Duration::from_secs(20),
+            &format!("task episode {n}"),
+            &format!(
+                "return window.homeseekFlow && window.homeseekFlow.stage === 'task' && window.homeseekFlow.flow.done === {n}"
+            ),
+            Duration::from_secs(60),
         );
+        ready(&b);
+        let spec: EpisodeSpec = serde_json::from_value(
+            b.eval("return window.homeseekFlow.flow.episode.spec", json!([])),
+        )
+        .unwrap();
+        let keys = plan(&spec);
+        for (k, &a) in keys.iter().enumerate() {
+            b.tap(key(a));
+            b.wait_for(
+                &format!("action {k}"),
+                &format!("return (window.homeseek.actions ?? 0) >= {}", k + 1),
+                Duration::from_secs(20),
+            );
+        }
+        submit(&b);
+        played.push(spec);
     }
-    submit(&b);
     stage(&b, "feedback");
     b.click("input[name=difficulty][value='2']");
     b.click("input[name=controls][value=yes]");
@@ -231,56 +246,81 @@ fn an_mturk_worker_goes_from_consent_to_the_submit_form() {
         std::fs::write(Path::new(&shots).join("study_done.png"), b.screenshot()).unwrap();
     }
 
-    // One submission, the study episode's, validated by replay; the
+    // Two submissions, the study episodes', validated by replay; the
     // practice left nothing.
-    let mut row = Value::Null;
+    let mut rows = Vec::new();
     for _ in 0..300 {
         let l = admin_get(port, "/api/admin/submissions?study=hm-pilot");
-        assert_eq!(l["submissions"].as_array().unwrap().len(), 1, "{l}");
-        row = l["submissions"][0].clone();
-        if row["validation"] != "pending" {
+        rows = l["submissions"].as_array().unwrap().clone();
+        assert_eq!(rows.len(), 2, "{l}");
+        if rows.iter().all(|r| r["validation"] != "pending") {
             break;
         }
         std::thread::sleep(Duration::from_millis(100));
     }
-    assert_eq!(row["validation"], "valid", "{row}");
-    assert_eq!(row["success"], true);
-    assert_eq!(row["participant"], "mturk:A1BROWSER");
-    assert_eq!(row["episode_id"], spec.episode_id());
+    for r in &rows {
+        assert_eq!(r["validation"], "valid", "{r}");
+        assert_eq!(r["success"], true);
+        assert_eq!(r["participant"], "mturk:A1BROWSER");
+    }
+    let mut ids: Vec<&str> = played.iter().map(|e| e.episode_id()).collect();
+    let mut seen: Vec<&str> = rows
+        .iter()
+        .map(|r| r["episode_id"].as_str().unwrap())
+        .collect();
+    ids.sort_unstable();
+    seen.sort_unstable();
+    assert_eq!(ids, seen, "two different episodes");
 
-    // The review page replays it beside the map.
+    // The review page replays each beside the map: one approved, one
+    // rejected with a reason.
     b.goto(&format!("http://127.0.0.1:{port}/admin"));
     b.eval(
         &format!("sessionStorage.setItem('homeseek:admin', '{ADMIN}')"),
         json!([]),
     );
-    b.goto(&format!(
-        "http://127.0.0.1:{port}/review/{}",
-        row["recording_id"].as_str().unwrap()
-    ));
-    ready(&b);
-    let facts = b.eval(
-        "return document.getElementById('review-facts').textContent",
-        json!([]),
-    );
-    assert!(
-        facts.as_str().unwrap().contains("mturk:A1BROWSER"),
-        "{facts}"
-    );
-    b.click("#approve");
-    b.wait_for(
-        "the approval",
-        "return document.getElementById('review-status').textContent === 'Saved.'",
-        Duration::from_secs(10),
-    );
-    if let Ok(shots) = std::env::var("HOMESEEK_SCREENSHOTS") {
-        std::fs::write(Path::new(&shots).join("review.png"), b.screenshot()).unwrap();
+    for (k, r) in rows.iter().enumerate() {
+        b.goto(&format!(
+            "http://127.0.0.1:{port}/review/{}",
+            r["recording_id"].as_str().unwrap()
+        ));
+        ready(&b);
+        let facts = b.eval(
+            "return document.getElementById('review-facts').textContent",
+            json!([]),
+        );
+        assert!(
+            facts.as_str().unwrap().contains("mturk:A1BROWSER"),
+            "{facts}"
+        );
+        if k == 0 {
+            b.click("#approve");
+        } else {
+            b.eval(
+                "document.getElementById('review-reason').value = 'wandered before finding it'",
+                json!([]),
+            );
+            b.click("#reject");
+        }
+        b.wait_for(
+            "the decision",
+            "return document.getElementById('review-status').textContent === 'Saved.'",
+            Duration::from_secs(10),
+        );
+        if k == 0
+            && let Ok(shots) = std::env::var("HOMESEEK_SCREENSHOTS")
+        {
+            std::fs::write(Path::new(&shots).join("review.png"), b.screenshot()).unwrap();
+        }
     }
     let l = admin_get(
         port,
-        "/api/admin/submissions?study=hm-pilot&review=approved",
+        "/api/admin/submissions?study=hm-pilot&review=rejected",
     );
-    assert_eq!(l["submissions"].as_array().unwrap().len(), 1);
+    assert_eq!(
+        l["submissions"][0]["review_reason"],
+        "wandered before finding it"
+    );
 
     // The list and the dashboard (the token kept from before).
     b.goto(&format!("http://127.0.0.1:{port}/admin"));
@@ -293,8 +333,48 @@ fn an_mturk_worker_goes_from_consent_to_the_submit_form() {
         "const a = window.homeseekAdmin; return [a.submissions.length, a.dashboard.submitted, a.participants[0].approved, document.querySelectorAll('#submissions tr').length]",
         json!([]),
     );
-    assert_eq!(seen, json!([1, 1, 1, 2]), "one row under the header");
+    assert_eq!(seen, json!([2, 2, 1, 3]), "two rows under the header");
     if let Ok(shots) = std::env::var("HOMESEEK_SCREENSHOTS") {
         std::fs::write(Path::new(&shots).join("admin.png"), b.screenshot()).unwrap();
     }
+    drop(b);
+    drop(server);
+
+    // The approved one exported, and a tiny policy trained on it.
+    let out = dir.join("human_demos");
+    let (ok, text, err) = homeseek(&[
+        "collect",
+        "export",
+        "--db",
+        &s(&db),
+        "--study",
+        "hm-pilot",
+        "--out",
+        &s(&out),
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        text.starts_with("1 approved objectnav demonstrations"),
+        "{text}"
+    );
+    let policy = homeseek_experiment::Preset::Tiny
+        .text()
+        .split("[policy]")
+        .nth(1)
+        .unwrap();
+    let cfg = dir.join("train.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "demos = {:?}\nsplit = \"train\"\nscenes = {:?}\nout = {:?}\nepochs = 1\n\n[policy]{policy}",
+            s(&out),
+            s(&scenes),
+            s(&dir.join("job"))
+        ),
+    )
+    .unwrap();
+    let (ok, text, err) = homeseek(&["train", "--config", &s(&cfg), "--json"]);
+    assert!(ok, "{err}");
+    let summary: Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(summary["trajectories"], 1);
 }

@@ -293,6 +293,17 @@ fn a_study_survives_a_killed_server_and_its_export_trains_a_policy() {
     );
     drop(srv);
 
+    // The decisions, for the platform.
+    let (ok_, csv, err) = homeseek(&["collect", "decisions", "--db", p(&db), "--study", "s1"]);
+    assert!(ok_, "{err}");
+    assert_eq!(
+        csv.lines().collect::<Vec<_>>(),
+        [
+            "Platform,WorkerId,AssignmentId,Recording,Approve,Reject",
+            &format!("mturk,A1TESTWORKER,3ASSIGN,{rec_id},x,"),
+        ]
+    );
+
     // Export, then train on it.
     let out = dir.join("human_demos");
     let (ok_, text, err) = homeseek(&[

@@ -1,15 +1,17 @@
-//! The collection server under a crowd: N participants (200 by default)
-//! arrive at once over loopback and each goes through the whole visit
-//! (arrival, consent, instructions, practice, one episode uploaded chunk by
-//! chunk, feedback), on SQLite and, when `HOMESEEK_TEST_POSTGRES` names a
-//! server, PostgreSQL. Prints each endpoint's latency percentiles and how
-//! long validation by replay took to catch up.
+//! The collection server under a crowd, over loopback, on SQLite and, when
+//! `HOMESEEK_TEST_POSTGRES` names a server, PostgreSQL: N participants each
+//! go through whole visits (arrival, consent, instructions, practice, their
+//! episodes uploaded chunk by chunk, feedback). Prints each endpoint's
+//! latency percentiles, checks that every chunk was stored exactly once, and
+//! how long validation by replay took to catch up.
 //!
 //! `cargo run --release -p homeseek-collect --example load -- [participants]
-//! [ms between two chunks] [seconds over which the crowd arrives]`: by
-//! default 200 participants arriving over 20 s, a chunk every 4 s as a
-//! person playing at ObjectNav's 7 steps a second uploads them; `200 0 0` is
-//! the stress case, everyone at once with no pause.
+//! [ms between two chunks] [seconds over which the crowd arrives] [turns on
+//! the spot before each path] [episodes each]`. The default is the issue's
+//! target: 200 participants at once, each uploading a chunk a second for
+//! about a minute (4 episodes of about 450 steps). `200 4000 20 36 1` is a
+//! crowd as people make one (arrivals spread over 20 s, a chunk every 4 s);
+//! `200 0 0 36 1` is everyone at once with no pause.
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -32,8 +34,10 @@ fn pct(v: &mut [Duration], p: f64) -> f64 {
 async fn main() {
     let args: Vec<String> = std::env::args().collect();
     let n: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(200);
-    let pace = Duration::from_millis(args.get(2).and_then(|a| a.parse().ok()).unwrap_or(4000));
-    let ramp = Duration::from_secs_f64(args.get(3).and_then(|a| a.parse().ok()).unwrap_or(20.0));
+    let pace = Duration::from_millis(args.get(2).and_then(|a| a.parse().ok()).unwrap_or(1000));
+    let ramp = Duration::from_secs_f64(args.get(3).and_then(|a| a.parse().ok()).unwrap_or(0.0));
+    let looks: usize = args.get(4).and_then(|a| a.parse().ok()).unwrap_or(360);
+    let each: i64 = args.get(5).and_then(|a| a.parse().ok()).unwrap_or(4);
     let h = Arc::new(common::home());
     let eps = common::objectnav_episodes(&h, 51);
     let solutions: common::crowd::Solutions = eps
@@ -52,7 +56,8 @@ async fn main() {
         store
             .create_study(
                 &StudySpec {
-                    quota: n.div_ceil(specs.len()) as i64,
+                    quota: (n as i64 * each + specs.len() as i64 - 1) / specs.len() as i64,
+                    per_session: each,
                     training: Some(eps[0].0.clone()),
                     ..StudySpec::new("load")
                 },
@@ -85,8 +90,16 @@ async fn main() {
             let (h, solutions) = (h.clone(), solutions.clone());
             crowd.spawn(async move {
                 tokio::time::sleep(start).await;
-                common::crowd::participant(addr, "load".into(), format!("p{k}"), h, solutions, pace)
-                    .await
+                common::crowd::participant(
+                    addr,
+                    "load".into(),
+                    format!("p{k}"),
+                    h,
+                    solutions,
+                    pace,
+                    looks,
+                )
+                .await
             });
         }
         let mut by: BTreeMap<&str, Vec<Duration>> = BTreeMap::new();
@@ -115,9 +128,25 @@ async fn main() {
             tokio::time::sleep(Duration::from_millis(100)).await;
         }
         let validated = t0.elapsed();
+        // Every chunk acknowledged is stored once: as many rows as chunk
+        // requests answered 200 (the simulated pages send each once).
+        let (stored, submissions) = c.store().counts().await.unwrap();
+        let acked = by.get("chunk").map_or(0, Vec::len) as i64;
+        assert_eq!(stored, acked, "chunks stored vs acknowledged");
+        assert_eq!(submissions, played as i64);
+        let invalid = c
+            .store()
+            .submissions(&Filter {
+                validation: Some("invalid".into()),
+                limit: Some(1000),
+                ..Filter::default()
+            })
+            .await
+            .unwrap()
+            .len();
         let mut all: Vec<Duration> = by.values().flatten().copied().collect();
         println!(
-            "{backend}: {n} participants arriving over {:.0} s, a chunk every {:.1} s: {played} episodes, {} requests in {:.1} s; all validated after {:.1} s",
+            "{backend}: {n} participants arriving over {:.0} s, a chunk every {:.1} s: {played} episodes ({invalid} invalid), {stored} chunks stored once each, {} requests in {:.1} s; all validated after {:.1} s",
             ramp.as_secs_f64(),
             pace.as_secs_f64(),
             all.len(),

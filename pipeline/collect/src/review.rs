@@ -465,6 +465,76 @@ impl Store {
             .collect()
     }
 
+    /// Every reviewed submission of `study` as a line of CSV for the
+    /// platform, with a header: the platform, the participant's id there,
+    /// the platform's session (MTurk's assignment, Prolific's session), the
+    /// recording, `approve` or `reject`, and the reason. The columns
+    /// `AssignmentId`, `WorkerId`, `Approve` and `Reject` are named as
+    /// MTurk's batch results name them (an `x` under `Approve`, the reason
+    /// under `Reject`).
+    pub async fn decisions_csv(&self, study: &str) -> Result<String, CollectError> {
+        let rows = sqlx::query(
+            "SELECT v.arrival, s.recording_id, s.review, s.review_reason FROM submissions s JOIN assignments a ON a.assignment_id = s.recording_id JOIN sessions v ON v.session_id = a.session_id WHERE a.study_id = $1 AND s.review <> 'unreviewed' ORDER BY s.recording_id",
+        )
+        .bind(study)
+        .fetch_all(&self.pool)
+        .await?;
+        let field = |v: &str| {
+            if v.contains([',', '"', '\n', '\r']) {
+                format!("\"{}\"", v.replace('"', "\"\""))
+            } else {
+                v.to_string()
+            }
+        };
+        let mut out = String::from("Platform,WorkerId,AssignmentId,Recording,Approve,Reject\n");
+        for r in rows {
+            let arrival: String = r.try_get(0)?;
+            let arrival: crate::participant::Arrival = serde_json::from_str(&arrival)
+                .map_err(|e| CollectError::Refused(format!("stored arrival: {e}")))?;
+            let (platform, who, session) = match &arrival {
+                crate::participant::Arrival::MTurk {
+                    worker_id,
+                    assignment_id,
+                    ..
+                } => (
+                    "mturk",
+                    worker_id.clone(),
+                    assignment_id.clone().unwrap_or_default(),
+                ),
+                crate::participant::Arrival::Prolific {
+                    participant_id,
+                    session_id,
+                    ..
+                } => ("prolific", participant_id.clone(), session_id.clone()),
+                crate::participant::Arrival::Invite { code } => {
+                    ("invite", code.clone(), String::new())
+                }
+            };
+            let recording: String = r.try_get(1)?;
+            let review: String = r.try_get(2)?;
+            let reason: Option<String> = r.try_get(3)?;
+            let (approve, reject) = if review == "approved" {
+                ("x".to_string(), String::new())
+            } else {
+                (String::new(), reason.unwrap_or_else(|| "rejected".into()))
+            };
+            out += &[
+                platform.to_string(),
+                who,
+                session,
+                recording,
+                approve,
+                reject,
+            ]
+            .iter()
+            .map(|v| field(v))
+            .collect::<Vec<_>>()
+            .join(",");
+            out.push('\n');
+        }
+        Ok(out)
+    }
+
     /// The export salt of `study`.
     pub(crate) async fn study_salt(&self, study: &str) -> Result<String, CollectError> {
         sqlx::query("SELECT salt FROM studies WHERE study_id = $1")

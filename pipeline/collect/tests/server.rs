@@ -509,6 +509,21 @@ async fn hostile_requests_are_refused_with_a_reason() {
         .await
         .unwrap();
     assert_eq!(r.status, 413);
+    // A gzip bomb is refused before anything inflates it.
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+    std::io::Write::write_all(&mut gz, &vec![b' '; 64 << 20]).unwrap();
+    let bomb = gz.finish().unwrap();
+    let r = common::http::request_with(
+        srv.addr,
+        "POST",
+        "/api/chunks",
+        Some("t"),
+        Some(&bomb),
+        "Content-Encoding: gzip\r\n",
+    )
+    .await
+    .unwrap();
+    assert_eq!(r.status, 415, "{}", String::from_utf8_lossy(&r.body));
     // Scene files by name only.
     for path in [
         "/data/scenes/..%2F..%2Fetc/passwd",
@@ -566,6 +581,7 @@ async fn a_crowd_at_once_gets_each_episode_at_most_its_quota_times() {
                 h.clone(),
                 solutions.clone(),
                 Duration::ZERO,
+                36,
             ));
         }
         let mut played = 0;
@@ -697,4 +713,96 @@ async fn damaged_uploads_are_refused_and_store_nothing() {
             .is_none()
     );
     srv.stop().await.store().close().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_pick_and_place_study_collects_validates_and_exports() {
+    use homeseek_tasks::{
+        PickPlaceEnv, PickPlaceGenParams, TaskKind, pickplace_dataset, pickplace_shortest_path_demo,
+    };
+    let h = home();
+    let url = databases("server-pp").await.remove(0);
+    let store = Store::open(&url).await.unwrap();
+    let mut rng = rand_pcg::Pcg64Mcg::new(5);
+    let d = pickplace_dataset(
+        &h.ctx.scene,
+        &h.ctx.nav,
+        &format!("homeseek/{}.glb", h.assets.name),
+        6,
+        &PickPlaceGenParams::default(),
+        &mut rng,
+    )
+    .unwrap();
+    let mut blind = TaskConfig::pickplace();
+    blind.sensor.rgb = false;
+    blind.sensor.depth = false;
+    let mut env = PickPlaceEnv::new(&h.ctx, blind).unwrap();
+    let (episode, actions) = d
+        .episodes
+        .into_iter()
+        .find_map(|e| {
+            let demo = pickplace_shortest_path_demo(&mut env, &e).ok()?;
+            (demo.metrics.success == 1.0).then(|| {
+                let a: Vec<Action> = demo.episode.reference_replay.unwrap()[1..]
+                    .iter()
+                    .map(|s| TaskKind::PickPlace.action_by_name(&s.action).unwrap())
+                    .collect();
+                (EpisodeSpec::PickPlace(e), a)
+            })
+        })
+        .expect("a solvable Pick-and-Place episode");
+    // No practice episode: the instructions lead straight to the task.
+    store
+        .create_study(&StudySpec::new("pp"), std::slice::from_ref(&episode))
+        .await
+        .unwrap();
+    let srv = Server::start(store, &h, RateLimit::default()).await;
+    let (t, f) = srv.enter("pp", json!({ "invite": "pp1" })).await;
+    assert_eq!(f["stage"], "task");
+    assert_eq!(f["task"], "pickplace");
+    let id = f["episode"]["recording_id"].as_str().unwrap().to_string();
+    let mut s = homeseek_client::Session::start(
+        &h.ctx,
+        &episode,
+        homeseek_client::RecordingHeader::new(id.as_str(), &episode, &h.assets.hashes(), 0.0),
+    )
+    .unwrap();
+    let mut chunks = Vec::new();
+    for (k, &a) in actions.iter().enumerate() {
+        if s.done() {
+            break;
+        }
+        s.apply(a, (k + 1) as f64 * 50.0).unwrap();
+        chunks.extend(s.take_chunk());
+    }
+    chunks.extend(s.take_chunk());
+    assert!(chunks.len() >= 2 && chunks.last().unwrap().last);
+    for c in &chunks {
+        ok(&srv
+            .post("/api/chunks", Some(&t), &serde_json::to_value(c).unwrap())
+            .await);
+    }
+    assert_eq!(
+        until_validated(srv.collector.store(), &id).await,
+        homeseek_collect::Validation::Valid
+    );
+    ok(&srv
+        .post(
+            "/api/admin/review",
+            Some(ADMIN),
+            &json!({ "ids": [id], "decision": "approve" }),
+        )
+        .await);
+    let collector = srv.stop().await;
+    let export = collector.store().export("pp").await.unwrap();
+    assert_eq!(export.task, homeseek_client::Task::PickPlace);
+    let d = homeseek_tasks::PickPlaceDataset::from_json_gz(&export.content[0].1, "export").unwrap();
+    let steps = d.episodes[0].reference_replay.as_ref().unwrap();
+    assert!(
+        steps
+            .iter()
+            .any(|s| s.extra.get("is_grab_action") == Some(&json!(true))),
+        "the grab is in the export"
+    );
+    collector.store().close().await;
 }

@@ -1,4 +1,5 @@
-//! Rate limiting: a token bucket per client, where a client is its session
+//! What every request passes first: no compressed bodies, then rate
+//! limiting: a token bucket per client, where a client is its session
 //! token when it sends one (a crowd behind one address, a lab's NAT, each
 //! get their own bucket) and its address otherwise. The table is bounded:
 //! idle buckets are dropped when it fills.
@@ -91,6 +92,19 @@ pub(crate) async fn middleware(
             None => "a:local".to_string(),
         },
     };
+    // Uploads are plain JSON: a compressed body could inflate to anything,
+    // so none is taken (the size limit holds the bytes as sent).
+    if req
+        .headers()
+        .get(header::CONTENT_ENCODING)
+        .is_some_and(|v| v.as_bytes() != b"identity")
+    {
+        return ApiError::new(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "compressed request bodies are not accepted: send plain JSON",
+        )
+        .into_response();
+    }
     if !c.limiter.take(&key, Instant::now()) {
         let mut r = ApiError::new(
             StatusCode::TOO_MANY_REQUESTS,

@@ -120,6 +120,18 @@ pub fn play_chunks(
     actions: &[homeseek_tasks::Action],
     recording_id: &str,
 ) -> Vec<homeseek_client::Chunk> {
+    play_looking(h, episode, actions, recording_id, 36)
+}
+
+/// [`play_chunks`] with `looks` turns on the spot first (a multiple of 12
+/// keeps ObjectNav's path).
+pub fn play_looking(
+    h: &Home,
+    episode: &homeseek_client::EpisodeSpec,
+    actions: &[homeseek_tasks::Action],
+    recording_id: &str,
+    looks: usize,
+) -> Vec<homeseek_client::Chunk> {
     let mut s = homeseek_client::Session::start(
         &h.ctx,
         episode,
@@ -127,7 +139,7 @@ pub fn play_chunks(
     )
     .unwrap();
     let mut chunks = Vec::new();
-    let looks = [homeseek_tasks::Action::TurnLeft; 36];
+    let looks = vec![homeseek_tasks::Action::TurnLeft; looks];
     for (k, &a) in looks.iter().chain(actions).enumerate() {
         if s.done() {
             break;
@@ -172,8 +184,21 @@ pub mod http {
         token: Option<&str>,
         body: Option<&[u8]>,
     ) -> std::io::Result<Reply> {
+        request_with(addr, method, path, token, body, "").await
+    }
+
+    /// [`request`] with more header lines (each ending in `\r\n`).
+    pub async fn request_with(
+        addr: std::net::SocketAddr,
+        method: &str,
+        path: &str,
+        token: Option<&str>,
+        body: Option<&[u8]>,
+        extra: &str,
+    ) -> std::io::Result<Reply> {
         let mut s = tokio::net::TcpStream::connect(addr).await?;
-        let mut head = format!("{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n");
+        let mut head =
+            format!("{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n{extra}");
         if let Some(t) = token {
             head += &format!("Authorization: Bearer {t}\r\n");
         }
@@ -299,6 +324,7 @@ pub mod crowd {
         home: Arc<Home>,
         solutions: Arc<Solutions>,
         pace: Duration,
+        looks: usize,
     ) -> Result<(Timings, usize), String> {
         let mut t = Vec::new();
         let a = call(
@@ -363,7 +389,7 @@ pub mod crowd {
                 .clone();
             let home = home.clone();
             let chunks = tokio::task::spawn_blocking(move || {
-                super::play_chunks(&home, &spec, &actions, &id)
+                super::play_looking(&home, &spec, &actions, &id, looks)
             })
             .await
             .map_err(|e| e.to_string())?;
