@@ -40,11 +40,7 @@ async fn main() {
     let each: i64 = args.get(5).and_then(|a| a.parse().ok()).unwrap_or(4);
     let h = Arc::new(common::home());
     let eps = common::objectnav_episodes(&h, 51);
-    let solutions: common::crowd::Solutions = eps
-        .iter()
-        .map(|(e, a)| (e.episode_id().to_string(), a.clone()))
-        .collect();
-    let solutions = Arc::new(solutions);
+    let plays = Arc::new(common::crowd::plays(&h, &eps, looks));
     for url in common::databases("load").await {
         let backend = if url.starts_with("sqlite") {
             "SQLite"
@@ -87,19 +83,10 @@ async fn main() {
         let mut crowd = tokio::task::JoinSet::new();
         for k in 0..n {
             let start = ramp.mul_f64(k as f64 / n as f64);
-            let (h, solutions) = (h.clone(), solutions.clone());
+            let plays = plays.clone();
             crowd.spawn(async move {
                 tokio::time::sleep(start).await;
-                common::crowd::participant(
-                    addr,
-                    "load".into(),
-                    format!("p{k}"),
-                    h,
-                    solutions,
-                    pace,
-                    looks,
-                )
-                .await
+                common::crowd::participant(addr, "load".into(), format!("p{k}"), plays, pace).await
             });
         }
         let mut by: BTreeMap<&str, Vec<Duration>> = BTreeMap::new();

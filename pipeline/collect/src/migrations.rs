@@ -120,6 +120,13 @@ pub(crate) const MIGRATIONS: &[(i64, &[&str])] = &[
             "ALTER TABLE submissions ADD COLUMN review TEXT NOT NULL DEFAULT 'unreviewed'",
             "ALTER TABLE submissions ADD COLUMN review_reason TEXT",
             "ALTER TABLE submissions ADD COLUMN reviewed_ms BIGINT",
+            // The episode a recording's chunks are for: a submission is its
+            // chunks assembled under it, so the assembled recording is not
+            // stored twice (`submissions.recording` stays empty from here on).
+            "ALTER TABLE recordings ADD COLUMN episode TEXT",
+            // The chunk marked last, once it is in: until then no chunk can
+            // complete the recording, and none may follow it.
+            "ALTER TABLE recordings ADD COLUMN last_seq BIGINT",
             // Server-wide settings: the token secret, the admin token.
             "CREATE TABLE settings (name TEXT PRIMARY KEY, value TEXT NOT NULL)",
         ],

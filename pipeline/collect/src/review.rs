@@ -452,17 +452,17 @@ impl Store {
     /// order they were submitted.
     pub async fn approved(&self, study: &str) -> Result<Vec<(Recording, String)>, CollectError> {
         let rows = sqlx::query(sqlx::AssertSqlSafe(format!(
-            "SELECT s.recording, a.participant {FROM} WHERE a.study_id = $1 AND s.review = 'approved' ORDER BY r.submitted_ms, s.recording_id"
+            "SELECT s.recording_id, s.recording, a.participant {FROM} WHERE a.study_id = $1 AND s.review = 'approved' ORDER BY r.submitted_ms, s.recording_id"
         )))
         .bind(study)
         .fetch_all(&self.pool)
         .await?;
-        rows.iter()
-            .map(|r| {
-                let text: String = r.try_get(0)?;
-                Ok((Recording::from_json(text.as_bytes())?, r.try_get(1)?))
-            })
-            .collect()
+        let mut out = Vec::with_capacity(rows.len());
+        for r in rows {
+            let (id, text): (String, String) = (r.try_get(0)?, r.try_get(1)?);
+            out.push((self.recording(&id, &text).await?, r.try_get(2)?));
+        }
+        Ok(out)
     }
 
     /// Every reviewed submission of `study` as a line of CSV for the

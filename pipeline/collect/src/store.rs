@@ -12,7 +12,7 @@
 //!   awaiting validation; if it does not assemble, that chunk is refused and
 //!   nothing changes. There is never a partial submission.
 
-use homeseek_client::{Chunk, EpisodeSpec, Recording, RecordingHeader};
+use homeseek_client::{Chunk, EpisodeSpec, Recording};
 use sqlx::any::{AnyPoolOptions, install_default_drivers};
 use sqlx::{AnyPool, Row};
 use tokio::sync::Mutex;
@@ -182,101 +182,157 @@ impl Store {
         let body = serde_json::to_string(chunk).expect("a chunk serialises");
         let _w = self.write.lock().await;
         let mut tx = self.pool.begin().await?;
-        let row = sqlx::query("SELECT header, state FROM recordings WHERE recording_id = $1")
-            .bind(id)
-            .fetch_optional(&mut *tx)
-            .await?;
-        let submitted = match row {
+        let row =
+            sqlx::query("SELECT header, state, last_seq FROM recordings WHERE recording_id = $1")
+                .bind(id)
+                .fetch_optional(&mut *tx)
+                .await?;
+        let (submitted, mut last_seq) = match row {
             None => {
                 sqlx::query(
-                    "INSERT INTO recordings (recording_id, task, episode_id, header, state, created_ms) VALUES ($1, $2, $3, $4, 'uploading', $5)",
+                    "INSERT INTO recordings (recording_id, task, episode_id, header, state, created_ms, episode) VALUES ($1, $2, $3, $4, 'uploading', $5, $6)",
                 )
                 .bind(id)
                 .bind(h.task.name())
                 .bind(h.episode_id.as_str())
                 .bind(header.as_str())
                 .bind(now_ms())
+                .bind(serde_json::to_string(&episode.without_replay()).expect("an episode serialises"))
                 .execute(&mut *tx)
                 .await?;
-                false
+                (false, None)
             }
             Some(r) => {
+                // Stored as this build serialises a header: the same
+                // header is the same text.
                 let have: String = r.try_get(0)?;
-                let state: String = r.try_get(1)?;
-                let first: RecordingHeader = serde_json::from_str(&have)
-                    .map_err(|e| CollectError::Refused(format!("stored header: {e}")))?;
-                if first != *h {
+                if have != header {
                     return Err(conflict(format!(
                         "chunk {} has another header than the recording's first chunk",
                         chunk.seq
                     )));
                 }
-                state == "submitted"
+                let state: String = r.try_get(1)?;
+                let last: Option<i64> = r.try_get(2)?;
+                (state == "submitted", last)
             }
         };
-        let held = sqlx::query("SELECT body FROM chunks WHERE recording_id = $1 AND seq = $2")
-            .bind(id)
-            .bind(i64::from(chunk.seq))
-            .fetch_optional(&mut *tx)
-            .await?;
-        if let Some(r) = held {
-            let have: String = r.try_get(0)?;
-            return if have == body {
+        let seq = i64::from(chunk.seq);
+        let held = || {
+            sqlx::query("SELECT body FROM chunks WHERE recording_id = $1 AND seq = $2")
+                .bind(id)
+                .bind(seq)
+        };
+        let again = |have: String| {
+            if have == body {
                 Ok(Stored::Duplicate)
             } else {
                 Err(conflict(format!(
                     "chunk {} was already received with other content",
                     chunk.seq
                 )))
+            }
+        };
+        if submitted {
+            return match held().fetch_optional(&mut *tx).await? {
+                Some(r) => again(r.try_get(0)?),
+                None => Err(conflict(format!(
+                    "chunk {} arrived after the recording was submitted",
+                    chunk.seq
+                ))),
             };
         }
-        if submitted {
-            return Err(conflict(format!(
-                "chunk {} arrived after the recording was submitted",
-                chunk.seq
-            )));
+        match last_seq {
+            Some(last) if chunk.last && last != seq => {
+                return Err(conflict(format!(
+                    "chunk {seq} is marked last, but chunk {last} already was"
+                )));
+            }
+            Some(last) if seq > last => {
+                return Err(conflict(format!(
+                    "chunk {seq} comes after the last chunk, {last}"
+                )));
+            }
+            _ => {}
         }
-        sqlx::query(
-            "INSERT INTO chunks (recording_id, seq, first_step, steps, last, body) VALUES ($1, $2, $3, $4, $5, $6)",
+        let inserted = sqlx::query(
+            "INSERT INTO chunks (recording_id, seq, first_step, steps, last, body) VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT (recording_id, seq) DO NOTHING",
         )
         .bind(id)
-        .bind(i64::from(chunk.seq))
+        .bind(seq)
         .bind(i64::from(chunk.first_step))
         .bind(chunk.steps.len() as i64)
         .bind(i64::from(chunk.last))
         .bind(body.as_str())
         .execute(&mut *tx)
         .await?;
-        // Complete when the chunks are 0..=n with n the one marked last.
-        let r = sqlx::query(
-            "SELECT COUNT(*), COALESCE(MAX(seq), -1), COALESCE(MAX(CASE WHEN last = 1 THEN seq ELSE -1 END), -1) FROM chunks WHERE recording_id = $1",
-        )
-        .bind(id)
-        .fetch_one(&mut *tx)
-        .await?;
-        let (count, max, last): (i64, i64, i64) = (r.try_get(0)?, r.try_get(1)?, r.try_get(2)?);
-        if last < 0 || max != last || count != last + 1 {
+        if inserted.rows_affected() == 0 {
+            let have: String = held()
+                .fetch_optional(&mut *tx)
+                .await?
+                .ok_or_else(|| conflict(format!("chunk {seq} vanished")))?
+                .try_get(0)?;
+            return again(have);
+        }
+        if chunk.last {
+            sqlx::query("UPDATE recordings SET last_seq = $1 WHERE recording_id = $2")
+                .bind(seq)
+                .bind(id)
+                .execute(&mut *tx)
+                .await?;
+            last_seq = Some(seq);
+        }
+        // Complete when the chunks are 0..=n with n the one marked last;
+        // until the last one is known nothing can be.
+        let Some(last) = last_seq else {
+            tx.commit().await?;
+            return Ok(Stored::Partial);
+        };
+        let r = sqlx::query("SELECT COUNT(*), MAX(seq) FROM chunks WHERE recording_id = $1")
+            .bind(id)
+            .fetch_one(&mut *tx)
+            .await?;
+        let (count, max): (i64, i64) = (r.try_get(0)?, r.try_get(1)?);
+        if max != last || count != last + 1 {
             tx.commit().await?;
             return Ok(Stored::Partial);
         }
-        let rows = sqlx::query("SELECT body FROM chunks WHERE recording_id = $1 ORDER BY seq")
-            .bind(id)
-            .fetch_all(&mut *tx)
-            .await?;
-        let mut chunks = Vec::with_capacity(rows.len());
-        for r in rows {
-            let text: String = r.try_get(0)?;
-            chunks.push(Chunk::from_json(text.as_bytes())?);
-        }
         // A recording that does not assemble refuses its completing chunk:
-        // the transaction rolls back, nothing partial is kept.
-        let recording = Recording::assemble(episode, &chunks)?;
-        sqlx::query(
-            "INSERT INTO submissions (recording_id, recording, steps, validation) VALUES ($1, $2, $3, 'pending')",
+        // the transaction rolls back, nothing partial is kept. Assembling
+        // asks only what the columns hold (every chunk repeats the first
+        // one's header, checked as it came): numbered 0 to n, each starting
+        // where the one before ended, only the last marked so. The bodies
+        // stay as they are; a submission is read back by assembling them
+        // (`Store::recording`), outside this lock.
+        let rows = sqlx::query(
+            "SELECT seq, first_step, steps, last FROM chunks WHERE recording_id = $1 ORDER BY seq",
         )
         .bind(id)
-        .bind(recording.to_json())
-        .bind(recording.steps().len() as i64)
+        .fetch_all(&mut *tx)
+        .await?;
+        let mut total = 0i64;
+        for (i, r) in rows.iter().enumerate() {
+            let (seq, first, steps, is_last): (i64, i64, i64, i64) =
+                (r.try_get(0)?, r.try_get(1)?, r.try_get(2)?, r.try_get(3)?);
+            let problem = if first != total {
+                Some(format!(
+                    "chunk {seq} starts at step {first}, but the chunks before end at step {total}"
+                ))
+            } else if (is_last != 0) != (i + 1 == rows.len()) {
+                Some(format!("chunk {seq} is marked last but more follow"))
+            } else {
+                None
+            };
+            if let Some(problem) = problem {
+                return Err(CollectError::Refused(format!("recording {id}: {problem}")));
+            }
+            total += steps;
+        }
+        sqlx::query(
+            "INSERT INTO submissions (recording_id, recording, steps, validation) VALUES ($1, '', $2, 'pending')",
+        )
+        .bind(id)
+        .bind(total)
         .execute(&mut *tx)
         .await?;
         sqlx::query(
@@ -337,6 +393,7 @@ impl Store {
             return Ok(None);
         };
         let text: String = r.try_get(0)?;
+        let rec = self.recording(recording_id, &text).await?;
         let state: String = r.try_get(1)?;
         let reason: Option<String> = r.try_get(2)?;
         let v = match state.as_str() {
@@ -345,23 +402,50 @@ impl Store {
             "invalid" => Validation::Invalid(reason.unwrap_or_default()),
             _ => Validation::Pending,
         };
-        Ok(Some((Recording::from_json(text.as_bytes())?, v)))
+        Ok(Some((rec, v)))
+    }
+
+    /// A submission's recording: its chunks assembled under the episode
+    /// they were stored for (or, `stored` non-empty, the whole recording a
+    /// database of schema 2 or older kept).
+    pub(crate) async fn recording(
+        &self,
+        recording_id: &str,
+        stored: &str,
+    ) -> Result<Recording, CollectError> {
+        if !stored.is_empty() {
+            return Ok(Recording::from_json(stored.as_bytes())?);
+        }
+        let episode: Option<String> =
+            sqlx::query("SELECT episode FROM recordings WHERE recording_id = $1")
+                .bind(recording_id)
+                .fetch_one(&self.pool)
+                .await?
+                .try_get(0)?;
+        let episode = episode.ok_or_else(|| {
+            CollectError::Refused(format!("recording {recording_id} has no stored episode"))
+        })?;
+        let episode = EpisodeSpec::from_json(episode.as_bytes())?;
+        Ok(Recording::assemble(
+            &episode,
+            &self.chunks(recording_id).await?,
+        )?)
     }
 
     /// Up to `limit` submissions awaiting validation, oldest first.
     pub async fn pending(&self, limit: i64) -> Result<Vec<Recording>, CollectError> {
         let rows = sqlx::query(
-            "SELECT s.recording FROM submissions s JOIN recordings r ON r.recording_id = s.recording_id WHERE s.validation = 'pending' ORDER BY r.submitted_ms, s.recording_id LIMIT $1",
+            "SELECT s.recording_id, s.recording FROM submissions s JOIN recordings r ON r.recording_id = s.recording_id WHERE s.validation = 'pending' ORDER BY r.submitted_ms, s.recording_id LIMIT $1",
         )
         .bind(limit)
         .fetch_all(&self.pool)
         .await?;
-        rows.iter()
-            .map(|r| {
-                let text: String = r.try_get(0)?;
-                Ok(Recording::from_json(text.as_bytes())?)
-            })
-            .collect()
+        let mut out = Vec::with_capacity(rows.len());
+        for r in rows {
+            let (id, text): (String, String) = (r.try_get(0)?, r.try_get(1)?);
+            out.push(self.recording(&id, &text).await?);
+        }
+        Ok(out)
     }
 
     /// Records a submission's validation.

@@ -565,11 +565,7 @@ async fn a_crowd_at_once_gets_each_episode_at_most_its_quota_times() {
         };
         let specs: Vec<EpisodeSpec> = eps.iter().map(|e| e.0.clone()).collect();
         store.create_study(&spec, &specs).await.unwrap();
-        let solutions: common::crowd::Solutions = eps
-            .iter()
-            .map(|(e, a)| (e.episode_id().to_string(), a.clone()))
-            .collect();
-        let solutions = Arc::new(solutions);
+        let plays = Arc::new(common::crowd::plays(&h, &eps, 36));
         let srv = Server::start(store, &h, RateLimit::default()).await;
         // 8 people want 2 episodes each: 16 wanted, 12 to give.
         let mut crowd = tokio::task::JoinSet::new();
@@ -578,10 +574,8 @@ async fn a_crowd_at_once_gets_each_episode_at_most_its_quota_times() {
                 srv.addr,
                 "crowd".into(),
                 format!("p{k}"),
-                h.clone(),
-                solutions.clone(),
+                plays.clone(),
                 Duration::ZERO,
-                36,
             ));
         }
         let mut played = 0;

@@ -176,6 +176,32 @@ async fn conflicts_forgeries_and_gaps_store_nothing() {
             "nothing of the refused chunk is kept"
         );
         assert!(store.submission("rec-gap").await.unwrap().is_none());
+        // Once the last chunk is in, nothing may follow it and no other
+        // chunk may claim to be last.
+        let mut ends: Vec<Chunk> = f.chunks.clone();
+        for c in &mut ends {
+            c.header.recording_id = "rec-ends".into();
+        }
+        let n = ends.len();
+        assert!(n >= 2, "the fixture has several chunks");
+        store.put_chunk(&f.episode, &ends[n - 1]).await.unwrap();
+        let mut beyond = ends[n - 1].clone();
+        beyond.seq += 1;
+        beyond.last = false;
+        let e = store
+            .put_chunk(&f.episode, &beyond)
+            .await
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("after the last chunk"), "{e}");
+        let mut second_last = ends[0].clone();
+        second_last.last = true;
+        let e = store
+            .put_chunk(&f.episode, &second_last)
+            .await
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("already was"), "{e}");
         // After submission nothing new joins the recording.
         for c in &f.chunks[1..] {
             store.put_chunk(&f.episode, c).await.unwrap();

@@ -137,6 +137,7 @@ async fn approve_valid(
     State(c): State<Arc<Collector>>,
     headers: HeaderMap,
     Path(study): Path<String>,
+    _: Bytes,
 ) -> Answer {
     c.check_admin(&headers)?;
     let n = c.store.approve_valid(&study).await?;

@@ -231,12 +231,14 @@ async fn consent(State(c): State<Arc<Collector>>, headers: HeaderMap, body: Byte
     step(&c, visit, Stage::Consent, to).await
 }
 
-async fn instructions(State(c): State<Arc<Collector>>, headers: HeaderMap) -> Answer {
+// The POSTs without fields still read their (empty) bodies: an answer
+// sent over an unread body is a reset connection for the client.
+async fn instructions(State(c): State<Arc<Collector>>, headers: HeaderMap, _: Bytes) -> Answer {
     let (_, visit) = c.visit_of(&headers).await?;
     step(&c, visit, Stage::Instructions, Stage::Training).await
 }
 
-async fn training(State(c): State<Arc<Collector>>, headers: HeaderMap) -> Answer {
+async fn training(State(c): State<Arc<Collector>>, headers: HeaderMap, _: Bytes) -> Answer {
     let (_, visit) = c.visit_of(&headers).await?;
     step(&c, visit, Stage::Training, Stage::Task).await
 }

@@ -276,8 +276,23 @@ pub mod crowd {
     use super::Home;
     use super::http::request;
 
-    /// Each episode's solving actions, by episode id.
-    pub type Solutions = BTreeMap<String, Vec<Action>>;
+    /// Each episode's chunks as a participant uploads them, by episode id.
+    pub type Plays = BTreeMap<String, Vec<homeseek_client::Chunk>>;
+
+    /// Every episode of `episodes` played once natively (`looks` turns on
+    /// the spot, then its solving actions), before any clock starts: the
+    /// simulated participants only send.
+    pub fn plays(home: &Home, episodes: &[(EpisodeSpec, Vec<Action>)], looks: usize) -> Plays {
+        episodes
+            .iter()
+            .map(|(e, a)| {
+                (
+                    e.episode_id().to_string(),
+                    super::play_looking(home, e, a, "template", looks),
+                )
+            })
+            .collect()
+    }
 
     /// `(endpoint, latency)` of every request.
     pub type Timings = Vec<(&'static str, Duration)>;
@@ -315,16 +330,15 @@ pub mod crowd {
         Err(format!("{what}: rate-limited 50 times"))
     }
 
-    /// Runs participant `who` through study `study`; `pace` is the pause
-    /// between two chunks (a person plays 30 steps in about 4 s).
+    /// Runs participant `who` through study `study`, uploading each
+    /// episode's chunks from `plays`; `pace` is the pause between two chunks
+    /// (a person plays 30 steps in about 4 s).
     pub async fn participant(
         addr: SocketAddr,
         study: String,
         who: String,
-        home: Arc<Home>,
-        solutions: Arc<Solutions>,
+        plays: Arc<Plays>,
         pace: Duration,
-        looks: usize,
     ) -> Result<(Timings, usize), String> {
         let mut t = Vec::new();
         let a = call(
@@ -383,16 +397,15 @@ pub mod crowd {
                 .to_string();
             let spec: EpisodeSpec =
                 serde_json::from_value(e["spec"].clone()).map_err(|e| e.to_string())?;
-            let actions = solutions
+            // The episode as played before the clock started, under this
+            // assignment's id (the id is all that differs between players).
+            let mut chunks = plays
                 .get(spec.episode_id())
                 .ok_or("an unknown episode")?
                 .clone();
-            let home = home.clone();
-            let chunks = tokio::task::spawn_blocking(move || {
-                super::play_looking(&home, &spec, &actions, &id, looks)
-            })
-            .await
-            .map_err(|e| e.to_string())?;
+            for c in &mut chunks {
+                c.header.recording_id = id.clone();
+            }
             for c in &chunks {
                 tokio::time::sleep(pace).await;
                 call(
