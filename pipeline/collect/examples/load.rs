@@ -8,10 +8,11 @@
 //! `cargo run --release -p homeseek-collect --example load -- [participants]
 //! [ms between two chunks] [seconds over which the crowd arrives] [turns on
 //! the spot before each path] [episodes each]`. The default is the issue's
-//! target: 200 participants at once, each uploading a chunk a second for
-//! about a minute (4 episodes of about 450 steps). `200 4000 20 36 1` is a
-//! crowd as people make one (arrivals spread over 20 s, a chunk every 4 s);
-//! `200 0 0 36 1` is everyone at once with no pause.
+//! target: 200 participants playing at once (arriving over the first 10 s),
+//! each uploading a chunk a second for about a minute (4 episodes of about
+//! 450 steps). `200 1000 1` crowds the arrivals into one second; `200 4000
+//! 20 36 1` is a crowd as people make one (arrivals over 20 s, a chunk every
+//! 4 s); `200 0 0 36 1` is everyone at once with no pause.
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -35,7 +36,7 @@ async fn main() {
     let args: Vec<String> = std::env::args().collect();
     let n: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(200);
     let pace = Duration::from_millis(args.get(2).and_then(|a| a.parse().ok()).unwrap_or(1000));
-    let ramp = Duration::from_secs_f64(args.get(3).and_then(|a| a.parse().ok()).unwrap_or(0.0));
+    let ramp = Duration::from_secs_f64(args.get(3).and_then(|a| a.parse().ok()).unwrap_or(10.0));
     let looks: usize = args.get(4).and_then(|a| a.parse().ok()).unwrap_or(360);
     let each: i64 = args.get(5).and_then(|a| a.parse().ok()).unwrap_or(4);
     let h = Arc::new(common::home());

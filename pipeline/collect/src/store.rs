@@ -7,10 +7,15 @@
 //!   acknowledged again and stored once; with other content it is refused;
 //! * every chunk of a recording repeats the first chunk's header;
 //! * a recording is committed in the transaction that stores its last
-//!   missing chunk: assembled (every number from 0 to the last, each
-//!   continuing the one before), checked, and written as a submission
-//!   awaiting validation; if it does not assemble, that chunk is refused and
-//!   nothing changes. There is never a partial submission.
+//!   missing chunk: checked to assemble (every number from 0 to the one
+//!   marked last, each starting where the one before ended, from the
+//!   chunks' columns) and written as a submission awaiting validation; if
+//!   it does not assemble, that chunk is refused and nothing changes. There
+//!   is never a partial submission. A submission is its chunks: read back,
+//!   they are assembled under the episode they were stored for, so no
+//!   recording is stored twice and no body is parsed under the write lock;
+//! * once the chunk marked last is in, no chunk may follow it or claim to
+//!   be last too.
 
 use homeseek_client::{Chunk, EpisodeSpec, Recording};
 use sqlx::any::{AnyPoolOptions, install_default_drivers};
