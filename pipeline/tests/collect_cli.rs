@@ -416,3 +416,241 @@ fn a_study_survives_a_killed_server_and_its_export_trains_a_policy() {
         "episodes without demonstrations are refused: {err}"
     );
 }
+
+/// One request that may meet a dead server: `None` when the connection
+/// fails or is cut.
+fn try_call(
+    port: u16,
+    method: &str,
+    path: &str,
+    token: &str,
+    body: &Value,
+) -> Option<(u16, Value)> {
+    use std::io::Read;
+    let mut s = TcpStream::connect(("127.0.0.1", port)).ok()?;
+    s.set_read_timeout(Some(Duration::from_secs(20))).ok()?;
+    let body = serde_json::to_vec(body).unwrap();
+    write!(
+        s,
+        "{method} {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nAuthorization: Bearer {token}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
+        body.len()
+    )
+    .ok()?;
+    s.write_all(&body).ok()?;
+    let mut raw = Vec::new();
+    s.read_to_end(&mut raw).ok()?;
+    let split = raw.windows(4).position(|w| w == b"\r\n\r\n")?;
+    let head = String::from_utf8_lossy(&raw[..split]).into_owned();
+    let status: u16 = head.split_whitespace().nth(1)?.parse().ok()?;
+    let mut payload = raw[split + 4..].to_vec();
+    if head
+        .to_ascii_lowercase()
+        .contains("transfer-encoding: chunked")
+    {
+        // One chunk is enough for these small answers.
+        let eol = payload.windows(2).position(|w| w == b"\r\n")?;
+        let n =
+            usize::from_str_radix(std::str::from_utf8(&payload[..eol]).ok()?.trim(), 16).ok()?;
+        payload = payload.get(eol + 2..eol + 2 + n)?.to_vec();
+    }
+    Some((
+        status,
+        serde_json::from_slice(&payload).unwrap_or(Value::Null),
+    ))
+}
+
+#[test]
+fn a_crowd_loses_nothing_when_the_server_is_killed_under_it() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicU16, AtomicUsize, Ordering};
+
+    let dir = temp_dir("collect-crowd");
+    let scenes = dir.join("scenes");
+    let eps = dir.join("episodes");
+    let db = dir.join("collect.db");
+    let wasm = dir.join("client.wasm");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(&wasm, b"\0asm\x01\0\0\0").unwrap();
+    for args in [
+        vec![
+            "scene",
+            "gen",
+            "--seed",
+            "4",
+            "--rooms",
+            "5",
+            "--out",
+            p(&scenes),
+        ],
+        vec![
+            "episodes",
+            "gen",
+            "--scenes",
+            p(&scenes),
+            "--count",
+            "9",
+            "--out",
+            p(&eps),
+        ],
+        vec![
+            "collect",
+            "study",
+            "--db",
+            p(&db),
+            "--id",
+            "crowd",
+            "--episodes",
+            p(&eps),
+            "--quota",
+            "2",
+        ],
+    ] {
+        let (ok_, _, err) = homeseek(&args);
+        assert!(ok_, "{args:?}: {err}");
+    }
+    let file = scenes.join("home_000004.glb");
+    let scene = load_scene(&file, None, &LoadLimits::default()).unwrap();
+    let nav = NavMesh::build(&scene.mesh, &TaskConfig::objectnav().navmesh).unwrap();
+    let assets = Arc::new(SceneAssets::from_scene(&scene, &nav));
+    let ctx = Arc::new(assets.context(&TaskConfig::objectnav()).unwrap());
+
+    let mut srv = serve(&db, &scenes, &wasm);
+    let port = Arc::new(AtomicU16::new(srv.1));
+    let acked = Arc::new(AtomicUsize::new(0));
+    // 16 people for 8 episodes wanted twice each.
+    let people: Vec<_> = (0..16)
+        .map(|k| {
+            let (port, acked, ctx, assets) =
+                (port.clone(), acked.clone(), ctx.clone(), assets.clone());
+            std::thread::spawn(move || {
+                let who = format!("P{k}");
+                let retry = |method: &str, path: &str, token: &str, body: &Value| -> Value {
+                    for _ in 0..600 {
+                        if let Some((status, v)) =
+                            try_call(port.load(Ordering::SeqCst), method, path, token, body)
+                        {
+                            // 429 and 5xx ask for a retry; any other refusal is a failure.
+                            assert!(
+                                status < 400 || status == 429 || status >= 500,
+                                "{path}: {status} {v}"
+                            );
+                            if status < 300 {
+                                return v;
+                            }
+                        }
+                        std::thread::sleep(Duration::from_millis(50));
+                    }
+                    panic!("{path}: the server never came back");
+                };
+                let a = retry(
+                    "POST",
+                    "/api/arrive",
+                    "",
+                    &json!({ "study": "crowd", "query": {
+                    "PROLIFIC_PID": who, "STUDY_ID": "crowd", "SESSION_ID": format!("{who}-s") } }),
+                );
+                let t = a["token"].as_str().unwrap().to_string();
+                retry("POST", "/api/consent", &t, &json!({ "agree": true }));
+                retry("POST", "/api/instructions", &t, &json!({}));
+                let f = retry("POST", "/api/training", &t, &json!({}));
+                let id = f["episode"]["recording_id"].as_str().unwrap().to_string();
+                let spec: EpisodeSpec =
+                    serde_json::from_value(f["episode"]["spec"].clone()).unwrap();
+                let EpisodeSpec::ObjectNav(e) = &spec else {
+                    panic!("ObjectNav")
+                };
+                let mut blind = TaskConfig::objectnav();
+                blind.sensor.rgb = false;
+                blind.sensor.depth = false;
+                let mut env = ObjectNavEnv::new(&ctx, blind).unwrap();
+                let plan: Vec<Action> = shortest_path_demo(&mut env, e)
+                    .unwrap()
+                    .episode
+                    .reference_replay
+                    .unwrap()[1..]
+                    .iter()
+                    .map(|s| TaskKind::ObjectNav.action_by_name(&s.action).unwrap())
+                    .collect();
+                let mut s = Session::start(
+                    &ctx,
+                    &spec,
+                    RecordingHeader::new(id.as_str(), &spec, &assets.hashes(), 0.0),
+                )
+                .unwrap();
+                let mut chunks = Vec::new();
+                for (k, &a) in [Action::TurnLeft; 72].iter().chain(&plan).enumerate() {
+                    if s.done() {
+                        break;
+                    }
+                    s.apply(a, (k + 1) as f64 * 150.0).unwrap();
+                    chunks.extend(s.take_chunk());
+                }
+                chunks.extend(s.take_chunk());
+                // As the page does: each chunk until acknowledged, again
+                // after a failure (the server may have stored it).
+                for c in &chunks {
+                    retry("POST", "/api/chunks", &t, &serde_json::to_value(c).unwrap());
+                    acked.fetch_add(1, Ordering::SeqCst);
+                    std::thread::sleep(Duration::from_millis(40));
+                }
+                (id, chunks.len())
+            })
+        })
+        .collect();
+    // Killed without a word once about a third is in, started again.
+    while acked.load(Ordering::SeqCst) < 16 {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let _ = srv.0.kill();
+    let _ = srv.0.wait();
+    let at_kill = acked.load(Ordering::SeqCst);
+    std::thread::sleep(Duration::from_millis(300));
+    srv = serve(&db, &scenes, &wasm);
+    port.store(srv.1, Ordering::SeqCst);
+    let done: Vec<(String, usize)> = people.into_iter().map(|h| h.join().unwrap()).collect();
+    let a = Some(ADMIN);
+    let mut rows = Vec::new();
+    for _ in 0..300 {
+        rows = ok(call(
+            srv.1,
+            "GET",
+            "/api/admin/submissions?study=crowd",
+            a,
+            None,
+        ))["submissions"]
+            .as_array()
+            .unwrap()
+            .clone();
+        if rows.len() == 16 && rows.iter().all(|r| r["validation"] != "pending") {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    assert_eq!(rows.len(), 16, "every recording submitted");
+    assert!(rows.iter().all(|r| r["validation"] == "valid"), "{rows:?}");
+    let d = ok(call(srv.1, "GET", "/api/admin/dashboard/crowd", a, None));
+    assert!(
+        d["quotas"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|q| q["submitted"] == 2),
+        "{d}"
+    );
+    drop(srv);
+    // Each chunk stored exactly once.
+    let rt = tokio::runtime::Runtime::new().unwrap();
+    let (stored, submissions) = rt.block_on(async {
+        let store = homeseek_collect::Store::open(p(&db)).await.unwrap();
+        let c = store.counts().await.unwrap();
+        store.close().await;
+        c
+    });
+    let total = done.iter().map(|d| d.1).sum::<usize>();
+    assert!(
+        at_kill < total,
+        "the kill came mid-upload ({at_kill} of {total} acknowledged)"
+    );
+    assert_eq!(stored as usize, total);
+    assert_eq!(submissions, 16);
+}
