@@ -19,7 +19,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-use common::{homeseek, temp_dir};
+use common::{homeseek, temp_dir, tiny_train_config};
 use homeseek_client::EpisodeSpec;
 use homeseek_geometry::formats::{LoadLimits, load_scene};
 use homeseek_tasks::{
@@ -357,22 +357,8 @@ fn an_mturk_worker_goes_from_consent_to_the_submit_form() {
         text.starts_with("1 approved objectnav demonstrations"),
         "{text}"
     );
-    let policy = homeseek_experiment::Preset::Tiny
-        .text()
-        .split("[policy]")
-        .nth(1)
-        .unwrap();
     let cfg = dir.join("train.toml");
-    std::fs::write(
-        &cfg,
-        format!(
-            "demos = {:?}\nsplit = \"train\"\nscenes = {:?}\nout = {:?}\nepochs = 1\n\n[policy]{policy}",
-            s(&out),
-            s(&scenes),
-            s(&dir.join("job"))
-        ),
-    )
-    .unwrap();
+    std::fs::write(&cfg, tiny_train_config(&out, &scenes, &dir.join("job"), 1)).unwrap();
     let (ok, text, err) = homeseek(&["train", "--config", &s(&cfg), "--json"]);
     assert!(ok, "{err}");
     let summary: Value = serde_json::from_str(&text).unwrap();

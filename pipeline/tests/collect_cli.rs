@@ -15,11 +15,13 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-use common::{homeseek, temp_dir};
+use common::{homeseek, temp_dir, tiny_train_config};
 use homeseek_client::{EpisodeSpec, RecordingHeader, SceneAssets, Session};
 use homeseek_geometry::formats::{LoadLimits, load_scene};
 use homeseek_nav::NavMesh;
-use homeseek_tasks::{Action, ObjectNavEnv, TaskConfig, TaskKind, shortest_path_demo};
+use homeseek_tasks::{
+    Action, ObjectNavEnv, SceneContext, TaskConfig, TaskKind, shortest_path_demo,
+};
 use serde_json::{Value, json};
 use webdriver::read_response;
 
@@ -95,6 +97,49 @@ fn call(
 fn ok(r: (u16, Value)) -> Value {
     assert!((200..300).contains(&r.0), "{}: {}", r.0, r.1);
     r.1
+}
+
+/// Plays `spec` natively as a participant would (`looks` turns on the spot,
+/// a multiple of 12, then the shortest path) under `recording_id`, and
+/// returns the chunks the page would upload.
+fn play_natively(
+    ctx: &SceneContext,
+    assets: &SceneAssets,
+    spec: &EpisodeSpec,
+    recording_id: &str,
+    looks: usize,
+) -> Vec<homeseek_client::Chunk> {
+    let EpisodeSpec::ObjectNav(e) = spec else {
+        panic!("an ObjectNav study")
+    };
+    let mut blind = TaskConfig::objectnav();
+    blind.sensor.rgb = false;
+    blind.sensor.depth = false;
+    let mut env = ObjectNavEnv::new(ctx, blind).unwrap();
+    let plan: Vec<Action> = shortest_path_demo(&mut env, e)
+        .unwrap()
+        .episode
+        .reference_replay
+        .unwrap()[1..]
+        .iter()
+        .map(|s| TaskKind::ObjectNav.action_by_name(&s.action).unwrap())
+        .collect();
+    let header = RecordingHeader::new(recording_id, spec, &assets.hashes(), 0.0);
+    let mut s = Session::start(ctx, spec, header).unwrap();
+    let mut chunks = Vec::new();
+    for (k, &a) in vec![Action::TurnLeft; looks]
+        .iter()
+        .chain(&plan)
+        .enumerate()
+    {
+        if s.done() {
+            break;
+        }
+        s.apply(a, (k + 1) as f64 * 150.0).unwrap();
+        chunks.extend(s.take_chunk());
+    }
+    chunks.extend(s.take_chunk());
+    chunks
 }
 
 #[test]
@@ -191,33 +236,7 @@ fn a_study_survives_a_killed_server_and_its_export_trains_a_policy() {
     let nav = NavMesh::build(&scene.mesh, &TaskConfig::objectnav().navmesh).unwrap();
     let assets = SceneAssets::from_scene(&scene, &nav);
     let ctx = assets.context(&TaskConfig::objectnav()).unwrap();
-    let EpisodeSpec::ObjectNav(e) = &spec else {
-        panic!("an ObjectNav study")
-    };
-    let mut blind = TaskConfig::objectnav();
-    blind.sensor.rgb = false;
-    blind.sensor.depth = false;
-    let mut env = ObjectNavEnv::new(&ctx, blind).unwrap();
-    let demo = shortest_path_demo(&mut env, e).unwrap();
-    let actions: Vec<Action> = demo.episode.reference_replay.unwrap()[1..]
-        .iter()
-        .map(|s| TaskKind::ObjectNav.action_by_name(&s.action).unwrap())
-        .collect();
-    let mut s = Session::start(
-        &ctx,
-        &spec,
-        RecordingHeader::new(rec_id.as_str(), &spec, &assets.hashes(), 0.0),
-    )
-    .unwrap();
-    let mut chunks = Vec::new();
-    for (k, &a) in [Action::TurnLeft; 36].iter().chain(&actions).enumerate() {
-        if s.done() {
-            break;
-        }
-        s.apply(a, (k + 1) as f64 * 150.0).unwrap();
-        chunks.extend(s.take_chunk());
-    }
-    chunks.extend(s.take_chunk());
+    let chunks = play_natively(&ctx, &assets, &spec, &rec_id, 36);
     assert!(chunks.len() >= 2 && chunks.last().unwrap().last);
     let chunk = |c: &homeseek_client::Chunk| serde_json::to_value(c).unwrap();
 
@@ -351,22 +370,8 @@ fn a_study_survives_a_killed_server_and_its_export_trains_a_policy() {
         !text.contains("A1TESTWORKER"),
         "the worker id stays in the database"
     );
-    let policy = homeseek_experiment::Preset::Tiny
-        .text()
-        .split("[policy]")
-        .nth(1)
-        .unwrap();
     let cfg = dir.join("train.toml");
-    std::fs::write(
-        &cfg,
-        format!(
-            "demos = {:?}\nsplit = \"train\"\nscenes = {:?}\nout = {:?}\nepochs = 1\n\n[policy]{policy}",
-            p(&out),
-            p(&scenes),
-            p(&dir.join("job"))
-        ),
-    )
-    .unwrap();
+    std::fs::write(&cfg, tiny_train_config(&out, &scenes, &dir.join("job"), 1)).unwrap();
     let (ok_, text, err) = homeseek(&["train", "--config", p(&cfg), "--json"]);
     assert!(ok_, "{err}");
     let summary: Value = serde_json::from_str(&text).unwrap();
@@ -556,36 +561,7 @@ fn a_crowd_loses_nothing_when_the_server_is_killed_under_it() {
                 let id = f["episode"]["recording_id"].as_str().unwrap().to_string();
                 let spec: EpisodeSpec =
                     serde_json::from_value(f["episode"]["spec"].clone()).unwrap();
-                let EpisodeSpec::ObjectNav(e) = &spec else {
-                    panic!("ObjectNav")
-                };
-                let mut blind = TaskConfig::objectnav();
-                blind.sensor.rgb = false;
-                blind.sensor.depth = false;
-                let mut env = ObjectNavEnv::new(&ctx, blind).unwrap();
-                let plan: Vec<Action> = shortest_path_demo(&mut env, e)
-                    .unwrap()
-                    .episode
-                    .reference_replay
-                    .unwrap()[1..]
-                    .iter()
-                    .map(|s| TaskKind::ObjectNav.action_by_name(&s.action).unwrap())
-                    .collect();
-                let mut s = Session::start(
-                    &ctx,
-                    &spec,
-                    RecordingHeader::new(id.as_str(), &spec, &assets.hashes(), 0.0),
-                )
-                .unwrap();
-                let mut chunks = Vec::new();
-                for (k, &a) in [Action::TurnLeft; 72].iter().chain(&plan).enumerate() {
-                    if s.done() {
-                        break;
-                    }
-                    s.apply(a, (k + 1) as f64 * 150.0).unwrap();
-                    chunks.extend(s.take_chunk());
-                }
-                chunks.extend(s.take_chunk());
+                let chunks = play_natively(&ctx, &assets, &spec, &id, 72);
                 // As the page does: each chunk until acknowledged, again
                 // after a failure (the server may have stored it).
                 for c in &chunks {

@@ -270,13 +270,7 @@ fn train_then_eval_from_the_command_line() {
         ])
         .0
     );
-    let policy = TINY.split("[policy]").nth(1).unwrap();
-    let config = format!(
-        "demos = {:?}\nsplit = \"train\"\nscenes = {:?}\nout = {:?}\nepochs = 2\n\n[policy]{policy}",
-        p(&demos),
-        p(&s),
-        p(&dir.join("job"))
-    );
+    let config = tiny_train_config(&demos, &s, &dir.join("job"), 2);
     let cfg = dir.join("train.toml");
     std::fs::write(&cfg, &config).unwrap();
     let (ok, out, err) = homeseek(&["train", "--config", &p(&cfg), "--json"]);

@@ -23,3 +23,26 @@ pub fn temp_dir(tag: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     d
 }
+
+/// A training config for `homeseek train`: the tiny preset's policy on the
+/// demonstrations at `demos` (split `train`) in `scenes`, `epochs` epochs,
+/// written to `out`.
+#[allow(dead_code)] // not every test file uses it
+pub fn tiny_train_config(
+    demos: &std::path::Path,
+    scenes: &std::path::Path,
+    out: &std::path::Path,
+    epochs: usize,
+) -> String {
+    let policy = homeseek_experiment::Preset::Tiny
+        .text()
+        .split("[policy]")
+        .nth(1)
+        .unwrap();
+    format!(
+        "demos = {:?}\nsplit = \"train\"\nscenes = {:?}\nout = {:?}\nepochs = {epochs}\n\n[policy]{policy}",
+        demos.to_str().unwrap(),
+        scenes.to_str().unwrap(),
+        out.to_str().unwrap()
+    )
+}
