@@ -27,7 +27,7 @@ use homeseek_tasks::{
     pickplace_shortest_path_demo, shortest_path_demo,
 };
 use serde_json::{Value, json};
-use webdriver::{Browser, http_get};
+use webdriver::{Browser, http_get, key};
 
 /// `homeseek view`, killed on drop.
 struct Server {
@@ -71,20 +71,6 @@ fn get_json(port: u16, path: &str) -> Value {
     let (status, body) = http_get(port, path);
     assert_eq!(status, 200, "{path}: {}", String::from_utf8_lossy(&body));
     serde_json::from_slice(&body).unwrap()
-}
-
-/// The WebDriver key for an action.
-fn key(a: Action) -> &'static str {
-    match a {
-        Action::MoveForward => "w",
-        Action::MoveBackward => "s",
-        Action::TurnLeft => "a",
-        Action::TurnRight => "\u{E014}", // → (D is the other binding)
-        Action::LookUp => "\u{E013}",
-        Action::LookDown => "\u{E015}",
-        Action::GrabRelease => " ",
-        other => panic!("{other:?} has no key"),
-    }
 }
 
 /// Presses the keys of `actions` one by one, each after the page has

@@ -26,7 +26,7 @@ use homeseek_tasks::{
     Action, ObjectNavEnv, SceneContext, TaskConfig, TaskKind, shortest_path_demo,
 };
 use serde_json::{Value, json};
-use webdriver::{Browser, read_response};
+use webdriver::{Browser, key, read_response};
 
 const ADMIN: &str = "browser-study-admin-token";
 
@@ -46,17 +46,6 @@ fn admin_get(port: u16, path: &str) -> Value {
     let (status, body) = read_response(s);
     assert_eq!(status, 200, "{path}");
     serde_json::from_slice(&body).unwrap()
-}
-
-fn key(a: Action) -> &'static str {
-    match a {
-        Action::MoveForward => "w",
-        Action::TurnLeft => "a",
-        Action::TurnRight => "d",
-        Action::LookUp => "\u{E013}",
-        Action::LookDown => "\u{E015}",
-        other => panic!("{other:?} has no ObjectNav key"),
-    }
 }
 
 fn stage(b: &Browser, want: &str) {

@@ -22,8 +22,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use homeseek_client::EpisodeSpec;
-use homeseek_collect::{Collector, Filter, RateLimit, Scenes, ServerConfig, Store, StudySpec};
-use homeseek_tasks::TaskConfig;
+use homeseek_collect::{Filter, RateLimit, Store, StudySpec};
 
 fn pct(v: &mut [Duration], p: f64) -> f64 {
     v.sort_unstable();
@@ -62,24 +61,18 @@ async fn main() {
             )
             .await
             .unwrap();
-        let mut scenes = Scenes::new();
-        scenes
-            .insert_assets(h.assets.clone(), &TaskConfig::objectnav())
-            .unwrap();
-        let mut config = ServerConfig::new(b"\0asm\x01\0\0\0".to_vec());
         // Every simulated participant shares the loopback address: the
         // per-address limit would throttle the arrivals of the whole crowd.
-        config.rate = RateLimit {
-            per_second: 1e6,
-            burst: 1e6,
-        };
-        let c = Collector::new(store, scenes, config).await.unwrap();
-        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-        let addr = listener.local_addr().unwrap();
-        let (tx, rx) = tokio::sync::oneshot::channel::<()>();
-        let server = tokio::spawn(c.clone().serve(listener, async {
-            let _ = rx.await;
-        }));
+        let srv = common::Server::start(
+            store,
+            &h,
+            RateLimit {
+                per_second: 1e6,
+                burst: 1e6,
+            },
+        )
+        .await;
+        let (addr, c) = (srv.addr, srv.collector.clone());
         let t0 = Instant::now();
         let mut crowd = tokio::task::JoinSet::new();
         for k in 0..n {
@@ -179,8 +172,7 @@ async fn main() {
             pct(&mut floor, 0.95),
             pct(&mut floor, 0.99)
         );
-        let _ = tx.send(());
-        server.await.unwrap().unwrap();
-        c.store().close().await;
+        drop(c);
+        srv.stop().await.store().close().await;
     }
 }

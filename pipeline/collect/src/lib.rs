@@ -45,7 +45,7 @@ mod worker;
 pub use error::CollectError;
 pub use export::{Export, anonymise};
 pub use participant::{Arrival, Claims, Completion, MTURK_PREVIEW, Signer};
-pub use review::{Dashboard, Decision, Filter, ParticipantStats, Quota, SubmissionRow};
+pub use review::{Dashboard, Decision, Filter, ParticipantStats, Quota, StudyRow, SubmissionRow};
 pub use server::{Collector, RateLimit, ServerConfig};
 pub use sessions::{Feedback, Stage, Visit};
 pub use store::{Store, Stored, Validation};

@@ -102,6 +102,21 @@ pub struct ParticipantStats {
     pub median_steps: f64,
 }
 
+/// A study as the admin page lists it.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct StudyRow {
+    /// Its id.
+    pub study: String,
+    /// `objectnav` or `pickplace`.
+    pub task: String,
+    /// Demonstrations wanted per episode.
+    pub quota: i64,
+    /// Episodes per visit.
+    pub per_session: i64,
+    /// Its episodes.
+    pub episodes: i64,
+}
+
 /// One episode's progress towards its quota.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 pub struct Quota {
@@ -154,6 +169,26 @@ fn median(mut v: Vec<i64>) -> Option<f64> {
 const FROM: &str = "FROM submissions s JOIN recordings r ON r.recording_id = s.recording_id LEFT JOIN assignments a ON a.assignment_id = s.recording_id";
 
 impl Store {
+    /// Every study, oldest first.
+    pub async fn studies(&self) -> Result<Vec<StudyRow>, CollectError> {
+        let rows = sqlx::query(
+            "SELECT study_id, task, quota, per_session, (SELECT COUNT(*) FROM study_episodes e WHERE e.study_id = s.study_id) FROM studies s ORDER BY created_ms, study_id",
+        )
+        .fetch_all(&self.pool)
+        .await?;
+        rows.iter()
+            .map(|r| {
+                Ok(StudyRow {
+                    study: r.try_get(0)?,
+                    task: r.try_get(1)?,
+                    quota: r.try_get(2)?,
+                    per_session: r.try_get(3)?,
+                    episodes: r.try_get(4)?,
+                })
+            })
+            .collect()
+    }
+
     /// The submissions `filter` selects, newest first.
     pub async fn submissions(&self, filter: &Filter) -> Result<Vec<SubmissionRow>, CollectError> {
         let one_of = |what: &str, v: &Option<String>, allowed: &[&str]| match v {

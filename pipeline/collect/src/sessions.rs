@@ -146,14 +146,11 @@ impl Store {
         let participant = arrival.participant_key();
         let _w = self.write.lock().await;
         let mut tx = self.pool.begin().await?;
-        let training: Option<Option<String>> =
-            sqlx::query("SELECT training FROM studies WHERE study_id = $1")
-                .bind(study_id)
-                .fetch_optional(&mut *tx)
-                .await?
-                .map(|r| r.try_get(0))
-                .transpose()?;
-        if training.is_none() {
+        let study = sqlx::query("SELECT 1 FROM studies WHERE study_id = $1")
+            .bind(study_id)
+            .fetch_optional(&mut *tx)
+            .await?;
+        if study.is_none() {
             return Err(CollectError::Refused(format!("no study {study_id:?}")));
         }
         upsert_participant(&mut tx, &participant, now_ms).await?;

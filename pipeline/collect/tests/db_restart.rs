@@ -13,10 +13,9 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use common::http::request;
-use common::{databases, home, objectnav_episodes};
+use common::{Server, databases, home, objectnav_episodes};
 use homeseek_client::EpisodeSpec;
-use homeseek_collect::{Collector, Scenes, ServerConfig, Store, StudySpec, Validation};
-use homeseek_tasks::TaskConfig;
+use homeseek_collect::{RateLimit, Store, StudySpec, Validation};
 use serde_json::{Value, json};
 
 fn pg_ctl(what: &str) {
@@ -54,19 +53,8 @@ async fn uploads_wait_out_a_database_restart() {
         .create_study(&StudySpec::new("restart"), &specs)
         .await
         .unwrap();
-    let mut scenes = Scenes::new();
-    scenes
-        .insert_assets(h.assets.clone(), &TaskConfig::objectnav())
-        .unwrap();
-    let c = Collector::new(store, scenes, ServerConfig::new(b"\0asm".to_vec()))
-        .await
-        .unwrap();
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let addr = listener.local_addr().unwrap();
-    let (tx, rx) = tokio::sync::oneshot::channel::<()>();
-    let server = tokio::spawn(c.clone().serve(listener, async {
-        let _ = rx.await;
-    }));
+    let srv = Server::start(store, &h, RateLimit::default()).await;
+    let addr = srv.addr;
     let post = |path: &'static str, token: Option<String>, body: Value| async move {
         let b = serde_json::to_vec(&body).unwrap();
         request(addr, "POST", path, token.as_deref(), Some(&b))
@@ -123,7 +111,7 @@ async fn uploads_wait_out_a_database_restart() {
     }
     let mut v = Validation::Pending;
     for _ in 0..300 {
-        if let Some((_, got)) = c.store().submission(&id).await.unwrap() {
+        if let Some((_, got)) = srv.collector.store().submission(&id).await.unwrap() {
             v = got;
             if v != Validation::Pending {
                 break;
@@ -133,11 +121,9 @@ async fn uploads_wait_out_a_database_restart() {
     }
     assert_eq!(v, Validation::Valid);
     assert_eq!(
-        c.store().chunks(&id).await.unwrap().len(),
+        srv.collector.store().chunks(&id).await.unwrap().len(),
         chunks.len(),
         "each chunk once"
     );
-    let _ = tx.send(());
-    server.await.unwrap().unwrap();
-    c.store().close().await;
+    srv.stop().await.store().close().await;
 }

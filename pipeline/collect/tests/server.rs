@@ -6,96 +6,15 @@
 
 mod common;
 
-use std::net::SocketAddr;
 use std::sync::Arc;
 use std::time::Duration;
 
-use common::http::{Reply, request};
-use common::{Home, databases, home, objectnav_episodes, play_chunks};
+use common::http::request;
+use common::{ADMIN, Home, Server, databases, home, objectnav_episodes, ok, play_chunks};
 use homeseek_client::EpisodeSpec;
-use homeseek_collect::{Collector, RateLimit, Scenes, ServerConfig, Store, StudySpec};
-use homeseek_tasks::{Action, TaskConfig};
+use homeseek_collect::{RateLimit, Store, StudySpec};
+use homeseek_tasks::Action;
 use serde_json::{Value, json};
-
-const ADMIN: &str = "admin-token-for-the-tests";
-
-struct Server {
-    addr: SocketAddr,
-    collector: Arc<Collector>,
-    stop: Option<tokio::sync::oneshot::Sender<()>>,
-    task: tokio::task::JoinHandle<std::io::Result<()>>,
-}
-
-impl Server {
-    async fn start(store: Store, h: &Home, rate: RateLimit) -> Server {
-        let mut scenes = Scenes::new();
-        scenes
-            .insert_assets(h.assets.clone(), &TaskConfig::objectnav())
-            .unwrap();
-        let mut config = ServerConfig::new(b"\0asm\x01\0\0\0".to_vec());
-        config.admin_token = Some(ADMIN.into());
-        config.rate = rate;
-        let collector = Collector::new(store, scenes, config).await.unwrap();
-        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-        let addr = listener.local_addr().unwrap();
-        let (tx, rx) = tokio::sync::oneshot::channel();
-        let task = tokio::spawn(collector.clone().serve(listener, async {
-            let _ = rx.await;
-        }));
-        Server {
-            addr,
-            collector,
-            stop: Some(tx),
-            task,
-        }
-    }
-
-    async fn get(&self, path: &str, token: Option<&str>) -> Reply {
-        request(self.addr, "GET", path, token, None).await.unwrap()
-    }
-
-    async fn post(&self, path: &str, token: Option<&str>, body: &Value) -> Reply {
-        let b = serde_json::to_vec(body).unwrap();
-        request(self.addr, "POST", path, token, Some(&b))
-            .await
-            .unwrap()
-    }
-
-    /// Arrives at `study` from a link with `query`, consents, reads and
-    /// practises: the token and the flow at the first task episode.
-    async fn enter(&self, study: &str, query: Value) -> (String, Value) {
-        let a = ok(&self
-            .post(
-                "/api/arrive",
-                None,
-                &json!({ "study": study, "query": query }),
-            )
-            .await);
-        let t = a["token"].as_str().unwrap().to_string();
-        ok(&self
-            .post("/api/consent", Some(&t), &json!({ "agree": true }))
-            .await);
-        ok(&self.post("/api/instructions", Some(&t), &json!({})).await);
-        let f = ok(&self.post("/api/training", Some(&t), &json!({})).await);
-        (t, f)
-    }
-
-    async fn stop(mut self) -> Arc<Collector> {
-        let _ = self.stop.take().unwrap().send(());
-        self.task.await.unwrap().unwrap();
-        self.collector
-    }
-}
-
-fn ok(r: &Reply) -> Value {
-    assert!(
-        (200..300).contains(&r.status),
-        "status {}: {}",
-        r.status,
-        String::from_utf8_lossy(&r.body)
-    );
-    r.json()
-}
 
 /// A study of episodes 1.. with episode 0 as practice, and the actions
 /// that solve each.
@@ -711,40 +630,11 @@ async fn damaged_uploads_are_refused_and_store_nothing() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_pick_and_place_study_collects_validates_and_exports() {
-    use homeseek_tasks::{
-        PickPlaceEnv, PickPlaceGenParams, TaskKind, pickplace_dataset, pickplace_shortest_path_demo,
-    };
     let h = home();
     let url = databases("server-pp").await.remove(0);
     let store = Store::open(&url).await.unwrap();
-    let mut rng = rand_pcg::Pcg64Mcg::new(5);
-    let d = pickplace_dataset(
-        &h.ctx.scene,
-        &h.ctx.nav,
-        &format!("homeseek/{}.glb", h.assets.name),
-        6,
-        &PickPlaceGenParams::default(),
-        &mut rng,
-    )
-    .unwrap();
-    let mut blind = TaskConfig::pickplace();
-    blind.sensor.rgb = false;
-    blind.sensor.depth = false;
-    let mut env = PickPlaceEnv::new(&h.ctx, blind).unwrap();
-    let (episode, actions) = d
-        .episodes
-        .into_iter()
-        .find_map(|e| {
-            let demo = pickplace_shortest_path_demo(&mut env, &e).ok()?;
-            (demo.metrics.success == 1.0).then(|| {
-                let a: Vec<Action> = demo.episode.reference_replay.unwrap()[1..]
-                    .iter()
-                    .map(|s| TaskKind::PickPlace.action_by_name(&s.action).unwrap())
-                    .collect();
-                (EpisodeSpec::PickPlace(e), a)
-            })
-        })
-        .expect("a solvable Pick-and-Place episode");
+    let (episode, actions) =
+        common::pickplace_episode(&h, &format!("homeseek/{}.glb", h.assets.name));
     // No practice episode: the instructions lead straight to the task.
     store
         .create_study(&StudySpec::new("pp"), std::slice::from_ref(&episode))

@@ -6,8 +6,7 @@ mod common;
 use homeseek_client::{EpisodeSpec, Recording, RecordingHeader, Session};
 use homeseek_collect::{Validation, validate};
 use homeseek_tasks::{
-    Action, ObjectNavEnv, ObjectNavGenParams, PickPlaceEnv, PickPlaceGenParams, TaskConfig,
-    TaskKind, objectnav_dataset, pickplace_dataset, pickplace_shortest_path_demo,
+    Action, ObjectNavEnv, ObjectNavGenParams, TaskConfig, TaskKind, objectnav_dataset,
     shortest_path_demo,
 };
 
@@ -171,31 +170,7 @@ fn stalls_and_loops_are_flagged() {
 fn a_pick_and_place_demonstration_meets_the_collection_rule() {
     let h = home();
     let hashes = h.assets.hashes();
-    let mut rng = rand_pcg::Pcg64Mcg::new(5);
-    let d = pickplace_dataset(
-        &h.ctx.scene,
-        &h.ctx.nav,
-        "homeseek/home.glb",
-        6,
-        &PickPlaceGenParams::default(),
-        &mut rng,
-    )
-    .unwrap();
-    let mut env = PickPlaceEnv::new(&h.ctx, blind(TaskConfig::pickplace())).unwrap();
-    let (episode, actions) = d
-        .episodes
-        .into_iter()
-        .find_map(|e| {
-            let demo = pickplace_shortest_path_demo(&mut env, &e).ok()?;
-            (demo.metrics.success == 1.0).then(|| {
-                let a: Vec<Action> = demo.episode.reference_replay.unwrap()[1..]
-                    .iter()
-                    .map(|s| TaskKind::PickPlace.action_by_name(&s.action).unwrap())
-                    .collect();
-                (EpisodeSpec::PickPlace(e), a)
-            })
-        })
-        .unwrap();
+    let (episode, actions) = common::pickplace_episode(&h, "homeseek/home.glb");
     let r = validate(
         &h.ctx,
         &hashes,

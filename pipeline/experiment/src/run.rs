@@ -119,12 +119,31 @@ pub struct HumanDemonstrations {
 /// on the config's unseen homes is unchanged, and the explorer still plays
 /// there as a reference.
 ///
-/// ```no_run
+/// ```
 /// use homeseek_experiment::{ExperimentConfig, HumanDemonstrations, Preset, Silent, run_with_humans};
-/// # fn load() -> HumanDemonstrations { unimplemented!() }
-/// let human: HumanDemonstrations = load(); // from a `homeseek collect export`
-/// let results = run_with_humans(&ExperimentConfig::preset(Preset::Quick), &human, &Silent)?;
-/// # Ok::<(), homeseek_experiment::ExperimentError>(())
+/// use homeseek_geometry::procgen::{HomeParams, generate_home};
+/// use homeseek_tasks::{ObjectNavEnv, ObjectNavGenParams, SceneContext, TaskConfig};
+///
+/// let scene = generate_home(&HomeParams { rooms: 4, ..HomeParams::default() }, 11)?;
+/// let mut blind = TaskConfig::objectnav();
+/// blind.sensor.rgb = false;
+/// blind.sensor.depth = false;
+/// let ctx = SceneContext::new(scene.clone(), &blind)?;
+/// let mut rng = rand_pcg::Pcg64Mcg::new(1);
+/// let id = format!("homeseek/{}.glb", scene.name);
+/// let mut d = homeseek_tasks::objectnav_dataset(&ctx.scene, &ctx.nav, &id, 2, &ObjectNavGenParams::default(), &mut rng)?;
+/// d.resolve_goals()?;
+/// // Shortest paths stand in for people here; a `homeseek collect export`
+/// // holds the real ones.
+/// let mut env = ObjectNavEnv::new(&ctx, blind)?;
+/// let mut recorded = Vec::new();
+/// for e in &d.episodes {
+///     recorded.push(homeseek_tasks::shortest_path_demo(&mut env, e)?.episode);
+/// }
+/// let human = HumanDemonstrations { homes: vec![(scene, recorded)] };
+/// let results = run_with_humans(&ExperimentConfig::preset(Preset::Tiny), &human, &Silent)?;
+/// assert_eq!(results.metrics.human_demonstrations, Some(2));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn run_with_humans(
     c: &ExperimentConfig,

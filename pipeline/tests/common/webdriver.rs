@@ -54,6 +54,21 @@ pub fn skip(what: &str, why: &str) {
     );
 }
 
+/// The WebDriver key for an action (the page's bindings).
+pub fn key(a: homeseek_tasks::Action) -> &'static str {
+    use homeseek_tasks::Action;
+    match a {
+        Action::MoveForward => "w",
+        Action::MoveBackward => "s",
+        Action::TurnLeft => "a",
+        Action::TurnRight => "\u{E014}", // → (D is the other binding)
+        Action::LookUp => "\u{E013}",
+        Action::LookDown => "\u{E015}",
+        Action::GrabRelease => " ",
+        other => panic!("{other:?} has no key"),
+    }
+}
+
 /// A headless Chromium session; the driver is killed on drop.
 pub struct Browser {
     driver: Child,

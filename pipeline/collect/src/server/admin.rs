@@ -12,7 +12,6 @@ use axum::http::{HeaderMap, StatusCode};
 use axum::routing::{get, post};
 use serde::Deserialize;
 use serde_json::{Value, json};
-use sqlx::Row;
 
 use super::{ApiError, Collector, parse};
 use crate::participant::check_id;
@@ -35,25 +34,7 @@ type Answer = Result<axum::Json<Value>, ApiError>;
 
 async fn studies(State(c): State<Arc<Collector>>, headers: HeaderMap) -> Answer {
     c.check_admin(&headers)?;
-    let rows = sqlx::query(
-        "SELECT study_id, task, quota, per_session, (SELECT COUNT(*) FROM study_episodes e WHERE e.study_id = s.study_id) FROM studies s ORDER BY created_ms",
-    )
-    .fetch_all(&c.store.pool)
-    .await
-    .map_err(crate::error::CollectError::from)?;
-    let mut out = Vec::new();
-    for r in rows {
-        let get = |i| -> Result<i64, ApiError> {
-            r.try_get(i)
-                .map_err(|e| crate::error::CollectError::from(e).into())
-        };
-        let id: String = r.try_get(0).map_err(crate::error::CollectError::from)?;
-        let task: String = r.try_get(1).map_err(crate::error::CollectError::from)?;
-        out.push(json!({
-            "study": id, "task": task, "quota": get(2)?, "per_session": get(3)?, "episodes": get(4)?,
-        }));
-    }
-    Ok(axum::Json(json!({ "studies": out })))
+    Ok(axum::Json(json!({ "studies": c.store.studies().await? })))
 }
 
 async fn dashboard(

@@ -110,6 +110,44 @@ pub fn objectnav_episodes(
         .collect()
 }
 
+/// The first Pick-and-Place episode (seed 5) of the home, named as
+/// `scene_id`, that the shortest-path demonstrator solves, with its actions.
+pub fn pickplace_episode(
+    h: &Home,
+    scene_id: &str,
+) -> (homeseek_client::EpisodeSpec, Vec<homeseek_tasks::Action>) {
+    use homeseek_tasks::{
+        PickPlaceEnv, PickPlaceGenParams, TaskKind, pickplace_dataset, pickplace_shortest_path_demo,
+    };
+    let mut rng = rand_pcg::Pcg64Mcg::new(5);
+    let d = pickplace_dataset(
+        &h.ctx.scene,
+        &h.ctx.nav,
+        scene_id,
+        6,
+        &PickPlaceGenParams::default(),
+        &mut rng,
+    )
+    .unwrap();
+    let mut blind = TaskConfig::pickplace();
+    blind.sensor.rgb = false;
+    blind.sensor.depth = false;
+    let mut env = PickPlaceEnv::new(&h.ctx, blind).unwrap();
+    d.episodes
+        .into_iter()
+        .find_map(|e| {
+            let demo = pickplace_shortest_path_demo(&mut env, &e).ok()?;
+            (demo.metrics.success == 1.0).then(|| {
+                let a = demo.episode.reference_replay.unwrap()[1..]
+                    .iter()
+                    .map(|s| TaskKind::PickPlace.action_by_name(&s.action).unwrap())
+                    .collect();
+                (homeseek_client::EpisodeSpec::PickPlace(e), a)
+            })
+        })
+        .expect("a solvable Pick-and-Place episode")
+}
+
 /// Plays `actions` (three turns on the spot first, 36 turns of 30°: the
 /// same path, long enough for several chunks) through the client's session
 /// as `recording_id`, 150 ms apart, and returns the chunks the page would
@@ -438,5 +476,107 @@ pub mod crowd {
             return Err(format!("{who} ended at {}", f["stage"]));
         }
         Ok((t, episodes))
+    }
+}
+
+#[allow(unused_imports)] // not every test file uses the server
+pub use server::{ADMIN, Server, ok};
+
+/// The server under test, as the HTTP tests, the restart test and the load
+/// example run it.
+pub mod server {
+    use std::net::SocketAddr;
+    use std::sync::Arc;
+
+    use homeseek_collect::{Collector, RateLimit, Scenes, ServerConfig, Store};
+    use homeseek_tasks::TaskConfig;
+    use serde_json::{Value, json};
+
+    use super::Home;
+    use super::http::{Reply, request};
+
+    /// The tests' admin token.
+    pub const ADMIN: &str = "admin-token-for-the-tests";
+
+    /// A collection server on loopback for a test, stopped by [`Server::stop`].
+    pub struct Server {
+        pub addr: SocketAddr,
+        pub collector: Arc<Collector>,
+        stop: Option<tokio::sync::oneshot::Sender<()>>,
+        task: tokio::task::JoinHandle<std::io::Result<()>>,
+    }
+
+    impl Server {
+        /// Serves `store` with the home's scene on a loopback port, the admin
+        /// token [`ADMIN`], the rate limit `rate`.
+        pub async fn start(store: Store, h: &Home, rate: RateLimit) -> Server {
+            let mut scenes = Scenes::new();
+            scenes
+                .insert_assets(h.assets.clone(), &TaskConfig::objectnav())
+                .unwrap();
+            let mut config = ServerConfig::new(b"\0asm\x01\0\0\0".to_vec());
+            config.admin_token = Some(ADMIN.into());
+            config.rate = rate;
+            let collector = Collector::new(store, scenes, config).await.unwrap();
+            let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+            let addr = listener.local_addr().unwrap();
+            let (tx, rx) = tokio::sync::oneshot::channel();
+            let task = tokio::spawn(collector.clone().serve(listener, async {
+                let _ = rx.await;
+            }));
+            Server {
+                addr,
+                collector,
+                stop: Some(tx),
+                task,
+            }
+        }
+
+        pub async fn get(&self, path: &str, token: Option<&str>) -> Reply {
+            request(self.addr, "GET", path, token, None).await.unwrap()
+        }
+
+        pub async fn post(&self, path: &str, token: Option<&str>, body: &Value) -> Reply {
+            let b = serde_json::to_vec(body).unwrap();
+            request(self.addr, "POST", path, token, Some(&b))
+                .await
+                .unwrap()
+        }
+
+        /// Arrives at `study` from a link with `query`, consents, reads and
+        /// practises: the token and the flow at the first task episode.
+        pub async fn enter(&self, study: &str, query: Value) -> (String, Value) {
+            let a = ok(&self
+                .post(
+                    "/api/arrive",
+                    None,
+                    &json!({ "study": study, "query": query }),
+                )
+                .await);
+            let t = a["token"].as_str().unwrap().to_string();
+            ok(&self
+                .post("/api/consent", Some(&t), &json!({ "agree": true }))
+                .await);
+            ok(&self.post("/api/instructions", Some(&t), &json!({})).await);
+            let f = ok(&self.post("/api/training", Some(&t), &json!({})).await);
+            (t, f)
+        }
+
+        pub async fn stop(mut self) -> Arc<Collector> {
+            let _ = self.stop.take().unwrap().send(());
+            self.task.await.unwrap().unwrap();
+            self.collector
+        }
+    }
+
+    /// The JSON of a 2xx answer; anything else fails the test with the body.
+    pub fn ok(r: &Reply) -> Value {
+        assert!(
+            (200..300).contains(&r.status),
+            "status {}: {}",
+            r.status,
+            String::from_utf8_lossy(&r.body)
+        );
+        r.json()
     }
 }
