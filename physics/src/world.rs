@@ -603,6 +603,66 @@ impl PhysicsWorld {
                 .is_some_and(|d| d.receptacle)
     }
 
+    /// Moves a dynamic object that is in the world (not held) to `pose`, at
+    /// rest: an episode that starts the object somewhere else than the scene
+    /// has it. Its spawn pose stays the scene's, so
+    /// [`ObjectState::displacement`](crate::ObjectState::displacement) still maps
+    /// its scene triangles to where it is. A pose where its hull would overlap
+    /// anything (resting contact does not count) is refused with
+    /// [`PhysicsError::SpawnBlocked`] naming the blocker, and nothing changes.
+    ///
+    /// ```
+    /// use homeseek_geometry::math::{Pose, Vector3};
+    /// use homeseek_geometry::procgen::{generate_home, HomeParams};
+    /// use homeseek_physics::{PhysicsSettings, PhysicsWorld};
+    /// let scene = generate_home(&HomeParams::default(), 3).unwrap();
+    /// let mut world = PhysicsWorld::from_scene(&scene, PhysicsSettings::default()).unwrap();
+    /// let o = world.objects()[0];
+    /// // Inside the floor: refused, the object stays.
+    /// let sunk = Pose::from_parts(Vector3::new(o.pose.translation.vector.x, -1.0, o.pose.translation.vector.z).into(), o.pose.rotation);
+    /// assert!(world.place_object(o.instance_id, &sunk).is_err());
+    /// assert_eq!(world.object(o.instance_id).unwrap().pose, o.pose);
+    /// // 1 cm up: fine.
+    /// let mut up = o.pose;
+    /// up.translation.vector.y += 0.01;
+    /// world.place_object(o.instance_id, &up).unwrap();
+    /// assert_eq!(world.object(o.instance_id).unwrap().pose, up);
+    /// ```
+    pub fn place_object(
+        &mut self,
+        instance_id: InstanceId,
+        pose: &Pose,
+    ) -> Result<(), PhysicsError> {
+        if !is_finite_pose(pose) {
+            return Err(PhysicsError::NotFinite {
+                what: format!("placement of object {instance_id}"),
+                value: format!("{pose:?}"),
+            });
+        }
+        let d = self
+            .dynamics
+            .get(&instance_id)
+            .ok_or(PhysicsError::UnknownObject(instance_id))?;
+        if d.body.is_none() {
+            return Err(PhysicsError::UnknownObject(instance_id));
+        }
+        if let Some(blocker) = self.overlap(d.probe.as_ref(), pose, Some(instance_id)) {
+            return Err(PhysicsError::SpawnBlocked {
+                instance_id,
+                blocker: self.describe(blocker),
+                lifted_m: 0.0,
+            });
+        }
+        self.remove_body(instance_id)?;
+        let mut dynamic = self
+            .dynamics
+            .remove(&instance_id)
+            .ok_or(PhysicsError::UnknownObject(instance_id))?;
+        self.insert_body(instance_id, &mut dynamic, pose);
+        self.dynamics.insert(instance_id, dynamic);
+        Ok(())
+    }
+
     /// Sets a dynamic object's velocity (a push or a throw) and wakes it.
     pub fn set_object_velocity(
         &mut self,

@@ -34,10 +34,11 @@ pub use objectnav::{
     objectnav_episode, ratio_sample_rate, room_prior, scene_goals, shortest_path_demo, view_points,
 };
 pub use pickplace::{
-    DROP_ISLAND_RADIUS, INSTRUCTION_TOKENS, Instruction, PickPlaceDataset, PickPlaceDemonstration,
-    PickPlaceEnv, PickPlaceEpisode, PickPlaceGenParams, PickPlaceMetrics, PickPlaceObject,
-    PickPlaceStep, instruction_text, instruction_tokens, instruction_vocabulary, pickplace_dataset,
-    pickplace_shortest_path_demo,
+    DROP_ISLAND_RADIUS, HELD_OUT_PHRASINGS, INSTRUCTION_TOKENS, Instruction, InstructionSet,
+    PHRASINGS, PickPlaceDataset, PickPlaceDemonstration, PickPlaceEnv, PickPlaceEpisode,
+    PickPlaceExplorer, PickPlaceGenParams, PickPlaceMetrics, PickPlaceObject, PickPlaceStep,
+    held_out_pair, held_out_phrasing, instruction_text, instruction_text_with, instruction_tokens,
+    instruction_vocabulary, pickplace_dataset, pickplace_shortest_path_demo,
 };
 pub use replay::{Divergence, ReplayReport, replay};
 pub use schema::{AgentStateRecord, DatasetLimits, ObjectStateRecord, ReplayStep, SCHEMA_VERSION};

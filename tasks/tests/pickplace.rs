@@ -303,3 +303,86 @@ fn frames_show_the_objects_where_physics_has_them() {
     }
     assert!(moved_frames > 0, "the object never moved");
 }
+
+fn setup_with(
+    seed: u64,
+    count: usize,
+    params: &PickPlaceGenParams,
+) -> (SceneContext, PickPlaceDataset) {
+    let scene = generate_home(&HomeParams::default(), seed).unwrap();
+    let ctx = SceneContext::new(scene, &blind()).unwrap();
+    let mut rng = Pcg64Mcg::new(seed as u128 + 99);
+    let d = pickplace_dataset(
+        &ctx.scene,
+        &ctx.nav,
+        "homeseek/h.glb",
+        count,
+        params,
+        &mut rng,
+    )
+    .unwrap();
+    (ctx, d)
+}
+
+#[test]
+fn explorer_succeeds_like_people() {
+    let params = PickPlaceGenParams {
+        instructions: InstructionSet::Seen,
+        randomize_object: true,
+        ..PickPlaceGenParams::default()
+    };
+    let explorer = PickPlaceExplorer::default();
+    let (mut n, mut ok) = (0, 0);
+    let (mut ex_steps, mut sp_steps, mut ex_sc, mut sp_sc, mut ex_oc, mut sp_oc) =
+        (0u32, 0u32, 0.0, 0.0, 0.0, 0.0);
+    let mut backwards = 0;
+    for seed in [1u64, 2, 3, 4] {
+        let (ctx, d) = setup_with(seed, 6, &params);
+        let mut env = PickPlaceEnv::new(&ctx, blind()).unwrap();
+        for e in &d.episodes {
+            let t = std::time::Instant::now();
+            let sp = pickplace_shortest_path_demo(&mut env, e);
+            let ex = explorer.demonstrate(&mut env, e).unwrap();
+            n += 1;
+            let m = &ex.metrics;
+            println!(
+                "seed {seed} ep {}: explorer success {} steps {} oc {} sc {:.2} found {} reached {} placed {} | sp {:?} ({:.1} s)",
+                e.episode_id,
+                m.success,
+                m.steps,
+                m.occupancy_coverage,
+                m.sight_coverage,
+                m.found,
+                m.reached_receptacle,
+                m.placed,
+                sp.as_ref()
+                    .map(|s| (s.metrics.success, s.metrics.steps))
+                    .map_err(|e| e.to_string()),
+                t.elapsed().as_secs_f32()
+            );
+            if m.success > 0.5 {
+                ok += 1;
+            }
+            backwards += ex
+                .episode
+                .reference_replay
+                .as_ref()
+                .unwrap()
+                .iter()
+                .filter(|s| s.action == "MOVE_BACKWARD")
+                .count();
+            if let Ok(sp) = sp {
+                ex_steps += m.steps;
+                sp_steps += sp.metrics.steps;
+                ex_sc += m.sight_coverage;
+                sp_sc += sp.metrics.sight_coverage;
+                ex_oc += m.occupancy_coverage;
+                sp_oc += sp.metrics.occupancy_coverage;
+            }
+        }
+    }
+    println!(
+        "explorer {ok}/{n}; steps {ex_steps} vs {sp_steps}; sc {ex_sc:.2} vs {sp_sc:.2}; oc {ex_oc} vs {sp_oc}; backward steps {backwards}"
+    );
+    assert!(ok * 100 >= n * 85, "{ok}/{n}");
+}

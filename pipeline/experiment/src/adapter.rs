@@ -110,7 +110,7 @@ pub fn observation_input(
 
 /// Stacks single-row inputs (all made by [`observation_input`] for one
 /// policy, so every row has the same tensors) into one `[T, 1]` input.
-fn stack(rows: &[PolicyInput<f32>]) -> Result<PolicyInput<f32>> {
+pub(crate) fn stack(rows: &[PolicyInput<f32>]) -> Result<PolicyInput<f32>> {
     let t = rows.len();
     let cat =
         |get: &dyn Fn(&PolicyInput<f32>) -> Option<&Tensor<f32>>| -> Result<Option<Tensor<f32>>> {

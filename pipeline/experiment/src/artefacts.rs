@@ -25,7 +25,7 @@ fn first_version() -> u32 {
 
 /// Parses an artefact: refuses a newer `homeseek_schema`, then reads the
 /// whole type; errors name `what`.
-fn parse<T: DeserializeOwned>(text: &str, what: &str) -> Result<T> {
+pub(crate) fn parse<T: DeserializeOwned>(text: &str, what: &str) -> Result<T> {
     #[derive(Deserialize)]
     struct Probe {
         #[serde(default = "first_version")]

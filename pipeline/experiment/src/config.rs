@@ -26,6 +26,10 @@ use crate::error::{ExperimentError, Result};
 pub struct ExperimentConfig {
     /// Run name (the folder under `runs/`).
     pub name: String,
+    /// The task: ObjectNav (the default, left out of the TOML) or
+    /// Pick-and-Place ([`crate::run_pickplace`]).
+    #[serde(default, skip_serializing_if = "Task::is_objectnav")]
+    pub task: Task,
     /// Training homes.
     pub train_homes: u64,
     /// Seed of the first training home.
@@ -82,6 +86,24 @@ fn default_select_seed() -> u64 {
     50_000
 }
 
+/// The task an experiment studies.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Task {
+    /// ObjectNav ("find a chair"): [`crate::run`].
+    #[default]
+    ObjectNav,
+    /// Pick-and-Place ("place the mug on the counter"): [`crate::run_pickplace`].
+    PickPlace,
+}
+
+impl Task {
+    /// Whether it is ObjectNav (the TOML's default, left out when written).
+    pub fn is_objectnav(&self) -> bool {
+        *self == Task::ObjectNav
+    }
+}
+
 /// The experiments shipped in `pipeline/experiment/presets/`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Preset {
@@ -110,6 +132,19 @@ impl Preset {
             Preset::Full => include_str!("../presets/full.toml"),
         }
     }
+
+    /// The preset's TOML text for a task; Pick-and-Place has no medium one.
+    pub const fn text_for(self, task: Task) -> Option<&'static str> {
+        match (task, self) {
+            (Task::ObjectNav, p) => Some(p.text()),
+            (Task::PickPlace, Preset::Tiny) => Some(include_str!("../presets/pickplace_tiny.toml")),
+            (Task::PickPlace, Preset::Quick) => {
+                Some(include_str!("../presets/pickplace_quick.toml"))
+            }
+            (Task::PickPlace, Preset::Full) => Some(include_str!("../presets/pickplace_full.toml")),
+            (Task::PickPlace, Preset::Medium) => None,
+        }
+    }
 }
 
 impl ExperimentConfig {
@@ -117,6 +152,22 @@ impl ExperimentConfig {
     pub fn preset(p: Preset) -> ExperimentConfig {
         ExperimentConfig::from_toml(p.text(), "the embedded preset")
             .expect("the shipped presets are valid")
+    }
+
+    /// A shipped preset of a task, `None` where the task has none of that
+    /// size.
+    ///
+    /// ```
+    /// use homeseek_experiment::{ExperimentConfig, Preset, Task};
+    /// let c = ExperimentConfig::preset_for(Task::PickPlace, Preset::Quick).unwrap();
+    /// assert_eq!((c.task, c.name.as_str()), (Task::PickPlace, "pickplace_quick"));
+    /// assert!(ExperimentConfig::preset_for(Task::PickPlace, Preset::Medium).is_none());
+    /// ```
+    pub fn preset_for(task: Task, p: Preset) -> Option<ExperimentConfig> {
+        p.text_for(task).map(|text| {
+            ExperimentConfig::from_toml(text, "the embedded preset")
+                .expect("the shipped presets are valid")
+        })
     }
 
     /// Parses and validates a config; errors name `what` (the file).
@@ -193,22 +244,42 @@ impl ExperimentConfig {
     }
 
     /// The policy as the experiment builds it: the config's, at the
-    /// camera's resolution, with ObjectNav's six actions and 21 goals.
+    /// camera's resolution, with ObjectNav's six actions and 21 goals, or
+    /// Pick-and-Place's nine actions, the instruction vocabulary and no goal
+    /// category or goal mask.
     pub fn policy_config(&self) -> PolicyConfig {
         let mut p = self.policy.clone();
         p.image_size = [self.image_size, self.image_size];
-        p.actions = 6;
-        p.goal_categories = MP3D_OBJECTNAV.entries.len();
+        match self.task {
+            Task::ObjectNav => {
+                p.actions = 6;
+                p.goal_categories = MP3D_OBJECTNAV.entries.len();
+            }
+            Task::PickPlace => {
+                p.actions = 9;
+                p.goal_categories = 0;
+                p.semantic_mask = false;
+                p.instruction_vocab = homeseek_tasks::instruction_vocabulary().len();
+                if p.instruction_hidden == 0 {
+                    p.instruction_hidden = 64;
+                }
+            }
+        }
         p
     }
 
-    /// The task the policies see: ObjectNav at the policy's resolution
-    /// with RGB, depth and semantics.
+    /// The task the policies see at the policy's resolution: ObjectNav with
+    /// RGB, depth and semantics, or Pick-and-Place with RGB and depth.
     pub fn task_config(&self) -> TaskConfig {
-        let mut t =
-            TaskConfig::objectnav().with_resolution(self.image_size as u32, self.image_size as u32);
-        t.sensor.semantic = true;
-        t
+        let (w, h) = (self.image_size as u32, self.image_size as u32);
+        match self.task {
+            Task::ObjectNav => {
+                let mut t = TaskConfig::objectnav().with_resolution(w, h);
+                t.sensor.semantic = true;
+                t
+            }
+            Task::PickPlace => TaskConfig::pickplace().with_resolution(w, h),
+        }
     }
 
     /// The same task without sensors: what the demonstrators need.
@@ -235,6 +306,16 @@ mod tests {
         for p in Preset::ALL {
             let c = ExperimentConfig::from_toml(p.text(), "preset").unwrap();
             assert!(c.train_homes > 0);
+            assert_eq!(c.task, Task::ObjectNav);
+            // ObjectNav configs never mention the task (run folders stay as they were).
+            assert!(!c.to_toml().unwrap().contains("task"));
+            if let Some(text) = p.text_for(Task::PickPlace) {
+                let c = ExperimentConfig::from_toml(text, "preset").unwrap();
+                assert_eq!(c.task, Task::PickPlace);
+                assert_eq!(c.policy_config().actions, 9);
+                let again = ExperimentConfig::from_toml(&c.to_toml().unwrap(), "again").unwrap();
+                assert_eq!(again, c);
+            }
         }
     }
 

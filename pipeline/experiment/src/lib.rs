@@ -45,6 +45,7 @@ mod evaluate;
 mod homes;
 mod imitation;
 mod method;
+mod pickplace;
 mod progress;
 mod report;
 mod rollout;
@@ -58,10 +59,16 @@ pub use artefacts::{
     RunMetrics, SelectionCurve, SelectionPoint, SubsetSize, SweepPoint, TrainMetrics,
     TrajectoryRecord,
 };
-pub use config::{ExperimentConfig, Preset};
+pub use config::{ExperimentConfig, Preset, Task};
 pub use error::{ExperimentError, Result};
 pub use imitation::BehaviourCloning;
 pub use method::{Method, PerMethod, Source};
+pub use pickplace::{
+    PickPlaceAggregate, PickPlaceDemoSummary, PickPlaceEpisodeRecord, PickPlaceEpisodes,
+    PickPlaceResults, PickPlaceRollout, PickPlaceRunMetrics, PickPlaceSplit, PickPlaceSplitResult,
+    evaluate_pickplace_episode, pickplace_demo_trajectory, pickplace_observation_input,
+    pickplace_report, pickplace_table_text, run_pickplace,
+};
 pub use progress::{Event, Observer, Silent, Split, Stage};
 pub use report::{
     action_row, demonstrations_table, finding_text, run_report, selection_rows, table_text,

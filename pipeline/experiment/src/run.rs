@@ -159,6 +159,12 @@ fn run_inner(
     observer: &dyn Observer,
 ) -> Result<RunResults> {
     c.validate(&c.name)?;
+    if c.task != crate::config::Task::ObjectNav {
+        return Err(crate::error::ExperimentError::Config {
+            what: c.name.clone(),
+            problem: "a Pick-and-Place config runs through run_pickplace".into(),
+        });
+    }
     let t0 = Instant::now();
     let log = Mutex::new(Vec::new());
     let note = |s: String| {

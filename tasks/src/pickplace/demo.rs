@@ -1,7 +1,7 @@
 //! The Pick-and-Place shortest-path demonstrator.
 
-use homeseek_geometry::RayCaster;
 use homeseek_geometry::math::{Point3, Vector3};
+use homeseek_geometry::{InstanceId, RayCaster};
 use homeseek_nav::{FollowerAction, GreedyGeodesicFollower};
 use homeseek_physics::{PointerOutcome, PointerView};
 
@@ -42,10 +42,6 @@ pub fn pickplace_shortest_path_demo(
     let mut replay = vec![env.record(Action::Stop).expect("running")];
     let object = episode.object()?.object_id;
     let receptacle = episode.receptacle()?.object_id;
-    let scene = &env.context().scene;
-    let obj = scene.object(object).expect("checked by reset");
-    let rec = scene.object(receptacle).expect("checked by reset");
-
     let mut act = |env: &mut PickPlaceEnv<'_>, a: Action, replay: &mut Vec<ReplayStep>| {
         let r = env.step(a)?;
         let mut s = env.record(a).expect("running");
@@ -53,85 +49,13 @@ pub fn pickplace_shortest_path_demo(
         replay.push(s);
         Ok::<PickPlaceStep, TaskError>(r)
     };
-
-    // Where to stand: the navigable points within 0.9 m from which a camera
-    // at the task's height sees the object (the ObjectNav view-point rule),
-    // so the walk never ends on the wrong side of a wall.
-    let caster = RayCaster::new(&scene.mesh);
-    let vp_params = ObjectNavGenParams {
-        sensor_height: env.config().sensor.sensor_height,
-        view_max_distance: 0.9,
-        ..ObjectNavGenParams::default()
-    };
-    // Of those, the ones nearest the object's centre (within 25 cm of the
-    // nearest), so a long sofa is approached at its middle.
-    let stands = |o: &homeseek_geometry::SceneObject| -> Result<Vec<Point3>, TaskError> {
-        let vps = view_points(scene, &env.context().nav, &caster, o, &vp_params)?;
-        let c = o.aabb.center();
-        let flat = |p: &Point3| ((p.x - c.x).powi(2) + (p.z - c.z).powi(2)).sqrt();
-        let pts: Vec<Point3> = vps
-            .iter()
-            .map(|v| Point3::from(v.agent_state.position))
-            .collect();
-        let nearest = pts.iter().map(flat).fold(f32::INFINITY, f32::min);
-        let near: Vec<Point3> = pts
-            .into_iter()
-            .filter(|p| flat(p) <= nearest + 0.25)
-            .collect();
-        Ok(if near.is_empty() { vec![c] } else { near })
-    };
-    let object_stands = stands(obj)?;
-    let receptacle_stands = stands(rec)?;
-
     // 1. To the object, grab it.
-    let grabbed = approach_and_act(env, &object_stands, &mut replay, &mut act, |env, view| {
-        let (Some(world), Some(pointer)) = (env.world(), env.pointer()) else {
-            return false;
-        };
-        matches!(pointer.aim(world, view), Ok(PointerOutcome::Grabbed { instance_id, .. }) if instance_id == object)
-    })?;
+    let grabbed = grab(env, object, &mut replay, &mut act)?;
     if !matches!(grabbed, Some(PointerOutcome::Grabbed { .. })) {
         return Err(fail(format!("could not grab object {object}: {grabbed:?}")));
     }
-
     // 2. To the receptacle, release onto its top.
-    let surface = rec
-        .surfaces
-        .iter()
-        .max_by(|a, b| {
-            let e = |s: &homeseek_geometry::Surface| s.aabb.extents().x * s.aabb.extents().z;
-            e(a).total_cmp(&e(b))
-        })
-        .ok_or_else(|| fail(format!("receptacle {receptacle} has no surface")))?;
-    let (lo, hi) = (surface.aabb.min, surface.aabb.max);
-    let y = surface.height();
-    let center = rec.aabb.center();
-    let released = approach_and_act(
-        env,
-        &receptacle_stands,
-        &mut replay,
-        &mut act,
-        |env, view| {
-            let (Some(world), Some(pointer)) = (env.world(), env.pointer()) else {
-                return false;
-            };
-            let origin = Point3::from(view.camera.translation.vector);
-            let dir = view.camera.rotation * -Vector3::z();
-            world
-                .cast_ray(&origin, &dir, pointer.distance)
-                .is_some_and(|h| {
-                    h.instance_id == receptacle
-                        && h.normal.y >= pointer.min_support_normal
-                        && (h.point.y - y).abs() < 0.02
-                        && h.point.x > lo.x + 0.08
-                        && h.point.x < hi.x - 0.08
-                        && h.point.z > lo.z + 0.08
-                        && h.point.z < hi.z - 0.08
-                        && ((h.point.x - center.x).powi(2) + (h.point.z - center.z).powi(2)).sqrt()
-                            < 0.45
-                })
-        },
-    )?;
+    let released = release_on(env, receptacle, &mut replay, &mut act)?;
     if !matches!(released, Some(PointerOutcome::Released { .. })) {
         return Err(fail(format!(
             "could not release on receptacle {receptacle}: {released:?}"
@@ -149,7 +73,103 @@ pub fn pickplace_shortest_path_demo(
     })
 }
 
-type Act<'x> = dyn FnMut(&mut PickPlaceEnv<'_>, Action, &mut Vec<ReplayStep>) -> Result<PickPlaceStep, TaskError>
+/// Where to stand to act on `o` (as physics has it now): the navigable
+/// points within 0.9 m from which a camera at the task's height sees it
+/// (the ObjectNav view-point rule, so a walk never ends on the wrong side
+/// of a wall), of those the ones nearest its centre (within 25 cm of the
+/// nearest, so a long sofa is approached at its middle); its centre when
+/// there are none.
+pub(crate) fn stands(
+    env: &PickPlaceEnv<'_>,
+    o: &homeseek_geometry::SceneObject,
+) -> Result<Vec<Point3>, TaskError> {
+    let scene = &env.context().scene;
+    let caster = RayCaster::new(&scene.mesh);
+    let vp_params = ObjectNavGenParams {
+        sensor_height: env.config().sensor.sensor_height,
+        view_max_distance: 0.9,
+        ..ObjectNavGenParams::default()
+    };
+    let vps = view_points(scene, &env.context().nav, &caster, o, &vp_params)?;
+    let c = o.aabb.center();
+    let flat = |p: &Point3| ((p.x - c.x).powi(2) + (p.z - c.z).powi(2)).sqrt();
+    let pts: Vec<Point3> = vps
+        .iter()
+        .map(|v| Point3::from(v.agent_state.position))
+        .collect();
+    let nearest = pts.iter().map(flat).fold(f32::INFINITY, f32::min);
+    let near: Vec<Point3> = pts
+        .into_iter()
+        .filter(|p| flat(p) <= nearest + 0.25)
+        .collect();
+    Ok(if near.is_empty() { vec![c] } else { near })
+}
+
+/// Walks to the object (where physics has it now), aims and grabs it: the
+/// pointer's outcome (see [`approach_and_act`]).
+pub(crate) fn grab(
+    env: &mut PickPlaceEnv<'_>,
+    object: InstanceId,
+    replay: &mut Vec<ReplayStep>,
+    act: &mut Act<'_>,
+) -> Result<Option<PointerOutcome>, TaskError> {
+    let o = env
+        .object_now(object)
+        .ok_or(TaskError::Lifecycle("the object is not in the scene"))?;
+    let targets = stands(env, &o)?;
+    approach_and_act(env, &targets, replay, act, |env, view| {
+        let (Some(world), Some(pointer)) = (env.world(), env.pointer()) else {
+            return false;
+        };
+        matches!(pointer.aim(world, view), Ok(PointerOutcome::Grabbed { instance_id, .. }) if instance_id == object)
+    })
+}
+
+/// Walks to the receptacle, aims at the middle of its largest surface and
+/// releases the held object there: the pointer's outcome.
+pub(crate) fn release_on(
+    env: &mut PickPlaceEnv<'_>,
+    receptacle: InstanceId,
+    replay: &mut Vec<ReplayStep>,
+    act: &mut Act<'_>,
+) -> Result<Option<PointerOutcome>, TaskError> {
+    let rec = env
+        .object_now(receptacle)
+        .ok_or(TaskError::Lifecycle("the receptacle is not in the scene"))?;
+    let targets = stands(env, &rec)?;
+    let Some(surface) = rec.surfaces.iter().max_by(|a, b| {
+        let e = |s: &homeseek_geometry::Surface| s.aabb.extents().x * s.aabb.extents().z;
+        e(a).total_cmp(&e(b))
+    }) else {
+        return Ok(None);
+    };
+    let (lo, hi) = (surface.aabb.min, surface.aabb.max);
+    let y = surface.height();
+    let center = rec.aabb.center();
+    approach_and_act(env, &targets, replay, act, |env, view| {
+        let (Some(world), Some(pointer)) = (env.world(), env.pointer()) else {
+            return false;
+        };
+        let origin = Point3::from(view.camera.translation.vector);
+        let dir = view.camera.rotation * -Vector3::z();
+        world
+            .cast_ray(&origin, &dir, pointer.distance)
+            .is_some_and(|h| {
+                h.instance_id == receptacle
+                    && h.normal.y >= pointer.min_support_normal
+                    && (h.point.y - y).abs() < 0.02
+                    && h.point.x > lo.x + 0.08
+                    && h.point.x < hi.x - 0.08
+                    && h.point.z > lo.z + 0.08
+                    && h.point.z < hi.z - 0.08
+                    && ((h.point.x - center.x).powi(2) + (h.point.z - center.z).powi(2)).sqrt()
+                        < 0.45
+            })
+    })
+}
+
+/// One recorded action of a demonstrator.
+pub(crate) type Act<'x> = dyn FnMut(&mut PickPlaceEnv<'_>, Action, &mut Vec<ReplayStep>) -> Result<PickPlaceStep, TaskError>
     + 'x;
 
 /// Follows the geodesic to the navmesh points nearest `targets` until within

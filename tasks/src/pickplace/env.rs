@@ -20,11 +20,12 @@ use homeseek_render::{RasterOptions, Rasterizer};
 
 use crate::action::{Action, TaskKind};
 use crate::agent_run::AgentRun;
+use crate::behavior::{OccupancyCoverage, SightCoverage};
 use crate::env::{
     AgentPose, Env, Observations, SceneContext, SensorConfig, TaskConfig, body_motion,
 };
 use crate::error::TaskError;
-use crate::measures::PathRatio;
+use crate::measures::{Measure, PathRatio, StepInfo};
 use crate::pickplace::PickPlaceEpisode;
 use crate::schema::{ObjectStateRecord, ReplayStep};
 
@@ -78,6 +79,19 @@ pub struct PickPlaceMetrics {
     pub path_length: f32,
     /// LoCoBot time of the actions (s).
     pub locobot_seconds: f32,
+    /// Phase 1: the object was found (in the camera's field of view,
+    /// unoccluded, within the magic pointer's reach) at some step.
+    pub found: bool,
+    /// Phase 3: while holding the object, the receptacle was reached (in
+    /// view, unoccluded, within reach) at some step.
+    pub reached_receptacle: bool,
+    /// Phase 4: the object was released and was where success counts it
+    /// (within 0.7 m of the receptacle, above its top) at some step.
+    pub placed: bool,
+    /// Distinct 2.5 m voxels visited (the paper's occupancy coverage).
+    pub occupancy_coverage: f32,
+    /// Fraction of the navigable map seen (the paper's sight coverage).
+    pub sight_coverage: f32,
 }
 
 /// What one Pick-and-Place step gave.
@@ -95,8 +109,14 @@ pub struct PickPlaceStep {
     pub metrics: PickPlaceMetrics,
 }
 
-struct PpRun {
+struct PpRun<'a> {
     agent: AgentRun,
+    occupancy: OccupancyCoverage,
+    sight: SightCoverage<'a>,
+    receptacle: InstanceId,
+    found: bool,
+    reached: bool,
+    placed: bool,
     world: PhysicsWorld,
     pointer: MagicPointer,
     object: InstanceId,
@@ -131,7 +151,7 @@ pub struct PickPlaceEnv<'a> {
     static_mesh: TriMesh,
     object_meshes: BTreeMap<InstanceId, TriMesh>,
     render: RefCell<Option<RenderCache>>,
-    run: Option<PpRun>,
+    run: Option<PpRun<'a>>,
 }
 
 impl<'a> PickPlaceEnv<'a> {
@@ -271,6 +291,102 @@ impl<'a> PickPlaceEnv<'a> {
     pub fn pointer(&self) -> Option<&MagicPointer> {
         self.run.as_ref().map(|r| &r.pointer)
     }
+
+    /// A scene object as physics has it now: a dynamic one's boxes moved by
+    /// its displacement from where the home has it (a held one where it was
+    /// last in the world), a static one as the scene has it.
+    pub fn object_now(&self, instance_id: InstanceId) -> Option<homeseek_geometry::SceneObject> {
+        let mut o = self.ctx.scene.object(instance_id)?.clone();
+        if let Some(state) = self.world().and_then(|w| w.object(instance_id)) {
+            let d = state.displacement();
+            o.aabb = o.aabb.transformed(&d);
+            o.obb.center = d.transform_point(&o.obb.center);
+            o.obb.rotation = d.rotation * o.obb.rotation;
+        }
+        Some(o)
+    }
+
+    /// Whether the box `bounds` of instance `id` is in the camera's
+    /// horizontal field of view, within the magic pointer's reach and not
+    /// hidden behind anything (a ray from the camera to the box's nearest
+    /// point hits it first).
+    fn sees_within_reach(&self, bounds: &homeseek_geometry::Aabb, id: InstanceId) -> bool {
+        let (Some(r), Some(pose)) = (self.run.as_ref(), self.pose()) else {
+            return false;
+        };
+        let view = self.view_at(pose.position, pose.yaw, pose.tilt);
+        let eye = Point3::from(view.camera.translation.vector);
+        // The box's point nearest the eye, 2 cm inside it (so the ray ends
+        // in the object, not on an edge it grazes).
+        let inset = |lo: f32, hi: f32, v: f32| {
+            let (a, b) = (lo + 0.02, hi - 0.02);
+            if a > b {
+                (lo + hi) * 0.5
+            } else {
+                v.clamp(a, b)
+            }
+        };
+        let target = Point3::new(
+            inset(bounds.min.x, bounds.max.x, eye.x),
+            inset(bounds.min.y, bounds.max.y, eye.y),
+            inset(bounds.min.z, bounds.max.z, eye.z),
+        );
+        let to = target - eye;
+        let dist = to.norm();
+        if dist > r.pointer.distance + 0.3 || dist < 1e-4 {
+            return false;
+        }
+        let forward = yaw_rotation(pose.yaw) * -Vector3::z();
+        let flat = Vector3::new(to.x, 0.0, to.z);
+        let half = (self.config.sensor.hfov_deg * 0.5).to_radians();
+        if flat.norm() > 1e-4 && flat.angle(&forward) > half {
+            return false;
+        }
+        // What the ray meets first is the instance, or lies on or against
+        // it (another object standing on a receptacle).
+        let near = bounds.expanded(0.05);
+        r.world
+            .cast_ray(&eye, &to, dist + 0.3)
+            .is_some_and(|h| h.instance_id == id || near.contains_point(&h.point))
+    }
+
+    /// The sticky per-phase measures after a step.
+    fn update_phases(&mut self) {
+        let Some(r) = self.run.as_ref() else { return };
+        let (object, receptacle) = (r.object, r.receptacle);
+        let holding = r.pointer.held() == Some(object);
+        let bounds = |id| self.object_now(id).map(|o| o.aabb);
+        let found = r.found
+            || (!holding && bounds(object).is_some_and(|b| self.sees_within_reach(&b, object)));
+        let reached = r.reached
+            || (holding
+                && bounds(receptacle).is_some_and(|b| self.sees_within_reach(&b, receptacle)));
+        let placed = r.placed
+            || (r.grabbed
+                && !holding
+                && r.world.object(object).is_some_and(|o| {
+                    let c = o.pose.translation.vector;
+                    let d = ((c.x - r.receptacle_center.x).powi(2)
+                        + (c.z - r.receptacle_center.z).powi(2))
+                    .sqrt();
+                    d <= self.config.success_distance && c.y > r.receptacle_top
+                }));
+        let r = self.run.as_mut().expect("checked above");
+        (r.found, r.reached, r.placed) = (found, reached, placed);
+    }
+}
+
+/// The measures' view of the agent now.
+fn step_info(agent: &AgentRun) -> StepInfo {
+    StepInfo {
+        step: agent.steps,
+        action: None,
+        position: agent.pose.position,
+        yaw: agent.pose.yaw,
+        collided: false,
+        stop_called: agent.stop_called,
+        distance_to_goal: 0.0,
+    }
 }
 
 impl Env for PickPlaceEnv<'_> {
@@ -321,18 +437,57 @@ impl Env for PickPlaceEnv<'_> {
         let nav = &self.ctx.nav;
         let start = Point3::new(p[0], p[1], p[2]);
         let position = nav.snap_point(&start)?.unwrap_or(start);
-        let world = PhysicsWorld::from_scene(scene, PhysicsSettings::default())?;
+        let mut world = PhysicsWorld::from_scene(scene, PhysicsSettings::default())?;
+        // An object the episode starts elsewhere than the home has it.
+        let placed = episode.object()?;
+        let home_pose = Pose::from_parts(obj.obb.center.coords.into(), obj.obb.rotation);
+        let rotation =
+            homeseek_geometry::math::quat_from_xyzw(placed.rotation).ok_or_else(|| {
+                bad(format!(
+                    "object rotation {:?} is not a rotation",
+                    placed.rotation
+                ))
+            })?;
+        let at = Vector3::from(placed.position);
+        if !at.iter().all(|v| v.is_finite()) {
+            return Err(bad(format!(
+                "object position {:?} is not finite",
+                placed.position
+            )));
+        }
+        let moved = (at - home_pose.translation.vector).norm() > 1e-4
+            || rotation.angle_to(&home_pose.rotation) > 1e-4;
+        let mut object_center = obj.aabb.center();
+        if moved {
+            let pose = Pose::from_parts(at.into(), rotation);
+            world
+                .place_object(object, &pose)
+                .map_err(|e| bad(format!("the object cannot start there: {e}")))?;
+            object_center = (pose * home_pose.inverse()).transform_point(&object_center);
+        }
         let snap = |q: &Point3| -> Result<Point3, TaskError> {
             nav.snap_point(q)?
                 .ok_or_else(|| bad(format!("{q:?} is off the navmesh")))
         };
-        let (os, rs) = (snap(&obj.aabb.center())?, snap(&rec.aabb.center())?);
+        let (os, rs) = (snap(&object_center)?, snap(&rec.aabb.center())?);
         let optimal = match (nav.find_path(&position, &os)?, nav.find_path(&os, &rs)?) {
             (Some(a), Some(b)) => a.length + b.length,
             _ => f32::INFINITY,
         };
+        let agent = AgentRun::new(position, start_rotation);
+        let mut occupancy = OccupancyCoverage::new(self.config.coverage_cell);
+        let mut sight = SightCoverage::new(&self.ctx.map);
+        let at_start = step_info(&agent);
+        occupancy.reset(&at_start);
+        sight.reset(&at_start);
         self.run = Some(PpRun {
-            agent: AgentRun::new(position, start_rotation),
+            agent,
+            occupancy,
+            sight,
+            receptacle,
+            found: false,
+            reached: false,
+            placed: false,
             world,
             pointer: MagicPointer::default(),
             object,
@@ -410,7 +565,11 @@ impl Env for PickPlaceEnv<'_> {
             run.collisions += 1;
         }
         run.agent.count(action, id, &config);
+        let info = step_info(&run.agent);
+        run.occupancy.update(&info);
+        run.sight.update(&info);
         let done = run.agent.done(&config);
+        self.update_phases();
         Ok(PickPlaceStep {
             observations: self.observations()?,
             done,
@@ -456,6 +615,11 @@ impl Env for PickPlaceEnv<'_> {
             collisions: r.collisions,
             path_length: r.path.walked(),
             locobot_seconds: r.agent.locobot,
+            found: r.found,
+            reached_receptacle: r.reached,
+            placed: r.placed,
+            occupancy_coverage: r.occupancy.value(),
+            sight_coverage: r.sight.value(),
         })
     }
 

@@ -5,9 +5,10 @@
 use homeseek_geometry::InstanceId;
 use std::collections::BTreeMap;
 
-use homeseek_geometry::math::{Point3, quat_to_xyzw, yaw_rotation};
+use homeseek_geometry::math::{Point3, Pose, Vector3, quat_to_xyzw, yaw_rotation};
 use homeseek_geometry::{ObjectCategory, Scene};
 use homeseek_nav::NavMesh;
+use homeseek_physics::{PhysicsSettings, PhysicsWorld};
 use rand_core::Rng;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -153,22 +154,82 @@ impl PickPlaceDataset {
 /// The instruction sensor's length (Habitat-Web's `InstructionSensor` is (11,)).
 pub const INSTRUCTION_TOKENS: usize = 11;
 
-/// homeseek's fixed instruction vocabulary: padding, unknown, the template's
-/// words, then every category name's words. Token ids are indices into it,
-/// so they never depend on which episodes a dataset holds.
+/// homeseek's fixed instruction vocabulary: padding, unknown, the first
+/// phrasing's words, every category name's words, then the other
+/// phrasings' words. Token ids are indices into it, so they never depend on
+/// which episodes a dataset holds (and the words added with the phrasings
+/// came last, so the ids of the first phrasing's datasets never changed).
 pub fn instruction_vocabulary() -> Vec<String> {
     let mut words: Vec<String> = ["<pad>", "<unk>", "place", "the", "on", "in"]
         .iter()
         .map(|s| s.to_string())
         .collect();
+    let mut add = |w: &str| {
+        if !words.iter().any(|x| x == w) {
+            words.push(w.to_string());
+        }
+    };
     for c in ObjectCategory::ALL {
         for w in c.name().split('_') {
-            if !words.iter().any(|x| x == w) {
-                words.push(w.to_string());
-            }
+            add(w);
+        }
+    }
+    for p in PHRASINGS {
+        for w in p.split_whitespace().filter(|w| !w.starts_with('{')) {
+            add(w);
         }
     }
     words
+}
+
+/// The instruction phrasings, `{object}`, `{prep}` ("on" or "in") and
+/// `{receptacle}` filled in by [`instruction_text_with`]. The first is
+/// Habitat-Web's one template; the last [`HELD_OUT_PHRASINGS`] are never
+/// used for training episodes (the new-instructions split's).
+pub const PHRASINGS: [&str; 6] = [
+    "place the {object} {prep} the {receptacle}",
+    "put the {object} {prep} the {receptacle}",
+    "move the {object} to the {receptacle}",
+    "bring the {object} over to the {receptacle}",
+    "take the {object} and put it {prep} the {receptacle}",
+    "set the {object} down {prep} the {receptacle}",
+];
+
+/// How many of [`PHRASINGS`], counted from the end, are held out of training.
+pub const HELD_OUT_PHRASINGS: usize = 2;
+
+/// Whether phrasing `k` of [`PHRASINGS`] is held out of training.
+pub fn held_out_phrasing(k: usize) -> bool {
+    k >= PHRASINGS.len() - HELD_OUT_PHRASINGS
+}
+
+/// Whether the object-receptacle category pair is held out of training (the
+/// new-instructions split's pairs): a fixed quarter of all pairs, by an
+/// FNV-1a hash of the two names, so every home and every run agrees and no
+/// list has to be shipped. Each category on its own still appears in
+/// training pairs (the paper's compositionally novel combinations; tested
+/// for every pickable category and every receptacle the homes make).
+///
+/// ```
+/// use homeseek_geometry::ObjectCategory as C;
+/// use homeseek_tasks::held_out_pair;
+/// let pairs: Vec<_> = [C::Mug, C::Book, C::Can].iter()
+///     .flat_map(|&o| [C::Table, C::Counter, C::Bed].map(move |r| held_out_pair(o, r)))
+///     .collect();
+/// assert!(pairs.contains(&true) && pairs.contains(&false));
+/// ```
+pub fn held_out_pair(object: ObjectCategory, receptacle: ObjectCategory) -> bool {
+    let mut h: u32 = 0x811c_9dc5;
+    for b in object
+        .name()
+        .bytes()
+        .chain(*b"/")
+        .chain(receptacle.name().bytes())
+    {
+        h ^= u32::from(b);
+        h = h.wrapping_mul(0x0100_0193);
+    }
+    h % 4 == 0
 }
 
 /// Tokens of an instruction: lower-cased words (underscores split) looked up
@@ -197,6 +258,24 @@ pub fn instruction_tokens(text: &str) -> Vec<u32> {
 /// `"place the <object> on|in the <receptacle>"`: "in" for receptacles named
 /// bowl, cube, bin or basket (Habitat-Web's `use_in_for_receptacle`).
 pub fn instruction_text(object: ObjectCategory, receptacle: ObjectCategory) -> String {
+    instruction_text_with(object, receptacle, 0)
+}
+
+/// The instruction in phrasing `k` of [`PHRASINGS`] (taken modulo their
+/// number).
+///
+/// ```
+/// use homeseek_geometry::ObjectCategory as C;
+/// use homeseek_tasks::instruction_text_with;
+/// assert_eq!(instruction_text_with(C::Mug, C::Counter, 0), "place the mug on the counter");
+/// assert_eq!(instruction_text_with(C::Mug, C::Counter, 4), "take the mug and put it on the counter");
+/// assert_eq!(instruction_text_with(C::Book, C::ChestOfDrawers, 2), "move the book to the chest of drawers");
+/// ```
+pub fn instruction_text_with(
+    object: ObjectCategory,
+    receptacle: ObjectCategory,
+    k: usize,
+) -> String {
     let r = receptacle.name().replace('_', " ");
     let prep = if ["bowl", "cube", "bin", "basket"]
         .iter()
@@ -206,10 +285,44 @@ pub fn instruction_text(object: ObjectCategory, receptacle: ObjectCategory) -> S
     } else {
         "on"
     };
-    format!(
-        "place the {} {prep} the {r}",
-        object.name().replace('_', " ")
-    )
+    PHRASINGS[k % PHRASINGS.len()]
+        .replace("{object}", &object.name().replace('_', " "))
+        .replace("{prep}", prep)
+        .replace("{receptacle}", &r)
+}
+
+/// Which instructions a generated dataset draws from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum InstructionSet {
+    /// Habitat-Web's one phrasing ("place the ... on the ..."), every pair.
+    #[default]
+    Template,
+    /// The training instructions: phrasings and pairs not held out.
+    Seen,
+    /// The new-instructions split: held-out pairs in held-out phrasings
+    /// ([`held_out_pair`], [`held_out_phrasing`]).
+    Unseen,
+}
+
+impl InstructionSet {
+    /// Whether a pair may be drawn.
+    pub fn allows(self, object: ObjectCategory, receptacle: ObjectCategory) -> bool {
+        match self {
+            InstructionSet::Template => true,
+            InstructionSet::Seen => !held_out_pair(object, receptacle),
+            InstructionSet::Unseen => held_out_pair(object, receptacle),
+        }
+    }
+
+    /// The phrasings it draws from.
+    pub fn phrasings(self) -> core::ops::Range<usize> {
+        let split = PHRASINGS.len() - HELD_OUT_PHRASINGS;
+        match self {
+            InstructionSet::Template => 0..1,
+            InstructionSet::Seen => 0..split,
+            InstructionSet::Unseen => split..PHRASINGS.len(),
+        }
+    }
 }
 
 /// The rules of Pick-and-Place episode generation.
@@ -226,6 +339,13 @@ pub struct PickPlaceGenParams {
     pub island_radius_limit: f32,
     /// Draws per episode before giving up (1000).
     pub max_tries: usize,
+    /// The pairs and phrasings drawn from ([`InstructionSet::Template`]).
+    pub instructions: InstructionSet,
+    /// Start the object at a random free spot on another receptacle's
+    /// surface (the paper's randomised initialisations) instead of where
+    /// the home has it (false). Receptacles are the home's furniture and
+    /// stay where it has them: the navmesh is built around them.
+    pub randomize_object: bool,
 }
 
 impl Default for PickPlaceGenParams {
@@ -236,6 +356,8 @@ impl Default for PickPlaceGenParams {
             min_start_distance: 1.0,
             island_radius_limit: 1.5,
             max_tries: 1000,
+            instructions: InstructionSet::Template,
+            randomize_object: false,
         }
     }
 }
@@ -275,6 +397,12 @@ pub fn pickplace_dataset<R: Rng + ?Sized>(
         )));
     }
     let snap = |p: &Point3| nav.snap_point(p);
+    // The home's physics, to test that a random spot is free.
+    let world = if params.randomize_object {
+        Some(PhysicsWorld::from_scene(scene, PhysicsSettings::default())?)
+    } else {
+        None
+    };
     let mut episodes = Vec::new();
     let mut sentences = Vec::new();
     let mut tries = 0;
@@ -288,7 +416,30 @@ pub fn pickplace_dataset<R: Rng + ?Sized>(
         }
         let o = objects[(rng.next_u32() as usize) % objects.len()];
         let r = receptacles[(rng.next_u32() as usize) % receptacles.len()];
-        if homeseek_geometry::Support::Object(r.instance_id) == o.support {
+        if !params.instructions.allows(o.category, r.category) {
+            continue;
+        }
+        // Where the object starts: where the home has it, or a random free
+        // spot on another receptacle.
+        let placed = match world.as_ref() {
+            None => None,
+            Some(world) => {
+                let hosts: Vec<_> = receptacles
+                    .iter()
+                    .filter(|h| h.instance_id != r.instance_id)
+                    .collect();
+                if hosts.is_empty() {
+                    continue;
+                }
+                let host = hosts[(rng.next_u32() as usize) % hosts.len()];
+                match random_spot(world, o, host, rng) {
+                    Some(p) => Some((host.instance_id, p)),
+                    None => continue,
+                }
+            }
+        };
+        let support = placed.map_or(o.support, |(h, _)| homeseek_geometry::Support::Object(h));
+        if homeseek_geometry::Support::Object(r.instance_id) == support {
             continue;
         }
         let (oe, re) = (
@@ -301,7 +452,12 @@ pub fn pickplace_dataset<R: Rng + ?Sized>(
         if !fits {
             continue;
         }
-        let (Some(op), Some(rp)) = (snap(&o.aabb.center())?, snap(&r.aabb.center())?) else {
+        // The object's box centre where it starts.
+        let shift = placed.map_or(Vector3::zeros(), |(_, p)| {
+            p.translation.vector - o.obb.center.coords
+        });
+        let o_center = o.aabb.center() + shift;
+        let (Some(op), Some(rp)) = (snap(&o_center)?, snap(&r.aabb.center())?) else {
             continue;
         };
         let Some(between) = nav.find_path(&op, &rp)? else {
@@ -323,9 +479,19 @@ pub fn pickplace_dataset<R: Rng + ?Sized>(
             continue;
         }
         let yaw = unit(rng) * core::f32::consts::TAU;
-        let text = instruction_text(o.category, r.category);
+        let phrasings = params.instructions.phrasings();
+        let k = if phrasings.len() > 1 {
+            phrasings.start + (rng.next_u32() as usize) % phrasings.len()
+        } else {
+            phrasings.start
+        };
+        let text = instruction_text_with(o.category, r.category, k);
         let object_record = |ob: &homeseek_geometry::SceneObject, receptacle: bool| {
-            let c = ob.obb.center;
+            let c = if receptacle {
+                ob.obb.center
+            } else {
+                ob.obb.center + shift
+            };
             PickPlaceObject {
                 object_id: ob.instance_id,
                 object_template: format!("homeseek/{}", ob.category.name()),
@@ -342,6 +508,7 @@ pub fn pickplace_dataset<R: Rng + ?Sized>(
             serde_json::json!({
                 "geodesic_distance": to_object.length + between.length,
                 "object_to_receptacle_geodesic": between.length,
+                "phrasing": k,
             }),
         );
         sentences.push(text.clone());
@@ -367,4 +534,37 @@ pub fn pickplace_dataset<R: Rng + ?Sized>(
         episodes,
         extra: BTreeMap::new(),
     })
+}
+
+/// A random free spot for `object` on one of `host`'s surfaces, in the
+/// object's own orientation: its footprint 3 cm inside the surface's edges,
+/// its bottom 2 mm above it, its hull clear of everything in the home's
+/// physics (other objects where the home has them included); `None` when
+/// the draw does not fit.
+fn random_spot<R: Rng + ?Sized>(
+    world: &PhysicsWorld,
+    object: &homeseek_geometry::SceneObject,
+    host: &homeseek_geometry::SceneObject,
+    rng: &mut R,
+) -> Option<Pose> {
+    let surface = &host.surfaces[(rng.next_u32() as usize) % host.surfaces.len()];
+    let (s, e) = (surface.aabb, object.aabb.extents());
+    let margin = 0.03;
+    let (x0, x1) = (s.min.x + e.x * 0.5 + margin, s.max.x - e.x * 0.5 - margin);
+    let (z0, z1) = (s.min.z + e.z * 0.5 + margin, s.max.z - e.z * 0.5 - margin);
+    let (u, v) = (unit(rng), unit(rng));
+    if x0 > x1 || z0 > z1 {
+        return None;
+    }
+    // Box centre on the surface, then the obb's centre at the same offset.
+    let c = object.aabb.center();
+    let x = x0 + (x1 - x0) * u;
+    let z = z0 + (z1 - z0) * v;
+    let y = surface.height() + (c.y - object.aabb.min.y) + 0.002;
+    let at = object.obb.center + (Point3::new(x, y, z) - c);
+    let pose = Pose::from_parts(at.coords.into(), object.obb.rotation);
+    world
+        .object_overlap_at(object.instance_id, &pose)
+        .is_none()
+        .then_some(pose)
 }

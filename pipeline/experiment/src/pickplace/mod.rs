@@ -1,0 +1,624 @@
+//! The Pick-and-Place experiment: the paper's §4.2 comparison.
+//!
+//! [`run_pickplace`] takes an [`ExperimentConfig`] whose task is
+//! Pick-and-Place and returns [`PickPlaceResults`]: procedural training
+//! homes and new homes; episodes with the object at random places and
+//! instructions in several phrasings; the human-like
+//! [`PickPlaceExplorer`](homeseek_tasks::PickPlaceExplorer)'s demonstrations
+//! (successful ones kept) and shortest-path demonstrations matched to them
+//! in total steps; one CNN+GRU policy with the instruction LSTM imitating
+//! each by behaviour cloning with inflection weighting, its checkpoint
+//! chosen on held-out episodes; both imitators and both demonstrators on
+//! the paper's three splits (new initialisations, new instructions, new
+//! homes), with success, SPL and each phase of the task.
+
+mod episodes;
+mod metrics;
+mod policy;
+mod report;
+
+use std::sync::Mutex;
+use std::time::Instant;
+
+use homeseek_geometry::Scene;
+use homeseek_learn::{Checkpoint, Policy};
+use homeseek_tasks::{
+    InstructionSet, PickPlaceDataset, PickPlaceDemonstration, PickPlaceEnv, PickPlaceEpisode,
+    PickPlaceExplorer, TopDownMap, pickplace_shortest_path_demo,
+};
+
+pub use episodes::PickPlaceSplit;
+pub use metrics::{
+    PickPlaceAggregate, PickPlaceDemoSummary, PickPlaceEpisodeRecord, PickPlaceRunMetrics,
+    PickPlaceSplitResult,
+};
+pub use policy::{
+    PickPlaceRollout, evaluate_pickplace_episode, pickplace_demo_trajectory,
+    pickplace_observation_input,
+};
+pub use report::{pickplace_report, pickplace_table_text};
+
+use crate::artefacts::{PerSource, SelectionCurve, SelectionPoint, TrajectoryRecord};
+use crate::config::{ExperimentConfig, Task};
+use crate::error::{ExperimentError, Result};
+use crate::homes::{Home, make_homes};
+use crate::imitation::BehaviourCloning;
+use crate::method::{Method, PerMethod, Source};
+use crate::progress::{Event, Observer, Split, Stage};
+use crate::rollout::sampling_stream;
+use crate::run::TrajectoryMap;
+use episodes::solvable_episodes;
+
+/// Everything a Pick-and-Place run produced, in memory.
+pub struct PickPlaceResults {
+    /// The config run.
+    pub config: ExperimentConfig,
+    /// The tables and everything behind them (`metrics.json`).
+    pub metrics: PickPlaceRunMetrics,
+    /// Every home: the training homes (`Split::Train`) and the new homes
+    /// (`Split::Val`).
+    pub homes: Vec<(Split, Scene)>,
+    /// Every split's episodes, one dataset per home.
+    pub datasets: Vec<PickPlaceEpisodes>,
+    /// The chosen checkpoint of each imitator.
+    pub checkpoints: PerSource<Checkpoint>,
+    /// One new-homes episode per home with every method's path, to draw.
+    pub maps: Vec<TrajectoryMap>,
+    /// The run's log, a line per note.
+    pub log: Vec<String>,
+}
+
+/// One home's episodes in a split of the run.
+pub struct PickPlaceEpisodes {
+    /// `"train"` (the demonstrations), `"select"`, or a [`PickPlaceSplit`]'s key.
+    pub split: &'static str,
+    /// The scene's name.
+    pub scene: String,
+    /// Its episodes (the training ones with their demonstrations).
+    pub dataset: PickPlaceDataset,
+}
+
+/// A demonstration and the index of the training home it was made in.
+type HomeDemo = (usize, PickPlaceDemonstration);
+
+fn steps_of(d: &[HomeDemo]) -> usize {
+    d.iter().map(|(_, d)| d.metrics.steps as usize).sum()
+}
+
+/// Runs the Pick-and-Place experiment, telling `observer` of its progress.
+/// Nothing is written anywhere.
+///
+/// ```
+/// use homeseek_experiment::{ExperimentConfig, Method, PickPlaceSplit, Preset, Silent, Task, run_pickplace};
+///
+/// let c = ExperimentConfig::preset_for(Task::PickPlace, Preset::Tiny).unwrap();
+/// let r = run_pickplace(&c, &Silent)?;
+/// let new_homes = r.metrics.split(PickPlaceSplit::NewHomes).unwrap();
+/// assert!(new_homes[Method::ShortestPathDemonstrator].success > 0.99);
+/// # Ok::<(), homeseek_experiment::ExperimentError>(())
+/// ```
+pub fn run_pickplace(c: &ExperimentConfig, observer: &dyn Observer) -> Result<PickPlaceResults> {
+    c.validate(&c.name)?;
+    if c.task != Task::PickPlace {
+        return Err(ExperimentError::Config {
+            what: c.name.clone(),
+            problem: "run_pickplace needs task = \"pickplace\" (ObjectNav runs through run)".into(),
+        });
+    }
+    let t0 = Instant::now();
+    let log = Mutex::new(Vec::new());
+    let note = |s: String| {
+        observer.observe(Event::Note(&s));
+        log.lock().unwrap_or_else(|p| p.into_inner()).push(s);
+    };
+    note(format!(
+        "generating {} training homes and {} new homes",
+        c.train_homes, c.val_homes
+    ));
+    let train = make_homes(c, Split::Train, c.train_seed, c.train_homes, observer)?;
+    let new_homes = make_homes(c, Split::Val, c.val_seed, c.val_homes, observer)?;
+    let mut datasets = Vec::new();
+
+    // Demonstrations: the explorer on the first episodes of each home, its
+    // successes kept; shortest paths on the others until the steps match.
+    let explorer = PickPlaceExplorer::default();
+    let stage = Stage::Demonstrations;
+    observer.observe(Event::Begin {
+        stage,
+        total: train.len() as u64,
+    });
+    let (mut ex, mut ex_attempts, mut pool) = (Vec::new(), Vec::new(), Vec::new());
+    for (h, home) in train.iter().enumerate() {
+        let mut d = solvable_episodes(
+            c,
+            home,
+            c.demos_per_home * 4,
+            InstructionSet::Seen,
+            c.train_seed + h as u64,
+        )?;
+        let mut env = PickPlaceEnv::new(&home.ctx, c.blind_task_config())?;
+        let split_at = c.demos_per_home.min(d.episodes.len());
+        for e in &d.episodes[..split_at] {
+            let demo = explorer.demonstrate(&mut env, e)?;
+            ex_attempts.push(demo.clone());
+            if demo.metrics.success > 0.5 {
+                ex.push((h, demo));
+            }
+        }
+        pool.push(d.episodes[split_at..].to_vec());
+        d.episodes.truncate(split_at);
+        datasets.push((h, d));
+        observer.observe(Event::Advance { stage });
+    }
+    observer.observe(Event::End { stage });
+    let target = steps_of(&ex);
+    let mut sp = Vec::new();
+    'fill: for round in 0.. {
+        let mut any = false;
+        for (h, episodes) in pool.iter().enumerate() {
+            let Some(e) = episodes.get(round) else {
+                continue;
+            };
+            any = true;
+            let mut env = PickPlaceEnv::new(&train[h].ctx, c.blind_task_config())?;
+            sp.push((h, pickplace_shortest_path_demo(&mut env, e)?));
+            if steps_of(&sp) >= target {
+                break 'fill;
+            }
+        }
+        if !any {
+            break;
+        }
+    }
+    if ex.is_empty() || sp.is_empty() {
+        return Err(ExperimentError::Mismatch(format!(
+            "no demonstrations to train on (explorer {} of {}, shortest paths {})",
+            ex.len(),
+            ex_attempts.len(),
+            sp.len()
+        )));
+    }
+    note(format!(
+        "demonstrations: explorer {} successful of {} / {} steps, shortest path {} / {} steps",
+        ex.len(),
+        ex_attempts.len(),
+        steps_of(&ex),
+        sp.len(),
+        steps_of(&sp)
+    ));
+    // The training datasets hold every demonstration made in each home.
+    for (h, d) in &mut datasets {
+        d.episodes = ex
+            .iter()
+            .chain(&sp)
+            .filter(|(k, _)| k == h)
+            .map(|(_, demo)| demo.episode.clone())
+            .collect();
+        for (i, e) in d.episodes.iter_mut().enumerate() {
+            e.episode_id = i.to_string();
+        }
+    }
+
+    // Checkpoint selection: further episodes of the first training homes.
+    let mut select: Vec<(usize, PickPlaceDataset)> = Vec::new();
+    if c.selects() {
+        for h in 0..(c.select_homes as usize).min(train.len()) {
+            let d = solvable_episodes(
+                c,
+                &train[h],
+                c.select_episodes_per_home,
+                InstructionSet::Seen,
+                c.select_seed + h as u64,
+            )?;
+            select.push((h, d));
+        }
+        note(format!(
+            "checkpoint selection every {} epochs on {} held-out episodes of {} training homes",
+            c.select_every,
+            select.iter().map(|s| s.1.episodes.len()).sum::<usize>(),
+            select.len()
+        ));
+    }
+
+    let [il_sp, il_ex] = train_pair(c, &train, [&sp, &ex], &select, observer)?;
+    note(format!("trained on shortest_path: {}", il_sp.line));
+    note(format!("trained on explorer: {}", il_ex.line));
+
+    // The three splits: (split, home index, the home).
+    let mut jobs: Vec<(PickPlaceSplit, usize, &Home)> = Vec::new();
+    for split in PickPlaceSplit::ALL {
+        let homes = if split == PickPlaceSplit::NewHomes {
+            &new_homes
+        } else {
+            &train
+        };
+        jobs.extend(homes.iter().enumerate().map(|(h, home)| (split, h, home)));
+    }
+    let stage = Stage::Evaluation;
+    observer.observe(Event::Begin {
+        stage,
+        total: (jobs.len() * c.val_episodes_per_home) as u64,
+    });
+    let policies = [&il_sp.policy, &il_ex.policy];
+    let explorer = &explorer;
+    let results: Vec<Result<HomeEval>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = jobs
+            .iter()
+            .map(|&(split, h, home)| {
+                scope.spawn(move || eval_home(c, split, h, home, policies, explorer, observer))
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|j| j.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect()
+    });
+    observer.observe(Event::End { stage });
+
+    let mut per_split: Vec<(PickPlaceSplit, PerMethod<Vec<PickPlaceRollout>>)> =
+        PickPlaceSplit::ALL
+            .iter()
+            .map(|&s| (s, PerMethod::default()))
+            .collect();
+    let mut records = Vec::new();
+    let mut eval_datasets = Vec::new();
+    let mut maps = Vec::new();
+    let mut trajectories = Vec::new();
+    for (&(split, _, home), r) in jobs.iter().zip(results) {
+        let r = r?;
+        let slot = per_split
+            .iter_mut()
+            .find(|(s, _)| *s == split)
+            .expect("every split listed");
+        for (e, all) in r.dataset.episodes.iter().zip(&r.rollouts) {
+            records.push(PickPlaceEpisodeRecord {
+                split,
+                scene: home.id.clone(),
+                episode: e.episode_id.clone(),
+                instruction: e.instruction.instruction_text.clone(),
+                success: PerMethod::from_fn(|m| all[m].metrics.success),
+                spl: PerMethod::from_fn(|m| all[m].metrics.spl),
+                steps: PerMethod::from_fn(|m| all[m].metrics.steps),
+            });
+            for m in Method::ALL {
+                slot.1[m].push(all[m].clone());
+            }
+        }
+        if split == PickPlaceSplit::NewHomes
+            && let (Some(e), Some(all)) = (r.dataset.episodes.first(), r.rollouts.first())
+        {
+            let map = trajectory_map(home, e, all)?;
+            trajectories.push(TrajectoryRecord {
+                scene: home.id.clone(),
+                episode: e.episode_id.clone(),
+                figure: map.figure.clone(),
+                paths: map.paths.clone(),
+            });
+            maps.push(map);
+        }
+        eval_datasets.push(PickPlaceEpisodes {
+            split: split.key(),
+            scene: home.ctx.scene.name.clone(),
+            dataset: r.dataset,
+        });
+    }
+    let splits: Vec<PickPlaceSplitResult> = per_split
+        .into_iter()
+        .map(|(split, rs)| PickPlaceSplitResult {
+            split,
+            table: PerMethod::from_fn(|m| aggregate(&rs[m])),
+        })
+        .collect();
+    for s in &splits {
+        note(format!(
+            "{}: IL on shortest paths {:.1}%, IL on the explorer {:.1}% of {} episodes",
+            s.split.label(),
+            100.0 * s.table.il_shortest_path.success,
+            100.0 * s.table.il_explorer.success,
+            s.table.il_explorer.episodes
+        ));
+    }
+    note(format!("finished in {:.0} s", t0.elapsed().as_secs_f64()));
+
+    let summary = |kept: &[HomeDemo], attempts: &[PickPlaceDemonstration]| -> Result<_> {
+        let rollouts = attempts
+            .iter()
+            .map(PickPlaceRollout::of_demo)
+            .collect::<Result<Vec<_>>>()?;
+        Ok(PickPlaceDemoSummary {
+            episodes: kept.len(),
+            steps: steps_of(kept),
+            attempted: attempts.len(),
+            aggregate: aggregate(&rollouts),
+        })
+    };
+    let sp_attempts: Vec<_> = sp.iter().map(|(_, d)| d.clone()).collect();
+    let metrics = PickPlaceRunMetrics {
+        homeseek_schema: metrics::SCHEMA,
+        task: "pickplace".into(),
+        splits,
+        demonstrations: PerSource {
+            shortest_path: summary(&sp, &sp_attempts)?,
+            explorer: summary(&ex, &ex_attempts)?,
+        },
+        selection: PerSource {
+            shortest_path: il_sp.selection,
+            explorer: il_ex.selection,
+        },
+        trajectories,
+        episodes: records,
+    };
+    let mut out_datasets = Vec::new();
+    for (h, d) in datasets.drain(..) {
+        out_datasets.push(PickPlaceEpisodes {
+            split: "train",
+            scene: train[h].ctx.scene.name.clone(),
+            dataset: d,
+        });
+    }
+    for (h, d) in select {
+        out_datasets.push(PickPlaceEpisodes {
+            split: "select",
+            scene: train[h].ctx.scene.name.clone(),
+            dataset: d,
+        });
+    }
+    out_datasets.extend(eval_datasets);
+    let mut homes: Vec<(Split, Scene)> = Vec::new();
+    for (split, hs) in [(Split::Train, train), (Split::Val, new_homes)] {
+        homes.extend(hs.into_iter().map(|h| (split, h.ctx.scene)));
+    }
+    Ok(PickPlaceResults {
+        config: c.clone(),
+        metrics,
+        homes,
+        datasets: out_datasets,
+        checkpoints: PerSource {
+            shortest_path: il_sp.checkpoint,
+            explorer: il_ex.checkpoint,
+        },
+        maps,
+        log: log.into_inner().unwrap_or_else(|p| p.into_inner()),
+    })
+}
+
+/// One home's episodes of one split, played by all four methods.
+struct HomeEval {
+    dataset: PickPlaceDataset,
+    rollouts: Vec<PerMethod<PickPlaceRollout>>,
+}
+
+/// The seed of a split's episodes in home `h`.
+fn split_seed(c: &ExperimentConfig, split: PickPlaceSplit, h: usize) -> u64 {
+    let base = match split {
+        PickPlaceSplit::NewInits => 1000,
+        PickPlaceSplit::NewInstructions => 2000,
+        PickPlaceSplit::NewHomes => 3000,
+    };
+    c.val_seed + base + h as u64
+}
+
+fn eval_home(
+    c: &ExperimentConfig,
+    split: PickPlaceSplit,
+    h: usize,
+    home: &Home,
+    [il_sp, il_ex]: [&Policy<f32>; 2],
+    explorer: &PickPlaceExplorer,
+    observer: &dyn Observer,
+) -> Result<HomeEval> {
+    let d = solvable_episodes(
+        c,
+        home,
+        c.val_episodes_per_home,
+        split.instructions(),
+        split_seed(c, split, h),
+    )?;
+    let mut seeing = PickPlaceEnv::new(&home.ctx, c.task_config())?;
+    let mut blind = PickPlaceEnv::new(&home.ctx, c.blind_task_config())?;
+    let sample = c.sample_actions;
+    let mut rollouts = Vec::new();
+    for e in &d.episodes {
+        let (mut ra, mut rb) = (sampling_stream(), sampling_stream());
+        rollouts.push(PerMethod {
+            il_shortest_path: evaluate_pickplace_episode(
+                &mut seeing,
+                il_sp,
+                e,
+                sample.then_some(&mut ra),
+            )?,
+            il_explorer: evaluate_pickplace_episode(
+                &mut seeing,
+                il_ex,
+                e,
+                sample.then_some(&mut rb),
+            )?,
+            shortest_path_demonstrator: PickPlaceRollout::of_demo(&pickplace_shortest_path_demo(
+                &mut blind, e,
+            )?)?,
+            explorer_demonstrator: PickPlaceRollout::of_demo(
+                &explorer.demonstrate(&mut blind, e)?,
+            )?,
+        });
+        observer.observe(Event::Advance {
+            stage: Stage::Evaluation,
+        });
+    }
+    // A home that allowed fewer episodes still counts as done.
+    for _ in d.episodes.len()..c.val_episodes_per_home {
+        observer.observe(Event::Advance {
+            stage: Stage::Evaluation,
+        });
+    }
+    Ok(HomeEval {
+        dataset: d,
+        rollouts,
+    })
+}
+
+fn aggregate(rs: &[PickPlaceRollout]) -> PickPlaceAggregate {
+    let ms: Vec<_> = rs.iter().map(|r| r.metrics.clone()).collect();
+    let actions: Vec<_> = rs.iter().map(PickPlaceRollout::action_counts).collect();
+    PickPlaceAggregate::of(&ms, &actions)
+}
+
+/// The top-down map of one episode with every method's path; the "goals"
+/// are where the object starts and the receptacle.
+fn trajectory_map(
+    home: &Home,
+    episode: &PickPlaceEpisode,
+    rollouts: &PerMethod<PickPlaceRollout>,
+) -> Result<TrajectoryMap> {
+    let map = TopDownMap::new(&home.ctx.nav, episode.start_position[1], 0.05)?;
+    let figure = format!(
+        "figures/topdown_{}_{}.png",
+        home.ctx.scene.name,
+        episode
+            .episode_id
+            .replace(|ch: char| !ch.is_ascii_alphanumeric(), "_")
+    );
+    Ok(TrajectoryMap {
+        figure,
+        map,
+        start: episode.start_position,
+        goals: episode.objects.iter().map(|o| o.position).collect(),
+        paths: PerMethod::from_fn(|m| rollouts[m].path.clone()),
+    })
+}
+
+/// A policy as trained: the chosen checkpoint and its selection curve.
+struct Trained {
+    policy: Policy<f32>,
+    checkpoint: Checkpoint,
+    line: String,
+    selection: SelectionCurve,
+}
+
+/// Mean success, SPL and share of episodes where the object was picked up
+/// (the tie-break while nothing succeeds yet) on the selection episodes.
+fn selection_score(
+    c: &ExperimentConfig,
+    train: &[Home],
+    policy: &Policy<f32>,
+    select: &[(usize, PickPlaceDataset)],
+) -> Result<(f64, f64, f64)> {
+    let mut rs = Vec::new();
+    for (h, d) in select {
+        let mut env = PickPlaceEnv::new(&train[*h].ctx, c.task_config())?;
+        for e in &d.episodes {
+            let mut rng = sampling_stream();
+            rs.push(evaluate_pickplace_episode(
+                &mut env,
+                policy,
+                e,
+                c.sample_actions.then_some(&mut rng),
+            )?);
+        }
+    }
+    let a = aggregate(&rs);
+    Ok((a.success, a.spl, a.picked))
+}
+
+/// Renders one source's demonstrations and trains its imitator.
+fn train_one(
+    c: &ExperimentConfig,
+    train: &[Home],
+    demos: &[HomeDemo],
+    select: &[(usize, PickPlaceDataset)],
+    source: Source,
+    observer: &dyn Observer,
+) -> Result<Trained> {
+    let cfg = c.policy_config();
+    let mut rendered = Vec::with_capacity(demos.len());
+    for (h, demo) in demos {
+        let mut env = PickPlaceEnv::new(&train[*h].ctx, c.task_config())?;
+        rendered.push(pickplace_demo_trajectory(&mut env, &demo.episode, &cfg)?);
+    }
+    let mut bc = BehaviourCloning::new(rendered, &cfg, &c.trainer)?;
+    let stage = Stage::Training {
+        source,
+        fraction: None,
+    };
+    observer.observe(Event::Begin {
+        stage,
+        total: c.epochs as u64,
+    });
+    let mut last = None;
+    let mut curve = Vec::new();
+    let mut best: Option<((f64, f64, f64), usize, Policy<f32>, Checkpoint)> = None;
+    for epoch in 1..=c.epochs {
+        let stats = bc.epoch()?;
+        observer.observe(Event::Epoch {
+            stage,
+            epoch,
+            loss: stats.loss,
+            accuracy: stats.accuracy,
+        });
+        observer.observe(Event::Advance { stage });
+        last = Some(stats);
+        if !select.is_empty()
+            && c.select_every > 0
+            && (epoch % c.select_every == 0 || epoch == c.epochs)
+        {
+            let score = selection_score(c, train, bc.policy(), select)?;
+            curve.push(SelectionPoint {
+                epoch,
+                success: score.0,
+                spl: score.1,
+            });
+            // Ties go to the later epoch (more training, same score).
+            if best.as_ref().is_none_or(|b| score >= b.0) {
+                best = Some((score, epoch, bc.policy().clone(), bc.checkpoint()?));
+            }
+        }
+    }
+    observer.observe(Event::End { stage });
+    let s = last.ok_or_else(|| ExperimentError::Mismatch("the config asks for 0 epochs".into()))?;
+    let head = format!(
+        "{} trajectories ({} steps), inflection coefficient {:.2}, final loss {:.3}, accuracy {:.3}",
+        bc.trajectories(),
+        bc.steps(),
+        bc.coefficient(),
+        s.loss,
+        s.accuracy
+    );
+    let (policy, checkpoint, chosen_epoch) = match best {
+        Some((_, e, p, ck)) => (p, ck, e),
+        None => {
+            let ck = bc.checkpoint()?;
+            (bc.into_policy(), ck, c.epochs)
+        }
+    };
+    Ok(Trained {
+        policy,
+        checkpoint,
+        line: format!("{head}, checkpoint of epoch {chosen_epoch}"),
+        selection: SelectionCurve {
+            curve,
+            chosen_epoch,
+        },
+    })
+}
+
+/// Both imitators at once, a thread each.
+fn train_pair(
+    c: &ExperimentConfig,
+    train: &[Home],
+    [sp, ex]: [&[HomeDemo]; 2],
+    select: &[(usize, PickPlaceDataset)],
+    observer: &dyn Observer,
+) -> Result<[Trained; 2]> {
+    let (a, b) = std::thread::scope(|scope| {
+        let a = scope.spawn(|| train_one(c, train, sp, select, Source::ShortestPath, observer));
+        let b = scope.spawn(|| train_one(c, train, ex, select, Source::Explorer, observer));
+        (a.join(), b.join())
+    });
+    let wrap = |r: std::thread::Result<Result<Trained>>, source: Source| match r {
+        Ok(r) => r.map_err(|e| ExperimentError::Training {
+            demonstrations: source.key(),
+            source: Box::new(e),
+        }),
+        Err(panic) => std::panic::resume_unwind(panic),
+    };
+    Ok([wrap(a, Source::ShortestPath)?, wrap(b, Source::Explorer)?])
+}
