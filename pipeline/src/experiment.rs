@@ -9,8 +9,9 @@ use std::sync::Mutex;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use homeseek_experiment::{
-    Event, ExperimentConfig, HumanDemonstrations, Observer, Preset, RunResults, Source, Stage,
-    TrajectoryMap, run_report, table_text_for,
+    Event, ExperimentConfig, HumanDemonstrations, Observer, PickPlaceResults, Preset, RunResults,
+    Source, Stage, Task, TrajectoryMap, pickplace_report, pickplace_table_text, run_report,
+    table_text_for,
 };
 use homeseek_geometry::formats::save_scene;
 use homeseek_tasks::ObjectNavEpisode;
@@ -46,11 +47,23 @@ impl From<PresetArg> for Preset {
     }
 }
 
+/// The tasks an experiment can study.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum TaskArg {
+    /// ObjectNav ("find a chair").
+    Objectnav,
+    /// Pick-and-Place ("place the mug on the counter"): presets tiny, quick, full.
+    Pickplace,
+}
+
 #[derive(Args)]
 pub struct RunArgs {
     /// Which embedded experiment.
     #[arg(long, value_enum, default_value = "quick")]
     preset: PresetArg,
+    /// The task of the embedded experiment (a `--config` names its own).
+    #[arg(long, value_enum, default_value = "objectnav")]
+    task: TaskArg,
     /// An experiment config (TOML) instead of a preset.
     #[arg(long)]
     config: Option<PathBuf>,
@@ -256,8 +269,24 @@ pub fn run(a: RunArgs) -> Result<()> {
                 std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
             ExperimentConfig::from_toml(&text, &p.display().to_string())?
         }
-        None => ExperimentConfig::preset(a.preset.into()),
+        None => {
+            let task = match a.task {
+                TaskArg::Objectnav => Task::ObjectNav,
+                TaskArg::Pickplace => Task::PickPlace,
+            };
+            ExperimentConfig::preset_for(task, a.preset.into()).with_context(|| {
+                "Pick-and-Place has the presets tiny, quick and full (no medium)".to_string()
+            })?
+        }
     };
+    if c.task == Task::PickPlace {
+        if a.human_demos.is_some() {
+            bail!(
+                "--human-demos takes ObjectNav demonstrations; a Pick-and-Place run imitates the explorer"
+            );
+        }
+        return run_pickplace_cli(&a, &c);
+    }
     let dir = a.runs.join(&c.name);
     let bars = Bars::new(a.json);
     let results = match &a.human_demos {
@@ -284,4 +313,66 @@ pub fn run(a: RunArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// `homeseek run --task pickplace`: runs the experiment and writes its folder.
+fn run_pickplace_cli(a: &RunArgs, c: &ExperimentConfig) -> Result<()> {
+    let dir = a.runs.join(&c.name);
+    let bars = Bars::new(a.json);
+    let results = homeseek_experiment::run_pickplace(c, &bars)?;
+    write_pickplace_folder(&results, &dir)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&results.metrics.splits)?);
+    } else {
+        println!("{}", pickplace_table_text(&results.metrics));
+        println!(
+            "run folder: {} (config.toml, metrics.json, report.md, checkpoints/)",
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+/// Writes a Pick-and-Place run folder: `config.toml`, `scenes/{train,val}/`
+/// (`val` holds the new homes), the datasets in Habitat-Web's layout under
+/// `datasets/pickplace/` (`train` with the demonstrations, `select`,
+/// `new_inits`, `new_instructions`, `new_homes`), the chosen
+/// `checkpoints/{source}/`, `figures/`, `metrics.json`, `report.md` and
+/// `log.txt`.
+pub fn write_pickplace_folder(r: &PickPlaceResults, dir: &Path) -> Result<()> {
+    write(&dir.join("config.toml"), r.config.to_toml()?.as_bytes())?;
+    for (split, scene) in &r.homes {
+        save_scene(scene, &dir.join("scenes").join(split.name()))
+            .with_context(|| format!("saving scene {}", scene.name))?;
+    }
+    let datasets = DatasetLayout::new(dir.join("datasets/pickplace"));
+    let header = homeseek_tasks::PickPlaceDataset {
+        homeseek_schema: Some(homeseek_tasks::SCHEMA_VERSION),
+        ..Default::default()
+    }
+    .to_json_gz();
+    let splits: std::collections::BTreeSet<&str> = r.datasets.iter().map(|d| d.split).collect();
+    for split in splits {
+        datasets.write_header(split, &header)?;
+    }
+    for d in &r.datasets {
+        datasets.write_content(d.split, &d.scene, &d.dataset.to_json_gz())?;
+    }
+    for source in Source::ALL {
+        let ck = &r.checkpoints[source];
+        let cdir = dir.join("checkpoints").join(source.key());
+        write(&cdir.join("policy.safetensors"), &ck.tensors)?;
+        write(&cdir.join("checkpoint.json"), ck.meta.as_bytes())?;
+    }
+    for map in &r.maps {
+        trajectory_figure(dir, map)?;
+    }
+    write(&dir.join("metrics.json"), r.metrics.to_json().as_bytes())?;
+    write(
+        &dir.join("report.md"),
+        pickplace_report(&r.config, &r.metrics).as_bytes(),
+    )?;
+    let mut log = r.log.join("\n");
+    log.push('\n');
+    write(&dir.join("log.txt"), log.as_bytes())
 }

@@ -325,7 +325,7 @@ fn setup_with(
 }
 
 #[test]
-fn explorer_succeeds_like_people() {
+fn the_explorer_succeeds_like_people() {
     let params = PickPlaceGenParams {
         instructions: InstructionSet::Seen,
         randomize_object: true,
@@ -385,4 +385,131 @@ fn explorer_succeeds_like_people() {
         "explorer {ok}/{n}; steps {ex_steps} vs {sp_steps}; sc {ex_sc:.2} vs {sp_sc:.2}; oc {ex_oc} vs {sp_oc}; backward steps {backwards}"
     );
     assert!(ok * 100 >= n * 85, "{ok}/{n}");
+}
+
+#[test]
+fn held_out_pairs_are_compositional_and_splits_disjoint() {
+    use homeseek_geometry::ObjectCategory;
+    use std::collections::BTreeSet;
+    // The categories the generator makes: pickables and receptacles with surfaces.
+    let (mut objects, mut receptacles) = (BTreeSet::new(), BTreeSet::new());
+    for seed in 0..12u64 {
+        let scene = generate_home(&HomeParams::default(), seed).unwrap();
+        for o in &scene.objects {
+            if o.pickable {
+                objects.insert(o.category);
+            } else if o.receptacle && !o.surfaces.is_empty() {
+                receptacles.insert(o.category);
+            }
+        }
+    }
+    assert!(
+        objects.len() >= 6 && receptacles.len() >= 4,
+        "{objects:?} {receptacles:?}"
+    );
+    let held: Vec<(ObjectCategory, ObjectCategory)> = objects
+        .iter()
+        .flat_map(|&o| receptacles.iter().map(move |&r| (o, r)))
+        .filter(|&(o, r)| held_out_pair(o, r))
+        .collect();
+    assert!(!held.is_empty());
+    // Each category of a held-out pair appears on its own in training pairs.
+    for &(o, r) in &held {
+        assert!(receptacles.iter().any(|&x| !held_out_pair(o, x)), "{o:?}");
+        assert!(objects.iter().any(|&x| !held_out_pair(x, r)), "{r:?}");
+    }
+    // Held-out phrasings are the last ones; the template is not among them.
+    assert!(!held_out_phrasing(0) && held_out_phrasing(PHRASINGS.len() - 1));
+    assert_eq!(
+        (0..PHRASINGS.len())
+            .filter(|&k| held_out_phrasing(k))
+            .count(),
+        HELD_OUT_PHRASINGS
+    );
+    // Every word of every phrasing has a token (none is <unk>).
+    for k in 0..PHRASINGS.len() {
+        let text = instruction_text_with(ObjectCategory::Mug, ObjectCategory::Counter, k);
+        assert!(!instruction_tokens(&text).contains(&1), "{text}");
+    }
+    // Generated datasets keep to their set.
+    for (set, unseen) in [
+        (InstructionSet::Seen, false),
+        (InstructionSet::Unseen, true),
+    ] {
+        let params = PickPlaceGenParams {
+            instructions: set,
+            randomize_object: true,
+            ..PickPlaceGenParams::default()
+        };
+        let (ctx, d) = setup_with(5, 12, &params);
+        for e in &d.episodes {
+            let o = ctx
+                .scene
+                .object(e.object().unwrap().object_id)
+                .unwrap()
+                .category;
+            let r = ctx
+                .scene
+                .object(e.receptacle().unwrap().object_id)
+                .unwrap()
+                .category;
+            let k = e.extra["info"]["phrasing"].as_u64().unwrap() as usize;
+            assert_eq!(held_out_pair(o, r), unseen);
+            assert_eq!(held_out_phrasing(k), unseen);
+            assert_eq!(
+                e.instruction.instruction_text,
+                instruction_text_with(o, r, k)
+            );
+        }
+    }
+}
+
+#[test]
+fn randomised_objects_start_where_the_episode_says() {
+    let params = PickPlaceGenParams {
+        instructions: InstructionSet::Seen,
+        randomize_object: true,
+        ..PickPlaceGenParams::default()
+    };
+    let (ctx, d) = setup_with(6, 10, &params);
+    let mut env = PickPlaceEnv::new(&ctx, blind()).unwrap();
+    let mut moved = 0;
+    for e in &d.episodes {
+        let o = e.object().unwrap();
+        let home = ctx.scene.object(o.object_id).unwrap();
+        env.reset(e).unwrap();
+        let now = env.world().unwrap().object(o.object_id).unwrap();
+        let t = now.pose.translation.vector;
+        assert!((Vector3::from(o.position) - t).norm() < 1e-5, "{e:?}");
+        if (t - home.obb.center.coords).norm() > 0.05 {
+            moved += 1;
+        }
+        // It rests on a receptacle other than the episode's: on some
+        // surface, not in the air and not sunk.
+        let moved_box = env.object_now(o.object_id).unwrap().aabb;
+        let on = ctx.scene.objects.iter().any(|h| {
+            h.instance_id != e.receptacle().unwrap().object_id
+                && h.surfaces.iter().any(|s| {
+                    (moved_box.min.y - s.height()).abs() < 0.01
+                        && moved_box.center().x > s.aabb.min.x
+                        && moved_box.center().x < s.aabb.max.x
+                        && moved_box.center().z > s.aabb.min.z
+                        && moved_box.center().z < s.aabb.max.z
+                })
+        });
+        assert!(on, "episode {}: {moved_box:?}", e.episode_id);
+    }
+    assert!(moved >= 8, "{moved} of 10 moved");
+    // A start inside a wall or a NaN is refused, naming the episode.
+    let mut bad = d.episodes[0].clone();
+    bad.objects[0].position = [f32::NAN, 0.0, 0.0];
+    let err = env.reset(&bad).unwrap_err().to_string();
+    assert!(
+        err.contains("episode 0") && err.contains("not finite"),
+        "{err}"
+    );
+    let mut sunk = d.episodes[0].clone();
+    sunk.objects[0].position[1] = -0.5;
+    let err = env.reset(&sunk).unwrap_err().to_string();
+    assert!(err.contains("cannot start there"), "{err}");
 }

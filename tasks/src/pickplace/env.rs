@@ -306,48 +306,34 @@ impl<'a> PickPlaceEnv<'a> {
         Some(o)
     }
 
-    /// Whether the box `bounds` of instance `id` is in the camera's
-    /// horizontal field of view, within the magic pointer's reach and not
-    /// hidden behind anything (a ray from the camera to the box's nearest
-    /// point hits it first).
+    /// Whether instance `id` (its box `bounds`) is in view, unoccluded and
+    /// within the magic pointer's reach: any of a fan of 15 rays over the
+    /// camera's field of view (5 across, 3 down from the crosshair) meets it
+    /// first, or meets something standing on or against it, within the
+    /// pointer's distance.
     fn sees_within_reach(&self, bounds: &homeseek_geometry::Aabb, id: InstanceId) -> bool {
         let (Some(r), Some(pose)) = (self.run.as_ref(), self.pose()) else {
             return false;
         };
-        let view = self.view_at(pose.position, pose.yaw, pose.tilt);
-        let eye = Point3::from(view.camera.translation.vector);
-        // The box's point nearest the eye, 2 cm inside it (so the ray ends
-        // in the object, not on an edge it grazes).
-        let inset = |lo: f32, hi: f32, v: f32| {
-            let (a, b) = (lo + 0.02, hi - 0.02);
-            if a > b {
-                (lo + hi) * 0.5
-            } else {
-                v.clamp(a, b)
-            }
-        };
-        let target = Point3::new(
-            inset(bounds.min.x, bounds.max.x, eye.x),
-            inset(bounds.min.y, bounds.max.y, eye.y),
-            inset(bounds.min.z, bounds.max.z, eye.z),
-        );
-        let to = target - eye;
-        let dist = to.norm();
-        if dist > r.pointer.distance + 0.3 || dist < 1e-4 {
-            return false;
-        }
-        let forward = yaw_rotation(pose.yaw) * -Vector3::z();
-        let flat = Vector3::new(to.x, 0.0, to.z);
-        let half = (self.config.sensor.hfov_deg * 0.5).to_radians();
-        if flat.norm() > 1e-4 && flat.angle(&forward) > half {
-            return false;
-        }
-        // What the ray meets first is the instance, or lies on or against
-        // it (another object standing on a receptacle).
         let near = bounds.expanded(0.05);
-        r.world
-            .cast_ray(&eye, &to, dist + 0.3)
-            .is_some_and(|h| h.instance_id == id || near.contains_point(&h.point))
+        let half = (self.config.sensor.hfov_deg * 0.5).to_radians();
+        for i in 0..5 {
+            for j in 0..3 {
+                let yaw = pose.yaw + half * (i as f32 - 2.0) / 2.0;
+                let tilt = pose.tilt - half * j as f32 / 2.0;
+                let view = self.view_at(pose.position, yaw, tilt);
+                let eye = Point3::from(view.camera.translation.vector);
+                let dir = view.camera.rotation * -Vector3::z();
+                let seen = r
+                    .world
+                    .cast_ray(&eye, &dir, r.pointer.distance)
+                    .is_some_and(|h| h.instance_id == id || near.contains_point(&h.point));
+                if seen {
+                    return true;
+                }
+            }
+        }
+        false
     }
 
     /// The sticky per-phase measures after a step.

@@ -195,7 +195,7 @@ pub fn pickplace_report(c: &ExperimentConfig, m: &PickPlaceRunMetrics) -> String
     ));
     let sel = crate::report::selection_rows(&m.selection);
     if !sel.is_empty() {
-        out.push_str("\n## Checkpoint selection (held-out episodes of the training homes)\n\n| policy | epoch | success | SPL | chosen |\n|---|---|---|---|---|\n");
+        out.push_str("\n## Checkpoint selection (held-out episodes of the training homes)\n\nThe best success, then SPL, then the share of episodes where the object was picked up (the tie-break while nothing succeeds yet); ties go to the later epoch.\n\n| policy | epoch | success | SPL | chosen |\n|---|---|---|---|---|\n");
         out.push_str(&sel);
     }
     if !m.trajectories.is_empty() {
