@@ -3,15 +3,17 @@
 //! count, the training demonstrations, actions, checkpoint selection) and
 //! PNG figures (episode-length and action histograms, success and SPL bars,
 //! top-down maps with trajectories). Each run's `metrics.json` is read as
-//! the library's [`RunMetrics`]: a file that is not one is an error.
+//! the library's [`RunMetrics`], or [`PickPlaceRunMetrics`] when its
+//! `task` is `"pickplace"` (the three-split table, success and SPL bars per
+//! split, the maps): a file that is neither is an error.
 
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use homeseek_experiment::{
-    ACTION_NAMES, Method, RunMetrics, action_row, demonstrations_table, finding_text,
-    selection_rows,
+    ACTION_NAMES, Method, PickPlaceRunMetrics, RunMetrics, action_row, demonstrations_table,
+    finding_text, pickplace_table_text, selection_rows,
 };
 
 use crate::figures::{Canvas, colour};
@@ -35,11 +37,16 @@ pub fn report(a: ReportArgs) -> Result<()> {
         let path = run.join("metrics.json");
         let text = std::fs::read_to_string(&path)
             .with_context(|| format!("reading {}", path.display()))?;
-        let m = RunMetrics::from_json(&text, &path.display().to_string())?;
-        let table = &m.table;
         let name = run
             .file_name()
             .map_or(format!("run{r}"), |n| n.to_string_lossy().to_string());
+        if is_pickplace(&text) {
+            let m = PickPlaceRunMetrics::from_json(&text, &path.display().to_string())?;
+            pickplace_section(&a, r, &name, run, &m, &mut md)?;
+            continue;
+        }
+        let m = RunMetrics::from_json(&text, &path.display().to_string())?;
+        let table = &m.table;
         md.push_str(&format!("## {name}\n\n"));
         let demos = &m.demonstrations;
         md.push_str(&format!(
@@ -165,7 +172,7 @@ pub fn report(a: ReportArgs) -> Result<()> {
             table.il_explorer.success,
         ));
     }
-    if sweep.is_empty() {
+    if a.runs.is_empty() {
         bail!("no runs given");
     }
     if sweep.len() > 1 {
@@ -188,4 +195,66 @@ pub fn report(a: ReportArgs) -> Result<()> {
 fn file_name(p: &std::path::Path) -> String {
     p.file_name()
         .map_or(String::new(), |f| f.to_string_lossy().to_string())
+}
+
+/// Whether a `metrics.json` is a Pick-and-Place run's (its `task` key).
+fn is_pickplace(text: &str) -> bool {
+    serde_json::from_str::<serde_json::Value>(text)
+        .is_ok_and(|v| v.get("task").and_then(|t| t.as_str()) == Some("pickplace"))
+}
+
+/// A Pick-and-Place run's section: the three-split table, success and SPL
+/// bars per split, the maps copied from the run.
+fn pickplace_section(
+    a: &ReportArgs,
+    r: usize,
+    name: &str,
+    run: &std::path::Path,
+    m: &PickPlaceRunMetrics,
+    md: &mut String,
+) -> Result<()> {
+    md.push_str(&format!("## {name} (Pick-and-Place)\n\n"));
+    let d = &m.demonstrations;
+    md.push_str(&format!(
+        "Demonstrations: explorer {} of {} kept / {} steps, shortest path {} / {} steps.\n\n",
+        d.explorer.episodes,
+        d.explorer.attempted,
+        d.explorer.steps,
+        d.shortest_path.episodes,
+        d.shortest_path.steps
+    ));
+    md.push_str(&pickplace_table_text(m));
+    md.push('\n');
+    for s in &m.splits {
+        let mut c = Canvas::new(320, 200);
+        let groups = [
+            s.table.iter().map(|(_, t)| t.success).collect(),
+            s.table.iter().map(|(_, t)| t.spl).collect(),
+        ];
+        c.bars(&groups);
+        let fig = a
+            .out
+            .join(format!("{r}_{name}_{}_success_spl.png", s.split.key()));
+        c.save(&fig)?;
+        md.push_str(&format!(
+            "![{}: success and SPL]({})\n",
+            s.split.label(),
+            file_name(&fig)
+        ));
+    }
+    md.push('\n');
+    for t in &m.trajectories {
+        let from = run.join(&t.figure);
+        let to = a.out.join(format!("{r}_{name}_{}", file_name(&from)));
+        std::fs::copy(&from, &to)
+            .with_context(|| format!("copying {} to {}", from.display(), to.display()))?;
+        md.push_str(&format!(
+            "![top-down map, {} episode {}]({})\n",
+            t.scene,
+            t.episode,
+            file_name(&to)
+        ));
+    }
+    md.push('\n');
+    Ok(())
 }

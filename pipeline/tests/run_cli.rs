@@ -422,3 +422,90 @@ fn bench_prints_json_figures() {
     assert!(v["render_fps"]["640x480"].as_f64().unwrap() > 0.0);
     assert!(v["physics_ticks_per_s"]["objects"].as_u64().unwrap() > 10);
 }
+
+/// `homeseek run --task pickplace --preset tiny`, then `homeseek report` on
+/// its folder: every artefact of the Pick-and-Place run exists and parses.
+#[test]
+fn a_tiny_pickplace_run_writes_its_folder_and_reports() {
+    let dir = temp_dir("run_pickplace");
+    let runs = dir.join("runs");
+    let (ok, out, err) = homeseek(&[
+        "run",
+        "--task",
+        "pickplace",
+        "--preset",
+        "tiny",
+        "--runs",
+        runs.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let splits: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let keys: Vec<&str> = splits
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["split"].as_str().unwrap())
+        .collect();
+    assert_eq!(keys, ["new_inits", "new_instructions", "new_homes"]);
+    let run = runs.join("pickplace_tiny");
+    for f in [
+        "config.toml",
+        "metrics.json",
+        "report.md",
+        "log.txt",
+        "checkpoints/explorer/policy.safetensors",
+        "checkpoints/shortest_path/checkpoint.json",
+        "datasets/pickplace/train/train.json.gz",
+        "datasets/pickplace/new_homes/content/home_100000.json.gz",
+        "scenes/val/home_100000.glb",
+        "figures/topdown_home_100000_0.png",
+    ] {
+        assert!(run.join(f).exists(), "{f}");
+    }
+    let config = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(config.contains("task = \"pickplace\""), "{config}");
+    // The training demonstrations replay through the Env as they were recorded.
+    let (ok, out, err) = homeseek(&[
+        "replay",
+        "--episodes",
+        run.join("datasets/pickplace").to_str().unwrap(),
+        "--pickplace",
+        "--split",
+        "train",
+        "--scenes",
+        run.join("scenes/train").to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(ok, "{err}\n{out}");
+    // `homeseek report` reads a Pick-and-Place folder.
+    let out_dir = dir.join("report");
+    let (ok, _, err) = homeseek(&[
+        "report",
+        run.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let md = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
+    assert!(
+        md.contains("new instructions") && md.contains("paper (test)"),
+        "{md}"
+    );
+    assert!(
+        out_dir
+            .join("0_pickplace_tiny_new_homes_success_spl.png")
+            .exists()
+    );
+    // Pick-and-Place has no medium preset: a clear error.
+    let (ok, _, err) = homeseek(&[
+        "run",
+        "--task",
+        "pickplace",
+        "--preset",
+        "medium",
+        "--runs",
+        runs.to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("no medium"), "{err}");
+}

@@ -511,5 +511,17 @@ fn randomised_objects_start_where_the_episode_says() {
     let mut sunk = d.episodes[0].clone();
     sunk.objects[0].position[1] = -0.5;
     let err = env.reset(&sunk).unwrap_err().to_string();
-    assert!(err.contains("cannot start there"), "{err}");
+    assert!(err.contains("nothing is under it"), "{err}");
+    // Inside the receptacle's furniture.
+    let mut inside = d.episodes[0].clone();
+    let r = ctx
+        .scene
+        .object(inside.receptacle().unwrap().object_id)
+        .unwrap();
+    inside.objects[0].position = r.obb.center.into();
+    let err = env.reset(&inside).unwrap_err().to_string();
+    assert!(
+        err.contains("cannot start there") && err.contains("inside"),
+        "{err}"
+    );
 }

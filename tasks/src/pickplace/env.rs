@@ -446,10 +446,25 @@ impl Env for PickPlaceEnv<'_> {
         let mut object_center = obj.aabb.center();
         if moved {
             let pose = Pose::from_parts(at.into(), rotation);
+            let shift = pose * home_pose.inverse();
+            // Something must be under it (not the void below the floor or
+            // beyond the walls), within 3 m.
+            let bottom = shift.transform_point(&obj.aabb.center());
+            let below = Point3::new(
+                bottom.x,
+                bottom.y - obj.aabb.extents().y * 0.5 - 0.001,
+                bottom.z,
+            );
+            if world.cast_ray(&below, &-Vector3::y(), 3.0).is_none() {
+                return Err(bad(format!(
+                    "the object cannot start at {:?}: nothing is under it",
+                    placed.position
+                )));
+            }
             world
                 .place_object(object, &pose)
                 .map_err(|e| bad(format!("the object cannot start there: {e}")))?;
-            object_center = (pose * home_pose.inverse()).transform_point(&object_center);
+            object_center = shift.transform_point(&object_center);
         }
         let snap = |q: &Point3| -> Result<Point3, TaskError> {
             nav.snap_point(q)?

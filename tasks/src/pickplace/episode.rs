@@ -229,7 +229,7 @@ pub fn held_out_pair(object: ObjectCategory, receptacle: ObjectCategory) -> bool
         h ^= u32::from(b);
         h = h.wrapping_mul(0x0100_0193);
     }
-    h % 4 == 0
+    h.is_multiple_of(4)
 }
 
 /// Tokens of an instruction: lower-cased words (underscores split) looked up

@@ -202,10 +202,10 @@ pub fn run_pickplace(c: &ExperimentConfig, observer: &dyn Observer) -> Result<Pi
     // Checkpoint selection: further episodes of the first training homes.
     let mut select: Vec<(usize, PickPlaceDataset)> = Vec::new();
     if c.selects() {
-        for h in 0..(c.select_homes as usize).min(train.len()) {
+        for (h, home) in train.iter().enumerate().take(c.select_homes as usize) {
             let d = solvable_episodes(
                 c,
-                &train[h],
+                home,
                 c.select_episodes_per_home,
                 InstructionSet::Seen,
                 c.select_seed + h as u64,
@@ -519,6 +519,9 @@ fn selection_score(
     Ok((a.success, a.spl, a.picked))
 }
 
+/// The best selection score so far, its epoch, policy and checkpoint.
+type Best = ((f64, f64, f64), usize, Policy<f32>, Checkpoint);
+
 /// Renders one source's demonstrations and trains its imitator.
 fn train_one(
     c: &ExperimentConfig,
@@ -545,7 +548,7 @@ fn train_one(
     });
     let mut last = None;
     let mut curve = Vec::new();
-    let mut best: Option<((f64, f64, f64), usize, Policy<f32>, Checkpoint)> = None;
+    let mut best: Option<Best> = None;
     for epoch in 1..=c.epochs {
         let stats = bc.epoch()?;
         observer.observe(Event::Epoch {
