@@ -59,8 +59,11 @@ pub enum Demonstrator {
     /// (always succeeds). Pick-and-Place: navigate, aim, grab, navigate,
     /// aim, release, settle, stop.
     ShortestPath,
-    /// ObjectNav only: the scripted human-like searcher (looks around in new
-    /// rooms, explores frontiers with room priors, beelines once it sees the goal).
+    /// The scripted human-like searcher. ObjectNav: looks around in new
+    /// rooms, explores frontiers with room priors, beelines once it sees the
+    /// goal. Pick-and-Place: searches for the object with what it has seen,
+    /// picks it up, steps back, searches for the receptacle, places it (its
+    /// failures are reported, not written).
     Explorer,
 }
 
@@ -84,9 +87,29 @@ pub struct GenArgs {
     /// Output folder, the dataset root (default `data/datasets/<task>/homeseek/v1`).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Pick-and-Place: which instructions (`template`: "place the ... on
+    /// the ...", every pair; `seen`: the training phrasings and pairs;
+    /// `unseen`: the held-out ones, the new-instructions split).
+    #[arg(long, value_enum, default_value = "template")]
+    instructions: Instructions,
+    /// Pick-and-Place: start each object at a random free spot on another
+    /// receptacle instead of where the home has it.
+    #[arg(long)]
+    randomize_objects: bool,
     /// Print a JSON summary instead of text.
     #[arg(long)]
     json: bool,
+}
+
+/// `episodes gen --instructions`.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Instructions {
+    /// Habitat-Web's one phrasing, every pair.
+    Template,
+    /// The training phrasings and pairs.
+    Seen,
+    /// The held-out phrasings and pairs.
+    Unseen,
 }
 
 #[derive(Args)]
@@ -163,7 +186,15 @@ fn generate(a: GenArgs) -> Result<()> {
     let out_root = a.out.clone().unwrap_or_else(|| a.task.default_root(false));
     let files = scene_files(&a.scenes)?;
     let params = ObjectNavGenParams::default();
-    let pp_params = PickPlaceGenParams::default();
+    let pp_params = PickPlaceGenParams {
+        instructions: match a.instructions {
+            Instructions::Template => homeseek_tasks::InstructionSet::Template,
+            Instructions::Seen => homeseek_tasks::InstructionSet::Seen,
+            Instructions::Unseen => homeseek_tasks::InstructionSet::Unseen,
+        },
+        randomize_object: a.randomize_objects,
+        ..PickPlaceGenParams::default()
+    };
     let layout = DatasetLayout::new(&out_root);
     let split_file = layout.split_file(&a.split);
     let mut sentences: Vec<String> = Vec::new();
@@ -332,11 +363,6 @@ fn demos(a: DemoArgs) -> Result<()> {
         .unwrap_or_else(|| a.task.default_root(false));
     let out_root = a.out.clone().unwrap_or_else(|| a.task.default_root(true));
     if a.task == Task::Pickplace {
-        if a.demonstrator == Demonstrator::Explorer {
-            bail!(
-                "the explorer demonstrates ObjectNav; use --demonstrator shortest-path for Pick-and-Place"
-            );
-        }
         return pickplace_demos(&a, &episodes_root, &out_root);
     }
     let explorer = homeseek_tasks::Explorer::default();
@@ -463,6 +489,7 @@ fn pickplace_demos(a: &DemoArgs, root: &Path, out_root: &Path) -> Result<()> {
     let mut config = TaskConfig::pickplace();
     config.sensor.rgb = false;
     config.sensor.depth = false;
+    let explorer = homeseek_tasks::PickPlaceExplorer::default();
     for (file, dataset) in parts {
         let Some(first) = dataset.episodes.first() else {
             continue;
@@ -475,7 +502,17 @@ fn pickplace_demos(a: &DemoArgs, root: &Path, out_root: &Path) -> Result<()> {
         out.episodes.clear();
         for e in &dataset.episodes {
             sum.episodes += 1;
-            match pickplace_shortest_path_demo(&mut env, e) {
+            let demo = match a.demonstrator {
+                Demonstrator::ShortestPath => pickplace_shortest_path_demo(&mut env, e),
+                Demonstrator::Explorer => explorer.demonstrate(&mut env, e),
+            };
+            match demo {
+                // The explorer may fail, as people do: only its successes
+                // are written, as a study keeps only successful ones.
+                Ok(demo) if demo.metrics.success < 0.5 => failed.push(format!(
+                    "{} {}: the explorer did not succeed ({} steps)",
+                    e.scene_id, e.episode_id, demo.metrics.steps
+                )),
                 Ok(demo) => {
                     sum.successes += (demo.metrics.success > 0.5) as usize;
                     spl += demo.metrics.spl as f64;

@@ -89,16 +89,6 @@ fn episodes_then_shortest_path_demos() {
     let ex: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert!(ex["success_rate"].as_f64().unwrap() >= 0.5, "{ex}");
     assert!(ex["mean_steps"].as_f64().unwrap() > summary["mean_steps"].as_f64().unwrap());
-    // Pick-and-Place has no explorer: a clear error.
-    let (ok, _, err) = homeseek(&[
-        "demos",
-        "gen",
-        "--task",
-        "pickplace",
-        "--demonstrator",
-        "explorer",
-    ]);
-    assert!(!ok && err.contains("explorer"), "{err}");
 
     // Bad input: a missing scene, a corrupt content file.
     let (ok, _, err) = homeseek(&[
@@ -222,4 +212,72 @@ fn pickplace_episodes_then_demos() {
             .unwrap()
             .is_empty()
     );
+
+    // The new-instructions split's episodes, objects at random places,
+    // then the human-like explorer on them.
+    let unseen = dir.join("unseen").to_str().unwrap().to_string();
+    let (ok, _, err) = homeseek(&[
+        "episodes",
+        "gen",
+        "--task",
+        "pickplace",
+        "--scenes",
+        &s,
+        "--split",
+        "val",
+        "--count",
+        "4",
+        "--instructions",
+        "unseen",
+        "--randomize-objects",
+        "--out",
+        &unseen,
+    ]);
+    assert!(ok, "{err}");
+    let bytes = std::fs::read(dir.join("unseen/val/content/home_000003.json.gz")).unwrap();
+    let d = homeseek_tasks::PickPlaceDataset::from_json_gz(&bytes, "unseen").unwrap();
+    assert_eq!(d.episodes.len(), 4);
+    for e in &d.episodes {
+        let k = e.extra["info"]["phrasing"].as_u64().unwrap() as usize;
+        assert!(
+            homeseek_tasks::held_out_phrasing(k),
+            "{}",
+            e.instruction.instruction_text
+        );
+    }
+    let explored = dir.join("explored").to_str().unwrap().to_string();
+    let (ok, out, err) = homeseek(&[
+        "demos",
+        "gen",
+        "--task",
+        "pickplace",
+        "--demonstrator",
+        "explorer",
+        "--episodes",
+        &unseen,
+        "--split",
+        "val",
+        "--scenes",
+        &s,
+        "--out",
+        &explored,
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let summary: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(summary["episodes"], 4, "{summary}");
+    let (ok, out, err) = homeseek(&[
+        "replay",
+        "--pickplace",
+        "--episodes",
+        &explored,
+        "--split",
+        "val",
+        "--scenes",
+        &s,
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let r: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(r["diverged"], 0, "{r}");
 }

@@ -324,6 +324,10 @@ fn setup_with(
     (ctx, d)
 }
 
+/// The human-like explorer on 24 episodes with randomised objects: it
+/// succeeds on at least 85% (the paper's people 86.3%), takes longer and
+/// sees more than the shortest paths, and uses every one of the nine
+/// actions, MOVE_BACKWARD and NO_OP included.
 #[test]
 fn the_explorer_succeeds_like_people() {
     let params = PickPlaceGenParams {
@@ -333,58 +337,42 @@ fn the_explorer_succeeds_like_people() {
     };
     let explorer = PickPlaceExplorer::default();
     let (mut n, mut ok) = (0, 0);
-    let (mut ex_steps, mut sp_steps, mut ex_sc, mut sp_sc, mut ex_oc, mut sp_oc) =
-        (0u32, 0u32, 0.0, 0.0, 0.0, 0.0);
-    let mut backwards = 0;
+    let (mut ex_steps, mut sp_steps, mut ex_sc, mut sp_sc) = (0u32, 0u32, 0.0, 0.0);
+    let mut used = std::collections::BTreeSet::new();
     for seed in [1u64, 2, 3, 4] {
         let (ctx, d) = setup_with(seed, 6, &params);
         let mut env = PickPlaceEnv::new(&ctx, blind()).unwrap();
         for e in &d.episodes {
-            let t = std::time::Instant::now();
             let sp = pickplace_shortest_path_demo(&mut env, e);
             let ex = explorer.demonstrate(&mut env, e).unwrap();
             n += 1;
             let m = &ex.metrics;
-            println!(
-                "seed {seed} ep {}: explorer success {} steps {} oc {} sc {:.2} found {} reached {} placed {} | sp {:?} ({:.1} s)",
-                e.episode_id,
-                m.success,
-                m.steps,
-                m.occupancy_coverage,
-                m.sight_coverage,
-                m.found,
-                m.reached_receptacle,
-                m.placed,
-                sp.as_ref()
-                    .map(|s| (s.metrics.success, s.metrics.steps))
-                    .map_err(|e| e.to_string()),
-                t.elapsed().as_secs_f32()
-            );
             if m.success > 0.5 {
                 ok += 1;
+                // Success implies every phase.
+                assert!(
+                    m.found && m.grabbed && m.reached_receptacle && m.placed,
+                    "{m:?}"
+                );
             }
-            backwards += ex
-                .episode
-                .reference_replay
-                .as_ref()
-                .unwrap()
-                .iter()
-                .filter(|s| s.action == "MOVE_BACKWARD")
-                .count();
+            for s in ex.episode.reference_replay.as_ref().unwrap() {
+                used.insert(s.action.clone());
+            }
             if let Ok(sp) = sp {
                 ex_steps += m.steps;
                 sp_steps += sp.metrics.steps;
                 ex_sc += m.sight_coverage;
                 sp_sc += sp.metrics.sight_coverage;
-                ex_oc += m.occupancy_coverage;
-                sp_oc += sp.metrics.occupancy_coverage;
             }
         }
     }
     println!(
-        "explorer {ok}/{n}; steps {ex_steps} vs {sp_steps}; sc {ex_sc:.2} vs {sp_sc:.2}; oc {ex_oc} vs {sp_oc}; backward steps {backwards}"
+        "explorer {ok}/{n} succeeded; steps {ex_steps} vs the shortest paths' {sp_steps}; \
+         sight coverage {ex_sc:.2} vs {sp_sc:.2}; actions used {used:?}"
     );
     assert!(ok * 100 >= n * 85, "{ok}/{n}");
+    assert!(ex_steps > 2 * sp_steps && ex_sc > sp_sc);
+    assert_eq!(used.len(), 9, "{used:?}");
 }
 
 #[test]

@@ -48,7 +48,7 @@ pub struct PickPlaceAggregate {
     pub sight_coverage: f64,
     /// Share of episodes that use MOVE_BACKWARD.
     pub backward: f64,
-    /// MOVE_BACKWARD and NO_OP as fractions of all actions.
+    /// MOVE_BACKWARD as a fraction of all actions.
     pub backward_share: f64,
     /// NO_OP as a fraction of all actions.
     pub no_op_share: f64,
