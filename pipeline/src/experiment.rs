@@ -9,9 +9,9 @@ use std::sync::Mutex;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use homeseek_experiment::{
-    Event, ExperimentConfig, HumanDemonstrations, Observer, PickPlaceResults, Preset, RunResults,
-    Source, Stage, Task, TrajectoryMap, pickplace_report, pickplace_table_text, run_report,
-    table_text_for,
+    Event, ExperimentConfig, HumanDemonstrations, Observer, PerSource, PickPlaceResults, Preset,
+    RunResults, Source, Stage, Task, TrajectoryMap, pickplace_report, pickplace_table_text,
+    run_report, table_text_for,
 };
 use homeseek_geometry::formats::save_scene;
 use homeseek_tasks::ObjectNavEpisode;
@@ -221,15 +221,7 @@ pub fn write_run_folder(r: &RunResults, dir: &Path) -> Result<()> {
     for d in &r.datasets {
         datasets.write_content(d.split.name(), &d.scene, &d.dataset.to_json_gz())?;
     }
-    for source in Source::ALL {
-        let ck = &r.checkpoints[source];
-        let cdir = dir.join("checkpoints").join(source.key());
-        write(&cdir.join("policy.safetensors"), &ck.tensors)?;
-        write(&cdir.join("checkpoint.json"), ck.meta.as_bytes())?;
-    }
-    for map in &r.maps {
-        trajectory_figure(dir, map)?;
-    }
+    write_checkpoints_and_maps(dir, &r.checkpoints, &r.maps)?;
     write(&dir.join("metrics.json"), r.metrics.to_json().as_bytes())?;
     write(
         &dir.join("report.md"),
@@ -238,6 +230,24 @@ pub fn write_run_folder(r: &RunResults, dir: &Path) -> Result<()> {
     let mut log = r.log.join("\n");
     log.push('\n');
     write(&dir.join("log.txt"), log.as_bytes())
+}
+
+/// `checkpoints/{source}/` and the runs' `figures/topdown_*.png`.
+fn write_checkpoints_and_maps(
+    dir: &Path,
+    checkpoints: &PerSource<homeseek_learn::Checkpoint>,
+    maps: &[TrajectoryMap],
+) -> Result<()> {
+    for source in Source::ALL {
+        let ck = &checkpoints[source];
+        let cdir = dir.join("checkpoints").join(source.key());
+        write(&cdir.join("policy.safetensors"), &ck.tensors)?;
+        write(&cdir.join("checkpoint.json"), ck.meta.as_bytes())?;
+    }
+    for map in maps {
+        trajectory_figure(dir, map)?;
+    }
+    Ok(())
 }
 
 /// The top-down map of one episode with every method's path.
@@ -358,15 +368,7 @@ pub fn write_pickplace_folder(r: &PickPlaceResults, dir: &Path) -> Result<()> {
     for d in &r.datasets {
         datasets.write_content(d.split, &d.scene, &d.dataset.to_json_gz())?;
     }
-    for source in Source::ALL {
-        let ck = &r.checkpoints[source];
-        let cdir = dir.join("checkpoints").join(source.key());
-        write(&cdir.join("policy.safetensors"), &ck.tensors)?;
-        write(&cdir.join("checkpoint.json"), ck.meta.as_bytes())?;
-    }
-    for map in &r.maps {
-        trajectory_figure(dir, map)?;
-    }
+    write_checkpoints_and_maps(dir, &r.checkpoints, &r.maps)?;
     write(&dir.join("metrics.json"), r.metrics.to_json().as_bytes())?;
     write(
         &dir.join("report.md"),

@@ -152,19 +152,7 @@ pub fn report(a: ReportArgs) -> Result<()> {
             md.push('\n');
         }
         // Top-down maps with trajectories, copied from the run.
-        for t in &m.trajectories {
-            let from = run.join(&t.figure);
-            let to = a.out.join(format!("{r}_{name}_{}", file_name(&from)));
-            std::fs::copy(&from, &to)
-                .with_context(|| format!("copying {} to {}", from.display(), to.display()))?;
-            md.push_str(&format!(
-                "![top-down map, {} episode {}]({})\n",
-                t.scene,
-                t.episode,
-                file_name(&to)
-            ));
-        }
-        md.push('\n');
+        copy_maps(&a, r, &name, run, &m.trajectories, &mut md)?;
         sweep.push((
             name,
             demos.explorer.episodes,
@@ -243,7 +231,19 @@ fn pickplace_section(
         ));
     }
     md.push('\n');
-    for t in &m.trajectories {
+    copy_maps(a, r, name, run, &m.trajectories, md)
+}
+
+/// Copies a run's top-down maps into the report and links them.
+fn copy_maps(
+    a: &ReportArgs,
+    r: usize,
+    name: &str,
+    run: &std::path::Path,
+    trajectories: &[homeseek_experiment::TrajectoryRecord],
+    md: &mut String,
+) -> Result<()> {
+    for t in trajectories {
         let from = run.join(&t.figure);
         let to = a.out.join(format!("{r}_{name}_{}", file_name(&from)));
         std::fs::copy(&from, &to)

@@ -11,6 +11,7 @@ mod agent_run;
 mod behavior;
 mod env;
 mod error;
+mod frontier;
 mod inflection;
 mod measures;
 pub mod objectnav;

@@ -110,7 +110,7 @@ pub fn observation_input(
 
 /// Stacks single-row inputs (all made by [`observation_input`] for one
 /// policy, so every row has the same tensors) into one `[T, 1]` input.
-pub(crate) fn stack(rows: &[PolicyInput<f32>]) -> Result<PolicyInput<f32>> {
+fn stack(rows: &[PolicyInput<f32>]) -> Result<PolicyInput<f32>> {
     let t = rows.len();
     let cat =
         |get: &dyn Fn(&PolicyInput<f32>) -> Option<&Tensor<f32>>| -> Result<Option<Tensor<f32>>> {
@@ -162,38 +162,65 @@ pub fn demo_trajectory(
     episode: &ObjectNavEpisode,
     cfg: &PolicyConfig,
 ) -> Result<(Trajectory, Vec<u32>)> {
-    let replay = episode.reference_replay.as_ref().ok_or_else(|| {
+    let labels = demo_labels(
+        TaskKind::ObjectNav,
+        &episode.episode_id,
+        episode.reference_replay.as_deref(),
+    )?;
+    let goal_ids: BTreeSet<InstanceId> = episode.goals.iter().map(|g| g.object_id).collect();
+    let obs = env.reset(episode)?;
+    replay_trajectory(
+        labels,
+        obs,
+        cfg,
+        |label| Ok(env.step_id(label)?.observations),
+        |obs, prev, mask| observation_input(obs, &goal_ids, prev, mask, cfg),
+    )
+}
+
+/// A demonstration's action labels (task ids); no replay or an empty one
+/// is an error naming the episode.
+pub(crate) fn demo_labels(
+    kind: TaskKind,
+    episode: &str,
+    replay: Option<&[homeseek_tasks::ReplayStep]>,
+) -> Result<Vec<u32>> {
+    let replay = replay.ok_or_else(|| {
         ExperimentError::Mismatch(format!(
-            "episode {}: no reference_replay (is this a demonstration dataset?)",
-            episode.episode_id
+            "episode {episode}: no reference_replay (is this a demonstration dataset?)"
         ))
     })?;
-    let labels = replay_labels(TaskKind::ObjectNav, replay)?;
+    let labels = replay_labels(kind, replay)?;
     if labels.is_empty() {
         return Err(ExperimentError::Mismatch(format!(
-            "episode {}: an empty demonstration",
-            episode.episode_id
+            "episode {episode}: an empty demonstration"
         )));
     }
-    let goal_ids: BTreeSet<InstanceId> = episode.goals.iter().map(|g| g.object_id).collect();
-    let mut obs = env.reset(episode)?;
+    Ok(labels)
+}
+
+/// The training trajectory of recorded `labels` from the observation `obs`
+/// at the start: `row` makes each step's input from the observation, the
+/// previous action (`cfg.actions` at the start) and the mask (0 at the
+/// start, 1 after); `step` takes a label's action and gives the next
+/// observation. Weights are 1 until [`crate::BehaviourCloning`] sets them.
+pub(crate) fn replay_trajectory(
+    labels: Vec<u32>,
+    mut obs: Observations,
+    cfg: &PolicyConfig,
+    mut step: impl FnMut(u32) -> Result<Observations>,
+    row: impl Fn(&Observations, usize, f32) -> Result<PolicyInput<f32>>,
+) -> Result<(Trajectory, Vec<u32>)> {
     let mut rows = Vec::with_capacity(labels.len());
-    let start = cfg.actions;
     for (t, &label) in labels.iter().enumerate() {
         let prev = if t == 0 {
-            start
+            cfg.actions
         } else {
             labels[t - 1] as usize
         };
-        rows.push(observation_input(
-            &obs,
-            &goal_ids,
-            prev,
-            if t == 0 { 0.0 } else { 1.0 },
-            cfg,
-        )?);
+        rows.push(row(&obs, prev, if t == 0 { 0.0 } else { 1.0 })?);
         if t + 1 < labels.len() {
-            obs = env.step_id(label)?.observations;
+            obs = step(label)?;
         }
     }
     let input = stack(&rows)?;

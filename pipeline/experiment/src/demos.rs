@@ -73,28 +73,43 @@ fn fill_shortest_paths(
     pool: &[Vec<homeseek_tasks::ObjectNavEpisode>],
     target: usize,
 ) -> Result<Vec<HomeDemo>> {
-    let mut sp_demos = Vec::new();
-    let mut sp_steps = 0usize;
-    'fill: for round in 0.. {
+    fill_round_robin(pool, target, |h, e| {
+        let mut env = ObjectNavEnv::new(&train[h].ctx, c.blind_task_config())?;
+        let demo = shortest_path_demo(&mut env, e)?;
+        Ok((demo.metrics.steps as usize, demo))
+    })
+}
+
+/// Demonstrations of `pool`'s episodes (one list per home) taken round-robin
+/// over the homes (each home's first, then each home's second, ...) until
+/// their steps reach `target` or the pool runs out: `demo` makes one and
+/// says its steps. Each comes with its home's index.
+pub(crate) fn fill_round_robin<E, D>(
+    pool: &[Vec<E>],
+    target: usize,
+    mut demo: impl FnMut(usize, &E) -> Result<(usize, D)>,
+) -> Result<Vec<(usize, D)>> {
+    let mut out = Vec::new();
+    let mut steps = 0usize;
+    for round in 0.. {
         let mut any = false;
         for (h, episodes) in pool.iter().enumerate() {
             let Some(e) = episodes.get(round) else {
                 continue;
             };
             any = true;
-            let mut env = ObjectNavEnv::new(&train[h].ctx, c.blind_task_config())?;
-            let demo = shortest_path_demo(&mut env, e)?;
-            sp_steps += demo.metrics.steps as usize;
-            sp_demos.push((h, demo));
-            if sp_steps >= target {
-                break 'fill;
+            let (n, d) = demo(h, e)?;
+            steps += n;
+            out.push((h, d));
+            if steps >= target {
+                return Ok(out);
             }
         }
         if !any {
             break;
         }
     }
-    Ok(sp_demos)
+    Ok(out)
 }
 
 /// People's demonstrations (a `homeseek collect export`) in place of the

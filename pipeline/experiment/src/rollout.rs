@@ -24,6 +24,26 @@ pub const ACTION_NAMES: [&str; 6] = [
     "LOOK_DOWN",
 ];
 
+/// A recorded replay's actions (task ids; the first step is the start
+/// state, not an action) and feet positions.
+pub(crate) fn replay_actions_and_path(
+    kind: TaskKind,
+    steps: &[homeseek_tasks::ReplayStep],
+) -> Result<(Vec<u32>, Vec<[f32; 3]>)> {
+    let mut actions = Vec::with_capacity(steps.len());
+    let mut path = Vec::with_capacity(steps.len());
+    for (k, s) in steps.iter().enumerate() {
+        if k > 0 {
+            let a = kind.action_by_name(&s.action)?;
+            actions.push(kind.id(a)?);
+        }
+        if let Some(st) = &s.agent_state {
+            path.push(st.position);
+        }
+    }
+    Ok((actions, path))
+}
+
 /// One episode as an agent played it: its measures, its actions (task ids)
 /// and the agent's positions from the start to the end.
 #[derive(Clone, Debug)]
@@ -42,17 +62,7 @@ impl Rollout {
     /// one step per action with the state after it).
     pub fn of_demo(d: &Demonstration) -> Result<Rollout> {
         let steps = d.episode.reference_replay.as_deref().unwrap_or_default();
-        let mut actions = Vec::with_capacity(steps.len());
-        let mut path = Vec::with_capacity(steps.len());
-        for (k, s) in steps.iter().enumerate() {
-            if k > 0 {
-                let a = TaskKind::ObjectNav.action_by_name(&s.action)?;
-                actions.push(TaskKind::ObjectNav.id(a)?);
-            }
-            if let Some(st) = &s.agent_state {
-                path.push(st.position);
-            }
-        }
+        let (actions, path) = replay_actions_and_path(TaskKind::ObjectNav, steps)?;
         Ok(Rollout {
             metrics: d.metrics.clone(),
             actions,

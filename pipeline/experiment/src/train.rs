@@ -60,6 +60,29 @@ pub(crate) fn train_one(
         let mut env = ObjectNavEnv::new(&homes[*h].ctx, c.task_config())?;
         rendered.push(demo_trajectory(&mut env, &demo.episode, &policy_cfg)?);
     }
+    let score = |p: &Policy<f32>| selection_score(c, p, select).map(|(a, b)| (a, b, 0.0));
+    let selecting = c.select_every > 0 && !select.is_empty();
+    train_rendered(c, rendered, stage, observer, selecting.then_some(&score))
+}
+
+/// A selection score, compared lexicographically (higher is better).
+pub(crate) type Score = (f64, f64, f64);
+
+/// The best selection score so far, its epoch, policy and checkpoint.
+type Best = (Score, usize, Policy<f32>, Checkpoint);
+
+/// Trains one policy on rendered demonstrations (trajectories with their
+/// labels as task action ids) for the config's epochs; with `score`, every
+/// `select_every` epochs and at the last it scores the policy and keeps the
+/// best checkpoint (ties go to the later epoch), else the last.
+pub(crate) fn train_rendered(
+    c: &ExperimentConfig,
+    rendered: Vec<(homeseek_learn::Trajectory, Vec<u32>)>,
+    stage: Stage,
+    observer: &dyn Observer,
+    score: Option<&dyn Fn(&Policy<f32>) -> Result<Score>>,
+) -> Result<Trained> {
+    let policy_cfg = c.policy_config();
     let mut bc = BehaviourCloning::new(rendered, &policy_cfg, &c.trainer)?;
     observer.observe(Event::Begin {
         stage,
@@ -67,8 +90,7 @@ pub(crate) fn train_one(
     });
     let mut last = None;
     let mut curve = Vec::new();
-    let mut best: Option<(f64, f64, usize, Policy<f32>, Checkpoint)> = None;
-    let selecting = c.select_every > 0 && !select.is_empty();
+    let mut best: Option<Best> = None;
     for epoch in 1..=c.epochs {
         let stats = bc.epoch()?;
         observer.observe(Event::Epoch {
@@ -79,16 +101,18 @@ pub(crate) fn train_one(
         });
         observer.observe(Event::Advance { stage });
         last = Some(stats);
-        if selecting && (epoch % c.select_every == 0 || epoch == c.epochs) {
-            let (success, spl) = selection_score(c, bc.policy(), select)?;
+        if let Some(score) = score
+            && (epoch % c.select_every.max(1) == 0 || epoch == c.epochs)
+        {
+            let s = score(bc.policy())?;
             curve.push(SelectionPoint {
                 epoch,
-                success,
-                spl,
+                success: s.0,
+                spl: s.1,
             });
             // Ties go to the later epoch (more training, same score).
-            if best.as_ref().is_none_or(|b| (success, spl) >= (b.0, b.1)) {
-                best = Some((success, spl, epoch, bc.policy().clone(), bc.checkpoint()?));
+            if best.as_ref().is_none_or(|b| s >= b.0) {
+                best = Some((s, epoch, bc.policy().clone(), bc.checkpoint()?));
             }
         }
     }
@@ -102,7 +126,7 @@ pub(crate) fn train_one(
         s.accuracy
     );
     let (policy, checkpoint, chosen_epoch) = match best {
-        Some((_, _, e, p, ck)) => (p, ck, e),
+        Some((_, e, p, ck)) => (p, ck, e),
         None => {
             let ck = bc.checkpoint()?;
             (bc.into_policy(), ck, c.epochs)
@@ -129,11 +153,28 @@ pub(crate) fn train_pair(
     fraction: Option<f64>,
     observer: &dyn Observer,
 ) -> Result<[Trained; 2]> {
-    let stage = |source| Stage::Training { source, fraction };
+    train_both(|source| {
+        let demos = match source {
+            Source::ShortestPath => sp,
+            Source::Explorer => ex,
+        };
+        train_one(
+            c,
+            homes,
+            demos,
+            select,
+            Stage::Training { source, fraction },
+            observer,
+        )
+    })
+}
+
+/// Runs `train` for both sources at once, a thread each: the shortest
+/// paths' imitator first; an error names the source.
+pub(crate) fn train_both(train: impl Fn(Source) -> Result<Trained> + Sync) -> Result<[Trained; 2]> {
     let (a, b) = std::thread::scope(|scope| {
-        let a =
-            scope.spawn(|| train_one(c, homes, sp, select, stage(Source::ShortestPath), observer));
-        let b = scope.spawn(|| train_one(c, homes, ex, select, stage(Source::Explorer), observer));
+        let a = scope.spawn(|| train(Source::ShortestPath));
+        let b = scope.spawn(|| train(Source::Explorer));
         (a.join(), b.join())
     });
     let wrap = |r: std::thread::Result<Result<Trained>>, source: Source| match r {

@@ -272,46 +272,16 @@ impl Explorer {
         from: &Point3,
         preferred: &[RoomCategory],
     ) -> Result<Option<Point3>, TaskError> {
-        let map = &ctx.map;
-        let seen = sight.seen();
-        let [cols, rows] = map.size;
-        let field = ctx.nav.geodesic_field(&[*from])?;
-        let mut best: Option<(f32, Point3)> = None;
-        for r in (1..rows - 1).step_by(2) {
-            for c in (1..cols - 1).step_by(2) {
-                let k = r * cols + c;
-                if !map.navigable[k] || !seen[k] {
-                    continue;
+        crate::frontier::best_frontier(ctx, sight, from, |p, d| {
+            let room = ctx.scene.room_at(&Point3::new(p.x, p.y + 0.1, p.z));
+            let bonus = room.map_or(0.0, |room| {
+                match preferred.iter().position(|&c| c == room.category) {
+                    Some(0) => self.prior_weight,
+                    Some(_) => self.prior_weight * 0.5,
+                    None => 0.0,
                 }
-                let open = [k - 1, k + 1, k - cols, k + cols]
-                    .iter()
-                    .any(|&n| map.navigable[n] && !seen[n]);
-                if !open {
-                    continue;
-                }
-                let p = Point3::new(
-                    map.origin[0] + (c as f32 + 0.5) * map.cell,
-                    from.y,
-                    map.origin[1] + (r as f32 + 0.5) * map.cell,
-                );
-                let d = field.distance(&p)?;
-                if !d.is_finite() || d < 0.75 {
-                    continue;
-                }
-                let room = ctx.scene.room_at(&Point3::new(p.x, p.y + 0.1, p.z));
-                let bonus = room.map_or(0.0, |room| {
-                    match preferred.iter().position(|&c| c == room.category) {
-                        Some(0) => self.prior_weight,
-                        Some(_) => self.prior_weight * 0.5,
-                        None => 0.0,
-                    }
-                });
-                let score = bonus - d;
-                if best.is_none_or(|b| score > b.0) {
-                    best = Some((score, p));
-                }
-            }
-        }
-        Ok(best.map(|b| b.1))
+            });
+            bonus - d
+        })
     }
 }

@@ -24,6 +24,7 @@ use crate::action::Action;
 use crate::behavior::SightCoverage;
 use crate::env::{Env, SceneContext, SensorConfig};
 use crate::error::TaskError;
+use crate::frontier::best_frontier;
 use crate::measures::{Measure, StepInfo};
 use crate::pickplace::demo::{Act, grab, release_on};
 use crate::pickplace::{PickPlaceDemonstration, PickPlaceEnv, PickPlaceEpisode, PickPlaceStep};
@@ -364,7 +365,8 @@ impl PickPlaceExplorer {
                 }
             }
             let pose = env.pose().expect("running");
-            let Some(goal) = frontier(ctx, &know.borrow().sight, &pose.position)? else {
+            let Some(goal) = best_frontier(ctx, &know.borrow().sight, &pose.position, |_, d| -d)?
+            else {
                 return Ok(Phase::GaveUp);
             };
             if choices.chance(self.pause_chance) {
@@ -422,48 +424,6 @@ fn searched_share(ctx: &SceneContext, sight: &SightCoverage<'_>, room: u32) -> f
         }
     }
     if n == 0 { 1.0 } else { k as f32 / n as f32 }
-}
-
-/// The nearest frontier cell: a seen navigable cell with an unseen
-/// navigable neighbour, at least 0.75 m away by geodesic; `None` when no
-/// frontier is reachable.
-fn frontier(
-    ctx: &SceneContext,
-    sight: &SightCoverage<'_>,
-    from: &Point3,
-) -> Result<Option<Point3>, TaskError> {
-    let map = &ctx.map;
-    let seen = sight.seen();
-    let [cols, rows] = map.size;
-    let field = ctx.nav.geodesic_field(&[*from])?;
-    let mut best: Option<(f32, Point3)> = None;
-    for r in (1..rows.saturating_sub(1)).step_by(2) {
-        for c in (1..cols.saturating_sub(1)).step_by(2) {
-            let k = r * cols + c;
-            if !map.navigable[k] || !seen[k] {
-                continue;
-            }
-            let open = [k - 1, k + 1, k - cols, k + cols]
-                .iter()
-                .any(|&n| map.navigable[n] && !seen[n]);
-            if !open {
-                continue;
-            }
-            let p = Point3::new(
-                map.origin[0] + (c as f32 + 0.5) * map.cell,
-                from.y,
-                map.origin[1] + (r as f32 + 0.5) * map.cell,
-            );
-            let d = field.distance(&p)?;
-            if !d.is_finite() || d < 0.75 {
-                continue;
-            }
-            if best.is_none_or(|b| d < b.0) {
-                best = Some((d, p));
-            }
-        }
-    }
-    Ok(best.map(|b| b.1))
 }
 
 /// FNV-1a of bytes.

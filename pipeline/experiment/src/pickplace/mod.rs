@@ -38,15 +38,16 @@ pub use policy::{
 };
 pub use report::{pickplace_report, pickplace_table_text};
 
-use crate::artefacts::{PerSource, SelectionCurve, SelectionPoint, TrajectoryRecord};
+use crate::artefacts::{PerSource, TrajectoryRecord};
 use crate::config::{ExperimentConfig, Task};
+use crate::demos::fill_round_robin;
 use crate::error::{ExperimentError, Result};
 use crate::homes::{Home, make_homes};
-use crate::imitation::BehaviourCloning;
 use crate::method::{Method, PerMethod, Source};
 use crate::progress::{Event, Observer, Split, Stage};
 use crate::rollout::sampling_stream;
 use crate::run::TrajectoryMap;
+use crate::train::{Score, Trained, train_both, train_rendered};
 use episodes::solvable_episodes;
 
 /// Everything a Pick-and-Place run produced, in memory.
@@ -152,24 +153,11 @@ pub fn run_pickplace(c: &ExperimentConfig, observer: &dyn Observer) -> Result<Pi
     }
     observer.observe(Event::End { stage });
     let target = steps_of(&ex);
-    let mut sp = Vec::new();
-    'fill: for round in 0.. {
-        let mut any = false;
-        for (h, episodes) in pool.iter().enumerate() {
-            let Some(e) = episodes.get(round) else {
-                continue;
-            };
-            any = true;
-            let mut env = PickPlaceEnv::new(&train[h].ctx, c.blind_task_config())?;
-            sp.push((h, pickplace_shortest_path_demo(&mut env, e)?));
-            if steps_of(&sp) >= target {
-                break 'fill;
-            }
-        }
-        if !any {
-            break;
-        }
-    }
+    let sp = fill_round_robin(&pool, target, |h, e| {
+        let mut env = PickPlaceEnv::new(&train[h].ctx, c.blind_task_config())?;
+        let demo = pickplace_shortest_path_demo(&mut env, e)?;
+        Ok((demo.metrics.steps as usize, demo))
+    })?;
     if ex.is_empty() || sp.is_empty() {
         return Err(ExperimentError::Mismatch(format!(
             "no demonstrations to train on (explorer {} of {}, shortest paths {})",
@@ -220,7 +208,13 @@ pub fn run_pickplace(c: &ExperimentConfig, observer: &dyn Observer) -> Result<Pi
         ));
     }
 
-    let [il_sp, il_ex] = train_pair(c, &train, [&sp, &ex], &select, observer)?;
+    let [il_sp, il_ex] = train_both(|source| {
+        let demos = match source {
+            Source::ShortestPath => &sp,
+            Source::Explorer => &ex,
+        };
+        train_one(c, &train, demos, &select, source, observer)
+    })?;
     note(format!("trained on shortest_path: {}", il_sp.line));
     note(format!("trained on explorer: {}", il_ex.line));
 
@@ -486,14 +480,6 @@ fn trajectory_map(
     })
 }
 
-/// A policy as trained: the chosen checkpoint and its selection curve.
-struct Trained {
-    policy: Policy<f32>,
-    checkpoint: Checkpoint,
-    line: String,
-    selection: SelectionCurve,
-}
-
 /// Mean success, SPL and share of episodes where the object was picked up
 /// (the tie-break while nothing succeeds yet) on the selection episodes.
 fn selection_score(
@@ -501,7 +487,7 @@ fn selection_score(
     train: &[Home],
     policy: &Policy<f32>,
     select: &[(usize, PickPlaceDataset)],
-) -> Result<(f64, f64, f64)> {
+) -> Result<Score> {
     let mut rs = Vec::new();
     for (h, d) in select {
         let mut env = PickPlaceEnv::new(&train[*h].ctx, c.task_config())?;
@@ -519,10 +505,8 @@ fn selection_score(
     Ok((a.success, a.spl, a.picked))
 }
 
-/// The best selection score so far, its epoch, policy and checkpoint.
-type Best = ((f64, f64, f64), usize, Policy<f32>, Checkpoint);
-
-/// Renders one source's demonstrations and trains its imitator.
+/// Renders one source's demonstrations and trains its imitator, choosing
+/// the checkpoint on the selection episodes.
 fn train_one(
     c: &ExperimentConfig,
     train: &[Home],
@@ -537,91 +521,11 @@ fn train_one(
         let mut env = PickPlaceEnv::new(&train[*h].ctx, c.task_config())?;
         rendered.push(pickplace_demo_trajectory(&mut env, &demo.episode, &cfg)?);
     }
-    let mut bc = BehaviourCloning::new(rendered, &cfg, &c.trainer)?;
+    let score = |p: &Policy<f32>| selection_score(c, train, p, select);
+    let selecting = c.select_every > 0 && !select.is_empty();
     let stage = Stage::Training {
         source,
         fraction: None,
     };
-    observer.observe(Event::Begin {
-        stage,
-        total: c.epochs as u64,
-    });
-    let mut last = None;
-    let mut curve = Vec::new();
-    let mut best: Option<Best> = None;
-    for epoch in 1..=c.epochs {
-        let stats = bc.epoch()?;
-        observer.observe(Event::Epoch {
-            stage,
-            epoch,
-            loss: stats.loss,
-            accuracy: stats.accuracy,
-        });
-        observer.observe(Event::Advance { stage });
-        last = Some(stats);
-        if !select.is_empty()
-            && c.select_every > 0
-            && (epoch % c.select_every == 0 || epoch == c.epochs)
-        {
-            let score = selection_score(c, train, bc.policy(), select)?;
-            curve.push(SelectionPoint {
-                epoch,
-                success: score.0,
-                spl: score.1,
-            });
-            // Ties go to the later epoch (more training, same score).
-            if best.as_ref().is_none_or(|b| score >= b.0) {
-                best = Some((score, epoch, bc.policy().clone(), bc.checkpoint()?));
-            }
-        }
-    }
-    observer.observe(Event::End { stage });
-    let s = last.ok_or_else(|| ExperimentError::Mismatch("the config asks for 0 epochs".into()))?;
-    let head = format!(
-        "{} trajectories ({} steps), inflection coefficient {:.2}, final loss {:.3}, accuracy {:.3}",
-        bc.trajectories(),
-        bc.steps(),
-        bc.coefficient(),
-        s.loss,
-        s.accuracy
-    );
-    let (policy, checkpoint, chosen_epoch) = match best {
-        Some((_, e, p, ck)) => (p, ck, e),
-        None => {
-            let ck = bc.checkpoint()?;
-            (bc.into_policy(), ck, c.epochs)
-        }
-    };
-    Ok(Trained {
-        policy,
-        checkpoint,
-        line: format!("{head}, checkpoint of epoch {chosen_epoch}"),
-        selection: SelectionCurve {
-            curve,
-            chosen_epoch,
-        },
-    })
-}
-
-/// Both imitators at once, a thread each.
-fn train_pair(
-    c: &ExperimentConfig,
-    train: &[Home],
-    [sp, ex]: [&[HomeDemo]; 2],
-    select: &[(usize, PickPlaceDataset)],
-    observer: &dyn Observer,
-) -> Result<[Trained; 2]> {
-    let (a, b) = std::thread::scope(|scope| {
-        let a = scope.spawn(|| train_one(c, train, sp, select, Source::ShortestPath, observer));
-        let b = scope.spawn(|| train_one(c, train, ex, select, Source::Explorer, observer));
-        (a.join(), b.join())
-    });
-    let wrap = |r: std::thread::Result<Result<Trained>>, source: Source| match r {
-        Ok(r) => r.map_err(|e| ExperimentError::Training {
-            demonstrations: source.key(),
-            source: Box::new(e),
-        }),
-        Err(panic) => std::panic::resume_unwind(panic),
-    };
-    Ok([wrap(a, Source::ShortestPath)?, wrap(b, Source::Explorer)?])
+    train_rendered(c, rendered, stage, observer, selecting.then_some(&score))
 }

@@ -5,12 +5,13 @@ use std::collections::BTreeSet;
 
 use homeseek_learn::{Policy, PolicyConfig, PolicyInput, Trajectory};
 use homeseek_tasks::{
-    Env, Observations, PickPlaceEnv, PickPlaceEpisode, PickPlaceMetrics, TaskKind, replay_labels,
+    Env, Observations, PickPlaceEnv, PickPlaceEpisode, PickPlaceMetrics, TaskKind,
 };
 use rand_pcg::Pcg64Mcg;
 
-use crate::adapter::{observation_input, stack};
+use crate::adapter::{demo_labels, observation_input, replay_trajectory};
 use crate::error::{ExperimentError, Result};
+use crate::rollout::replay_actions_and_path;
 
 /// One Pick-and-Place observation as a policy input row: RGB, depth, GPS,
 /// compass and the previous action as [`observation_input`] makes them,
@@ -75,44 +76,21 @@ pub fn pickplace_demo_trajectory(
     episode: &PickPlaceEpisode,
     cfg: &PolicyConfig,
 ) -> Result<(Trajectory, Vec<u32>)> {
-    let replay = episode.reference_replay.as_ref().ok_or_else(|| {
-        ExperimentError::Mismatch(format!(
-            "episode {}: no reference_replay (is this a demonstration dataset?)",
-            episode.episode_id
-        ))
-    })?;
-    let labels = replay_labels(TaskKind::PickPlace, replay)?;
-    if labels.is_empty() {
-        return Err(ExperimentError::Mismatch(format!(
-            "episode {}: an empty demonstration",
-            episode.episode_id
-        )));
-    }
-    let mut obs = env.reset(episode)?;
-    let mut rows = Vec::with_capacity(labels.len());
-    for (t, &label) in labels.iter().enumerate() {
-        let prev = if t == 0 {
-            cfg.actions
-        } else {
-            labels[t - 1] as usize
-        };
-        let mask = if t == 0 { 0.0 } else { 1.0 };
-        rows.push(observation_input(&obs, &BTreeSet::new(), prev, mask, cfg)?);
-        if t + 1 < labels.len() {
-            obs = env.step_id(label)?.observations;
-        }
-    }
-    let mut input = stack(&rows)?;
-    input.instruction = instruction_of(&episode.instruction.instruction_tokens, cfg)?;
-    let n = labels.len();
-    Ok((
-        Trajectory {
-            input,
-            labels: labels.iter().map(|&l| l as usize).collect(),
-            weights: vec![1.0; n],
-        },
+    let labels = demo_labels(
+        TaskKind::PickPlace,
+        &episode.episode_id,
+        episode.reference_replay.as_deref(),
+    )?;
+    let obs = env.reset(episode)?;
+    let (mut trajectory, labels) = replay_trajectory(
         labels,
-    ))
+        obs,
+        cfg,
+        |label| Ok(env.step_id(label)?.observations),
+        |obs, prev, mask| observation_input(obs, &BTreeSet::new(), prev, mask, cfg),
+    )?;
+    trajectory.input.instruction = instruction_of(&episode.instruction.instruction_tokens, cfg)?;
+    Ok((trajectory, labels))
 }
 
 /// A Pick-and-Place episode as an agent played it.
@@ -130,17 +108,7 @@ impl PickPlaceRollout {
     /// A demonstration's rollout, read back from its replay.
     pub fn of_demo(d: &homeseek_tasks::PickPlaceDemonstration) -> Result<PickPlaceRollout> {
         let steps = d.episode.reference_replay.as_deref().unwrap_or_default();
-        let mut actions = Vec::with_capacity(steps.len());
-        let mut path = Vec::with_capacity(steps.len());
-        for (k, s) in steps.iter().enumerate() {
-            if k > 0 {
-                let a = TaskKind::PickPlace.action_by_name(&s.action)?;
-                actions.push(TaskKind::PickPlace.id(a)?);
-            }
-            if let Some(st) = &s.agent_state {
-                path.push(st.position);
-            }
-        }
+        let (actions, path) = replay_actions_and_path(TaskKind::PickPlace, steps)?;
         Ok(PickPlaceRollout {
             metrics: d.metrics.clone(),
             actions,
