@@ -6,7 +6,7 @@ use std::collections::BTreeSet;
 use homeseek_geometry::InstanceId;
 use homeseek_learn::Policy;
 use homeseek_tasks::{
-    Demonstration, Env, EpisodeMetrics, ObjectNavEnv, ObjectNavEpisode, TaskKind,
+    Demonstration, Env, EpisodeMetrics, ObjectNavEnv, ObjectNavEpisode, Observations, TaskKind,
 };
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
@@ -143,31 +143,54 @@ pub fn evaluate_episode(
     episode: &ObjectNavEpisode,
     rng: Option<&mut Pcg64Mcg>,
 ) -> Result<Rollout> {
-    let cfg = policy.config();
     let goal_ids: BTreeSet<InstanceId> = episode.goals.iter().map(|g| g.object_id).collect();
+    let cfg = policy.config();
+    let (metrics, actions, path) = play(
+        env,
+        policy,
+        episode,
+        rng,
+        |obs, prev, mask| observation_input(obs, &goal_ids, prev, mask, cfg),
+        |r| (r.observations, r.done, r.metrics),
+    )?;
+    Ok(Rollout {
+        metrics,
+        actions,
+        path,
+    })
+}
+
+/// A policy's episode in any task's env: `input` makes the policy's input
+/// from an observation, the previous action (`actions` at the start) and the
+/// mask (0 at the start, 1 after); `outcome` reads a step's observation,
+/// whether it ended the episode, and its measures. The final measures, the
+/// actions (task ids) and the feet positions, the start first.
+pub(crate) fn play<E: Env>(
+    env: &mut E,
+    policy: &Policy<f32>,
+    episode: &E::Episode,
+    mut rng: Option<&mut Pcg64Mcg>,
+    input: impl Fn(&Observations, usize, f32) -> Result<homeseek_learn::PolicyInput<f32>>,
+    outcome: impl Fn(E::Step) -> (Observations, bool, E::Metrics),
+) -> Result<(E::Metrics, Vec<u32>, Vec<[f32; 3]>)> {
     let mut obs = env.reset(episode)?;
     let mut hidden = policy.initial_hidden(1);
-    let mut prev = cfg.actions;
+    let mut prev = policy.config().actions;
     let mut mask = 0.0;
-    let mut rng = rng;
     let mut actions = Vec::new();
     let mut path: Vec<[f32; 3]> = env.pose().map(|p| p.position.into()).into_iter().collect();
     loop {
-        let x = observation_input(&obs, &goal_ids, prev, mask, cfg)?;
+        let x = input(&obs, prev, mask)?;
         let a = policy.act(&x, &mut hidden, rng.as_deref_mut())?[0];
-        let r = env.step_id(a as u32)?;
+        let (next, done, metrics) = outcome(env.step_id(a as u32)?);
         actions.push(a as u32);
         if let Some(p) = env.pose() {
             path.push(p.position.into());
         }
-        if r.done {
-            return Ok(Rollout {
-                metrics: r.metrics,
-                actions,
-                path,
-            });
+        if done {
+            return Ok((metrics, actions, path));
         }
-        obs = r.observations;
+        obs = next;
         prev = a;
         mask = 1.0;
     }

@@ -11,7 +11,7 @@ use rand_pcg::Pcg64Mcg;
 
 use crate::adapter::{demo_labels, observation_input, replay_trajectory};
 use crate::error::{ExperimentError, Result};
-use crate::rollout::replay_actions_and_path;
+use crate::rollout::{play, replay_actions_and_path};
 
 /// One Pick-and-Place observation as a policy input row: RGB, depth, GPS,
 /// compass and the previous action as [`observation_input`] makes them,
@@ -137,30 +137,17 @@ pub fn evaluate_pickplace_episode(
     rng: Option<&mut Pcg64Mcg>,
 ) -> Result<PickPlaceRollout> {
     let cfg = policy.config();
-    let mut obs = env.reset(episode)?;
-    let mut hidden = policy.initial_hidden(1);
-    let mut prev = cfg.actions;
-    let mut mask = 0.0;
-    let mut rng = rng;
-    let mut actions = Vec::new();
-    let mut path: Vec<[f32; 3]> = env.pose().map(|p| p.position.into()).into_iter().collect();
-    loop {
-        let x = pickplace_observation_input(&obs, prev, mask, cfg)?;
-        let a = policy.act(&x, &mut hidden, rng.as_deref_mut())?[0];
-        let r = env.step_id(a as u32)?;
-        actions.push(a as u32);
-        if let Some(p) = env.pose() {
-            path.push(p.position.into());
-        }
-        if r.done {
-            return Ok(PickPlaceRollout {
-                metrics: r.metrics,
-                actions,
-                path,
-            });
-        }
-        obs = r.observations;
-        prev = a;
-        mask = 1.0;
-    }
+    let (metrics, actions, path) = play(
+        env,
+        policy,
+        episode,
+        rng,
+        |obs, prev, mask| pickplace_observation_input(obs, prev, mask, cfg),
+        |r| (r.observations, r.done, r.metrics),
+    )?;
+    Ok(PickPlaceRollout {
+        metrics,
+        actions,
+        path,
+    })
 }
