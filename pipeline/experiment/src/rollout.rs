@@ -160,6 +160,9 @@ pub fn evaluate_episode(
     })
 }
 
+/// A played episode: its final measures, actions and feet positions.
+pub(crate) type Played<M> = (M, Vec<u32>, Vec<[f32; 3]>);
+
 /// A policy's episode in any task's env: `input` makes the policy's input
 /// from an observation, the previous action (`actions` at the start) and the
 /// mask (0 at the start, 1 after); `outcome` reads a step's observation,
@@ -172,7 +175,7 @@ pub(crate) fn play<E: Env>(
     mut rng: Option<&mut Pcg64Mcg>,
     input: impl Fn(&Observations, usize, f32) -> Result<homeseek_learn::PolicyInput<f32>>,
     outcome: impl Fn(E::Step) -> (Observations, bool, E::Metrics),
-) -> Result<(E::Metrics, Vec<u32>, Vec<[f32; 3]>)> {
+) -> Result<Played<E::Metrics>> {
     let mut obs = env.reset(episode)?;
     let mut hidden = policy.initial_hidden(1);
     let mut prev = policy.config().actions;

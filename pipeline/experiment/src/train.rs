@@ -68,6 +68,9 @@ pub(crate) fn train_one(
 /// A selection score, compared lexicographically (higher is better).
 pub(crate) type Score = (f64, f64, f64);
 
+/// What scores a policy on the selection episodes.
+pub(crate) type Scorer<'a> = &'a dyn Fn(&Policy<f32>) -> Result<Score>;
+
 /// The best selection score so far, its epoch, policy and checkpoint.
 type Best = (Score, usize, Policy<f32>, Checkpoint);
 
@@ -80,7 +83,7 @@ pub(crate) fn train_rendered(
     rendered: Vec<(homeseek_learn::Trajectory, Vec<u32>)>,
     stage: Stage,
     observer: &dyn Observer,
-    score: Option<&dyn Fn(&Policy<f32>) -> Result<Score>>,
+    score: Option<Scorer<'_>>,
 ) -> Result<Trained> {
     let policy_cfg = c.policy_config();
     let mut bc = BehaviourCloning::new(rendered, &policy_cfg, &c.trainer)?;
