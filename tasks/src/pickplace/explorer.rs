@@ -31,6 +31,25 @@ use crate::pickplace::{PickPlaceDemonstration, PickPlaceEnv, PickPlaceEpisode, P
 use crate::schema::ReplayStep;
 
 /// The Pick-and-Place explorer's settings.
+///
+/// ```
+/// use homeseek_geometry::procgen::{HomeParams, generate_home};
+/// use homeseek_tasks::*;
+///
+/// let mut blind = TaskConfig::pickplace();
+/// blind.sensor.rgb = false;
+/// blind.sensor.depth = false;
+/// let ctx = SceneContext::new(generate_home(&HomeParams::default(), 4)?, &blind)?;
+/// let params = PickPlaceGenParams { randomize_object: true, ..PickPlaceGenParams::default() };
+/// let mut rng = rand_pcg::Pcg64Mcg::new(1);
+/// let d = pickplace_dataset(&ctx.scene, &ctx.nav, "homeseek/h.glb", 1, &params, &mut rng)?;
+/// let mut env = PickPlaceEnv::new(&ctx, blind)?;
+/// let demo = PickPlaceExplorer::default().demonstrate(&mut env, &d.episodes[0])?;
+/// let replay = demo.episode.reference_replay.as_ref().unwrap();
+/// assert_eq!(replay.len() as u32, demo.metrics.steps + 1); // the start, then one step per action
+/// assert_eq!(replay.last().unwrap().action, "STOP");
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct PickPlaceExplorer {
     /// Semantic camera used to spot the object and the receptacle (96 × 72,
