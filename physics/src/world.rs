@@ -612,15 +612,14 @@ impl PhysicsWorld {
     /// [`PhysicsError::SpawnBlocked`] naming the blocker, and nothing changes.
     ///
     /// ```
-    /// use homeseek_geometry::math::{Pose, Vector3};
     /// use homeseek_geometry::procgen::{generate_home, HomeParams};
     /// use homeseek_physics::{PhysicsSettings, PhysicsWorld};
     /// let scene = generate_home(&HomeParams::default(), 3).unwrap();
     /// let mut world = PhysicsWorld::from_scene(&scene, PhysicsSettings::default()).unwrap();
-    /// let o = world.objects()[0];
-    /// // Inside the floor: refused, the object stays.
-    /// let sunk = Pose::from_parts(Vector3::new(o.pose.translation.vector.x, -1.0, o.pose.translation.vector.z).into(), o.pose.rotation);
-    /// assert!(world.place_object(o.instance_id, &sunk).is_err());
+    /// let (o, other) = (world.objects()[0], world.objects()[1]);
+    /// // Where another object is: refused, naming it; the object stays.
+    /// let e = world.place_object(o.instance_id, &other.pose).unwrap_err();
+    /// assert!(e.to_string().contains(&format!("object {}", other.instance_id)), "{e}");
     /// assert_eq!(world.object(o.instance_id).unwrap().pose, o.pose);
     /// // 1 cm up: fine.
     /// let mut up = o.pose;
