@@ -211,14 +211,32 @@ pub fn run_report(c: &ExperimentConfig, m: &RunMetrics) -> String {
             ));
         }
     }
-    if !m.trajectories.is_empty() {
-        out.push_str("\n## Trajectories (one episode per unseen home)\n\nRed: IL on shortest paths; blue: IL on explorer demonstrations; orange: the shortest-path demonstrator; green: the explorer. Black: start; gold: goal objects; grey: navigable.\n\n");
-        for tr in &m.trajectories {
-            out.push_str(&format!(
-                "![{} episode {}]({})\n",
-                tr.scene, tr.episode, tr.figure
-            ));
-        }
+    out.push_str(&trajectories_section(
+        "one episode per unseen home",
+        "goal objects",
+        &m.trajectories,
+    ));
+    out
+}
+
+/// The report's maps: a heading, the colours' legend (`gold` says what the
+/// gold marks are) and a link per map; empty without maps.
+pub(crate) fn trajectories_section(
+    heading: &str,
+    gold: &str,
+    trajectories: &[crate::artefacts::TrajectoryRecord],
+) -> String {
+    if trajectories.is_empty() {
+        return String::new();
+    }
+    let mut out = format!(
+        "\n## Trajectories ({heading})\n\nRed: IL on shortest paths; blue: IL on explorer demonstrations; orange: the shortest-path demonstrator; green: the explorer. Black: start; gold: {gold}; grey: navigable.\n\n"
+    );
+    for tr in trajectories {
+        out.push_str(&format!(
+            "![{} episode {}]({})\n",
+            tr.scene, tr.episode, tr.figure
+        ));
     }
     out
 }

@@ -297,13 +297,29 @@ impl<'a> PickPlaceEnv<'a> {
     /// last in the world), a static one as the scene has it.
     pub fn object_now(&self, instance_id: InstanceId) -> Option<homeseek_geometry::SceneObject> {
         let mut o = self.ctx.scene.object(instance_id)?.clone();
-        if let Some(state) = self.world().and_then(|w| w.object(instance_id)) {
-            let d = state.displacement();
+        if let Some(d) = self.displacement_of(instance_id) {
             o.aabb = o.aabb.transformed(&d);
             o.obb.center = d.transform_point(&o.obb.center);
             o.obb.rotation = d.rotation * o.obb.rotation;
         }
         Some(o)
+    }
+
+    /// A dynamic object's displacement from where the home has it.
+    fn displacement_of(&self, instance_id: InstanceId) -> Option<Pose> {
+        self.world()
+            .and_then(|w| w.object(instance_id))
+            .map(|s| s.displacement())
+    }
+
+    /// [`PickPlaceEnv::object_now`]'s box alone, without copying the object
+    /// (the per-step phase test needs only it).
+    fn bounds_now(&self, instance_id: InstanceId) -> Option<homeseek_geometry::Aabb> {
+        let aabb = self.ctx.scene.object(instance_id)?.aabb;
+        Some(match self.displacement_of(instance_id) {
+            Some(d) => aabb.transformed(&d),
+            None => aabb,
+        })
     }
 
     /// Whether instance `id` (its box `bounds`) is in view, unoccluded and
@@ -341,7 +357,7 @@ impl<'a> PickPlaceEnv<'a> {
         let Some(r) = self.run.as_ref() else { return };
         let (object, receptacle) = (r.object, r.receptacle);
         let holding = r.pointer.held() == Some(object);
-        let bounds = |id| self.object_now(id).map(|o| o.aabb);
+        let bounds = |id| self.bounds_now(id);
         let found = r.found
             || (!holding && bounds(object).is_some_and(|b| self.sees_within_reach(&b, object)));
         let reached = r.reached

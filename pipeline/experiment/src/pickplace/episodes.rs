@@ -3,8 +3,8 @@
 //! solvable (the shortest-path demonstrator completes it).
 
 use homeseek_tasks::{
-    InstructionSet, PickPlaceDataset, PickPlaceEnv, PickPlaceEpisode, PickPlaceGenParams,
-    pickplace_dataset, pickplace_shortest_path_demo,
+    InstructionSet, PickPlaceDataset, PickPlaceDemonstration, PickPlaceEnv, PickPlaceEpisode,
+    PickPlaceGenParams, pickplace_dataset, pickplace_shortest_path_demo,
 };
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
@@ -84,16 +84,16 @@ pub(crate) fn gen_params(instructions: InstructionSet) -> PickPlaceGenParams {
 
 /// `count` solvable episodes in a home: drawn from `seed`, kept when the
 /// shortest-path demonstrator completes them (a few draws fail: an object
-/// placed where the pointer cannot reach it), numbered in order. Draws
-/// stop after `count * 4` tries, so a home that allows few episodes gives
-/// fewer.
+/// placed where the pointer cannot reach it), numbered in order, each with
+/// that demonstration (so nothing runs it again). Draws stop after
+/// `count * 4` tries, so a home that allows few episodes gives fewer.
 pub(crate) fn solvable_episodes(
     c: &ExperimentConfig,
     home: &Home,
     count: usize,
     instructions: InstructionSet,
     seed: u64,
-) -> Result<PickPlaceDataset> {
+) -> Result<(PickPlaceDataset, Vec<PickPlaceDemonstration>)> {
     let mut rng = Pcg64Mcg::new(seed as u128 ^ 0x9c4a_11ce);
     let mut d = pickplace_dataset(
         &home.ctx.scene,
@@ -105,16 +105,21 @@ pub(crate) fn solvable_episodes(
     )?;
     let mut env = PickPlaceEnv::new(&home.ctx, c.blind_task_config())?;
     let mut kept: Vec<PickPlaceEpisode> = Vec::new();
+    let mut demos = Vec::new();
     for e in &d.episodes {
         if kept.len() == count {
             break;
         }
-        if pickplace_shortest_path_demo(&mut env, e).is_ok_and(|s| s.metrics.success > 0.5) {
+        if let Ok(mut demo) = pickplace_shortest_path_demo(&mut env, e)
+            && demo.metrics.success > 0.5
+        {
             let mut e = e.clone();
             e.episode_id = kept.len().to_string();
+            demo.episode.episode_id = e.episode_id.clone();
             kept.push(e);
+            demos.push(demo);
         }
     }
     d.episodes = kept;
-    Ok(d)
+    Ok((d, demos))
 }

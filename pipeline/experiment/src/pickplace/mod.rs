@@ -24,7 +24,7 @@ use homeseek_geometry::Scene;
 use homeseek_learn::{Checkpoint, Policy};
 use homeseek_tasks::{
     InstructionSet, PickPlaceDataset, PickPlaceDemonstration, PickPlaceEnv, PickPlaceEpisode,
-    PickPlaceExplorer, TopDownMap, pickplace_shortest_path_demo,
+    PickPlaceExplorer, TopDownMap,
 };
 
 pub use episodes::PickPlaceSplit;
@@ -130,7 +130,7 @@ pub fn run_pickplace(c: &ExperimentConfig, observer: &dyn Observer) -> Result<Pi
     });
     let (mut ex, mut ex_attempts, mut pool) = (Vec::new(), Vec::new(), Vec::new());
     for (h, home) in train.iter().enumerate() {
-        let mut d = solvable_episodes(
+        let (mut d, mut shortest) = solvable_episodes(
             c,
             home,
             c.demos_per_home * 4,
@@ -146,17 +146,16 @@ pub fn run_pickplace(c: &ExperimentConfig, observer: &dyn Observer) -> Result<Pi
                 ex.push((h, demo));
             }
         }
-        pool.push(d.episodes[split_at..].to_vec());
+        pool.push(shortest.split_off(split_at));
         d.episodes.truncate(split_at);
         datasets.push((h, d));
         observer.observe(Event::Advance { stage });
     }
     observer.observe(Event::End { stage });
     let target = steps_of(&ex);
-    let sp = fill_round_robin(&pool, target, |h, e| {
-        let mut env = PickPlaceEnv::new(&train[h].ctx, c.blind_task_config())?;
-        let demo = pickplace_shortest_path_demo(&mut env, e)?;
-        Ok((demo.metrics.steps as usize, demo))
+    // The shortest paths were made when the episodes were found solvable.
+    let sp = fill_round_robin(&pool, target, |_, demo: &PickPlaceDemonstration| {
+        Ok((demo.metrics.steps as usize, demo.clone()))
     })?;
     if ex.is_empty() || sp.is_empty() {
         return Err(ExperimentError::Mismatch(format!(
@@ -191,7 +190,7 @@ pub fn run_pickplace(c: &ExperimentConfig, observer: &dyn Observer) -> Result<Pi
     let mut select: Vec<(usize, PickPlaceDataset)> = Vec::new();
     if c.selects() {
         for (h, home) in train.iter().enumerate().take(c.select_homes as usize) {
-            let d = solvable_episodes(
+            let (d, _) = solvable_episodes(
                 c,
                 home,
                 c.select_episodes_per_home,
@@ -401,7 +400,7 @@ fn eval_home(
     explorer: &PickPlaceExplorer,
     observer: &dyn Observer,
 ) -> Result<HomeEval> {
-    let d = solvable_episodes(
+    let (d, shortest) = solvable_episodes(
         c,
         home,
         c.val_episodes_per_home,
@@ -412,7 +411,7 @@ fn eval_home(
     let mut blind = PickPlaceEnv::new(&home.ctx, c.blind_task_config())?;
     let sample = c.sample_actions;
     let mut rollouts = Vec::new();
-    for e in &d.episodes {
+    for (e, sp) in d.episodes.iter().zip(&shortest) {
         let (mut ra, mut rb) = (sampling_stream(), sampling_stream());
         rollouts.push(PerMethod {
             il_shortest_path: evaluate_pickplace_episode(
@@ -427,9 +426,7 @@ fn eval_home(
                 e,
                 sample.then_some(&mut rb),
             )?,
-            shortest_path_demonstrator: PickPlaceRollout::of_demo(&pickplace_shortest_path_demo(
-                &mut blind, e,
-            )?)?,
+            shortest_path_demonstrator: PickPlaceRollout::of_demo(sp)?,
             explorer_demonstrator: PickPlaceRollout::of_demo(
                 &explorer.demonstrate(&mut blind, e)?,
             )?,

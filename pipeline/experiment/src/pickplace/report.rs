@@ -198,14 +198,10 @@ pub fn pickplace_report(c: &ExperimentConfig, m: &PickPlaceRunMetrics) -> String
         out.push_str("\n## Checkpoint selection (held-out episodes of the training homes)\n\nThe best success, then SPL, then the share of episodes where the object was picked up (the tie-break while nothing succeeds yet); ties go to the later epoch.\n\n| policy | epoch | success | SPL | chosen |\n|---|---|---|---|---|\n");
         out.push_str(&sel);
     }
-    if !m.trajectories.is_empty() {
-        out.push_str("\n## Trajectories (one new-homes episode per home)\n\nRed: IL on shortest paths; blue: IL on explorer demonstrations; orange: the shortest-path demonstrator; green: the explorer. Black: start; gold: where the object starts and the receptacle; grey: navigable.\n\n");
-        for tr in &m.trajectories {
-            out.push_str(&format!(
-                "![{} episode {}]({})\n",
-                tr.scene, tr.episode, tr.figure
-            ));
-        }
-    }
+    out.push_str(&crate::report::trajectories_section(
+        "one new-homes episode per home",
+        "where the object starts and the receptacle",
+        &m.trajectories,
+    ));
     out
 }
