@@ -17,6 +17,7 @@ use crate::loss::weighted_cross_entropy;
 use crate::optim::{Adam, clip_grad_norm};
 use crate::param::{Module, Param};
 use crate::policy::{Policy, PolicyConfig, PolicyInput};
+use crate::schedule::LinearDecay;
 use crate::tensor::Tensor;
 
 /// One demonstration: its inputs (`steps = len`, `envs = 1`), the action
@@ -48,6 +49,15 @@ pub struct TrainerConfig {
     /// sequential. Deterministic for a given count.
     #[serde(default = "one_thread")]
     pub threads: usize,
+    /// Decay the learning rate linearly from `lr` to 0 over the whole
+    /// training, one step per optimiser step (the ObjectNav IL trainer's
+    /// `LambdaLR`). The trainer needs the total first: [`Trainer::plan`].
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub lr_decay: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 fn one_thread() -> usize {
@@ -63,6 +73,7 @@ impl Default for TrainerConfig {
             max_grad_norm: 0.2,
             seed: 0,
             threads: 1,
+            lr_decay: false,
         }
     }
 }
@@ -84,6 +95,8 @@ pub struct Trainer {
     config: TrainerConfig,
     adam: Adam<f32>,
     epoch: u64,
+    /// The optimiser steps the learning rate decays over ([`Trainer::plan`]).
+    decay_steps: Option<u64>,
 }
 
 /// The checkpoint format this build writes; `resume` reads it and refuses
@@ -97,6 +110,8 @@ struct CheckpointMeta {
     trainer: TrainerConfig,
     epoch: u64,
     adam_steps: u64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    decay_steps: Option<u64>,
 }
 
 /// A saved policy and trainer: safetensors (the policy's parameters under
@@ -218,6 +233,75 @@ fn gather(
     )
 }
 
+/// How one epoch deals trajectories to the batch's streams: shuffled by
+/// (seed, epoch), dealt round robin, each stream playing its trajectories
+/// back to back, chunk by chunk. Training and [`Trainer::plan`] deal alike.
+struct Dealer {
+    chunk: usize,
+    envs: usize,
+    /// A policy with an instruction starts each trajectory in a fresh chunk.
+    one_per_chunk: bool,
+    queues: Vec<Vec<usize>>,
+    /// Per stream: (position in its queue, step within the trajectory).
+    cursor: Vec<(usize, usize)>,
+}
+
+impl Dealer {
+    fn new(config: &TrainerConfig, epoch: u64, data: &[Trajectory], policy: &PolicyConfig) -> Self {
+        let (chunk, envs) = (config.chunk, config.envs);
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(
+            config.seed ^ epoch.wrapping_mul(0x9e37_79b9_7f4a_7c15),
+        );
+        let mut order: Vec<usize> = (0..data.len()).collect();
+        for i in (1..order.len()).rev() {
+            let j = (rng.next_u64() % (i as u64 + 1)) as usize;
+            order.swap(i, j);
+        }
+        let mut queues: Vec<Vec<usize>> = vec![Vec::new(); envs];
+        for (k, &i) in order.iter().enumerate() {
+            queues[k % envs].push(i);
+        }
+        Dealer {
+            chunk,
+            envs,
+            one_per_chunk: policy.instruction_vocab > 0,
+            queues,
+            cursor: vec![(0, 0); envs],
+        }
+    }
+
+    /// The next chunk's `(trajectory, step)` per `(t, stream)` slot (row
+    /// `t * envs + stream`), `None` for padding; `None` once all are dealt.
+    fn next_chunk(&mut self, data: &[Trajectory]) -> Option<Vec<Option<(usize, usize)>>> {
+        let (chunk, envs) = (self.chunk, self.envs);
+        let mut picks = vec![None; chunk * envs];
+        let mut any = false;
+        for n in 0..envs {
+            let mut started_here = false;
+            for t in 0..chunk {
+                let (q, s) = self.cursor[n];
+                let Some(&traj) = self.queues[n].get(q) else {
+                    break;
+                };
+                if s == 0 && t > 0 && self.one_per_chunk && started_here {
+                    break;
+                }
+                if s == 0 {
+                    started_here = true;
+                }
+                picks[t * envs + n] = Some((traj, s));
+                any = true;
+                let last = s + 1 == data[traj].labels.len();
+                self.cursor[n] = if last { (q + 1, 0) } else { (q, s + 1) };
+                if self.one_per_chunk && last {
+                    break;
+                }
+            }
+        }
+        any.then_some(picks)
+    }
+}
+
 impl Trainer {
     /// A trainer with a fresh optimiser.
     pub fn new(config: TrainerConfig) -> Result<Self, LearnError> {
@@ -238,6 +322,7 @@ impl Trainer {
             config,
             adam,
             epoch: 0,
+            decay_steps: None,
         })
     }
 
@@ -249,6 +334,33 @@ impl Trainer {
     /// Epochs completed.
     pub fn epoch(&self) -> u64 {
         self.epoch
+    }
+
+    /// Counts the optimiser steps of the next `epochs` epochs over `data`
+    /// (the dealing is known in advance) and, when the config asks for
+    /// `lr_decay`, decays the rate to 0 over the steps taken so far plus
+    /// those.
+    ///
+    /// ```
+    /// use homeseek_learn::{Trainer, TrainerConfig, PolicyConfig};
+    /// let config = TrainerConfig { lr_decay: true, ..TrainerConfig::default() };
+    /// let mut trainer = Trainer::new(config)?;
+    /// // No data: no steps, and the plan says so.
+    /// assert_eq!(trainer.plan(&PolicyConfig::objectnav(), &[], 3), 0);
+    /// # Ok::<(), homeseek_learn::LearnError>(())
+    /// ```
+    pub fn plan(&mut self, policy: &PolicyConfig, data: &[Trajectory], epochs: u64) -> u64 {
+        let mut steps = 0u64;
+        for e in self.epoch..self.epoch + epochs {
+            let mut dealer = Dealer::new(&self.config, e, data, policy);
+            while dealer.next_chunk(data).is_some() {
+                steps += 1;
+            }
+        }
+        if self.config.lr_decay {
+            self.decay_steps = Some(self.adam.steps() + steps);
+        }
+        steps
     }
 
     /// Checks trajectories against the policy's inputs.
@@ -294,51 +406,24 @@ impl Trainer {
     ) -> Result<EpochStats, LearnError> {
         Trainer::check(policy, data)?;
         let (chunk, envs) = (self.config.chunk, self.config.envs);
-        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(
-            self.config.seed ^ self.epoch.wrapping_mul(0x9e37_79b9_7f4a_7c15),
-        );
-        let mut order: Vec<usize> = (0..data.len()).collect();
-        for i in (1..order.len()).rev() {
-            let j = (rng.next_u64() % (i as u64 + 1)) as usize;
-            order.swap(i, j);
-        }
-        let mut queues: Vec<Vec<usize>> = vec![Vec::new(); envs];
-        for (k, &i) in order.iter().enumerate() {
-            queues[k % envs].push(i);
-        }
-        // Per stream: (position in its queue, step within the trajectory).
-        let mut cursor: Vec<(usize, usize)> = vec![(0, 0); envs];
-        let mut hidden = policy.initial_hidden(envs);
-        let one_per_chunk = policy.config().instruction_vocab > 0;
-        let (mut loss_sum, mut chunks, mut correct, mut real) = (0.0, 0usize, 0usize, 0usize);
-        loop {
-            let mut picks = vec![None; chunk * envs];
-            let mut any = false;
-            for n in 0..envs {
-                let mut started_here = false;
-                for t in 0..chunk {
-                    let (q, s) = cursor[n];
-                    let Some(&traj) = queues[n].get(q) else { break };
-                    if s == 0 && t > 0 && one_per_chunk && started_here {
-                        break;
-                    }
-                    if s == 0 {
-                        started_here = true;
-                    }
-                    picks[t * envs + n] = Some((traj, s));
-                    any = true;
-                    cursor[n] = if s + 1 == data[traj].labels.len() {
-                        (q + 1, 0)
-                    } else {
-                        (q, s + 1)
-                    };
-                    if one_per_chunk && s + 1 == data[traj].labels.len() {
-                        break;
-                    }
-                }
+        let decay = match (self.config.lr_decay, self.decay_steps) {
+            (false, _) => None,
+            (true, Some(total)) => Some(LinearDecay {
+                lr: self.config.lr,
+                total,
+            }),
+            (true, None) => {
+                return Err(LearnError::Config(
+                    "lr_decay needs the total steps first: call Trainer::plan".into(),
+                ));
             }
-            if !any {
-                break;
+        };
+        let mut dealer = Dealer::new(&self.config, self.epoch, data, policy.config());
+        let mut hidden = policy.initial_hidden(envs);
+        let (mut loss_sum, mut chunks, mut correct, mut real) = (0.0, 0usize, 0usize, 0usize);
+        while let Some(picks) = dealer.next_chunk(data) {
+            if let Some(d) = decay {
+                self.adam.lr = d.at(self.adam.steps());
             }
             let (input, labels, weights) = gather(policy.config(), data, &picks, chunk, envs);
             policy.zero_grad();
@@ -396,6 +481,7 @@ impl Trainer {
             trainer: self.config.clone(),
             epoch: self.epoch,
             adam_steps: self.adam.steps(),
+            decay_steps: self.decay_steps,
         };
         Ok(Checkpoint {
             tensors: to_safetensors(&params)?,
@@ -419,6 +505,7 @@ impl Trainer {
         let mut policy = Policy::<f32>::new(&meta.policy, &mut rng)?;
         let mut trainer = Trainer::new(meta.trainer)?;
         trainer.epoch = meta.epoch;
+        trainer.decay_steps = meta.decay_steps;
         let shapes: Vec<(String, Vec<usize>)> = policy
             .params()
             .iter()

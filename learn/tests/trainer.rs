@@ -77,6 +77,7 @@ fn a_policy_memorises_a_set_of_sequences() {
         max_grad_norm: 1.0,
         seed: 3,
         threads: 1,
+        lr_decay: false,
     })
     .unwrap();
     let mut best = 0.0;
@@ -140,6 +141,7 @@ fn resumes_bit_for_bit(threads: usize) {
         max_grad_norm: 0.2,
         seed: 7,
         threads,
+        lr_decay: false,
     };
     let fresh =
         || Policy::<f32>::new(&config(), &mut rand_pcg::Pcg64Mcg::seed_from_u64(5)).unwrap();
@@ -264,6 +266,7 @@ fn an_instruction_policy_trains_one_trajectory_per_chunk() {
         max_grad_norm: 1.0,
         seed: 1,
         threads: 1,
+        lr_decay: false,
     })
     .unwrap();
     let first = trainer.train_epoch(&mut policy, &data).unwrap();
@@ -297,6 +300,7 @@ fn two_threads_are_deterministic_and_agree_with_one() {
             max_grad_norm: 0.2,
             seed: 3,
             threads,
+            lr_decay: false,
         })
         .unwrap();
         let losses: Vec<f64> = (0..3)
@@ -368,5 +372,63 @@ fn threaded_products_and_convolutions_match_sequential() {
         for (g1, g2) in c1.weight.grad.data().iter().zip(c2.weight.grad.data()) {
             assert!((g1 - g2).abs() <= 1e-4 * g1.abs().max(1.0), "{g1} vs {g2}");
         }
+    }
+}
+
+#[test]
+fn the_learning_rate_decays_linearly_over_the_planned_steps() {
+    let data = dataset(10, 9, 6);
+    let policy_cfg = config();
+    let cfg = TrainerConfig {
+        chunk: 4,
+        envs: 3,
+        lr: 1e-3,
+        lr_decay: true,
+        ..TrainerConfig::default()
+    };
+    let fresh =
+        || Policy::<f32>::new(&policy_cfg, &mut rand_pcg::Pcg64Mcg::seed_from_u64(8)).unwrap();
+    // Without a plan the trainer refuses rather than train at a constant rate.
+    let mut unplanned = Trainer::new(cfg.clone()).unwrap();
+    let e = unplanned.train_epoch(&mut fresh(), &data).unwrap_err();
+    assert!(e.to_string().contains("Trainer::plan"), "{e}");
+
+    // The plan counts exactly the optimiser steps training takes.
+    let mut trainer = Trainer::new(cfg.clone()).unwrap();
+    let planned = trainer.plan(&policy_cfg, &data, 4);
+    let mut policy = fresh();
+    let taken: usize = (0..4)
+        .map(|_| trainer.train_epoch(&mut policy, &data).unwrap().chunks)
+        .sum();
+    assert_eq!(planned, taken as u64);
+    assert!(planned > 4);
+
+    // Decayed training differs from constant-rate training from the second
+    // step on, and a decayed run resumed from a checkpoint goes on bit for bit.
+    let mut constant = Trainer::new(TrainerConfig {
+        lr_decay: false,
+        ..cfg.clone()
+    })
+    .unwrap();
+    let mut p_const = fresh();
+    for _ in 0..4 {
+        constant.train_epoch(&mut p_const, &data).unwrap();
+    }
+    assert_ne!(
+        p_const.params()[0].value.data(),
+        policy.params()[0].value.data()
+    );
+    let mut first = Trainer::new(cfg).unwrap();
+    first.plan(&policy_cfg, &data, 4);
+    let mut p = fresh();
+    for _ in 0..2 {
+        first.train_epoch(&mut p, &data).unwrap();
+    }
+    let (mut p_resumed, mut resumed) = Trainer::resume(&first.checkpoint(&p).unwrap()).unwrap();
+    for _ in 0..2 {
+        resumed.train_epoch(&mut p_resumed, &data).unwrap();
+    }
+    for (a, b) in p_resumed.params().iter().zip(policy.params()) {
+        assert_eq!(a.value.data(), b.value.data(), "{}", a.name);
     }
 }

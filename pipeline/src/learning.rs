@@ -162,6 +162,7 @@ pub fn train(a: TrainArgs) -> Result<()> {
         );
     }
     let mut bc = BehaviourCloning::new(demos, &c.policy, &c.trainer)?;
+    bc.plan(c.epochs);
     let progress = bar(c.epochs as u64, "epochs", a.json);
     let mut epochs = Vec::new();
     for _ in 0..c.epochs {

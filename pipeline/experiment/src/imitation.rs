@@ -54,6 +54,15 @@ impl BehaviourCloning {
         })
     }
 
+    /// Tells the trainer how many epochs will follow: with the trainer's
+    /// `lr_decay` the rate then falls linearly to 0 over exactly their
+    /// optimiser steps (call it before the first [`BehaviourCloning::epoch`]).
+    /// Returns those steps.
+    pub fn plan(&mut self, epochs: usize) -> u64 {
+        self.trainer
+            .plan(self.policy.config(), &self.trajectories, epochs as u64)
+    }
+
     /// One pass over every trajectory.
     pub fn epoch(&mut self) -> Result<EpochStats> {
         Ok(self

@@ -87,6 +87,7 @@ pub(crate) fn train_rendered(
 ) -> Result<Trained> {
     let policy_cfg = c.policy_config();
     let mut bc = BehaviourCloning::new(rendered, &policy_cfg, &c.trainer)?;
+    bc.plan(c.epochs);
     observer.observe(Event::Begin {
         stage,
         total: c.epochs as u64,
