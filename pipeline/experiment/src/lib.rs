@@ -50,6 +50,7 @@ mod progress;
 mod report;
 mod rollout;
 mod run;
+mod statistics;
 mod train;
 
 pub use adapter::{demo_trajectory, observation_input};
@@ -79,4 +80,8 @@ pub use rollout::{
 };
 pub use run::{
     HumanDemonstrations, RunResults, SceneEpisodes, TrajectoryMap, run, run_with_humans,
+};
+pub use statistics::{
+    BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, PairedComparison, SeedOutcomes, SeedTest, Verdict,
+    mcnemar_exact,
 };
