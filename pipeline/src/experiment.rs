@@ -203,8 +203,9 @@ impl Observer for Bars {
 
 /// Writes a run folder: `config.toml`, `scenes/{split}/`, complete
 /// datasets in Habitat's layout under `datasets/objectnav/`, the chosen
-/// `checkpoints/{source}/`, `figures/`, `metrics.json`, `report.md` and
-/// `log.txt`.
+/// `checkpoints/{source}/` (further training seeds' under
+/// `checkpoints/seed_{seed}/{source}/`), `figures/`, `metrics.json`,
+/// `report.md` and `log.txt`.
 pub fn write_run_folder(r: &RunResults, dir: &Path) -> Result<()> {
     write(&dir.join("config.toml"), r.config.to_toml()?.as_bytes())?;
     for (split, scene) in &r.homes {
@@ -222,6 +223,12 @@ pub fn write_run_folder(r: &RunResults, dir: &Path) -> Result<()> {
         datasets.write_content(d.split.name(), &d.scene, &d.dataset.to_json_gz())?;
     }
     write_checkpoints_and_maps(dir, &r.checkpoints, &r.maps)?;
+    for (seed, checkpoints) in &r.seed_checkpoints {
+        write_checkpoints(
+            &dir.join("checkpoints").join(format!("seed_{seed}")),
+            checkpoints,
+        )?;
+    }
     write(&dir.join("metrics.json"), r.metrics.to_json().as_bytes())?;
     write(
         &dir.join("report.md"),
@@ -238,14 +245,23 @@ fn write_checkpoints_and_maps(
     checkpoints: &PerSource<homeseek_learn::Checkpoint>,
     maps: &[TrajectoryMap],
 ) -> Result<()> {
-    for source in Source::ALL {
-        let ck = &checkpoints[source];
-        let cdir = dir.join("checkpoints").join(source.key());
-        write(&cdir.join("policy.safetensors"), &ck.tensors)?;
-        write(&cdir.join("checkpoint.json"), ck.meta.as_bytes())?;
-    }
+    write_checkpoints(&dir.join("checkpoints"), checkpoints)?;
     for map in maps {
         trajectory_figure(dir, map)?;
+    }
+    Ok(())
+}
+
+/// `{root}/{source}/policy.safetensors` and `checkpoint.json`.
+fn write_checkpoints(
+    root: &Path,
+    checkpoints: &PerSource<homeseek_learn::Checkpoint>,
+) -> Result<()> {
+    for source in Source::ALL {
+        let ck = &checkpoints[source];
+        let cdir = root.join(source.key());
+        write(&cdir.join("policy.safetensors"), &ck.tensors)?;
+        write(&cdir.join("checkpoint.json"), ck.meta.as_bytes())?;
     }
     Ok(())
 }

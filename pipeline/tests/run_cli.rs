@@ -216,6 +216,36 @@ fn a_tiny_run_writes_every_artefact() {
         !ok && err.contains("tiny.toml") && err.contains("sweep"),
         "{err}"
     );
+
+    // Two training seeds: the second seed's checkpoints have their own
+    // folder, and the report pairs the seeds' imitators.
+    std::fs::write(
+        &cfg,
+        TINY.replace("sweep = [0.5]", "seeds = [0, 1]")
+            .replace("name = \"tiny\"", "name = \"seeds\""),
+    )
+    .unwrap();
+    let (ok, _, err) = homeseek(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--runs",
+        runs.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let run = runs.join("seeds");
+    for f in [
+        "checkpoints/explorer",
+        "checkpoints/seed_1/explorer",
+        "checkpoints/seed_1/shortest_path",
+    ] {
+        assert!(run.join(f).join("policy.safetensors").exists(), "{f}");
+    }
+    let report = std::fs::read_to_string(run.join("report.md")).unwrap();
+    assert!(
+        report.contains("averaged over 2 training seeds"),
+        "{report}"
+    );
 }
 
 #[test]

@@ -230,3 +230,136 @@ fn artefacts_refuse_newer_schemas_and_name_missing_keys() {
         }
     }
 }
+
+#[test]
+fn several_seeds_pair_the_imitators_on_the_same_episodes() {
+    let mut config = ExperimentConfig::from_toml(TINY, "tiny.toml").unwrap();
+    config.sweep.clear();
+    config.seeds = vec![3, 4];
+    config.sample_actions = false;
+    config.secondary_mode = true;
+    config.trainer.lr_decay = true;
+    config.trainer.chunk = 128;
+    let labels = Mutex::new(Vec::new());
+    let observer = |e: Event<'_>| {
+        if let Event::Begin { stage, .. } = e {
+            labels.lock().unwrap().push(stage.to_string());
+        }
+    };
+    let r = run(&config, &observer).unwrap();
+    let labels = labels.into_inner().unwrap();
+    for l in [
+        "training IL-SP (seed 4)",
+        "training IL-EX (seed 4)",
+        "evaluating seed 4 (greedy)",
+        "evaluating seed 3 (sampled)",
+        "evaluating seed 4 (sampled)",
+    ] {
+        assert!(
+            labels.iter().any(|x| x == l),
+            "no stage {l:?} in {labels:?}"
+        );
+    }
+    let m = &r.metrics;
+    assert_eq!(m.seeds.iter().map(|s| s.seed).collect::<Vec<_>>(), [3, 4]);
+    // The first seed's successes are the per-episode records'.
+    for (k, e) in m.episodes.iter().enumerate() {
+        let first = &m.seeds[0].success;
+        assert_eq!(
+            first.explorer[k],
+            f64::from(e.methods[Method::IlExplorer].success)
+        );
+        assert_eq!(
+            first.shortest_path[k],
+            f64::from(e.methods[Method::IlShortestPath].success)
+        );
+    }
+    // The imitators' rows average over both seeds' plays of the 4 episodes.
+    assert_eq!(m.table[Method::IlExplorer].episodes, 8);
+    assert_eq!(m.table[Method::ExplorerDemonstrator].episodes, 4);
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let both: Vec<f64> = m
+        .seeds
+        .iter()
+        .flat_map(|s| s.success.explorer.clone())
+        .collect();
+    assert!((m.table[Method::IlExplorer].success - mean(&both)).abs() < 1e-12);
+    // The comparison is the one the seeds' outcomes give.
+    let cmp = m.comparison.as_ref().expect("a comparison");
+    let homes: Vec<&str> = m.episodes.iter().map(|e| e.scene.as_str()).collect();
+    let outcomes: Vec<_> = m
+        .seeds
+        .iter()
+        .map(|s| {
+            (
+                s.seed,
+                s.success.explorer.clone(),
+                s.success.shortest_path.clone(),
+            )
+        })
+        .collect();
+    let again = homeseek_experiment::PairedComparison::of(
+        &homes,
+        &outcomes,
+        0.95,
+        homeseek_experiment::BOOTSTRAP_RESAMPLES,
+        homeseek_experiment::BOOTSTRAP_SEED,
+    )
+    .unwrap();
+    assert_eq!(&again, cmp);
+    assert_eq!((cmp.homes, cmp.episodes, cmp.seeds.len()), (2, 4, 2));
+    assert!(cmp.interval[0] <= cmp.difference && cmp.difference <= cmp.interval[1]);
+    // The secondary mode samples, every seed on the same episodes.
+    let sec = m.secondary.as_ref().expect("a secondary mode");
+    assert!(sec.sampled);
+    assert_eq!(sec.seeds.len(), 2);
+    assert_eq!(sec.aggregate.explorer.episodes, 8);
+    assert_eq!(sec.comparison.episodes, 4);
+    // The second seed's checkpoint plays its episodes as it did in the run.
+    assert_eq!(r.seed_checkpoints.len(), 1);
+    let (seed, ck) = &r.seed_checkpoints[0];
+    assert_eq!(*seed, 4);
+    let policy = Trainer::load_policy(&ck[Source::ShortestPath]).unwrap();
+    let mut k = 0;
+    for d in r.datasets.iter().filter(|d| d.split == Split::Val) {
+        let scene = r
+            .homes
+            .iter()
+            .find(|(s, h)| *s == Split::Val && h.name == d.scene)
+            .map(|(_, h)| h.clone())
+            .unwrap();
+        let mut dataset = ObjectNavDataset::from_json_gz(&d.dataset.to_json_gz(), "val").unwrap();
+        dataset.resolve_goals().unwrap();
+        let ctx = SceneContext::new(scene, &config.task_config()).unwrap();
+        let mut env = ObjectNavEnv::new(&ctx, config.task_config()).unwrap();
+        for e in &dataset.episodes {
+            let played = evaluate_episode(&mut env, &policy, e, None).unwrap();
+            assert_eq!(
+                f64::from(played.metrics.success),
+                m.seeds[1].success.shortest_path[k],
+                "{}",
+                e.episode_id
+            );
+            k += 1;
+        }
+    }
+    assert_eq!(k, 4);
+    // The report states the statistics and the secondary mode; the
+    // metrics round-trip.
+    let report = homeseek_experiment::run_report(&config, m);
+    assert!(
+        report.contains("## Statistics") && report.contains("(secondary)"),
+        "{report}"
+    );
+    assert!(report.contains("act greedily (argmax)"));
+    assert_eq!(
+        &RunMetrics::from_json(&m.to_json(), "metrics.json").unwrap(),
+        m
+    );
+    let toml = r.config.to_toml().unwrap();
+    assert!(toml.contains("lr_decay = true"), "{toml}");
+    assert_eq!(
+        ExperimentConfig::from_toml(&toml, "config.toml").unwrap(),
+        config
+    );
+}

@@ -13,6 +13,7 @@ use crate::aggregate::Aggregate;
 use crate::error::{ExperimentError, Result};
 use crate::method::{Method, PerMethod, Source};
 use crate::rollout::RolloutRecord;
+use crate::statistics::PairedComparison;
 
 /// The version of every artefact this build writes (`homeseek_schema`).
 /// Readers accept it and every older one; files from before the key
@@ -103,6 +104,43 @@ pub struct RunMetrics {
     pub trajectories: Vec<TrajectoryRecord>,
     /// Every unseen episode, every method.
     pub episodes: Vec<EpisodeRecord>,
+    /// Each training seed's imitators on the unseen episodes, the first
+    /// seed first (absent from files written before seeds were).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub seeds: Vec<SeedResult>,
+    /// The imitators paired on the same episodes over the seeds: the
+    /// difference, its bootstrap interval and the per-seed tests.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub comparison: Option<PairedComparison>,
+    /// The imitators acting the other way (`secondary_mode`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub secondary: Option<SecondaryResult>,
+}
+
+/// One training seed's imitators on the unseen episodes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SeedResult {
+    /// The seed.
+    pub seed: u64,
+    /// Each imitator's measures.
+    pub aggregate: PerSource<Aggregate>,
+    /// The epoch of each imitator's checkpoint.
+    pub chosen_epoch: PerSource<usize>,
+    /// Each imitator's success per episode, in `episodes`' order.
+    pub success: PerSource<Vec<f64>>,
+}
+
+/// The imitators acting the other way from the table's, over every seed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SecondaryResult {
+    /// Whether they sampled their actions (else acted greedily).
+    pub sampled: bool,
+    /// Each imitator's measures, averaged over the seeds.
+    pub aggregate: PerSource<Aggregate>,
+    /// Each seed's, the first seed first.
+    pub seeds: Vec<SeedResult>,
+    /// The paired comparison in this mode.
+    pub comparison: PairedComparison,
 }
 
 impl RunMetrics {

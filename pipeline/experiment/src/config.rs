@@ -76,6 +76,23 @@ pub struct ExperimentConfig {
     /// size are evaluated on the unseen homes. Empty: no sweep.
     #[serde(default)]
     pub sweep: Vec<f64>,
+    /// Training seeds: each imitator is trained once per seed (its initial
+    /// weights and data order: the trainer's `seed` set to it) and every
+    /// one is evaluated on the same unseen episodes; the table's imitator
+    /// rows and the paired statistics average over them. Empty: the
+    /// trainer's seed alone. The first seed's imitators are the ones saved
+    /// under `checkpoints/`, swept and drawn.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub seeds: Vec<u64>,
+    /// Also evaluate the imitators acting the other way (sampling when
+    /// `sample_actions` is false, greedily when it is true), every seed on
+    /// the same episodes: the report's secondary rows.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub secondary_mode: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 fn default_select_episodes() -> usize {
@@ -217,6 +234,11 @@ impl ExperimentConfig {
         if let Some(f) = self.sweep.iter().find(|f| !(**f > 0.0 && **f < 1.0)) {
             return Err(bad(format!("sweep fractions must lie in (0, 1), got {f}")));
         }
+        let mut seeds = self.seeds.clone();
+        seeds.sort_unstable();
+        if seeds.windows(2).any(|w| w[0] == w[1]) {
+            return Err(bad(format!("seeds {:?} repeat a seed", self.seeds)));
+        }
         self.room_range().map_err(&bad)?;
         if self.name.is_empty() || self.name.contains(['/', '\\']) || self.name.starts_with('.') {
             return Err(bad(format!(
@@ -291,6 +313,39 @@ impl ExperimentConfig {
         t
     }
 
+    /// The training seeds, the first being the one whose imitators are
+    /// saved: `seeds`, or the trainer's seed alone.
+    ///
+    /// ```
+    /// use homeseek_experiment::{ExperimentConfig, Preset};
+    /// let mut c = ExperimentConfig::preset(Preset::Quick);
+    /// assert_eq!(c.training_seeds(), vec![c.trainer.seed]);
+    /// c.seeds = vec![5, 6];
+    /// assert_eq!(c.training_seeds(), vec![5, 6]);
+    /// assert_eq!(c.with_seed(6).trainer.seed, 6);
+    /// ```
+    pub fn training_seeds(&self) -> Vec<u64> {
+        if self.seeds.is_empty() {
+            vec![self.trainer.seed]
+        } else {
+            self.seeds.clone()
+        }
+    }
+
+    /// The config with the trainer's seed set to `seed`.
+    pub fn with_seed(&self, seed: u64) -> ExperimentConfig {
+        let mut c = self.clone();
+        c.trainer.seed = seed;
+        c
+    }
+
+    /// The config acting the other way in evaluation (the secondary mode).
+    pub fn other_mode(&self) -> ExperimentConfig {
+        let mut c = self.clone();
+        c.sample_actions = !c.sample_actions;
+        c
+    }
+
     /// Whether checkpoints are selected on further unseen homes.
     pub fn selects(&self) -> bool {
         self.select_every > 0 && self.select_homes > 0
@@ -331,6 +386,9 @@ mod tests {
         let mut c = ExperimentConfig::preset(Preset::Quick);
         c.name = "../elsewhere".into();
         assert!(c.validate("x").unwrap_err().to_string().contains("folder"));
+        let mut c = ExperimentConfig::preset(Preset::Quick);
+        c.seeds = vec![1, 2, 1];
+        assert!(c.validate("x").unwrap_err().to_string().contains("repeat"));
         let e = ExperimentConfig::from_toml("name = 3", "y.toml").unwrap_err();
         assert!(e.to_string().starts_with("y.toml: not a valid"), "{e}");
     }

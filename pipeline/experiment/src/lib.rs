@@ -57,8 +57,8 @@ pub use adapter::{demo_trajectory, observation_input};
 pub use aggregate::Aggregate;
 pub use artefacts::{
     ARTEFACT_SCHEMA, DemoSummary, EpisodeRecord, EpochRecord, EvalEpisode, EvalMetrics, PerSource,
-    RunMetrics, SelectionCurve, SelectionPoint, SubsetSize, SweepPoint, TrainMetrics,
-    TrajectoryRecord,
+    RunMetrics, SecondaryResult, SeedResult, SelectionCurve, SelectionPoint, SubsetSize,
+    SweepPoint, TrainMetrics, TrajectoryRecord,
 };
 pub use config::{ExperimentConfig, Preset, Task};
 pub use error::{ExperimentError, Result};

@@ -41,9 +41,19 @@ pub enum Stage {
         source: Source,
         /// The sweep's fraction, or `None` for the whole set.
         fraction: Option<f64>,
+        /// A further training seed, or `None` for the first.
+        seed: Option<u64>,
     },
     /// The four methods on the unseen homes (one unit per episode).
     Evaluation,
+    /// Both imitators of one training seed on the unseen homes (one unit
+    /// per home): a further seed, or the secondary mode.
+    ImitatorEvaluation {
+        /// The training seed.
+        seed: u64,
+        /// Whether the imitators sample their actions (else greedy).
+        sampled: bool,
+    },
     /// A sweep point's two imitators on the unseen homes (one unit per home).
     SweepEvaluation {
         /// The sweep's fraction.
@@ -60,10 +70,22 @@ impl fmt::Display for Stage {
         match self {
             Stage::Homes(s) => write!(f, "{} homes", s.name()),
             Stage::Demonstrations => f.write_str("homes demonstrated"),
-            Stage::Training { source, fraction } => {
+            Stage::Training {
+                source,
+                fraction,
+                seed,
+            } => {
                 write!(f, "training {}", source.short())?;
+                if let Some(s) = seed {
+                    write!(f, " (seed {s})")?;
+                }
                 share(f, *fraction)
             }
+            Stage::ImitatorEvaluation { seed, sampled } => write!(
+                f,
+                "evaluating seed {seed} ({})",
+                if *sampled { "sampled" } else { "greedy" }
+            ),
             Stage::Evaluation => f.write_str("evaluating (4 methods)"),
             Stage::SweepEvaluation { fraction } => {
                 f.write_str("evaluating the sweep")?;

@@ -123,6 +123,66 @@ pub fn selection_rows(sel: &PerSource<SelectionCurve>) -> String {
     rows
 }
 
+/// The report's statistics: each seed's imitators with the paired test,
+/// the seed-averaged difference with its bootstrap interval, and the same
+/// for the secondary mode; empty for files written before them.
+pub fn statistics_section(m: &RunMetrics) -> String {
+    let Some(cmp) = &m.comparison else {
+        return String::new();
+    };
+    let mut out = String::from("## Statistics (the imitators paired on the same episodes)\n\n");
+    out.push_str(&seed_rows(&m.seeds, cmp));
+    out.push_str(&format!("\n{}\n\n", cmp.text()));
+    if let Some(sec) = &m.secondary {
+        let mode = if sec.sampled {
+            "sampling their actions"
+        } else {
+            "acting greedily"
+        };
+        out.push_str(&format!(
+            "### The imitators {mode} (secondary)\n\n| method | episodes | success | SPL | steps |\n|---|---|---|---|---|\n"
+        ));
+        for (label, a) in [
+            ("IL on shortest paths", &sec.aggregate.shortest_path),
+            ("IL on explorer demonstrations", &sec.aggregate.explorer),
+        ] {
+            out.push_str(&format!(
+                "| {label} | {} | {:.1}% | {:.3} | {:.1} |\n",
+                a.episodes,
+                100.0 * a.success,
+                a.spl,
+                a.steps
+            ));
+        }
+        out.push('\n');
+        out.push_str(&seed_rows(&sec.seeds, &sec.comparison));
+        out.push_str(&format!("\n{}\n\n", sec.comparison.text()));
+    }
+    out
+}
+
+/// A row per training seed: both imitators' success, the discordant
+/// episodes and McNemar's p.
+fn seed_rows(seeds: &[crate::artefacts::SeedResult], cmp: &crate::PairedComparison) -> String {
+    let mut out = String::from(
+        "| seed | IL on shortest paths | IL on explorer | only IL on explorer | only IL on shortest paths | McNemar p | chosen epochs (SP, EX) |\n|---|---|---|---|---|---|---|\n",
+    );
+    for (r, t) in seeds.iter().zip(&cmp.seeds) {
+        out.push_str(&format!(
+            "| {} | {:.1}% | {:.1}% | {} | {} | {:.3} | {}, {} |\n",
+            r.seed,
+            100.0 * r.aggregate.shortest_path.success,
+            100.0 * r.aggregate.explorer.success,
+            t.explorer_only,
+            t.shortest_path_only,
+            t.p_value,
+            r.chosen_epoch.shortest_path,
+            r.chosen_epoch.explorer
+        ));
+    }
+    out
+}
+
 /// One row of action fractions.
 pub fn action_row(label: &str, fractions: &[f64; 6]) -> String {
     let cells: Vec<String> = fractions.iter().map(|f| format!("{f:.3}")).collect();
@@ -148,7 +208,7 @@ pub fn run_report(c: &ExperimentConfig, m: &RunMetrics) -> String {
     let d = &m.demonstrations;
     let mut out = format!(
         "# homeseek run: {}\n\nTrain homes: {} (seeds from {}), unseen validation homes: {} (seeds from {}), {} rooms.\n\
-         Policy input {}×{} RGB-D + goal mask, {} epochs.\n\n",
+         Policy input {}×{} RGB-D + goal mask, {} epochs; the imitators {} in evaluation.\n\n",
         c.name,
         c.train_homes,
         c.train_seed,
@@ -158,6 +218,11 @@ pub fn run_report(c: &ExperimentConfig, m: &RunMetrics) -> String {
         c.image_size,
         c.image_size,
         c.epochs,
+        if c.sample_actions {
+            "sample their actions"
+        } else {
+            "act greedily (argmax)"
+        },
     );
     out.push_str("## Training demonstrations (the paper's dataset table)\n\n");
     if let Some(n) = m.human_demonstrations {
@@ -172,6 +237,7 @@ pub fn run_report(c: &ExperimentConfig, m: &RunMetrics) -> String {
         "\n## Unseen homes\n\n{}\n{finding}\n\n",
         table_text_for(t, m.human_demonstrations.is_some())
     ));
+    out.push_str(&statistics_section(m));
     out.push_str(&format!(
         "## Behaviour metrics (unseen homes)\n\n| method | OC | SC | ES | GRTS | peeks | panoramic | beeline |\n|---|---|---|---|---|---|---|---|\n\
          | IL on shortest paths {}\n| IL on explorer {}\n| shortest-path demonstrator {}\n| explorer demonstrator {}\n\n",

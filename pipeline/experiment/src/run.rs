@@ -10,7 +10,8 @@ use homeseek_tasks::{Explorer, ObjectNavDataset, TopDownMap};
 
 use crate::aggregate::Aggregate;
 use crate::artefacts::{
-    ARTEFACT_SCHEMA, DemoSummary, PerSource, RunMetrics, SubsetSize, SweepPoint, TrajectoryRecord,
+    ARTEFACT_SCHEMA, DemoSummary, PerSource, RunMetrics, SecondaryResult, SeedResult, SubsetSize,
+    SweepPoint, TrajectoryRecord,
 };
 use crate::config::ExperimentConfig;
 use crate::demos::{HomeDemo, demonstrate, demonstrate_humans, steps_of, sweep_subsets};
@@ -20,6 +21,7 @@ use crate::homes::{Home, episodes, make_homes};
 use crate::method::{Method, PerMethod};
 use crate::progress::{Event, Observer, Split, Stage};
 use crate::rollout::Rollout;
+use crate::statistics::{BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, PairedComparison, SeedOutcomes};
 use crate::train::train_pair;
 
 /// Everything a run produced, in memory: the caller decides what to keep
@@ -34,8 +36,10 @@ pub struct RunResults {
     /// Every split's episodes, one dataset per home, by split (Habitat's
     /// content files; [`RunResults::split_header`] is the header).
     pub datasets: Vec<SceneEpisodes>,
-    /// The chosen checkpoint of each imitator.
+    /// The chosen checkpoint of each imitator (of the first training seed).
     pub checkpoints: PerSource<Checkpoint>,
+    /// The chosen checkpoints of every further training seed, by seed.
+    pub seed_checkpoints: Vec<(u64, PerSource<Checkpoint>)>,
     /// One episode per unseen home with every method's path, to draw.
     pub maps: Vec<TrajectoryMap>,
     /// The run's log, a line per note.
@@ -233,20 +237,22 @@ fn run_inner(
         demos.shortest_path.len()
     ));
 
+    let seeds = c.training_seeds();
+    let c0 = c.with_seed(seeds[0]);
     let [sp, ex] = train_pair(
-        c,
+        &c0,
         &train,
         [&demos.shortest_path, &demos.explorer],
         &select,
-        None,
+        (None, None),
         observer,
     )?;
     note(format!("trained on shortest_path: {}", sp.line));
     note(format!("trained on explorer: {}", ex.line));
 
     note(format!("evaluating on {} unseen homes", val.len()));
-    let evals = eval_homes(c, &val, [&sp.policy, &ex.policy], &explorer, observer)?;
-    let mut rows: PerMethod<Vec<_>> = PerMethod::default();
+    let evals = eval_homes(&c0, &val, [&sp.policy, &ex.policy], &explorer, observer)?;
+    let mut rows: PerMethod<Vec<homeseek_tasks::EpisodeMetrics>> = PerMethod::default();
     let mut actions: PerMethod<[u64; 6]> = PerMethod::default();
     let mut trajectories = Vec::new();
     let mut maps = Vec::new();
@@ -275,15 +281,97 @@ fn run_inner(
             dataset: r.dataset,
         });
     }
+    // Further training seeds: both imitators again, on the same episodes.
+    let mut seed_results = vec![seed_result(
+        seeds[0],
+        [&rows.il_shortest_path, &rows.il_explorer],
+        [&sp, &ex],
+    )];
+    let mut further = Vec::new();
+    for &s in &seeds[1..] {
+        let cs = c.with_seed(s);
+        let [sp_s, ex_s] = train_pair(
+            &cs,
+            &train,
+            [&demos.shortest_path, &demos.explorer],
+            &select,
+            (None, Some(s)),
+            observer,
+        )?;
+        note(format!("seed {s}: trained on shortest_path: {}", sp_s.line));
+        note(format!("seed {s}: trained on explorer: {}", ex_s.line));
+        let stage = Stage::ImitatorEvaluation {
+            seed: s,
+            sampled: cs.sample_actions,
+        };
+        let ms = eval_policies(&cs, &val, &[&sp_s.policy, &ex_s.policy], stage, observer)?;
+        rows.il_shortest_path.extend(ms[0].iter().cloned());
+        rows.il_explorer.extend(ms[1].iter().cloned());
+        seed_results.push(seed_result(s, [&ms[0], &ms[1]], [&sp_s, &ex_s]));
+        further.push((s, sp_s, ex_s));
+    }
+    // The imitators' rows average over the seeds (every seed plays the
+    // same episodes, so pooling is averaging).
     let table = PerMethod::from_fn(|m| Aggregate::of(&rows[m]));
+    let homes_of: Vec<&str> = records.iter().map(|r| r.scene.as_str()).collect();
+    let comparison = compare(&homes_of, &seed_results)?;
+    note(comparison.text());
+    let secondary = if c.secondary_mode {
+        let other = c.other_mode();
+        let mut results = Vec::new();
+        let mut pooled: PerSource<Vec<homeseek_tasks::EpisodeMetrics>> = PerSource::default();
+        let firsts = [(seeds[0], &sp, &ex)];
+        let all = firsts
+            .into_iter()
+            .chain(further.iter().map(|(s, a, b)| (*s, a, b)));
+        for (s, sp_s, ex_s) in all {
+            let cs = other.with_seed(s);
+            let stage = Stage::ImitatorEvaluation {
+                seed: s,
+                sampled: cs.sample_actions,
+            };
+            let ms = eval_policies(&cs, &val, &[&sp_s.policy, &ex_s.policy], stage, observer)?;
+            results.push(seed_result(s, [&ms[0], &ms[1]], [sp_s, ex_s]));
+            pooled.shortest_path.extend(ms[0].iter().cloned());
+            pooled.explorer.extend(ms[1].iter().cloned());
+        }
+        let comparison = compare(&homes_of, &results)?;
+        note(format!(
+            "{} (secondary): {}",
+            if other.sample_actions {
+                "sampled"
+            } else {
+                "greedy"
+            },
+            comparison.text()
+        ));
+        Some(SecondaryResult {
+            sampled: other.sample_actions,
+            aggregate: PerSource {
+                shortest_path: Aggregate::of(&pooled.shortest_path),
+                explorer: Aggregate::of(&pooled.explorer),
+            },
+            seeds: results,
+            comparison,
+        })
+    } else {
+        None
+    };
 
     // The dataset-size sweep: smaller sets, both imitators each.
     let mut sweep = Vec::new();
     for &f in &c.sweep {
         let (ex_sub, sp_sub) = sweep_subsets(f, &demos.explorer, &demos.shortest_path);
-        let [sp_t, ex_t] = train_pair(c, &train, [&sp_sub, &ex_sub], &select, Some(f), observer)?;
+        let [sp_t, ex_t] = train_pair(
+            &c0,
+            &train,
+            [&sp_sub, &ex_sub],
+            &select,
+            (Some(f), None),
+            observer,
+        )?;
         let ms = eval_policies(
-            c,
+            &c0,
             &val,
             &[&sp_t.policy, &ex_t.policy],
             Stage::SweepEvaluation { fraction: f },
@@ -342,6 +430,9 @@ fn run_inner(
         sweep,
         trajectories,
         episodes: records,
+        seeds: seed_results,
+        comparison: Some(comparison),
+        secondary,
     };
     for (home, d) in train.iter().zip(demos.datasets) {
         datasets.push(SceneEpisodes {
@@ -371,9 +462,69 @@ fn run_inner(
             shortest_path: sp.checkpoint,
             explorer: ex.checkpoint,
         },
+        seed_checkpoints: further
+            .into_iter()
+            .map(|(s, a, b)| {
+                (
+                    s,
+                    PerSource {
+                        shortest_path: a.checkpoint,
+                        explorer: b.checkpoint,
+                    },
+                )
+            })
+            .collect(),
         maps,
         log: log.into_inner().unwrap_or_else(|p| p.into_inner()),
     })
+}
+
+/// One seed's imitators: their measures (`[shortest paths', explorer's]`)
+/// and chosen epochs.
+fn seed_result(
+    seed: u64,
+    [sp, ex]: [&[homeseek_tasks::EpisodeMetrics]; 2],
+    [sp_t, ex_t]: [&crate::train::Trained; 2],
+) -> SeedResult {
+    let success =
+        |ms: &[homeseek_tasks::EpisodeMetrics]| ms.iter().map(|m| f64::from(m.success)).collect();
+    SeedResult {
+        seed,
+        aggregate: PerSource {
+            shortest_path: Aggregate::of(sp),
+            explorer: Aggregate::of(ex),
+        },
+        chosen_epoch: PerSource {
+            shortest_path: sp_t.selection.chosen_epoch,
+            explorer: ex_t.selection.chosen_epoch,
+        },
+        success: PerSource {
+            shortest_path: success(sp),
+            explorer: success(ex),
+        },
+    }
+}
+
+/// The paired comparison of every seed's imitators on the episodes of
+/// `homes_of` (episode `i` in home `homes_of[i]`).
+fn compare(homes_of: &[&str], seeds: &[SeedResult]) -> Result<PairedComparison> {
+    let outcomes: Vec<SeedOutcomes> = seeds
+        .iter()
+        .map(|r| {
+            (
+                r.seed,
+                r.success.explorer.clone(),
+                r.success.shortest_path.clone(),
+            )
+        })
+        .collect();
+    PairedComparison::of(
+        homes_of,
+        &outcomes,
+        0.95,
+        BOOTSTRAP_RESAMPLES,
+        BOOTSTRAP_SEED,
+    )
 }
 
 /// A demonstration set as the paper's dataset table shows it.

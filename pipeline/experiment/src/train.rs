@@ -148,13 +148,15 @@ pub(crate) fn train_rendered(
 }
 
 /// Trains an imitator of each source at once, a thread (one core) each;
-/// each run is deterministic on its own. `fraction` names a sweep point.
+/// each run is deterministic on its own. `fraction` names a sweep point,
+/// `seed` a further training seed (the config's trainer seed is the one
+/// trained with).
 pub(crate) fn train_pair(
     c: &ExperimentConfig,
     homes: &[Home],
     [sp, ex]: [&[HomeDemo]; 2],
     select: &SelectionSet,
-    fraction: Option<f64>,
+    (fraction, seed): (Option<f64>, Option<u64>),
     observer: &dyn Observer,
 ) -> Result<[Trained; 2]> {
     train_both(|source| {
@@ -167,7 +169,11 @@ pub(crate) fn train_pair(
             homes,
             demos,
             select,
-            Stage::Training { source, fraction },
+            Stage::Training {
+                source,
+                fraction,
+                seed,
+            },
             observer,
         )
     })

@@ -523,6 +523,7 @@ fn train_one(
     let stage = Stage::Training {
         source,
         fraction: None,
+        seed: None,
     };
     train_rendered(c, rendered, stage, observer, selecting.then_some(&score))
 }
