@@ -30,7 +30,7 @@ pub use error::TaskError;
 pub use inflection::{TrainingSequence, inflection_coefficient, replay_labels, training_sequence};
 pub use measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};
 pub use objectnav::{
-    Demonstration, EpisodeInfo, EpisodeMetrics, Explorer, ObjectGoal, ObjectNavDataset,
+    Demonstration, Difficulty, EpisodeInfo, EpisodeMetrics, Explorer, ObjectGoal, ObjectNavDataset,
     ObjectNavEnv, ObjectNavEpisode, ObjectNavGenParams, StepResult, ViewPoint, objectnav_dataset,
     objectnav_episode, ratio_sample_rate, room_prior, scene_goals, shortest_path_demo, view_points,
 };

@@ -286,3 +286,77 @@ fn without_behaviour_metrics_the_motion_and_habitats_measures_are_the_same() {
         assert!(full_env.metrics().unwrap().sight_coverage > 0.0);
     }
 }
+
+#[test]
+fn difficulty_measures_agree_with_their_oracles() {
+    let ctx = context(6, 7);
+    let scene_id = format!("homeseek/{}.glb", ctx.scene.name);
+    let mut rng = Pcg64Mcg::new(61);
+    let params = ObjectNavGenParams::default();
+    let mut dataset =
+        objectnav_dataset(&ctx.scene, &ctx.nav, &scene_id, 20, &params, &mut rng).unwrap();
+    dataset.resolve_goals().unwrap();
+    let mut env = ObjectNavEnv::new(&ctx, blind()).unwrap();
+    let sighting = Explorer::default();
+    let mut seen_at_start = 0;
+    for e in &dataset.episodes {
+        let d = Difficulty::measure(&mut env, e, &sighting).unwrap();
+        // The generator's geodesic, and every instance of the category.
+        let g = e.info.as_ref().unwrap().geodesic_distance.unwrap();
+        assert!(
+            (d.geodesic_distance - g).abs() < 1e-3,
+            "{} vs {g}",
+            d.geodesic_distance
+        );
+        let (category, _) = ObjectNavDataset::default()
+            .category_of(e, &homeseek_geometry::MP3D_OBJECTNAV)
+            .unwrap();
+        let instances = ctx
+            .scene
+            .objects
+            .iter()
+            .filter(|o| o.category == category)
+            .count();
+        assert_eq!(d.goal_instances, instances, "{}", e.episode_id);
+        assert!(d.success_zone_share > 0.0 && d.success_zone_share < 0.5);
+        seen_at_start += usize::from(d.visible_from_start);
+
+        // Started at an instance's best view point, facing it, the goal is in
+        // sight, no distance away, and in the start's room when the view
+        // point lies in the instance's room.
+        let goal = &e.goals[0];
+        let vp = &goal.view_points[0];
+        let mut near = e.clone();
+        near.start_position = vp.agent_state.position;
+        near.start_rotation = vp.agent_state.rotation;
+        let d = Difficulty::measure(&mut env, &near, &sighting).unwrap();
+        assert!(d.geodesic_distance < 0.1, "{}", d.geodesic_distance);
+        if vp.iou >= 0.5 {
+            assert!(
+                d.visible_from_start,
+                "{}: view point of iou {}",
+                e.episode_id, vp.iou
+            );
+        }
+        let p = Point3::from(vp.agent_state.position);
+        let room = ctx
+            .scene
+            .room_at(&Point3::new(p.x, p.y + 0.1, p.z))
+            .map(|r| r.id);
+        let object = ctx
+            .scene
+            .objects
+            .iter()
+            .find(|o| o.instance_id.get() == goal.object_id.get())
+            .unwrap();
+        if room.is_some() && room == object.room {
+            assert!(d.goal_in_start_room, "{}", e.episode_id);
+        }
+    }
+    println!("{seen_at_start} of 20 starts see a goal on a full turn");
+    // Goals without view points resolved are an error naming the episode.
+    let mut bare = dataset.episodes[0].clone();
+    bare.goals.clear();
+    let err = Difficulty::measure(&mut env, &bare, &sighting).unwrap_err();
+    assert!(err.to_string().contains(&bare.episode_id), "{err}");
+}

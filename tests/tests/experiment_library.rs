@@ -352,6 +352,14 @@ fn several_seeds_pair_the_imitators_on_the_same_episodes() {
         "{report}"
     );
     assert!(report.contains("act greedily (argmax)"));
+    // Every unseen episode's difficulty is measured and the report splits
+    // success by it.
+    assert!(m.episodes.iter().all(|e| e.difficulty.is_some()));
+    assert!(
+        report.contains("## Difficulty of the unseen episodes"),
+        "{report}"
+    );
+    assert!(report.contains("| start sees a goal |"), "{report}");
     assert_eq!(
         &RunMetrics::from_json(&m.to_json(), "metrics.json").unwrap(),
         m

@@ -250,6 +250,9 @@ pub struct EpisodeRecord {
     pub episode: String,
     /// The goal category.
     pub category: String,
+    /// How hard the episode is (absent from files written before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub difficulty: Option<homeseek_tasks::Difficulty>,
     /// Each method's measures.
     #[serde(flatten)]
     pub methods: PerMethod<RolloutRecord>,

@@ -3,7 +3,8 @@
 
 use homeseek_learn::Policy;
 use homeseek_tasks::{
-    EpisodeMetrics, Explorer, ObjectNavDataset, ObjectNavEnv, ObjectNavEpisode, shortest_path_demo,
+    Difficulty, EpisodeMetrics, Explorer, ObjectNavDataset, ObjectNavEnv, ObjectNavEpisode,
+    shortest_path_demo,
 };
 
 use crate::artefacts::EpisodeRecord;
@@ -47,6 +48,7 @@ fn eval_home(
     };
     let sample = c.sample_actions;
     for e in &d.episodes {
+        let difficulty = Difficulty::measure(&mut blind, e, explorer)?;
         let (mut ra, mut rb) = (sampling_stream(), sampling_stream());
         let all = PerMethod {
             il_shortest_path: evaluate_episode(&mut seeing, il_sp, e, sample.then_some(&mut ra))?,
@@ -58,6 +60,7 @@ fn eval_home(
             scene: home.id.clone(),
             episode: e.episode_id.clone(),
             category: e.object_category.clone(),
+            difficulty: Some(difficulty),
             methods: PerMethod::from_fn(|m| all[m].record()),
         });
         for m in Method::ALL {

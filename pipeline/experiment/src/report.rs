@@ -4,7 +4,7 @@
 use crate::aggregate::Aggregate;
 use crate::artefacts::{DemoSummary, PerSource, RunMetrics, SelectionCurve};
 use crate::config::ExperimentConfig;
-use crate::method::PerMethod;
+use crate::method::{Method, PerMethod};
 use crate::rollout::ACTION_NAMES;
 
 /// The comparison table: a row per method.
@@ -161,6 +161,102 @@ pub fn statistics_section(m: &RunMetrics) -> String {
     out
 }
 
+/// Each unseen episode's success per method, the imitators' averaged over
+/// the training seeds when the file has them.
+fn episode_success(m: &RunMetrics) -> Vec<PerMethod<f64>> {
+    m.episodes
+        .iter()
+        .enumerate()
+        .map(|(k, e)| {
+            PerMethod::from_fn(|method| {
+                let seeded = |pick: &dyn Fn(&crate::artefacts::SeedResult) -> f64| {
+                    m.seeds.iter().map(pick).sum::<f64>() / m.seeds.len() as f64
+                };
+                match method {
+                    Method::IlShortestPath if !m.seeds.is_empty() => {
+                        seeded(&|s| s.success.shortest_path.get(k).copied().unwrap_or(0.0))
+                    }
+                    Method::IlExplorer if !m.seeds.is_empty() => {
+                        seeded(&|s| s.success.explorer.get(k).copied().unwrap_or(0.0))
+                    }
+                    _ => f64::from(e.methods[method].success),
+                }
+            })
+        })
+        .collect()
+}
+
+/// The episodes' difficulty against MP3D's, and every method's success
+/// split by it; empty for files written before difficulty was measured.
+pub fn difficulty_section(m: &RunMetrics) -> String {
+    let ds: Vec<&homeseek_tasks::Difficulty> = m
+        .episodes
+        .iter()
+        .filter_map(|e| e.difficulty.as_ref())
+        .collect();
+    if ds.is_empty() || ds.len() != m.episodes.len() {
+        return String::new();
+    }
+    let n = ds.len() as f64;
+    let mean =
+        |f: &dyn Fn(&homeseek_tasks::Difficulty) -> f64| ds.iter().map(|d| f(d)).sum::<f64>() / n;
+    let visible = mean(&|d| f64::from(u8::from(d.visible_from_start)));
+    let in_room = mean(&|d| f64::from(u8::from(d.goal_in_start_room)));
+    let mut out = format!(
+        "## Difficulty of the unseen episodes\n\n         | measure | here | MP3D ObjectNav |\n|---|---|---|\n         | mean start-to-goal geodesic | {:.2} m | 6.35 m (val_mini) |\n         | mean goal instances | {:.1} | 4.7 (val_mini) |\n         | a full turn at the start sees a goal | {:.0}% | |\n         | the start's room holds a goal | {:.0}% | |\n         | success zone, share of the navigable area | {:.2}% | |\n\n",
+        mean(&|d| f64::from(d.geodesic_distance)),
+        mean(&|d| d.goal_instances as f64),
+        100.0 * visible,
+        100.0 * in_room,
+        100.0 * mean(&|d| f64::from(d.success_zone_share)),
+    );
+    if visible > 0.5 {
+        out.push_str(&format!(
+            "In {:.0}% of these episodes a goal is in sight from the start: they need little search, and the comparison says little about it.\n\n",
+            100.0 * visible
+        ));
+    }
+    let success = episode_success(m);
+    out.push_str("Success by difficulty (the imitators averaged over the seeds):\n\n| episodes | group | count |");
+    for method in Method::ALL {
+        out.push_str(&format!(" {} |", method.label()));
+    }
+    out.push_str("\n|---|---|---|---|---|---|---|\n");
+    type Group<'a> = (
+        &'a str,
+        &'a str,
+        &'a dyn Fn(&homeseek_tasks::Difficulty) -> bool,
+    );
+    let groups: [Group<'_>; 10] = [
+        ("start sees a goal", "yes", &|d| d.visible_from_start),
+        ("start sees a goal", "no", &|d| !d.visible_from_start),
+        ("start room holds a goal", "yes", &|d| d.goal_in_start_room),
+        ("start room holds a goal", "no", &|d| !d.goal_in_start_room),
+        ("geodesic", "under 3 m", &|d| d.geodesic_distance < 3.0),
+        ("geodesic", "3 to 6 m", &|d| {
+            (3.0..6.0).contains(&d.geodesic_distance)
+        }),
+        ("geodesic", "6 m or more", &|d| d.geodesic_distance >= 6.0),
+        ("goal instances", "1", &|d| d.goal_instances == 1),
+        ("goal instances", "2", &|d| d.goal_instances == 2),
+        ("goal instances", "3 or more", &|d| d.goal_instances >= 3),
+    ];
+    for (by, group, keep) in groups {
+        let members: Vec<usize> = (0..ds.len()).filter(|&k| keep(ds[k])).collect();
+        if members.is_empty() {
+            continue;
+        }
+        out.push_str(&format!("| {by} | {group} | {} |", members.len()));
+        for method in Method::ALL {
+            let s = members.iter().map(|&k| success[k][method]).sum::<f64>() / members.len() as f64;
+            out.push_str(&format!(" {:.1}% |", 100.0 * s));
+        }
+        out.push('\n');
+    }
+    out.push('\n');
+    out
+}
+
 /// A row per training seed: both imitators' success, the discordant
 /// episodes and McNemar's p.
 fn seed_rows(seeds: &[crate::artefacts::SeedResult], cmp: &crate::PairedComparison) -> String {
@@ -238,6 +334,7 @@ pub fn run_report(c: &ExperimentConfig, m: &RunMetrics) -> String {
         table_text_for(t, m.human_demonstrations.is_some())
     ));
     out.push_str(&statistics_section(m));
+    out.push_str(&difficulty_section(m));
     out.push_str(&format!(
         "## Behaviour metrics (unseen homes)\n\n| method | OC | SC | ES | GRTS | peeks | panoramic | beeline |\n|---|---|---|---|---|---|---|---|\n\
          | IL on shortest paths {}\n| IL on explorer {}\n| shortest-path demonstrator {}\n| explorer demonstrator {}\n\n",

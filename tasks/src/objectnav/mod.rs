@@ -3,12 +3,14 @@
 //! the shortest-path and human-like explorer demonstrators.
 
 mod demo;
+mod difficulty;
 mod env;
 mod episode;
 mod explorer;
 mod generate;
 
 pub use demo::{Demonstration, shortest_path_demo};
+pub use difficulty::Difficulty;
 pub use env::{EpisodeMetrics, ObjectNavEnv, StepResult};
 pub use episode::{EpisodeInfo, ObjectGoal, ObjectNavDataset, ObjectNavEpisode, ViewPoint};
 pub use explorer::{Explorer, room_prior};
