@@ -204,7 +204,8 @@ impl Observer for Bars {
 /// Writes a run folder: `config.toml`, `scenes/{split}/`, complete
 /// datasets in Habitat's layout under `datasets/objectnav/`, the chosen
 /// `checkpoints/{source}/` (further training seeds' under
-/// `checkpoints/seed_{seed}/{source}/`), `figures/`, `metrics.json`,
+/// `checkpoints/seed_{seed}/{source}/`, the blind imitator's under
+/// `checkpoints/blind_explorer/`), `figures/`, `metrics.json`,
 /// `report.md` and `log.txt`.
 pub fn write_run_folder(r: &RunResults, dir: &Path) -> Result<()> {
     write(&dir.join("config.toml"), r.config.to_toml()?.as_bytes())?;
@@ -223,6 +224,15 @@ pub fn write_run_folder(r: &RunResults, dir: &Path) -> Result<()> {
         datasets.write_content(d.split.name(), &d.scene, &d.dataset.to_json_gz())?;
     }
     write_checkpoints_and_maps(dir, &r.checkpoints, &r.maps)?;
+    let blind = dir.join("checkpoints/blind_explorer");
+    write(
+        &blind.join("policy.safetensors"),
+        &r.blind_checkpoint.tensors,
+    )?;
+    write(
+        &blind.join("checkpoint.json"),
+        r.blind_checkpoint.meta.as_bytes(),
+    )?;
     for (seed, checkpoints) in &r.seed_checkpoints {
         write_checkpoints(
             &dir.join("checkpoints").join(format!("seed_{seed}")),

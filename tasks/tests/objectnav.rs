@@ -360,3 +360,54 @@ fn difficulty_measures_agree_with_their_oracles() {
     let err = Difficulty::measure(&mut env, &bare, &sighting).unwrap_err();
     assert!(err.to_string().contains(&bare.episode_id), "{err}");
 }
+
+#[test]
+fn the_random_walker_steers_to_a_goal_in_view_and_is_deterministic() {
+    let mut seeing = TaskConfig::objectnav().with_resolution(32, 32);
+    seeing.sensor.semantic = true;
+    let scene = generate_home(
+        &HomeParams {
+            rooms: 5,
+            ..HomeParams::default()
+        },
+        8,
+    )
+    .unwrap();
+    let ctx = SceneContext::new(scene, &seeing).unwrap();
+    let scene_id = format!("homeseek/{}.glb", ctx.scene.name);
+    let mut rng = Pcg64Mcg::new(81);
+    let params = ObjectNavGenParams::default();
+    let mut dataset =
+        objectnav_dataset(&ctx.scene, &ctx.nav, &scene_id, 12, &params, &mut rng).unwrap();
+    dataset.resolve_goals().unwrap();
+    let mut env = ObjectNavEnv::new(&ctx, seeing.clone()).unwrap();
+    let walker = RandomWalker::default();
+    let (mut near_successes, mut tried) = (0, 0);
+    for e in &dataset.episodes {
+        // The same episode plays the same way twice.
+        let a = walker.play(&mut env, e).unwrap();
+        let b = walker.play(&mut env, e).unwrap();
+        assert_eq!(a.episode.reference_replay, b.episode.reference_replay);
+        assert!(a.metrics.steps >= 1 && a.metrics.steps <= 500);
+        // Started at a well-seen view point, facing the goal, it sees the
+        // goal and stops there or after a few steps toward it.
+        let vp = &e.goals[0].view_points[0];
+        if vp.iou < 0.5 {
+            continue;
+        }
+        let mut near = e.clone();
+        near.start_position = vp.agent_state.position;
+        near.start_rotation = vp.agent_state.rotation;
+        tried += 1;
+        near_successes += usize::from(walker.play(&mut env, &near).unwrap().metrics.success == 1.0);
+    }
+    assert!(tried >= 4, "{tried} well-seen view points");
+    assert!(
+        near_successes * 4 >= tried * 3,
+        "{near_successes} of {tried} starts facing a goal succeed"
+    );
+    // Without the semantic sensor it cannot see the mask: an error saying so.
+    let mut env = ObjectNavEnv::new(&ctx, blind()).unwrap();
+    let err = walker.play(&mut env, &dataset.episodes[0]).unwrap_err();
+    assert!(err.to_string().contains("semantic"), "{err}");
+}

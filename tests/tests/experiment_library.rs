@@ -62,6 +62,7 @@ fn a_tiny_experiment_through_the_library() {
         "training IL-SP",
         "training IL-EX",
         "evaluating (4 methods)",
+        "training the blind imitator",
         "training IL-EX (50% of the data)",
         "evaluating the sweep (50% of the data)",
     ] {
@@ -360,6 +361,29 @@ fn several_seeds_pair_the_imitators_on_the_same_episodes() {
         "{report}"
     );
     assert!(report.contains("| start sees a goal |"), "{report}");
+    // The difficulty baselines played every unseen episode; the blind
+    // imitator's checkpoint sees nothing but GPS, compass, goal and action.
+    let b = m.baselines.as_ref().expect("baselines");
+    assert_eq!(
+        (b.blind_imitator.episodes, b.random_walker.episodes),
+        (4, 4)
+    );
+    assert!(m.episodes.iter().all(|e| e.baselines.is_some()));
+    let mean_walker = m
+        .episodes
+        .iter()
+        .map(|e| f64::from(e.baselines.as_ref().unwrap().random_walker.success))
+        .sum::<f64>()
+        / 4.0;
+    assert_eq!(mean_walker, b.random_walker.success);
+    let blind = Trainer::load_policy(&r.blind_checkpoint).unwrap();
+    let bc = blind.config();
+    assert!(!bc.rgb && !bc.depth && !bc.semantic_mask && bc.gps && bc.compass);
+    assert!(
+        report.contains("| blind imitator (baseline) | 4 |"),
+        "{report}"
+    );
+    assert!(report.contains("difficulty baselines"), "{report}");
     assert_eq!(
         &RunMetrics::from_json(&m.to_json(), "metrics.json").unwrap(),
         m

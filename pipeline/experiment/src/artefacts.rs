@@ -112,9 +112,37 @@ pub struct RunMetrics {
     /// difference, its bootstrap interval and the per-seed tests.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub comparison: Option<PairedComparison>,
+    /// The difficulty baselines on the unseen episodes (absent from files
+    /// written before them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub baselines: Option<Baselines>,
     /// The imitators acting the other way (`secondary_mode`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub secondary: Option<SecondaryResult>,
+}
+
+/// The difficulty baselines: what needs no search. The paper's blind agent
+/// scores 0.0% and its random agent 0.4%; if either does well here, the
+/// homes are too easy for the comparison.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Baselines {
+    /// A policy imitating the explorer's demonstrations without RGB, depth
+    /// or goal mask (GPS, compass, goal category and previous action only).
+    pub blind_imitator: Aggregate,
+    /// The epoch of its checkpoint.
+    pub blind_chosen_epoch: usize,
+    /// The scripted random walker that steers to the goal once the goal
+    /// mask shows it ([`homeseek_tasks::RandomWalker`]).
+    pub random_walker: Aggregate,
+}
+
+/// One unseen episode as the baselines played it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BaselineRecord {
+    /// The blind imitator.
+    pub blind_imitator: RolloutRecord,
+    /// The random walker.
+    pub random_walker: RolloutRecord,
 }
 
 /// One training seed's imitators on the unseen episodes.
@@ -253,6 +281,9 @@ pub struct EpisodeRecord {
     /// How hard the episode is (absent from files written before).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub difficulty: Option<homeseek_tasks::Difficulty>,
+    /// The difficulty baselines' plays (absent from files written before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub baselines: Option<BaselineRecord>,
     /// Each method's measures.
     #[serde(flatten)]
     pub methods: PerMethod<RolloutRecord>,

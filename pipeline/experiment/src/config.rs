@@ -339,6 +339,16 @@ impl ExperimentConfig {
         c
     }
 
+    /// The config of the blind imitator, a difficulty baseline: the same
+    /// policy and training without RGB, depth or goal mask.
+    pub fn blind_imitator_config(&self) -> ExperimentConfig {
+        let mut c = self.clone();
+        c.policy.rgb = false;
+        c.policy.depth = false;
+        c.policy.semantic_mask = false;
+        c
+    }
+
     /// The config acting the other way in evaluation (the secondary mode).
     pub fn other_mode(&self) -> ExperimentConfig {
         let mut c = self.clone();

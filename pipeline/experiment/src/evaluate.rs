@@ -4,10 +4,10 @@
 use homeseek_learn::Policy;
 use homeseek_tasks::{
     Difficulty, EpisodeMetrics, Explorer, ObjectNavDataset, ObjectNavEnv, ObjectNavEpisode,
-    shortest_path_demo,
+    RandomWalker, shortest_path_demo,
 };
 
-use crate::artefacts::EpisodeRecord;
+use crate::artefacts::{BaselineRecord, EpisodeRecord};
 use crate::config::ExperimentConfig;
 use crate::error::Result;
 use crate::homes::{Home, episodes, val_episode_seed};
@@ -24,16 +24,26 @@ pub(crate) struct HomeEval {
     pub(crate) actions: PerMethod<[u64; 6]>,
     /// The home's first episode as the four methods played it.
     pub(crate) first: Option<(ObjectNavEpisode, PerMethod<Rollout>)>,
+    /// The baselines' measures: the blind imitator's and the walker's.
+    pub(crate) baselines: [Vec<EpisodeMetrics>; 2],
 }
 
-/// One unseen home: its episodes, both imitators and both demonstrators
-/// on each.
+/// The difficulty baselines a home is evaluated with.
+#[derive(Clone, Copy)]
+pub(crate) struct BaselinePlayers<'a> {
+    pub(crate) blind: &'a Policy<f32>,
+    pub(crate) walker: &'a RandomWalker,
+}
+
+/// One unseen home: its episodes, both imitators, both demonstrators and
+/// the baselines on each.
 fn eval_home(
     c: &ExperimentConfig,
     h: usize,
     home: &Home,
     [il_sp, il_ex]: [&Policy<f32>; 2],
     explorer: &Explorer,
+    baselines: BaselinePlayers<'_>,
     observer: &dyn Observer,
 ) -> Result<HomeEval> {
     let d = episodes(home, c.val_episodes_per_home, val_episode_seed(c, h))?;
@@ -45,6 +55,7 @@ fn eval_home(
         metrics: PerMethod::default(),
         actions: PerMethod::default(),
         first: None,
+        baselines: [Vec::new(), Vec::new()],
     };
     let sample = c.sample_actions;
     for e in &d.episodes {
@@ -56,11 +67,21 @@ fn eval_home(
             shortest_path_demonstrator: Rollout::of_demo(&shortest_path_demo(&mut blind, e)?)?,
             explorer_demonstrator: Rollout::of_demo(&explorer.demonstrate(&mut blind, e)?)?,
         };
+        let mut rc = sampling_stream();
+        let blind_play =
+            evaluate_episode(&mut seeing, baselines.blind, e, sample.then_some(&mut rc))?;
+        let walk = Rollout::of_demo(&baselines.walker.play(&mut seeing, e)?)?;
+        out.baselines[0].push(blind_play.metrics.clone());
+        out.baselines[1].push(walk.metrics.clone());
         out.records.push(EpisodeRecord {
             scene: home.id.clone(),
             episode: e.episode_id.clone(),
             category: e.object_category.clone(),
             difficulty: Some(difficulty),
+            baselines: Some(BaselineRecord {
+                blind_imitator: blind_play.record(),
+                random_walker: walk.record(),
+            }),
             methods: PerMethod::from_fn(|m| all[m].record()),
         });
         for m in Method::ALL {
@@ -86,6 +107,7 @@ pub(crate) fn eval_homes(
     val: &[Home],
     policies: [&Policy<f32>; 2],
     explorer: &Explorer,
+    baselines: BaselinePlayers<'_>,
     observer: &dyn Observer,
 ) -> Result<Vec<HomeEval>> {
     let stage = Stage::Evaluation;
@@ -98,7 +120,7 @@ pub(crate) fn eval_homes(
             .iter()
             .enumerate()
             .map(|(h, home)| {
-                scope.spawn(move || eval_home(c, h, home, policies, explorer, observer))
+                scope.spawn(move || eval_home(c, h, home, policies, explorer, baselines, observer))
             })
             .collect();
         handles.into_iter().map(join).collect()

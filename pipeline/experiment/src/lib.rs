@@ -56,9 +56,9 @@ mod train;
 pub use adapter::{demo_trajectory, observation_input};
 pub use aggregate::Aggregate;
 pub use artefacts::{
-    ARTEFACT_SCHEMA, DemoSummary, EpisodeRecord, EpochRecord, EvalEpisode, EvalMetrics, PerSource,
-    RunMetrics, SecondaryResult, SeedResult, SelectionCurve, SelectionPoint, SubsetSize,
-    SweepPoint, TrainMetrics, TrajectoryRecord,
+    ARTEFACT_SCHEMA, BaselineRecord, Baselines, DemoSummary, EpisodeRecord, EpochRecord,
+    EvalEpisode, EvalMetrics, PerSource, RunMetrics, SecondaryResult, SeedResult, SelectionCurve,
+    SelectionPoint, SubsetSize, SweepPoint, TrainMetrics, TrajectoryRecord,
 };
 pub use config::{ExperimentConfig, Preset, Task};
 pub use error::{ExperimentError, Result};
@@ -72,8 +72,8 @@ pub use pickplace::{
 };
 pub use progress::{Event, Observer, Silent, Split, Stage};
 pub use report::{
-    action_row, demonstrations_table, difficulty_section, finding_text, run_report, selection_rows,
-    statistics_section, table_text, table_text_for,
+    action_row, baselines_text, demonstrations_table, difficulty_section, finding_text, run_report,
+    selection_rows, statistics_section, table_text, table_text_for,
 };
 pub use rollout::{
     ACTION_NAMES, Rollout, RolloutRecord, evaluate_episode, evaluate_policy, sampling_stream,

@@ -44,6 +44,9 @@ pub enum Stage {
         /// A further training seed, or `None` for the first.
         seed: Option<u64>,
     },
+    /// Behaviour cloning of the blind imitator, a difficulty baseline (one
+    /// unit per epoch).
+    BlindTraining,
     /// The four methods on the unseen homes (one unit per episode).
     Evaluation,
     /// Both imitators of one training seed on the unseen homes (one unit
@@ -86,6 +89,7 @@ impl fmt::Display for Stage {
                 "evaluating seed {seed} ({})",
                 if *sampled { "sampled" } else { "greedy" }
             ),
+            Stage::BlindTraining => f.write_str("training the blind imitator"),
             Stage::Evaluation => f.write_str("evaluating (4 methods)"),
             Stage::SweepEvaluation { fraction } => {
                 f.write_str("evaluating the sweep")?;

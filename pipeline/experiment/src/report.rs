@@ -161,6 +161,59 @@ pub fn statistics_section(m: &RunMetrics) -> String {
     out
 }
 
+/// The comparison table's rows of the difficulty baselines (none for files
+/// written before them).
+fn baseline_rows(m: &RunMetrics) -> String {
+    let Some(b) = &m.baselines else {
+        return String::new();
+    };
+    [
+        ("blind imitator (baseline)", &b.blind_imitator),
+        ("random walker (baseline)", &b.random_walker),
+    ]
+    .iter()
+    .map(|(label, a)| {
+        format!(
+            "| {label} | {} | {:.1}% | {:.3} | {:.1} | {:.3} |\n",
+            a.episodes,
+            100.0 * a.success,
+            a.spl,
+            a.steps,
+            a.sight_coverage
+        )
+    })
+    .collect()
+}
+
+/// Whether the difficulty baselines say the homes need search: the paper's
+/// blind agent scores 0.0% and its random one 0.4%; a baseline at 10% or
+/// more, or at half the better imitator's success, means these episodes
+/// need little search.
+pub fn baselines_text(m: &RunMetrics) -> String {
+    let Some(b) = &m.baselines else {
+        return String::new();
+    };
+    let best = b.blind_imitator.success.max(b.random_walker.success);
+    let il = m
+        .table
+        .il_explorer
+        .success
+        .max(m.table.il_shortest_path.success);
+    let (blind, walker) = (
+        100.0 * b.blind_imitator.success,
+        100.0 * b.random_walker.success,
+    );
+    if best >= 0.1 || (best > 0.0 && best >= 0.5 * il) {
+        format!(
+            "The difficulty baselines do well: the blind imitator succeeds in {blind:.1}% and the random walker in {walker:.1}%              (the paper's blind and random agents: 0.0% and 0.4%). These homes are too easy: success here needs little search,              so the comparison above says little about learning to search.\n\n"
+        )
+    } else {
+        format!(
+            "The difficulty baselines fail as the paper's do: the blind imitator succeeds in {blind:.1}% and the random walker in {walker:.1}%              (paper: 0.0% and 0.4%).\n\n"
+        )
+    }
+}
+
 /// Each unseen episode's success per method, the imitators' averaged over
 /// the training seeds when the file has them.
 fn episode_success(m: &RunMetrics) -> Vec<PerMethod<f64>> {
@@ -221,7 +274,24 @@ pub fn difficulty_section(m: &RunMetrics) -> String {
     for method in Method::ALL {
         out.push_str(&format!(" {} |", method.label()));
     }
-    out.push_str("\n|---|---|---|---|---|---|---|\n");
+    // The baselines' columns, when every episode has their plays.
+    let baselines: Option<Vec<[f64; 2]>> = m
+        .episodes
+        .iter()
+        .map(|e| {
+            e.baselines.as_ref().map(|b| {
+                [
+                    f64::from(b.blind_imitator.success),
+                    f64::from(b.random_walker.success),
+                ]
+            })
+        })
+        .collect();
+    if baselines.is_some() {
+        out.push_str(" blind imitator | random walker |");
+    }
+    let columns = Method::ALL.len() + 3 + if baselines.is_some() { 2 } else { 0 };
+    out.push_str(&format!("\n|{}\n", "---|".repeat(columns)));
     type Group<'a> = (
         &'a str,
         &'a str,
@@ -247,10 +317,21 @@ pub fn difficulty_section(m: &RunMetrics) -> String {
             continue;
         }
         out.push_str(&format!("| {by} | {group} | {} |", members.len()));
+        let share = |f: &dyn Fn(usize) -> f64| {
+            members.iter().map(|&k| f(k)).sum::<f64>() / members.len() as f64
+        };
         for method in Method::ALL {
-            let s = members.iter().map(|&k| success[k][method]).sum::<f64>() / members.len() as f64;
-            out.push_str(&format!(" {:.1}% |", 100.0 * s));
+            out.push_str(&format!(
+                " {:.1}% |",
+                100.0 * share(&|k| success[k][method])
+            ));
         }
+        if let Some(b) = &baselines {
+            for j in 0..2 {
+                out.push_str(&format!(" {:.1}% |", 100.0 * share(&|k| b[k][j])));
+            }
+        }
+
         out.push('\n');
     }
     out.push('\n');
@@ -329,10 +410,10 @@ pub fn run_report(c: &ExperimentConfig, m: &RunMetrics) -> String {
         ));
     }
     out.push_str(&demonstrations_table(d));
-    out.push_str(&format!(
-        "\n## Unseen homes\n\n{}\n{finding}\n\n",
-        table_text_for(t, m.human_demonstrations.is_some())
-    ));
+    let mut table = table_text_for(t, m.human_demonstrations.is_some());
+    table.push_str(&baseline_rows(m));
+    out.push_str(&format!("\n## Unseen homes\n\n{table}\n{finding}\n\n"));
+    out.push_str(&baselines_text(m));
     out.push_str(&statistics_section(m));
     out.push_str(&difficulty_section(m));
     out.push_str(&format!(

@@ -6,23 +6,23 @@ use std::time::Instant;
 
 use homeseek_geometry::Scene;
 use homeseek_learn::Checkpoint;
-use homeseek_tasks::{Explorer, ObjectNavDataset, TopDownMap};
+use homeseek_tasks::{Explorer, ObjectNavDataset, RandomWalker, TopDownMap};
 
 use crate::aggregate::Aggregate;
 use crate::artefacts::{
-    ARTEFACT_SCHEMA, DemoSummary, PerSource, RunMetrics, SecondaryResult, SeedResult, SubsetSize,
-    SweepPoint, TrajectoryRecord,
+    ARTEFACT_SCHEMA, Baselines, DemoSummary, PerSource, RunMetrics, SecondaryResult, SeedResult,
+    SubsetSize, SweepPoint, TrajectoryRecord,
 };
 use crate::config::ExperimentConfig;
 use crate::demos::{HomeDemo, demonstrate, demonstrate_humans, steps_of, sweep_subsets};
 use crate::error::Result;
-use crate::evaluate::{eval_homes, eval_policies};
+use crate::evaluate::{BaselinePlayers, eval_homes, eval_policies};
 use crate::homes::{Home, episodes, make_homes};
 use crate::method::{Method, PerMethod};
 use crate::progress::{Event, Observer, Split, Stage};
 use crate::rollout::Rollout;
 use crate::statistics::{BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, PairedComparison, SeedOutcomes};
-use crate::train::train_pair;
+use crate::train::{train_one, train_pair};
 
 /// Everything a run produced, in memory: the caller decides what to keep
 /// and where (the `homeseek` binary writes a run folder of it).
@@ -38,6 +38,8 @@ pub struct RunResults {
     pub datasets: Vec<SceneEpisodes>,
     /// The chosen checkpoint of each imitator (of the first training seed).
     pub checkpoints: PerSource<Checkpoint>,
+    /// The blind imitator's chosen checkpoint (a difficulty baseline).
+    pub blind_checkpoint: Checkpoint,
     /// The chosen checkpoints of every further training seed, by seed.
     pub seed_checkpoints: Vec<(u64, PerSource<Checkpoint>)>,
     /// One episode per unseen home with every method's path, to draw.
@@ -250,12 +252,42 @@ fn run_inner(
     note(format!("trained on shortest_path: {}", sp.line));
     note(format!("trained on explorer: {}", ex.line));
 
+    // The blind imitator: a difficulty baseline.
+    let blind = train_one(
+        &c0.blind_imitator_config(),
+        &train,
+        &demos.explorer,
+        &select,
+        Stage::BlindTraining,
+        observer,
+    )
+    .map_err(|e| crate::error::ExperimentError::Training {
+        demonstrations: "explorer (blind)",
+        source: Box::new(e),
+    })?;
+    note(format!(
+        "trained the blind imitator on explorer: {}",
+        blind.line
+    ));
+    let walker = RandomWalker::default();
+    let players = BaselinePlayers {
+        blind: &blind.policy,
+        walker: &walker,
+    };
     note(format!("evaluating on {} unseen homes", val.len()));
-    let evals = eval_homes(&c0, &val, [&sp.policy, &ex.policy], &explorer, observer)?;
+    let evals = eval_homes(
+        &c0,
+        &val,
+        [&sp.policy, &ex.policy],
+        &explorer,
+        players,
+        observer,
+    )?;
     let mut rows: PerMethod<Vec<homeseek_tasks::EpisodeMetrics>> = PerMethod::default();
     let mut actions: PerMethod<[u64; 6]> = PerMethod::default();
     let mut trajectories = Vec::new();
     let mut maps = Vec::new();
+    let mut baseline_rows: [Vec<homeseek_tasks::EpisodeMetrics>; 2] = Default::default();
     let mut records = Vec::new();
     for (home, r) in val.iter().zip(evals) {
         for m in Method::ALL {
@@ -273,6 +305,9 @@ fn run_inner(
                 paths: map.paths.clone(),
             });
             maps.push(map);
+        }
+        for (all, these) in baseline_rows.iter_mut().zip(r.baselines) {
+            all.extend(these);
         }
         records.extend(r.records);
         datasets.push(SceneEpisodes {
@@ -432,6 +467,11 @@ fn run_inner(
         episodes: records,
         seeds: seed_results,
         comparison: Some(comparison),
+        baselines: Some(Baselines {
+            blind_imitator: Aggregate::of(&baseline_rows[0]),
+            blind_chosen_epoch: blind.selection.chosen_epoch,
+            random_walker: Aggregate::of(&baseline_rows[1]),
+        }),
         secondary,
     };
     for (home, d) in train.iter().zip(demos.datasets) {
@@ -462,6 +502,7 @@ fn run_inner(
             shortest_path: sp.checkpoint,
             explorer: ex.checkpoint,
         },
+        blind_checkpoint: blind.checkpoint,
         seed_checkpoints: further
             .into_iter()
             .map(|(s, a, b)| {

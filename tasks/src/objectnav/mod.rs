@@ -8,6 +8,7 @@ mod env;
 mod episode;
 mod explorer;
 mod generate;
+mod walker;
 
 pub use demo::{Demonstration, shortest_path_demo};
 pub use difficulty::Difficulty;
@@ -18,3 +19,4 @@ pub use generate::{
     ObjectNavGenParams, objectnav_dataset, objectnav_episode, ratio_sample_rate, scene_goals,
     view_points,
 };
+pub use walker::RandomWalker;
