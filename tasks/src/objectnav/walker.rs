@@ -62,7 +62,7 @@ impl RandomWalker {
         env: &mut ObjectNavEnv<'_>,
         episode: &ObjectNavEpisode,
     ) -> Result<Demonstration, TaskError> {
-        let s = env.config().sensor.clone();
+        let s = env.config().sensor;
         if !(s.depth && s.semantic) {
             return Err(TaskError::Config(
                 "the random walker sees through the depth and semantic sensors: turn both on"
@@ -93,7 +93,7 @@ impl RandomWalker {
                 _ => {
                     if turns_left == 0 && (collided || unit(&mut rng) < self.turn_chance) {
                         turns_left = 1 + rng.next_u32() % 4;
-                        turning = if rng.next_u32() % 2 == 0 {
+                        turning = if rng.next_u32().is_multiple_of(2) {
                             Action::TurnLeft
                         } else {
                             Action::TurnRight
