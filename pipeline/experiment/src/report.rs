@@ -327,11 +327,13 @@ pub fn difficulty_section(m: &RunMetrics) -> String {
             ));
         }
         if let Some(b) = &baselines {
-            for j in 0..2 {
-                out.push_str(&format!(" {:.1}% |", 100.0 * share(&|k| b[k][j])));
-            }
+            let (blind, walker) = (share(&|k| b[k][0]), share(&|k| b[k][1]));
+            out.push_str(&format!(
+                " {:.1}% | {:.1}% |",
+                100.0 * blind,
+                100.0 * walker
+            ));
         }
-
         out.push('\n');
     }
     out.push('\n');
