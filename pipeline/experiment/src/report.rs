@@ -205,11 +205,11 @@ pub fn baselines_text(m: &RunMetrics) -> String {
     );
     if best >= 0.1 || (best > 0.0 && best >= 0.5 * il) {
         format!(
-            "The difficulty baselines do well: the blind imitator succeeds in {blind:.1}% and the random walker in {walker:.1}%              (the paper's blind and random agents: 0.0% and 0.4%). These homes are too easy: success here needs little search,              so the comparison above says little about learning to search.\n\n"
+            "The difficulty baselines do well: the blind imitator succeeds in {blind:.1}% and the random walker in {walker:.1}% (the paper's blind and random agents: 0.0% and 0.4%). These homes are too easy: success here needs little search, so the comparison above says little about learning to search.\n\n"
         )
     } else {
         format!(
-            "The difficulty baselines fail as the paper's do: the blind imitator succeeds in {blind:.1}% and the random walker in {walker:.1}%              (paper: 0.0% and 0.4%).\n\n"
+            "The difficulty baselines fail as the paper's do: the blind imitator succeeds in {blind:.1}% and the random walker in {walker:.1}% (paper: 0.0% and 0.4%).\n\n"
         )
     }
 }
@@ -256,7 +256,7 @@ pub fn difficulty_section(m: &RunMetrics) -> String {
     let visible = mean(&|d| f64::from(u8::from(d.visible_from_start)));
     let in_room = mean(&|d| f64::from(u8::from(d.goal_in_start_room)));
     let mut out = format!(
-        "## Difficulty of the unseen episodes\n\n         | measure | here | MP3D ObjectNav |\n|---|---|---|\n         | mean start-to-goal geodesic | {:.2} m | 6.35 m (val_mini) |\n         | mean goal instances | {:.1} | 4.7 (val_mini) |\n         | a full turn at the start sees a goal | {:.0}% | |\n         | the start's room holds a goal | {:.0}% | |\n         | success zone, share of the navigable area | {:.2}% | |\n\n",
+        "## Difficulty of the unseen episodes\n\n| measure | here | MP3D ObjectNav |\n|---|---|---|\n| mean start-to-goal geodesic | {:.2} m | 6.35 m (val_mini) |\n| mean goal instances | {:.1} | 4.7 (val_mini) |\n| a full turn at the start sees a goal | {:.0}% | |\n| the start's room holds a goal | {:.0}% | |\n| success zone, share of the navigable area | {:.2}% | |\n\n",
         mean(&|d| f64::from(d.geodesic_distance)),
         mean(&|d| d.goal_instances as f64),
         100.0 * visible,

@@ -77,6 +77,10 @@ impl RandomWalker {
                 d
             }
         };
+        // Turn toward the goal only when a turn brings it nearer the centre:
+        // one turn moves it by turn / HFOV of the image's width.
+        let config = env.config();
+        let deadband = 0.5 * config.turn_deg / s.hfov_deg + 0.02;
         let mut rng = rand_pcg::Pcg64Mcg::new(
             u128::from(self.seed) << 64 | u128::from(fnv(&episode.episode_id)),
         );
@@ -86,8 +90,8 @@ impl RandomWalker {
         loop {
             let action = match self.sighting(&obs, &goal_ids, &metres) {
                 Some((_, nearest)) if nearest <= self.stop_depth => Action::Stop,
-                Some((offset, _)) if offset < -0.15 => Action::TurnLeft,
-                Some((offset, _)) if offset > 0.15 => Action::TurnRight,
+                Some((offset, _)) if offset < -deadband => Action::TurnLeft,
+                Some((offset, _)) if offset > deadband => Action::TurnRight,
                 Some(_) if !collided => Action::MoveForward,
                 // Wandering: keep turning, or turn after a bump or by chance.
                 _ => {
