@@ -397,3 +397,61 @@ fn several_seeds_pair_the_imitators_on_the_same_episodes() {
         config
     );
 }
+
+#[test]
+fn episode_filters_hold_on_every_episode_and_only_successes_are_imitated() {
+    let mut config = ExperimentConfig::from_toml(TINY, "tiny.toml").unwrap();
+    config.sweep.clear();
+    config.episode_filter = homeseek_experiment::EpisodeFilter {
+        min_geodesic: 2.5,
+        search_only: true,
+    };
+    config.successful_demos_only = true;
+    let r = run(&config, &homeseek_experiment::Silent).unwrap();
+    let m = &r.metrics;
+    // The unseen episodes as measured in the run.
+    for e in &m.episodes {
+        let d = e.difficulty.as_ref().unwrap();
+        assert!(d.geodesic_distance >= 2.5 && !d.visible_from_start, "{d:?}");
+    }
+    // Every split's episodes, measured again from the files' datasets.
+    let mut checked = 0;
+    for d in &r.datasets {
+        let scene = r
+            .homes
+            .iter()
+            .find(|(s, h)| *s == d.split && h.name == d.scene)
+            .map(|(_, h)| h.clone())
+            .unwrap();
+        let ctx = SceneContext::new(scene, &config.blind_task_config()).unwrap();
+        let mut env = ObjectNavEnv::new(&ctx, config.blind_task_config()).unwrap();
+        let mut ids = std::collections::BTreeSet::new();
+        for e in &d.dataset.episodes {
+            let diff = homeseek_tasks::Difficulty::measure(
+                &mut env,
+                e,
+                &homeseek_tasks::Explorer::default(),
+            )
+            .unwrap();
+            assert!(
+                config.episode_filter.passes(&diff),
+                "{} {}: {diff:?}",
+                d.scene,
+                e.episode_id
+            );
+            assert!(ids.insert(e.episode_id.clone()), "episode ids are unique");
+            checked += 1;
+        }
+    }
+    assert!(checked >= 4 + 2 + 15, "{checked} episodes checked");
+    // Only the explorer's successes were imitated.
+    assert_eq!(m.demonstrations.explorer.aggregate.success, 1.0);
+    assert_eq!(m.demonstrations.explorer.episodes, 3);
+    // A filter no home can meet is an error naming the home.
+    config.episode_filter.min_geodesic = 29.0;
+    let e = run(&config, &homeseek_experiment::Silent).err().unwrap();
+    assert!(
+        e.to_string().contains("episode filter") && e.to_string().contains("homeseek/"),
+        "{e}"
+    );
+}

@@ -89,6 +89,58 @@ pub struct ExperimentConfig {
     /// the same episodes: the report's secondary rows.
     #[serde(default, skip_serializing_if = "is_false")]
     pub secondary_mode: bool,
+    /// Rules every split's ObjectNav episodes must pass beyond the
+    /// generator's (none by default).
+    #[serde(default, skip_serializing_if = "EpisodeFilter::is_none")]
+    pub episode_filter: EpisodeFilter,
+    /// Keep only the explorer's successful demonstrations (as people's
+    /// failed attempts are not in the paper's dataset): each home's
+    /// episodes are demonstrated in order until `demos_per_home` succeed.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub successful_demos_only: bool,
+}
+
+/// Rules an episode must pass beyond the generator's, so that episodes
+/// need search: measured by [`homeseek_tasks::Difficulty`].
+///
+/// ```
+/// use homeseek_experiment::EpisodeFilter;
+/// let f = EpisodeFilter { min_geodesic: 4.0, search_only: true };
+/// assert!(!f.is_none());
+/// assert_eq!(f.describe(), "a geodesic of at least 4 m, no goal in sight from the start");
+/// ```
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeFilter {
+    /// The shortest start-to-goal geodesic, metres (0: the generator's 1 m).
+    #[serde(default)]
+    pub min_geodesic: f32,
+    /// Drop episodes whose start sees a goal on a full turn.
+    #[serde(default)]
+    pub search_only: bool,
+}
+
+impl EpisodeFilter {
+    /// Whether it lets every episode through.
+    pub fn is_none(&self) -> bool {
+        self.min_geodesic <= 0.0 && !self.search_only
+    }
+
+    /// Whether an episode of this difficulty passes.
+    pub fn passes(&self, d: &homeseek_tasks::Difficulty) -> bool {
+        d.geodesic_distance >= self.min_geodesic && !(self.search_only && d.visible_from_start)
+    }
+
+    /// The rules in words.
+    pub fn describe(&self) -> String {
+        let mut rules = Vec::new();
+        if self.min_geodesic > 0.0 {
+            rules.push(format!("a geodesic of at least {} m", self.min_geodesic));
+        }
+        if self.search_only {
+            rules.push("no goal in sight from the start".to_string());
+        }
+        rules.join(", ")
+    }
 }
 
 fn is_false(b: &bool) -> bool {
@@ -238,6 +290,13 @@ impl ExperimentConfig {
         seeds.sort_unstable();
         if seeds.windows(2).any(|w| w[0] == w[1]) {
             return Err(bad(format!("seeds {:?} repeat a seed", self.seeds)));
+        }
+        let f = &self.episode_filter;
+        if !(f.min_geodesic.is_finite() && (0.0..=30.0).contains(&f.min_geodesic)) {
+            return Err(bad(format!(
+                "episode_filter.min_geodesic must be 0 to 30 m, got {}",
+                f.min_geodesic
+            )));
         }
         self.room_range().map_err(&bad)?;
         if self.name.is_empty() || self.name.contains(['/', '\\']) || self.name.starts_with('.') {

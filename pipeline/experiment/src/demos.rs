@@ -44,15 +44,26 @@ pub(crate) fn demonstrate(
     let mut pool = Vec::new();
     let mut datasets = Vec::new();
     for (h, home) in train.iter().enumerate() {
-        let d = episodes(home, c.demos_per_home * 5, c.train_seed + h as u64)?;
-        let (ex_eps, rest) = d.episodes.split_at(c.demos_per_home.min(d.episodes.len()));
+        let d = episodes(c, home, c.demos_per_home * 5, c.train_seed + h as u64)?;
         let mut env = ObjectNavEnv::new(&home.ctx, c.blind_task_config())?;
-        for e in ex_eps {
+        // The explorer plays the home's episodes in order until it has
+        // its demonstrations (only successes count when the config says);
+        // the rest are the shortest paths' pool.
+        let (mut kept, mut used) = (0, 0);
+        for e in &d.episodes {
+            if kept == c.demos_per_home {
+                break;
+            }
+            used += 1;
             let demo = explorer.demonstrate(&mut env, e)?;
+            if c.successful_demos_only && demo.metrics.success < 1.0 {
+                continue;
+            }
+            kept += 1;
             ex_steps += demo.metrics.steps as usize;
             ex_demos.push((h, demo));
         }
-        pool.push(rest.to_vec());
+        pool.push(d.episodes[used..].to_vec());
         datasets.push(d);
         observer.observe(Event::Advance { stage });
     }
@@ -166,7 +177,7 @@ pub(crate) fn demonstrate_humans(
                 },
             ));
         }
-        let d = episodes(home, c.demos_per_home * 5, c.train_seed + h as u64)?;
+        let d = episodes(c, home, c.demos_per_home * 5, c.train_seed + h as u64)?;
         pool.push(d.episodes.clone());
         datasets.push(d);
         observer.observe(Event::Advance { stage });

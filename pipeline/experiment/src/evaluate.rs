@@ -46,7 +46,7 @@ fn eval_home(
     baselines: BaselinePlayers<'_>,
     observer: &dyn Observer,
 ) -> Result<HomeEval> {
-    let d = episodes(home, c.val_episodes_per_home, val_episode_seed(c, h))?;
+    let d = episodes(c, home, c.val_episodes_per_home, val_episode_seed(c, h))?;
     let mut seeing = ObjectNavEnv::new(&home.ctx, c.task_config())?;
     let mut blind = ObjectNavEnv::new(&home.ctx, c.blind_task_config())?;
     let mut out = HomeEval {
@@ -148,7 +148,7 @@ pub(crate) fn eval_policies(
             .enumerate()
             .map(|(h, home)| {
                 scope.spawn(move || -> Result<Vec<Vec<EpisodeMetrics>>> {
-                    let d = episodes(home, c.val_episodes_per_home, val_episode_seed(c, h))?;
+                    let d = episodes(c, home, c.val_episodes_per_home, val_episode_seed(c, h))?;
                     let mut env = ObjectNavEnv::new(&home.ctx, c.task_config())?;
                     let mut out = vec![Vec::new(); policies.len()];
                     for e in &d.episodes {

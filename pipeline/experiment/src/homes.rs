@@ -1,7 +1,10 @@
 //! The experiment's homes and their episodes, each from its own seed.
 
 use homeseek_geometry::procgen::{HomeParams, generate_home};
-use homeseek_tasks::{ObjectNavDataset, ObjectNavGenParams, SceneContext, objectnav_dataset};
+use homeseek_tasks::{
+    Difficulty, Explorer, ObjectNavDataset, ObjectNavEnv, ObjectNavGenParams, SceneContext,
+    objectnav_dataset,
+};
 use rand_pcg::Pcg64Mcg;
 
 use crate::config::ExperimentConfig;
@@ -50,20 +53,72 @@ pub(crate) fn make_homes(
     Ok(out)
 }
 
-/// `count` ObjectNav episodes in a home, goals resolved.
-pub(crate) fn episodes(home: &Home, count: usize, seed: u64) -> Result<ObjectNavDataset> {
+/// `count` ObjectNav episodes in a home, goals resolved, each passing the
+/// config's [`crate::EpisodeFilter`]: the generator's episodes are drawn in rounds
+/// from one stream and the ones that pass kept, numbered in order.
+pub(crate) fn episodes(
+    c: &ExperimentConfig,
+    home: &Home,
+    count: usize,
+    seed: u64,
+) -> Result<ObjectNavDataset> {
     let mut rng = Pcg64Mcg::new(seed as u128 ^ 0xe915_0de5);
-    let mut d = objectnav_dataset(
-        &home.ctx.scene,
-        &home.ctx.nav,
-        &home.id,
-        count,
-        &ObjectNavGenParams::default(),
-        &mut rng,
-    )?;
-    d.resolve_goals()?;
+    let draw = |rng: &mut Pcg64Mcg| -> Result<ObjectNavDataset> {
+        let mut d = objectnav_dataset(
+            &home.ctx.scene,
+            &home.ctx.nav,
+            &home.id,
+            count,
+            &ObjectNavGenParams::default(),
+            rng,
+        )?;
+        d.resolve_goals()?;
+        Ok(d)
+    };
+    let filter = &c.episode_filter;
+    if filter.is_none() {
+        return draw(&mut rng);
+    }
+    let mut env = ObjectNavEnv::new(&home.ctx, c.blind_task_config())?;
+    let sighting = Explorer::default();
+    let mut out: Option<ObjectNavDataset> = None;
+    let mut kept = Vec::new();
+    for _ in 0..FILTER_ROUNDS {
+        let mut d = draw(&mut rng)?;
+        for e in std::mem::take(&mut d.episodes) {
+            if kept.len() < count && filter.passes(&Difficulty::measure(&mut env, &e, &sighting)?) {
+                kept.push(e);
+            }
+        }
+        match &mut out {
+            None => out = Some(d),
+            Some(o) => o.goals_by_category.extend(d.goals_by_category),
+        }
+        if kept.len() == count {
+            break;
+        }
+    }
+    if kept.len() < count {
+        return Err(ExperimentError::Config {
+            what: c.name.clone(),
+            problem: format!(
+                "{}: only {} of {count} episodes pass the episode filter ({}) in {FILTER_ROUNDS} rounds of {count}: the home is too small for it",
+                home.id,
+                kept.len(),
+                filter.describe()
+            ),
+        });
+    }
+    for (k, e) in kept.iter_mut().enumerate() {
+        e.episode_id = k.to_string();
+    }
+    let mut d = out.expect("at least one round");
+    d.episodes = kept;
     Ok(d)
 }
+
+/// Rounds of the generator's episodes an episode filter may draw.
+const FILTER_ROUNDS: usize = 8;
 
 /// The seed of a validation home's episodes.
 pub(crate) fn val_episode_seed(c: &ExperimentConfig, h: usize) -> u64 {

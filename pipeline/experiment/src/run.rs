@@ -209,6 +209,7 @@ fn run_inner(
         let homes = make_homes(c, Split::Select, c.select_seed, c.select_homes, observer)?;
         for (h, home) in homes.into_iter().enumerate() {
             let d = episodes(
+                c,
                 &home,
                 c.select_episodes_per_home,
                 c.select_seed + 2000 + h as u64,
