@@ -34,6 +34,10 @@ pub enum PresetArg {
     /// More homes and demonstrations, 64×64 inputs, a 512-unit GRU and a
     /// sweep (about half an hour on two cores, 8 GB of memory).
     Full,
+    /// The paper's protocol at pilot size: homes of 10-12 rooms, episodes
+    /// that need search, three seeds, greedy and sampled evaluation, the
+    /// paired statistics (under half an hour on two cores).
+    Pilot,
 }
 
 impl From<PresetArg> for Preset {
@@ -43,6 +47,7 @@ impl From<PresetArg> for Preset {
             PresetArg::Quick => Preset::Quick,
             PresetArg::Medium => Preset::Medium,
             PresetArg::Full => Preset::Full,
+            PresetArg::Pilot => Preset::Pilot,
         }
     }
 }
@@ -311,7 +316,7 @@ pub fn run(a: RunArgs) -> Result<()> {
                 TaskArg::Pickplace => Task::PickPlace,
             };
             ExperimentConfig::preset_for(task, a.preset.into()).with_context(|| {
-                "Pick-and-Place has the presets tiny, quick and full (no medium)".to_string()
+                "Pick-and-Place has the presets tiny, quick and full (no medium or pilot)".to_string()
             })?
         }
     };

@@ -186,11 +186,22 @@ pub enum Preset {
     /// More homes and demonstrations, 64×64 inputs, a 512-unit GRU and a
     /// sweep (about half an hour on two cores, 8 GB of memory).
     Full,
+    /// The paper's protocol at pilot size: larger homes, episodes that
+    /// need search, three training seeds, greedy and sampled evaluation,
+    /// BPTT over 128 steps with a decayed learning rate, the paired
+    /// statistics (under half an hour on two cores).
+    Pilot,
 }
 
 impl Preset {
     /// Every preset, smallest first.
-    pub const ALL: [Preset; 4] = [Preset::Tiny, Preset::Quick, Preset::Medium, Preset::Full];
+    pub const ALL: [Preset; 5] = [
+        Preset::Tiny,
+        Preset::Quick,
+        Preset::Medium,
+        Preset::Full,
+        Preset::Pilot,
+    ];
 
     /// The preset's TOML text.
     pub const fn text(self) -> &'static str {
@@ -199,6 +210,7 @@ impl Preset {
             Preset::Quick => include_str!("../presets/quick.toml"),
             Preset::Medium => include_str!("../presets/medium.toml"),
             Preset::Full => include_str!("../presets/full.toml"),
+            Preset::Pilot => include_str!("../presets/pilot.toml"),
         }
     }
 
@@ -211,7 +223,7 @@ impl Preset {
                 Some(include_str!("../presets/pickplace_quick.toml"))
             }
             (Task::PickPlace, Preset::Full) => Some(include_str!("../presets/pickplace_full.toml")),
-            (Task::PickPlace, Preset::Medium) => None,
+            (Task::PickPlace, Preset::Medium | Preset::Pilot) => None,
         }
     }
 }
