@@ -18,7 +18,7 @@ use homeseek_tasks::ObjectNavEpisode;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::episodes::{episode_scene, read_split};
-use crate::figures::{colour, top_down_figure};
+use crate::figures::{colour, top_down_map};
 use crate::layout::{DatasetLayout, write};
 
 /// The presets shipped with the experiment library.
@@ -228,7 +228,7 @@ pub fn write_run_folder(r: &RunResults, dir: &Path) -> Result<()> {
     for d in &r.datasets {
         datasets.write_content(d.split.name(), &d.scene, &d.dataset.to_json_gz())?;
     }
-    write_checkpoints_and_maps(dir, &r.checkpoints, &r.maps)?;
+    write_checkpoints_and_maps(dir, &r.checkpoints, &r.maps, "goal instance")?;
     let blind = dir.join("checkpoints/blind_explorer");
     write(
         &blind.join("policy.safetensors"),
@@ -259,10 +259,11 @@ fn write_checkpoints_and_maps(
     dir: &Path,
     checkpoints: &PerSource<homeseek_learn::Checkpoint>,
     maps: &[TrajectoryMap],
+    goals: &str,
 ) -> Result<()> {
     write_checkpoints(&dir.join("checkpoints"), checkpoints)?;
     for map in maps {
-        trajectory_figure(dir, map)?;
+        trajectory_figure(dir, map, goals)?;
     }
     Ok(())
 }
@@ -281,26 +282,20 @@ fn write_checkpoints(
     Ok(())
 }
 
-/// The top-down map of one episode with every method's path.
-fn trajectory_figure(dir: &Path, m: &TrajectoryMap) -> Result<()> {
+/// The top-down map of one episode with every method's path: the
+/// shortest path first, the widest line, under the others.
+fn trajectory_figure(dir: &Path, m: &TrajectoryMap, goals: &str) -> Result<()> {
     use homeseek_experiment::Method::*;
-    // The shortest path first: the widest line, under the others.
-    let paths: Vec<(&[[f32; 3]], [u8; 3])> = [
+    let paths: Vec<_> = [
         ShortestPathDemonstrator,
         ExplorerDemonstrator,
         IlShortestPath,
         IlExplorer,
     ]
     .into_iter()
-    .map(|k| (m.paths[k].as_slice(), colour(k)))
+    .map(|k| (k, colour(k)))
     .collect();
-    let fig = top_down_figure(&m.map, 2, &paths, m.start, &m.goals);
-    let path = dir.join(&m.figure);
-    if let Some(parent) = path.parent() {
-        std::fs::create_dir_all(parent)
-            .with_context(|| format!("creating {}", parent.display()))?;
-    }
-    fig.save(&path)
+    top_down_map(&dir.join(&m.figure), m, &paths, goals)
 }
 
 pub fn run(a: RunArgs) -> Result<()> {
@@ -316,7 +311,8 @@ pub fn run(a: RunArgs) -> Result<()> {
                 TaskArg::Pickplace => Task::PickPlace,
             };
             ExperimentConfig::preset_for(task, a.preset.into()).with_context(|| {
-                "Pick-and-Place has the presets tiny, quick and full (no medium or pilot)".to_string()
+                "Pick-and-Place has the presets tiny, quick and full (no medium or pilot)"
+                    .to_string()
             })?
         }
     };
@@ -399,7 +395,7 @@ pub fn write_pickplace_folder(r: &PickPlaceResults, dir: &Path) -> Result<()> {
     for d in &r.datasets {
         datasets.write_content(d.split, &d.scene, &d.dataset.to_json_gz())?;
     }
-    write_checkpoints_and_maps(dir, &r.checkpoints, &r.maps)?;
+    write_checkpoints_and_maps(dir, &r.checkpoints, &r.maps, "object start, receptacle")?;
     write(&dir.join("metrics.json"), r.metrics.to_json().as_bytes())?;
     write(
         &dir.join("report.md"),

@@ -1,14 +1,37 @@
-//! PNG figures without a plotting stack: bars and top-down maps with
-//! trajectories. No text is drawn; the Markdown beside each figure carries
-//! the labels.
+//! PNG figures a reader can read, drawn with plotters and the DejaVu Sans
+//! font the project ships (`pipeline/assets/`, so no system fonts are
+//! needed): grouped bars with axes, a legend and 95% intervals as error
+//! bars; lines with interval bands; top-down maps with the navigable floor,
+//! room outlines and names, the goal instances, every path, a legend and a
+//! scale bar.
 
 use std::path::Path;
+use std::sync::OnceLock;
 
-use anyhow::Result;
-use homeseek_experiment::Method;
-use homeseek_tasks::TopDownMap;
+use anyhow::{Result, anyhow};
+use homeseek_experiment::{Method, TrajectoryMap};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::render::write_png;
+
+/// The shipped font (DejaVu Sans, Bitstream Vera licence beside it).
+const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+
+/// The family every figure's text uses.
+const SANS: &str = "sans-serif";
+
+/// Registers the shipped font once per process.
+fn fonts() -> Result<()> {
+    static DONE: OnceLock<std::result::Result<(), String>> = OnceLock::new();
+    DONE.get_or_init(|| {
+        plotters::style::register_font(SANS, FontStyle::Normal, FONT)
+            .map_err(|_| "the shipped font DejaVuSans.ttf does not parse".to_string())
+    })
+    .clone()
+    .map_err(|e| anyhow!(e))
+}
 
 /// A method's colour in every figure.
 pub fn colour(m: Method) -> [u8; 3] {
@@ -20,149 +43,461 @@ pub fn colour(m: Method) -> [u8; 3] {
     }
 }
 
-/// An RGB canvas.
-pub struct Canvas {
-    w: usize,
-    h: usize,
-    px: Vec<u8>,
+fn rgb(c: [u8; 3]) -> RGBColor {
+    RGBColor(c[0], c[1], c[2])
 }
 
-impl Canvas {
-    /// A white canvas.
-    pub fn new(w: usize, h: usize) -> Self {
-        Canvas {
-            w,
-            h,
-            px: vec![255; w * h * 3],
-        }
-    }
+/// A plotters error as an error naming the figure.
+fn drawing<T, E: std::fmt::Display>(r: std::result::Result<T, E>, path: &Path) -> Result<T> {
+    r.map_err(|e| anyhow!("drawing {}: {e}", path.display()))
+}
 
-    /// Fills `[x0, x1) × [y0, y1)`, clipped to the canvas.
-    pub fn rect(&mut self, x0: usize, y0: usize, x1: usize, y1: usize, c: [u8; 3]) {
-        for y in y0.min(self.h)..y1.min(self.h) {
-            for x in x0.min(self.w)..x1.min(self.w) {
-                self.px[(y * self.w + x) * 3..][..3].copy_from_slice(&c);
+/// Draws on a white `w × h` canvas and writes it as an RGB PNG.
+fn png(
+    path: &Path,
+    (w, h): (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
+) -> Result<()> {
+    fonts()?;
+    let mut buf = vec![255u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        drawing(root.fill(&WHITE), path)?;
+        draw(&root)?;
+        drawing(root.present(), path)?;
+    }
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| anyhow!("creating {}: {e}", parent.display()))?;
+    }
+    write_png(path, w, h, png::ColorType::Rgb, png::BitDepth::Eight, &buf)
+}
+
+/// One series of a bar chart: a bar per group, each with an optional
+/// interval drawn as an error bar.
+pub struct BarSeries {
+    /// The legend's label.
+    pub label: String,
+    /// Its colour.
+    pub colour: [u8; 3],
+    /// `(value, interval)` per group.
+    pub values: Vec<(f64, Option<[f64; 2]>)>,
+}
+
+/// A grouped bar chart.
+pub struct Bars {
+    /// The title above the plot.
+    pub title: String,
+    /// The groups' names along the x axis.
+    pub groups: Vec<String>,
+    /// The x axis' name.
+    pub x_label: String,
+    /// The y axis' name, with its unit.
+    pub y_label: String,
+    /// The y axis' top (its bottom is 0).
+    pub y_max: f64,
+    /// The series, a bar each per group.
+    pub series: Vec<BarSeries>,
+}
+
+impl Bars {
+    /// Draws the chart into `path` (PNG, `size` pixels).
+    pub fn save(&self, path: &Path, size: (u32, u32)) -> Result<()> {
+        png(path, size, |root| {
+            let n = self.groups.len().max(1) as f64;
+            let k = self.series.len().max(1) as f64;
+            let top = self.y_max.max(1e-9);
+            let mut chart = drawing(
+                ChartBuilder::on(root)
+                    .caption(&self.title, (SANS, 18))
+                    .margin(12)
+                    .x_label_area_size(44)
+                    .y_label_area_size(56)
+                    // Headroom above the bars for the legend.
+                    .build_cartesian_2d(0f64..n, 0f64..top * if k > 1.0 { 1.4 } else { 1.08 }),
+                path,
+            )?;
+            drawing(
+                chart
+                    .configure_mesh()
+                    .disable_x_mesh()
+                    .light_line_style(WHITE)
+                    .x_labels(0)
+                    .x_desc(&self.x_label)
+                    .y_desc(&self.y_label)
+                    .label_style((SANS, 13))
+                    .axis_desc_style((SANS, 14))
+                    .draw(),
+                path,
+            )?;
+            let width = 0.8 / k;
+            for (s, series) in self.series.iter().enumerate() {
+                let c = rgb(series.colour);
+                let x0 = |g: usize| g as f64 + 0.1 + s as f64 * width;
+                drawing(
+                    chart.draw_series(series.values.iter().enumerate().map(|(g, (v, _))| {
+                        Rectangle::new([(x0(g), 0.0), (x0(g) + width * 0.92, *v)], c.filled())
+                    })),
+                    path,
+                )?
+                .label(series.label.clone())
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], c.filled()));
+                drawing(
+                    chart.draw_series(series.values.iter().enumerate().filter_map(
+                        |(g, (v, ci))| {
+                            ci.map(|[lo, hi]| {
+                                ErrorBar::new_vertical(
+                                    x0(g) + width * 0.46,
+                                    lo,
+                                    *v,
+                                    hi,
+                                    BLACK.stroke_width(1),
+                                    6,
+                                )
+                            })
+                        },
+                    )),
+                    path,
+                )?;
             }
-        }
-    }
-
-    /// A line `width` pixels wide from `a` to `b` (pixel coordinates).
-    pub fn line(&mut self, a: [f32; 2], b: [f32; 2], width: usize, c: [u8; 3]) {
-        let n = ((b[0] - a[0]).abs().max((b[1] - a[1]).abs()).ceil() as usize).max(1);
-        for k in 0..=n {
-            let t = k as f32 / n as f32;
-            let (x, y) = (a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t);
-            if x < 0.0 || y < 0.0 {
-                continue;
+            if self.series.len() > 1 {
+                drawing(
+                    chart
+                        .configure_series_labels()
+                        .position(SeriesLabelPosition::UpperRight)
+                        .background_style(WHITE.mix(0.85))
+                        .border_style(BLACK)
+                        .label_font((SANS, 12))
+                        .draw(),
+                    path,
+                )?;
             }
-            let (x, y) = (x as usize, y as usize);
-            let r = width / 2;
-            self.rect(
-                x.saturating_sub(r),
-                y.saturating_sub(r),
-                x + width - r,
-                y + width - r,
-                c,
-            );
-        }
-    }
-
-    /// Grouped bars: `groups[g][k]` in [0, 1] (k: the colour `colors[k]`),
-    /// over a bottom axis.
-    pub fn bars_with(&mut self, groups: &[Vec<f64>], colors: &[[u8; 3]]) {
-        let (w, h) = (self.w, self.h);
-        let (left, bottom, top) = (20, h - 20, 10);
-        self.rect(left, bottom, w - 10, bottom + 2, [0, 0, 0]);
-        let gw = (w - left - 10) / groups.len().max(1);
-        for (g, vals) in groups.iter().enumerate() {
-            let bw = (gw * 8 / 10) / vals.len().max(1);
-            for (k, v) in vals.iter().enumerate() {
-                let x0 = left + g * gw + gw / 10 + k * bw;
-                let hpx = ((bottom - top) as f64 * v.clamp(0.0, 1.0)) as usize;
-                self.rect(
-                    x0,
-                    bottom - hpx,
-                    x0 + bw.saturating_sub(1),
-                    bottom,
-                    colors[k % colors.len()],
-                );
+            // The groups' names under the axis, centred on each group.
+            let style = TextStyle::from((SANS, 13).into_font())
+                .color(&BLACK)
+                .pos(Pos::new(HPos::Center, VPos::Top));
+            for (g, name) in self.groups.iter().enumerate() {
+                let (px, py) = chart.backend_coord(&(g as f64 + 0.5, 0.0));
+                drawing(
+                    root.draw(&Text::new(name.clone(), (px, py + 6), style.clone())),
+                    path,
+                )?;
             }
-        }
-    }
-
-    /// Grouped bars in the methods' colours ([`colour`]).
-    pub fn bars(&mut self, groups: &[Vec<f64>]) {
-        self.bars_with(groups, &Method::ALL.map(colour));
-    }
-
-    /// Writes the canvas as an 8-bit RGB PNG.
-    pub fn save(&self, path: &Path) -> Result<()> {
-        write_png(
-            path,
-            self.w as u32,
-            self.h as u32,
-            png::ColorType::Rgb,
-            png::BitDepth::Eight,
-            &self.px,
-        )
+            Ok(())
+        })
     }
 }
 
-/// A top-down map (navigable cells light grey) with paths drawn over it in
-/// the given colours (the first widest, under the others), the start as a black square and the goals as gold
-/// squares. Positions are world `[x, y, z]`; `scale` pixels per map cell.
-pub fn top_down_figure(
-    map: &TopDownMap,
-    scale: usize,
-    paths: &[(&[[f32; 3]], [u8; 3])],
-    start: [f32; 3],
-    goals: &[[f32; 3]],
-) -> Canvas {
+/// One line of a line chart, with an optional interval band.
+pub struct LineSeries {
+    /// The legend's label.
+    pub label: String,
+    /// Its colour.
+    pub colour: [u8; 3],
+    /// `(x, y, interval)` in x order.
+    pub points: Vec<(f64, f64, Option<[f64; 2]>)>,
+}
+
+/// A line chart (success against dataset size).
+pub struct Lines {
+    /// The title above the plot.
+    pub title: String,
+    /// The x axis' name, with its unit.
+    pub x_label: String,
+    /// The y axis' name, with its unit.
+    pub y_label: String,
+    /// The y axis' top (its bottom is 0).
+    pub y_max: f64,
+    /// The lines.
+    pub series: Vec<LineSeries>,
+}
+
+impl Lines {
+    /// Draws the chart into `path` (PNG, `size` pixels).
+    pub fn save(&self, path: &Path, size: (u32, u32)) -> Result<()> {
+        png(path, size, |root| {
+            let xs = self
+                .series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.0));
+            let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x), b.max(x))
+            });
+            let (lo, hi) = if lo < hi {
+                (lo, hi)
+            } else {
+                (0.0, lo.max(1.0))
+            };
+            let pad = 0.05 * (hi - lo);
+            let mut chart = drawing(
+                ChartBuilder::on(root)
+                    .caption(&self.title, (SANS, 18))
+                    .margin(12)
+                    .x_label_area_size(44)
+                    .y_label_area_size(56)
+                    .build_cartesian_2d(lo - pad..hi + pad, 0f64..self.y_max.max(1e-9) * 1.08),
+                path,
+            )?;
+            drawing(
+                chart
+                    .configure_mesh()
+                    .light_line_style(WHITE)
+                    .x_desc(&self.x_label)
+                    .y_desc(&self.y_label)
+                    .label_style((SANS, 13))
+                    .axis_desc_style((SANS, 14))
+                    .draw(),
+                path,
+            )?;
+            for s in &self.series {
+                let c = rgb(s.colour);
+                let band: Vec<(f64, f64)> = s
+                    .points
+                    .iter()
+                    .filter_map(|(x, _, ci)| ci.map(|[_, hi]| (*x, hi)))
+                    .chain(
+                        s.points
+                            .iter()
+                            .rev()
+                            .filter_map(|(x, _, ci)| ci.map(|[lo, _]| (*x, lo))),
+                    )
+                    .collect();
+                if band.len() >= 4 {
+                    drawing(
+                        chart
+                            .draw_series(std::iter::once(Polygon::new(band, c.mix(0.18).filled()))),
+                        path,
+                    )?;
+                }
+                drawing(
+                    chart.draw_series(plotters::series::LineSeries::new(
+                        s.points.iter().map(|(x, y, _)| (*x, *y)),
+                        c.stroke_width(2),
+                    )),
+                    path,
+                )?
+                .label(s.label.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 14, y)], c.stroke_width(2))
+                });
+                drawing(
+                    chart.draw_series(
+                        s.points
+                            .iter()
+                            .map(|(x, y, _)| Circle::new((*x, *y), 3, c.filled())),
+                    ),
+                    path,
+                )?;
+            }
+            drawing(
+                chart
+                    .configure_series_labels()
+                    .position(SeriesLabelPosition::UpperLeft)
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .label_font((SANS, 12))
+                    .draw(),
+                path,
+            )?;
+            Ok(())
+        })
+    }
+}
+
+/// A top-down map of one episode: the navigable floor (grey), each room's
+/// outline and name, the goals (gold squares, named in the legend by
+/// `goals`), the start (black
+/// circle), every path in its colour (the first widest, under the others),
+/// a legend, axes in metres and a 1 m scale bar.
+pub fn top_down_map(
+    path: &Path,
+    m: &TrajectoryMap,
+    paths: &[(Method, [u8; 3])],
+    goals: &str,
+) -> Result<()> {
+    let map = &m.map;
     let [cols, rows] = map.size;
-    let mut c = Canvas::new(cols * scale, rows * scale);
-    for r in 0..rows {
-        for q in 0..cols {
-            if map.navigable[r * cols + q] {
-                c.rect(
-                    q * scale,
-                    r * scale,
-                    (q + 1) * scale,
-                    (r + 1) * scale,
-                    [225, 225, 225],
+    let (x0, z0) = (map.origin[0], map.origin[1]);
+    let (x1, z1) = (x0 + cols as f32 * map.cell, z0 + rows as f32 * map.cell);
+    // Pixels per metre chosen so that the map is about 640 pixels wide.
+    let ppm = (640.0 / (x1 - x0).max(1.0)).clamp(20.0, 120.0);
+    let w = ((x1 - x0) * ppm) as u32 + 90;
+    let h = ((z1 - z0) * ppm) as u32 + 110;
+    png(path, (w, h), |root| {
+        let mut chart = drawing(
+            ChartBuilder::on(root)
+                .caption(format!("{} episode {}", m.scene, m.episode), (SANS, 16))
+                .margin(10)
+                .x_label_area_size(36)
+                .y_label_area_size(44)
+                // z grows downward, as Habitat's top-down maps show it.
+                .build_cartesian_2d(x0..x1, z1..z0),
+            path,
+        )?;
+        drawing(
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_desc("x (m)")
+                .y_desc("z (m)")
+                .label_style((SANS, 11))
+                .axis_desc_style((SANS, 12))
+                .draw(),
+            path,
+        )?;
+        let floor = RGBColor(222, 222, 222);
+        let cells = (0..rows).flat_map(|r| (0..cols).map(move |q| (r, q)));
+        drawing(
+            chart.draw_series(
+                cells
+                    .filter(|&(r, q)| map.navigable[r * cols + q])
+                    .map(|(r, q)| {
+                        let (x, z) = (x0 + q as f32 * map.cell, z0 + r as f32 * map.cell);
+                        Rectangle::new([(x, z), (x + map.cell, z + map.cell)], floor.filled())
+                    }),
+            ),
+            path,
+        )?;
+        let wall = RGBColor(90, 90, 90);
+        drawing(
+            chart.draw_series(m.rooms.iter().map(|room| {
+                Rectangle::new(
+                    [(room.min[0], room.min[1]), (room.max[0], room.max[1])],
+                    wall.stroke_width(2),
+                )
+            })),
+            path,
+        )?;
+        let label = TextStyle::from((SANS, 12).into_font())
+            .color(&RGBColor(70, 70, 70))
+            .pos(Pos::new(HPos::Center, VPos::Center));
+        drawing(
+            chart.draw_series(m.rooms.iter().map(|room| {
+                let c = (
+                    0.5 * (room.min[0] + room.max[0]),
+                    0.5 * (room.min[1] + room.max[1]),
                 );
-            }
+                Text::new(room.name.clone(), c, label.clone())
+            })),
+            path,
+        )?;
+        for (k, (method, c)) in paths.iter().enumerate() {
+            let c = rgb(*c);
+            let width = if k == 0 { 5 } else { 2 };
+            drawing(
+                chart.draw_series(plotters::series::LineSeries::new(
+                    m.paths[*method].iter().map(|p| (p[0], p[2])),
+                    c.stroke_width(width),
+                )),
+                path,
+            )?
+            .label(method.label())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], c.stroke_width(3)));
         }
+        let gold = RGBColor(230, 180, 0);
+        drawing(
+            chart.draw_series(m.goals.iter().map(|g| {
+                Rectangle::new(
+                    [(g[0] - 0.12, g[2] - 0.12), (g[0] + 0.12, g[2] + 0.12)],
+                    gold.filled(),
+                )
+            })),
+            path,
+        )?
+        .label(goals)
+        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], gold.filled()));
+        drawing(
+            chart.draw_series(std::iter::once(Circle::new(
+                (m.start[0], m.start[2]),
+                6,
+                BLACK.filled(),
+            ))),
+            path,
+        )?
+        .label("start")
+        .legend(|(x, y)| Circle::new((x + 5, y), 5, BLACK.filled()));
+        drawing(
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font((SANS, 11))
+                .draw(),
+            path,
+        )?;
+        // A 1 m scale bar in the lower left corner.
+        let (bx, bz) = (x0 + 0.3, z1 - 0.3);
+        drawing(
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(bx, bz), (bx + 1.0, bz)],
+                BLACK.stroke_width(3),
+            ))),
+            path,
+        )?;
+        let (px, py) = chart.backend_coord(&(bx + 0.5, bz));
+        drawing(
+            root.draw(&Text::new(
+                "1 m",
+                (px, py - 6),
+                TextStyle::from((SANS, 12).into_font())
+                    .color(&BLACK)
+                    .pos(Pos::new(HPos::Center, VPos::Bottom)),
+            )),
+            path,
+        )?;
+        Ok(())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The PNG's pixels, `(width, height, rgb)`.
+    fn read(path: &Path) -> (usize, usize, Vec<u8>) {
+        let decoder =
+            png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        (info.width as usize, info.height as usize, buf)
     }
-    let to_px = |p: &[f32; 3]| {
-        [
-            (p[0] - map.origin[0]) / map.cell * scale as f32,
-            (p[2] - map.origin[1]) / map.cell * scale as f32,
-        ]
-    };
-    // The first path is drawn widest, so that later paths over the same
-    // corridor leave it visible at the sides.
-    for (k, (path, color)) in paths.iter().enumerate() {
-        let width = if k == 0 { 5 } else { 2 };
-        for w in path.windows(2) {
-            c.line(to_px(&w[0]), to_px(&w[1]), width, *color);
+
+    /// Dark pixels in rows `rows` (text and lines are drawn in black or grey).
+    fn dark(img: &(usize, usize, Vec<u8>), rows: std::ops::Range<usize>) -> usize {
+        let (w, _, px) = img;
+        rows.flat_map(|y| (0..*w).map(move |x| (y, x)))
+            .filter(|(y, x)| px[(y * w + x) * 3..][..3].iter().all(|c| *c < 100))
+            .count()
+    }
+
+    #[test]
+    fn bars_draw_text_axes_and_bars_in_their_colours() {
+        let dir = std::env::temp_dir().join(format!("homeseek-figures-{}", std::process::id()));
+        let path = dir.join("bars.png");
+        Bars {
+            title: "Success on unseen homes".into(),
+            groups: vec!["success".into(), "SPL".into()],
+            x_label: "measure".into(),
+            y_label: "share".into(),
+            y_max: 1.0,
+            series: vec![BarSeries {
+                label: "IL on explorer demonstrations".into(),
+                colour: colour(Method::IlExplorer),
+                values: vec![(0.5, Some([0.3, 0.7])), (0.25, None)],
+            }],
         }
+        .save(&path, (400, 300))
+        .unwrap();
+        let img = read(&path);
+        assert_eq!((img.0, img.1), (400, 300));
+        // The title's glyphs: dark pixels in the top band, where nothing
+        // but the title is drawn.
+        assert!(dark(&img, 0..28) > 50, "no title text");
+        // The bar's colour fills part of the plot.
+        let blue = img.2.chunks(3).filter(|p| *p == [31, 119, 180]).count();
+        assert!(blue > 1000, "{blue} blue pixels");
+        std::fs::remove_dir_all(&dir).ok();
     }
-    let mut mark = |p: &[f32; 3], color: [u8; 3]| {
-        let [x, y] = to_px(p);
-        if x >= 0.0 && y >= 0.0 {
-            let (x, y) = (x as usize, y as usize);
-            c.rect(
-                x.saturating_sub(4),
-                y.saturating_sub(4),
-                x + 5,
-                y + 5,
-                color,
-            );
-        }
-    };
-    for g in goals {
-        mark(g, [230, 180, 0]);
-    }
-    mark(&start, [0, 0, 0]);
-    c
 }

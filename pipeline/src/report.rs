@@ -13,10 +13,10 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use homeseek_experiment::{
     ACTION_NAMES, Method, PickPlaceRunMetrics, RunMetrics, action_row, demonstrations_table,
-    finding_text, pickplace_table_text, selection_rows,
+    finding_text, pickplace_table_text, selection_rows, wilson_interval,
 };
 
-use crate::figures::{Canvas, colour};
+use crate::figures::{BarSeries, Bars, LineSeries, Lines, colour};
 
 #[derive(Args)]
 pub struct ReportArgs {
@@ -31,7 +31,6 @@ pub struct ReportArgs {
 pub fn report(a: ReportArgs) -> Result<()> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let mut md = String::from("# homeseek report\n\n");
-    md.push_str("Colours in the figures: red IL on shortest paths, blue IL on explorer demonstrations, orange the shortest-path demonstrator, green the explorer. On top-down maps: black the start, gold the goal objects, grey the navigable floor.\n\n");
     let mut sweep = Vec::new();
     for (r, run) in a.runs.iter().enumerate() {
         let path = run.join("metrics.json");
@@ -65,28 +64,50 @@ pub fn report(a: ReportArgs) -> Result<()> {
             "\n{}\n",
             finding_text(&table.il_explorer, &table.il_shortest_path)
         ));
-        // Success and SPL bars.
-        let mut c = Canvas::new(320, 200);
-        let groups = [
-            table.iter().map(|(_, t)| t.success).collect(),
-            table.iter().map(|(_, t)| t.spl).collect(),
-        ];
-        c.bars(&groups);
+        // Success and SPL bars, success with its 95% interval.
         let bars = a.out.join(format!("{r}_{name}_success_spl.png"));
-        c.save(&bars)?;
-        // Episode-length histogram: 10 bins of 50 steps, fraction of episodes.
-        let mut hist = vec![vec![0.0f64; 4]; 10];
+        success_spl_bars(
+            &format!("{name}: unseen homes"),
+            table
+                .iter()
+                .map(|(k, t)| (k, t.success, t.spl, t.episodes))
+                .collect(),
+        )
+        .save(&bars, (640, 400))?;
+        // Episode lengths: 10 bins of 50 steps, the share of episodes.
         let episodes = &m.episodes;
-        for e in episodes {
-            for (k, (_, rollout)) in e.methods.iter().enumerate() {
-                let bin = ((rollout.steps as f64 / 50.0) as usize).min(9);
-                hist[bin][k] += 1.0 / episodes.len().max(1) as f64;
-            }
-        }
-        let mut c = Canvas::new(640, 200);
-        c.bars(&hist);
         let lengths = a.out.join(format!("{r}_{name}_episode_lengths.png"));
-        c.save(&lengths)?;
+        Bars {
+            title: format!("{name}: episode lengths"),
+            groups: (0..10)
+                .map(|b| {
+                    if b < 9 {
+                        format!("{}-{}", 50 * b, 50 * b + 49)
+                    } else {
+                        "450+".into()
+                    }
+                })
+                .collect(),
+            x_label: "steps".into(),
+            y_label: "share of episodes".into(),
+            y_max: 1.0,
+            series: Method::ALL
+                .iter()
+                .map(|&method| {
+                    let mut bins = vec![0.0; 10];
+                    for e in episodes {
+                        let bin = ((e.methods[method].steps as f64 / 50.0) as usize).min(9);
+                        bins[bin] += 1.0 / episodes.len().max(1) as f64;
+                    }
+                    BarSeries {
+                        label: method.label().into(),
+                        colour: colour(method),
+                        values: bins.into_iter().map(|v| (v, None)).collect(),
+                    }
+                })
+                .collect(),
+        }
+        .save(&lengths, (900, 400))?;
         md.push_str(&format!(
             "\n![success and SPL]({}) ![episode lengths, bins of 50 steps]({})\n\n",
             file_name(&bars),
@@ -96,17 +117,31 @@ pub fn report(a: ReportArgs) -> Result<()> {
         md.push_str("Training demonstrations:\n\n");
         md.push_str(&demonstrations_table(demos));
         md.push('\n');
-        // Action histograms: a group per action, a bar per method.
-        let groups: Vec<Vec<f64>> = (0..6)
-            .map(|k| m.actions.iter().map(|(_, f)| f[k]).collect())
-            .collect();
-        let mut c = Canvas::new(480, 200);
-        c.bars(&groups);
+        // Actions: a group per action, a bar per method.
         let fig = a.out.join(format!("{r}_{name}_actions.png"));
-        c.save(&fig)?;
+        Bars {
+            title: format!("{name}: actions on the unseen homes"),
+            groups: ACTION_NAMES.iter().map(|s| s.to_string()).collect(),
+            x_label: "action".into(),
+            y_label: "share of steps".into(),
+            y_max: m
+                .actions
+                .iter()
+                .flat_map(|(_, f)| f.iter().copied())
+                .fold(0.0, f64::max),
+            series: m
+                .actions
+                .iter()
+                .map(|(method, f)| BarSeries {
+                    label: method.label().into(),
+                    colour: colour(method),
+                    values: f.iter().map(|v| (*v, None)).collect(),
+                })
+                .collect(),
+        }
+        .save(&fig, (900, 400))?;
         md.push_str(&format!(
-            "Actions (fraction of steps; groups left to right: {}):\n\n![actions]({})\n\n| method | {} |\n|---|---|---|---|---|---|---|\n",
-            ACTION_NAMES.join(", "),
+            "Actions (fraction of steps):\n\n![actions]({})\n\n| method | {} |\n|---|---|---|---|---|---|---|\n",
             file_name(&fig),
             ACTION_NAMES.join(" | ")
         ));
@@ -123,20 +158,39 @@ pub fn report(a: ReportArgs) -> Result<()> {
         }
         // The run's own dataset-size sweep.
         if !m.sweep.is_empty() {
-            let groups: Vec<Vec<f64>> = m
-                .sweep
-                .iter()
-                .map(|p| vec![p.il_shortest_path.success, p.il_explorer.success])
-                .collect();
-            let mut c = Canvas::new(80 * groups.len() + 40, 200);
-            c.bars_with(
-                &groups,
-                &[colour(Method::IlShortestPath), colour(Method::IlExplorer)],
-            );
             let fig = a.out.join(format!("{r}_{name}_dataset_size.png"));
-            c.save(&fig)?;
+            let line = |method: Method| LineSeries {
+                label: method.label().into(),
+                colour: colour(method),
+                points: m
+                    .sweep
+                    .iter()
+                    .filter_map(|p| {
+                        let agg = p.imitator(method)?;
+                        let ci = wilson_interval(agg.success, agg.episodes);
+                        Some((
+                            p.explorer.episodes as f64,
+                            100.0 * agg.success,
+                            Some([100.0 * ci[0], 100.0 * ci[1]]),
+                        ))
+                    })
+                    .collect(),
+            };
+            let series = vec![line(Method::IlShortestPath), line(Method::IlExplorer)];
+            let top = series
+                .iter()
+                .flat_map(|s| s.points.iter().filter_map(|p| p.2.map(|c| c[1])))
+                .fold(10.0, f64::max);
+            Lines {
+                title: format!("{name}: success against dataset size (95% Wilson band)"),
+                x_label: "explorer demonstrations (shortest paths matched in steps)".into(),
+                y_label: "success on unseen homes (%)".into(),
+                y_max: top,
+                series,
+            }
+            .save(&fig, (720, 420))?;
             md.push_str(&format!(
-                "Success against dataset size (groups: growing fractions of the demonstrations; red IL on shortest paths, blue IL on explorer):\n\n![dataset size]({})\n\n| fraction | explorer demonstrations | IL on explorer | shortest-path demonstrations | IL on shortest paths |\n|---|---|---|---|---|\n",
+                "Success against dataset size:\n\n![dataset size]({})\n\n| fraction | explorer demonstrations | IL on explorer | shortest-path demonstrations | IL on shortest paths |\n|---|---|---|---|---|\n",
                 file_name(&fig)
             ));
             for p in &m.sweep {
@@ -180,6 +234,29 @@ pub fn report(a: ReportArgs) -> Result<()> {
     Ok(())
 }
 
+/// Success and SPL per method, success with its 95% Wilson interval.
+/// `rows`: `(method, success, SPL, episodes)`.
+fn success_spl_bars(title: &str, rows: Vec<(Method, f64, f64, usize)>) -> Bars {
+    Bars {
+        title: title.into(),
+        groups: vec!["success".into(), "SPL".into()],
+        x_label: "measure".into(),
+        y_label: "share of episodes / SPL".into(),
+        y_max: 1.0,
+        series: rows
+            .into_iter()
+            .map(|(method, success, spl, episodes)| BarSeries {
+                label: method.label().into(),
+                colour: colour(method),
+                values: vec![
+                    (success, Some(wilson_interval(success, episodes))),
+                    (spl, None),
+                ],
+            })
+            .collect(),
+    }
+}
+
 fn file_name(p: &std::path::Path) -> String {
     p.file_name()
         .map_or(String::new(), |f| f.to_string_lossy().to_string())
@@ -214,16 +291,17 @@ fn pickplace_section(
     md.push_str(&pickplace_table_text(m));
     md.push('\n');
     for s in &m.splits {
-        let mut c = Canvas::new(320, 200);
-        let groups = [
-            s.table.iter().map(|(_, t)| t.success).collect(),
-            s.table.iter().map(|(_, t)| t.spl).collect(),
-        ];
-        c.bars(&groups);
         let fig = a
             .out
             .join(format!("{r}_{name}_{}_success_spl.png", s.split.key()));
-        c.save(&fig)?;
+        success_spl_bars(
+            &format!("{name}: {}", s.split.label()),
+            s.table
+                .iter()
+                .map(|(k, t)| (k, t.success, t.spl, t.episodes))
+                .collect(),
+        )
+        .save(&fig, (640, 400))?;
         md.push_str(&format!(
             "![{}: success and SPL]({})\n",
             s.split.label(),

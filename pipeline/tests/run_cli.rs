@@ -416,7 +416,13 @@ fn train_then_eval_from_the_command_line() {
 
 #[test]
 fn the_shipped_configs_parse() {
-    for f in ["tiny.toml", "quick.toml", "medium.toml", "full.toml", "pilot.toml"] {
+    for f in [
+        "tiny.toml",
+        "quick.toml",
+        "medium.toml",
+        "full.toml",
+        "pilot.toml",
+    ] {
         let text = std::fs::read_to_string(
             concat!(env!("CARGO_MANIFEST_DIR"), "/experiment/presets/").to_string() + f,
         )

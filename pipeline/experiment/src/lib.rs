@@ -79,9 +79,10 @@ pub use rollout::{
     ACTION_NAMES, Rollout, RolloutRecord, evaluate_episode, evaluate_policy, sampling_stream,
 };
 pub use run::{
-    HumanDemonstrations, RunResults, SceneEpisodes, TrajectoryMap, run, run_with_humans,
+    HumanDemonstrations, RoomOutline, RunResults, SceneEpisodes, TrajectoryMap, run,
+    run_with_humans,
 };
 pub use statistics::{
     BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, PairedComparison, SeedOutcomes, SeedTest, Verdict,
-    mcnemar_exact,
+    mcnemar_exact, wilson_interval,
 };

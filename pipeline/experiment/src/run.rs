@@ -83,6 +83,12 @@ pub struct SceneEpisodes {
 pub struct TrajectoryMap {
     /// The figure's path in the run folder (as `metrics.json` names it).
     pub figure: String,
+    /// The scene's name.
+    pub scene: String,
+    /// The episode's id.
+    pub episode: String,
+    /// The rooms on the start's level, to outline and name.
+    pub rooms: Vec<RoomOutline>,
     /// The navigable map at the start's floor (5 cm cells).
     pub map: TopDownMap,
     /// The start.
@@ -91,6 +97,33 @@ pub struct TrajectoryMap {
     pub goals: Vec<[f32; 3]>,
     /// Each method's feet positions.
     pub paths: PerMethod<Vec<[f32; 3]>>,
+}
+
+/// A room's floor-plan box on a top-down map.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoomOutline {
+    /// Its kind, as a name ("bedroom").
+    pub name: String,
+    /// The box's `[x, z]` minimum.
+    pub min: [f32; 2],
+    /// The box's `[x, z]` maximum.
+    pub max: [f32; 2],
+}
+
+impl RoomOutline {
+    /// The rooms of `scene` whose box spans height `y` (the start's floor).
+    pub fn at_height(scene: &Scene, y: f32) -> Vec<RoomOutline> {
+        scene
+            .rooms
+            .iter()
+            .filter(|r| r.aabb.min.y - 0.5 <= y && y <= r.aabb.max.y)
+            .map(|r| RoomOutline {
+                name: r.category.name().replace('_', " "),
+                min: [r.aabb.min.x, r.aabb.min.z],
+                max: [r.aabb.max.x, r.aabb.max.z],
+            })
+            .collect()
+    }
 }
 
 /// Runs the experiment, telling `observer` of its progress. Nothing is
@@ -609,6 +642,9 @@ fn trajectory_map(
     );
     Ok(TrajectoryMap {
         figure,
+        scene: home.ctx.scene.name.clone(),
+        episode: episode.episode_id.clone(),
+        rooms: RoomOutline::at_height(&home.ctx.scene, episode.start_position[1]),
         map,
         start: episode.start_position,
         goals: episode.goals.iter().map(|g| g.position).collect(),

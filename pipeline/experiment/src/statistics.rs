@@ -233,6 +233,28 @@ impl PairedComparison {
     }
 }
 
+/// Wilson's score interval of a success share `share` over `n` episodes at
+/// 95% (z = 1.96): an interval that stays inside [0, 1] and is not empty at
+/// 0 or n successes, for error bars; `[0, 1]` when `n` is 0.
+///
+/// ```
+/// use homeseek_experiment::wilson_interval;
+/// // 0 of 10: the upper end is z^2 / (n + z^2).
+/// let [lo, hi] = wilson_interval(0.0, 10);
+/// assert!(lo.abs() < 1e-12 && (hi - 3.8416 / 13.8416).abs() < 1e-9);
+/// ```
+pub fn wilson_interval(share: f64, n: usize) -> [f64; 2] {
+    if n == 0 {
+        return [0.0, 1.0];
+    }
+    let (z, n) = (1.96f64, n as f64);
+    let p = share.clamp(0.0, 1.0);
+    let denom = 1.0 + z * z / n;
+    let centre = (p + z * z / (2.0 * n)) / denom;
+    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / denom;
+    [(centre - half).max(0.0), (centre + half).min(1.0)]
+}
+
 /// McNemar's exact test: the two-sided binomial p-value of `b` episodes
 /// won by one method and `c` by the other when either is as likely
 /// (1 when there are none).
@@ -352,6 +374,19 @@ mod tests {
             bootstrap_means(&CLUSTERS, 50, 9),
             bootstrap_means(&CLUSTERS, 50, 9)
         );
+    }
+
+    #[test]
+    fn wilson_matches_the_interval_worked_by_hand() {
+        // 5 of 10: centre 0.5, half width 1.96 sqrt(0.025 + 0.009604) / 1.38416.
+        let [lo, hi] = wilson_interval(0.5, 10);
+        let half = 1.96 * (0.025f64 + 0.009604).sqrt() / 1.38416;
+        assert!((lo - (0.5 - half)).abs() < 1e-9 && (hi - (0.5 + half)).abs() < 1e-9);
+        assert!((lo - 0.2366).abs() < 1e-4 && (hi - 0.7634).abs() < 1e-4);
+        // All successes mirror none.
+        let [a, b] = wilson_interval(1.0, 10);
+        assert!((a - (1.0 - 3.8416 / 13.8416)).abs() < 1e-9 && b == 1.0);
+        assert_eq!(wilson_interval(0.3, 0), [0.0, 1.0]);
     }
 
     #[test]

@@ -470,6 +470,9 @@ fn trajectory_map(
     );
     Ok(TrajectoryMap {
         figure,
+        scene: home.ctx.scene.name.clone(),
+        episode: episode.episode_id.clone(),
+        rooms: crate::run::RoomOutline::at_height(&home.ctx.scene, episode.start_position[1]),
         map,
         start: episode.start_position,
         goals: episode.objects.iter().map(|o| o.position).collect(),
