@@ -185,31 +185,52 @@ fn baseline_rows(m: &RunMetrics) -> String {
     .collect()
 }
 
-/// Whether the difficulty baselines say the homes need search: the paper's
-/// blind agent scores 0.0% and its random one 0.4%; a baseline at 10% or
-/// more, or at half the better imitator's success, means these episodes
-/// need little search.
+/// The report's sentence on the difficulty baselines of a run (empty for
+/// files written before them): [`baselines_verdict`] of its numbers.
 pub fn baselines_text(m: &RunMetrics) -> String {
     let Some(b) = &m.baselines else {
         return String::new();
     };
-    let best = b.blind_imitator.success.max(b.random_walker.success);
     let il = m
         .table
         .il_explorer
         .success
         .max(m.table.il_shortest_path.success);
-    let (blind, walker) = (
-        100.0 * b.blind_imitator.success,
-        100.0 * b.random_walker.success,
+    baselines_verdict(b.blind_imitator.success, b.random_walker.success, il)
+}
+
+/// Whether the difficulty baselines (success shares of the blind imitator
+/// and the random walker, beside the better imitator's) say the homes need
+/// search. The paper's blind agent scores 0.0% and its random one 0.4%:
+/// under 2% the baselines fail as those do; at 20% or more, or at half the
+/// better imitator's success or more, the homes are too easy for the
+/// comparison; in between, some episodes are solved without search.
+///
+/// ```
+/// use homeseek_experiment::baselines_verdict;
+/// assert!(baselines_verdict(0.0, 0.01, 0.3).contains("fail as the paper's do"));
+/// assert!(baselines_verdict(0.0, 0.075, 0.0).contains("without search"));
+/// assert!(baselines_verdict(0.0, 0.2, 0.5).contains("too easy"));
+/// assert!(baselines_verdict(0.1, 0.0, 0.15).contains("too easy"));
+/// ```
+pub fn baselines_verdict(blind: f64, walker: f64, best_imitator: f64) -> String {
+    let best = blind.max(walker);
+    let scores = format!(
+        "the blind imitator succeeds in {:.1}% and the random walker in {:.1}% (the paper's blind and random agents: 0.0% and 0.4%)",
+        100.0 * blind,
+        100.0 * walker
     );
-    if best >= 0.1 || (best > 0.0 && best >= 0.5 * il) {
+    if best < 0.02 {
+        format!("The difficulty baselines fail as the paper's do: {scores}.\n\n")
+    } else if best >= 0.2 || (best_imitator > 0.0 && best >= 0.5 * best_imitator) {
         format!(
-            "The difficulty baselines do well: the blind imitator succeeds in {blind:.1}% and the random walker in {walker:.1}% (the paper's blind and random agents: 0.0% and 0.4%). These homes are too easy: success here needs little search, so the comparison above says little about learning to search.\n\n"
+            "The difficulty baselines do well: {scores}. These homes are too easy: success here needs little search, \
+             so the comparison above says little about learning to search.\n\n"
         )
     } else {
         format!(
-            "The difficulty baselines fail as the paper's do: the blind imitator succeeds in {blind:.1}% and the random walker in {walker:.1}% (paper: 0.0% and 0.4%).\n\n"
+            "The difficulty baselines succeed now and then: {scores}. Some episodes are solved without search; \
+             read the imitators' numbers against these.\n\n"
         )
     }
 }

@@ -8,6 +8,7 @@ mod env;
 mod episode;
 mod explorer;
 mod generate;
+mod imitable;
 mod walker;
 
 pub use demo::{Demonstration, shortest_path_demo};
@@ -19,4 +20,5 @@ pub use generate::{
     ObjectNavGenParams, objectnav_dataset, objectnav_episode, ratio_sample_rate, scene_goals,
     view_points,
 };
+pub use imitable::{ImitableExplorer, ImitableRun, Known, KnownMap};
 pub use walker::RandomWalker;
