@@ -75,3 +75,74 @@ fn the_explorer_searches_like_a_person() {
     assert!(ex[3] > sp[3], "higher sight coverage");
     assert!(ex[4] > sp[4], "more panoramic turns");
 }
+
+/// The imitable explorer acts on what it has observed only: in a home whose
+/// map differs wherever it never looked, it plays every episode the same
+/// way, action for action and pose for pose, while the map-based explorer
+/// (which plans over the whole navmesh) does not.
+#[test]
+fn the_imitable_explorer_reads_nothing_it_has_not_observed() {
+    let mut cfg = TaskConfig::objectnav();
+    cfg.sensor.rgb = false;
+    cfg.sensor.depth = false;
+    let imitable = ImitableExplorer::default();
+    let (mut episodes, mut map_based_changed, mut successes) = (0, 0, 0);
+    for (seed, rooms) in [(21u64, 8usize), (22, 10), (23, 12)] {
+        let scene = generate_home(
+            &HomeParams {
+                rooms,
+                ..HomeParams::default()
+            },
+            seed,
+        )
+        .unwrap();
+        let ctx = SceneContext::new(scene.clone(), &cfg).unwrap();
+        let mut rng = Pcg64Mcg::new(seed as u128);
+        let mut d = objectnav_dataset(
+            &ctx.scene,
+            &ctx.nav,
+            "homeseek/h.glb",
+            6,
+            &ObjectNavGenParams::default(),
+            &mut rng,
+        )
+        .unwrap();
+        d.resolve_goals().unwrap();
+        let mut env = ObjectNavEnv::new(&ctx, cfg.clone()).unwrap();
+        for e in &d.episodes {
+            let first = imitable.run(&mut env, e).unwrap();
+            let unobserved: Vec<usize> = (0..first.known.len())
+                .filter(|&k| first.known[k] == Known::Unknown)
+                .collect();
+            assert!(!unobserved.is_empty(), "it saw the whole grid");
+            // The same home, its map flipped wherever the explorer never looked.
+            let mut other = SceneContext::new(scene.clone(), &cfg).unwrap();
+            for &k in &unobserved {
+                other.map.navigable[k] = !other.map.navigable[k];
+            }
+            let mut other_env = ObjectNavEnv::new(&other, cfg.clone()).unwrap();
+            let again = imitable.run(&mut other_env, e).unwrap();
+            assert_eq!(
+                again.demonstration.episode.reference_replay,
+                first.demonstration.episode.reference_replay,
+                "home {seed} episode {}",
+                e.episode_id
+            );
+            assert_eq!(again.known, first.known);
+            episodes += 1;
+            successes += usize::from(first.demonstration.metrics.success == 1.0);
+            let a = Explorer::default().demonstrate(&mut env, e).unwrap();
+            let b = Explorer::default().demonstrate(&mut other_env, e).unwrap();
+            map_based_changed +=
+                usize::from(a.episode.reference_replay != b.episode.reference_replay);
+        }
+    }
+    println!(
+        "{successes} of {episodes} imitable searches succeed; the map-based explorer changed {map_based_changed}"
+    );
+    assert!(
+        map_based_changed > 0,
+        "the test cannot tell an explorer that reads the whole map"
+    );
+    assert!(successes * 10 >= episodes * 7, "{successes} of {episodes}");
+}

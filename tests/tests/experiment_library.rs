@@ -407,6 +407,11 @@ fn episode_filters_hold_on_every_episode_and_only_successes_are_imitated() {
         search_only: true,
     };
     config.successful_demos_only = true;
+    // The explorer that knows only what it has observed demonstrates.
+    config.explorer = homeseek_experiment::ExplorerKind::Imitable;
+    let toml = config.to_toml().unwrap();
+    assert!(toml.contains("explorer = \"imitable\""), "{toml}");
+    assert_eq!(ExperimentConfig::from_toml(&toml, "c").unwrap(), config);
     let r = run(&config, &homeseek_experiment::Silent).unwrap();
     let m = &r.metrics;
     // The unseen episodes as measured in the run.

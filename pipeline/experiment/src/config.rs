@@ -98,6 +98,30 @@ pub struct ExperimentConfig {
     /// episodes are demonstrated in order until `demos_per_home` succeed.
     #[serde(default, skip_serializing_if = "is_false")]
     pub successful_demos_only: bool,
+    /// The human-like demonstrator: the explorer that plans over the whole
+    /// navmesh (`map`, the default) or the one that knows only what it has
+    /// observed (`imitable`, [`homeseek_tasks::ImitableExplorer`]).
+    #[serde(default, skip_serializing_if = "ExplorerKind::is_map")]
+    pub explorer: ExplorerKind,
+}
+
+/// Which human-like ObjectNav demonstrator a run uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ExplorerKind {
+    /// [`homeseek_tasks::Explorer`]: frontiers and geodesics over the
+    /// whole navmesh.
+    #[default]
+    Map,
+    /// [`homeseek_tasks::ImitableExplorer`]: only what it has observed.
+    Imitable,
+}
+
+impl ExplorerKind {
+    /// Whether it is the default (left out when written).
+    pub fn is_map(&self) -> bool {
+        *self == ExplorerKind::Map
+    }
 }
 
 /// Rules an episode must pass beyond the generator's, so that episodes

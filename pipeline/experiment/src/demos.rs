@@ -3,7 +3,42 @@
 
 use std::collections::BTreeMap;
 
-use homeseek_tasks::{Demonstration, Explorer, ObjectNavDataset, ObjectNavEnv, shortest_path_demo};
+use homeseek_tasks::{
+    Demonstration, Explorer, ImitableExplorer, ObjectNavDataset, ObjectNavEnv, ObjectNavEpisode,
+    TaskError, shortest_path_demo,
+};
+
+use crate::config::ExplorerKind;
+
+/// The run's human-like demonstrator, as the config names it.
+pub(crate) enum Searcher {
+    /// Plans over the whole navmesh.
+    Map(Explorer),
+    /// Knows only what it has observed.
+    Imitable(ImitableExplorer),
+}
+
+impl Searcher {
+    /// The config's.
+    pub(crate) fn of(kind: ExplorerKind) -> Searcher {
+        match kind {
+            ExplorerKind::Map => Searcher::Map(Explorer::default()),
+            ExplorerKind::Imitable => Searcher::Imitable(ImitableExplorer::default()),
+        }
+    }
+
+    /// One demonstration of `episode`.
+    pub(crate) fn demonstrate(
+        &self,
+        env: &mut ObjectNavEnv<'_>,
+        episode: &ObjectNavEpisode,
+    ) -> core::result::Result<Demonstration, TaskError> {
+        match self {
+            Searcher::Map(x) => x.demonstrate(env, episode),
+            Searcher::Imitable(x) => x.demonstrate(env, episode),
+        }
+    }
+}
 
 use crate::config::ExperimentConfig;
 use crate::error::Result;
@@ -31,7 +66,7 @@ pub(crate) fn steps_of(demos: &[HomeDemo]) -> usize {
 pub(crate) fn demonstrate(
     c: &ExperimentConfig,
     train: &[Home],
-    explorer: &Explorer,
+    explorer: &Searcher,
     observer: &dyn Observer,
 ) -> Result<Demonstrations> {
     let stage = Stage::Demonstrations;

@@ -9,6 +9,7 @@ use homeseek_tasks::{
 
 use crate::artefacts::{BaselineRecord, EpisodeRecord};
 use crate::config::ExperimentConfig;
+use crate::demos::Searcher;
 use crate::error::Result;
 use crate::homes::{Home, episodes, val_episode_seed};
 use crate::method::{Method, PerMethod};
@@ -42,7 +43,7 @@ fn eval_home(
     h: usize,
     home: &Home,
     [il_sp, il_ex]: [&Policy<f32>; 2],
-    explorer: &Explorer,
+    explorer: &Searcher,
     baselines: BaselinePlayers<'_>,
     observer: &dyn Observer,
 ) -> Result<HomeEval> {
@@ -59,7 +60,7 @@ fn eval_home(
     };
     let sample = c.sample_actions;
     for e in &d.episodes {
-        let difficulty = Difficulty::measure(&mut blind, e, explorer)?;
+        let difficulty = Difficulty::measure(&mut blind, e, &Explorer::default())?;
         let (mut ra, mut rb) = (sampling_stream(), sampling_stream());
         let all = PerMethod {
             il_shortest_path: evaluate_episode(&mut seeing, il_sp, e, sample.then_some(&mut ra))?,
@@ -106,7 +107,7 @@ pub(crate) fn eval_homes(
     c: &ExperimentConfig,
     val: &[Home],
     policies: [&Policy<f32>; 2],
-    explorer: &Explorer,
+    explorer: &Searcher,
     baselines: BaselinePlayers<'_>,
     observer: &dyn Observer,
 ) -> Result<Vec<HomeEval>> {

@@ -60,7 +60,7 @@ pub use artefacts::{
     EvalEpisode, EvalMetrics, PerSource, RunMetrics, SecondaryResult, SeedResult, SelectionCurve,
     SelectionPoint, SubsetSize, SweepPoint, TrainMetrics, TrajectoryRecord,
 };
-pub use config::{EpisodeFilter, ExperimentConfig, Preset, Task};
+pub use config::{EpisodeFilter, ExperimentConfig, ExplorerKind, Preset, Task};
 pub use error::{ExperimentError, Result};
 pub use imitation::BehaviourCloning;
 pub use method::{Method, PerMethod, Source};

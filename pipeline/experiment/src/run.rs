@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use homeseek_geometry::Scene;
 use homeseek_learn::Checkpoint;
-use homeseek_tasks::{Explorer, ObjectNavDataset, RandomWalker, TopDownMap};
+use homeseek_tasks::{ObjectNavDataset, RandomWalker, TopDownMap};
 
 use crate::aggregate::Aggregate;
 use crate::artefacts::{
@@ -14,7 +14,7 @@ use crate::artefacts::{
     SubsetSize, SweepPoint, TrajectoryRecord,
 };
 use crate::config::ExperimentConfig;
-use crate::demos::{HomeDemo, demonstrate, demonstrate_humans, steps_of, sweep_subsets};
+use crate::demos::{HomeDemo, Searcher, demonstrate, demonstrate_humans, steps_of, sweep_subsets};
 use crate::error::Result;
 use crate::evaluate::{BaselinePlayers, eval_homes, eval_policies};
 use crate::homes::{Home, episodes, make_homes};
@@ -257,7 +257,7 @@ fn run_inner(
         ));
     }
 
-    let explorer = Explorer::default();
+    let explorer = Searcher::of(c.explorer);
     let demos = match human {
         None => demonstrate(c, &train, &explorer, observer)?,
         Some(hd) => {
