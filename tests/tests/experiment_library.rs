@@ -384,6 +384,10 @@ fn several_seeds_pair_the_imitators_on_the_same_episodes() {
         "{report}"
     );
     assert!(report.contains("difficulty baselines"), "{report}");
+    assert!(
+        report.contains("### The explorer beside the paper's humans"),
+        "{report}"
+    );
     // Markdown: no line starts with spaces (it would read as code).
     assert!(report.lines().all(|l| !l.starts_with(' ')), "{report}");
     assert_eq!(

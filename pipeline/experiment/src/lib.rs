@@ -73,7 +73,8 @@ pub use pickplace::{
 pub use progress::{Event, Observer, Silent, Split, Stage};
 pub use report::{
     action_row, baselines_text, baselines_verdict, demonstrations_table, difficulty_section,
-    finding_text, run_report, selection_rows, statistics_section, table_text, table_text_for,
+    explorer_beside_humans, finding_text, run_report, selection_rows, statistics_section,
+    table_text, table_text_for,
 };
 pub use rollout::{
     ACTION_NAMES, Rollout, RolloutRecord, evaluate_episode, evaluate_policy, sampling_stream,

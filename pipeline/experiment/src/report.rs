@@ -101,6 +101,43 @@ pub fn demonstrations_table(d: &PerSource<DemoSummary>) -> String {
     out
 }
 
+/// The explorer on the unseen homes beside the paper's humans on its
+/// training split (success 88.9%, SPL 39.9%; sight coverage, exhaustive
+/// search, peeks, panoramic turns and beelines from its behaviour table):
+/// how human-like the stand-in for people is.
+///
+/// ```
+/// use homeseek_experiment::{Aggregate, explorer_beside_humans};
+/// let s = explorer_beside_humans(&Aggregate { success: 0.9, spl: 0.7, ..Aggregate::default() });
+/// assert!(s.contains("| SPL | 0.700 | 0.399 |"), "{s}");
+/// ```
+pub fn explorer_beside_humans(a: &Aggregate) -> String {
+    let pct = |x: f64| format!("{:.1}%", 100.0 * x);
+    let mut out = String::from(
+        "\n### The explorer beside the paper's humans\n\n| measure | explorer (unseen homes) | humans (paper, training split) |\n|---|---|---|\n",
+    );
+    for (name, ours, theirs) in [
+        ("success", pct(a.success), "88.9%".to_string()),
+        ("SPL", format!("{:.3}", a.spl), "0.399".to_string()),
+        ("sight coverage", pct(a.sight_coverage), "70.3%".to_string()),
+        (
+            "exhaustive search",
+            pct(a.exhaustive_search),
+            "52.1%".to_string(),
+        ),
+        ("peeks", pct(a.peeks), "13.8%".to_string()),
+        (
+            "panoramic turns",
+            pct(a.panoramic_turns),
+            "5.1%".to_string(),
+        ),
+        ("beeline", pct(a.beeline), "23.6%".to_string()),
+    ] {
+        out.push_str(&format!("| {name} | {ours} | {theirs} |\n"));
+    }
+    out
+}
+
 /// Table rows of the checkpoint selection: policy, epoch, success, SPL
 /// and whether it was chosen; empty when no selection ran.
 pub fn selection_rows(sel: &PerSource<SelectionCurve>) -> String {
@@ -433,6 +470,7 @@ pub fn run_report(c: &ExperimentConfig, m: &RunMetrics) -> String {
         ));
     }
     out.push_str(&demonstrations_table(d));
+    out.push_str(&explorer_beside_humans(&t.explorer_demonstrator));
     let mut table = table_text_for(t, m.human_demonstrations.is_some());
     table.push_str(&baseline_rows(m));
     out.push_str(&format!("\n## Unseen homes\n\n{table}\n{finding}\n\n"));
