@@ -84,6 +84,6 @@ pub use run::{
     run_with_humans,
 };
 pub use statistics::{
-    BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, PairedComparison, SeedOutcomes, SeedTest, Verdict,
-    mcnemar_exact, wilson_interval,
+    BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, MIN_HOMES, PairedComparison, SeedOutcomes, SeedTest,
+    Verdict, mcnemar_exact, wilson_interval,
 };

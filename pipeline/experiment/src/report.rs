@@ -228,29 +228,29 @@ pub fn baselines_text(m: &RunMetrics) -> String {
     let Some(b) = &m.baselines else {
         return String::new();
     };
-    let il = m
-        .table
-        .il_explorer
-        .success
-        .max(m.table.il_shortest_path.success);
-    baselines_verdict(b.blind_imitator.success, b.random_walker.success, il)
+    baselines_verdict(
+        b.blind_imitator.success,
+        b.random_walker.success,
+        m.table.explorer_demonstrator.success,
+    )
 }
 
 /// Whether the difficulty baselines (success shares of the blind imitator
-/// and the random walker, beside the better imitator's) say the homes need
-/// search. The paper's blind agent scores 0.0% and its random one 0.4%:
-/// under 2% the baselines fail as those do; at 20% or more, or at half the
-/// better imitator's success or more, the homes are too easy for the
-/// comparison; in between, some episodes are solved without search.
+/// and the random walker, beside the explorer's, which searches) say the
+/// homes need search. The paper's blind agent scores 0.0% and its random
+/// one 0.4%: under 2% the baselines fail as those do; at 20% or more, or
+/// at a quarter of the explorer's success or more, the homes are too easy
+/// for the comparison; in between, some episodes are solved without
+/// search.
 ///
 /// ```
 /// use homeseek_experiment::baselines_verdict;
-/// assert!(baselines_verdict(0.0, 0.01, 0.3).contains("fail as the paper's do"));
-/// assert!(baselines_verdict(0.0, 0.075, 0.0).contains("without search"));
-/// assert!(baselines_verdict(0.0, 0.2, 0.5).contains("too easy"));
-/// assert!(baselines_verdict(0.1, 0.0, 0.15).contains("too easy"));
+/// assert!(baselines_verdict(0.0, 0.01, 0.9).contains("fail as the paper's do"));
+/// assert!(baselines_verdict(0.0, 0.08, 0.66).contains("without search"));
+/// assert!(baselines_verdict(0.0, 0.2, 0.9).contains("too easy"));
+/// assert!(baselines_verdict(0.1, 0.0, 0.3).contains("too easy"));
 /// ```
-pub fn baselines_verdict(blind: f64, walker: f64, best_imitator: f64) -> String {
+pub fn baselines_verdict(blind: f64, walker: f64, explorer: f64) -> String {
     let best = blind.max(walker);
     let scores = format!(
         "the blind imitator succeeds in {:.1}% and the random walker in {:.1}% (the paper's blind and random agents: 0.0% and 0.4%)",
@@ -259,7 +259,7 @@ pub fn baselines_verdict(blind: f64, walker: f64, best_imitator: f64) -> String 
     );
     if best < 0.02 {
         format!("The difficulty baselines fail as the paper's do: {scores}.\n\n")
-    } else if best >= 0.2 || (best_imitator > 0.0 && best >= 0.5 * best_imitator) {
+    } else if best >= 0.2 || best >= 0.25 * explorer {
         format!(
             "The difficulty baselines do well: {scores}. These homes are too easy: success here needs little search, \
              so the comparison above says little about learning to search.\n\n"

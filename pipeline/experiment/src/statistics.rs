@@ -17,6 +17,12 @@ use crate::error::{ExperimentError, Result};
 /// ends move by well under a percentage point from one seed to another).
 pub const BOOTSTRAP_RESAMPLES: usize = 10_000;
 
+/// The fewest homes whose bootstrap interval may decide a verdict: with
+/// fewer clusters the percentile interval is too narrow to trust (it can
+/// exclude 0 on a handful of episodes), so the verdict is that the run
+/// cannot tell.
+pub const MIN_HOMES: usize = 10;
+
 /// The seed of the bootstrap's resampling (fixed: a run's statistics are
 /// deterministic).
 pub const BOOTSTRAP_SEED: u64 = 0x5eed_b007;
@@ -49,7 +55,8 @@ pub enum Verdict {
     Holds,
     /// The whole interval lies below 0: IL on shortest paths is better.
     Contradicted,
-    /// The interval holds 0: these episodes cannot tell.
+    /// The interval holds 0, or there are fewer than [`MIN_HOMES`] homes:
+    /// these episodes cannot tell.
     CannotTell,
 }
 
@@ -89,13 +96,17 @@ impl PairedComparison {
     /// ```
     /// use homeseek_experiment::{PairedComparison, Verdict};
     ///
-    /// let homes = ["a", "a", "b", "b", "c", "c"];
-    /// let explorer = vec![1.0, 1.0, 1.0, 0.0, 1.0, 1.0];
-    /// let shortest = vec![0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    /// // Ten homes of two episodes: IL on the explorer wins 12 of 20, loses 1.
+    /// let homes: Vec<String> = (0..20).map(|i| format!("home {}", i / 2)).collect();
+    /// let explorer: Vec<f64> = (0..20).map(|i| if i % 5 == 4 { 0.0 } else { 1.0 }).collect();
+    /// let shortest: Vec<f64> = (0..20).map(|i| if i % 4 == 0 { 1.0 } else { 0.0 }).collect();
     /// let c = PairedComparison::of(&homes, &[(0, explorer, shortest)], 0.95, 2000, 1)?;
-    /// assert!((c.difference - 4.0 / 6.0).abs() < 1e-12);
-    /// assert_eq!(c.seeds[0].explorer_only, 4);
+    /// assert!((c.difference - 11.0 / 20.0).abs() < 1e-12);
+    /// assert_eq!(c.seeds[0].explorer_only, 12);
     /// assert_eq!(c.verdict, Verdict::Holds);
+    /// // Three homes cannot decide, whatever the interval says.
+    /// let few = PairedComparison::of(&homes[..6], &[(0, vec![1.0; 6], vec![0.0; 6])], 0.95, 2000, 1)?;
+    /// assert_eq!(few.verdict, Verdict::CannotTell);
     /// # Ok::<(), homeseek_experiment::ExperimentError>(())
     /// ```
     pub fn of<S: AsRef<str>>(
@@ -161,7 +172,9 @@ impl PairedComparison {
         }
         let difference = mean_diff.iter().sum::<f64>() / n as f64;
         let interval = bootstrap_interval(&clusters, level, resamples, rng_seed);
-        let verdict = if interval[0] > 0.0 {
+        let verdict = if clusters.len() < MIN_HOMES {
+            Verdict::CannotTell
+        } else if interval[0] > 0.0 {
             Verdict::Holds
         } else if interval[1] < 0.0 {
             Verdict::Contradicted
@@ -432,7 +445,7 @@ mod tests {
 
     #[test]
     fn a_clear_loss_is_a_contradiction() {
-        let homes: Vec<String> = (0..20).map(|i| format!("h{}", i / 5)).collect();
+        let homes: Vec<String> = (0..20).map(|i| format!("h{}", i / 2)).collect();
         let c = PairedComparison::of(&homes, &[(0, vec![0.0; 20], vec![1.0; 20])], 0.95, 500, 2)
             .unwrap();
         assert_eq!(c.verdict, Verdict::Contradicted);
