@@ -38,6 +38,9 @@ pub enum PresetArg {
     /// that need search, three seeds, greedy and sampled evaluation, the
     /// paired statistics (under half an hour on two cores).
     Pilot,
+    /// The pilot's protocol and model on 3.3 times its demonstrations and
+    /// 3 times its unseen episodes (about an hour on two cores).
+    Paper,
 }
 
 impl From<PresetArg> for Preset {
@@ -48,6 +51,7 @@ impl From<PresetArg> for Preset {
             PresetArg::Medium => Preset::Medium,
             PresetArg::Full => Preset::Full,
             PresetArg::Pilot => Preset::Pilot,
+            PresetArg::Paper => Preset::Paper,
         }
     }
 }
@@ -311,7 +315,7 @@ pub fn run(a: RunArgs) -> Result<()> {
                 TaskArg::Pickplace => Task::PickPlace,
             };
             ExperimentConfig::preset_for(task, a.preset.into()).with_context(|| {
-                "Pick-and-Place has the presets tiny, quick and full (no medium or pilot)"
+                "Pick-and-Place has the presets tiny, quick and full (no medium, pilot or paper)"
                     .to_string()
             })?
         }

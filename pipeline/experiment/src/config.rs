@@ -215,16 +215,21 @@ pub enum Preset {
     /// BPTT over 128 steps with a decayed learning rate, the paired
     /// statistics (under half an hour on two cores).
     Pilot,
+    /// The pilot's protocol and model on 3.3 times its demonstrations and
+    /// 3 times its unseen episodes (10 unseen homes, enough for the
+    /// bootstrap to decide).
+    Paper,
 }
 
 impl Preset {
     /// Every preset, smallest first.
-    pub const ALL: [Preset; 5] = [
+    pub const ALL: [Preset; 6] = [
         Preset::Tiny,
         Preset::Quick,
         Preset::Medium,
         Preset::Full,
         Preset::Pilot,
+        Preset::Paper,
     ];
 
     /// The preset's TOML text.
@@ -235,6 +240,7 @@ impl Preset {
             Preset::Medium => include_str!("../presets/medium.toml"),
             Preset::Full => include_str!("../presets/full.toml"),
             Preset::Pilot => include_str!("../presets/pilot.toml"),
+            Preset::Paper => include_str!("../presets/paper.toml"),
         }
     }
 
@@ -247,7 +253,7 @@ impl Preset {
                 Some(include_str!("../presets/pickplace_quick.toml"))
             }
             (Task::PickPlace, Preset::Full) => Some(include_str!("../presets/pickplace_full.toml")),
-            (Task::PickPlace, Preset::Medium | Preset::Pilot) => None,
+            (Task::PickPlace, Preset::Medium | Preset::Pilot | Preset::Paper) => None,
         }
     }
 }
