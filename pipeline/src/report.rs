@@ -12,8 +12,9 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use homeseek_experiment::{
-    ACTION_NAMES, Method, PickPlaceRunMetrics, RunMetrics, action_row, demonstrations_table,
-    finding_text, pickplace_table_text, selection_rows, wilson_interval,
+    ACTION_NAMES, Method, PickPlaceRunMetrics, RunMetrics, action_row, baselines_text,
+    demonstrations_table, difficulty_section, finding_text, pickplace_table_text, selection_rows,
+    statistics_section, wilson_interval,
 };
 
 use crate::figures::{BarSeries, Bars, LineSeries, Lines, colour};
@@ -60,10 +61,31 @@ pub fn report(a: ReportArgs) -> Result<()> {
                 t.sight_coverage, t.exhaustive_search, t.goal_room_time, t.peeks, t.panoramic_turns, t.beeline
             ));
         }
+        if let Some(b) = &m.baselines {
+            for (label, t) in [
+                ("blind imitator (baseline)", &b.blind_imitator),
+                ("random walker (baseline)", &b.random_walker),
+            ] {
+                md.push_str(&format!(
+                    "| {label} | {} | {:.1}% | {:.3} | {:.3} | {:.1} | {:.2} | {:.3} | {:.2} | {:.1} | {:.2} | {:.2} | {:.2} |\n",
+                    t.episodes, 100.0 * t.success, t.spl, t.soft_spl, t.steps, t.occupancy_coverage,
+                    t.sight_coverage, t.exhaustive_search, t.goal_room_time, t.peeks, t.panoramic_turns, t.beeline
+                ));
+            }
+        }
         md.push_str(&format!(
-            "\n{}\n",
-            finding_text(&table.il_explorer, &table.il_shortest_path)
+            "\n{}\n\n{}",
+            finding_text(&table.il_explorer, &table.il_shortest_path),
+            baselines_text(&m)
         ));
+        // The paired statistics and the episodes' difficulty, as the run's
+        // own report has them (absent from runs written before them).
+        md.push_str(
+            &statistics_section(&m)
+                .replace("\n## ", "\n### ")
+                .replacen("## ", "### ", 1),
+        );
+        md.push_str(&difficulty_section(&m).replacen("## ", "### ", 1));
         // Success and SPL bars, success with its 95% interval.
         let bars = a.out.join(format!("{r}_{name}_success_spl.png"));
         success_spl_bars(
