@@ -6,11 +6,12 @@
 use std::collections::BTreeSet;
 
 use homeseek_geometry::math::Point3;
-use homeseek_render::{Camera, Rasterizer};
+use homeseek_render::Rasterizer;
 use serde::{Deserialize, Serialize};
 
-use crate::env::Env;
+use crate::env::{AgentPose, Env};
 use crate::error::TaskError;
+use crate::objectnav::explorer::spot_goal;
 use crate::objectnav::{Explorer, ObjectNavEnv, ObjectNavEpisode};
 
 /// An episode's difficulty measures.
@@ -83,29 +84,16 @@ impl Difficulty {
 
         // A full turn on the spot, one camera per heading.
         let raster = Rasterizer::new(&ctx.scene.mesh);
-        let s = &config.sensor;
         let turn = config.turn_deg.to_radians();
         let headings = ((core::f32::consts::TAU / turn).round() as usize).max(1);
+        let sight = sighting.sighting();
         let mut visible_from_start = false;
         for k in 0..headings {
-            let yaw = start.yaw + k as f32 * turn;
-            let cam = Camera::from_agent(
-                sighting.spot_size[0],
-                sighting.spot_size[1],
-                s.hfov_deg,
-                s.camera_base(&start),
-                yaw,
-                start.tilt,
-                s.sensor_height,
-            )?;
-            let frame = raster.render(&cam);
-            let mut counts = std::collections::BTreeMap::<u32, usize>::new();
-            for (id, d) in frame.semantic.iter().zip(&frame.depth) {
-                if goal_ids.contains(id) && *d > 0.0 && *d <= sighting.spot_range {
-                    *counts.entry(*id).or_default() += 1;
-                }
-            }
-            if counts.values().any(|n| *n >= sighting.spot_pixels) {
+            let pose = AgentPose {
+                yaw: start.yaw + k as f32 * turn,
+                ..start
+            };
+            if spot_goal(&raster, &config, &pose, &sight, &goal_ids)?.is_some() {
                 visible_from_start = true;
                 break;
             }

@@ -92,7 +92,59 @@ impl Walk<'_, '_> {
     }
 }
 
+/// How a scripted searcher recognises a goal: its semantic camera's size,
+/// the goal pixels needed and the farthest it recognises one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Sighting {
+    pub(crate) size: [u32; 2],
+    pub(crate) pixels: usize,
+    pub(crate) range: f32,
+}
+
+/// The goal instance a semantic camera at `pose` shows best (the most
+/// pixels within range, at least `pixels` of them; ties to the lower id),
+/// or `None`.
+pub(crate) fn spot_goal(
+    raster: &Rasterizer<'_>,
+    config: &crate::env::TaskConfig,
+    pose: &crate::env::AgentPose,
+    sighting: &Sighting,
+    goal_ids: &BTreeSet<u32>,
+) -> Result<Option<u32>, TaskError> {
+    let s = &config.sensor;
+    let cam = Camera::from_agent(
+        sighting.size[0],
+        sighting.size[1],
+        s.hfov_deg,
+        s.camera_base(pose),
+        pose.yaw,
+        pose.tilt,
+        s.sensor_height,
+    )?;
+    let frame = raster.render(&cam);
+    let mut counts: std::collections::BTreeMap<u32, usize> = Default::default();
+    for (id, d) in frame.semantic.iter().zip(&frame.depth) {
+        if goal_ids.contains(id) && *d > 0.0 && *d <= sighting.range {
+            *counts.entry(*id).or_default() += 1;
+        }
+    }
+    Ok(counts
+        .into_iter()
+        .filter(|(_, n)| *n >= sighting.pixels)
+        .max_by_key(|(id, n)| (*n, u32::MAX - id))
+        .map(|(id, _)| id))
+}
+
 impl Explorer {
+    /// How it recognises a goal.
+    pub(crate) fn sighting(&self) -> Sighting {
+        Sighting {
+            size: self.spot_size,
+            pixels: self.spot_pixels,
+            range: self.spot_range,
+        }
+    }
+
     /// Runs one episode and returns it with its `reference_replay` and measures.
     pub fn demonstrate(
         &self,
@@ -133,30 +185,10 @@ impl Explorer {
             last: None,
         };
         let mut looked: BTreeSet<Option<u32>> = BTreeSet::new();
+        let sighting = self.sighting();
         let spot = |walk: &Walk<'_, '_>| -> Result<Option<u32>, TaskError> {
             let pose = walk.env.pose().expect("running");
-            let s = &config.sensor;
-            let cam = Camera::from_agent(
-                self.spot_size[0],
-                self.spot_size[1],
-                s.hfov_deg,
-                s.camera_base(&pose),
-                pose.yaw,
-                pose.tilt,
-                s.sensor_height,
-            )?;
-            let frame = raster.render(&cam);
-            let mut counts: std::collections::BTreeMap<u32, usize> = Default::default();
-            for (id, d) in frame.semantic.iter().zip(&frame.depth) {
-                if goal_ids.contains(id) && *d > 0.0 && *d <= self.spot_range {
-                    *counts.entry(*id).or_default() += 1;
-                }
-            }
-            Ok(counts
-                .into_iter()
-                .filter(|(_, n)| *n >= self.spot_pixels)
-                .max_by_key(|(id, n)| (*n, u32::MAX - id))
-                .map(|(id, _)| id))
+            spot_goal(&raster, &config, &pose, &sighting, &goal_ids)
         };
         // One action, then update the fog of war and look for the goal; true
         // when the episode ended or the goal came into view.

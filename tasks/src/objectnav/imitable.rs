@@ -20,12 +20,13 @@ use std::collections::{BTreeSet, BinaryHeap};
 
 use homeseek_geometry::RoomCategory;
 use homeseek_geometry::math::Point3;
-use homeseek_render::{Camera, Rasterizer};
+use homeseek_render::Rasterizer;
 
 use crate::action::Action;
 use crate::behavior::TopDownMap;
 use crate::env::{AgentPose, Env};
 use crate::error::TaskError;
+use crate::objectnav::explorer::{Sighting, spot_goal};
 use crate::objectnav::{Demonstration, ObjectNavEnv, ObjectNavEpisode, room_prior};
 use crate::schema::ReplayStep;
 
@@ -360,30 +361,12 @@ impl ImitableExplorer {
             known.reveal(&pose.position, pose.yaw, fov, self.view_range);
         };
         look(&mut known, &start);
-        let spot = |pose: &AgentPose| -> Result<Option<u32>, TaskError> {
-            let s = &config.sensor;
-            let cam = Camera::from_agent(
-                self.spot_size[0],
-                self.spot_size[1],
-                s.hfov_deg,
-                s.camera_base(pose),
-                pose.yaw,
-                pose.tilt,
-                s.sensor_height,
-            )?;
-            let frame = raster.render(&cam);
-            let mut counts = std::collections::BTreeMap::<u32, usize>::new();
-            for (id, d) in frame.semantic.iter().zip(&frame.depth) {
-                if goal_ids.contains(id) && *d > 0.0 && *d <= self.spot_range {
-                    *counts.entry(*id).or_default() += 1;
-                }
-            }
-            Ok(counts
-                .into_iter()
-                .filter(|(_, n)| *n >= self.spot_pixels)
-                .max_by_key(|(id, n)| (*n, u32::MAX - id))
-                .map(|(id, _)| id))
+        let sighting = Sighting {
+            size: self.spot_size,
+            pixels: self.spot_pixels,
+            range: self.spot_range,
         };
+        let spot = |pose: &AgentPose| spot_goal(&raster, &config, pose, &sighting, &goal_ids);
         // One action, then look; Some(goal) once a goal is in sight.
         let act = |walk: &mut Walk<'_, '_>,
                    known: &mut KnownMap<'_>,
