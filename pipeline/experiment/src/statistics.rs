@@ -201,7 +201,7 @@ impl PairedComparison {
     ///
     /// let c = PairedComparison::of(&["a", "b"], &[(7, vec![1.0, 0.0], vec![0.0, 1.0])], 0.95, 100, 1)?;
     /// let s = c.text();
-    /// assert!(s.contains("cannot tell"), "{s}");
+    /// assert!(s.contains("cannot tell") && s.contains("too few homes"), "{s}");
     /// assert!(s.contains("seed 7: 1 vs 1 discordant episodes, p = 1.000"), "{s}");
     /// # Ok::<(), homeseek_experiment::ExperimentError>(())
     /// ```
@@ -213,6 +213,9 @@ impl PairedComparison {
             }
             Verdict::Contradicted => {
                 "the paper's finding fails here: IL on shortest paths beats IL on explorer demonstrations"
+            }
+            Verdict::CannotTell if self.homes < MIN_HOMES => {
+                "too few homes for the bootstrap to decide (under 10), so these episodes cannot tell whether the paper's finding holds"
             }
             Verdict::CannotTell => {
                 "these episodes cannot tell whether the paper's finding holds: the interval includes no difference"
