@@ -22,6 +22,20 @@ fn record(env: &ObjectNavEnv<'_>, action: Action) -> ReplayStep {
     env.record(action).expect("running")
 }
 
+/// Takes `action` and appends its replay step (the state after it, with
+/// the collision) to `replay`: how every ObjectNav demonstrator records.
+pub(crate) fn step_recorded(
+    env: &mut ObjectNavEnv<'_>,
+    action: Action,
+    replay: &mut Vec<ReplayStep>,
+) -> Result<crate::objectnav::StepResult, TaskError> {
+    let result = env.step(action)?;
+    let mut step = record(env, action);
+    step.collision = Some(result.collided);
+    replay.push(step);
+    Ok(result)
+}
+
 /// The ObjectNav shortest-path demonstrator: the greedy geodesic follower
 /// toward the nearest view point with ObjectNav's 0.1 m goal radius, so it
 /// says STOP only where STOP succeeds (Habitat's stored shortest paths stop
@@ -51,10 +65,7 @@ pub fn shortest_path_demo(
             FollowerAction::TurnLeft => Action::TurnLeft,
             FollowerAction::TurnRight => Action::TurnRight,
         };
-        let result = env.step(action)?;
-        let mut step = record(env, action);
-        step.collision = Some(result.collided);
-        replay.push(step);
+        let result = step_recorded(env, action, &mut replay)?;
         if result.done {
             let mut episode = episode.clone();
             episode.reference_replay = Some(replay);

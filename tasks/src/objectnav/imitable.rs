@@ -26,6 +26,7 @@ use crate::action::Action;
 use crate::behavior::TopDownMap;
 use crate::env::{AgentPose, Env};
 use crate::error::TaskError;
+use crate::objectnav::demo::step_recorded;
 use crate::objectnav::explorer::{Sighting, spot_goal};
 use crate::objectnav::{Demonstration, ObjectNavEnv, ObjectNavEpisode, room_prior};
 use crate::schema::ReplayStep;
@@ -640,10 +641,7 @@ impl Walk<'_, '_> {
     }
 
     fn act(&mut self, a: Action) -> Result<(), TaskError> {
-        let r = self.env.step(a)?;
-        let mut step = self.env.record(a).expect("running");
-        step.collision = Some(r.collided);
-        self.replay.push(step);
+        let r = step_recorded(self.env, a, &mut self.replay)?;
         self.done = r.done;
         self.collided = r.collided;
         Ok(())

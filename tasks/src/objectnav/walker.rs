@@ -10,6 +10,7 @@ use rand_core::Rng;
 use crate::action::Action;
 use crate::env::{Env, Observations};
 use crate::error::TaskError;
+use crate::objectnav::demo::step_recorded;
 use crate::objectnav::{Demonstration, ObjectNavEnv, ObjectNavEpisode};
 
 /// The random walker's settings.
@@ -111,10 +112,7 @@ impl RandomWalker {
                     }
                 }
             };
-            let result = env.step(action)?;
-            let mut step = env.record(action).expect("running");
-            step.collision = Some(result.collided);
-            replay.push(step);
+            let result = step_recorded(env, action, &mut replay)?;
             collided = result.collided;
             if result.done {
                 let mut episode = episode.clone();
