@@ -323,24 +323,62 @@ pub(crate) fn scene_stem(file: &Path) -> String {
     name.strip_suffix(".json.gz").unwrap_or(&name).to_string()
 }
 
-/// Reads a split: the split file, and each content file (sorted), or the
-/// split file's own episodes when it has no content folder.
+/// A task's episode dataset as a split holds it.
+pub(crate) trait SplitDataset: Clone + Sized {
+    /// Parses one file; errors name `what`.
+    fn parse(bytes: &[u8], what: &str) -> Result<Self>;
+    /// Its episodes.
+    fn len(&self) -> usize;
+    /// Whether it holds no episodes.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+impl SplitDataset for ObjectNavDataset {
+    fn parse(bytes: &[u8], what: &str) -> Result<Self> {
+        Ok(ObjectNavDataset::from_json_gz(bytes, what)?)
+    }
+    fn len(&self) -> usize {
+        self.episodes.len()
+    }
+}
+
+impl SplitDataset for PickPlaceDataset {
+    fn parse(bytes: &[u8], what: &str) -> Result<Self> {
+        Ok(PickPlaceDataset::from_json_gz(bytes, what)?)
+    }
+    fn len(&self) -> usize {
+        self.episodes.len()
+    }
+}
+
+/// Reads an ObjectNav split (see [`read_split_of`]).
 pub(crate) fn read_split(
     root: &Path,
     split: &str,
 ) -> Result<(ObjectNavDataset, Vec<(PathBuf, ObjectNavDataset)>)> {
+    read_split_of(root, split)
+}
+
+/// Reads a split: the split file, and each content file (sorted), or the
+/// split file's own episodes when it has no content folder.
+pub(crate) fn read_split_of<D: SplitDataset>(
+    root: &Path,
+    split: &str,
+) -> Result<(D, Vec<(PathBuf, D)>)> {
     let layout = DatasetLayout::new(root);
     let split_file = layout.split_file(split);
     let bytes = read_dataset_file(&split_file).context("reading the split file")?;
-    let header = ObjectNavDataset::from_json_gz(&bytes, &split_file.display().to_string())?;
+    let header = D::parse(&bytes, &split_file.display().to_string())?;
     let mut parts = Vec::new();
     if layout.content_dir(split).is_dir() {
         for f in layout.content_files(split)? {
             let bytes = read_dataset_file(&f)?;
-            let d = ObjectNavDataset::from_json_gz(&bytes, &f.display().to_string())?;
+            let d = D::parse(&bytes, &f.display().to_string())?;
             parts.push((f, d));
         }
-    } else if !header.episodes.is_empty() {
+    } else if !header.is_empty() {
         parts.push((split_file.clone(), header.clone()));
     }
     Ok((header, parts))
@@ -461,18 +499,7 @@ pub(crate) fn episode_scene(
 }
 
 fn pickplace_demos(a: &DemoArgs, root: &Path, out_root: &Path) -> Result<()> {
-    let layout = DatasetLayout::new(root);
-    let split_file = layout.split_file(&a.split);
-    let header_bytes = read_dataset_file(&split_file).context("reading the split file")?;
-    let header = PickPlaceDataset::from_json_gz(&header_bytes, &split_file.display().to_string())?;
-    let mut parts = Vec::new();
-    for f in layout.content_files(&a.split)? {
-        let bytes = read_dataset_file(&f)?;
-        parts.push((
-            f.clone(),
-            PickPlaceDataset::from_json_gz(&bytes, &f.display().to_string())?,
-        ));
-    }
+    let (header, parts) = read_split_of::<PickPlaceDataset>(root, &a.split)?;
     let total: usize = parts.iter().map(|p| p.1.episodes.len()).sum();
     if total == 0 {
         bail!(

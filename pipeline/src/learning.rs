@@ -7,18 +7,26 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use homeseek_experiment::{
     ARTEFACT_SCHEMA, Aggregate, BehaviourCloning, EpochRecord, EvalEpisode, EvalMetrics,
-    TrainMetrics, demo_trajectory, evaluate_policy,
+    PickPlaceEvalMetrics, Task, TrainMetrics, demo_trajectory, evaluate_pickplace_policy,
+    evaluate_policy, pickplace_demo_trajectory,
 };
-use homeseek_learn::{Checkpoint, PolicyConfig, Trainer, TrainerConfig};
-use homeseek_tasks::{ObjectNavEnv, SceneContext, TaskConfig};
+use homeseek_learn::{Checkpoint, Policy, PolicyConfig, Trainer, TrainerConfig, Trajectory};
+use homeseek_tasks::{
+    Action, Env, ObjectNavEnv, PickPlaceDataset, PickPlaceEnv, ReplayStep, SceneContext,
+    TaskConfig, TaskKind,
+};
 use serde::{Deserialize, Serialize};
 
-use crate::episodes::{bar, episode_scene, read_split};
+use crate::episodes::{SplitDataset, bar, episode_scene, read_split, read_split_of, scene_stem};
 use crate::layout::write;
 
 /// A training job (TOML).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct TrainConfig {
+    /// The task the demonstrations are of: `"objectnav"` (the default) or
+    /// `"pickplace"`.
+    #[serde(default, skip_serializing_if = "Task::is_objectnav")]
+    pub task: Task,
     /// Demonstration dataset root (`{split}/{split}.json.gz` + `content/`).
     pub demos: PathBuf,
     /// Its split.
@@ -75,31 +83,60 @@ pub struct EvalArgs {
     json: bool,
 }
 
-fn task_config(policy: &PolicyConfig) -> TaskConfig {
+/// The task a policy of `actions` outputs plays: ObjectNav has 6 actions,
+/// Pick-and-Place 9.
+fn task_of(actions: usize, what: &str) -> Result<Task> {
+    if actions == TaskKind::ObjectNav.actions().len() {
+        Ok(Task::ObjectNav)
+    } else if actions == TaskKind::PickPlace.actions().len() {
+        Ok(Task::PickPlace)
+    } else {
+        bail!(
+            "{what}: a policy of {actions} actions; ObjectNav has {} and Pick-and-Place {}",
+            TaskKind::ObjectNav.actions().len(),
+            TaskKind::PickPlace.actions().len()
+        )
+    }
+}
+
+/// The task's sensors at the policy's resolution, as the policy sees them.
+fn task_config(task: Task, policy: &PolicyConfig) -> TaskConfig {
     let [h, w] = policy.image_size;
-    let mut t = TaskConfig::objectnav().with_resolution(w as u32, h as u32);
+    let base = match task {
+        Task::ObjectNav => TaskConfig::objectnav(),
+        Task::PickPlace => TaskConfig::pickplace(),
+    };
+    let mut t = base.with_resolution(w as u32, h as u32);
     t.sensor.rgb = policy.rgb;
     t.sensor.depth = policy.depth;
     t.sensor.semantic = policy.semantic_mask;
     t
 }
 
+/// The same task without sensors: enough to step and record a rollout.
+fn blind(tc: &TaskConfig) -> TaskConfig {
+    let mut blind = tc.clone();
+    blind.sensor.rgb = false;
+    blind.sensor.depth = false;
+    blind.sensor.semantic = false;
+    blind
+}
+
 /// The `reference_replay` of a rollout: its actions stepped again through a
-/// blind env (the same steps bit for bit, the measures aside), the start
-/// state first, as a demonstration records it.
-fn trajectory(
-    env: &mut ObjectNavEnv<'_>,
-    episode: &homeseek_tasks::ObjectNavEpisode,
+/// blind env (the same steps bit for bit, physics included, the measures
+/// aside), the start state first, as a demonstration records it.
+fn trajectory<E: Env>(
+    env: &mut E,
+    episode: &E::Episode,
     actions: &[u32],
-) -> Result<Vec<homeseek_tasks::ReplayStep>> {
-    use homeseek_tasks::{Action, Env};
+) -> Result<Vec<ReplayStep>> {
     env.reset(episode)?;
+    let kind = env.config().kind;
     let mut steps = vec![env.record(Action::Stop).context("a running episode")?];
     for &id in actions {
-        let r = env.step_id(id)?;
-        let action = homeseek_tasks::TaskKind::ObjectNav.action(id)?;
-        steps.push(env.record(action).context("a running episode")?);
-        if r.done {
+        env.step_id(id)?;
+        steps.push(env.record(kind.action(id)?).context("a running episode")?);
+        if env.done() {
             break;
         }
     }
@@ -118,32 +155,23 @@ pub fn load_checkpoint(dir: &Path) -> Result<Checkpoint> {
     })
 }
 
-pub fn train(a: TrainArgs) -> Result<()> {
-    let what = a.config.display().to_string();
-    let text = std::fs::read_to_string(&a.config).with_context(|| format!("reading {what}"))?;
-    let c: TrainConfig =
-        toml::from_str(&text).with_context(|| format!("{what}: not a valid training config"))?;
-    c.policy
-        .validate()
-        .with_context(|| format!("{what}: policy"))?;
-    if c.policy.actions != 6 {
-        bail!(
-            "{what}: ObjectNav policies have 6 actions, the config says {}",
-            c.policy.actions
-        );
-    }
+/// Reads a demonstration split and renders every demonstration's
+/// observations by replaying it: ObjectNav.
+fn objectnav_demos(
+    c: &TrainConfig,
+    tc: &TaskConfig,
+    json: bool,
+) -> Result<Vec<(Trajectory, Vec<u32>)>> {
     let (_, parts) = read_split(&c.demos, &c.split)?;
-    let tc = task_config(&c.policy);
+    let progress = bar(episode_count(&parts), "demonstrations rendered", json);
     let mut demos = Vec::new();
-    let total: usize = parts.iter().map(|p| p.1.episodes.len()).sum();
-    let progress = bar(total as u64, "demonstrations rendered", a.json);
     for (file, mut d) in parts {
         d.resolve_goals()?;
         let Some(first) = d.episodes.first() else {
             continue;
         };
         let scene = episode_scene(&c.scenes, &first.episode_id, &first.scene_id)?;
-        let ctx = SceneContext::new(scene, &tc)?;
+        let ctx = SceneContext::new(scene, tc)?;
         let mut env = ObjectNavEnv::new(&ctx, tc.clone())?;
         for e in &d.episodes {
             demos.push(
@@ -154,6 +182,76 @@ pub fn train(a: TrainArgs) -> Result<()> {
         }
     }
     progress.finish_and_clear();
+    Ok(demos)
+}
+
+/// [`objectnav_demos`] for Pick-and-Place: physics replayed with every
+/// demonstration, the instruction beside each step.
+fn pickplace_demos(
+    c: &TrainConfig,
+    tc: &TaskConfig,
+    json: bool,
+) -> Result<Vec<(Trajectory, Vec<u32>)>> {
+    let (_, parts) = read_split_of::<PickPlaceDataset>(&c.demos, &c.split)?;
+    let progress = bar(episode_count(&parts), "demonstrations rendered", json);
+    let mut demos = Vec::new();
+    for (file, d) in parts {
+        let Some(first) = d.episodes.first() else {
+            continue;
+        };
+        let scene = episode_scene(&c.scenes, &first.episode_id, &first.scene_id)?;
+        let ctx = SceneContext::new(scene, tc)?;
+        let mut env = PickPlaceEnv::new(&ctx, tc.clone())?;
+        for e in &d.episodes {
+            demos.push(
+                pickplace_demo_trajectory(&mut env, e, &c.policy)
+                    .with_context(|| format!("{}: episode {}", file.display(), e.episode_id))?,
+            );
+            progress.inc(1);
+        }
+    }
+    progress.finish_and_clear();
+    Ok(demos)
+}
+
+/// Episodes over a split's files.
+fn episode_count<D: SplitDataset>(parts: &[(PathBuf, D)]) -> u64 {
+    parts.iter().map(|p| p.1.len() as u64).sum()
+}
+
+pub fn train(a: TrainArgs) -> Result<()> {
+    let what = a.config.display().to_string();
+    let text = std::fs::read_to_string(&a.config).with_context(|| format!("reading {what}"))?;
+    let mut c: TrainConfig =
+        toml::from_str(&text).with_context(|| format!("{what}: not a valid training config"))?;
+    if c.task == Task::PickPlace {
+        // The instruction's words index the task's fixed vocabulary.
+        let words = homeseek_tasks::instruction_vocabulary().len();
+        match c.policy.instruction_vocab {
+            0 => c.policy.instruction_vocab = words,
+            n if n == words => {}
+            n => bail!(
+                "{what}: policy.instruction_vocab is {n}; Pick-and-Place instructions have {words} words (0 fills it in)"
+            ),
+        }
+    }
+    c.policy
+        .validate()
+        .with_context(|| format!("{what}: policy"))?;
+    if task_of(c.policy.actions, &format!("{what}: policy"))? != c.task {
+        bail!(
+            "{what}: the demonstrations are {} and the policy has {} actions (ObjectNav {}, Pick-and-Place {}); set `task` or `policy.actions` to match",
+            c.task.label(),
+            c.policy.actions,
+            TaskKind::ObjectNav.actions().len(),
+            TaskKind::PickPlace.actions().len()
+        );
+    }
+    let tc = task_config(c.task, &c.policy);
+    let demos = match c.task {
+        Task::ObjectNav => objectnav_demos(&c, &tc, a.json)?,
+        Task::PickPlace => pickplace_demos(&c, &tc, a.json)?,
+    };
     if demos.is_empty() {
         bail!(
             "{}: no demonstrations in split {:?}",
@@ -212,13 +310,16 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     let ckpt = load_checkpoint(&a.checkpoint)?;
     let policy = Trainer::load_policy(&ckpt)
         .with_context(|| format!("loading the checkpoint in {}", a.checkpoint.display()))?;
-    if policy.config().instruction_vocab > 0 {
-        bail!(
-            "{}: a Pick-and-Place policy; eval runs ObjectNav",
-            a.checkpoint.display()
-        );
+    let task = task_of(policy.config().actions, &a.checkpoint.display().to_string())?;
+    let tc = task_config(task, policy.config());
+    match task {
+        Task::ObjectNav => eval_objectnav(&a, &policy, &tc),
+        Task::PickPlace => eval_pickplace(&a, &policy, &tc),
     }
-    let tc = task_config(policy.config());
+}
+
+/// `homeseek eval` of an ObjectNav checkpoint.
+fn eval_objectnav(a: &EvalArgs, policy: &Policy<f32>, tc: &TaskConfig) -> Result<()> {
     let (header, parts) = read_split(&a.episodes, &a.split)?;
     let total: usize = parts.iter().map(|p| p.1.episodes.len()).sum();
     if total == 0 {
@@ -242,17 +343,13 @@ pub fn eval(a: EvalArgs) -> Result<()> {
             continue;
         };
         let scene = episode_scene(&a.scenes, &first.episode_id, &first.scene_id)?;
-        let ctx = SceneContext::new(scene, &tc)?;
+        let ctx = SceneContext::new(scene, tc)?;
         let mut env = ObjectNavEnv::new(&ctx, tc.clone())?;
         // Each episode samples from its own stream, as in `homeseek run`,
         // so a run's checkpoint scores here what it scored there.
-        let rollouts = evaluate_policy(&mut env, &policy, &d.episodes, a.sample)?;
+        let rollouts = evaluate_policy(&mut env, policy, &d.episodes, a.sample)?;
         if let Some(out) = &traj {
-            let mut blind = tc.clone();
-            blind.sensor.rgb = false;
-            blind.sensor.depth = false;
-            blind.sensor.semantic = false;
-            let mut replayer = ObjectNavEnv::new(&ctx, blind)?;
+            let mut replayer = ObjectNavEnv::new(&ctx, blind(tc))?;
             let mut written = raw;
             for (e, (resolved, r)) in written
                 .episodes
@@ -302,6 +399,75 @@ pub fn eval(a: EvalArgs) -> Result<()> {
             agg.spl,
             agg.soft_spl,
             agg.steps
+        );
+    }
+    Ok(())
+}
+
+/// `homeseek eval` of a Pick-and-Place checkpoint: success, SPL and the
+/// task's phases.
+fn eval_pickplace(a: &EvalArgs, policy: &Policy<f32>, tc: &TaskConfig) -> Result<()> {
+    let (header, parts) = read_split_of::<PickPlaceDataset>(&a.episodes, &a.split)?;
+    let total = episode_count(&parts);
+    if total == 0 {
+        bail!(
+            "{}: no episodes in split {:?}",
+            a.episodes.display(),
+            a.split
+        );
+    }
+    let progress = bar(total, "episodes", a.json);
+    let traj = a
+        .trajectories
+        .as_ref()
+        .map(crate::layout::DatasetLayout::new);
+    let mut played = Vec::new();
+    for (file, d) in parts {
+        let Some(first) = d.episodes.first() else {
+            continue;
+        };
+        let scene = episode_scene(&a.scenes, &first.episode_id, &first.scene_id)?;
+        let ctx = SceneContext::new(scene, tc)?;
+        let mut env = PickPlaceEnv::new(&ctx, tc.clone())?;
+        let rollouts = evaluate_pickplace_policy(&mut env, policy, &d.episodes, a.sample)
+            .with_context(|| format!("evaluating {}", file.display()))?;
+        if let Some(out) = &traj {
+            let mut replayer = PickPlaceEnv::new(&ctx, blind(tc))?;
+            let mut written = d.clone();
+            for (e, r) in written.episodes.iter_mut().zip(&rollouts) {
+                let replay = trajectory(&mut replayer, e, &r.actions)?;
+                e.reference_replay = Some(replay);
+            }
+            out.write_content(&a.split, &scene_stem(&file), &written.to_json_gz())?;
+        }
+        progress.inc(d.episodes.len() as u64);
+        played.extend(d.episodes.into_iter().zip(rollouts));
+    }
+    progress.finish_and_clear();
+    if let Some(out) = &traj {
+        let mut h = header;
+        h.episodes.clear();
+        out.write_header(&a.split, &h.to_json_gz())?;
+    }
+    let pairs: Vec<_> = played.iter().map(|(e, r)| (e, r)).collect();
+    let out = PickPlaceEvalMetrics::of(&pairs);
+    if let Some(p) = &a.out {
+        write(p, out.to_json().as_bytes())?;
+    }
+    let agg = &out.aggregate;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(agg)?);
+    } else {
+        println!(
+            "{} pick-and-place episodes: success {:.1}%, SPL {:.3}, {:.1} steps; found {:.1}%, picked {:.1}%, at the receptacle {:.1}%, placed {:.1}%",
+            agg.episodes,
+            100.0 * agg.success,
+            agg.spl,
+            agg.steps,
+            100.0 * agg.found,
+            100.0 * agg.picked,
+            100.0 * agg.reached_receptacle,
+            100.0 * agg.placed
         );
     }
     Ok(())

@@ -414,6 +414,152 @@ fn train_then_eval_from_the_command_line() {
     assert!(!ok && err.contains("none"), "{err}");
 }
 
+/// Pick-and-Place through `train` and `eval`: shortest-path demonstrations
+/// trained on, the checkpoint evaluated with its phases, and its
+/// trajectories a dataset that replays with physics to the same steps.
+#[test]
+fn pickplace_train_then_eval_from_the_command_line() {
+    let dir = temp_dir("pickplace-train");
+    let s = dir.join("scenes");
+    let ds = dir.join("ds");
+    let demos = dir.join("demos");
+    let p = |x: &std::path::Path| x.to_str().unwrap().to_string();
+    let (ok, _, err) = homeseek(&["scene", "gen", "--seed", "3", "--out", &p(&s)]);
+    assert!(ok, "{err}");
+    let (ok, _, err) = homeseek(&[
+        "episodes",
+        "gen",
+        "--task",
+        "pickplace",
+        "--scenes",
+        &p(&s),
+        "--split",
+        "train",
+        "--count",
+        "3",
+        "--out",
+        &p(&ds),
+    ]);
+    assert!(ok, "{err}");
+    let (ok, out, err) = homeseek(&[
+        "demos",
+        "gen",
+        "--task",
+        "pickplace",
+        "--episodes",
+        &p(&ds),
+        "--split",
+        "train",
+        "--scenes",
+        &p(&s),
+        "--out",
+        &p(&demos),
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let made: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let written = made["episodes"].as_u64().unwrap()
+        - made["failed"].as_array().map_or(0, |f| f.len() as u64);
+    assert!(written >= 2, "{made}");
+    let preset = homeseek_experiment::Preset::Tiny
+        .text_for(homeseek_experiment::Task::PickPlace)
+        .unwrap();
+    let policy = preset.split("[policy]").nth(1).unwrap();
+    let config = format!(
+        "task = \"pickplace\"\ndemos = {:?}\nsplit = \"train\"\nscenes = {:?}\nout = {:?}\nepochs = 2\n\n[policy]{policy}",
+        p(&demos),
+        p(&s),
+        p(&dir.join("job"))
+    );
+    let cfg = dir.join("train.toml");
+    std::fs::write(&cfg, &config).unwrap();
+    let (ok, out, err) = homeseek(&["train", "--config", &p(&cfg), "--json"]);
+    assert!(ok, "{err}");
+    let summary: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(summary["trajectories"].as_u64(), Some(written));
+    assert_eq!(summary["epochs"].as_array().unwrap().len(), 2);
+    let ckpt = dir.join("job/checkpoints/policy");
+    let evald = dir.join("eval.json");
+    let trajectories = dir.join("trajectories");
+    let (ok, out, err) = homeseek(&[
+        "eval",
+        "--checkpoint",
+        &p(&ckpt),
+        "--episodes",
+        &p(&ds),
+        "--split",
+        "train",
+        "--scenes",
+        &p(&s),
+        "--sample",
+        "--out",
+        &p(&evald),
+        "--trajectories",
+        &p(&trajectories),
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let agg: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(agg["episodes"], 3);
+    for phase in ["success", "found", "picked", "reached_receptacle", "placed"] {
+        assert!((0.0..=1.0).contains(&agg[phase].as_f64().unwrap()), "{agg}");
+    }
+    let full = homeseek_experiment::PickPlaceEvalMetrics::from_json(
+        &std::fs::read_to_string(&evald).unwrap(),
+        "eval.json",
+    )
+    .unwrap();
+    assert_eq!(full.task, "pickplace");
+    assert_eq!(full.episodes.len(), 3);
+    for e in &full.episodes {
+        assert_eq!(e.actions.iter().sum::<u64>(), u64::from(e.steps), "{e:?}");
+    }
+    // The trajectories replay through the Env, physics and all, to the
+    // rollouts' steps.
+    let (ok, out, err) = homeseek(&[
+        "replay",
+        "--pickplace",
+        "--episodes",
+        &p(&trajectories),
+        "--split",
+        "train",
+        "--scenes",
+        &p(&s),
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let r: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(
+        (r["episodes"].as_u64(), r["diverged"].as_u64()),
+        (Some(3), Some(0)),
+        "{r}"
+    );
+    let replayed: Vec<u64> = r["replays"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["steps"].as_u64().unwrap())
+        .collect();
+    let steps: Vec<u64> = full.episodes.iter().map(|e| u64::from(e.steps)).collect();
+    assert_eq!(replayed, steps, "each trajectory has the rollout's steps");
+    // An ObjectNav policy on Pick-and-Place demonstrations: an error naming
+    // the config and both tasks' action counts.
+    std::fs::write(&cfg, config.replace("actions = 9", "actions = 6")).unwrap();
+    let (ok, _, err) = homeseek(&["train", "--config", &p(&cfg)]);
+    assert!(
+        !ok && err.contains("train.toml") && err.contains("Pick-and-Place"),
+        "{err}"
+    );
+    // A vocabulary of the wrong size: refused, naming the right one.
+    std::fs::write(
+        &cfg,
+        config.replace("instruction_vocab = 0", "instruction_vocab = 7"),
+    )
+    .unwrap();
+    let (ok, _, err) = homeseek(&["train", "--config", &p(&cfg)]);
+    assert!(!ok && err.contains("instruction_vocab is 7"), "{err}");
+}
+
 #[test]
 fn the_shipped_configs_parse() {
     for f in [
@@ -440,6 +586,14 @@ fn the_shipped_configs_parse() {
     .unwrap();
     let v: toml::Value = toml::from_str(&text).unwrap();
     assert_eq!(v["split"].as_str(), Some("train"));
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/configs/train_pickplace.toml"
+    ))
+    .unwrap();
+    let v: toml::Value = toml::from_str(&text).unwrap();
+    assert_eq!(v["task"].as_str(), Some("pickplace"));
+    assert_eq!(v["policy"]["actions"].as_integer(), Some(9));
 }
 
 #[test]

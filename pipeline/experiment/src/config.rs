@@ -191,6 +191,18 @@ pub enum Task {
 }
 
 impl Task {
+    /// Its name in prose.
+    ///
+    /// ```
+    /// assert_eq!(homeseek_experiment::Task::PickPlace.label(), "Pick-and-Place");
+    /// ```
+    pub fn label(self) -> &'static str {
+        match self {
+            Task::ObjectNav => "ObjectNav",
+            Task::PickPlace => "Pick-and-Place",
+        }
+    }
+
     /// Whether it is ObjectNav (the TOML's default, left out when written).
     pub fn is_objectnav(&self) -> bool {
         *self == Task::ObjectNav

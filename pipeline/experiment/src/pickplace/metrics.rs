@@ -1,13 +1,14 @@
 //! The Pick-and-Place run's measures: Habitat's mean over episodes with the
 //! task's phases, and the run's `metrics.json`.
 
-use homeseek_tasks::PickPlaceMetrics;
+use homeseek_tasks::{PickPlaceEpisode, PickPlaceMetrics};
 use serde::{Deserialize, Serialize};
 
 use crate::artefacts::{ARTEFACT_SCHEMA, PerSource, SelectionCurve, TrajectoryRecord};
 use crate::error::Result;
 use crate::method::PerMethod;
 use crate::pickplace::episodes::PickPlaceSplit;
+use crate::pickplace::policy::PickPlaceRollout;
 
 /// Pick-and-Place measures over episodes: success, SPL and steps as
 /// Habitat aggregates them, each phase's share of episodes, coverage, and
@@ -121,6 +122,93 @@ pub struct PickPlaceEpisodeRecord {
     pub spl: PerMethod<f32>,
     /// Steps per method.
     pub steps: PerMethod<u32>,
+}
+
+/// `homeseek eval --out` for a Pick-and-Place checkpoint: the aggregate
+/// and every episode.
+///
+/// ```
+/// use homeseek_experiment::PickPlaceEvalMetrics;
+/// let e = PickPlaceEvalMetrics::from_json("{\"task\": \"pickplace\"}", "eval.json").unwrap_err();
+/// assert!(e.to_string().starts_with("eval.json: missing field"));
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PickPlaceEvalMetrics {
+    /// The schema version.
+    pub homeseek_schema: u32,
+    /// `"pickplace"`.
+    pub task: String,
+    /// The measures over every episode.
+    pub aggregate: PickPlaceAggregate,
+    /// Every episode.
+    pub episodes: Vec<PickPlaceEvalEpisode>,
+}
+
+impl PickPlaceEvalMetrics {
+    /// The file of these rollouts, in the same order as their episodes.
+    pub fn of(episodes: &[(&PickPlaceEpisode, &PickPlaceRollout)]) -> PickPlaceEvalMetrics {
+        let metrics: Vec<PickPlaceMetrics> =
+            episodes.iter().map(|(_, r)| r.metrics.clone()).collect();
+        let actions: Vec<[u64; 9]> = episodes.iter().map(|(_, r)| r.action_counts()).collect();
+        PickPlaceEvalMetrics {
+            homeseek_schema: SCHEMA,
+            task: "pickplace".into(),
+            aggregate: PickPlaceAggregate::of(&metrics, &actions),
+            episodes: episodes
+                .iter()
+                .map(|(e, r)| PickPlaceEvalEpisode {
+                    scene: e.scene_id.clone(),
+                    episode: e.episode_id.clone(),
+                    instruction: e.instruction.instruction_text.clone(),
+                    success: r.metrics.success,
+                    spl: r.metrics.spl,
+                    steps: r.metrics.steps,
+                    found: r.metrics.found,
+                    picked: r.metrics.grabbed,
+                    reached_receptacle: r.metrics.reached_receptacle,
+                    placed: r.metrics.placed,
+                    actions: r.action_counts(),
+                })
+                .collect(),
+        }
+    }
+
+    /// Reads an evaluation file; errors name `what`.
+    pub fn from_json(text: &str, what: &str) -> Result<PickPlaceEvalMetrics> {
+        crate::artefacts::parse(text, what)
+    }
+
+    /// The file's text.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("artefacts are plain data")
+    }
+}
+
+/// One evaluated Pick-and-Place episode: its outcome, phases and actions.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PickPlaceEvalEpisode {
+    /// The scene id.
+    pub scene: String,
+    /// The episode id.
+    pub episode: String,
+    /// The instruction.
+    pub instruction: String,
+    /// Success (0 or 1).
+    pub success: f32,
+    /// SPL.
+    pub spl: f32,
+    /// Steps taken.
+    pub steps: u32,
+    /// The object was found.
+    pub found: bool,
+    /// ... picked up.
+    pub picked: bool,
+    /// ... carried to the receptacle.
+    pub reached_receptacle: bool,
+    /// ... placed on it.
+    pub placed: bool,
+    /// How often each of the nine actions was taken (ids 0-8).
+    pub actions: [u64; 9],
 }
 
 /// A Pick-and-Place run's `metrics.json`.

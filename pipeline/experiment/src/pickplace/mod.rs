@@ -29,12 +29,12 @@ use homeseek_tasks::{
 
 pub use episodes::PickPlaceSplit;
 pub use metrics::{
-    PickPlaceAggregate, PickPlaceDemoSummary, PickPlaceEpisodeRecord, PickPlaceRunMetrics,
-    PickPlaceSplitResult,
+    PickPlaceAggregate, PickPlaceDemoSummary, PickPlaceEpisodeRecord, PickPlaceEvalEpisode,
+    PickPlaceEvalMetrics, PickPlaceRunMetrics, PickPlaceSplitResult,
 };
 pub use policy::{
-    PickPlaceRollout, evaluate_pickplace_episode, pickplace_demo_trajectory,
-    pickplace_observation_input,
+    PickPlaceRollout, evaluate_pickplace_episode, evaluate_pickplace_policy,
+    pickplace_demo_trajectory, pickplace_observation_input,
 };
 pub use report::{pickplace_report, pickplace_table_text};
 
@@ -491,15 +491,12 @@ fn selection_score(
     let mut rs = Vec::new();
     for (h, d) in select {
         let mut env = PickPlaceEnv::new(&train[*h].ctx, c.task_config())?;
-        for e in &d.episodes {
-            let mut rng = sampling_stream();
-            rs.push(evaluate_pickplace_episode(
-                &mut env,
-                policy,
-                e,
-                c.sample_actions.then_some(&mut rng),
-            )?);
-        }
+        rs.extend(evaluate_pickplace_policy(
+            &mut env,
+            policy,
+            &d.episodes,
+            c.sample_actions,
+        )?);
     }
     let a = aggregate(&rs);
     Ok((a.success, a.spl, a.picked))

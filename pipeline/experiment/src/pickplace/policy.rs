@@ -151,3 +151,21 @@ pub fn evaluate_pickplace_episode(
         path,
     })
 }
+
+/// Evaluates a policy on Pick-and-Place episodes of one home, each episode
+/// with its own [`crate::sampling_stream`] when `sample` (as `homeseek run`
+/// evaluates, so a run's checkpoint scores the same again).
+pub fn evaluate_pickplace_policy(
+    env: &mut PickPlaceEnv<'_>,
+    policy: &Policy<f32>,
+    episodes: &[PickPlaceEpisode],
+    sample: bool,
+) -> Result<Vec<PickPlaceRollout>> {
+    episodes
+        .iter()
+        .map(|e| {
+            let mut rng = crate::rollout::sampling_stream();
+            evaluate_pickplace_episode(env, policy, e, sample.then_some(&mut rng))
+        })
+        .collect()
+}
