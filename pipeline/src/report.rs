@@ -13,8 +13,8 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use homeseek_experiment::{
     ACTION_NAMES, Method, PickPlaceRunMetrics, RunMetrics, action_row, baselines_text,
-    demonstrations_table, difficulty_section, finding_text, pickplace_table_text, selection_rows,
-    statistics_section, wilson_interval,
+    demonstrations_table, difficulty_section, explorer_beside_humans, finding_text,
+    pickplace_table_text, selection_rows, statistics_section, wilson_interval,
 };
 
 use crate::figures::{BarSeries, Bars, LineSeries, Lines, colour};
@@ -86,6 +86,7 @@ pub fn report(a: ReportArgs) -> Result<()> {
                 .replacen("## ", "### ", 1),
         );
         md.push_str(&difficulty_section(&m).replacen("## ", "### ", 1));
+        md.push_str(&explorer_beside_humans(&table.explorer_demonstrator));
         // Success and SPL bars, success with its 95% interval.
         let bars = a.out.join(format!("{r}_{name}_success_spl.png"));
         success_spl_bars(

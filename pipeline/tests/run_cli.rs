@@ -162,6 +162,10 @@ fn a_tiny_run_writes_every_artefact() {
     }
     assert!(md.contains("Training demonstrations:") && md.contains("| MOVE_FORWARD |"));
     assert!(md.contains("Checkpoint selection") && md.contains("![top-down map"));
+    assert!(
+        md.contains("### The explorer beside the paper's humans"),
+        "{md}"
+    );
     let maps: Vec<_> = std::fs::read_dir(&rep)
         .unwrap()
         .filter_map(|e| e.ok())
