@@ -200,8 +200,13 @@ impl Observer for Bars {
                     }
                 }
             }
+            Event::Note(_) if self.quiet => {}
             Event::Note(line) => {
-                if !self.quiet {
+                if self.multi.is_hidden() {
+                    // No terminal (a log file, CI): the bars are not drawn,
+                    // and the notes are the progress.
+                    eprintln!("{line}");
+                } else {
                     // Printed above the bars.
                     let _ = self.multi.println(line);
                 }

@@ -43,6 +43,7 @@ impl Searcher {
 use crate::config::ExperimentConfig;
 use crate::error::Result;
 use crate::homes::{Home, episodes};
+use crate::parallel::map_indices;
 use crate::progress::{Event, Observer, Stage};
 
 /// A demonstration and the index of the training home it was made in.
@@ -74,19 +75,18 @@ pub(crate) fn demonstrate(
         stage,
         total: train.len() as u64,
     });
-    let mut ex_demos = Vec::new();
-    let mut ex_steps = 0usize;
-    let mut pool = Vec::new();
-    let mut datasets = Vec::new();
-    for (h, home) in train.iter().enumerate() {
+    // Each home's episodes and demonstrations depend on the home alone:
+    // made on every core, gathered in home order.
+    let per_home = map_indices(train.len(), |h| {
+        let home = &train[h];
         let d = episodes(c, home, c.demos_per_home * 5, c.train_seed + h as u64)?;
         let mut env = ObjectNavEnv::new(&home.ctx, c.blind_task_config())?;
         // The explorer plays the home's episodes in order until it has
         // its demonstrations (only successes count when the config says);
         // the rest are the shortest paths' pool.
-        let (mut kept, mut used) = (0, 0);
+        let (mut kept, mut used) = (Vec::new(), 0);
         for e in &d.episodes {
-            if kept == c.demos_per_home {
+            if kept.len() == c.demos_per_home {
                 break;
             }
             used += 1;
@@ -94,15 +94,21 @@ pub(crate) fn demonstrate(
             if c.successful_demos_only && demo.metrics.success < 1.0 {
                 continue;
             }
-            kept += 1;
-            ex_steps += demo.metrics.steps as usize;
-            ex_demos.push((h, demo));
+            kept.push((h, demo));
         }
-        pool.push(d.episodes[used..].to_vec());
-        datasets.push(d);
         observer.observe(Event::Advance { stage });
-    }
+        Ok((kept, d.episodes[used..].to_vec(), d))
+    })?;
     observer.observe(Event::End { stage });
+    let mut ex_demos = Vec::new();
+    let mut pool = Vec::new();
+    let mut datasets = Vec::new();
+    for (kept, rest, d) in per_home {
+        ex_demos.extend(kept);
+        pool.push(rest);
+        datasets.push(d);
+    }
+    let ex_steps = steps_of(&ex_demos);
     let shortest_path = fill_shortest_paths(c, train, &pool, ex_steps)?;
     Ok(Demonstrations {
         explorer: ex_demos,

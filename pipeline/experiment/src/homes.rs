@@ -9,6 +9,7 @@ use rand_pcg::Pcg64Mcg;
 
 use crate::config::ExperimentConfig;
 use crate::error::{ExperimentError, Result};
+use crate::parallel::map_indices;
 use crate::progress::{Event, Observer, Split, Stage};
 
 /// A generated home, ready for the task: its scene, navmesh and the scene
@@ -36,9 +37,9 @@ pub(crate) fn make_homes(
         stage,
         total: count,
     });
-    let mut out = Vec::new();
-    for k in 0..count {
-        let seed = first + k;
+    // Each home depends on its seed alone: built on every core.
+    let out = map_indices(count as usize, |k| {
+        let seed = first + k as u64;
         let params = HomeParams {
             rooms: lo + (seed % (hi - lo + 1) as u64) as usize,
             ..HomeParams::default()
@@ -46,9 +47,9 @@ pub(crate) fn make_homes(
         let scene = generate_home(&params, seed)?;
         let id = format!("homeseek/{}.glb", scene.name);
         let ctx = SceneContext::new(scene, &c.task_config())?;
-        out.push(Home { ctx, id });
         observer.observe(Event::Advance { stage });
-    }
+        Ok(Home { ctx, id })
+    })?;
     observer.observe(Event::End { stage });
     Ok(out)
 }

@@ -45,6 +45,7 @@ mod evaluate;
 mod homes;
 mod imitation;
 mod method;
+mod parallel;
 mod pickplace;
 mod progress;
 mod report;
