@@ -31,9 +31,9 @@ pub use inflection::{TrainingSequence, inflection_coefficient, replay_labels, tr
 pub use measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};
 pub use objectnav::{
     Demonstration, Difficulty, EpisodeInfo, EpisodeMetrics, Explorer, ImitableExplorer,
-    ImitableRun, Known, KnownMap, ObjectGoal, ObjectNavDataset, ObjectNavEnv, ObjectNavEpisode,
-    ObjectNavGenParams, RandomWalker, StepResult, ViewPoint, objectnav_dataset, objectnav_episode,
-    ratio_sample_rate, room_prior, scene_goals, shortest_path_demo, view_points,
+    ImitableRun, Known, KnownMap, LookAround, ObjectGoal, ObjectNavDataset, ObjectNavEnv,
+    ObjectNavEpisode, ObjectNavGenParams, RandomWalker, StepResult, ViewPoint, objectnav_dataset,
+    objectnav_episode, ratio_sample_rate, room_prior, scene_goals, shortest_path_demo, view_points,
 };
 pub use pickplace::{
     DROP_ISLAND_RADIUS, HELD_OUT_PHRASINGS, INSTRUCTION_TOKENS, Instruction, InstructionSet,

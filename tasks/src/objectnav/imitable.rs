@@ -49,6 +49,32 @@ pub struct ImitableExplorer {
     /// How close to a seen view point counts as standing at it (0.1 m, the
     /// task's success distance).
     pub stop_radius: f32,
+    /// How it looks around on entering a room it has not looked around in
+    /// (a glance: the paper's people made panoramic turns in 5% of
+    /// episodes, a spin in every room makes one in all of them).
+    pub look_around: LookAround,
+    /// Steps toward a goal it has seen without coming 5 cm nearer before it
+    /// gives that goal up as out of reach through what it has seen and
+    /// searches on for another instance (12).
+    pub give_up_after: u32,
+    /// How far off the heading to its next waypoint it may be, as a share
+    /// of one turn, before it turns rather than steps (0.75: a share under
+    /// one half makes it zigzag left and right along a straight path).
+    pub heading_tolerance: f32,
+}
+
+/// How the imitable explorer looks around in a room new to it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LookAround {
+    /// A full turn on the spot (a panoramic turn every room).
+    Spin,
+    /// One glance: it turns, the short way round, to the heading whose view
+    /// would take in the most cells it has not seen (judged from its own
+    /// map: unseen cells may be anything, seen walls block the view), as
+    /// people glance into a room rather than spin; no glance when nothing
+    /// unseen lies outside its view.
+    #[default]
+    Glance,
 }
 
 impl Default for ImitableExplorer {
@@ -61,6 +87,9 @@ impl Default for ImitableExplorer {
             prior_weight: 3.0,
             replan_every: 24,
             stop_radius: 0.1,
+            look_around: LookAround::Glance,
+            give_up_after: 12,
+            heading_tolerance: 0.75,
         }
     }
 }
@@ -128,6 +157,37 @@ impl<'a> KnownMap<'a> {
         }
     }
 
+    /// How many cells not yet seen a view from `p` facing `yaw` could show:
+    /// rays across `fov` out to `range` that pass unseen and seen-floor
+    /// cells and stop at the first cell known to be blocked. It reads only
+    /// what is known, never the home's map.
+    pub fn unseen_in_view(&self, p: &Point3, yaw: f32, fov: f32, range: f32) -> usize {
+        let map = self.map;
+        let step = map.cell * 0.5;
+        let steps = (range / step).ceil() as usize;
+        let rays = ((fov * range / step).ceil() as usize).max(2);
+        let mut counted = BTreeSet::new();
+        for i in 0..=rays {
+            let a = yaw - fov * 0.5 + fov * i as f32 / rays as f32;
+            let (dx, dz) = (-libm::sinf(a), -libm::cosf(a));
+            for s in 0..=steps {
+                let t = s as f32 * step;
+                let Some((c, r)) = map.cell_of(p.x + dx * t, p.z + dz * t) else {
+                    break;
+                };
+                let k = r * map.size[0] + c;
+                match self.cells[k] {
+                    Known::Blocked => break,
+                    Known::Unknown => {
+                        counted.insert(k);
+                    }
+                    Known::Floor => {}
+                }
+            }
+        }
+        counted.len()
+    }
+
     /// Marks the cells the agent stands on as floor (it stands there).
     pub fn stand(&mut self, p: &Point3) {
         if let Some((c, r)) = self.map.cell_of(p.x, p.z) {
@@ -145,6 +205,34 @@ impl<'a> KnownMap<'a> {
             let here = self.map.cell_of(p.x, p.z);
             if here != Some((c, r)) {
                 self.cells[r * self.map.size[0] + c] = Known::Blocked;
+            }
+        }
+    }
+
+    /// Marks the cells within `radius` of `p` as blocked, but for the one
+    /// `at` stands in (a step that went nowhere: what it walked into is
+    /// about there).
+    pub fn block_around(&mut self, p: &Point3, radius: f32, at: &Point3) {
+        let Some((c, r)) = self.map.cell_of(p.x, p.z) else {
+            return;
+        };
+        let here = self.map.cell_of(at.x, at.z);
+        let n = (radius / self.map.cell).ceil() as i64;
+        let [cols, rows] = self.map.size;
+        for dr in -n..=n {
+            for dc in -n..=n {
+                let (nc, nr) = (c as i64 + dc, r as i64 + dr);
+                if nc < 0
+                    || nr < 0
+                    || nc >= cols as i64
+                    || nr >= rows as i64
+                    || dc * dc + dr * dr > n * n
+                {
+                    continue;
+                }
+                if here != Some((nc as usize, nr as usize)) {
+                    self.cells[nr as usize * cols + nc as usize] = Known::Blocked;
+                }
             }
         }
     }
@@ -347,6 +435,7 @@ impl ImitableExplorer {
         let fov = config.sensor.hfov_deg.to_radians();
         let turn = config.turn_deg.to_radians();
         let spins = ((core::f32::consts::TAU / turn).round() as usize).max(1);
+        let tol = self.heading_tolerance;
         let mut known = KnownMap::new(&ctx.map);
         let mut walk = Walk {
             env,
@@ -367,11 +456,14 @@ impl ImitableExplorer {
             pixels: self.spot_pixels,
             range: self.spot_range,
         };
-        let spot = |pose: &AgentPose| spot_goal(&raster, &config, pose, &sighting, &goal_ids);
+        let spot = |pose: &AgentPose, wanted: &BTreeSet<u32>| {
+            spot_goal(&raster, &config, pose, &sighting, wanted)
+        };
         // One action, then look; Some(goal) once a goal is in sight.
         let act = |walk: &mut Walk<'_, '_>,
                    known: &mut KnownMap<'_>,
-                   a: Action|
+                   a: Action,
+                   wanted: &BTreeSet<u32>|
          -> Result<Option<u32>, TaskError> {
             let before = walk.pose();
             walk.act(a)?;
@@ -388,124 +480,184 @@ impl ImitableExplorer {
                 if moved < 0.6 * config.forward_step {
                     known.bump(&before.position, before.yaw, 0.5 * config.forward_step);
                     known.bump(&before.position, before.yaw, config.forward_step);
+                    // Whatever stopped it stands about where the step
+                    // would have ended: block a disc there, or it walks
+                    // into the same corner from a slightly other heading.
+                    let (dx, dz) = (-libm::sinf(before.yaw), -libm::cosf(before.yaw));
+                    let s = config.forward_step;
+                    let end = Point3::new(
+                        before.position.x + dx * s,
+                        before.position.y,
+                        before.position.z + dz * s,
+                    );
+                    known.block_around(&end, 0.1, &after);
                 }
             }
             let pose = walk.pose();
             look(known, &pose);
-            spot(&pose)
+            spot(&pose, wanted)
         };
         let room_of = |p: &Point3| {
             ctx.scene
                 .room_at(&Point3::new(p.x, p.y + 0.1, p.z))
                 .map(|r| (r.id, r.category))
         };
-        let mut seen_goal = spot(&start)?;
+        let mut wanted = goal_ids.clone();
+        let mut seen_goal = spot(&start, &wanted)?;
         // Frontiers reached without clearing them: not chosen again.
         let mut exhausted = vec![false; known.cells.len()];
         let mut looked: BTreeSet<Option<u32>> = BTreeSet::new();
-        'search: while seen_goal.is_none() && !walk.done {
-            let pose = walk.pose();
-            if looked.insert(room_of(&pose.position).map(|r| r.0)) {
-                for _ in 1..spins {
-                    seen_goal = act(&mut walk, &mut known, Action::TurnLeft)?;
+        // Where it last looked all round for want of a frontier.
+        let mut spun_at: Option<Option<usize>> = None;
+        'episode: loop {
+            'search: while seen_goal.is_none() && !walk.done {
+                let pose = walk.pose();
+                if looked.insert(room_of(&pose.position).map(|r| r.0)) {
+                    let turns = match self.look_around {
+                        LookAround::Spin => vec![Action::TurnLeft; spins - 1],
+                        LookAround::Glance => {
+                            glance(&known, &pose, fov, self.view_range, turn, spins)
+                        }
+                    };
+                    for a in turns {
+                        seen_goal = act(&mut walk, &mut known, a, &wanted)?;
+                        if seen_goal.is_some() || walk.done {
+                            break 'search;
+                        }
+                    }
+                }
+                let (dist, prev) = known.walks(&pose.position);
+                let Some(target) = self.frontier(
+                    &known,
+                    &dist,
+                    &exhausted,
+                    preferred,
+                    &room_of,
+                    pose.position.y,
+                ) else {
+                    // Nothing left to explore that it knows of. A glance
+                    // may have left the way on unseen: before it gives
+                    // up, it looks all round once where it stands.
+                    let here = known.cell_of(&pose.position);
+                    if spun_at.is_some_and(|c| c == here) {
+                        break;
+                    }
+                    spun_at = Some(here);
+                    for _ in 1..spins {
+                        seen_goal = act(&mut walk, &mut known, Action::TurnLeft, &wanted)?;
+                        if seen_goal.is_some() || walk.done {
+                            break 'search;
+                        }
+                    }
+                    continue 'search;
+                };
+                let path = trace(&prev, target);
+                for _ in 0..self.replan_every {
+                    let here = walk.pose();
+                    let Some(a) = steer(&known, &path, &here, turn, tol) else {
+                        // Reached: if it is still a frontier, its unseen side
+                        // cannot be seen from here; look elsewhere.
+                        known.exhaust(&mut exhausted, target, 0.5);
+                        break;
+                    };
+                    seen_goal = act(&mut walk, &mut known, a, &wanted)?;
                     if seen_goal.is_some() || walk.done {
                         break 'search;
                     }
-                }
-            }
-            let (dist, prev) = known.walks(&pose.position);
-            let Some(target) = self.frontier(
-                &known,
-                &dist,
-                &exhausted,
-                preferred,
-                &room_of,
-                pose.position.y,
-            ) else {
-                break; // nothing left to explore
-            };
-            let path = trace(&prev, target);
-            for _ in 0..self.replan_every {
-                let here = walk.pose();
-                let Some(a) = steer(&known, &path, &here, turn) else {
-                    // Reached: if it is still a frontier, its unseen side
-                    // cannot be seen from here; look elsewhere.
-                    known.exhaust(&mut exhausted, target, 0.5);
-                    break;
-                };
-                seen_goal = act(&mut walk, &mut known, a)?;
-                if seen_goal.is_some() || walk.done {
-                    break 'search;
-                }
-                if walk.collided {
-                    break; // replan around what it bumped into
-                }
-                let now = walk.pose();
-                if !looked.contains(&room_of(&now.position).map(|r| r.0)) {
-                    continue 'search;
-                }
-            }
-        }
-        // Walk through seen floor to where the goal is seen up close.
-        if let Some(id) = seen_goal {
-            let view_points: Vec<Point3> = episode
-                .goals
-                .iter()
-                .filter(|g| g.object_id.get() == id)
-                .flat_map(|g| g.view_points.iter())
-                .map(|v| Point3::from(v.agent_state.position))
-                .collect();
-            let mut stuck = 0;
-            while !walk.done {
-                let pose = walk.pose();
-                let at_goal = view_points.iter().any(|v| {
-                    let (dx, dz) = (v.x - pose.position.x, v.z - pose.position.z);
-                    (dx * dx + dz * dz).sqrt() <= self.stop_radius
-                });
-                if at_goal {
-                    walk.act(Action::Stop)?;
-                    break;
-                }
-                let (dist, prev) = known.walks(&pose.position);
-                // The nearest seen view point by walking, else the seen floor
-                // nearest the object's view points (closer looks reveal more).
-                let target = view_points
-                    .iter()
-                    .filter_map(|v| known.cell_of(v).filter(|&k| dist[k].is_finite()))
-                    .min_by(|&a, &b| dist[a].total_cmp(&dist[b]));
-                let target = match target {
-                    Some(t) => t,
-                    None => {
-                        let Some(anchor) = view_points.first() else {
-                            break;
-                        };
-                        match (0..dist.len())
-                            .filter(|&k| dist[k].is_finite())
-                            .min_by(|&a, &b| {
-                                let d = |k: usize| {
-                                    let c = known.centre(k, anchor.y);
-                                    (c.x - anchor.x).powi(2) + (c.z - anchor.z).powi(2)
-                                };
-                                d(a).total_cmp(&d(b))
-                            }) {
-                            Some(t) => t,
-                            None => break,
-                        }
+                    if walk.collided {
+                        break; // replan around what it bumped into
                     }
-                };
-                let path = trace(&prev, target);
-                let a = match steer(&known, &path, &pose, turn) {
-                    Some(a) => a,
-                    // Within a step of the target but not yet where the goal
-                    // is seen up close: step toward it.
-                    None => toward(&pose, &known.centre(target, pose.position.y), turn),
-                };
-                act(&mut walk, &mut known, a)?;
-                stuck = if walk.collided { stuck + 1 } else { 0 };
-                if stuck > 8 {
-                    break;
+                    let now = walk.pose();
+                    if !looked.contains(&room_of(&now.position).map(|r| r.0)) {
+                        continue 'search;
+                    }
                 }
             }
+            // Walk through seen floor to where the goal is seen up close.
+            if let Some(id) = seen_goal {
+                let view_points: Vec<Point3> = episode
+                    .goals
+                    .iter()
+                    .filter(|g| g.object_id.get() == id)
+                    .flat_map(|g| g.view_points.iter())
+                    .map(|v| Point3::from(v.agent_state.position))
+                    .collect();
+                let mut stuck = 0;
+                let (mut nearest, mut idle) = (f32::INFINITY, 0);
+                while !walk.done {
+                    let pose = walk.pose();
+                    let d = view_points
+                        .iter()
+                        .map(|v| {
+                            ((v.x - pose.position.x).powi(2) + (v.z - pose.position.z).powi(2))
+                                .sqrt()
+                        })
+                        .fold(f32::INFINITY, f32::min);
+                    if d < nearest - 0.05 {
+                        (nearest, idle) = (d, 0);
+                    } else {
+                        idle += 1;
+                    }
+                    if idle > self.give_up_after {
+                        // No nearer for a while: this one cannot be reached
+                        // through what it has seen; search on for another.
+                        wanted.remove(&id);
+                        seen_goal = None;
+                        if wanted.is_empty() {
+                            break 'episode;
+                        }
+                        continue 'episode;
+                    }
+                    let at_goal = view_points.iter().any(|v| {
+                        let (dx, dz) = (v.x - pose.position.x, v.z - pose.position.z);
+                        (dx * dx + dz * dz).sqrt() <= self.stop_radius
+                    });
+                    if at_goal {
+                        walk.act(Action::Stop)?;
+                        break 'episode;
+                    }
+                    let (dist, prev) = known.walks(&pose.position);
+                    // The nearest seen view point by walking, else the seen floor
+                    // nearest the object's view points (closer looks reveal more).
+                    let target = view_points
+                        .iter()
+                        .filter_map(|v| known.cell_of(v).filter(|&k| dist[k].is_finite()))
+                        .min_by(|&a, &b| dist[a].total_cmp(&dist[b]));
+                    let target = match target {
+                        Some(t) => t,
+                        None => {
+                            let Some(anchor) = view_points.first() else {
+                                break;
+                            };
+                            match (0..dist.len()).filter(|&k| dist[k].is_finite()).min_by(
+                                |&a, &b| {
+                                    let d = |k: usize| {
+                                        let c = known.centre(k, anchor.y);
+                                        (c.x - anchor.x).powi(2) + (c.z - anchor.z).powi(2)
+                                    };
+                                    d(a).total_cmp(&d(b))
+                                },
+                            ) {
+                                Some(t) => t,
+                                None => break,
+                            }
+                        }
+                    };
+                    let path = trace(&prev, target);
+                    let a = match steer(&known, &path, &pose, turn, tol) {
+                        Some(a) => a,
+                        // Within a step of the target but not yet where the goal
+                        // is seen up close: step toward it.
+                        None => toward(&pose, &known.centre(target, pose.position.y), turn, tol),
+                    };
+                    act(&mut walk, &mut known, a, &wanted)?;
+                    stuck = if walk.collided { stuck + 1 } else { 0 };
+                    if stuck > 8 {
+                        break 'episode;
+                    }
+                }
+            }
+            break;
         }
         if !walk.done {
             walk.act(Action::Stop)?; // gave up
@@ -569,6 +721,37 @@ impl ImitableExplorer {
     }
 }
 
+/// The turns of a glance: toward the heading (a whole number of turns
+/// away, at most half a turn round either way) whose view takes in the
+/// most unseen cells beyond what the current view does; none when no
+/// heading shows more.
+fn glance(
+    known: &KnownMap<'_>,
+    pose: &AgentPose,
+    fov: f32,
+    range: f32,
+    turn: f32,
+    spins: usize,
+) -> Vec<Action> {
+    let here = known.unseen_in_view(&pose.position, pose.yaw, fov, range);
+    let mut best = (here, 0i64);
+    let half = (spins / 2) as i64;
+    for j in 1..=half {
+        for k in [j, -j] {
+            let n = known.unseen_in_view(&pose.position, pose.yaw + k as f32 * turn, fov, range);
+            if n > best.0 {
+                best = (n, k);
+            }
+        }
+    }
+    let (action, count) = if best.1 > 0 {
+        (Action::TurnLeft, best.1)
+    } else {
+        (Action::TurnRight, -best.1)
+    };
+    vec![action; count as usize]
+}
+
 /// The cells from the start to `target` by `prev`.
 fn trace(prev: &[usize], target: usize) -> Vec<usize> {
     let mut path = vec![target];
@@ -584,7 +767,13 @@ fn trace(prev: &[usize], target: usize) -> Vec<usize> {
 /// The action that follows `path`: toward the path cell about 0.5 m ahead
 /// of the nearest one, turning first when it is more than half a turn off;
 /// `None` at the path's end.
-fn steer(known: &KnownMap<'_>, path: &[usize], pose: &AgentPose, turn: f32) -> Option<Action> {
+fn steer(
+    known: &KnownMap<'_>,
+    path: &[usize],
+    pose: &AgentPose,
+    turn: f32,
+    tol: f32,
+) -> Option<Action> {
     // Where on the path it is: the nearest path cell (it may have slid off).
     let p = pose.position;
     let d2 = |k: usize| {
@@ -604,12 +793,12 @@ fn steer(known: &KnownMap<'_>, path: &[usize], pose: &AgentPose, turn: f32) -> O
         .rev()
         .find(|&k| known.clear_line(&pose.position, &known.centre(path[k], pose.position.y)))
         .map_or(path[at + 1], |k| path[k]);
-    Some(toward(pose, &known.centre(k, pose.position.y), turn))
+    Some(toward(pose, &known.centre(k, pose.position.y), turn, tol))
 }
 
 /// Forward when `goal` lies within half a turn of the heading, else the
 /// turn toward it.
-fn toward(pose: &AgentPose, goal: &Point3, turn: f32) -> Action {
+fn toward(pose: &AgentPose, goal: &Point3, turn: f32, tol: f32) -> Action {
     let want = libm::atan2f(-(goal.x - pose.position.x), -(goal.z - pose.position.z));
     let mut off = want - pose.yaw;
     while off > core::f32::consts::PI {
@@ -618,9 +807,9 @@ fn toward(pose: &AgentPose, goal: &Point3, turn: f32) -> Action {
     while off < -core::f32::consts::PI {
         off += core::f32::consts::TAU;
     }
-    if off > turn * 0.5 {
+    if off > turn * tol {
         Action::TurnLeft
-    } else if off < -turn * 0.5 {
+    } else if off < -turn * tol {
         Action::TurnRight
     } else {
         Action::MoveForward

@@ -20,5 +20,5 @@ pub use generate::{
     ObjectNavGenParams, objectnav_dataset, objectnav_episode, ratio_sample_rate, scene_goals,
     view_points,
 };
-pub use imitable::{ImitableExplorer, ImitableRun, Known, KnownMap};
+pub use imitable::{ImitableExplorer, ImitableRun, Known, KnownMap, LookAround};
 pub use walker::RandomWalker;
