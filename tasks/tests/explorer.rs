@@ -1,6 +1,7 @@
-//! The explorer shows the paper's human statistics qualitatively: longer
-//! episodes, higher coverage and lower SPL than shortest paths, success
-//! above 85%.
+//! The explorers show the paper's human statistics: longer episodes,
+//! higher coverage and lower SPL than shortest paths, success above 85%;
+//! the imitable explorer knows only what it has observed and matches the
+//! people's success and SPL on episodes that need search.
 
 use homeseek_geometry::procgen::{HomeParams, generate_home};
 use homeseek_tasks::*;
@@ -145,4 +146,73 @@ fn the_imitable_explorer_reads_nothing_it_has_not_observed() {
         "the test cannot tell an explorer that reads the whole map"
     );
     assert!(successes * 10 >= episodes * 7, "{successes} of {episodes}");
+}
+
+/// Calibrated to the paper's people: on episodes that need search (a
+/// geodesic of 3 m or more, no goal in sight on a full turn at the start)
+/// in homes of 10-12 rooms, the imitable explorer succeeds about as often
+/// as they did (88.9% in unseen homes), with about their SPL (0.40), and
+/// glances into rooms rather than spinning in every one.
+#[test]
+fn the_imitable_explorer_is_calibrated_to_the_papers_people() {
+    let mut config = TaskConfig::objectnav();
+    config.sensor.rgb = false;
+    config.sensor.depth = false;
+    let explorer = ImitableExplorer::default();
+    let sight = Explorer::default();
+    let per_home = 5;
+    // [success, spl, sight coverage, panoramic, steps]
+    let (mut n, mut sums) = (0usize, [0.0f64; 5]);
+    for seed in 0..16u64 {
+        let params = HomeParams {
+            rooms: 10 + (seed % 3) as usize,
+            ..HomeParams::default()
+        };
+        let ctx = SceneContext::new(generate_home(&params, 500 + seed).unwrap(), &config).unwrap();
+        let mut rng = Pcg64Mcg::new(seed as u128 + 7);
+        let mut d = objectnav_dataset(
+            &ctx.scene,
+            &ctx.nav,
+            "homeseek/h.glb",
+            per_home * 4,
+            &ObjectNavGenParams::default(),
+            &mut rng,
+        )
+        .unwrap();
+        d.resolve_goals().unwrap();
+        let mut env = ObjectNavEnv::new(&ctx, config.clone()).unwrap();
+        let mut played = 0;
+        for e in &d.episodes {
+            if played == per_home {
+                break;
+            }
+            let difficulty = Difficulty::measure(&mut env, e, &sight).unwrap();
+            if difficulty.geodesic_distance < 3.0 || difficulty.visible_from_start {
+                continue;
+            }
+            played += 1;
+            let m = explorer.demonstrate(&mut env, e).unwrap().metrics;
+            let v = [
+                f64::from(m.success),
+                f64::from(m.spl),
+                f64::from(m.sight_coverage),
+                f64::from(u8::from(m.panoramic_turns > 0)),
+                f64::from(m.steps),
+            ];
+            for (s, x) in sums.iter_mut().zip(v) {
+                *s += x;
+            }
+            n += 1;
+        }
+    }
+    let [success, spl, sight_coverage, panoramic, steps] = sums.map(|s| s / n as f64);
+    println!(
+        "{n} search episodes: success {:.1}% (people 88.9%), SPL {spl:.2} (0.40), sight coverage {sight_coverage:.2} (0.70), panoramic turns in {:.1}% (5.1%), {steps:.0} steps",
+        100.0 * success,
+        100.0 * panoramic
+    );
+    assert_eq!(n, 80, "too few search episodes");
+    assert!(success >= 0.85, "success {success:.3}");
+    assert!((spl - 0.40).abs() <= 0.1, "SPL {spl:.3}");
+    assert!(panoramic <= 0.75, "panoramic turns in {panoramic:.3}");
 }

@@ -5,7 +5,7 @@ use crate::aggregate::Aggregate;
 use crate::artefacts::{DemoSummary, PerSource, RunMetrics, SelectionCurve};
 use crate::config::ExperimentConfig;
 use crate::method::{Method, PerMethod};
-use crate::rollout::ACTION_NAMES;
+use crate::rollout::{ACTION_NAMES, RolloutRecord};
 
 /// The comparison table: a row per method.
 pub fn table_text(t: &PerMethod<Aggregate>) -> String {
@@ -297,6 +297,24 @@ fn episode_success(m: &RunMetrics) -> Vec<PerMethod<f64>> {
         .collect()
 }
 
+/// The explorer demonstrator's mean coverage over the shortest-path
+/// demonstrator's on the same episodes (the paper's exploration-vs-
+/// shortest-path contrast); NaN when the shortest paths cover nothing.
+fn coverage_ratio(m: &RunMetrics, f: impl Fn(&RolloutRecord) -> f32) -> f64 {
+    let sum = |method: Method| {
+        m.episodes
+            .iter()
+            .map(|e| f64::from(f(&e.methods[method])))
+            .sum::<f64>()
+    };
+    let shortest = sum(Method::ShortestPathDemonstrator);
+    if shortest > 0.0 {
+        sum(Method::ExplorerDemonstrator) / shortest
+    } else {
+        f64::NAN
+    }
+}
+
 /// The episodes' difficulty against MP3D's, and every method's success
 /// split by it; empty for files written before difficulty was measured.
 pub fn difficulty_section(m: &RunMetrics) -> String {
@@ -314,12 +332,14 @@ pub fn difficulty_section(m: &RunMetrics) -> String {
     let visible = mean(&|d| f64::from(u8::from(d.visible_from_start)));
     let in_room = mean(&|d| f64::from(u8::from(d.goal_in_start_room)));
     let mut out = format!(
-        "## Difficulty of the unseen episodes\n\n| measure | here | MP3D ObjectNav |\n|---|---|---|\n| mean start-to-goal geodesic | {:.2} m | 6.35 m (val_mini) |\n| mean goal instances | {:.1} | 4.7 (val_mini) |\n| a full turn at the start sees a goal | {:.0}% | |\n| the start's room holds a goal | {:.0}% | |\n| success zone, share of the navigable area | {:.2}% | |\n\n",
+        "## Difficulty of the unseen episodes\n\n| measure | here | MP3D ObjectNav |\n|---|---|---|\n| mean start-to-goal geodesic | {:.2} m | 6.35 m (val_mini) |\n| mean goal instances | {:.1} | 4.7 (val_mini) |\n| a full turn at the start sees a goal | {:.0}% | |\n| the start's room holds a goal | {:.0}% | |\n| success zone, share of the navigable area | {:.2}% | |\n| the explorer's occupancy coverage over the shortest path's | {:.2}x | 3.9x (the paper's people: 17.9% vs 4.6%) |\n| the explorer's sight coverage over the shortest path's | {:.2}x | 2.0x (67.7% vs 33.2%) |\n\n",
         mean(&|d| f64::from(d.geodesic_distance)),
         mean(&|d| d.goal_instances as f64),
         100.0 * visible,
         100.0 * in_room,
         100.0 * mean(&|d| f64::from(d.success_zone_share)),
+        coverage_ratio(m, |e| e.occupancy_coverage),
+        coverage_ratio(m, |e| e.sight_coverage),
     );
     if visible > 0.5 {
         out.push_str(&format!(
