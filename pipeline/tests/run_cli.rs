@@ -307,31 +307,12 @@ fn train_then_eval_from_the_command_line() {
     let config = tiny_train_config(&demos, &s, &dir.join("job"), 2);
     let cfg = dir.join("train.toml");
     std::fs::write(&cfg, &config).unwrap();
-    let (ok, out, err) = homeseek(&["train", "--config", &p(&cfg), "--json"]);
-    assert!(ok, "{err}");
-    let summary: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let summary = train_json(&cfg);
     assert_eq!(summary["trajectories"], 6);
     assert_eq!(summary["epochs"].as_array().unwrap().len(), 2);
     let ckpt = dir.join("job/checkpoints/policy");
     let evald = dir.join("eval.json");
-    let (ok, out, err) = homeseek(&[
-        "eval",
-        "--checkpoint",
-        &p(&ckpt),
-        "--episodes",
-        &p(&ds),
-        "--split",
-        "train",
-        "--scenes",
-        &p(&s),
-        "--out",
-        &p(&evald),
-        "--trajectories",
-        &p(&dir.join("trajectories")),
-        "--json",
-    ]);
-    assert!(ok, "{err}");
-    let agg: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let agg = eval_json(&dir, &ds, &s, &[]);
     assert_eq!(agg["episodes"], 6);
     // The policy's trajectories are a dataset whose replays reproduce them
     // (what `homeseek view --episodes` plays back beside the map).
@@ -418,6 +399,50 @@ fn train_then_eval_from_the_command_line() {
     assert!(!ok && err.contains("none"), "{err}");
 }
 
+/// `homeseek train --config cfg --json`, which must succeed: its summary.
+fn train_json(cfg: &std::path::Path) -> serde_json::Value {
+    let (ok, out, err) = homeseek(&["train", "--config", cfg.to_str().unwrap(), "--json"]);
+    assert!(ok, "{err}");
+    serde_json::from_str(&out).unwrap()
+}
+
+/// `homeseek eval` of `dir/job/checkpoints/policy` on the train split of
+/// `episodes` in `scenes` (with `extra` flags), writing `dir/eval.json` and
+/// `dir/trajectories/`; it must succeed: its aggregate.
+fn eval_json(
+    dir: &std::path::Path,
+    episodes: &std::path::Path,
+    scenes: &std::path::Path,
+    extra: &[&str],
+) -> serde_json::Value {
+    let p = |x: std::path::PathBuf| x.to_str().unwrap().to_string();
+    let (ckpt, out, trajectories) = (
+        p(dir.join("job/checkpoints/policy")),
+        p(dir.join("eval.json")),
+        p(dir.join("trajectories")),
+    );
+    let mut args = vec![
+        "eval",
+        "--checkpoint",
+        &ckpt,
+        "--episodes",
+        episodes.to_str().unwrap(),
+        "--split",
+        "train",
+        "--scenes",
+        scenes.to_str().unwrap(),
+        "--out",
+        &out,
+        "--trajectories",
+        &trajectories,
+        "--json",
+    ];
+    args.extend_from_slice(extra);
+    let (ok, out, err) = homeseek(&args);
+    assert!(ok, "{err}");
+    serde_json::from_str(&out).unwrap()
+}
+
 /// Pick-and-Place through `train` and `eval`: shortest-path demonstrations
 /// trained on, the checkpoint evaluated with its phases, and its
 /// trajectories a dataset that replays with physics to the same steps.
@@ -477,33 +502,12 @@ fn pickplace_train_then_eval_from_the_command_line() {
     );
     let cfg = dir.join("train.toml");
     std::fs::write(&cfg, &config).unwrap();
-    let (ok, out, err) = homeseek(&["train", "--config", &p(&cfg), "--json"]);
-    assert!(ok, "{err}");
-    let summary: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let summary = train_json(&cfg);
     assert_eq!(summary["trajectories"].as_u64(), Some(written));
     assert_eq!(summary["epochs"].as_array().unwrap().len(), 2);
-    let ckpt = dir.join("job/checkpoints/policy");
     let evald = dir.join("eval.json");
     let trajectories = dir.join("trajectories");
-    let (ok, out, err) = homeseek(&[
-        "eval",
-        "--checkpoint",
-        &p(&ckpt),
-        "--episodes",
-        &p(&ds),
-        "--split",
-        "train",
-        "--scenes",
-        &p(&s),
-        "--sample",
-        "--out",
-        &p(&evald),
-        "--trajectories",
-        &p(&trajectories),
-        "--json",
-    ]);
-    assert!(ok, "{err}");
-    let agg: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let agg = eval_json(&dir, &ds, &s, &["--sample"]);
     assert_eq!(agg["episodes"], 3);
     for phase in ["success", "found", "picked", "reached_receptacle", "placed"] {
         assert!((0.0..=1.0).contains(&agg[phase].as_f64().unwrap()), "{agg}");

@@ -133,28 +133,18 @@ impl<'a> KnownMap<'a> {
     /// is not floor, which it marks blocked.
     pub fn reveal(&mut self, p: &Point3, yaw: f32, fov: f32, range: f32) {
         let map = self.map;
-        let step = map.cell * 0.5;
-        let steps = (range / step).ceil() as usize;
-        let rays = ((fov * range / step).ceil() as usize).max(2);
-        for i in 0..=rays {
-            let a = yaw - fov * 0.5 + fov * i as f32 / rays as f32;
-            let (dx, dz) = (-libm::sinf(a), -libm::cosf(a));
-            for s in 0..=steps {
-                let t = s as f32 * step;
-                let Some((c, r)) = map.cell_of(p.x + dx * t, p.z + dz * t) else {
-                    break;
-                };
-                let k = r * map.size[0] + c;
-                if map.is_navigable(c, r) {
-                    if self.cells[k] == Known::Unknown {
-                        self.cells[k] = Known::Floor;
-                    }
-                } else {
-                    self.cells[k] = Known::Blocked;
-                    break;
+        let cells = &mut self.cells;
+        cast_view(map, p, yaw, fov, range, |c, r, k| {
+            if map.is_navigable(c, r) {
+                if cells[k] == Known::Unknown {
+                    cells[k] = Known::Floor;
                 }
+                true
+            } else {
+                cells[k] = Known::Blocked;
+                false
             }
-        }
+        });
     }
 
     /// How many cells not yet seen a view from `p` facing `yaw` could show:
@@ -162,29 +152,17 @@ impl<'a> KnownMap<'a> {
     /// cells and stop at the first cell known to be blocked. It reads only
     /// what is known, never the home's map.
     pub fn unseen_in_view(&self, p: &Point3, yaw: f32, fov: f32, range: f32) -> usize {
-        let map = self.map;
-        let step = map.cell * 0.5;
-        let steps = (range / step).ceil() as usize;
-        let rays = ((fov * range / step).ceil() as usize).max(2);
         let mut counted = BTreeSet::new();
-        for i in 0..=rays {
-            let a = yaw - fov * 0.5 + fov * i as f32 / rays as f32;
-            let (dx, dz) = (-libm::sinf(a), -libm::cosf(a));
-            for s in 0..=steps {
-                let t = s as f32 * step;
-                let Some((c, r)) = map.cell_of(p.x + dx * t, p.z + dz * t) else {
-                    break;
-                };
-                let k = r * map.size[0] + c;
-                match self.cells[k] {
-                    Known::Blocked => break,
-                    Known::Unknown => {
-                        counted.insert(k);
-                    }
-                    Known::Floor => {}
+        cast_view(self.map, p, yaw, fov, range, |_, _, k| {
+            match self.cells[k] {
+                Known::Blocked => false,
+                Known::Unknown => {
+                    counted.insert(k);
+                    true
                 }
+                Known::Floor => true,
             }
-        }
+        });
         counted.len()
     }
 
@@ -750,6 +728,36 @@ fn glance(
         (Action::TurnRight, -best.1)
     };
     vec![action; count as usize]
+}
+
+/// Casts a view's rays from `p` facing `yaw` across `fov` out to `range`
+/// over `map`'s grid, half a cell at a time, calling `visit(column, row,
+/// index)` for each cell a ray passes; a ray ends where `visit` says false
+/// or it leaves the grid.
+fn cast_view(
+    map: &TopDownMap,
+    p: &Point3,
+    yaw: f32,
+    fov: f32,
+    range: f32,
+    mut visit: impl FnMut(usize, usize, usize) -> bool,
+) {
+    let step = map.cell * 0.5;
+    let steps = (range / step).ceil() as usize;
+    let rays = ((fov * range / step).ceil() as usize).max(2);
+    for i in 0..=rays {
+        let a = yaw - fov * 0.5 + fov * i as f32 / rays as f32;
+        let (dx, dz) = (-libm::sinf(a), -libm::cosf(a));
+        for s in 0..=steps {
+            let t = s as f32 * step;
+            let Some((c, r)) = map.cell_of(p.x + dx * t, p.z + dz * t) else {
+                break;
+            };
+            if !visit(c, r, r * map.size[0] + c) {
+                break;
+            }
+        }
+    }
 }
 
 /// The cells from the start to `target` by `prev`.
