@@ -13,6 +13,7 @@ use crate::demos::Searcher;
 use crate::error::Result;
 use crate::homes::{Home, episodes, val_episode_seed};
 use crate::method::{Method, PerMethod};
+use crate::parallel::map_indices;
 use crate::progress::{Event, Observer, Stage};
 use crate::rollout::{Rollout, evaluate_episode, sampling_stream};
 
@@ -102,7 +103,7 @@ fn eval_home(
     Ok(out)
 }
 
-/// Every unseen home, a thread each, in home order.
+/// Every unseen home, on every core, in home order.
 pub(crate) fn eval_homes(
     c: &ExperimentConfig,
     val: &[Home],
@@ -116,22 +117,15 @@ pub(crate) fn eval_homes(
         stage,
         total: (val.len() * c.val_episodes_per_home) as u64,
     });
-    let results: Vec<_> = std::thread::scope(|scope| {
-        let handles: Vec<_> = val
-            .iter()
-            .enumerate()
-            .map(|(h, home)| {
-                scope.spawn(move || eval_home(c, h, home, policies, explorer, baselines, observer))
-            })
-            .collect();
-        handles.into_iter().map(join).collect()
+    let results = map_indices(val.len(), |h| {
+        eval_home(c, h, &val[h], policies, explorer, baselines, observer)
     });
     observer.observe(Event::End { stage });
-    results.into_iter().collect()
+    results
 }
 
-/// The unseen homes' episodes played by imitators only, a thread per
-/// home: each policy's measures.
+/// The unseen homes' episodes played by imitators only, on every core:
+/// each policy's measures.
 pub(crate) fn eval_policies(
     c: &ExperimentConfig,
     val: &[Home],
@@ -143,40 +137,27 @@ pub(crate) fn eval_policies(
         stage,
         total: val.len() as u64,
     });
-    let per_home: Vec<Result<Vec<Vec<EpisodeMetrics>>>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = val
-            .iter()
-            .enumerate()
-            .map(|(h, home)| {
-                scope.spawn(move || -> Result<Vec<Vec<EpisodeMetrics>>> {
-                    let d = episodes(c, home, c.val_episodes_per_home, val_episode_seed(c, h))?;
-                    let mut env = ObjectNavEnv::new(&home.ctx, c.task_config())?;
-                    let mut out = vec![Vec::new(); policies.len()];
-                    for e in &d.episodes {
-                        for (p, row) in policies.iter().zip(&mut out) {
-                            let mut rng = sampling_stream();
-                            let sample = c.sample_actions.then_some(&mut rng);
-                            row.push(evaluate_episode(&mut env, p, e, sample)?.metrics);
-                        }
-                    }
-                    observer.observe(Event::Advance { stage });
-                    Ok(out)
-                })
-            })
-            .collect();
-        handles.into_iter().map(join).collect()
+    let per_home = map_indices(val.len(), |h| -> Result<Vec<Vec<EpisodeMetrics>>> {
+        let home = &val[h];
+        let d = episodes(c, home, c.val_episodes_per_home, val_episode_seed(c, h))?;
+        let mut env = ObjectNavEnv::new(&home.ctx, c.task_config())?;
+        let mut out = vec![Vec::new(); policies.len()];
+        for e in &d.episodes {
+            for (p, row) in policies.iter().zip(&mut out) {
+                let mut rng = sampling_stream();
+                let sample = c.sample_actions.then_some(&mut rng);
+                row.push(evaluate_episode(&mut env, p, e, sample)?.metrics);
+            }
+        }
+        observer.observe(Event::Advance { stage });
+        Ok(out)
     });
     observer.observe(Event::End { stage });
     let mut out = vec![Vec::new(); policies.len()];
-    for r in per_home {
-        for (row, ms) in out.iter_mut().zip(r?) {
+    for r in per_home? {
+        for (row, ms) in out.iter_mut().zip(r) {
             row.extend(ms);
         }
     }
     Ok(out)
-}
-
-/// A scoped thread's result; a panic on it goes on on this thread.
-fn join<T>(h: std::thread::ScopedJoinHandle<'_, T>) -> T {
-    h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
 }

@@ -44,6 +44,7 @@ use crate::demos::fill_round_robin;
 use crate::error::{ExperimentError, Result};
 use crate::homes::{Home, make_homes};
 use crate::method::{Method, PerMethod, Source};
+use crate::parallel::map_indices;
 use crate::progress::{Event, Observer, Split, Stage};
 use crate::rollout::sampling_stream;
 use crate::run::TrajectoryMap;
@@ -234,18 +235,11 @@ pub fn run_pickplace(c: &ExperimentConfig, observer: &dyn Observer) -> Result<Pi
     });
     let policies = [&il_sp.policy, &il_ex.policy];
     let explorer = &explorer;
-    let results: Vec<Result<HomeEval>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = jobs
-            .iter()
-            .map(|&(split, h, home)| {
-                scope.spawn(move || eval_home(c, split, h, home, policies, explorer, observer))
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|j| j.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-            .collect()
-    });
+    // Every home of every split on every core, gathered in job order.
+    let results = map_indices(jobs.len(), |k| {
+        let (split, h, home) = jobs[k];
+        eval_home(c, split, h, home, policies, explorer, observer)
+    })?;
     observer.observe(Event::End { stage });
 
     let mut per_split: Vec<(PickPlaceSplit, PerMethod<Vec<PickPlaceRollout>>)> =
@@ -258,7 +252,6 @@ pub fn run_pickplace(c: &ExperimentConfig, observer: &dyn Observer) -> Result<Pi
     let mut maps = Vec::new();
     let mut trajectories = Vec::new();
     for (&(split, _, home), r) in jobs.iter().zip(results) {
-        let r = r?;
         let slot = per_split
             .iter_mut()
             .find(|(s, _)| *s == split)
