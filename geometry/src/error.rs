@@ -9,6 +9,9 @@ pub enum GeometryError {
     /// A mesh breaks its invariants (the message says which).
     #[error("invalid mesh: {0}")]
     InvalidMesh(String),
+    /// A texture's size or texels are wrong (the message says how).
+    #[error("invalid texture: {0}")]
+    InvalidTexture(String),
     /// A scene breaks its invariants (the message says which).
     #[error("invalid scene: {0}")]
     InvalidScene(String),

@@ -38,6 +38,7 @@ pub mod obb;
 pub mod procgen;
 pub mod query;
 pub mod scene;
+pub mod texture;
 
 pub use aabb::Aabb;
 pub use category::{
@@ -50,3 +51,4 @@ pub use mesh::{Rgba, TriMesh};
 pub use obb::Obb;
 pub use query::{RayCaster, RayHit};
 pub use scene::{Level, Room, Scene, SceneObject, SceneSummary, Support, Surface};
+pub use texture::{Material, MaterialId, Texture};

@@ -1,11 +1,14 @@
-//! Indexed triangle meshes with per-vertex colour and per-triangle semantics.
+//! Indexed triangle meshes with per-vertex colour, optional textured
+//! materials and per-triangle semantics.
 
+use alloc::collections::BTreeMap;
 use alloc::vec::Vec;
 
 use crate::aabb::Aabb;
 use crate::error::GeometryError;
 use crate::instance::InstanceId;
 use crate::math::{Point3, Pose, Vector3, is_finite_point};
+use crate::texture::{Material, MaterialId};
 
 /// An RGBA colour, 8 bits per channel.
 pub type Rgba = [u8; 4];
@@ -17,6 +20,10 @@ pub type Rgba = [u8; 4];
 /// a semantic instance id (`triangle_instances.len() == triangles.len()`),
 /// [`InstanceId::NONE`] for unlabelled geometry. Triangles are counter-clockwise
 /// seen from their front side.
+///
+/// A triangle may also name one of the mesh's [`Material`]s; its colour is
+/// then its vertex colours times the material's texture at its UVs. Meshes
+/// without textures keep `triangle_materials` empty and pay nothing.
 ///
 /// ```
 /// use homeseek_geometry::{InstanceId, Point3, TriMesh};
@@ -40,6 +47,11 @@ pub struct TriMesh {
     pub triangles: Vec<[u32; 3]>,
     /// Semantic instance id of each triangle.
     pub triangle_instances: Vec<InstanceId>,
+    /// The textured materials triangles refer to.
+    pub materials: Vec<Material>,
+    /// Each triangle's material: empty when no triangle has one, else one
+    /// per triangle ([`MaterialId::NONE`] for vertex colour alone).
+    pub triangle_materials: Vec<MaterialId>,
 }
 
 impl TriMesh {
@@ -74,10 +86,113 @@ impl TriMesh {
         i
     }
 
-    /// Adds a triangle with its instance id.
+    /// Adds a triangle with its instance id (and no material).
     pub fn push_triangle(&mut self, t: [u32; 3], instance: InstanceId) {
         self.triangles.push(t);
         self.triangle_instances.push(instance);
+        if !self.triangle_materials.is_empty() {
+            self.triangle_materials.push(MaterialId::NONE);
+        }
+    }
+
+    /// Adds a material and returns its id. (A textured triangle needs UVs:
+    /// this gives the mesh `[0, 0]` ones if it has none.)
+    pub fn push_material(&mut self, material: Material) -> MaterialId {
+        if self.uvs.is_none() {
+            self.uvs = Some(alloc::vec![[0.0, 0.0]; self.positions.len()]);
+        }
+        self.materials.push(material);
+        MaterialId(self.materials.len() as u32 - 1)
+    }
+
+    /// Adds a triangle with its instance id and material.
+    ///
+    /// ```
+    /// use std::sync::Arc;
+    /// use homeseek_geometry::{InstanceId, Material, Point3, Texture, TriMesh};
+    /// let mut m = TriMesh::new();
+    /// let red = m.push_material(Material::new(Arc::new(
+    ///     Texture::from_rgba8(1, 1, vec![[255, 0, 0, 255]]).unwrap(),
+    /// )));
+    /// let v = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]
+    ///     .map(|[x, y, z]| m.push_vertex(Point3::new(x, y, z), [255; 4]));
+    /// m.push_textured_triangle(v, InstanceId::NONE, red);
+    /// assert!(m.material_of(0).is_some());
+    /// m.validate().unwrap();
+    /// ```
+    pub fn push_textured_triangle(
+        &mut self,
+        t: [u32; 3],
+        instance: InstanceId,
+        material: MaterialId,
+    ) {
+        if material != MaterialId::NONE || !self.triangle_materials.is_empty() {
+            self.triangle_materials
+                .resize(self.triangles.len(), MaterialId::NONE);
+            self.triangle_materials.push(material);
+        }
+        self.triangles.push(t);
+        self.triangle_instances.push(instance);
+    }
+
+    /// Triangle `i`'s material, if it has one.
+    pub fn material_of(&self, i: usize) -> Option<&Material> {
+        self.triangle_materials
+            .get(i)
+            .and_then(|m| m.index())
+            .and_then(|m| self.materials.get(m))
+    }
+
+    /// True when some triangle has a material.
+    pub fn is_textured(&self) -> bool {
+        self.triangle_materials
+            .iter()
+            .any(|m| *m != MaterialId::NONE)
+    }
+
+    /// A new mesh of the triangles `triangles` (in that order) and only the
+    /// vertices they use, with their colours, UVs, instance ids and
+    /// materials (textures still shared).
+    pub fn subset(&self, triangles: impl IntoIterator<Item = usize>) -> TriMesh {
+        let mut out = TriMesh {
+            uvs: self.uvs.as_ref().map(|_| Vec::new()),
+            materials: self.materials.clone(),
+            ..TriMesh::default()
+        };
+        let mut made: BTreeMap<u32, u32> = BTreeMap::new();
+        for t in triangles {
+            let tri = self.triangles[t].map(|v| {
+                *made.entry(v).or_insert_with(|| {
+                    let i = out.positions.len() as u32;
+                    out.positions.push(self.positions[v as usize]);
+                    out.colors.push(self.colors[v as usize]);
+                    if let (Some(dst), Some(src)) = (&mut out.uvs, &self.uvs) {
+                        dst.push(src[v as usize]);
+                    }
+                    i
+                })
+            });
+            let material = self
+                .triangle_materials
+                .get(t)
+                .copied()
+                .unwrap_or(MaterialId::NONE);
+            out.push_textured_triangle(tri, self.triangle_instances[t], material);
+        }
+        out
+    }
+
+    /// Shortens the mesh to its first `vertices` vertices and `triangles`
+    /// triangles (a snapshot taken before more were added). Materials stay.
+    pub fn truncate(&mut self, vertices: usize, triangles: usize) {
+        self.positions.truncate(vertices);
+        self.colors.truncate(vertices);
+        if let Some(uv) = &mut self.uvs {
+            uv.truncate(vertices);
+        }
+        self.triangles.truncate(triangles);
+        self.triangle_instances.truncate(triangles);
+        self.triangle_materials.truncate(triangles);
     }
 
     /// The three corners of triangle `i`.
@@ -126,19 +241,48 @@ impl TriMesh {
         }
     }
 
-    /// Appends `other`, re-indexing its vertices. UVs survive only when both
-    /// meshes have them (or this one is empty).
+    /// Appends `other`, re-indexing its vertices and materials (whose
+    /// textures stay shared). UVs survive when both meshes have them, when
+    /// this one is empty, or when either has materials (the side without
+    /// them gets `[0, 0]`, which no textured triangle reads).
     pub fn append(&mut self, other: &TriMesh) {
         let base = self.positions.len() as u32;
         let had_vertices = !self.positions.is_empty();
+        let keep = !self.materials.is_empty() || !other.materials.is_empty();
+        let (nv_self, nv_other) = (self.positions.len(), other.positions.len());
         self.uvs = match (self.uvs.take(), &other.uvs) {
             (Some(mut a), Some(b)) => {
                 a.extend_from_slice(b);
                 Some(a)
             }
             (None, Some(b)) if !had_vertices => Some(b.clone()),
+            (None, Some(b)) if keep => {
+                let mut a = alloc::vec![[0.0, 0.0]; nv_self];
+                a.extend_from_slice(b);
+                Some(a)
+            }
+            (Some(mut a), None) if keep => {
+                a.resize(nv_self + nv_other, [0.0, 0.0]);
+                Some(a)
+            }
             _ => None,
         };
+        if !other.triangle_materials.is_empty() {
+            let first = self.materials.len() as u32;
+            self.materials.extend_from_slice(&other.materials);
+            self.triangle_materials
+                .resize(self.triangles.len(), MaterialId::NONE);
+            self.triangle_materials
+                .extend(other.triangle_materials.iter().map(|m| match m.index() {
+                    Some(i) => MaterialId(first + i as u32),
+                    None => MaterialId::NONE,
+                }));
+        } else if !self.triangle_materials.is_empty() {
+            self.triangle_materials.resize(
+                self.triangles.len() + other.triangles.len(),
+                MaterialId::NONE,
+            );
+        }
         self.positions.extend_from_slice(&other.positions);
         self.colors.extend_from_slice(&other.colors);
         self.triangles
@@ -234,6 +378,32 @@ impl TriMesh {
                 self.triangle_instances.len(),
                 self.triangles.len()
             )));
+        }
+        if !self.triangle_materials.is_empty() {
+            if self.triangle_materials.len() != self.triangles.len() {
+                return Err(GeometryError::InvalidMesh(alloc::format!(
+                    "{} material ids for {} triangles",
+                    self.triangle_materials.len(),
+                    self.triangles.len()
+                )));
+            }
+            let nm = self.materials.len();
+            if let Some((i, m)) = self
+                .triangle_materials
+                .iter()
+                .enumerate()
+                .find(|(_, m)| m.index().is_some_and(|k| k >= nm))
+            {
+                return Err(GeometryError::InvalidMesh(alloc::format!(
+                    "triangle {i} uses material {} but there are {nm}",
+                    m.0
+                )));
+            }
+            if self.uvs.is_none() && self.is_textured() {
+                return Err(GeometryError::InvalidMesh(
+                    "textured triangles but no texture coordinates".into(),
+                ));
+            }
         }
         if let Some(i) = self.positions.iter().position(|p| !is_finite_point(p)) {
             return Err(GeometryError::InvalidMesh(alloc::format!(

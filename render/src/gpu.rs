@@ -42,8 +42,10 @@ use std::borrow::Cow;
 use std::format;
 use std::string::String;
 use std::sync::Mutex;
+use std::vec;
 use std::vec::Vec;
 
+use homeseek_geometry::texture::{MaterialId, Texture, Wrap};
 use homeseek_geometry::{TriMesh, Vector3};
 use wgpu::util::DeviceExt;
 
@@ -60,8 +62,9 @@ pub use wgpu::Backends;
 pub const MAX_BATCH_PIXELS: u64 = 1 << 22;
 
 const SHADER: &str = include_str!("gpu.wgsl");
-/// Bytes per vertex: position (3 × f32), shaded colour (3 × f32), id (u32).
-const VERTEX_BYTES: u64 = 28;
+/// Bytes per vertex: position (3 × f32), shaded colour (3 × f32), id
+/// (u32), texture coordinates (2 × f32, already transformed).
+const VERTEX_BYTES: u64 = 36;
 /// Bytes per camera in the storage buffer (see `Cam` in the shader).
 const CAMERA_BYTES: usize = 96;
 
@@ -82,7 +85,9 @@ pub struct GpuRasterizer {
     pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
     vertices: wgpu::Buffer,
-    vertex_count: u32,
+    /// Runs of the vertex buffer that share a material, each with its
+    /// texture's bind group (a 1×1 white texture for vertex colour alone).
+    groups: Vec<(core::ops::Range<u32>, wgpu::BindGroup)>,
     max_side: u32,
     info: wgpu::AdapterInfo,
     targets: Mutex<Option<Targets>>,
@@ -212,11 +217,34 @@ impl GpuRasterizer {
                 limits.max_buffer_size
             )));
         }
+        let (soup, runs) = vertex_bytes(mesh);
         let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("homeseek vertices"),
-            contents: &vertex_bytes(mesh),
+            contents: &soup,
             usage: wgpu::BufferUsages::VERTEX,
         });
+        let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("homeseek material"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let groups = upload_materials(&device, &queue, &texture_layout, mesh, runs, max_side)?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("homeseek shader"),
             source: wgpu::ShaderSource::Wgsl(Cow::Borrowed(SHADER)),
@@ -236,7 +264,7 @@ impl GpuRasterizer {
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("homeseek pipeline layout"),
-            bind_group_layouts: &[Some(&layout)],
+            bind_group_layouts: &[Some(&layout), Some(&texture_layout)],
             immediate_size: 0,
         });
         let attributes = [
@@ -254,6 +282,11 @@ impl GpuRasterizer {
                 format: wgpu::VertexFormat::Uint32,
                 offset: 24,
                 shader_location: 2,
+            },
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Float32x2,
+                offset: 28,
+                shader_location: 3,
             },
         ];
         let target = |format| {
@@ -311,7 +344,7 @@ impl GpuRasterizer {
             pipeline,
             layout,
             vertices,
-            vertex_count: (mesh.num_triangles() * 3) as u32,
+            groups,
             max_side,
             info,
             targets: Mutex::new(None),
@@ -453,7 +486,10 @@ impl GpuRasterizer {
                 let (x, y) = ((k % cols) * w, (k / cols) * h);
                 pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
                 pass.set_scissor_rect(x, y, w, h);
-                pass.draw(0..self.vertex_count, k..k + 1);
+                for (range, material) in &self.groups {
+                    pass.set_bind_group(1, material, &[]);
+                    pass.draw(range.clone(), k..k + 1);
+                }
             }
         }
         let wanted = [outputs.rgb, outputs.depth, outputs.semantic];
@@ -596,14 +632,42 @@ impl Renderer for GpuRasterizer {
 }
 
 /// The mesh as a triangle soup: each corner with its position, its colour
-/// shaded as the CPU rasterizer shades it, and its triangle's instance id.
-fn vertex_bytes(mesh: &TriMesh) -> Vec<u8> {
+/// shaded as the CPU rasterizer shades it, its triangle's instance id and
+/// its material's transformed texture coordinates. Triangles are grouped by
+/// material (in mesh order within a group, and first-used order between
+/// groups), so each material is one run of vertices; returns the soup and
+/// the runs with their material.
+fn vertex_bytes(mesh: &TriMesh) -> (Vec<u8>, Vec<(core::ops::Range<u32>, MaterialId)>) {
     let light = Vector3::new(0.3, 0.9, 0.4).normalize();
+    let material_of = |t: usize| {
+        mesh.triangle_materials
+            .get(t)
+            .copied()
+            .unwrap_or(MaterialId::NONE)
+    };
+    let mut order: Vec<usize> = (0..mesh.num_triangles()).collect();
+    let mut first_use: Vec<MaterialId> = Vec::new();
+    for t in 0..mesh.num_triangles() {
+        if !first_use.contains(&material_of(t)) {
+            first_use.push(material_of(t));
+        }
+    }
+    let rank = |m: MaterialId| first_use.iter().position(|x| *x == m).unwrap_or(0);
+    order.sort_by_key(|&t| rank(material_of(t)));
     let mut out = Vec::with_capacity(mesh.num_triangles() * 3 * VERTEX_BYTES as usize);
-    for (t, tri) in mesh.triangles.iter().enumerate() {
+    let mut runs: Vec<(core::ops::Range<u32>, MaterialId)> = Vec::new();
+    for (k, &t) in order.iter().enumerate() {
+        let tri = mesh.triangles[t];
+        let material = material_of(t);
+        let corner = k as u32 * 3;
+        match runs.last_mut() {
+            Some((r, m)) if *m == material => r.end = corner + 3,
+            _ => runs.push((corner..corner + 3, material)),
+        }
         let n = mesh.face_normal(t).unwrap_or_else(Vector3::zeros);
         let shade = 0.55 + 0.45 * n.dot(&light).abs();
-        for &v in tri {
+        let textured = mesh.material_of(t).zip(mesh.uvs.as_ref());
+        for &v in &tri {
             let p = mesh.positions[v as usize];
             let c = mesh.colors[v as usize];
             for x in [p.x, p.y, p.z] {
@@ -613,9 +677,121 @@ fn vertex_bytes(mesh: &TriMesh) -> Vec<u8> {
                 out.extend_from_slice(&((*ch as f32 * shade / 255.0).min(1.0)).to_le_bytes());
             }
             out.extend_from_slice(&mesh.triangle_instances[t].get().to_le_bytes());
+            let uv = textured.map_or([0.0, 0.0], |(m, uvs)| m.transform.apply(uvs[v as usize]));
+            for x in uv {
+                out.extend_from_slice(&x.to_le_bytes());
+            }
         }
     }
-    out
+    (out, runs)
+}
+
+/// Uploads each distinct texture once (with the mip chain the CPU
+/// rasterizer samples, so both filter the same texels), makes a sampler
+/// per material (trilinear, the material's wrap modes) and a bind group
+/// per run of the vertex soup.
+fn upload_materials(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    layout: &wgpu::BindGroupLayout,
+    mesh: &TriMesh,
+    runs: Vec<(core::ops::Range<u32>, MaterialId)>,
+    max_side: u32,
+) -> Result<Vec<(core::ops::Range<u32>, wgpu::BindGroup)>, RenderError> {
+    let white = Texture::from_rgba8(1, 1, vec![[255; 4]]).expect("a 1×1 texture is valid");
+    let mut uploaded: Vec<(*const Texture, wgpu::TextureView)> = Vec::new();
+    let mut view_of = |t: &Texture| -> Result<wgpu::TextureView, RenderError> {
+        let key = t as *const Texture;
+        if let Some((_, v)) = uploaded.iter().find(|(k, _)| *k == key) {
+            return Ok(v.clone());
+        }
+        if t.width() > max_side || t.height() > max_side {
+            return Err(RenderError::Gpu(format!(
+                "a {}×{} texture is larger than this adapter's {max_side}-texel limit",
+                t.width(),
+                t.height()
+            )));
+        }
+        let levels = t.levels();
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("homeseek material texture"),
+            size: wgpu::Extent3d {
+                width: t.width(),
+                height: t.height(),
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: levels.len() as u32,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        for (i, level) in levels.iter().enumerate() {
+            let bytes: Vec<u8> = level.texels.iter().flatten().copied().collect();
+            queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &texture,
+                    mip_level: i as u32,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                &bytes,
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(level.width * 4),
+                    rows_per_image: Some(level.height),
+                },
+                wgpu::Extent3d {
+                    width: level.width,
+                    height: level.height,
+                    depth_or_array_layers: 1,
+                },
+            );
+        }
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        uploaded.push((key, view.clone()));
+        Ok(view)
+    };
+    let address = |w: Wrap| match w {
+        Wrap::Repeat => wgpu::AddressMode::Repeat,
+        Wrap::ClampToEdge => wgpu::AddressMode::ClampToEdge,
+        Wrap::MirroredRepeat => wgpu::AddressMode::MirrorRepeat,
+    };
+    let mut groups = Vec::with_capacity(runs.len());
+    for (range, id) in runs {
+        let material = id.index().and_then(|i| mesh.materials.get(i));
+        let (view, wrap) = match material {
+            Some(m) => (view_of(&m.texture)?, m.wrap),
+            None => (view_of(&white)?, [Wrap::Repeat; 2]),
+        };
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("homeseek material sampler"),
+            address_mode_u: address(wrap[0]),
+            address_mode_v: address(wrap[1]),
+            address_mode_w: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            ..Default::default()
+        });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("homeseek material"),
+            layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Sampler(&sampler),
+                },
+            ],
+        });
+        groups.push((range, group));
+    }
+    Ok(groups)
 }
 
 /// A camera as the shader's `Cam`: the world-to-camera matrix (column

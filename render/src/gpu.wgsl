@@ -13,6 +13,10 @@ struct Cam {
 
 // As many as `CAMERAS_PER_SUBMISSION` in gpu.rs.
 @group(0) @binding(0) var<uniform> cams: array<Cam, 64>;
+// The material of the current draw (a 1×1 white texture for vertex colour
+// alone); trilinear, with the mip chain the CPU rasterizer samples.
+@group(1) @binding(0) var material: texture_2d<f32>;
+@group(1) @binding(1) var material_sampler: sampler;
 
 struct VOut {
     @builtin(position) pos: vec4<f32>,
@@ -22,6 +26,7 @@ struct VOut {
     // interpolation gives the exact value at each pixel.
     @location(2) depth: f32,
     @location(3) @interpolate(flat) far: f32,
+    @location(4) uv: vec2<f32>,
 };
 
 @vertex
@@ -29,6 +34,7 @@ fn vs(
     @location(0) p: vec3<f32>,
     @location(1) color: vec3<f32>,
     @location(2) id: u32,
+    @location(3) uv: vec2<f32>,
     @builtin(instance_index) camera: u32,
 ) -> VOut {
     let c = cams[camera];
@@ -47,6 +53,7 @@ fn vs(
     o.id = id;
     o.depth = d;
     o.far = c.clip.y;
+    o.uv = uv;
     return o;
 }
 
@@ -59,11 +66,14 @@ struct FOut {
 
 @fragment
 fn fs(i: VOut) -> FOut {
+    // Sampled before the discard: implicit derivatives need uniform
+    // control flow.
+    let texel = textureSample(material, material_sampler, i.uv);
     if (i.depth > i.far) {
         discard;
     }
     var o: FOut;
-    o.color = vec4<f32>(i.color, 1.0);
+    o.color = vec4<f32>(i.color * texel.rgb, 1.0);
     o.depth = bitcast<u32>(i.depth);
     o.id = i.id;
     return o;

@@ -29,7 +29,7 @@ use alloc::borrow::Cow;
 use alloc::vec;
 use alloc::vec::Vec;
 
-use homeseek_geometry::{TriMesh, Vector3};
+use homeseek_geometry::{Material, TriMesh, Vector3};
 
 use crate::camera::Camera;
 use crate::error::RenderError;
@@ -475,54 +475,7 @@ impl<'a> Rasterizer<'a> {
             Vec::new()
         };
         let rgb = if outputs.rgb {
-            let mut rgb = vec![[0u8; 3]; ids.len()];
-            let w = cam.width as usize;
-            // Barycentrics along the pixel ray d: u = d·A / d·D and
-            // v = d·B / d·D with vectors of the triangle alone; they and the
-            // shaded corner colours are cached while a run of pixels shows
-            // the same triangle.
-            let mut cached = 0u32;
-            let mut tri_vecs = ([0.0f32; 3], [0.0f32; 3], [0.0f32; 3]);
-            let mut base = [0.0f32; 3];
-            let mut du = [0.0f32; 3];
-            let mut dv = [0.0f32; 3];
-            for (y, (id_row, rgb_row)) in ids.chunks(w).zip(rgb.chunks_mut(w)).enumerate() {
-                let dy = -(y as f32 + 0.5 - cam.cy) / cam.fy;
-                for (x, (&id, out)) in id_row.iter().zip(rgb_row.iter_mut()).enumerate() {
-                    if id == 0 {
-                        continue;
-                    }
-                    if id != cached {
-                        let t = (id - 1) as usize;
-                        let tri = mesh.triangles[t];
-                        tri_vecs = barycentric_vectors(tri.map(|v| {
-                            let p = mesh.positions[v as usize];
-                            view.to_camera([p.x, p.y, p.z])
-                        }));
-                        let shade = self.shade[t];
-                        let col = tri.map(|v| mesh.colors[v as usize].map(|c| c as f32 * shade));
-                        for k in 0..3 {
-                            base[k] = col[0][k];
-                            du[k] = col[1][k] - col[0][k];
-                            dv[k] = col[2][k] - col[0][k];
-                        }
-                        cached = id;
-                    }
-                    let d = [(x as f32 + 0.5 - cam.cx) / cam.fx, dy, -1.0];
-                    let (va, vb, vd) = &tri_vecs;
-                    let den = dot(d, *vd);
-                    let (u, v) = if den.abs() > 1e-30 {
-                        let r = 1.0 / den;
-                        let u = (dot(d, *va) * r).clamp(0.0, 1.0);
-                        (u, (dot(d, *vb) * r).clamp(0.0, 1.0 - u))
-                    } else {
-                        (0.0, 0.0)
-                    };
-                    let ch = |k: usize| (base[k] + u * du[k] + v * dv[k]).clamp(0.0, 255.0) as u8;
-                    *out = [ch(0), ch(1), ch(2)];
-                }
-            }
-            rgb
+            self.resolve_rgb(view, ids)
         } else {
             Vec::new()
         };
@@ -533,6 +486,140 @@ impl<'a> Rasterizer<'a> {
             depth,
             semantic,
         }
+    }
+}
+
+impl Rasterizer<'_> {
+    /// The colour of every covered pixel: the shaded vertex colours at the
+    /// pixel's barycentric coordinates, times the triangle's texture where
+    /// it has a material.
+    ///
+    /// Barycentrics along the pixel ray d are u = d·A / d·D and
+    /// v = d·B / d·D with vectors of the triangle alone (exact and
+    /// perspective-correct, clipped or not); they, the shaded corner colours
+    /// and the corner texture coordinates are cached while a run of pixels
+    /// shows the same triangle. A texture's level of detail comes from the
+    /// coordinates at the rays one pixel right and one pixel down, as a
+    /// GPU's derivatives do.
+    fn resolve_rgb(&self, view: &View, ids: &[u32]) -> Vec<[u8; 3]> {
+        let mesh: &TriMesh = &self.mesh;
+        let cam = &view.camera;
+        let mut rgb = vec![[0u8; 3]; ids.len()];
+        let w = cam.width as usize;
+        let mut cached = 0u32;
+        let mut tri_vecs = ([0.0f32; 3], [0.0f32; 3], [0.0f32; 3]);
+        let mut base = [0.0f32; 3];
+        let mut du = [0.0f32; 3];
+        let mut dv = [0.0f32; 3];
+        let mut texture: Option<TexturedCorners<'_>> = None;
+        let (step_x, step_y) = (1.0 / cam.fx, -1.0 / cam.fy);
+        for (y, (id_row, rgb_row)) in ids.chunks(w).zip(rgb.chunks_mut(w)).enumerate() {
+            let dy = -(y as f32 + 0.5 - cam.cy) / cam.fy;
+            for (x, (&id, out)) in id_row.iter().zip(rgb_row.iter_mut()).enumerate() {
+                if id == 0 {
+                    continue;
+                }
+                if id != cached {
+                    let t = (id - 1) as usize;
+                    let tri = mesh.triangles[t];
+                    tri_vecs = barycentric_vectors(tri.map(|v| {
+                        let p = mesh.positions[v as usize];
+                        view.to_camera([p.x, p.y, p.z])
+                    }));
+                    let shade = self.shade[t];
+                    let col = tri.map(|v| mesh.colors[v as usize].map(|c| c as f32 * shade));
+                    for k in 0..3 {
+                        base[k] = col[0][k];
+                        du[k] = col[1][k] - col[0][k];
+                        dv[k] = col[2][k] - col[0][k];
+                    }
+                    texture = TexturedCorners::of(mesh, t);
+                    cached = id;
+                }
+                let d = [(x as f32 + 0.5 - cam.cx) / cam.fx, dy, -1.0];
+                let (u, v) = barycentrics(&tri_vecs, d);
+                let (uc, vc) = (u.clamp(0.0, 1.0), v.clamp(0.0, 1.0 - u.clamp(0.0, 1.0)));
+                let tex = match &texture {
+                    None => [1.0; 4],
+                    Some(tc) => {
+                        let right = barycentrics(&tri_vecs, [d[0] + step_x, d[1], d[2]]);
+                        let down = barycentrics(&tri_vecs, [d[0], d[1] + step_y, d[2]]);
+                        tc.sample((uc, vc), (u, v), right, down)
+                    }
+                };
+                let ch = |k: usize| {
+                    ((base[k] + uc * du[k] + vc * dv[k]) * tex[k]).clamp(0.0, 255.0) as u8
+                };
+                *out = [ch(0), ch(1), ch(2)];
+            }
+        }
+        rgb
+    }
+}
+
+/// The barycentric coordinates `(u, v)` of the ray `d`'s hit (unclamped;
+/// `(0, 0)` for a ray parallel to the triangle).
+#[inline]
+fn barycentrics((va, vb, vd): &([f32; 3], [f32; 3], [f32; 3]), d: [f32; 3]) -> (f32, f32) {
+    let den = dot(d, *vd);
+    if den.abs() > 1e-30 {
+        let r = 1.0 / den;
+        (dot(d, *va) * r, dot(d, *vb) * r)
+    } else {
+        (0.0, 0.0)
+    }
+}
+
+/// A textured triangle's material and its corners' transformed texture
+/// coordinates.
+struct TexturedCorners<'m> {
+    material: &'m Material,
+    uv: [[f32; 2]; 3],
+    size: [f32; 2],
+}
+
+impl<'m> TexturedCorners<'m> {
+    fn of(mesh: &'m TriMesh, t: usize) -> Option<TexturedCorners<'m>> {
+        let material = mesh.material_of(t)?;
+        let uvs = mesh.uvs.as_ref()?;
+        let uv = mesh.triangles[t].map(|v| material.transform.apply(uvs[v as usize]));
+        let tex = &material.texture;
+        Some(TexturedCorners {
+            material,
+            uv,
+            size: [tex.width() as f32, tex.height() as f32],
+        })
+    }
+
+    #[inline]
+    fn at(&self, (u, v): (f32, f32)) -> [f32; 2] {
+        let c = &self.uv;
+        [0, 1].map(|k| c[0][k] + u * (c[1][k] - c[0][k]) + v * (c[2][k] - c[0][k]))
+    }
+
+    /// The texture at the clamped barycentrics `here`, its level of detail
+    /// from the unclamped ones at this pixel and its right and lower
+    /// neighbours.
+    #[inline]
+    fn sample(
+        &self,
+        here: (f32, f32),
+        raw: (f32, f32),
+        right: (f32, f32),
+        down: (f32, f32),
+    ) -> [f32; 4] {
+        let (p, r, d) = (self.at(raw), self.at(right), self.at(down));
+        let dx = [(r[0] - p[0]) * self.size[0], (r[1] - p[1]) * self.size[1]];
+        let dy = [(d[0] - p[0]) * self.size[0], (d[1] - p[1]) * self.size[1]];
+        let rho2 = (dx[0] * dx[0] + dx[1] * dx[1]).max(dy[0] * dy[0] + dy[1] * dy[1]);
+        // log2(sqrt(rho2)); magnification (rho < 1) reads the full image.
+        let lod = if rho2 > 1.0 {
+            0.5 * libm::log2f(rho2)
+        } else {
+            0.0
+        };
+        let m = self.material;
+        m.texture.sample(self.at(here), lod, m.wrap)
     }
 }
 

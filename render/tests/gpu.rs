@@ -207,3 +207,114 @@ fn gpu_bad_input_is_an_error() {
         Err(RenderError::Gpu(_))
     ));
 }
+
+/// A home whose every triangle is textured: a 64² image of coloured tiles
+/// mapped by world position (walls by x + z and height, floors by x and
+/// z), repeating, so cameras see it magnified nearby and minified far off.
+fn textured_home(seed: u64) -> TriMesh {
+    use homeseek_geometry::texture::{Material, Texture, UvTransform, Wrap};
+    let scene = generate_home(&HomeParams::default(), seed).unwrap();
+    let mut m = scene.mesh.clone();
+    let texels = (0..64u32)
+        .flat_map(|y| (0..64u32).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let h = ((x / 8) * 73 + (y / 8) * 151).wrapping_mul(2_654_435_761);
+            let fine = if (x + y) % 2 == 0 { 0 } else { 60 };
+            [
+                (h >> 24) as u8 / 2 + fine,
+                (h >> 16) as u8 / 2 + 40,
+                (h >> 8) as u8 / 2 + fine,
+                255,
+            ]
+        })
+        .collect();
+    let texture = std::sync::Arc::new(Texture::from_rgba8(64, 64, texels).unwrap());
+    let id = m.push_material(Material {
+        texture: texture.clone(),
+        wrap: [Wrap::Repeat, Wrap::MirroredRepeat],
+        transform: UvTransform {
+            offset: [0.1, 0.2],
+            rotation: 0.3,
+            scale: [1.5, 1.0],
+        },
+    });
+    let normals: Vec<_> = (0..m.num_triangles()).map(|t| m.face_normal(t)).collect();
+    let uvs = m.uvs.as_mut().unwrap();
+    for (t, tri) in m.triangles.iter().enumerate() {
+        let up = normals[t].is_some_and(|n| n.y.abs() > 0.7);
+        for &v in tri {
+            let p = m.positions[v as usize];
+            uvs[v as usize] = if up {
+                [p.x * 0.5, p.z * 0.5]
+            } else {
+                [(p.x + p.z) * 0.5, -p.y * 0.5]
+            };
+        }
+    }
+    m.triangle_materials = vec![id; m.num_triangles()];
+    m.validate().unwrap();
+    m
+}
+
+fn textured_agrees_with_cpu(backend: Backend) {
+    let mesh = textured_home(4);
+    let Some(gpu) = gpu_on(&mesh, backend) else {
+        return;
+    };
+    let nav = NavMesh::build(&mesh, &NavMeshSettings::objectnav()).unwrap();
+    let cpu = Rasterizer::new(&mesh);
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(9);
+    let cams: Vec<Camera> = (0..12)
+        .map(|_| {
+            let at = nav.random_navigable_point(&mut rng, Some(0)).unwrap().point;
+            let yaw = rng.next_u32() as f32 / u32::MAX as f32 * std::f32::consts::TAU;
+            let tilt = (rng.next_u32() as f32 / u32::MAX as f32 - 0.5) * 1.2;
+            Camera::from_agent(128, 128, 79.0, at, yaw, tilt, 0.88).unwrap()
+        })
+        .collect();
+    let want = cpu.render_batch(&cams, Outputs::ALL);
+    let got = gpu.render_batch(&cams, Outputs::ALL).unwrap();
+    let (mut n, mut close, mut sum) = (0usize, 0usize, 0u64);
+    for (g, c) in got.iter().zip(&want) {
+        for (i, (a, b)) in g.rgb.iter().zip(&c.rgb).enumerate() {
+            // Compare where both drew the same triangle's surface.
+            if c.semantic[i] == 0 || g.semantic[i] != c.semantic[i] {
+                continue;
+            }
+            let d = (0..3).map(|k| a[k].abs_diff(b[k])).max().unwrap_or(0);
+            n += 1;
+            close += (d <= TEXTURED_TOLERANCE) as usize;
+            sum += u64::from(d);
+        }
+    }
+    let (frac, mean) = (close as f64 / n as f64, sum as f64 / n as f64);
+    println!(
+        "textured: {n} pixels, {frac:.4} within {TEXTURED_TOLERANCE} levels, mean difference {mean:.2}"
+    );
+    assert!(n > 12 * 128 * 64, "the cameras see the home");
+    assert!(
+        frac >= 0.95,
+        "{frac} of pixels within {TEXTURED_TOLERANCE} levels"
+    );
+    assert!(mean <= 2.0, "mean difference {mean}");
+}
+
+/// The colour levels a textured pixel may differ by between the backends:
+/// both filter the same mip chain trilinearly, but a GPU takes its level of
+/// detail from 2×2 pixel quads and its filter weights at fixed precision.
+const TEXTURED_TOLERANCE: u8 = 4;
+
+#[test]
+fn textured_gpu_agrees_with_cpu() {
+    textured_agrees_with_cpu(Backend::FromEnv);
+}
+
+#[test]
+fn textured_vulkan_agrees_with_cpu() {
+    textured_agrees_with_cpu(Backend::Vulkan);
+}
+
+#[test]
+fn textured_gl_agrees_with_cpu() {
+    textured_agrees_with_cpu(Backend::Gl);
+}

@@ -239,28 +239,14 @@ fn frames_show_the_objects_where_physics_has_them() {
         let world = env.world().unwrap();
         let pickable: Vec<_> = scene.objects.iter().filter(|o| o.pickable).collect();
         let owned = |t: usize| pickable.iter().any(|o| o.triangles.contains(&t));
-        let mut mesh = homeseek_geometry::TriMesh::new();
-        let push = |m: &mut homeseek_geometry::TriMesh, t: usize| {
-            let tri = scene.mesh.triangles[t];
-            let base = m.positions.len() as u32;
-            for &v in &tri {
-                m.positions.push(scene.mesh.positions[v as usize]);
-                m.colors.push(scene.mesh.colors[v as usize]);
-            }
-            m.triangles.push([base, base + 1, base + 2]);
-            m.triangle_instances.push(scene.mesh.triangle_instances[t]);
-        };
-        for t in (0..scene.mesh.num_triangles()).filter(|&t| !owned(t)) {
-            push(&mut mesh, t);
-        }
+        let mut mesh = scene
+            .mesh
+            .subset((0..scene.mesh.num_triangles()).filter(|&t| !owned(t)));
         for o in world.objects().iter().filter(|o| !o.held) {
             let Some(obj) = pickable.iter().find(|p| p.instance_id == o.instance_id) else {
                 continue;
             };
-            let mut m = homeseek_geometry::TriMesh::new();
-            for t in obj.triangles.clone() {
-                push(&mut m, t);
-            }
+            let mut m = scene.mesh.subset(obj.triangles.clone());
             m.transform(&o.displacement());
             mesh.append(&m);
         }

@@ -2,24 +2,31 @@
 //!
 //! Export writes one node with one mesh whose primitives share a single
 //! vertex buffer (positions, `COLOR_0` as normalised `u8` RGBA, `TEXCOORD_0`
-//! where present); each run of triangles with the same instance id is one
-//! primitive carrying `"extras": {"homeseek_instance_id": id}`. Import reads
-//! any glTF 2.0 triangle geometry (node transforms applied, strips and fans
-//! converted, points and lines skipped since they have no surface); colour
-//! comes from `COLOR_0`, else the material's base colour factor (textures are
-//! not decoded). Exporting and importing a scene gives back the same mesh bit
-//! for bit.
+//! where present); each run of triangles with the same instance id and
+//! material is one primitive carrying `"extras": {"homeseek_instance_id":
+//! id}`, and each distinct texture is one PNG image in the BIN chunk. Import
+//! reads any glTF 2.0 triangle geometry (node transforms applied, strips and
+//! fans converted, points and lines skipped since they have no surface);
+//! colour is `COLOR_0` (else white) times the material's base colour
+//! factor, and a material's `baseColorTexture` (PNG or JPEG, in the BIN
+//! chunk, a `data:` URI or a file beside the scene; its sampler's wrap
+//! modes, `texCoord` and `KHR_texture_transform`) becomes a [`Material`].
+//! Each image is decoded once however many materials use it. Exporting and
+//! importing a scene gives back the same mesh bit for bit.
 
 use crate::instance::InstanceId;
+use crate::texture::{Material, MaterialId, Texture, Wrap};
 use std::collections::HashMap;
 use std::ops::Range;
 use std::string::String;
+use std::sync::Arc;
 use std::vec::Vec;
 
 use super::gltf_doc::{
     Gltf, MODE_TRIANGLE_FAN, MODE_TRIANGLE_STRIP, MODE_TRIANGLES, SRC, instance_from_extras,
     local_transform, node_name,
 };
+use super::image::{decode_texture, encode_png};
 use super::{FormatError, ImportedMesh, LoadLimits};
 use crate::math::Point3;
 use crate::scene::Scene;
@@ -42,12 +49,20 @@ pub fn export_glb(scene: &Scene) -> Vec<u8> {
         }
         let offset = bin.len();
         bin.extend_from_slice(data);
-        views.push(
-            json!({"buffer": 0, "byteOffset": offset, "byteLength": data.len(), "target": target}),
-        );
+        // Target 0: an image's view, which has no GPU buffer target.
+        views.push(if target == 0 {
+            json!({"buffer": 0, "byteOffset": offset, "byteLength": data.len()})
+        } else {
+            json!({"buffer": 0, "byteOffset": offset, "byteLength": data.len(), "target": target})
+        });
         views.len() - 1
     };
     let mut primitives = Vec::new();
+    let mut materials = vec![
+        json!({"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0}}),
+    ];
+    let (mut images, mut textures, mut samplers) = (Vec::new(), Vec::new(), Vec::new());
+    let mut uses_transform = false;
     if !m.is_empty() {
         let pos: Vec<u8> = m
             .positions
@@ -76,22 +91,69 @@ pub fn export_glb(scene: &Scene) -> Vec<u8> {
             .flat_map(|i| i.to_le_bytes())
             .collect();
         let iv = push_view(&mut bin, &idx, 34963);
+        let material_of = |t: usize| {
+            m.triangle_materials
+                .get(t)
+                .copied()
+                .unwrap_or(MaterialId::NONE)
+        };
         let mut start = 0;
         while start < m.num_triangles() {
             let id = m.triangle_instances[start];
+            let mat = material_of(start);
             let mut end = start + 1;
-            while end < m.num_triangles() && m.triangle_instances[end] == id {
+            while end < m.num_triangles()
+                && m.triangle_instances[end] == id
+                && material_of(end) == mat
+            {
                 end += 1;
             }
             accessors.push(
                 json!({"bufferView": iv, "byteOffset": start * 12, "componentType": 5125,
                 "count": (end - start) * 3, "type": "SCALAR"}),
             );
+            // glTF material 0 is plain white; material k + 1 is the mesh's k.
+            let material = mat.index().map_or(0, |k| k + 1);
             primitives.push(
                 json!({"attributes": attributes, "indices": accessors.len() - 1, "mode": 4,
-                "material": 0, "extras": {"homeseek_instance_id": id}}),
+                "material": material, "extras": {"homeseek_instance_id": id}}),
             );
             start = end;
+        }
+        // Each distinct texture once, as a PNG in the BIN chunk.
+        let mut image_of: Vec<(*const Texture, usize)> = Vec::new();
+        for (k, mat) in m.materials.iter().enumerate() {
+            let ptr = Arc::as_ptr(&mat.texture);
+            let image = match image_of.iter().find(|(p, _)| *p == ptr) {
+                Some(&(_, i)) => i,
+                None => {
+                    let v = push_view(&mut bin, &encode_png(&mat.texture), 0);
+                    images.push(json!({"bufferView": v, "mimeType": "image/png"}));
+                    image_of.push((ptr, images.len() - 1));
+                    images.len() - 1
+                }
+            };
+            let wrap = |w: Wrap| match w {
+                Wrap::Repeat => 10497,
+                Wrap::ClampToEdge => 33071,
+                Wrap::MirroredRepeat => 33648,
+            };
+            samplers.push(
+                json!({"wrapS": wrap(mat.wrap[0]), "wrapT": wrap(mat.wrap[1]),
+                "magFilter": 9729, "minFilter": 9987}),
+            );
+            textures.push(json!({"source": image, "sampler": k}));
+            let mut info = json!({"index": k});
+            if !mat.transform.is_identity() {
+                let t = &mat.transform;
+                info["extensions"] = json!({"KHR_texture_transform": {
+                    "offset": t.offset, "rotation": t.rotation, "scale": t.scale}});
+                uses_transform = true;
+            }
+            materials.push(
+                json!({"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0],
+                "baseColorTexture": info, "metallicFactor": 0.0, "roughnessFactor": 1.0}}),
+            );
         }
     }
     while !bin.len().is_multiple_of(4) {
@@ -102,8 +164,16 @@ pub fn export_glb(scene: &Scene) -> Vec<u8> {
         "scene": 0,
         "scenes": [{"name": scene.name, "nodes": [0]}],
         "nodes": [{"name": scene.name}],
-        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0}}],
+        "materials": materials,
     });
+    if !images.is_empty() {
+        doc["images"] = json!(images);
+        doc["textures"] = json!(textures);
+        doc["samplers"] = json!(samplers);
+    }
+    if uses_transform {
+        doc["extensionsUsed"] = json!(["KHR_texture_transform"]);
+    }
     if !primitives.is_empty() {
         doc["nodes"][0]["mesh"] = json!(0);
         doc["meshes"] = json!([{"name": scene.name, "primitives": primitives}]);
@@ -155,6 +225,35 @@ pub fn import_gltf(
     let mut out = ImportedMesh::default();
     let mut uvs: Vec<Option<[f32; 2]>> = Vec::new();
     let mut shared: HashMap<VertexSource, u32> = HashMap::new();
+    // Each glTF material and image is made once, however many primitives
+    // use it: textures are shared, not copied.
+    // Every textured glTF material becomes a Material, in document order
+    // (so an exported mesh comes back with the same ids); each image is
+    // decoded once however many materials use it.
+    let mut materials: HashMap<usize, (MaterialId, usize)> = HashMap::new();
+    let mut textures: HashMap<usize, Arc<Texture>> = HashMap::new();
+    for m in 0..g.doc.materials.len() {
+        let Some(t) = g.base_color_texture(m)? else {
+            continue;
+        };
+        let texture = match textures.get(&t.image) {
+            Some(tex) => Arc::clone(tex),
+            None => {
+                let bytes = g.image_bytes(t.image, resolve)?;
+                let what = format!("{SRC} image {}", t.image);
+                let tex = Arc::new(decode_texture(&bytes, &what, limits)?);
+                textures.insert(t.image, Arc::clone(&tex));
+                tex
+            }
+        };
+        out.mesh.materials.push(Material {
+            texture,
+            wrap: t.wrap,
+            transform: t.transform,
+        });
+        let id = MaterialId(out.mesh.materials.len() as u32 - 1);
+        materials.insert(m, (id, t.tex_coord));
+    }
     // glTF's nodes form disjoint trees: each is visited once, so a file
     // whose nodes share children or form a cycle is refused, not expanded.
     let mut visited = vec![false; g.doc.nodes.len()];
@@ -195,23 +294,39 @@ pub fn import_gltf(
                     .get("POSITION")
                     .ok_or_else(|| err(format!("mesh {mi} primitive {pi} has no POSITION")))?;
                 let col = prim.attributes.get("COLOR_0").copied();
-                let uv = prim.attributes.get("TEXCOORD_0").copied();
+                let factor = g.material_factor(prim)?;
+                let white = factor == [1.0; 4];
+                let texture = prim.material.and_then(|m| materials.get(&m)).copied();
+                let uv_name = format!("TEXCOORD_{}", texture.map_or(0, |t| t.1));
+                let uv = prim.attributes.get(&uv_name).copied();
+                if texture.is_some() && uv.is_none() {
+                    return Err(err(format!(
+                        "mesh {mi} primitive {pi} is textured but has no {uv_name}"
+                    )));
+                }
+                let material = texture.map_or(MaterialId::NONE, |t| t.0);
                 let nv = g.count(pos, "POSITION")?;
                 if out.mesh.num_vertices().saturating_add(nv) > limits.max_vertices {
                     return Err(err(format!("more than {} vertices", limits.max_vertices)));
                 }
+                // Vertex colours depend on the material only through its
+                // factor: primitives that share accessors share vertices
+                // unless their factors differ.
                 let key = (
                     ni,
                     pos,
                     col,
                     uv,
-                    if col.is_none() { prim.material } else { None },
+                    if col.is_none() || !white {
+                        prim.material
+                    } else {
+                        None
+                    },
                 );
                 let base = match shared.get(&key) {
                     Some(&b) => b,
                     None => {
                         let b = out.mesh.num_vertices() as u32;
-                        let material_color = g.material_color(prim)?;
                         for p in g.positions(pos)? {
                             let p = Point3::from(p);
                             let p = if identity {
@@ -221,22 +336,29 @@ pub fn import_gltf(
                             };
                             out.mesh.positions.push(p);
                         }
+                        let factor_bytes =
+                            factor.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
                         match col {
-                            Some(c) => out.mesh.colors.extend(g.colors(c)?),
+                            Some(c) if white => out.mesh.colors.extend(g.colors(c)?),
+                            Some(c) => out.mesh.colors.extend(g.colors(c)?.into_iter().map(|v| {
+                                [0, 1, 2, 3].map(|k| {
+                                    (f32::from(v[k]) * factor[k].clamp(0.0, 1.0)).round() as u8
+                                })
+                            })),
                             None => out
                                 .mesh
                                 .colors
-                                .extend(std::iter::repeat_n(material_color, nv)),
+                                .extend(std::iter::repeat_n(factor_bytes, nv)),
                         }
                         if out.mesh.colors.len() != out.mesh.positions.len() {
                             return Err(err("COLOR_0 and POSITION counts differ".into()));
                         }
                         match uv {
-                            Some(t) => uvs.extend(g.tex_coords(t)?.into_iter().map(Some)),
+                            Some(t) => uvs.extend(g.tex_coords(t, &uv_name)?.into_iter().map(Some)),
                             None => uvs.extend(std::iter::repeat_n(None, nv)),
                         }
                         if uvs.len() != out.mesh.positions.len() {
-                            return Err(err("TEXCOORD_0 and POSITION counts differ".into()));
+                            return Err(err(format!("{uv_name} and POSITION counts differ")));
                         }
                         shared.insert(key, b);
                         b
@@ -277,7 +399,8 @@ pub fn import_gltf(
                     .or_else(|| instance_from_extras(&node.extras))
                     .map_or(InstanceId::NONE, InstanceId);
                 for t in tris {
-                    out.mesh.push_triangle(t.map(|i| i + base), instance);
+                    out.mesh
+                        .push_textured_triangle(t.map(|i| i + base), instance, material);
                 }
             }
         }
@@ -289,7 +412,10 @@ pub fn import_gltf(
             stack.push((child, world, depth + 1));
         }
     }
-    if !uvs.is_empty() && uvs.iter().all(Option::is_some) {
+    if !out.mesh.materials.is_empty() {
+        // Textured triangles read real coordinates; the rest never read theirs.
+        out.mesh.uvs = Some(uvs.into_iter().map(|t| t.unwrap_or([0.0, 0.0])).collect());
+    } else if !uvs.is_empty() && uvs.iter().all(Option::is_some) {
         out.mesh.uvs = Some(uvs.into_iter().flatten().collect());
     }
     finish(out, SRC)

@@ -14,6 +14,7 @@ use std::vec::Vec;
 use serde::Deserialize;
 
 use super::FormatError;
+use crate::texture::{UvTransform, Wrap};
 
 pub(crate) const SRC: &str = "<glb>";
 
@@ -55,6 +56,9 @@ pub(crate) struct Document {
     pub buffer_views: Vec<BufferView>,
     pub buffers: Vec<Buffer>,
     pub materials: Vec<Material>,
+    pub textures: Vec<TextureDef>,
+    pub images: Vec<ImageDef>,
+    pub samplers: Vec<SamplerDef>,
     pub extensions_required: Vec<String>,
 }
 
@@ -155,6 +159,54 @@ pub(crate) struct Material {
 #[serde(rename_all = "camelCase", default)]
 pub(crate) struct Pbr {
     pub base_color_factor: Option<[f32; 4]>,
+    pub base_color_texture: Option<TextureInfo>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(rename_all = "camelCase", default)]
+pub(crate) struct TextureInfo {
+    pub index: usize,
+    pub tex_coord: usize,
+    pub extensions: TextureInfoExtensions,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(default)]
+pub(crate) struct TextureInfoExtensions {
+    #[serde(rename = "KHR_texture_transform")]
+    pub transform: Option<TextureTransformDef>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(rename_all = "camelCase", default)]
+pub(crate) struct TextureTransformDef {
+    pub offset: Option<[f32; 2]>,
+    pub rotation: Option<f32>,
+    pub scale: Option<[f32; 2]>,
+    pub tex_coord: Option<usize>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(default)]
+pub(crate) struct TextureDef {
+    pub sampler: Option<usize>,
+    pub source: Option<usize>,
+    pub extensions: Option<serde_json::Value>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(rename_all = "camelCase", default)]
+pub(crate) struct ImageDef {
+    pub uri: Option<String>,
+    pub buffer_view: Option<usize>,
+    pub name: Option<String>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(rename_all = "camelCase", default)]
+pub(crate) struct SamplerDef {
+    pub wrap_s: Option<u32>,
+    pub wrap_t: Option<u32>,
 }
 
 /// A parsed file: the document and its buffers' bytes, each at least as
@@ -258,9 +310,7 @@ impl Gltf {
                     )));
                 }
                 Some(uri) if uri.starts_with("data:") => {
-                    return Err(err(
-                        "embedded data: URIs are not supported; convert to .glb",
-                    ));
+                    data_uri(uri).map_err(|m| err(format!("buffer {i}: {m}")))?
                 }
                 Some(uri) => resolve(uri).map_err(err)?,
             };
@@ -329,23 +379,6 @@ impl Gltf {
             .ok_or_else(|| err(format!("{what} accessor {i} does not exist")))
     }
 
-    /// A primitive's material base colour as RGBA bytes (white without one).
-    pub(crate) fn material_color(&self, p: &Primitive) -> Result<[u8; 4], FormatError> {
-        let factor = match p.material {
-            None => [1.0; 4],
-            Some(m) => self
-                .doc
-                .materials
-                .get(m)
-                .ok_or_else(|| err(format!("material {m} does not exist")))?
-                .pbr_metallic_roughness
-                .as_ref()
-                .and_then(|p| p.base_color_factor)
-                .unwrap_or([1.0; 4]),
-        };
-        Ok(factor.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8))
-    }
-
     /// The bytes of each element of accessor `i`, after checking that they
     /// lie inside its view and buffer.
     fn elements(&self, i: usize, what: &str) -> Result<Elements<'_>, FormatError> {
@@ -384,22 +417,7 @@ impl Gltf {
             .buffer_views
             .get(v)
             .ok_or_else(|| err(format!("buffer view {v} does not exist")))?;
-        let buf = self.buffers.get(view.buffer).ok_or_else(|| {
-            err(format!(
-                "buffer view {v} names buffer {}, which does not exist",
-                view.buffer
-            ))
-        })?;
-        let view_bytes = view
-            .byte_offset
-            .checked_add(view.byte_length)
-            .and_then(|end| buf.get(view.byte_offset..end))
-            .ok_or_else(|| {
-                err(format!(
-                    "buffer view {v} runs past the end of its {}-byte buffer",
-                    buf.len()
-                ))
-            })?;
+        let view_bytes = self.view_bytes(v)?;
         let elem = comps * size;
         let stride = view.byte_stride.unwrap_or(elem);
         if stride < elem || stride > 252 {
@@ -428,6 +446,155 @@ impl Gltf {
             component_type: a.component_type,
             normalized: a.normalized,
         })
+    }
+
+    /// The bytes of buffer view `v`, checked to lie inside its buffer.
+    fn view_bytes(&self, v: usize) -> Result<&[u8], FormatError> {
+        let view = self
+            .doc
+            .buffer_views
+            .get(v)
+            .ok_or_else(|| err(format!("buffer view {v} does not exist")))?;
+        let buf = self.buffers.get(view.buffer).ok_or_else(|| {
+            err(format!(
+                "buffer view {v} names buffer {}, which does not exist",
+                view.buffer
+            ))
+        })?;
+        view.byte_offset
+            .checked_add(view.byte_length)
+            .and_then(|end| buf.get(view.byte_offset..end))
+            .ok_or_else(|| {
+                err(format!(
+                    "buffer view {v} runs past the end of its {}-byte buffer",
+                    buf.len()
+                ))
+            })
+    }
+
+    /// A primitive's material's base colour factor (white without one).
+    pub(crate) fn material_factor(&self, p: &Primitive) -> Result<[f32; 4], FormatError> {
+        Ok(match p.material {
+            None => [1.0; 4],
+            Some(m) => self
+                .doc
+                .materials
+                .get(m)
+                .ok_or_else(|| err(format!("material {m} does not exist")))?
+                .pbr_metallic_roughness
+                .as_ref()
+                .and_then(|p| p.base_color_factor)
+                .unwrap_or([1.0; 4]),
+        })
+    }
+
+    /// Material `m`'s base colour texture: which image, how it is sampled,
+    /// and which `TEXCOORD_n` it reads; `None` when it has none.
+    pub(crate) fn base_color_texture(&self, m: usize) -> Result<Option<TextureUse>, FormatError> {
+        let material = self
+            .doc
+            .materials
+            .get(m)
+            .ok_or_else(|| err(format!("material {m} does not exist")))?;
+        let Some(info) = material
+            .pbr_metallic_roughness
+            .as_ref()
+            .and_then(|p| p.base_color_texture.as_ref())
+        else {
+            return Ok(None);
+        };
+        let ti = info.index;
+        let texture = self.doc.textures.get(ti).ok_or_else(|| {
+            err(format!(
+                "material {m} uses texture {ti}, which does not exist"
+            ))
+        })?;
+        let image = match texture.source {
+            Some(i) => i,
+            None => {
+                let ext = texture.extensions.as_ref();
+                let has = |name: &str| ext.and_then(|e| e.get(name)).is_some();
+                return Err(err(if has("KHR_texture_basisu") {
+                    format!(
+                        "texture {ti} is stored only as Basis Universal: {}",
+                        super::image::BASIS_ADVICE
+                    )
+                } else if has("EXT_texture_webp") {
+                    format!(
+                        "texture {ti} is stored only as WebP, which homeseek does not decode: \
+                         convert it with `npx @gltf-transform/cli png in.glb out.glb`"
+                    )
+                } else {
+                    format!("texture {ti} has no image source")
+                }));
+            }
+        };
+        if image >= self.doc.images.len() {
+            return Err(err(format!(
+                "texture {ti} uses image {image}, which does not exist"
+            )));
+        }
+        let wrap = match texture.sampler {
+            None => [Wrap::Repeat; 2],
+            Some(si) => {
+                let s = self.doc.samplers.get(si).ok_or_else(|| {
+                    err(format!(
+                        "texture {ti} uses sampler {si}, which does not exist"
+                    ))
+                })?;
+                [s.wrap_s, s.wrap_t].map(wrap_mode)
+            }
+        };
+        let t = info.extensions.transform.as_ref();
+        let transform = match t {
+            None => UvTransform::IDENTITY,
+            Some(t) => UvTransform {
+                offset: t.offset.unwrap_or([0.0, 0.0]),
+                rotation: t.rotation.unwrap_or(0.0),
+                scale: t.scale.unwrap_or([1.0, 1.0]),
+            },
+        };
+        let finite = transform
+            .offset
+            .iter()
+            .chain(&transform.scale)
+            .all(|v| v.is_finite())
+            && transform.rotation.is_finite();
+        if !finite {
+            return Err(err(format!(
+                "material {m}'s KHR_texture_transform is not finite"
+            )));
+        }
+        Ok(Some(TextureUse {
+            image,
+            wrap,
+            transform,
+            tex_coord: t.and_then(|t| t.tex_coord).unwrap_or(info.tex_coord),
+        }))
+    }
+
+    /// The encoded bytes of image `i`: from its buffer view, its `data:`
+    /// URI or the file `resolve` fetches.
+    pub(crate) fn image_bytes(
+        &self,
+        i: usize,
+        resolve: &dyn Fn(&str) -> Result<Vec<u8>, String>,
+    ) -> Result<Vec<u8>, FormatError> {
+        let image = self
+            .doc
+            .images
+            .get(i)
+            .ok_or_else(|| err(format!("image {i} does not exist")))?;
+        match (&image.buffer_view, &image.uri) {
+            (Some(v), _) => Ok(self.view_bytes(*v)?.to_vec()),
+            (None, Some(uri)) if uri.starts_with("data:") => {
+                data_uri(uri).map_err(|m| err(format!("image {i}: {m}")))
+            }
+            (None, Some(uri)) => resolve(uri).map_err(|m| err(format!("image {i}: {m}"))),
+            (None, None) => Err(err(format!(
+                "image {i} has neither a uri nor a buffer view"
+            ))),
+        }
     }
 
     /// The element count of accessor `i`.
@@ -472,14 +639,14 @@ impl Gltf {
             .collect())
     }
 
-    /// TEXCOORD_0: `VEC2` of `f32` or normalised `u8`/`u16`.
-    pub(crate) fn tex_coords(&self, i: usize) -> Result<Vec<[f32; 2]>, FormatError> {
-        let e = self.elements(i, "TEXCOORD_0")?;
+    /// TEXCOORD_n: `VEC2` of `f32` or normalised `u8`/`u16`.
+    pub(crate) fn tex_coords(&self, i: usize, what: &str) -> Result<Vec<[f32; 2]>, FormatError> {
+        let e = self.elements(i, what)?;
         let ok_type = matches!(e.component_type, 5126)
             || (e.normalized && matches!(e.component_type, 5121 | 5123));
         if e.comps != 2 || !ok_type {
             return Err(err(format!(
-                "TEXCOORD_0 accessor {i} is not VEC2 of f32 or normalised u8/u16"
+                "{what} accessor {i} is not VEC2 of f32 or normalised u8/u16"
             )));
         }
         Ok(e.iter()
@@ -593,4 +760,37 @@ pub(crate) fn instance_from_extras(extras: &Option<serde_json::Value>) -> Option
 /// A node's name for the sidecar, or `node_<index>`.
 pub(crate) fn node_name(n: &Node, index: usize) -> String {
     n.name.clone().unwrap_or_else(|| format!("node_{index}"))
+}
+
+/// How a material uses its base colour texture.
+pub(crate) struct TextureUse {
+    pub image: usize,
+    pub wrap: [Wrap; 2],
+    pub transform: UvTransform,
+    /// `n` of the `TEXCOORD_n` attribute it reads.
+    pub tex_coord: usize,
+}
+
+/// glTF's sampler wrap constants (REPEAT when absent or unknown).
+fn wrap_mode(mode: Option<u32>) -> Wrap {
+    match mode {
+        Some(33071) => Wrap::ClampToEdge,
+        Some(33648) => Wrap::MirroredRepeat,
+        _ => Wrap::Repeat,
+    }
+}
+
+/// The bytes of a `data:[<type>][;base64],<data>` URI.
+pub(crate) fn data_uri(uri: &str) -> Result<Vec<u8>, String> {
+    use base64::Engine as _;
+    let rest = uri.strip_prefix("data:").unwrap_or(uri);
+    let (header, data) = rest
+        .split_once(',')
+        .ok_or_else(|| "its data: URI has no comma".to_string())?;
+    if !header.ends_with(";base64") {
+        return Err("its data: URI is not base64 (only base64 data URIs are read)".into());
+    }
+    base64::engine::general_purpose::STANDARD
+        .decode(data.trim_end())
+        .map_err(|e| format!("its data: URI is not valid base64: {e}"))
 }

@@ -1,6 +1,7 @@
 //! Scene files (behind the `std` feature): glTF 2.0 binary (`.glb`, what
-//! Habitat scenes use), Wavefront OBJ import, and homeseek's JSON semantic
-//! sidecar (`<name>.semantic.json`, see [`semantic`]).
+//! Habitat scenes use), Wavefront OBJ import, their PNG and JPEG textures
+//! ([`image`]), and homeseek's JSON semantic sidecar
+//! (`<name>.semantic.json`, see [`semantic`]).
 //!
 //! The byte-level functions ([`glb::export_glb`], [`glb::import_glb`],
 //! [`obj::import_obj`], [`semantic::to_json`], [`semantic::apply`]) do no I/O;
@@ -10,6 +11,7 @@
 
 pub mod glb;
 mod gltf_doc;
+pub mod image;
 pub mod obj;
 pub mod semantic;
 
@@ -53,16 +55,21 @@ pub struct LoadLimits {
     pub max_vertices: usize,
     /// Most triangles a mesh may have.
     pub max_triangles: usize,
+    /// Most texels one texture image may have (checked from its header,
+    /// before it is decoded).
+    pub max_texture_texels: usize,
 }
 
 impl Default for LoadLimits {
-    /// 2 GiB files, 64 M vertices, 64 M triangles: far above any indoor scan
-    /// (an MP3D house is about 1 M triangles).
+    /// 2 GiB files, 64 M vertices, 64 M triangles, 64 M texels per image
+    /// (an 8192² texture): far above any indoor scan (an MP3D house is about
+    /// 1 M triangles with 2048² textures).
     fn default() -> Self {
         LoadLimits {
             max_file_bytes: 2 << 30,
             max_vertices: 64 << 20,
             max_triangles: 64 << 20,
+            max_texture_texels: 64 << 20,
         }
     }
 }
@@ -145,13 +152,13 @@ pub fn load_scene(
             glb::import_gltf(&bytes, &resolve, limits)
         }
         "obj" => {
-            let load_mtl = |name: &str| -> Option<Vec<u8>> {
+            let load = |name: &str| -> Option<Vec<u8>> {
                 if name.contains("..") || name.starts_with('/') {
                     return None;
                 }
                 read_limited(&dir.join(name), limits).ok()
             };
-            obj::import_obj(&bytes, &load_mtl, limits)
+            obj::import_obj(&bytes, &load, limits)
         }
         _ => Err(FormatError::new(
             "",

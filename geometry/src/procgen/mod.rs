@@ -497,10 +497,7 @@ impl<'p> Builder<'p> {
     }
 
     fn restore(&mut self, s: Snapshot) {
-        self.mesh.positions.truncate(s.vertices);
-        self.mesh.colors.truncate(s.vertices);
-        self.mesh.triangles.truncate(s.triangles);
-        self.mesh.triangle_instances.truncate(s.triangles);
+        self.mesh.truncate(s.vertices, s.triangles);
         self.objects.truncate(s.objects);
         self.placed.truncate(s.placed);
         self.grid = s.grid;

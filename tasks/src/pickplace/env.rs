@@ -169,22 +169,17 @@ impl<'a> PickPlaceEnv<'a> {
             ));
         }
         let scene = &ctx.scene;
-        let mut static_mesh = TriMesh::new();
         let mut object_meshes = BTreeMap::new();
         let mut is_object = vec![false; scene.mesh.num_triangles()];
         for o in scene.objects.iter().filter(|o| o.pickable) {
-            let mut m = TriMesh::new();
             for t in o.triangles.clone() {
                 is_object[t] = true;
-                push_triangle(&mut m, &scene.mesh, t);
             }
-            object_meshes.insert(o.instance_id, m);
+            object_meshes.insert(o.instance_id, scene.mesh.subset(o.triangles.clone()));
         }
-        for (t, owned) in is_object.iter().enumerate() {
-            if !owned {
-                push_triangle(&mut static_mesh, &scene.mesh, t);
-            }
-        }
+        let static_mesh = scene
+            .mesh
+            .subset((0..scene.mesh.num_triangles()).filter(|&t| !is_object[t]));
         let body = AgentBody {
             radius: config.navmesh.agent_radius,
             height: config.navmesh.agent_height,
@@ -678,15 +673,4 @@ impl Env for PickPlaceEnv<'_> {
             extra,
         })
     }
-}
-
-fn push_triangle(dst: &mut TriMesh, src: &TriMesh, t: usize) {
-    let tri = src.triangles[t];
-    let base = dst.positions.len() as u32;
-    for &v in &tri {
-        dst.positions.push(src.positions[v as usize]);
-        dst.colors.push(src.colors[v as usize]);
-    }
-    dst.triangles.push([base, base + 1, base + 2]);
-    dst.triangle_instances.push(src.triangle_instances[t]);
 }
