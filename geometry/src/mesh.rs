@@ -143,6 +143,29 @@ impl TriMesh {
             .and_then(|m| self.materials.get(m))
     }
 
+    /// The distinct textures the materials use (each once, however many
+    /// materials share it), in first-use order.
+    ///
+    /// ```
+    /// use std::sync::Arc;
+    /// use homeseek_geometry::{Material, Texture, TriMesh};
+    /// let t = Arc::new(Texture::from_rgba8(2, 2, vec![[9; 4]; 4]).unwrap());
+    /// let mut m = TriMesh::new();
+    /// m.push_material(Material::new(t.clone()));
+    /// m.push_material(Material::new(t));
+    /// assert_eq!(m.textures().len(), 1);
+    /// assert_eq!(m.textures()[0].memory_bytes(), 4 * (4 + 1));
+    /// ```
+    pub fn textures(&self) -> Vec<&alloc::sync::Arc<crate::texture::Texture>> {
+        let mut out: Vec<&alloc::sync::Arc<crate::texture::Texture>> = Vec::new();
+        for m in &self.materials {
+            if !out.iter().any(|t| alloc::sync::Arc::ptr_eq(t, &m.texture)) {
+                out.push(&m.texture);
+            }
+        }
+        out
+    }
+
     /// True when some triangle has a material.
     pub fn is_textured(&self) -> bool {
         self.triangle_materials

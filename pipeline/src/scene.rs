@@ -92,6 +92,18 @@ struct SceneReport {
     objects: BTreeMap<String, usize>,
     pickable: usize,
     receptacles: usize,
+    textures: TextureReport,
+}
+
+/// The scene's textured materials and what their images hold.
+#[derive(Serialize)]
+struct TextureReport {
+    materials: usize,
+    /// Distinct images (shared between materials).
+    images: usize,
+    textured_triangles: usize,
+    /// Texel bytes of every image with its mip chain.
+    bytes: usize,
 }
 
 #[derive(Serialize)]
@@ -127,6 +139,14 @@ impl SceneReport {
                 .collect(),
             pickable: s.pickable,
             receptacles: s.receptacles,
+            textures: TextureReport {
+                materials: scene.mesh.materials.len(),
+                images: scene.mesh.textures().len(),
+                textured_triangles: (0..scene.mesh.num_triangles())
+                    .filter(|&t| scene.mesh.material_of(t).is_some())
+                    .count(),
+                bytes: scene.mesh.textures().iter().map(|t| t.memory_bytes()).sum(),
+            },
         }
     }
 
@@ -175,6 +195,18 @@ impl SceneReport {
             "  pickable    {}, receptacles {}",
             self.pickable, self.receptacles
         );
+        let t = &self.textures;
+        if t.materials > 0 {
+            println!(
+                "  textures    {} images for {} materials on {} triangles ({:.1} MB with mips)",
+                t.images,
+                t.materials,
+                t.textured_triangles,
+                t.bytes as f64 / 1e6
+            );
+        } else {
+            println!("  textures    none (vertex colours)");
+        }
     }
 }
 

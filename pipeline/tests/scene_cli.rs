@@ -91,6 +91,87 @@ fn import_converts_obj_with_its_sidecar() {
 }
 
 #[test]
+fn a_textured_obj_imports_with_its_texture_and_renders() {
+    use homeseek_geometry::texture::Texture;
+    let dir = temp_dir("textured");
+    std::fs::create_dir_all(dir.join("maps")).unwrap();
+    // A floor quad with a red and blue image, and its material library.
+    std::fs::write(
+        dir.join("floor.obj"),
+        "mtllib floor.mtl\no floor\nv -2 0 2\nv 2 0 2\nv 2 0 -2\nv -2 0 -2\n\
+         vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl tiles\nf 1/1 2/2 3/3 4/4\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("floor.mtl"),
+        "newmtl tiles\nKd 1 1 1\nmap_Kd maps/tiles.png\n",
+    )
+    .unwrap();
+    let texels = (0..16u32)
+        .map(|i| {
+            if i % 2 == 0 {
+                [220, 30, 30, 255]
+            } else {
+                [30, 30, 220, 255]
+            }
+        })
+        .collect();
+    let png =
+        homeseek_geometry::formats::image::encode_png(&Texture::from_rgba8(4, 4, texels).unwrap());
+    std::fs::write(dir.join("maps/tiles.png"), png).unwrap();
+    let out_dir = dir.join("out");
+    let (ok, _, err) = homeseek(&[
+        "scene",
+        "import",
+        dir.join("floor.obj").to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    // The imported GLB carries the texture: info counts it.
+    let glb = out_dir.join("floor.glb");
+    let (ok, out, err) = homeseek(&["scene", "info", glb.to_str().unwrap(), "--json"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["textures"]["images"], 1);
+    assert_eq!(v["textures"]["materials"], 1);
+    assert_eq!(v["textures"]["textured_triangles"], 2);
+    assert_eq!(v["textures"]["bytes"], 4 * (16 + 4 + 1));
+    let (ok, out, _) = homeseek(&["scene", "info", glb.to_str().unwrap()]);
+    assert!(
+        ok && out.contains("1 images for 1 materials on 2 triangles"),
+        "{out}"
+    );
+    // Looking down at it, the render shows both colours of the texture.
+    let shots = dir.join("shots");
+    let (ok, _, err) = homeseek(&[
+        "render",
+        glb.to_str().unwrap(),
+        "--pos",
+        "0,0.2,0",
+        "--tilt",
+        "-89",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--out",
+        shots.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let rgb = shots.join("rgb.png");
+    let decoded = homeseek_geometry::formats::image::decode_texture(
+        &std::fs::read(&rgb).unwrap(),
+        "rgb",
+        &homeseek_geometry::formats::LoadLimits::default(),
+    )
+    .unwrap();
+    let px = &decoded.levels()[0].texels;
+    assert!(px.iter().any(|p| p[0] > 2 * p[2].max(1)), "reddish pixels");
+    assert!(px.iter().any(|p| p[2] > 2 * p[0].max(1)), "bluish pixels");
+}
+
+#[test]
 fn bad_input_is_a_clear_error() {
     let (ok, _, err) = homeseek(&["scene", "gen", "--rooms", "2", "--out", "/tmp/unused"]);
     assert!(!ok && err.contains("rooms must lie in 3-12"), "{err}");

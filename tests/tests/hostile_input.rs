@@ -98,6 +98,40 @@ fn home_glb() -> &'static [u8] {
     GLB.get_or_init(|| glb::export_glb(home()))
 }
 
+/// The home with its floors textured (an 8×8 image, repeating): the GLB
+/// then carries materials, a sampler and a PNG in its BIN chunk.
+fn textured_home_glb() -> &'static [u8] {
+    use homeseek_geometry::texture::{Material, Texture};
+    static GLB: OnceLock<Vec<u8>> = OnceLock::new();
+    GLB.get_or_init(|| {
+        let mut scene = home().clone();
+        let texels = (0..64u32)
+            .map(|i| [(i * 4) as u8, 90, (255 - i * 4) as u8, 255])
+            .collect();
+        let texture = std::sync::Arc::new(Texture::from_rgba8(8, 8, texels).unwrap());
+        let id = scene.mesh.push_material(Material::new(texture));
+        let floors: Vec<usize> = (0..scene.mesh.num_triangles())
+            .filter(|&t| scene.mesh.face_normal(t).is_some_and(|n| n.y > 0.9))
+            .collect();
+        scene.mesh.triangle_materials =
+            vec![homeseek_geometry::MaterialId::NONE; scene.mesh.num_triangles()];
+        for t in floors {
+            scene.mesh.triangle_materials[t] = id;
+        }
+        glb::export_glb(&scene)
+    })
+}
+
+/// An 8×8 PNG for the OBJ's `map_Kd`.
+fn png_bytes() -> &'static [u8] {
+    use homeseek_geometry::texture::Texture;
+    static PNG: OnceLock<Vec<u8>> = OnceLock::new();
+    PNG.get_or_init(|| {
+        let texels = (0..64u32).map(|i| [i as u8, 200, 7, 255]).collect();
+        homeseek_geometry::formats::image::encode_png(&Texture::from_rgba8(8, 8, texels).unwrap())
+    })
+}
+
 /// The GLB's JSON chunk as a `.gltf` document whose one buffer is external.
 fn home_gltf() -> &'static (Vec<u8>, Vec<u8>) {
     static GLTF: OnceLock<(Vec<u8>, Vec<u8>)> = OnceLock::new();
@@ -282,6 +316,11 @@ proptest! {
     }
 
     #[test]
+    fn textured_glb(d in damage()) {
+        let _ = glb::import_glb(&d.apply(textured_home_glb()), &LoadLimits::default());
+    }
+
+    #[test]
     fn gltf_json_and_its_buffer(d in damage(), on_buffer in any::<bool>()) {
         let (json, bin) = home_gltf();
         let (json, bin) = if on_buffer {
@@ -295,8 +334,10 @@ proptest! {
     #[test]
     fn obj_and_mtl(d in damage(), bytes in prop::collection::vec(any::<u8>(), 0..256)) {
         let text = b"mtllib a.mtl\no floor\nv 0 0 0\nv 4 0 0\nv 4 0 -4\nv 0 0 -4\nvt 0 0\nvn 0 1 0\nusemtl wood\nf 1/1/1 2/1/1 3/1/1 4/1/1\no chair\nv 1 0 -1\nv 1.5 0 -1\nv 1.5 0.9 -1\nusemtl red\nf -3 -2 -1\n";
-        let mtl = d.apply(b"newmtl wood\nKd 0.5 0.25 0.0\nnewmtl red\nKd 1 0 0\n");
-        let _ = obj::import_obj(&d.apply(text), &|_| Some(mtl.clone()), &LoadLimits::default());
+        let mtl = d.apply(b"newmtl wood\nKd 0.5 0.25 0.0\nmap_Kd -s 2 2 -clamp on wood.png\nnewmtl red\nKd 1 0 0\n");
+        let png = d.apply(png_bytes());
+        let load = |name: &str| Some(if name.ends_with(".png") { png.clone() } else { mtl.clone() });
+        let _ = obj::import_obj(&d.apply(text), &load, &LoadLimits::default());
         let _ = obj::import_obj(&bytes, &|_| None, &LoadLimits::default());
     }
 
