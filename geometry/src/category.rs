@@ -173,6 +173,22 @@ impl ObjectCategory {
             })
     }
 
+    /// The mpcat40 category with index `index` (0 `void` to 41
+    /// `unlabeled`), as Matterport3D's `.house` files and Habitat name them.
+    ///
+    /// ```
+    /// use homeseek_geometry::ObjectCategory;
+    /// assert_eq!(ObjectCategory::from_mpcat40_index(3), Some(ObjectCategory::Chair));
+    /// assert_eq!(ObjectCategory::from_mpcat40_index(42), None);
+    /// ```
+    pub fn from_mpcat40_index(index: u32) -> Option<Self> {
+        // The first 42 categories are mpcat40 itself, in index order.
+        ObjectCategory::ALL
+            .get(index as usize)
+            .copied()
+            .filter(|c| c.mpcat40_index() == index)
+    }
+
     /// Architecture rather than an object: walls, floors, ceilings, doors,
     /// windows, stairs, columns, beams, railings.
     pub const fn is_architecture(self) -> bool {

@@ -1,4 +1,5 @@
-//! Spatial queries over a scene's triangles: ray casts through a BVH.
+//! Spatial queries over a scene's triangles: ray casts and closest
+//! triangles through a BVH.
 //!
 //! The BVH is parry3d's (`parry3d::shape::TriMesh`); homeseek only keeps the
 //! per-triangle instance ids beside it and speaks nalgebra at its surface.
@@ -102,5 +103,37 @@ impl RayCaster {
                 instance_id: self.instances[t],
             }
         }))
+    }
+
+    /// The triangle closest to `point` within `max_distance`, and its
+    /// distance (both sides of triangles count). Used to carry one mesh's
+    /// per-face labels onto another mesh of the same surfaces.
+    ///
+    /// ```
+    /// use homeseek_geometry::{InstanceId, Point3, RayCaster, TriMesh};
+    /// let mut m = TriMesh::new();
+    /// m.push_cuboid([0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [9; 4], InstanceId(4));
+    /// let caster = RayCaster::new(&m);
+    /// let (t, d) = caster.closest_triangle(&Point3::new(0.5, 3.0, 0.5), 10.0).unwrap().unwrap();
+    /// assert!((d - 2.0).abs() < 1e-5 && m.face_normal(t).unwrap().y > 0.9);
+    /// ```
+    pub fn closest_triangle(
+        &self,
+        point: &Point3,
+        max_distance: f32,
+    ) -> Result<Option<(usize, f32)>, GeometryError> {
+        if !is_finite_point(point) {
+            return Err(GeometryError::NotFinite {
+                what: "query point",
+            });
+        }
+        let Some(bvh) = &self.bvh else {
+            return Ok(None);
+        };
+        use parry3d::query::PointQueryWithLocation;
+        let p = point_to_parry(point);
+        Ok(bvh
+            .project_local_point_and_get_location_with_max_dist(p, false, max_distance)
+            .map(|(proj, (t, _))| (t as usize, (proj.point - p).length())))
     }
 }

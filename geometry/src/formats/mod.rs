@@ -12,7 +12,9 @@
 pub mod glb;
 mod gltf_doc;
 pub mod image;
+pub mod mp3d;
 pub mod obj;
+pub mod ply;
 pub mod semantic;
 
 use std::ops::Range;
@@ -124,10 +126,13 @@ pub fn save_scene(scene: &Scene, dir: &Path) -> Result<(PathBuf, PathBuf), Forma
     Ok((glb_path, json_path))
 }
 
-/// Loads a `.glb`, `.gltf` or `.obj` scene, with its semantic sidecar when
-/// `<stem>.semantic.json` exists beside it (or at `sidecar`, when given).
-/// Without a sidecar the scene has geometry and per-triangle instance ids
-/// (from the file's `extras`) but no rooms or objects.
+/// Loads a `.glb`, `.gltf`, `.obj` or `.ply` scene, with its semantic
+/// sidecar when `<stem>.semantic.json` exists beside it (or at `sidecar`,
+/// when given). Without a sidecar the scene has geometry and per-triangle
+/// instance ids (from the file's `extras`, or a PLY's `object_id`) but no
+/// rooms or objects. A Matterport3D scene (`<id>.house`, or `<id>.glb` with
+/// the `.house` beside it and no sidecar) comes with its levels, regions and
+/// objects ([`mp3d`]).
 pub fn load_scene(
     path: &Path,
     sidecar: Option<&Path>,
@@ -137,6 +142,15 @@ pub fn load_scene(
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
+    // A Matterport3D scene: its .house (with the semantic PLY and the
+    // .glb beside it), or its .glb when the .house is there and no
+    // homeseek sidecar is.
+    let house = path.with_extension("house");
+    if ext == "house"
+        || (ext == "glb" && sidecar.is_none() && !sidecar_path(path).exists() && house.exists())
+    {
+        return mp3d::load_mp3d(&house, limits);
+    }
     let bytes = read_limited(path, limits)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let imported = match ext.as_str() {
@@ -160,9 +174,13 @@ pub fn load_scene(
             };
             obj::import_obj(&bytes, &load, limits)
         }
+        "ply" => ply::import_ply(&bytes, limits),
         _ => Err(FormatError::new(
             "",
-            format!("unknown scene format {ext:?} (expected .glb, .gltf or .obj)"),
+            format!(
+                "unknown scene format {ext:?} (expected .glb, .gltf, .obj, .ply, or a \
+                 Matterport3D .house)"
+            ),
         )),
     }
     .map_err(|e| e.at(path))?;
