@@ -11,10 +11,12 @@
 
 pub mod glb;
 mod gltf_doc;
+pub mod hm3d;
 pub mod image;
 pub mod mp3d;
 pub mod obj;
 pub mod ply;
+mod scan;
 pub mod semantic;
 
 use std::ops::Range;
@@ -145,6 +147,28 @@ pub fn load_scene(
     // A Matterport3D scene: its .house (with the semantic PLY and the
     // .glb beside it), or its .glb when the .house is there and no
     // homeseek sidecar is.
+    // An HM3D scene with semantics: its .semantic.txt, its .semantic.glb,
+    // or its .glb when the .semantic.txt is there and no homeseek sidecar.
+    let file_name = path
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let hm3d_txt = match file_name.strip_suffix(".semantic.glb") {
+        Some(id) => path.with_file_name(format!("{id}.semantic.txt")),
+        None => path.with_extension("semantic.txt"),
+    };
+    let own_sidecar = sidecar.is_some() || sidecar_path(path).exists();
+    if file_name.ends_with(".semantic.txt")
+        || (file_name.ends_with(".semantic.glb") && hm3d_txt.exists())
+        || (ext == "glb" && !own_sidecar && hm3d_txt.exists())
+    {
+        let txt = if file_name.ends_with(".semantic.txt") {
+            path.to_path_buf()
+        } else {
+            hm3d_txt
+        };
+        return hm3d::load_hm3d(&txt, limits);
+    }
     let house = path.with_extension("house");
     if ext == "house"
         || (ext == "glb" && sidecar.is_none() && !sidecar_path(path).exists() && house.exists())

@@ -24,7 +24,6 @@ use crate::instance::InstanceId;
 use crate::math::{Point3, Vector3};
 use crate::mesh::TriMesh;
 use crate::obb::Obb;
-use crate::query::RayCaster;
 use crate::scene::{Level, Room, Scene, SceneObject, Support};
 
 const SRC: &str = "<house>";
@@ -270,44 +269,15 @@ pub fn build_scene(
     let err = |m: String| FormatError::new(SRC, m);
     let labelled = match textured {
         None => semantic.clone(),
-        Some(mut mesh) => {
-            // Each textured triangle takes the object of the semantic
-            // triangle nearest its centroid (the two meshes are the same
-            // surfaces, triangulated differently).
-            let caster = RayCaster::new(semantic);
-            for t in 0..mesh.num_triangles() {
-                let [a, b, c] = mesh.triangle(t);
-                let centroid = Point3::from((a.coords + b.coords + c.coords) / 3.0);
-                mesh.triangle_instances[t] = caster
-                    .closest_triangle(&centroid, 0.25)
-                    .ok()
-                    .flatten()
-                    .map_or(InstanceId::NONE, |(s, _)| semantic.triangle_instances[s]);
-            }
-            mesh
-        }
+        Some(mesh) => super::scan::transfer_labels(semantic, mesh),
     };
-    // Objects' triangles must be contiguous: sort by instance id (stable).
     let known: std::collections::BTreeSet<u32> = house
         .objects
         .iter()
         .filter(|o| o.index >= 0)
         .map(|o| o.index as u32 + 1)
         .collect();
-    let id_of = |t: usize| {
-        let id = labelled.triangle_instances[t];
-        if known.contains(&id.get()) {
-            id
-        } else {
-            InstanceId::NONE
-        }
-    };
-    let mut order: Vec<usize> = (0..labelled.num_triangles()).collect();
-    order.sort_by_key(|&t| id_of(t));
-    let mut mesh = labelled.subset(order.iter().copied());
-    for (k, &t) in order.iter().enumerate() {
-        mesh.triangle_instances[k] = id_of(t);
-    }
+    let mesh = super::scan::group_by_instance(&labelled, &known);
     let bounds = mesh.aabb();
     let mut levels: Vec<Level> = house
         .levels
@@ -355,8 +325,8 @@ pub fn build_scene(
     }
     for o in by_id {
         let id = InstanceId(o.index as u32 + 1);
-        let start = mesh.triangle_instances.partition_point(|x| *x < id);
-        let end = mesh.triangle_instances.partition_point(|x| *x <= id);
+        let range = super::scan::range_of(&mesh, id);
+        let (start, end) = (range.start, range.end);
         let category = house
             .categories
             .iter()
