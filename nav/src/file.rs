@@ -233,6 +233,36 @@ impl NavMesh {
                 aabb: Aabb::EMPTY,
             });
         }
+        let mut detail = Vec::with_capacity(nt);
+        for _ in 0..nt {
+            let mut t = [Point3::origin(); 3];
+            for p in &mut t {
+                *p = Point3::new(
+                    r.f32("a detail triangle")?,
+                    r.f32("a detail triangle")?,
+                    r.f32("a detail triangle")?,
+                );
+            }
+            detail.push(t);
+        }
+        if r.at != bytes.len() {
+            return Err(NavError::Corrupt(format!(
+                "{} unexpected bytes after the detail triangles",
+                bytes.len() - r.at
+            )));
+        }
+        NavMesh::checked(settings, vertices, polygons, detail)
+    }
+
+    /// Checks what every loader must before the navmesh is assembled:
+    /// adjacency mutual and along shared edges, at least one polygon, and
+    /// an extent that keeps derived tables small.
+    pub(crate) fn checked(
+        settings: NavMeshSettings,
+        vertices: Vec<Point3>,
+        polygons: Vec<Polygon>,
+        detail: Vec<[Point3; 3]>,
+    ) -> Result<NavMesh, NavError> {
         // Adjacency must be mutual and along a shared edge: the islands and
         // every path search rely on it.
         for (pi, p) in polygons.iter().enumerate() {
@@ -254,24 +284,6 @@ impl NavMesh {
                     )));
                 }
             }
-        }
-        let mut detail = Vec::with_capacity(nt);
-        for _ in 0..nt {
-            let mut t = [Point3::origin(); 3];
-            for p in &mut t {
-                *p = Point3::new(
-                    r.f32("a detail triangle")?,
-                    r.f32("a detail triangle")?,
-                    r.f32("a detail triangle")?,
-                );
-            }
-            detail.push(t);
-        }
-        if r.at != bytes.len() {
-            return Err(NavError::Corrupt(format!(
-                "{} unexpected bytes after the detail triangles",
-                bytes.len() - r.at
-            )));
         }
         if polygons.is_empty() {
             return Err(NavError::Corrupt("the navmesh has no polygons".into()));

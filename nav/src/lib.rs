@@ -20,6 +20,7 @@
 
 extern crate alloc;
 
+pub mod detour;
 pub mod error;
 pub mod field;
 pub mod file;

@@ -62,7 +62,9 @@ pub struct BuildArgs {
     scene: PathBuf,
     #[command(flatten)]
     agent: Agent,
-    /// Output file (default: the scene's path with `.hsnav`).
+    /// Output file (default: the scene's path with `.hsnav`; a `.navmesh`
+    /// name writes Habitat's format, which habitat-sim's
+    /// `pathfinder.load_nav_mesh` reads).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Print JSON instead of text.
@@ -72,7 +74,7 @@ pub struct BuildArgs {
 
 #[derive(Args)]
 pub struct ExportArgs {
-    /// A saved navmesh (`.hsnav`).
+    /// A saved navmesh (`.hsnav`, or Habitat's `.navmesh`).
     navmesh: PathBuf,
     /// Output OBJ file.
     #[arg(long)]
@@ -81,7 +83,8 @@ pub struct ExportArgs {
 
 #[derive(Args)]
 pub struct PathArgs {
-    /// A scene (its navmesh is built) or a saved navmesh (`.hsnav`).
+    /// A scene (its navmesh is built) or a saved navmesh (`.hsnav`, or
+    /// Habitat's `.navmesh`).
     source: PathBuf,
     /// Start point `x,y,z` (projected onto the navmesh).
     #[arg(long, allow_hyphen_values = true)]
@@ -146,10 +149,18 @@ fn parse_point(s: &str, what: &str) -> Result<Point3> {
 }
 
 fn load_or_build(source: &Path, agent: &Agent) -> Result<(NavMesh, f64)> {
-    if source.extension().is_some_and(|e| e == "hsnav") {
+    let ext = source.extension().and_then(|e| e.to_str()).unwrap_or("");
+    if ext == "hsnav" || ext == "navmesh" {
         let bytes =
             std::fs::read(source).with_context(|| format!("{}: cannot read", source.display()))?;
-        let nav = NavMesh::from_bytes(&bytes).with_context(|| source.display().to_string())?;
+        // `.navmesh` is Habitat's (Detour tiles, as `PathFinder.save_nav_mesh`
+        // writes them); `.hsnav` homeseek's.
+        let nav = if ext == "navmesh" {
+            NavMesh::from_detour(&bytes)
+        } else {
+            NavMesh::from_bytes(&bytes)
+        }
+        .with_context(|| source.display().to_string())?;
         return Ok((nav, 0.0));
     }
     let scene = load_scene(source, None, &LoadLimits::default())?;
@@ -162,8 +173,14 @@ fn load_or_build(source: &Path, agent: &Agent) -> Result<(NavMesh, f64)> {
 fn build(a: BuildArgs) -> Result<()> {
     let (nav, ms) = load_or_build(&a.scene, &a.agent)?;
     let out = a.out.unwrap_or_else(|| a.scene.with_extension("hsnav"));
-    std::fs::write(&out, nav.to_bytes())
-        .with_context(|| format!("{}: cannot write", out.display()))?;
+    // `--out x.navmesh` writes Habitat's format, anything else `.hsnav`.
+    let bytes = if out.extension().is_some_and(|e| e == "navmesh") {
+        nav.to_detour()
+            .with_context(|| format!("{}: as a Habitat navmesh", out.display()))?
+    } else {
+        nav.to_bytes()
+    };
+    std::fs::write(&out, bytes).with_context(|| format!("{}: cannot write", out.display()))?;
     let report = NavReport {
         file: out,
         polygons: nav.polygons().len(),

@@ -49,6 +49,21 @@ fn build_save_query_and_export() {
     };
     let (a, b) = (q(nav.to_str().unwrap()), q(glb.to_str().unwrap()));
     assert_eq!(a["length"], b["length"]);
+    // Habitat's format: written with a .navmesh name, read back by the
+    // same commands, the same path.
+    let habitat = dir.join("home.navmesh");
+    let (ok, _, err) = homeseek(&[
+        "navmesh",
+        "build",
+        glb.to_str().unwrap(),
+        "--out",
+        habitat.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert_eq!(&std::fs::read(&habitat).unwrap()[..4], b"TESM"); // 'MSET' little-endian
+    let c = q(habitat.to_str().unwrap());
+    let (la, lc) = (a["length"].as_f64().unwrap(), c["length"].as_f64().unwrap());
+    assert!((la - lc).abs() < 1e-4, "{la} vs {lc}");
     // Batch queries: one answer per query, null where there is no path.
     let queries = dir.join("q.json");
     std::fs::write(
@@ -83,6 +98,27 @@ fn build_save_query_and_export() {
             .unwrap()
             .lines()
             .any(|l| l.starts_with("f "))
+    );
+}
+
+#[test]
+fn a_broken_habitat_navmesh_is_a_clear_error() {
+    let dir = temp_dir("broken-detour");
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("scene.navmesh");
+    std::fs::write(&f, b"TESM\x01\0\0\0\x01\0\0\0").unwrap();
+    let (ok, _, err) = homeseek(&[
+        "nav",
+        "path",
+        f.to_str().unwrap(),
+        "--from",
+        "0,0,0",
+        "--to",
+        "1,0,1",
+    ]);
+    assert!(
+        !ok && err.contains("scene.navmesh") && err.contains("truncated"),
+        "{err}"
     );
 }
 
