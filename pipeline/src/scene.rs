@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
+use homeseek_geometry::formats::scene_dataset::{SceneDataset, scene_id};
 use homeseek_geometry::formats::{LoadLimits, load_scene, save_scene};
 use homeseek_geometry::procgen::{HomeParams, generate_home};
 use homeseek_geometry::{Aabb, Scene};
@@ -51,8 +52,14 @@ pub struct GenArgs {
 
 #[derive(Args)]
 pub struct InfoArgs {
-    /// The scene file (.glb, .gltf or .obj; its .semantic.json is read when present).
+    /// The scene file (.glb, .gltf, .obj, .ply; its .semantic.json is read
+    /// when present; a Matterport3D .house, an HM3D .semantic.txt), or a
+    /// Habitat `*.scene_dataset_config.json` (which lists its scenes).
     file: PathBuf,
+    /// With a scene dataset config: the scene to describe (its id, e.g.
+    /// `TEEsavR23oF`).
+    #[arg(long)]
+    scene: Option<String>,
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
@@ -60,8 +67,12 @@ pub struct InfoArgs {
 
 #[derive(Args)]
 pub struct ImportArgs {
-    /// The scene file (.glb, .gltf or .obj).
+    /// The scene file (as for `scene info`), or a scene dataset config with
+    /// `--scene`.
     file: PathBuf,
+    /// With a scene dataset config: the scene to import (its id).
+    #[arg(long)]
+    scene: Option<String>,
     /// The semantic sidecar (default: STEM.semantic.json beside the file, if any).
     #[arg(long)]
     semantic: Option<PathBuf>,
@@ -274,8 +285,88 @@ fn gen_homes(a: GenArgs) -> Result<()> {
     Ok(())
 }
 
+fn is_dataset_config(p: &Path) -> bool {
+    p.to_string_lossy().ends_with(".scene_dataset_config.json")
+}
+
+/// A scene from a file, or from a dataset config by id.
+fn load(file: &Path, id: Option<&str>, semantic: Option<&Path>) -> Result<Scene> {
+    let limits = LoadLimits::default();
+    match (is_dataset_config(file), id) {
+        (true, Some(id)) => Ok(SceneDataset::load(file, &limits)?.load_scene(id, &limits)?),
+        (true, None) => bail!(
+            "{} is a scene dataset config: name a scene with --scene (`homeseek scene info {}` lists them)",
+            file.display(),
+            file.display()
+        ),
+        (false, Some(_)) => bail!(
+            "--scene needs a scene dataset config, not {}",
+            file.display()
+        ),
+        (false, None) => Ok(load_scene(file, semantic, &limits)?),
+    }
+}
+
+/// What `scene info` prints for a scene dataset config.
+#[derive(Serialize)]
+struct DatasetReport {
+    config: PathBuf,
+    up: [f32; 3],
+    front: [f32; 3],
+    scenes: Vec<DatasetScene>,
+}
+
+#[derive(Serialize)]
+struct DatasetScene {
+    id: String,
+    file: PathBuf,
+}
+
+fn dataset_info(a: &InfoArgs) -> Result<()> {
+    let d = SceneDataset::load(&a.file, &LoadLimits::default())?;
+    let report = DatasetReport {
+        config: d.path.clone(),
+        up: d.up,
+        front: d.front,
+        scenes: d
+            .stages
+            .iter()
+            .map(|f| DatasetScene {
+                id: scene_id(f),
+                file: f.clone(),
+            })
+            .collect(),
+    };
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    }
+    println!("{}", report.config.display());
+    println!(
+        "  frame       up {:?}, front {:?}{}",
+        report.up,
+        report.front,
+        if d.z_up() {
+            " (turned Y-up on load)"
+        } else {
+            ""
+        }
+    );
+    println!("  scenes      {}", report.scenes.len());
+    for s in report.scenes.iter().take(20) {
+        println!("  {:<14} {}", s.id, s.file.display());
+    }
+    if report.scenes.len() > 20 {
+        println!("  ... {} more", report.scenes.len() - 20);
+    }
+    Ok(())
+}
+
 fn info(a: InfoArgs) -> Result<()> {
-    let scene = load_scene(&a.file, None, &LoadLimits::default())?;
+    if is_dataset_config(&a.file) && a.scene.is_none() {
+        return dataset_info(&a);
+    }
+    let scene = load(&a.file, a.scene.as_deref(), None)?;
     let side = homeseek_geometry::formats::sidecar_path(&a.file);
     let report = SceneReport::new(&scene, Some(a.file.clone()), side.exists().then_some(side));
     if a.json {
@@ -287,7 +378,7 @@ fn info(a: InfoArgs) -> Result<()> {
 }
 
 fn import(a: ImportArgs) -> Result<()> {
-    let mut scene = load_scene(&a.file, a.semantic.as_deref(), &LoadLimits::default())?;
+    let mut scene = load(&a.file, a.scene.as_deref(), a.semantic.as_deref())?;
     if let Some(n) = a.name {
         scene.name = n;
     }

@@ -172,6 +172,54 @@ fn a_textured_obj_imports_with_its_texture_and_renders() {
 }
 
 #[test]
+fn a_habitat_scene_dataset_config_lists_and_loads_its_scenes() {
+    let dir = temp_dir("dataset");
+    std::fs::create_dir_all(dir.join("val/00800-TEEsavR23oF")).unwrap();
+    let (ok, _, err) = homeseek(&[
+        "scene",
+        "gen",
+        "--seed",
+        "1",
+        "--rooms",
+        "3",
+        "--out",
+        dir.join("gen").to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    // A bare stage (no sidecar), as a dataset ships it.
+    std::fs::copy(
+        dir.join("gen/home_000001.glb"),
+        dir.join("val/00800-TEEsavR23oF/TEEsavR23oF.basis.glb"),
+    )
+    .unwrap();
+    let config = dir.join("hm3d.scene_dataset_config.json");
+    std::fs::write(
+        &config,
+        r#"{"stages": {"default_attributes": {"up": [0, 1, 0]}, "paths": {".glb": ["val/*/*.basis.glb"]}}}"#,
+    )
+    .unwrap();
+    let c = config.to_str().unwrap();
+    let (ok, out, err) = homeseek(&["scene", "info", c, "--json"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["scenes"][0]["id"], "TEEsavR23oF");
+    assert_eq!(v["scenes"].as_array().unwrap().len(), 1);
+    let (ok, out, err) = homeseek(&["scene", "info", c, "--scene", "TEEsavR23oF", "--json"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["name"], "TEEsavR23oF");
+    assert!(v["triangles"].as_u64().unwrap() > 100);
+    let (ok, _, err) = homeseek(&[
+        "scene",
+        "import",
+        c,
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("--scene"), "{err}");
+}
+
+#[test]
 fn bad_input_is_a_clear_error() {
     let (ok, _, err) = homeseek(&["scene", "gen", "--rooms", "2", "--out", "/tmp/unused"]);
     assert!(!ok && err.contains("rooms must lie in 3-12"), "{err}");

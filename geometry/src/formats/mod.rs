@@ -17,6 +17,7 @@ pub mod mp3d;
 pub mod obj;
 pub mod ply;
 mod scan;
+pub mod scene_dataset;
 pub mod semantic;
 
 use std::ops::Range;
@@ -153,15 +154,12 @@ pub fn load_scene(
         .file_name()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let hm3d_txt = match file_name.strip_suffix(".semantic.glb") {
-        Some(id) => path.with_file_name(format!("{id}.semantic.txt")),
-        None => path.with_extension("semantic.txt"),
-    };
+    // HM3D's files share the scene id up to the first dot:
+    // `<id>.glb`, `<id>.basis.glb`, `<id>.semantic.glb`, `<id>.semantic.txt`.
+    let id = file_name.split('.').next().unwrap_or_default();
+    let hm3d_txt = path.with_file_name(format!("{id}.semantic.txt"));
     let own_sidecar = sidecar.is_some() || sidecar_path(path).exists();
-    if file_name.ends_with(".semantic.txt")
-        || (file_name.ends_with(".semantic.glb") && hm3d_txt.exists())
-        || (ext == "glb" && !own_sidecar && hm3d_txt.exists())
-    {
+    if file_name.ends_with(".semantic.txt") || (ext == "glb" && !own_sidecar && hm3d_txt.exists()) {
         let txt = if file_name.ends_with(".semantic.txt") {
             path.to_path_buf()
         } else {
