@@ -116,7 +116,7 @@ impl Texture {
         } else {
             lod.clamp(0.0, top)
         };
-        let l0 = libm::floorf(lod);
+        let l0 = floor(lod);
         let f = lod - l0;
         let l0 = l0 as usize;
         let a = bilinear(&self.levels[l0], uv, wrap);
@@ -166,7 +166,7 @@ fn downsample(src: &MipLevel) -> MipLevel {
 fn bilinear(level: &MipLevel, uv: [f32; 2], wrap: [Wrap; 2]) -> [f32; 4] {
     let x = uv[0] * level.width as f32 - 0.5;
     let y = uv[1] * level.height as f32 - 0.5;
-    let (fx0, fy0) = (libm::floorf(x), libm::floorf(y));
+    let (fx0, fy0) = (floor(x), floor(y));
     let (fx, fy) = (x - fx0, y - fy0);
     let (x0, y0) = (fx0 as i64, fy0 as i64);
     let xs = [
@@ -191,6 +191,42 @@ fn bilinear(level: &MipLevel, uv: [f32; 2], wrap: [Wrap; 2]) -> [f32; 4] {
     })
 }
 
+/// `floor`, inlined (libm's is a call, and this runs for every textured
+/// pixel): exact for every `f32`; NaN and infinities pass through.
+#[inline]
+fn floor(x: f32) -> f32 {
+    // Beyond 2^23 every f32 is an integer.
+    if x.abs() >= 8_388_608.0 || x.is_nan() {
+        return x;
+    }
+    let i = x as i32 as f32;
+    if i > x { i - 1.0 } else { i }
+}
+
+/// `log2(x)` for normal `x > 0` to about 1e-4: the exponent's bits plus a
+/// quintic in the mantissa. Plain `f32` arithmetic, so the same bits everywhere; a
+/// level of detail needs no more (GPUs approximate theirs too).
+///
+/// ```
+/// use homeseek_geometry::texture::fast_log2;
+/// for x in [1.0f32, 2.0, 3.0, 10.0, 1e-3, 12345.6] {
+///     assert!((fast_log2(x) - x.log2()).abs() < 2e-4, "{x}");
+/// }
+/// ```
+#[inline]
+pub fn fast_log2(x: f32) -> f32 {
+    let bits = x.to_bits();
+    let e = ((bits >> 23) & 0xff) as i32 - 127;
+    let m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
+    // A least-squares quintic in t = m - 1 on [0, 1) (error under 4e-5).
+    let t = m - 1.0;
+    let p = ((((0.043_428_91 * t - 0.187_722_64) * t + 0.408_721_74) * t - 0.705_704_16) * t
+        + 1.441_267_4)
+        * t
+        + 3.190_8e-5;
+    e as f32 + p
+}
+
 /// What a texture coordinate outside `[0, 1]` reads, per axis (glTF's
 /// sampler wrap modes).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -209,6 +245,11 @@ impl Wrap {
     /// `size` texels.
     fn index(self, i: i64, size: u32) -> u32 {
         let n = i64::from(size);
+        // Inside the image every mode reads the texel itself (the common
+        // case, and no division).
+        if (0..n).contains(&i) {
+            return i as u32;
+        }
         let j = match self {
             Wrap::Repeat => i.rem_euclid(n),
             Wrap::ClampToEdge => i.clamp(0, n - 1),

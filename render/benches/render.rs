@@ -6,6 +6,15 @@
 //!   on 1 and 2 threads (rayon pools), and with the `gpu` feature the wgpu
 //!   backend (whatever adapter wgpu picks: lavapipe here) in batches of 8
 //!   and 64.
+//! - `textured_home/*`: the same home and cameras, RGB + depth + semantic
+//!   on one thread, with every triangle textured (a 256² image mapped by
+//!   world position, repeating) against the vertex-coloured home in the
+//!   same run: what texture sampling costs.
+//! - `dense_home/*`: a scan-sized stand-in: the textured home with every
+//!   triangle split into 256 (midpoint subdivision, four times: the same
+//!   surfaces in 1.77 M triangles, as many as an MP3D house), RGB + depth +
+//!   semantic at 128² on one thread, against the textured home itself in
+//!   the same run.
 //! - `peer_room/*`: the render issue's Open3D comparison. Depth only at
 //!   256², HFOV 79°, from (4, 1.25, 4) in 8 level views 45° apart, on the
 //!   102,162-triangle furnished room that
@@ -105,6 +114,126 @@ fn bench_home(c: &mut Criterion) {
     g.finish();
 }
 
+/// The home with every triangle textured: a 256² image of tiles with a
+/// one-texel grain, mapped by world position (floors by x and z, walls by
+/// x + z and height), so near surfaces magnify it and far ones minify it.
+fn textured(mesh: &TriMesh) -> TriMesh {
+    use homeseek_geometry::texture::{Material, Texture};
+    let mut m = mesh.clone();
+    let texels = (0..256u32)
+        .flat_map(|y| (0..256u32).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let tile = ((x / 32) * 7 + (y / 32) * 13) % 5;
+            let grain = ((x ^ y) & 1) as u8 * 20;
+            [
+                120 + 25 * tile as u8 + grain,
+                100 + grain,
+                90 + 10 * tile as u8,
+                255,
+            ]
+        })
+        .collect();
+    let id = m.push_material(Material::new(std::sync::Arc::new(
+        Texture::from_rgba8(256, 256, texels).unwrap(),
+    )));
+    let up: Vec<bool> = (0..m.num_triangles())
+        .map(|t| m.face_normal(t).is_some_and(|n| n.y.abs() > 0.7))
+        .collect();
+    let uvs = m.uvs.as_mut().unwrap();
+    for (t, tri) in m.triangles.iter().enumerate() {
+        for &v in tri {
+            let p = m.positions[v as usize];
+            uvs[v as usize] = if up[t] {
+                [p.x * 0.5, p.z * 0.5]
+            } else {
+                [(p.x + p.z) * 0.5, -p.y * 0.5]
+            };
+        }
+    }
+    m.triangle_materials = vec![id; m.num_triangles()];
+    m
+}
+
+fn bench_textured_home(c: &mut Criterion) {
+    let (mesh, spots) = home();
+    let tex = textured(&mesh);
+    let (plain, textured) = (Rasterizer::new(&mesh), Rasterizer::new(&tex));
+    let mut g = c.benchmark_group("textured_home");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(8));
+    let p = pool(1);
+    for (w, h) in [(128, 128), (256, 256)] {
+        let cams = home_cameras(&spots, w, h);
+        for (name, raster) in [("plain", &plain), ("textured", &textured)] {
+            g.bench_function(BenchmarkId::new(format!("cpu_{w}x{h}"), name), |b| {
+                p.install(|| b.iter(|| black_box(raster.render_batch(&cams, Outputs::ALL))))
+            });
+        }
+    }
+    g.finish();
+}
+
+/// Every triangle split into four at its edge midpoints (UVs and colours
+/// interpolated, materials and ids kept): the same surfaces, 4x the
+/// triangles.
+fn subdivided(m: &TriMesh) -> TriMesh {
+    let mut out = TriMesh::new();
+    out.materials = m.materials.clone();
+    out.uvs = m.uvs.as_ref().map(|_| Vec::new());
+    for t in 0..m.num_triangles() {
+        let [a, b, c] = m.triangles[t].map(|v| v as usize);
+        let corner = |out: &mut TriMesh, i: usize, j: usize| {
+            let p = Point3::from((m.positions[i].coords + m.positions[j].coords) * 0.5);
+            let col = [0, 1, 2, 3]
+                .map(|k| ((u16::from(m.colors[i][k]) + u16::from(m.colors[j][k])) / 2) as u8);
+            let v = out.push_vertex(p, col);
+            if let (Some(dst), Some(src)) = (&mut out.uvs, &m.uvs) {
+                dst[v as usize] = [0, 1].map(|k| 0.5 * (src[i][k] + src[j][k]));
+            }
+            v
+        };
+        let (pa, pb, pc) = (
+            corner(&mut out, a, a),
+            corner(&mut out, b, b),
+            corner(&mut out, c, c),
+        );
+        let (ab, bc, ca) = (
+            corner(&mut out, a, b),
+            corner(&mut out, b, c),
+            corner(&mut out, c, a),
+        );
+        let id = m.triangle_instances[t];
+        let mat = m.triangle_materials.get(t).copied().unwrap_or_default();
+        for tri in [[pa, ab, ca], [ab, pb, bc], [ca, bc, pc], [ab, bc, ca]] {
+            out.push_textured_triangle(tri, id, mat);
+        }
+    }
+    out
+}
+
+fn bench_dense_home(c: &mut Criterion) {
+    let (mesh, spots) = home();
+    let small = textured(&mesh);
+    let dense = subdivided(&subdivided(&subdivided(&subdivided(&small))));
+    eprintln!(
+        "dense home: {} triangles (from {})",
+        dense.num_triangles(),
+        small.num_triangles()
+    );
+    let (a, b) = (Rasterizer::new(&small), Rasterizer::new(&dense));
+    let mut g = c.benchmark_group("dense_home");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(8));
+    let p = pool(1);
+    let cams = home_cameras(&spots, 128, 128);
+    for (name, raster) in [("home", &a), ("home_subdivided_256x", &b)] {
+        g.bench_function(BenchmarkId::new("cpu_128x128", name), |bch| {
+            p.install(|| bch.iter(|| black_box(raster.render_batch(&cams, Outputs::ALL))))
+        });
+    }
+    g.finish();
+}
+
 fn peer_cameras() -> Vec<Camera> {
     // The peer's view k looks along (sin φ, 0, cos φ), φ = k·45°; our yaw
     // 0 looks along -Z, so yaw = π + φ gives the same view.
@@ -178,5 +307,11 @@ fn bench_peer_room(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_home, bench_peer_room);
+criterion_group!(
+    benches,
+    bench_home,
+    bench_textured_home,
+    bench_dense_home,
+    bench_peer_room
+);
 criterion_main!(benches);

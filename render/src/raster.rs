@@ -542,9 +542,21 @@ impl Rasterizer<'_> {
                 let tex = match &texture {
                     None => [1.0; 4],
                     Some(tc) => {
-                        let right = barycentrics(&tri_vecs, [d[0] + step_x, d[1], d[2]]);
-                        let down = barycentrics(&tri_vecs, [d[0], d[1] + step_y, d[2]]);
-                        tc.sample((uc, vc), (u, v), right, down)
+                        // The neighbours' rays differ from this one in one
+                        // component: their dot products are this one's plus
+                        // a step.
+                        let (va, vb, vd) = &tri_vecs;
+                        let (da, db, dd) = (dot(d, *va), dot(d, *vb), dot(d, *vd));
+                        let near = |k: usize, s: f32| {
+                            let den = dd + s * vd[k];
+                            if den.abs() > 1e-30 {
+                                let r = 1.0 / den;
+                                ((da + s * va[k]) * r, (db + s * vb[k]) * r)
+                            } else {
+                                (0.0, 0.0)
+                            }
+                        };
+                        tc.sample((uc, vc), (u, v), near(0, step_x), near(1, step_y))
                     }
                 };
                 let ch = |k: usize| {
@@ -614,7 +626,7 @@ impl<'m> TexturedCorners<'m> {
         let rho2 = (dx[0] * dx[0] + dx[1] * dx[1]).max(dy[0] * dy[0] + dy[1] * dy[1]);
         // log2(sqrt(rho2)); magnification (rho < 1) reads the full image.
         let lod = if rho2 > 1.0 {
-            0.5 * libm::log2f(rho2)
+            0.5 * homeseek_geometry::texture::fast_log2(rho2)
         } else {
             0.0
         };
