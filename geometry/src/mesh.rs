@@ -205,6 +205,61 @@ impl TriMesh {
         out
     }
 
+    /// Every triangle split into four at its edge midpoints: the same
+    /// surfaces in four times the triangles (colours and UVs interpolated;
+    /// instance ids and materials kept). Benchmarks use it to make
+    /// scan-sized meshes of a home.
+    ///
+    /// ```
+    /// use homeseek_geometry::{InstanceId, TriMesh};
+    /// let mut m = TriMesh::new();
+    /// m.push_cuboid([0.0; 3], [1.0; 3], [90; 4], InstanceId(2));
+    /// let d = m.subdivided();
+    /// assert_eq!(d.num_triangles(), 48);
+    /// let area = |m: &TriMesh| (0..m.num_triangles()).map(|t| m.triangle_area(t)).sum::<f32>();
+    /// assert!((area(&d) - area(&m)).abs() < 1e-5);
+    /// ```
+    pub fn subdivided(&self) -> TriMesh {
+        let mut out = TriMesh {
+            uvs: self.uvs.as_ref().map(|_| Vec::new()),
+            materials: self.materials.clone(),
+            ..TriMesh::default()
+        };
+        let midpoint = |out: &mut TriMesh, i: usize, j: usize| {
+            let p = Point3::from((self.positions[i].coords + self.positions[j].coords) * 0.5);
+            let (a, b) = (self.colors[i], self.colors[j]);
+            let c = [0, 1, 2, 3].map(|k| ((u16::from(a[k]) + u16::from(b[k])) / 2) as u8);
+            let v = out.push_vertex(p, c);
+            if let (Some(dst), Some(src)) = (&mut out.uvs, &self.uvs) {
+                dst[v as usize] = [0, 1].map(|k| 0.5 * (src[i][k] + src[j][k]));
+            }
+            v
+        };
+        for t in 0..self.num_triangles() {
+            let [a, b, c] = self.triangles[t].map(|v| v as usize);
+            let (pa, pb, pc) = (
+                midpoint(&mut out, a, a),
+                midpoint(&mut out, b, b),
+                midpoint(&mut out, c, c),
+            );
+            let (ab, bc, ca) = (
+                midpoint(&mut out, a, b),
+                midpoint(&mut out, b, c),
+                midpoint(&mut out, c, a),
+            );
+            let id = self.triangle_instances[t];
+            let material = self
+                .triangle_materials
+                .get(t)
+                .copied()
+                .unwrap_or(MaterialId::NONE);
+            for tri in [[pa, ab, ca], [ab, pb, bc], [ca, bc, pc], [ab, bc, ca]] {
+                out.push_textured_triangle(tri, id, material);
+            }
+        }
+        out
+    }
+
     /// Shortens the mesh to its first `vertices` vertices and `triangles`
     /// triangles (a snapshot taken before more were added). Materials stay.
     pub fn truncate(&mut self, vertices: usize, triangles: usize) {

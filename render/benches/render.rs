@@ -173,48 +173,10 @@ fn bench_textured_home(c: &mut Criterion) {
     g.finish();
 }
 
-/// Every triangle split into four at its edge midpoints (UVs and colours
-/// interpolated, materials and ids kept): the same surfaces, 4x the
-/// triangles.
-fn subdivided(m: &TriMesh) -> TriMesh {
-    let mut out = TriMesh::new();
-    out.materials = m.materials.clone();
-    out.uvs = m.uvs.as_ref().map(|_| Vec::new());
-    for t in 0..m.num_triangles() {
-        let [a, b, c] = m.triangles[t].map(|v| v as usize);
-        let corner = |out: &mut TriMesh, i: usize, j: usize| {
-            let p = Point3::from((m.positions[i].coords + m.positions[j].coords) * 0.5);
-            let col = [0, 1, 2, 3]
-                .map(|k| ((u16::from(m.colors[i][k]) + u16::from(m.colors[j][k])) / 2) as u8);
-            let v = out.push_vertex(p, col);
-            if let (Some(dst), Some(src)) = (&mut out.uvs, &m.uvs) {
-                dst[v as usize] = [0, 1].map(|k| 0.5 * (src[i][k] + src[j][k]));
-            }
-            v
-        };
-        let (pa, pb, pc) = (
-            corner(&mut out, a, a),
-            corner(&mut out, b, b),
-            corner(&mut out, c, c),
-        );
-        let (ab, bc, ca) = (
-            corner(&mut out, a, b),
-            corner(&mut out, b, c),
-            corner(&mut out, c, a),
-        );
-        let id = m.triangle_instances[t];
-        let mat = m.triangle_materials.get(t).copied().unwrap_or_default();
-        for tri in [[pa, ab, ca], [ab, pb, bc], [ca, bc, pc], [ab, bc, ca]] {
-            out.push_textured_triangle(tri, id, mat);
-        }
-    }
-    out
-}
-
 fn bench_dense_home(c: &mut Criterion) {
     let (mesh, spots) = home();
     let small = textured(&mesh);
-    let dense = subdivided(&subdivided(&subdivided(&subdivided(&small))));
+    let dense = small.subdivided().subdivided().subdivided().subdivided();
     eprintln!(
         "dense home: {} triangles (from {})",
         dense.num_triangles(),
