@@ -90,6 +90,23 @@ fn bench(c: &mut Criterion) {
     g.bench_function("objectnav_step_rgbd_128", |b| {
         b.iter_custom(|iters| run(&mut env, &d.episodes, iters, 1))
     });
+    // The same home at a scan's size: every triangle split into 256 (the
+    // same surfaces and episodes in 256x the triangles).
+    let mut dense = ctx.scene.clone();
+    for _ in 0..4 {
+        dense.mesh = dense.mesh.subdivided();
+        for o in &mut dense.objects {
+            o.triangles = o.triangles.start * 4..o.triangles.end * 4;
+        }
+    }
+    eprintln!("dense home: {} triangles", dense.mesh.num_triangles());
+    let dense_ctx = SceneContext::new(dense, &rgbd).unwrap();
+    let mut env = ObjectNavEnv::new(&dense_ctx, rgbd.clone()).unwrap();
+    g.bench_function("objectnav_step_rgbd_128_subdivided_256x", |b| {
+        b.iter_custom(|iters| run(&mut env, &d.episodes, iters, 1))
+    });
+    drop(env);
+    drop(dense_ctx);
     let mut blind = TaskConfig::objectnav();
     blind.sensor.rgb = false;
     blind.sensor.depth = false;
