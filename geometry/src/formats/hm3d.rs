@@ -23,12 +23,10 @@ use std::string::String;
 use std::vec::Vec;
 
 use super::image::BASIS_ADVICE;
-use super::mp3d::z_up_to_y_up;
-use super::{FormatError, LoadLimits, glb, read_limited};
+use super::{FormatError, LoadLimits, read_limited};
 use crate::aabb::Aabb;
 use crate::category::{ObjectCategory, RoomCategory};
 use crate::instance::InstanceId;
-use crate::math::Point3;
 use crate::mesh::{Rgba, TriMesh};
 use crate::obb::Obb;
 use crate::scene::{Level, Room, Scene, SceneObject, Support};
@@ -273,23 +271,7 @@ pub fn load_hm3d(txt_path: &Path, limits: &LoadLimits) -> Result<Scene, FormatEr
     let text = std::str::from_utf8(&text)
         .map_err(|_| FormatError::new(txt_path.display().to_string(), "is not text"))?;
     let objects = parse_semantic_txt(text).map_err(|e| named(e, txt_path))?;
-    let load_glb = |p: &Path| -> Result<TriMesh, FormatError> {
-        let resolve = |uri: &str| -> Result<Vec<u8>, String> {
-            if uri.contains("..") || uri.starts_with('/') || uri.contains(':') {
-                return Err(format!(
-                    "refuses URI {uri:?} (only plain relative file names)"
-                ));
-            }
-            read_limited(&dir.join(uri), limits).map_err(|e| e.to_string())
-        };
-        let mut m = glb::import_gltf(&read_limited(p, limits)?, &resolve, limits)
-            .map_err(|e| named(e, p))?
-            .mesh;
-        for q in &mut m.positions {
-            *q = Point3::from(z_up_to_y_up([q.x, q.y, q.z]));
-        }
-        Ok(m)
-    };
+    let load_glb = |p: &Path| super::read_z_up_gltf(p, limits);
     let semantic = load_glb(&dir.join(format!("{id}.semantic.glb")))?;
     let plain = dir.join(format!("{id}.glb"));
     let textured = if plain.exists() {

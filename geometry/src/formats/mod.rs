@@ -107,6 +107,35 @@ pub(crate) fn read_limited(path: &Path, limits: &LoadLimits) -> Result<Vec<u8>, 
     std::fs::read(path).map_err(|e| FormatError::new(&name, format!("cannot read: {e}")))
 }
 
+/// What a glTF file in `dir` may name (external buffers, images): plain
+/// relative file names beside it, read within the limits.
+pub(crate) fn beside<'a>(
+    dir: &'a Path,
+    limits: &'a LoadLimits,
+) -> impl Fn(&str) -> Result<Vec<u8>, String> + 'a {
+    move |uri: &str| {
+        if uri.contains("..") || uri.starts_with('/') || uri.contains(':') {
+            return Err(format!(
+                "refuses URI {uri:?} (only plain relative file names)"
+            ));
+        }
+        read_limited(&dir.join(uri), limits).map_err(|e| e.to_string())
+    }
+}
+
+/// A glTF file's mesh turned from Matterport's Z-up frame to Y-up; errors
+/// name the file.
+pub(crate) fn read_z_up_gltf(path: &Path, limits: &LoadLimits) -> Result<TriMesh, FormatError> {
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let mut m = glb::import_gltf(&read_limited(path, limits)?, &beside(&dir, limits), limits)
+        .map_err(|e| e.at(path))?
+        .mesh;
+    for p in &mut m.positions {
+        *p = crate::math::Point3::from(mp3d::z_up_to_y_up([p.x, p.y, p.z]));
+    }
+    Ok(m)
+}
+
 /// The sidecar path for a scene file: `dir/name.glb` → `dir/name.semantic.json`.
 pub fn sidecar_path(scene_file: &Path) -> PathBuf {
     let stem = scene_file
@@ -176,17 +205,7 @@ pub fn load_scene(
     let bytes = read_limited(path, limits)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let imported = match ext.as_str() {
-        "glb" | "gltf" => {
-            let resolve = |uri: &str| -> Result<Vec<u8>, String> {
-                if uri.contains("..") || uri.starts_with('/') || uri.contains(':') {
-                    return Err(format!(
-                        "refuses buffer URI {uri:?} (only plain relative file names)"
-                    ));
-                }
-                read_limited(&dir.join(uri), limits).map_err(|e| e.to_string())
-            };
-            glb::import_gltf(&bytes, &resolve, limits)
-        }
+        "glb" | "gltf" => glb::import_gltf(&bytes, &beside(&dir, limits), limits),
         "obj" => {
             let load = |name: &str| -> Option<Vec<u8>> {
                 if name.contains("..") || name.starts_with('/') {

@@ -17,7 +17,7 @@ use std::path::Path;
 use std::string::String;
 use std::vec::Vec;
 
-use super::{FormatError, LoadLimits, glb, ply, read_limited};
+use super::{FormatError, LoadLimits, ply, read_limited};
 use crate::aabb::Aabb;
 use crate::category::{ObjectCategory, RoomCategory};
 use crate::instance::InstanceId;
@@ -389,19 +389,7 @@ pub fn load_mp3d(house_path: &Path, limits: &LoadLimits) -> Result<Scene, Format
     rotate(&mut semantic);
     let glb_path = dir.join(format!("{id}.glb"));
     let textured = if glb_path.exists() {
-        let resolve = |uri: &str| -> Result<Vec<u8>, String> {
-            if uri.contains("..") || uri.starts_with('/') || uri.contains(':') {
-                return Err(format!(
-                    "refuses URI {uri:?} (only plain relative file names)"
-                ));
-            }
-            read_limited(&dir.join(uri), limits).map_err(|e| e.to_string())
-        };
-        let mut m = glb::import_gltf(&read_limited(&glb_path, limits)?, &resolve, limits)
-            .map_err(|e| at(e, &glb_path))?
-            .mesh;
-        rotate(&mut m);
-        Some(m)
+        Some(super::read_z_up_gltf(&glb_path, limits)?)
     } else {
         None
     };
