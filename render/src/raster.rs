@@ -18,6 +18,12 @@
 //!    coordinates found by intersecting the pixel's ray with the triangle
 //!    (exact and perspective-correct, and the same for clipped triangles).
 //!
+//! On meshes of many clusters (scans, dense homes) pass 2 first draws the
+//! clusters nearest the camera, depth only, and then skips every cluster
+//! whose box lies behind that depth at every pixel it could cover: with the
+//! strict depth test such a cluster could win no pixel, so the frame's bits
+//! do not change (`RasterOptions::occlusion_culling`), only what it costs.
+//!
 //! With the `rayon` feature and more than one thread, pass 2 bins triangles
 //! into screen tiles and rasterizes tiles in parallel, and
 //! [`Rasterizer::render_batch`] spreads cameras over threads. Every pixel is
@@ -68,6 +74,10 @@ pub struct RasterOptions {
     /// Side in pixels of the square screen tiles used when one frame is
     /// split over threads (`rayon` feature).
     pub tile_size: u32,
+    /// Skip clusters hidden behind the nearest ones (meshes of at least
+    /// [`OCCLUSION_MIN_CLUSTERS`] clusters). Exact: frames are the same bits
+    /// with it off, only slower on large meshes.
+    pub occlusion_culling: bool,
 }
 
 impl Default for RasterOptions {
@@ -75,6 +85,7 @@ impl Default for RasterOptions {
         RasterOptions {
             cull_back_faces: false,
             tile_size: 64,
+            occlusion_culling: true,
         }
     }
 }
@@ -288,6 +299,7 @@ impl<'a> Rasterizer<'a> {
         &self,
         view: &View,
         clusters: &[Cluster],
+        occlusion: Option<&Occlusion>,
         mut emit: impl FnMut(&[[f32; 3]; 3], u32, &DepthPlane),
     ) {
         let mesh: &TriMesh = &self.mesh;
@@ -304,7 +316,7 @@ impl<'a> Rasterizer<'a> {
         let mut cam_v = [[0.0f32; 3]; 3 * CLUSTER_SIZE];
         let mut scr_v = [[0.0f32; 3]; 3 * CLUSTER_SIZE];
         for cl in clusters {
-            if !view.box_visible(cl) {
+            if !view.box_visible(cl) || occlusion.is_some_and(|o| o.hides(view, cl)) {
                 continue;
             }
             let verts = &self.cluster_vertices[cl.vertices.0 as usize..cl.vertices.1 as usize];
@@ -373,7 +385,8 @@ impl<'a> Rasterizer<'a> {
             y1: h,
         };
         let depth_range = view.depth_range();
-        self.screen_triangles(view, &self.clusters, |s, t, plane| {
+        let occlusion = Occlusion::build(self, view);
+        self.screen_triangles(view, &self.clusters, occlusion.as_ref(), |s, t, plane| {
             raster_triangle(s, plane, t + 1, rect, &mut z, &mut ids, depth_range);
         });
         (z, ids)
@@ -386,6 +399,7 @@ impl<'a> Rasterizer<'a> {
         let (w, h) = (view.camera.width, view.camera.height);
         let ts = self.options.tile_size.max(8);
         let (tx, ty) = (w.div_ceil(ts), h.div_ceil(ts));
+        let occlusion = Occlusion::build(self, view);
         // Setup in parallel over runs of clusters, concatenated in order.
         let per = self
             .clusters
@@ -397,7 +411,7 @@ impl<'a> Rasterizer<'a> {
             .par_chunks(per)
             .map(|cls| {
                 let mut out = Vec::new();
-                self.screen_triangles(view, cls, |s, t, plane| {
+                self.screen_triangles(view, cls, occlusion.as_ref(), |s, t, plane| {
                     if pixel_box(s, Rect::whole(w, h)).is_some() {
                         out.push((*s, t, *plane));
                     }
@@ -632,6 +646,103 @@ impl<'m> TexturedCorners<'m> {
         };
         let m = self.material;
         m.texture.sample(self.at(here), lod, m.wrap)
+    }
+}
+
+/// Meshes with at least this many clusters (64 triangles each) are culled
+/// by occlusion; smaller ones draw every cluster in the frustum, which is
+/// cheaper than building the occluders.
+pub const OCCLUSION_MIN_CLUSTERS: usize = 1024;
+
+/// How many of the nearest visible clusters make the occluders.
+const OCCLUDER_CLUSTERS: usize = 256;
+
+/// Side in pixels of the occlusion tiles.
+const OCCLUSION_TILE: u32 = 8;
+
+/// A conservative occlusion map: the nearest visible clusters drawn first,
+/// depth only, and per screen tile the farthest `1/depth` they leave. Their
+/// `1/depth` never exceeds the frame's (they are part of it), so a cluster
+/// whose nearest point is farther than the map everywhere under it is
+/// behind what will be drawn at every pixel it could cover: with the strict
+/// depth test none of its triangles can win a pixel, and skipping it
+/// changes no bit of the frame, in any order.
+struct Occlusion {
+    tiles_x: u32,
+    tiles_y: u32,
+    /// Per tile, the smallest `1/depth` of its pixels (0 where nothing).
+    min: Vec<f32>,
+}
+
+impl Occlusion {
+    fn build(raster: &Rasterizer<'_>, view: &View) -> Option<Occlusion> {
+        if !raster.options.occlusion_culling || raster.clusters.len() < OCCLUSION_MIN_CLUSTERS {
+            return None;
+        }
+        let mut near: Vec<(f32, usize)> = raster
+            .clusters
+            .iter()
+            .enumerate()
+            .filter(|(_, cl)| view.box_visible(cl))
+            .map(|(i, cl)| {
+                let c = view.to_camera(cl.center);
+                (c[0] * c[0] + c[1] * c[1] + c[2] * c[2], i)
+            })
+            .collect();
+        if near.len() > OCCLUDER_CLUSTERS {
+            near.select_nth_unstable_by(OCCLUDER_CLUSTERS, |a, b| {
+                a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
+            });
+            near.truncate(OCCLUDER_CLUSTERS);
+        }
+        near.sort_by_key(|&(_, i)| i);
+        let occluders: Vec<Cluster> = near.iter().map(|&(_, i)| raster.clusters[i]).collect();
+        let cam = &view.camera;
+        let (w, h) = (cam.width, cam.height);
+        let mut z = vec![0.0f32; (w * h) as usize];
+        let mut ids = vec![0u32; (w * h) as usize];
+        let rect = Rect {
+            x0: 0,
+            y0: 0,
+            x1: w,
+            y1: h,
+        };
+        let depth_range = view.depth_range();
+        raster.screen_triangles(view, &occluders, None, |s, t, plane| {
+            raster_triangle(s, plane, t + 1, rect, &mut z, &mut ids, depth_range);
+        });
+        let (tiles_x, tiles_y) = (w.div_ceil(OCCLUSION_TILE), h.div_ceil(OCCLUSION_TILE));
+        let mut min = vec![f32::INFINITY; (tiles_x * tiles_y) as usize];
+        for y in 0..h {
+            for x in 0..w {
+                let t = ((y / OCCLUSION_TILE) * tiles_x + x / OCCLUSION_TILE) as usize;
+                min[t] = min[t].min(z[(y * w + x) as usize]);
+            }
+        }
+        Some(Occlusion {
+            tiles_x,
+            tiles_y,
+            min,
+        })
+    }
+
+    /// True when every pixel the cluster could cover already has a nearer
+    /// surface in the map.
+    fn hides(&self, view: &View, cl: &Cluster) -> bool {
+        let Some((iz_max, [x0, y0, x1, y1])) = view.cluster_screen(cl) else {
+            return false;
+        };
+        if x0 > x1 || y0 > y1 {
+            return true; // it covers no pixel centre at all
+        }
+        let t = i64::from(OCCLUSION_TILE);
+        let (tx0, ty0) = ((x0 / t) as u32, (y0 / t) as u32);
+        let (tx1, ty1) = (
+            ((x1 / t) as u32).min(self.tiles_x - 1),
+            ((y1 / t) as u32).min(self.tiles_y - 1),
+        );
+        (ty0..=ty1)
+            .all(|ty| (tx0..=tx1).all(|tx| self.min[(ty * self.tiles_x + tx) as usize] > iz_max))
     }
 }
 

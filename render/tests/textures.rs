@@ -179,3 +179,61 @@ fn textured_frames_are_the_same_every_time_and_on_every_thread_count() {
     assert_eq!(a, raster.render(&cam));
     assert!(a.rgb.iter().any(|p| p[0] > 0), "the quad is in view");
 }
+
+#[test]
+fn occlusion_culling_changes_no_bit_of_a_dense_home() {
+    use homeseek_render::RasterOptions;
+    // The home subdivided until it has enough clusters to be culled.
+    let scene = generate_home(&HomeParams::default(), 5).unwrap();
+    let mut mesh = scene.mesh.clone();
+    while mesh.num_triangles() < 64 * homeseek_render::OCCLUSION_MIN_CLUSTERS + 1 {
+        mesh = mesh.subdivided();
+    }
+    let on = Rasterizer::new(&mesh);
+    let off = Rasterizer::with_options(
+        &mesh,
+        RasterOptions {
+            occlusion_culling: false,
+            ..RasterOptions::default()
+        },
+    );
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let mut drawn = 0;
+    for room in &scene.rooms {
+        let c = room.aabb.center();
+        for k in 0..4 {
+            let cam = Camera::from_agent(
+                64,
+                48,
+                79.0,
+                Point3::new(c.x, 0.0, c.z),
+                k as f32 * 1.571,
+                -0.1,
+                0.88,
+            )
+            .unwrap();
+            let want = one.install(|| off.render(&cam));
+            assert_eq!(
+                one.install(|| on.render(&cam)),
+                want,
+                "room {} view {k}",
+                room.id
+            );
+            assert_eq!(
+                two.install(|| on.render(&cam)),
+                want,
+                "tiled, room {} view {k}",
+                room.id
+            );
+            drawn += want.semantic.iter().filter(|&&i| i != 0).count();
+        }
+    }
+    assert!(drawn > 1000, "the cameras see the home");
+}

@@ -77,6 +77,42 @@ impl View {
         })
     }
 
+    /// A cluster's nearest `1/depth` and the inclusive range of pixels
+    /// whose centres its box's projection can cover, or `None` when the box
+    /// reaches the near plane (then nothing is known). The range is empty
+    /// (`x0 > x1`) when no pixel centre can be covered.
+    #[inline]
+    pub(super) fn cluster_screen(&self, cl: &Cluster) -> Option<(f32, [i64; 4])> {
+        let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
+        let mut depth_min = f32::INFINITY;
+        for i in 0..8 {
+            let corner = [0, 1, 2].map(|k| {
+                let sign = if i & (1 << k) == 0 { -1.0 } else { 1.0 };
+                cl.center[k] + sign * cl.half[k]
+            });
+            let c = self.to_camera(corner);
+            let d = -c[2];
+            // Behind the near plane, or not a number: nothing is known.
+            if d < self.camera.near || d.is_nan() {
+                return None;
+            }
+            depth_min = depth_min.min(d);
+            let s = self.project(c);
+            for k in 0..2 {
+                lo[k] = lo[k].min(s[k]);
+                hi[k] = hi[k].max(s[k]);
+            }
+        }
+        // Pixel p is covered only if its centre p + 0.5 lies in [lo, hi].
+        let (w, h) = (i64::from(self.camera.width), i64::from(self.camera.height));
+        let first = |v: f32| (ceil(v - 0.5) as i64).max(0);
+        let last = |v: f32, n: i64| (floor(v - 0.5) as i64).min(n - 1);
+        Some((
+            1.0 / depth_min,
+            [first(lo[0]), first(lo[1]), last(hi[0], w), last(hi[1], h)],
+        ))
+    }
+
     /// `(1/far, 1/near)`: the accepted range of the z-buffer's `1/depth`.
     #[inline]
     pub(super) fn depth_range(&self) -> (f32, f32) {
