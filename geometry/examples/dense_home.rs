@@ -1,5 +1,5 @@
 //! A scan-sized scene from a procedural home: the 12-room home of seed 7
-//! with every triangle split into 4^k (`TriMesh::subdivided`, k = 4 by
+//! with every triangle split into 4^k (`Scene::subdivided`, k = 4 by
 //! default: 1.77 M triangles, as many as a Matterport3D house), saved with
 //! its semantics as `<out>/dense_home.glb` + `.semantic.json`. The same
 //! surfaces and objects, so load time, memory, navmesh build and rendering
@@ -23,11 +23,7 @@ fn main() {
     )
     .unwrap();
     for _ in 0..times {
-        scene.mesh = scene.mesh.subdivided();
-        // Each triangle became four consecutive ones: ranges scale by 4.
-        for o in &mut scene.objects {
-            o.triangles = o.triangles.start * 4..o.triangles.end * 4;
-        }
+        scene = scene.subdivided();
     }
     scene.name = "dense_home".into();
     scene.validate().unwrap();

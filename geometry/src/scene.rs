@@ -213,6 +213,26 @@ impl Scene {
         Ok(())
     }
 
+    /// The scene with its mesh [`TriMesh::subdivided`]: the same surfaces,
+    /// rooms and objects in four times the triangles (each object's range
+    /// scaled, since every triangle becomes four consecutive ones).
+    ///
+    /// ```
+    /// use homeseek_geometry::procgen::{generate_home, HomeParams};
+    /// let home = generate_home(&HomeParams::default(), 1).unwrap();
+    /// let dense = home.subdivided();
+    /// dense.validate().unwrap();
+    /// assert_eq!(dense.mesh.num_triangles(), 4 * home.mesh.num_triangles());
+    /// ```
+    pub fn subdivided(&self) -> Scene {
+        let mut out = self.clone();
+        out.mesh = self.mesh.subdivided();
+        for o in &mut out.objects {
+            o.triangles = o.triangles.start * 4..o.triangles.end * 4;
+        }
+        out
+    }
+
     /// A 64-bit FNV-1a hash of everything in the scene, bit for bit: mesh,
     /// semantics and name. Equal scenes give equal fingerprints; homeseek uses
     /// it to check that a seed makes the same home on every target.

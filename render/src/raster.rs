@@ -375,6 +375,18 @@ impl<'a> Rasterizer<'a> {
 
     /// Pass 2 over the whole image on this thread.
     fn visibility(&self, view: &View) -> (Vec<f32>, Vec<u32>) {
+        let occlusion = Occlusion::build(self, view);
+        self.draw(view, &self.clusters, occlusion.as_ref())
+    }
+
+    /// `clusters` drawn over the whole image on this thread: the z-buffer
+    /// and the triangle index of each pixel.
+    fn draw(
+        &self,
+        view: &View,
+        clusters: &[Cluster],
+        occlusion: Option<&Occlusion>,
+    ) -> (Vec<f32>, Vec<u32>) {
         let (w, h) = (view.camera.width, view.camera.height);
         let mut z = vec![0.0f32; (w * h) as usize];
         let mut ids = vec![0u32; (w * h) as usize];
@@ -385,8 +397,7 @@ impl<'a> Rasterizer<'a> {
             y1: h,
         };
         let depth_range = view.depth_range();
-        let occlusion = Occlusion::build(self, view);
-        self.screen_triangles(view, &self.clusters, occlusion.as_ref(), |s, t, plane| {
+        self.screen_triangles(view, clusters, occlusion, |s, t, plane| {
             raster_triangle(s, plane, t + 1, rect, &mut z, &mut ids, depth_range);
         });
         (z, ids)
@@ -697,20 +708,8 @@ impl Occlusion {
         }
         near.sort_by_key(|&(_, i)| i);
         let occluders: Vec<Cluster> = near.iter().map(|&(_, i)| raster.clusters[i]).collect();
-        let cam = &view.camera;
-        let (w, h) = (cam.width, cam.height);
-        let mut z = vec![0.0f32; (w * h) as usize];
-        let mut ids = vec![0u32; (w * h) as usize];
-        let rect = Rect {
-            x0: 0,
-            y0: 0,
-            x1: w,
-            y1: h,
-        };
-        let depth_range = view.depth_range();
-        raster.screen_triangles(view, &occluders, None, |s, t, plane| {
-            raster_triangle(s, plane, t + 1, rect, &mut z, &mut ids, depth_range);
-        });
+        let (z, _) = raster.draw(view, &occluders, None);
+        let (w, h) = (view.camera.width, view.camera.height);
         let (tiles_x, tiles_y) = (w.div_ceil(OCCLUSION_TILE), h.div_ceil(OCCLUSION_TILE));
         let mut min = vec![f32::INFINITY; (tiles_x * tiles_y) as usize];
         for y in 0..h {

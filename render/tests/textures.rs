@@ -38,6 +38,13 @@ fn camera(size: u32) -> Camera {
     Camera::new(size, size, 90.0, Pose::identity()).unwrap()
 }
 
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+}
+
 fn checker(w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 4]) -> Arc<Texture> {
     let texels = (0..h)
         .flat_map(|y| (0..w).map(move |x| (x, y)))
@@ -165,14 +172,7 @@ fn textured_frames_are_the_same_every_time_and_on_every_thread_count() {
     m.transform(&tilt);
     let cam = Camera::new(96, 64, 90.0, Pose::identity()).unwrap();
     let raster = Rasterizer::new(&m);
-    let one = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
-    let two = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap();
+    let (one, two) = (pool(1), pool(2));
     let a = one.install(|| raster.render(&cam));
     let b = two.install(|| raster.render(&cam));
     assert_eq!(a, b);
@@ -197,14 +197,7 @@ fn occlusion_culling_changes_no_bit_of_a_dense_home() {
             ..RasterOptions::default()
         },
     );
-    let one = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
-    let two = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap();
+    let (one, two) = (pool(1), pool(2));
     let mut drawn = 0;
     for room in &scene.rooms {
         let c = room.aabb.center();

@@ -92,13 +92,12 @@ fn bench(c: &mut Criterion) {
     });
     // The same home at a scan's size: every triangle split into 256 (the
     // same surfaces and episodes in 256x the triangles).
-    let mut dense = ctx.scene.clone();
-    for _ in 0..4 {
-        dense.mesh = dense.mesh.subdivided();
-        for o in &mut dense.objects {
-            o.triangles = o.triangles.start * 4..o.triangles.end * 4;
-        }
-    }
+    let dense = ctx
+        .scene
+        .subdivided()
+        .subdivided()
+        .subdivided()
+        .subdivided();
     eprintln!("dense home: {} triangles", dense.mesh.num_triangles());
     let dense_ctx = SceneContext::new(dense, &rgbd).unwrap();
     let mut env = ObjectNavEnv::new(&dense_ctx, rgbd.clone()).unwrap();

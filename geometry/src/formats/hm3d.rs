@@ -29,7 +29,7 @@ use crate::category::{ObjectCategory, RoomCategory};
 use crate::instance::InstanceId;
 use crate::mesh::{Rgba, TriMesh};
 use crate::obb::Obb;
-use crate::scene::{Level, Room, Scene, SceneObject, Support};
+use crate::scene::{Room, Scene, SceneObject, Support};
 
 const SRC: &str = "<semantic.txt>";
 const HEADER: &str = "HM3D Semantic Annotations";
@@ -191,17 +191,7 @@ pub fn build_scene(
     };
     let known: BTreeSet<u32> = objects.iter().map(|o| o.id).collect();
     let mesh = super::scan::group_by_instance(&labelled, &known);
-    let bounds = mesh.aabb();
-    let (lo, hi) = if bounds.min.y.is_finite() {
-        (bounds.min.y, bounds.max.y)
-    } else {
-        (0.0, 2.5)
-    };
-    let levels = vec![Level {
-        index: 0,
-        floor_y: lo,
-        ceiling_y: hi.max(lo + 0.1),
-    }];
+    let levels = vec![super::scan::whole_level(&mesh)];
     let mut sorted: Vec<&Hm3dObject> = objects.iter().collect();
     sorted.sort_by_key(|o| o.id);
     let mut out_objects = Vec::new();

@@ -278,7 +278,6 @@ pub fn build_scene(
         .map(|o| o.index as u32 + 1)
         .collect();
     let mesh = super::scan::group_by_instance(&labelled, &known);
-    let bounds = mesh.aabb();
     let mut levels: Vec<Level> = house
         .levels
         .iter()
@@ -290,16 +289,7 @@ pub fn build_scene(
         })
         .collect();
     if levels.is_empty() {
-        let (lo, hi) = if bounds.min.y.is_finite() {
-            (bounds.min.y, bounds.max.y)
-        } else {
-            (0.0, 2.5)
-        };
-        levels.push(Level {
-            index: 0,
-            floor_y: lo,
-            ceiling_y: hi.max(lo + 0.1),
-        });
+        levels.push(super::scan::whole_level(&mesh));
     }
     let level_of = |l: i32| house.levels.iter().position(|x| x.index == l).unwrap_or(0) as u32;
     let mut rooms: Vec<Room> = Vec::new();

@@ -59,3 +59,19 @@ pub(crate) fn range_of(mesh: &TriMesh, id: InstanceId) -> core::ops::Range<usize
     let end = mesh.triangle_instances.partition_point(|x| *x <= id);
     start..end
 }
+
+/// One level spanning the mesh's heights, for scans whose files name none
+/// (2.5 m from the floor for an empty mesh).
+pub(crate) fn whole_level(mesh: &TriMesh) -> crate::scene::Level {
+    let b = mesh.aabb();
+    let (lo, hi) = if b.min.y.is_finite() {
+        (b.min.y, b.max.y)
+    } else {
+        (0.0, 2.5)
+    };
+    crate::scene::Level {
+        index: 0,
+        floor_y: lo,
+        ceiling_y: hi.max(lo + 0.1),
+    }
+}
