@@ -34,6 +34,14 @@ pub enum GeometryError {
         /// Why.
         reason: String,
     },
+    /// A furniture model could not be used (the message says why).
+    #[error("furniture model {model:?}: {problem}")]
+    FurnitureModel {
+        /// The model's catalogue id.
+        model: String,
+        /// What is wrong.
+        problem: String,
+    },
     /// A query was given a non-finite input.
     #[error("{what} is not finite")]
     NotFinite {

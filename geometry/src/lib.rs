@@ -50,5 +50,5 @@ pub use math::{Point3, Pose, Rotation, Vector2, Vector3};
 pub use mesh::{Rgba, TriMesh};
 pub use obb::Obb;
 pub use query::{RayCaster, RayHit};
-pub use scene::{Level, Room, Scene, SceneObject, SceneSummary, Support, Surface};
+pub use scene::{Level, ModelCredit, Room, Scene, SceneObject, SceneSummary, Support, Surface};
 pub use texture::{Material, MaterialId, Texture};

@@ -113,6 +113,51 @@ pub struct Scene {
     pub rooms: Vec<Room>,
     /// Objects, architecture included, sorted by instance id.
     pub objects: Vec<SceneObject>,
+    /// Where third-party models in the scene come from, with their authors
+    /// and licences (empty for homeseek's own geometry).
+    pub credits: Vec<ModelCredit>,
+}
+
+/// A third-party model used in a scene: what it is, who made it, under
+/// which licence, and which objects are made from it. Licences such as
+/// CC-BY require this attribution wherever the scene is shown.
+///
+/// ```
+/// use homeseek_geometry::{InstanceId, ModelCredit};
+/// let c = ModelCredit {
+///     model: "Blend Swap CC-0#armchair".into(),
+///     name: "Armchair".into(),
+///     creator: "Absfrm".into(),
+///     license: "Public domain".into(),
+///     source: "BlendSwap-CC-0.sh3f".into(),
+///     instances: vec![InstanceId(7)],
+/// };
+/// assert_eq!(c.attribution(), "Armchair by Absfrm (Public domain), from BlendSwap-CC-0.sh3f");
+/// ```
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ModelCredit {
+    /// The model's id in its catalogue.
+    pub model: String,
+    /// Its display name.
+    pub name: String,
+    /// Its author.
+    pub creator: String,
+    /// Its licence, as the catalogue states it.
+    pub license: String,
+    /// The catalogue or file it came from.
+    pub source: String,
+    /// The scene objects made from it, ascending.
+    pub instances: Vec<InstanceId>,
+}
+
+impl ModelCredit {
+    /// One line of attribution: name, author, licence and source.
+    pub fn attribution(&self) -> String {
+        format!(
+            "{} by {} ({}), from {}",
+            self.name, self.creator, self.license, self.source
+        )
+    }
 }
 
 /// Counts that describe a scene (what `homeseek scene info` prints).
@@ -379,6 +424,14 @@ impl Scene {
                 return bad(format!(
                     "triangle {t} lies in object {id}'s range but carries instance {}",
                     self.mesh.triangle_instances[t]
+                ));
+            }
+        }
+        for c in &self.credits {
+            if let Some(id) = c.instances.iter().find(|&&id| self.object(id).is_none()) {
+                return bad(format!(
+                    "the credit for {:?} names object {id}, which does not exist",
+                    c.model
                 ));
             }
         }

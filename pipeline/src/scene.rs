@@ -5,9 +5,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
+use homeseek_experiment::{Furniture, furniture_library};
 use homeseek_geometry::formats::scene_dataset::{SceneDataset, scene_id};
 use homeseek_geometry::formats::{LoadLimits, load_scene, save_scene};
-use homeseek_geometry::procgen::{HomeParams, generate_home};
+use homeseek_geometry::procgen::{HomeParams, generate_furnished_home, generate_home};
 use homeseek_geometry::{Aabb, Scene};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -42,12 +43,38 @@ pub struct GenArgs {
     /// Room size scale, 0.7-1.6.
     #[arg(long, default_value_t = 1.0)]
     size: f32,
+    /// What to furnish with: the built-in shapes, or real models from Sweet
+    /// Home 3D catalogues (`apt-get install sweethome3d-furniture`); each
+    /// model's author and licence go in the sidecar's `credits`.
+    #[arg(long, value_enum, default_value = "builtin")]
+    furniture: FurnitureArg,
+    /// The folder of `.sh3f` catalogues for `--furniture sweethome3d`.
+    #[arg(long, default_value = homeseek_geometry::formats::sweethome3d::DEFAULT_DIR)]
+    furniture_dir: PathBuf,
     /// Output directory.
     #[arg(long, default_value = DEFAULT_SCENES_DIR)]
     out: PathBuf,
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
+}
+
+/// `--furniture`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum FurnitureArg {
+    /// The generator's primitive shapes.
+    Builtin,
+    /// Sweet Home 3D models.
+    Sweethome3d,
+}
+
+impl From<FurnitureArg> for Furniture {
+    fn from(f: FurnitureArg) -> Furniture {
+        match f {
+            FurnitureArg::Builtin => Furniture::Builtin,
+            FurnitureArg::Sweethome3d => Furniture::Sweethome3d,
+        }
+    }
 }
 
 #[derive(Args)]
@@ -255,6 +282,8 @@ fn progress(count: u64, json: bool) -> ProgressBar {
 
 fn gen_homes(a: GenArgs) -> Result<()> {
     let (lo, hi) = parse_rooms(&a.rooms)?;
+    let library = furniture_library(a.furniture.into(), Some(&a.furniture_dir))
+        .map_err(anyhow::Error::msg)?;
     let bar = progress(a.count, a.json);
     let mut reports = Vec::new();
     for k in 0..a.count {
@@ -269,7 +298,10 @@ fn gen_homes(a: GenArgs) -> Result<()> {
             size_scale: a.size,
             ..HomeParams::default()
         };
-        let scene = generate_home(&params, seed)?;
+        let scene = match &library {
+            None => generate_home(&params, seed)?,
+            Some(l) => generate_furnished_home(&params, seed, l)?,
+        };
         let (glb, json) = save_scene(&scene, &a.out)?;
         let report = SceneReport::new(&scene, Some(glb), Some(json));
         if !a.json {

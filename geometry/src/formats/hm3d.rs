@@ -237,6 +237,7 @@ pub fn build_scene(
         levels,
         rooms,
         objects: out_objects,
+        credits: Vec::new(),
     };
     scene
         .validate()

@@ -1,7 +1,9 @@
 //! Scene files (behind the `std` feature): glTF 2.0 binary (`.glb`, what
 //! Habitat scenes use), Wavefront OBJ import, their PNG and JPEG textures
 //! ([`image`]), and homeseek's JSON semantic sidecar
-//! (`<name>.semantic.json`, see [`semantic`]).
+//! (`<name>.semantic.json`, see [`semantic`]), the scan datasets (PLY,
+//! Matterport3D, HM3D, Habitat's scene dataset configs) and Sweet Home 3D
+//! furniture catalogues ([`sweethome3d`], zip archives read by [`zip`]).
 //!
 //! The byte-level functions ([`glb::export_glb`], [`glb::import_glb`],
 //! [`obj::import_obj`], [`semantic::to_json`], [`semantic::apply`]) do no I/O;
@@ -19,6 +21,8 @@ pub mod ply;
 mod scan;
 pub mod scene_dataset;
 pub mod semantic;
+pub mod sweethome3d;
+pub mod zip;
 
 use std::ops::Range;
 use std::path::{Path, PathBuf};

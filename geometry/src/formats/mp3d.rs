@@ -351,6 +351,7 @@ pub fn build_scene(
         levels,
         rooms,
         objects,
+        credits: Vec::new(),
     };
     scene.validate().map_err(|e| err(e.to_string()))?;
     Ok(scene)

@@ -266,9 +266,13 @@ pub fn import_obj(
                 tex_coords.push([u, 1.0 - v]);
             }
             "f" => {
-                if args.len() < 3 {
+                if args.is_empty() {
                     return Err(err(n, "a face needs at least three corners".into()));
                 }
+                // One or two corners make a point or an edge (some exporters
+                // write edges as faces): no surface to keep, but the indices
+                // are still checked.
+                let edge = args.len() < 3;
                 corners.clear();
                 for a in &args {
                     let mut fields = a.split('/');
@@ -302,6 +306,9 @@ pub fn import_obj(
                             Some(resolve(t, tex_coords.len(), "texture coordinate")?)
                         }
                     };
+                    if edge {
+                        continue;
+                    }
                     let color = vertices[v].color.unwrap_or(material.0);
                     let next = out.mesh.num_vertices() as u32;
                     let id = *made.entry((v, vt, color)).or_insert(next);
@@ -310,6 +317,9 @@ pub fn import_obj(
                         uvs.push(vt.map_or([0.0, 0.0], |t| tex_coords[t]));
                     }
                     corners.push((id, vt.is_some()));
+                }
+                if edge {
+                    continue;
                 }
                 let tris = corners.len() - 2;
                 if out.mesh.num_triangles().saturating_add(tris) > limits.max_triangles {

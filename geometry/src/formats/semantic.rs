@@ -18,7 +18,10 @@
 //!                "support": {"kind": "floor"},          // or "wall", "unknown", {"kind": "object", "instance_id": 3}
 //!                "surfaces": [{"min": [..], "max": [..]}],   // flat boxes on receptacles
 //!                "triangles": {"first": 120, "count": 48},  // its triangles in the mesh
-//!                "node": "chair_01"}]                       // or: the glTF node / OBJ object holding them
+//!                "node": "chair_01"}],                      // or: the glTF node / OBJ object holding them
+//!   "credits": [{"model": "Blend Swap CC-0#armchair", "name": "Armchair",
+//!                "creator": "Absfrm", "license": "Public domain",
+//!                "source": "BlendSwap-CC-0.sh3f", "instances": [7]}]
 //! }
 //! ```
 //!
@@ -26,7 +29,8 @@
 //! `node` (the name of a glTF node or OBJ object); either way those triangles
 //! receive its `instance_id`. `mpcat40` is written for readers' convenience and
 //! checked on load against the category. Rooms and objects may be empty (an
-//! imported scan without annotations).
+//! imported scan without annotations). `credits` (optional) names the
+//! third-party models objects are made from, with author and licence.
 
 use crate::instance::InstanceId;
 use serde::{Deserialize, Serialize};
@@ -37,7 +41,7 @@ use crate::aabb::Aabb;
 use crate::category::{ObjectCategory, RoomCategory};
 use crate::math::{Point3, Vector3, quat_from_xyzw, quat_to_xyzw};
 use crate::obb::Obb;
-use crate::scene::{Level, Room, Scene, SceneObject, Support, Surface};
+use crate::scene::{Level, ModelCredit, Room, Scene, SceneObject, Support, Surface};
 
 /// The value of the `format` field.
 pub const FORMAT: &str = "homeseek.semantic";
@@ -56,6 +60,18 @@ struct File {
     rooms: Vec<RoomDto>,
     #[serde(default)]
     objects: Vec<ObjectDto>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    credits: Vec<CreditDto>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct CreditDto {
+    model: String,
+    name: String,
+    creator: String,
+    license: String,
+    source: String,
+    instances: Vec<InstanceId>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -205,6 +221,18 @@ pub fn to_json(scene: &Scene) -> String {
                 node: None,
             })
             .collect(),
+        credits: scene
+            .credits
+            .iter()
+            .map(|c| CreditDto {
+                model: c.model.clone(),
+                name: c.name.clone(),
+                creator: c.creator.clone(),
+                license: c.license.clone(),
+                source: c.source.clone(),
+                instances: c.instances.clone(),
+            })
+            .collect(),
     };
     serde_json::to_string_pretty(&file).expect("the sidecar always serialises")
 }
@@ -328,6 +356,18 @@ pub fn apply(json: &[u8], imported: ImportedMesh) -> Result<Scene, FormatError> 
         levels,
         rooms,
         objects,
+        credits: file
+            .credits
+            .into_iter()
+            .map(|c| ModelCredit {
+                model: c.model,
+                name: c.name,
+                creator: c.creator,
+                license: c.license,
+                source: c.source,
+                instances: c.instances,
+            })
+            .collect(),
     };
     scene.validate().map_err(|e| err(e.to_string()))?;
     Ok(scene)

@@ -22,9 +22,15 @@
 //!
 //! Homes have a single level; the scene model supports several, but stairs are
 //! not generated yet.
+//!
+//! [`generate_furnished_home`] builds the same kind of home with real models
+//! from a [`library::FurnitureLibrary`] in place of the primitive shapes
+//! where the library has a model that fits; the scene's
+//! [`Scene::credits`] name each model's author and licence.
 
 pub mod floorplan;
 mod furniture;
+pub mod library;
 mod placement;
 mod rooms;
 mod sampler;
@@ -38,6 +44,7 @@ use alloc::vec::Vec;
 
 use floorplan::{Axis, FloorPlan, PlanParams, Rect};
 use furniture::Item;
+use library::FurnitureLibrary;
 use rand_core::{Rng, SeedableRng};
 use sampler::Sampler;
 use shapes::{Parts, Quarter, rgb};
@@ -139,14 +146,59 @@ impl HomeParams {
 /// assert_eq!(a.name, "home_000011");
 /// ```
 pub fn generate_home(params: &HomeParams, seed: u64) -> Result<Scene, GeometryError> {
+    generate(params, seed, None)
+}
+
+/// Generates the home for `seed` furnished with `library`'s models wherever
+/// one fits the piece the room priors drew (see [`library`]); pieces no
+/// model fits keep their primitive shape. The home differs from
+/// [`generate_home`]'s for the same seed (choosing models draws from the
+/// same random stream), and is the same for the same seed and library.
+///
+/// ```
+/// use homeseek_geometry::procgen::library::{FurnitureModel, ModelSet};
+/// use homeseek_geometry::procgen::{generate_furnished_home, HomeParams};
+/// use homeseek_geometry::{InstanceId, ModelCredit, ObjectCategory, TriMesh, Vector3};
+/// // A "sofa" that is an octahedron-ish wedge: any mesh will do.
+/// let mut wedge = TriMesh::new();
+/// wedge.push_cuboid([0.0, 0.0, 0.0], [2.0, 0.85, 0.9], [90, 60, 140, 255], InstanceId::NONE);
+/// let sofa = FurnitureModel {
+///     category: ObjectCategory::Sofa,
+///     room: None,
+///     size: Vector3::new(2.0, 0.85, 0.9),
+///     drop_height: Some(0.45),
+///     credit: ModelCredit { model: "demo#sofa".into(), name: "Sofa".into(), ..ModelCredit::default() },
+/// };
+/// let library = ModelSet::new(vec![(sofa, wedge)]).unwrap();
+/// let home = generate_furnished_home(&HomeParams::default(), 3, &library).unwrap();
+/// let credit = &home.credits[0];
+/// assert_eq!(credit.model, "demo#sofa");
+/// assert!(credit.instances.iter().all(|&id| home.category_of(id) == Some(ObjectCategory::Sofa)));
+/// ```
+pub fn generate_furnished_home(
+    params: &HomeParams,
+    seed: u64,
+    library: &dyn FurnitureLibrary,
+) -> Result<Scene, GeometryError> {
+    generate(params, seed, Some(library))
+}
+
+fn generate(
+    params: &HomeParams,
+    seed: u64,
+    library: Option<&dyn FurnitureLibrary>,
+) -> Result<Scene, GeometryError> {
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
-    let mut scene = generate_home_with_rng(params, &mut rng).map_err(|e| match e {
+    let mut scene = build(params, &mut rng, library).map_err(|e| match e {
         GeometryError::GenerationFailed { reason, .. } => {
             GeometryError::GenerationFailed { seed, reason }
         }
         e => e,
     })?;
-    scene.name = format!("home_{seed:06}");
+    scene.name = match library {
+        None => format!("home_{seed:06}"),
+        Some(_) => format!("home_{seed:06}_furnished"),
+    };
     Ok(scene)
 }
 
@@ -154,6 +206,14 @@ pub fn generate_home(params: &HomeParams, seed: u64) -> Result<Scene, GeometryEr
 pub fn generate_home_with_rng<R: Rng + ?Sized>(
     params: &HomeParams,
     rng: &mut R,
+) -> Result<Scene, GeometryError> {
+    build(params, rng, None)
+}
+
+fn build<R: Rng + ?Sized>(
+    params: &HomeParams,
+    rng: &mut R,
+    library: Option<&dyn FurnitureLibrary>,
 ) -> Result<Scene, GeometryError> {
     params.validate()?;
     let mut s = Sampler::new(rng);
@@ -168,9 +228,13 @@ pub fn generate_home_with_rng<R: Rng + ?Sized>(
         let Some(plan) = floorplan::plan(&plan_params, &mut s) else {
             continue;
         };
-        let mut b = Builder::new(params, &plan);
+        let mut b = Builder::new(params, &plan, library);
         b.architecture(&plan);
-        match b.furnish_all(&plan, &mut s) {
+        let furnished = b.furnish_all(&plan, &mut s);
+        if let Some(e) = b.failure.take() {
+            return Err(e);
+        }
+        match furnished {
             Ok(()) => return Ok(b.finish()),
             Err(reason) => last = reason,
         }
@@ -274,6 +338,11 @@ struct Builder<'p> {
     grid: WalkGrid,
     pockets: WalkGrid,
     wall_color: Rgba,
+    library: Option<&'p dyn FurnitureLibrary>,
+    /// Each library model placed: (model index, instance id).
+    used: Vec<(usize, u32)>,
+    /// A library model that could not be loaded: generation stops with it.
+    failure: Option<GeometryError>,
 }
 
 struct Snapshot {
@@ -281,12 +350,17 @@ struct Snapshot {
     triangles: usize,
     objects: usize,
     placed: usize,
+    used: usize,
     grid: WalkGrid,
     pockets: WalkGrid,
 }
 
 impl<'p> Builder<'p> {
-    fn new(params: &'p HomeParams, plan: &FloorPlan) -> Self {
+    fn new(
+        params: &'p HomeParams,
+        plan: &FloorPlan,
+        library: Option<&'p dyn FurnitureLibrary>,
+    ) -> Self {
         let bounds = plan.rooms.iter().fold(
             Rect {
                 x0: f32::INFINITY,
@@ -316,6 +390,9 @@ impl<'p> Builder<'p> {
             grid,
             pockets,
             wall_color: rgb(236, 232, 222),
+            library,
+            used: Vec::new(),
+            failure: None,
         }
     }
 
@@ -491,6 +568,7 @@ impl<'p> Builder<'p> {
             triangles: self.mesh.num_triangles(),
             objects: self.objects.len(),
             placed: self.placed.len(),
+            used: self.used.len(),
             grid: self.grid.clone(),
             pockets: self.pockets.clone(),
         }
@@ -500,6 +578,7 @@ impl<'p> Builder<'p> {
         self.mesh.truncate(s.vertices, s.triangles);
         self.objects.truncate(s.objects);
         self.placed.truncate(s.placed);
+        self.used.truncate(s.used);
         self.grid = s.grid;
         self.pockets = s.pockets;
     }
@@ -562,7 +641,25 @@ impl<'p> Builder<'p> {
     }
 
     fn finish(self) -> Scene {
+        let mut credits: Vec<crate::scene::ModelCredit> = Vec::new();
+        if let Some(library) = self.library {
+            let mut used = self.used;
+            used.sort_unstable();
+            let mut last_model = None;
+            for (model, id) in used {
+                if last_model != Some(model) {
+                    last_model = Some(model);
+                    credits.push(crate::scene::ModelCredit {
+                        instances: Vec::new(),
+                        ..library.models()[model].credit.clone()
+                    });
+                }
+                let last = credits.len() - 1;
+                credits[last].instances.push(InstanceId(id));
+            }
+        }
         Scene {
+            credits,
             name: String::from("home"),
             mesh: self.mesh,
             levels: alloc::vec![Level {

@@ -28,6 +28,53 @@ impl Builder<'_> {
         (item.w, item.h, item.d) = (e.x, e.y, e.z);
     }
 
+    /// Gives `item` the look of a library model that fits its box, when the
+    /// builder has a library with one; returns the model's index. The box
+    /// and so every placement check stay as they are; surfaces move to the
+    /// model's drop height.
+    fn dress<R: Rng + ?Sized>(
+        &mut self,
+        item: &mut Item,
+        room: &RoomCtx,
+        s: &mut Sampler<'_, R>,
+    ) -> Result<Option<usize>, GeometryError> {
+        let Some(library) = self.library else {
+            return Ok(None);
+        };
+        let models = library.models();
+        // A model without a drop height can hold objects only at its top.
+        let tops_only = item.surfaces.iter().all(|sf| (sf[4] - item.h).abs() < 0.02);
+        let fits: Vec<(usize, Vector3)> = models
+            .iter()
+            .enumerate()
+            .filter(|(_, m)| m.category == item.category)
+            .filter(|(_, m)| m.drop_height.is_some() || tops_only)
+            .filter_map(|(i, m)| m.fit(item.w, item.h, item.d).map(|k| (i, k)))
+            .collect();
+        if fits.is_empty() {
+            return Ok(None);
+        }
+        let here: Vec<(usize, Vector3)> = fits
+            .iter()
+            .copied()
+            .filter(|(i, _)| models[*i].room == Some(room.category))
+            .collect();
+        let pool = if here.is_empty() { &fits } else { &here };
+        let (index, k) = *s.pick(pool);
+        let shared = library.mesh(index)?;
+        let mut mesh = TriMesh::clone(&shared);
+        for p in &mut mesh.positions {
+            *p = Point3::new(p.x * k.x, p.y * k.y, p.z * k.z);
+        }
+        if let Some(drop) = models[index].drop_height {
+            for sf in &mut item.surfaces {
+                sf[4] = (drop * k.y).min(item.h);
+            }
+        }
+        item.parts.mesh = mesh;
+        Ok(Some(index))
+    }
+
     /// Tries to place `item` by `mode`; returns what was placed.
     pub(super) fn place<R: Rng + ?Sized>(
         &mut self,
@@ -38,6 +85,13 @@ impl Builder<'_> {
         s: &mut Sampler<'_, R>,
     ) -> Option<Placed> {
         Self::normalize(&mut item);
+        let model = match self.dress(&mut item, room, s) {
+            Ok(m) => m,
+            Err(e) => {
+                self.failure.get_or_insert(e);
+                return None;
+            }
+        };
         let iv = room.interior;
         for _ in 0..tries {
             let Some((turn, at, wall)) = self.candidate(&item, mode, iv, s) else {
@@ -144,6 +198,9 @@ impl Builder<'_> {
                 index: id as usize - 1,
             };
             self.placed.push(placed);
+            if let Some(m) = model {
+                self.used.push((m, id));
+            }
             return Some(placed);
         }
         None

@@ -103,6 +103,48 @@ pub struct ExperimentConfig {
     /// observed (`imitable`, [`homeseek_tasks::ImitableExplorer`]).
     #[serde(default, skip_serializing_if = "ExplorerKind::is_map")]
     pub explorer: ExplorerKind,
+    /// What the homes are furnished with: the generator's own shapes
+    /// (`builtin`, the default) or real models from Sweet Home 3D
+    /// catalogues (`sweethome3d`, Debian's `sweethome3d-furniture`).
+    #[serde(default, skip_serializing_if = "Furniture::is_builtin")]
+    pub furniture: Furniture,
+    /// The folder of `.sh3f` catalogues `sweethome3d` reads (default
+    /// `/usr/share/sweethome3d/furniture`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub furniture_dir: Option<std::path::PathBuf>,
+}
+
+/// What procedural homes are furnished with.
+///
+/// ```
+/// use homeseek_experiment::Furniture;
+/// assert_eq!(Furniture::default(), Furniture::Builtin);
+/// assert_eq!(Furniture::Sweethome3d.label(), "Sweet Home 3D models");
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Furniture {
+    /// The generator's primitive shapes: embedded, nothing to install.
+    #[default]
+    Builtin,
+    /// Real textured models from the Sweet Home 3D catalogues, where one
+    /// fits the piece the room priors drew.
+    Sweethome3d,
+}
+
+impl Furniture {
+    /// Whether it is the default (left out when written).
+    pub fn is_builtin(&self) -> bool {
+        *self == Furniture::Builtin
+    }
+
+    /// Its name in prose.
+    pub fn label(self) -> &'static str {
+        match self {
+            Furniture::Builtin => "built-in shapes",
+            Furniture::Sweethome3d => "Sweet Home 3D models",
+        }
+    }
 }
 
 /// Which human-like ObjectNav demonstrator a run uses.

@@ -1,13 +1,16 @@
 //! The experiment's homes and their episodes, each from its own seed.
 
-use homeseek_geometry::procgen::{HomeParams, generate_home};
+use std::path::Path;
+
+use homeseek_geometry::formats::sweethome3d::{DEFAULT_DIR, SweetHome3d};
+use homeseek_geometry::procgen::{HomeParams, generate_furnished_home, generate_home};
 use homeseek_tasks::{
     Difficulty, Explorer, ObjectNavDataset, ObjectNavEnv, ObjectNavGenParams, SceneContext,
     objectnav_dataset,
 };
 use rand_pcg::Pcg64Mcg;
 
-use crate::config::ExperimentConfig;
+use crate::config::{ExperimentConfig, Furniture};
 use crate::error::{ExperimentError, Result};
 use crate::parallel::map_indices;
 use crate::progress::{Event, Observer, Split, Stage};
@@ -32,6 +35,13 @@ pub(crate) fn make_homes(
         what: c.name.clone(),
         problem,
     })?;
+    let library =
+        furniture_library(c.furniture, c.furniture_dir.as_deref()).map_err(|problem| {
+            ExperimentError::Config {
+                what: c.name.clone(),
+                problem,
+            }
+        })?;
     let stage = Stage::Homes(split);
     observer.observe(Event::Begin {
         stage,
@@ -44,7 +54,10 @@ pub(crate) fn make_homes(
             rooms: lo + (seed % (hi - lo + 1) as u64) as usize,
             ..HomeParams::default()
         };
-        let scene = generate_home(&params, seed)?;
+        let scene = match &library {
+            None => generate_home(&params, seed)?,
+            Some(l) => generate_furnished_home(&params, seed, l)?,
+        };
         let id = format!("homeseek/{}.glb", scene.name);
         let ctx = SceneContext::new(scene, &c.task_config())?;
         observer.observe(Event::Advance { stage });
@@ -52,6 +65,31 @@ pub(crate) fn make_homes(
     })?;
     observer.observe(Event::End { stage });
     Ok(out)
+}
+
+/// The library `furniture` furnishes homes from: none for the built-in
+/// shapes, or the Sweet Home 3D catalogues in `dir` (default
+/// [`DEFAULT_DIR`]). The error says what is missing and how to install it.
+///
+/// ```
+/// use homeseek_experiment::{furniture_library, Furniture};
+/// assert!(furniture_library(Furniture::Builtin, None).unwrap().is_none());
+/// let err = furniture_library(Furniture::Sweethome3d, Some("/no/such/dir".as_ref())).unwrap_err();
+/// assert!(err.contains("apt-get install sweethome3d-furniture"));
+/// ```
+pub fn furniture_library(
+    furniture: Furniture,
+    dir: Option<&Path>,
+) -> Result<Option<SweetHome3d>, String> {
+    match furniture {
+        Furniture::Builtin => Ok(None),
+        Furniture::Sweethome3d => {
+            let dir = dir.unwrap_or(Path::new(DEFAULT_DIR));
+            SweetHome3d::open_dir(dir)
+                .map(Some)
+                .map_err(|e| format!("furniture = \"sweethome3d\": {e}"))
+        }
+    }
 }
 
 /// `count` ObjectNav episodes in a home, goals resolved, each passing the
