@@ -301,3 +301,239 @@ fn every_objectnav_category_appears_and_priors_hold() {
         assert!(seen.get(&c).copied().unwrap_or(0) > 0, "no {c} in 50 homes");
     }
 }
+
+// ---- Furnished homes: real models in place of the primitive shapes ----
+
+use homeseek_geometry::procgen::generate_furnished_home;
+use homeseek_geometry::procgen::library::{FurnitureLibrary, FurnitureModel, ModelSet};
+use homeseek_geometry::{
+    GeometryError, InstanceId, Material, MaterialId, ModelCredit, Texture, TriMesh, Vector3,
+};
+use std::sync::Arc;
+
+/// A two-part model (a body and a narrower top block) `w × h × d`, textured
+/// with `texture` on every face.
+fn two_part_model(size: [f32; 3], texture: &Arc<Texture>) -> TriMesh {
+    let [w, h, d] = size;
+    let mut m = TriMesh::new();
+    m.push_cuboid([0.0, 0.0, 0.0], [w, h * 0.6, d], [255; 4], InstanceId::NONE);
+    m.push_cuboid(
+        [w * 0.25, h * 0.6, d * 0.25],
+        [w * 0.75, h, d * 0.75],
+        [255; 4],
+        InstanceId::NONE,
+    );
+    m.materials.push(Material::new(Arc::clone(texture)));
+    m.triangle_materials = vec![MaterialId(0); m.num_triangles()];
+    m.uvs = Some(m.positions.iter().map(|p| [p.x / w, p.z / d]).collect());
+    m.validate().unwrap();
+    m
+}
+
+fn demo_texture() -> Arc<Texture> {
+    let texels = (0..16)
+        .map(|i| {
+            if i % 2 == 0 {
+                [180, 60, 40, 255]
+            } else {
+                [230, 220, 200, 255]
+            }
+        })
+        .collect();
+    Arc::new(Texture::from_rgba8(4, 4, texels).unwrap())
+}
+
+/// Models near the sizes the room priors draw, for most categories.
+fn demo_library(texture: &Arc<Texture>) -> ModelSet {
+    let rows: &[(C, [f32; 3], Option<f32>)] = &[
+        (C::Bed, [1.5, 1.0, 2.05], Some(0.55)),
+        (C::Bed, [0.95, 0.9, 2.0], Some(0.5)),
+        (C::Sofa, [2.0, 0.85, 0.9], Some(0.44)),
+        (C::Seating, [0.85, 0.85, 0.9], Some(0.44)),
+        (C::Chair, [0.46, 0.9, 0.5], None),
+        (C::Table, [1.2, 0.76, 0.8], None),
+        (C::Table, [1.0, 0.46, 0.6], None),
+        (C::Cabinet, [1.2, 2.0, 0.6], None),
+        (C::Cabinet, [1.3, 0.5, 0.42], None),
+        (C::ChestOfDrawers, [0.9, 0.8, 0.45], None),
+        (C::Toilet, [0.4, 0.75, 0.65], None),
+        (C::Plant, [0.45, 1.1, 0.45], None),
+        (C::Mug, [0.09, 0.1, 0.09], None),
+        (C::Bottle, [0.08, 0.28, 0.08], None),
+    ];
+    let models = rows
+        .iter()
+        .enumerate()
+        .map(|(i, &(category, size, drop_height))| {
+            let model = FurnitureModel {
+                category,
+                room: None,
+                size: Vector3::new(size[0], size[1], size[2]),
+                drop_height,
+                credit: ModelCredit {
+                    model: format!("demo#{i}"),
+                    name: category.name().into(),
+                    creator: "test".into(),
+                    license: "CC0".into(),
+                    source: "demo".into(),
+                    instances: Vec::new(),
+                },
+            };
+            (model, two_part_model(size, texture))
+        })
+        .collect();
+    ModelSet::new(models).unwrap()
+}
+
+/// What a furnished home promises beyond a plain one's invariants: each
+/// credit names existing objects of its model's category, no object twice,
+/// every credited object is the model's triangles and materials, and resting
+/// objects stand at the model's drop height.
+fn check_credits(scene: &Scene, library: &dyn FurnitureLibrary) {
+    let mut seen = BTreeSet::new();
+    for c in &scene.credits {
+        let index = library
+            .models()
+            .iter()
+            .position(|m| m.credit.model == c.model)
+            .expect("a credit names a library model");
+        let model = &library.models()[index];
+        let source = library.mesh(index).unwrap();
+        let textured = |m: &TriMesh, t: usize| {
+            m.triangle_materials
+                .get(t)
+                .is_some_and(|&id| id != MaterialId::NONE)
+        };
+        assert!(c.instances.windows(2).all(|w| w[0] < w[1]));
+        for &id in &c.instances {
+            assert!(seen.insert(id), "object {id} credited twice");
+            let o = scene.object(id).unwrap();
+            assert_eq!(o.category, model.category);
+            // The object is the model's triangles, textured where it is.
+            assert_eq!(o.triangles.len(), source.num_triangles());
+            for (k, t) in o.triangles.clone().enumerate() {
+                assert_eq!(textured(&scene.mesh, t), textured(&source, k));
+            }
+            if let Some(drop) = model.drop_height {
+                let k = o.aabb.extents().y / model.size.y;
+                for sf in &o.surfaces {
+                    assert!((sf.height() - (o.aabb.min.y + drop * k)).abs() < 1e-4);
+                }
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #[test]
+    fn furnished_homes_hold_every_invariant(seed in any::<u64>(), rooms in 3usize..=12, clutter in 0.0f32..=1.0) {
+        let texture = demo_texture();
+        let library = demo_library(&texture);
+        let params = HomeParams { rooms, clutter, ..HomeParams::default() };
+        let scene = generate_furnished_home(&params, seed, &library).unwrap();
+        check_invariants(&scene, rooms);
+        check_credits(&scene, &library);
+        prop_assert!(!scene.credits.is_empty());
+        // Every textured material shares the library's one texture.
+        for m in &scene.mesh.materials {
+            prop_assert!(Arc::ptr_eq(&m.texture, &texture));
+        }
+    }
+}
+
+#[test]
+fn furnished_homes_are_deterministic_and_an_empty_library_changes_nothing() {
+    let texture = demo_texture();
+    let library = demo_library(&texture);
+    let p = HomeParams::default();
+    let a = generate_furnished_home(&p, 9, &library).unwrap();
+    assert_eq!(a, generate_furnished_home(&p, 9, &library).unwrap());
+    assert_eq!(a.name, "home_000009_furnished");
+    let empty = ModelSet::default();
+    let plain = generate_home(&p, 9).unwrap();
+    let same = generate_furnished_home(&p, 9, &empty).unwrap();
+    assert_eq!((same.mesh, same.objects), (plain.mesh, plain.objects));
+    assert!(same.credits.is_empty());
+}
+
+/// A library whose models cannot be loaded.
+struct Broken(Vec<FurnitureModel>);
+
+impl FurnitureLibrary for Broken {
+    fn models(&self) -> &[FurnitureModel] {
+        &self.0
+    }
+    fn mesh(&self, index: usize) -> Result<Arc<TriMesh>, GeometryError> {
+        Err(GeometryError::FurnitureModel {
+            model: self.0[index].credit.model.clone(),
+            problem: "its OBJ is corrupt".into(),
+        })
+    }
+}
+
+#[test]
+fn a_model_that_will_not_load_stops_generation_with_its_name() {
+    let sofa = FurnitureModel {
+        category: C::Sofa,
+        room: None,
+        size: Vector3::new(2.0, 0.85, 0.9),
+        drop_height: Some(0.44),
+        credit: ModelCredit {
+            model: "broken#sofa".into(),
+            ..ModelCredit::default()
+        },
+    };
+    let e = generate_furnished_home(&HomeParams::default(), 2, &Broken(vec![sofa]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("broken#sofa") && e.contains("corrupt"), "{e}");
+}
+
+/// Debian's `sweethome3d-furniture` catalogues, when installed (CI installs
+/// them): every model the library offers loads at its stated size, and
+/// furnished homes hold every invariant.
+#[test]
+fn real_sweethome3d_furniture() {
+    use homeseek_geometry::formats::sweethome3d::{DEFAULT_DIR, SweetHome3d};
+    if !std::path::Path::new(DEFAULT_DIR).is_dir() {
+        assert!(
+            std::env::var("CI").is_err(),
+            "CI must install sweethome3d-furniture ({DEFAULT_DIR} is missing)"
+        );
+        eprintln!(
+            "SKIPPED real_sweethome3d_furniture: {DEFAULT_DIR} is missing (apt-get install sweethome3d-furniture)"
+        );
+        return;
+    }
+    let library = SweetHome3d::open_dir(DEFAULT_DIR.as_ref()).unwrap();
+    let models = library.models();
+    assert!(models.len() >= 150, "only {} models", models.len());
+    for (i, m) in models.iter().enumerate() {
+        let mesh = library
+            .mesh(i)
+            .unwrap_or_else(|e| panic!("{}: {e}", m.credit.model));
+        let e = mesh.aabb().extents();
+        assert!(
+            (e - m.size).norm() < 1e-3 * m.size.norm(),
+            "{} is {e:?}",
+            m.credit.model
+        );
+        assert!(!m.credit.creator.is_empty() && !m.credit.license.is_empty());
+    }
+    let mut dressed = BTreeSet::new();
+    for seed in 0..6u64 {
+        let rooms = 3 + (seed as usize * 2) % 10;
+        let p = HomeParams {
+            rooms,
+            ..HomeParams::default()
+        };
+        let scene = generate_furnished_home(&p, seed, &library).unwrap();
+        check_invariants(&scene, rooms);
+        check_credits(&scene, &library);
+        for c in &scene.credits {
+            dressed.insert(scene.object(c.instances[0]).unwrap().category);
+        }
+    }
+    assert!(dressed.len() >= 10, "only {dressed:?} dressed");
+}

@@ -131,6 +131,9 @@ struct SceneReport {
     pickable: usize,
     receptacles: usize,
     textures: TextureReport,
+    /// Third-party models: one line of attribution each.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    credits: Vec<String>,
 }
 
 /// The scene's textured materials and what their images hold.
@@ -185,6 +188,7 @@ impl SceneReport {
                     .count(),
                 bytes: scene.mesh.textures().iter().map(|t| t.memory_bytes()).sum(),
             },
+            credits: scene.credits.iter().map(|c| c.attribution()).collect(),
         }
     }
 
@@ -245,6 +249,19 @@ impl SceneReport {
         } else {
             println!("  textures    none (vertex colours)");
         }
+        if !self.credits.is_empty() {
+            let licences: std::collections::BTreeSet<&str> = self
+                .credits
+                .iter()
+                .filter_map(|c| c.rsplit_once(" (").map(|(_, l)| l))
+                .filter_map(|l| l.split_once("), from").map(|(l, _)| l))
+                .collect();
+            println!(
+                "  models      {} third-party models ({} licences; authors in the sidecar's credits)",
+                self.credits.len(),
+                licences.len()
+            );
+        }
     }
 }
 
@@ -284,6 +301,11 @@ fn gen_homes(a: GenArgs) -> Result<()> {
     let (lo, hi) = parse_rooms(&a.rooms)?;
     let library = furniture_library(a.furniture.into(), Some(&a.furniture_dir))
         .map_err(anyhow::Error::msg)?;
+    if let Some(l) = &library
+        && !a.json
+    {
+        println!("{}", l.describe());
+    }
     let bar = progress(a.count, a.json);
     let mut reports = Vec::new();
     for k in 0..a.count {

@@ -264,3 +264,73 @@ fn a_closed_pipe_ends_the_program_quietly() {
     );
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// `scene gen --furniture sweethome3d` with Debian's catalogues (CI installs
+/// them; elsewhere this skips loudly), and without them.
+#[test]
+fn gen_with_real_furniture_credits_every_model() {
+    let dir = temp_dir("furnished");
+    let d = dir.to_str().unwrap();
+    let (ok, _, err) = homeseek(&[
+        "scene",
+        "gen",
+        "--furniture",
+        "sweethome3d",
+        "--furniture-dir",
+        "/no/such/dir",
+        "--out",
+        d,
+    ]);
+    assert!(
+        !ok && err.contains("apt-get install sweethome3d-furniture"),
+        "{err}"
+    );
+    let catalogues = homeseek_geometry::formats::sweethome3d::DEFAULT_DIR;
+    if !std::path::Path::new(catalogues).is_dir() {
+        assert!(
+            std::env::var("CI").is_err(),
+            "CI must install sweethome3d-furniture"
+        );
+        eprintln!(
+            "SKIPPED the furnished half of gen_with_real_furniture_credits_every_model: {catalogues} is missing (apt-get install sweethome3d-furniture)"
+        );
+        return;
+    }
+    let (ok, out, err) = homeseek(&[
+        "scene",
+        "gen",
+        "--furniture",
+        "sweethome3d",
+        "--seed",
+        "4",
+        "--rooms",
+        "6",
+        "--out",
+        d,
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        out.contains("Sweet Home 3D models from 5 catalogues"),
+        "{out}"
+    );
+    assert!(out.contains("third-party models"), "{out}");
+    let sidecar: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("home_000004_furnished.semantic.json")).unwrap(),
+    )
+    .unwrap();
+    let credits = sidecar["credits"].as_array().unwrap();
+    assert!(!credits.is_empty());
+    for c in credits {
+        for k in ["model", "name", "creator", "license", "source"] {
+            assert!(!c[k].as_str().unwrap().is_empty(), "{k} of {c}");
+        }
+        assert!(!c["instances"].as_array().unwrap().is_empty());
+    }
+    // The saved home loads back with its credits and textures.
+    let glb = dir.join("home_000004_furnished.glb");
+    let (ok, out, err) = homeseek(&["scene", "info", glb.to_str().unwrap(), "--json"]);
+    assert!(ok, "{err}");
+    let info: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(info["credits"].as_array().unwrap().len(), credits.len());
+    assert!(info["textures"]["materials"].as_u64().unwrap() > 0);
+}

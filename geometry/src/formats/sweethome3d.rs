@@ -299,7 +299,7 @@ impl FurnitureCatalog {
             };
             let bytes = self.archive.read(&path, limits).ok()?;
             Some(if name.to_ascii_lowercase().ends_with(".mtl") {
-                latin1_to_utf8(bytes)
+                self.present_maps_only(&latin1_to_utf8(bytes), dir)
             } else {
                 bytes
             })
@@ -317,6 +317,35 @@ impl FurnitureCatalog {
             }
         }
         Ok(mesh)
+    }
+
+    /// An MTL file without the `map_Kd` statements that name images not in
+    /// the archive (some catalogue models name a path on their author's
+    /// disk): those materials show their diffuse colour, as in Sweet Home
+    /// 3D itself.
+    fn present_maps_only(&self, mtl: &[u8], dir: &str) -> Vec<u8> {
+        let text = String::from_utf8_lossy(mtl);
+        let present = |line: &str| {
+            let words: Vec<&str> = line.split_whitespace().skip(1).collect();
+            (0..words.len()).any(|k| {
+                let name = words[k..].join(" ");
+                let path = if dir.is_empty() {
+                    name
+                } else {
+                    format!("{dir}/{name}")
+                };
+                self.archive.contains(&path)
+            })
+        };
+        let mut out = String::with_capacity(text.len());
+        for line in text.lines() {
+            if line.trim_start().starts_with("map_Kd") && !present(line) {
+                continue;
+            }
+            out.push_str(line);
+            out.push('\n');
+        }
+        out.into_bytes()
     }
 
     /// Whether piece `index`'s model has the proportions its catalogue row
@@ -614,6 +643,25 @@ impl SweetHome3d {
 }
 
 impl SweetHome3d {
+    /// One line on what the library holds.
+    ///
+    /// For example `furniture   312 Sweet Home 3D models from 5 catalogues
+    /// (9 left out: their model disagrees with their catalogue size)`.
+    pub fn describe(&self) -> String {
+        let mut line = format!(
+            "furniture   {} Sweet Home 3D models from {} catalogues",
+            self.models.len(),
+            self.catalogs.len()
+        );
+        if !self.misshapen.is_empty() {
+            line += &format!(
+                " ({} left out: their model disagrees with their catalogue size)",
+                self.misshapen.len()
+            );
+        }
+        line
+    }
+
     /// The loaded meshes. A thread that panicked while holding the lock
     /// cannot have left a half-inserted entry, so a poisoned lock is used.
     fn cache(&self) -> std::sync::MutexGuard<'_, HashMap<usize, Arc<TriMesh>>> {

@@ -87,7 +87,7 @@ pub fn furniture_library(
             let dir = dir.unwrap_or(Path::new(DEFAULT_DIR));
             SweetHome3d::open_dir(dir)
                 .map(Some)
-                .map_err(|e| format!("furniture = \"sweethome3d\": {e}"))
+                .map_err(|e| format!("Sweet Home 3D furniture: {e}"))
         }
     }
 }
