@@ -41,6 +41,9 @@ pub enum PresetArg {
     /// The pilot's protocol and model on 3.3 times its demonstrations and
     /// 3 times its unseen episodes (about an hour on two cores).
     Paper,
+    /// The quick study on homes furnished with real Sweet Home 3D models
+    /// (needs `apt-get install sweethome3d-furniture`).
+    Furnished,
 }
 
 impl From<PresetArg> for Preset {
@@ -52,6 +55,7 @@ impl From<PresetArg> for Preset {
             PresetArg::Full => Preset::Full,
             PresetArg::Pilot => Preset::Pilot,
             PresetArg::Paper => Preset::Paper,
+            PresetArg::Furnished => Preset::Furnished,
         }
     }
 }

@@ -573,6 +573,7 @@ fn the_shipped_configs_parse() {
     for f in [
         "tiny.toml",
         "quick.toml",
+        "furnished.toml",
         "medium.toml",
         "full.toml",
         "pilot.toml",
@@ -706,4 +707,48 @@ fn a_tiny_pickplace_run_writes_its_folder_and_reports() {
         runs.to_str().unwrap(),
     ]);
     assert!(!ok && err.contains("no medium"), "{err}");
+}
+
+/// `homeseek run` unchanged on homes furnished with real models: the tiny
+/// experiment with `furniture = "sweethome3d"` (CI installs the catalogues;
+/// elsewhere this skips loudly).
+#[test]
+fn a_tiny_run_on_furnished_homes() {
+    let catalogues = homeseek_geometry::formats::sweethome3d::DEFAULT_DIR;
+    if !std::path::Path::new(catalogues).is_dir() {
+        assert!(
+            std::env::var("CI").is_err(),
+            "CI must install sweethome3d-furniture"
+        );
+        eprintln!(
+            "SKIPPED a_tiny_run_on_furnished_homes: {catalogues} is missing (apt-get install sweethome3d-furniture)"
+        );
+        return;
+    }
+    let dir = temp_dir("furnished-run");
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("tiny_furnished.toml");
+    let text = TINY.replace(
+        "name = \"tiny\"",
+        "name = \"tiny_furnished\"\nfurniture = \"sweethome3d\"",
+    );
+    std::fs::write(&cfg, text).unwrap();
+    let runs = dir.join("runs");
+    let (ok, out, err) = homeseek(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--runs",
+        runs.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let table: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(table["shortest_path_demonstrator"]["success"], 1.0);
+    let run = runs.join("tiny_furnished");
+    let config = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(config.contains("furniture = \"sweethome3d\""), "{config}");
+    for f in ["metrics.json", "report.md"] {
+        assert!(run.join(f).exists(), "{f}");
+    }
 }

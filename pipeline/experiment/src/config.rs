@@ -273,13 +273,17 @@ pub enum Preset {
     /// 3 times its unseen episodes (10 unseen homes, enough for the
     /// bootstrap to decide).
     Paper,
+    /// The quick study on homes furnished with real Sweet Home 3D models
+    /// (`apt-get install sweethome3d-furniture`).
+    Furnished,
 }
 
 impl Preset {
     /// Every preset, smallest first.
-    pub const ALL: [Preset; 6] = [
+    pub const ALL: [Preset; 7] = [
         Preset::Tiny,
         Preset::Quick,
+        Preset::Furnished,
         Preset::Medium,
         Preset::Full,
         Preset::Pilot,
@@ -295,6 +299,7 @@ impl Preset {
             Preset::Full => include_str!("../presets/full.toml"),
             Preset::Pilot => include_str!("../presets/pilot.toml"),
             Preset::Paper => include_str!("../presets/paper.toml"),
+            Preset::Furnished => include_str!("../presets/furnished.toml"),
         }
     }
 
@@ -307,7 +312,10 @@ impl Preset {
                 Some(include_str!("../presets/pickplace_quick.toml"))
             }
             (Task::PickPlace, Preset::Full) => Some(include_str!("../presets/pickplace_full.toml")),
-            (Task::PickPlace, Preset::Medium | Preset::Pilot | Preset::Paper) => None,
+            (
+                Task::PickPlace,
+                Preset::Medium | Preset::Pilot | Preset::Paper | Preset::Furnished,
+            ) => None,
         }
     }
 }

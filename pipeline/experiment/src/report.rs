@@ -464,7 +464,7 @@ pub fn run_report(c: &ExperimentConfig, m: &RunMetrics) -> String {
     };
     let d = &m.demonstrations;
     let mut out = format!(
-        "# homeseek run: {}\n\nTrain homes: {} (seeds from {}), unseen validation homes: {} (seeds from {}), {} rooms.\n\
+        "# homeseek run: {}\n\nTrain homes: {} (seeds from {}), unseen validation homes: {} (seeds from {}), {} rooms, furnished with {}.\n\
          Policy input {}×{} RGB-D + goal mask, {} epochs; the imitators {} in evaluation.\n\n",
         c.name,
         c.train_homes,
@@ -472,6 +472,7 @@ pub fn run_report(c: &ExperimentConfig, m: &RunMetrics) -> String {
         c.val_homes,
         c.val_seed,
         c.rooms,
+        c.furniture.label(),
         c.image_size,
         c.image_size,
         c.epochs,
