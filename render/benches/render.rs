@@ -15,6 +15,10 @@
 //!   surfaces in 1.77 M triangles, as many as an MP3D house), RGB + depth +
 //!   semantic at 128² on one thread, against the textured home itself in
 //!   the same run.
+//! - `furnished_home/*`: the 12-room home furnished with Debian's Sweet
+//!   Home 3D models (`apt-get install sweethome3d-furniture`; skipped
+//!   without), RGB + depth + semantic at 128² on one thread from 8 cameras
+//!   at its own navigable points, against the plain home in the same run.
 //! - `peer_room/*`: the render issue's Open3D comparison. Depth only at
 //!   256², HFOV 79°, from (4, 1.25, 4) in 8 level views 45° apart, on the
 //!   102,162-triangle furnished room that
@@ -196,6 +200,58 @@ fn bench_dense_home(c: &mut Criterion) {
     g.finish();
 }
 
+/// The 12-room home (seed 7) furnished with Debian's Sweet Home 3D models,
+/// and 8 cameras at its navigable points; `None` without the catalogues.
+fn furnished_home() -> Option<(TriMesh, Vec<Point3>)> {
+    use homeseek_geometry::formats::sweethome3d::{DEFAULT_DIR, SweetHome3d};
+    let library = SweetHome3d::open_dir(DEFAULT_DIR.as_ref()).ok()?;
+    let params = HomeParams {
+        rooms: 12,
+        ..HomeParams::default()
+    };
+    let scene = homeseek_geometry::procgen::generate_furnished_home(&params, 7, &library).unwrap();
+    let nav = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
+    let spots = (0..8)
+        .map(|_| nav.random_navigable_point(&mut rng, Some(0)).unwrap().point)
+        .collect();
+    Some((scene.mesh, spots))
+}
+
+fn bench_furnished_home(c: &mut Criterion) {
+    let Some((furnished, fspots)) = furnished_home() else {
+        eprintln!("furnished_home SKIPPED: apt-get install sweethome3d-furniture");
+        return;
+    };
+    let (mesh, spots) = home();
+    eprintln!(
+        "furnished home: {} triangles, {} textured (the home: {})",
+        furnished.num_triangles(),
+        (0..furnished.num_triangles())
+            .filter(|&t| furnished.material_of(t).is_some())
+            .count(),
+        mesh.num_triangles()
+    );
+    let (a, b) = (Rasterizer::new(&mesh), Rasterizer::new(&furnished));
+    let mut g = c.benchmark_group("furnished_home");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(8));
+    let p = pool(1);
+    let cams = [
+        home_cameras(&spots, 128, 128),
+        home_cameras(&fspots, 128, 128),
+    ];
+    for (k, (name, raster)) in [("home", &a), ("home_furnished_sweethome3d", &b)]
+        .into_iter()
+        .enumerate()
+    {
+        g.bench_function(BenchmarkId::new("cpu_128x128", name), |bch| {
+            p.install(|| bch.iter(|| black_box(raster.render_batch(&cams[k], Outputs::ALL))))
+        });
+    }
+    g.finish();
+}
+
 fn peer_cameras() -> Vec<Camera> {
     // The peer's view k looks along (sin φ, 0, cos φ), φ = k·45°; our yaw
     // 0 looks along -Z, so yaw = π + φ gives the same view.
@@ -274,6 +330,7 @@ criterion_group!(
     bench_home,
     bench_textured_home,
     bench_dense_home,
+    bench_furnished_home,
     bench_peer_room
 );
 criterion_main!(benches);

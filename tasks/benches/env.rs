@@ -38,6 +38,30 @@ fn setup(config: &TaskConfig) -> (SceneContext, ObjectNavDataset) {
     (ctx, d)
 }
 
+/// The benchmark home furnished with Sweet Home 3D models and its episodes;
+/// `None` when the catalogues are not installed.
+fn furnished(config: &TaskConfig) -> Option<(SceneContext, ObjectNavDataset)> {
+    use homeseek_geometry::formats::sweethome3d::{DEFAULT_DIR, SweetHome3d};
+    let library = SweetHome3d::open_dir(DEFAULT_DIR.as_ref()).ok()?;
+    let params = HomeParams {
+        rooms: 8,
+        ..HomeParams::default()
+    };
+    let scene = homeseek_geometry::procgen::generate_furnished_home(&params, 7, &library).unwrap();
+    let ctx = SceneContext::new(scene, config).unwrap();
+    let mut d = objectnav_dataset(
+        &ctx.scene,
+        &ctx.nav,
+        "homeseek/home_000007_furnished.glb",
+        20,
+        &ObjectNavGenParams::default(),
+        &mut Pcg64Mcg::new(1),
+    )
+    .unwrap();
+    d.resolve_goals().unwrap();
+    Some((ctx, d))
+}
+
 /// An episode whose goal has exactly `n` view points (random navigable points).
 fn with_view_points(ctx: &SceneContext, base: &ObjectNavEpisode, n: usize) -> ObjectNavEpisode {
     let mut e = base.clone();
@@ -106,6 +130,23 @@ fn bench(c: &mut Criterion) {
     });
     drop(env);
     drop(dense_ctx);
+    // The home furnished with Debian's Sweet Home 3D models, when installed:
+    // the real textured scene at several hundred thousand triangles.
+    match furnished(&rgbd) {
+        Some((fctx, fd)) => {
+            eprintln!(
+                "furnished home: {} triangles",
+                fctx.scene.mesh.num_triangles()
+            );
+            let mut env = ObjectNavEnv::new(&fctx, rgbd.clone()).unwrap();
+            g.bench_function("objectnav_step_rgbd_128_furnished", |b| {
+                b.iter_custom(|iters| run(&mut env, &fd.episodes, iters, 1))
+            });
+        }
+        None => eprintln!(
+            "objectnav_step_rgbd_128_furnished SKIPPED: apt-get install sweethome3d-furniture"
+        ),
+    }
     let mut blind = TaskConfig::objectnav();
     blind.sensor.rgb = false;
     blind.sensor.depth = false;
