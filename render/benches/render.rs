@@ -26,7 +26,8 @@
 //!   `HOMESEEK_PEER_ROOM=/path/to/room_100k.obj`; skipped otherwise). The
 //!   peer's `depth_bench.py` run on the same file gives Open3D's figure; if
 //!   `HOMESEEK_PEER_DEPTH` names its `room_100k.obj.depth_view0.npy`, the
-//!   bench prints how our view 0 agrees with Open3D's.
+//!   bench prints how our view 0 agrees with Open3D's. `HOMESEEK_PEER_EYE=x,y,z`
+//!   moves the eye, as the peer script's second argument does.
 
 use std::hint::black_box;
 
@@ -253,12 +254,20 @@ fn bench_furnished_home(c: &mut Criterion) {
 }
 
 fn peer_cameras() -> Vec<Camera> {
+    // The peer's eye: (4, 1.25, 4) unless HOMESEEK_PEER_EYE gives `x,y,z`
+    // (the peer script's second argument).
+    let eye: Vec<f32> = std::env::var("HOMESEEK_PEER_EYE")
+        .ok()
+        .map(|e| e.split(',').filter_map(|v| v.trim().parse().ok()).collect())
+        .filter(|v: &Vec<f32>| v.len() == 3)
+        .unwrap_or_else(|| vec![4.0, 1.25, 4.0]);
     // The peer's view k looks along (sin φ, 0, cos φ), φ = k·45°; our yaw
     // 0 looks along -Z, so yaw = π + φ gives the same view.
     (0..8)
         .map(|k| {
             let yaw = std::f32::consts::PI + k as f32 * std::f32::consts::FRAC_PI_4;
-            Camera::from_agent(256, 256, 79.0, Point3::new(4.0, 0.0, 4.0), yaw, 0.0, 1.25).unwrap()
+            let floor = Point3::new(eye[0], 0.0, eye[2]);
+            Camera::from_agent(256, 256, 79.0, floor, yaw, 0.0, eye[1]).unwrap()
         })
         .collect()
 }

@@ -665,14 +665,14 @@ impl<'m> TexturedCorners<'m> {
 /// cheaper than building the occluders.
 pub const OCCLUSION_MIN_CLUSTERS: usize = 1024;
 
-/// How many of the nearest visible clusters make the occluders.
+/// How many visible clusters, the largest on screen, make the occluders.
 const OCCLUDER_CLUSTERS: usize = 256;
 
 /// Side in pixels of the occlusion tiles.
 const OCCLUSION_TILE: u32 = 8;
 
-/// A conservative occlusion map: the nearest visible clusters drawn first,
-/// depth only, and per screen tile the farthest `1/depth` they leave. Their
+/// A conservative occlusion map: the visible clusters largest on screen
+/// drawn first, depth only, and per screen tile the farthest `1/depth` they leave. Their
 /// `1/depth` never exceeds the frame's (they are part of it), so a cluster
 /// whose nearest point is farther than the map everywhere under it is
 /// behind what will be drawn at every pixel it could cover: with the strict
@@ -696,8 +696,13 @@ impl Occlusion {
             .enumerate()
             .filter(|(_, cl)| view.box_visible(cl))
             .map(|(i, cl)| {
+                // The largest on screen first (the box's squared radius over
+                // its squared distance): the clusters that hide the most.
                 let c = view.to_camera(cl.center);
-                (c[0] * c[0] + c[1] * c[1] + c[2] * c[2], i)
+                let d2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+                let r2 =
+                    cl.half[0] * cl.half[0] + cl.half[1] * cl.half[1] + cl.half[2] * cl.half[2];
+                (-(r2 / d2.max(1e-6)), i)
             })
             .collect();
         if near.len() > OCCLUDER_CLUSTERS {
