@@ -666,7 +666,7 @@ impl<'m> TexturedCorners<'m> {
 pub const OCCLUSION_MIN_CLUSTERS: usize = 1024;
 
 /// How many visible clusters, the largest on screen, make the occluders.
-const OCCLUDER_CLUSTERS: usize = 256;
+const OCCLUDER_CLUSTERS: usize = 128;
 
 /// Side in pixels of the occlusion tiles.
 const OCCLUSION_TILE: u32 = 8;

@@ -230,3 +230,70 @@ fn occlusion_culling_changes_no_bit_of_a_dense_home() {
     }
     assert!(drawn > 1000, "the cameras see the home");
 }
+
+/// The same on a home furnished with Debian's Sweet Home 3D models, where
+/// detailed furniture hides other furniture (CI installs the catalogues;
+/// elsewhere this skips loudly).
+#[test]
+fn occlusion_culling_changes_no_bit_of_a_furnished_home() {
+    use homeseek_geometry::formats::sweethome3d::{DEFAULT_DIR, SweetHome3d};
+    use homeseek_render::RasterOptions;
+    if !std::path::Path::new(DEFAULT_DIR).is_dir() {
+        assert!(
+            std::env::var("CI").is_err(),
+            "CI must install sweethome3d-furniture"
+        );
+        eprintln!(
+            "SKIPPED occlusion_culling_changes_no_bit_of_a_furnished_home: {DEFAULT_DIR} is missing (apt-get install sweethome3d-furniture)"
+        );
+        return;
+    }
+    let library = SweetHome3d::open_dir(DEFAULT_DIR.as_ref()).unwrap();
+    let scene = homeseek_geometry::procgen::generate_furnished_home(
+        &HomeParams {
+            rooms: 8,
+            ..HomeParams::default()
+        },
+        3,
+        &library,
+    )
+    .unwrap();
+    assert!(scene.mesh.num_triangles() >= 64 * homeseek_render::OCCLUSION_MIN_CLUSTERS);
+    let on = Rasterizer::new(&scene.mesh);
+    let off = Rasterizer::with_options(
+        &scene.mesh,
+        RasterOptions {
+            occlusion_culling: false,
+            ..RasterOptions::default()
+        },
+    );
+    let (one, two) = (pool(1), pool(2));
+    for room in &scene.rooms {
+        let c = room.aabb.center();
+        for k in 0..4 {
+            let cam = Camera::from_agent(
+                96,
+                72,
+                79.0,
+                Point3::new(c.x, 0.0, c.z),
+                k as f32 * 1.571 + 0.3,
+                -0.2,
+                1.2,
+            )
+            .unwrap();
+            let want = one.install(|| off.render(&cam));
+            assert_eq!(
+                one.install(|| on.render(&cam)),
+                want,
+                "room {} view {k}",
+                room.id
+            );
+            assert_eq!(
+                two.install(|| on.render(&cam)),
+                want,
+                "tiled, room {} view {k}",
+                room.id
+            );
+        }
+    }
+}
