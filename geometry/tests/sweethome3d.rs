@@ -2,7 +2,6 @@
 //! catalogue written here from the published layout, furnished homes built
 //! from it, and hostile variants that must give errors, never panics.
 
-use std::io::Write;
 use std::path::PathBuf;
 
 use homeseek_geometry::formats::LoadLimits;
@@ -10,68 +9,18 @@ use homeseek_geometry::formats::image::encode_png;
 use homeseek_geometry::formats::sweethome3d::{
     FurnitureCatalog, SweetHome3d, category_of, parse_properties,
 };
-use homeseek_geometry::formats::zip::ZipArchive;
+use homeseek_geometry::formats::zip::{Method, ZipArchive, write_zip};
 use homeseek_geometry::procgen::library::FurnitureLibrary;
 use homeseek_geometry::{ObjectCategory, Texture, Vector3};
 use proptest::prelude::*;
 
-/// A zip archive of `(name, bytes, deflate?)` entries, written as the
-/// APPNOTE lays it out.
+/// A zip archive of `(name, bytes, deflate?)` entries.
 fn zip(entries: &[(&str, &[u8], bool)]) -> Vec<u8> {
-    let mut out = Vec::new();
-    let mut central = Vec::new();
-    for (name, data, deflate) in entries {
-        let mut crc = flate2::Crc::new();
-        crc.update(data);
-        let body = if *deflate {
-            let mut e =
-                flate2::write::DeflateEncoder::new(Vec::new(), flate2::Compression::default());
-            e.write_all(data).unwrap();
-            e.finish().unwrap()
-        } else {
-            data.to_vec()
-        };
-        let method: u16 = if *deflate { 8 } else { 0 };
-        let at = out.len() as u32;
-        let header = |sig: u32, central: bool| {
-            let mut h = Vec::new();
-            h.extend(sig.to_le_bytes());
-            if central {
-                h.extend(20u16.to_le_bytes()); // made by
-            }
-            h.extend(20u16.to_le_bytes()); // needed
-            h.extend(0u16.to_le_bytes()); // flags
-            h.extend(method.to_le_bytes());
-            h.extend(0u32.to_le_bytes()); // time, date
-            h.extend(crc.sum().to_le_bytes());
-            h.extend((body.len() as u32).to_le_bytes());
-            h.extend((data.len() as u32).to_le_bytes());
-            h.extend((name.len() as u16).to_le_bytes());
-            h.extend(0u16.to_le_bytes()); // extra
-            if central {
-                h.extend(0u16.to_le_bytes()); // comment
-                h.extend(0u16.to_le_bytes()); // disk
-                h.extend(0u16.to_le_bytes()); // internal attributes
-                h.extend(0u32.to_le_bytes()); // external attributes
-                h.extend(at.to_le_bytes());
-            }
-            h.extend(name.as_bytes());
-            h
-        };
-        out.extend(header(0x0403_4b50, false));
-        out.extend(&body);
-        central.extend(header(0x0201_4b50, true));
-    }
-    let dir_at = out.len() as u32;
-    out.extend(&central);
-    out.extend(0x0605_4b50u32.to_le_bytes());
-    out.extend([0u8; 4]);
-    out.extend((entries.len() as u16).to_le_bytes());
-    out.extend((entries.len() as u16).to_le_bytes());
-    out.extend((central.len() as u32).to_le_bytes());
-    out.extend(dir_at.to_le_bytes());
-    out.extend(0u16.to_le_bytes());
-    out
+    let entries: Vec<(&str, &[u8], Method)> = entries
+        .iter()
+        .map(|&(n, b, d)| (n, b, if d { Method::Deflated } else { Method::Stored }))
+        .collect();
+    write_zip(&entries)
 }
 
 fn err_of<T: std::fmt::Debug>(r: Result<T, homeseek_geometry::formats::FormatError>) -> String {

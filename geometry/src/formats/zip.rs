@@ -6,6 +6,8 @@
 //! entry is read on demand, its size checked against [`LoadLimits`] before
 //! anything is allocated, and its CRC-32 checked after it is inflated, so a
 //! truncated or corrupt archive fails with an error that names the entry.
+//! [`write_zip`] writes such archives (a catalogue of one's own models, test
+//! fixtures).
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -270,4 +272,84 @@ impl ZipArchive {
         }
         Ok(out)
     }
+}
+
+/// How [`write_zip`] stores an entry.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// As is.
+    Stored,
+    /// Deflated.
+    Deflated,
+}
+
+/// A zip archive of `(name, bytes, method)` entries, laid out as the zip
+/// specification (APPNOTE) says: local headers and data, then the central
+/// directory and its end record. Entries and the archive stay under 4 GiB
+/// (no Zip64).
+///
+/// ```
+/// use homeseek_geometry::formats::zip::{write_zip, Method, ZipArchive};
+/// use homeseek_geometry::formats::LoadLimits;
+/// let bytes = write_zip(&[("a.txt", b"hello", Method::Stored), ("b.txt", b"world", Method::Deflated)]);
+/// let zip = ZipArchive::from_bytes("t.zip", bytes).unwrap();
+/// assert_eq!(zip.read("b.txt", &LoadLimits::default()).unwrap(), b"world");
+/// ```
+pub fn write_zip(entries: &[(&str, &[u8], Method)]) -> Vec<u8> {
+    use std::io::Write;
+    let mut out = Vec::new();
+    let mut central = Vec::new();
+    for &(name, data, method) in entries {
+        let mut crc = flate2::Crc::new();
+        crc.update(data);
+        let body = match method {
+            Method::Stored => data.to_vec(),
+            Method::Deflated => {
+                let mut e =
+                    flate2::write::DeflateEncoder::new(Vec::new(), flate2::Compression::default());
+                e.write_all(data).expect("writing to memory cannot fail");
+                e.finish().expect("writing to memory cannot fail")
+            }
+        };
+        let code: u16 = if method == Method::Stored { 0 } else { 8 };
+        let at = out.len() as u32;
+        let header = |signature: u32, central: bool| {
+            let mut h = Vec::new();
+            h.extend(signature.to_le_bytes());
+            if central {
+                h.extend(20u16.to_le_bytes()); // version made by
+            }
+            h.extend(20u16.to_le_bytes()); // version needed
+            h.extend(0u16.to_le_bytes()); // flags
+            h.extend(code.to_le_bytes());
+            h.extend(0u32.to_le_bytes()); // time and date
+            h.extend(crc.sum().to_le_bytes());
+            h.extend((body.len() as u32).to_le_bytes());
+            h.extend((data.len() as u32).to_le_bytes());
+            h.extend((name.len() as u16).to_le_bytes());
+            h.extend(0u16.to_le_bytes()); // extra field
+            if central {
+                h.extend(0u16.to_le_bytes()); // comment
+                h.extend(0u16.to_le_bytes()); // disk
+                h.extend(0u16.to_le_bytes()); // internal attributes
+                h.extend(0u32.to_le_bytes()); // external attributes
+                h.extend(at.to_le_bytes());
+            }
+            h.extend(name.as_bytes());
+            h
+        };
+        out.extend(header(LOCAL_SIGNATURE, false));
+        out.extend(&body);
+        central.extend(header(CENTRAL_SIGNATURE, true));
+    }
+    let dir_at = out.len() as u32;
+    out.extend(&central);
+    out.extend(EOCD_SIGNATURE.to_le_bytes());
+    out.extend([0u8; 4]); // disk numbers
+    out.extend((entries.len() as u16).to_le_bytes());
+    out.extend((entries.len() as u16).to_le_bytes());
+    out.extend((central.len() as u32).to_le_bytes());
+    out.extend(dir_at.to_le_bytes());
+    out.extend(0u16.to_le_bytes()); // comment
+    out
 }
