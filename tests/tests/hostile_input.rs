@@ -1,4 +1,4 @@
-//! Every loader against hostile bytes (scenes, navmeshes, datasets,
+//! Every loader against hostile bytes (scenes, furniture catalogues, navmeshes, datasets,
 //! checkpoints, run artefacts, the browser client's chunks, recordings and
 //! page commands): valid files with bytes flipped and
 //! tails cut off, and plain garbage. Each must return a value or an error,
@@ -129,6 +129,27 @@ fn png_bytes() -> &'static [u8] {
     PNG.get_or_init(|| {
         let texels = (0..64u32).map(|i| [i as u8, 200, 7, 255]).collect();
         homeseek_geometry::formats::image::encode_png(&Texture::from_rgba8(8, 8, texels).unwrap())
+    })
+}
+
+/// A Sweet Home 3D catalogue (`.sh3f`): its properties, a textured OBJ
+/// with its MTL and PNG, deflated and stored.
+fn catalogue_bytes() -> &'static [u8] {
+    use homeseek_geometry::formats::zip::{Method, write_zip};
+    static SH3F: OnceLock<Vec<u8>> = OnceLock::new();
+    SH3F.get_or_init(|| {
+        let props = "id=T#cat\nlicense=Public domain\nid#1=T#chair\nname#1=Chair\ncategory#1=Living room\n\
+                     model#1=/t/chair.obj\nwidth#1=45\ndepth#1=50\nheight#1=90\ndropOnTopElevation#1=46\n\
+                     modelRotation#1=1 0 0 0 1 0 0 0 1\ncreator#1=Ann\n";
+        let obj = "mtllib chair.mtl\nv 0 0 0\nv 0.45 0 0\nv 0.45 0.9 0\nv 0 0.9 0.5\nv 0.45 0 0.5\n\
+                   vt 0 0\nvt 1 0\nvt 1 1\nusemtl cloth\nf 1/1 2/2 3/3\nf 1/1 3/3 4/2\nf 2/1 5/2 3/3\n";
+        let mtl = "newmtl cloth\nKd 1 1 1\nmap_Kd cloth.png\n";
+        write_zip(&[
+            ("PluginFurnitureCatalog.properties", props.as_bytes(), Method::Deflated),
+            ("t/chair.obj", obj.as_bytes(), Method::Deflated),
+            ("t/chair.mtl", mtl.as_bytes(), Method::Stored),
+            ("t/cloth.png", png_bytes(), Method::Stored),
+        ])
     })
 }
 
@@ -316,6 +337,29 @@ proptest! {
     }
 
     #[test]
+    fn furniture_catalogue(d in damage()) {
+        use homeseek_geometry::formats::sweethome3d::{FurnitureCatalog, SweetHome3d};
+        use homeseek_geometry::formats::zip::ZipArchive;
+        use homeseek_geometry::procgen::library::FurnitureLibrary;
+        let Ok(zip) = ZipArchive::from_bytes("hostile.sh3f", d.apply(catalogue_bytes())) else {
+            return Ok(());
+        };
+        let Ok(catalog) = FurnitureCatalog::from_archive(zip, "hostile.sh3f") else {
+            return Ok(());
+        };
+        for i in 0..catalog.pieces.len() {
+            let _ = catalog.load_model(i, &LoadLimits::default());
+        }
+        if let Ok(library) = SweetHome3d::from_catalogs(vec![catalog], LoadLimits::default()) {
+            for i in 0..library.models().len() {
+                if let Ok(m) = library.mesh(i) {
+                    prop_assert!(m.validate().is_ok());
+                }
+            }
+        }
+    }
+
+    #[test]
     fn textured_glb(d in damage()) {
         let _ = glb::import_glb(&d.apply(textured_home_glb()), &LoadLimits::default());
     }
@@ -430,6 +474,19 @@ proptest! {
             _ => drop(EvalMetrics::from_json(&text, "eval.json")),
         }
     }
+}
+
+#[test]
+fn the_catalogue_before_damage_is_a_library_of_one_textured_chair() {
+    use homeseek_geometry::formats::sweethome3d::{FurnitureCatalog, SweetHome3d};
+    use homeseek_geometry::formats::zip::ZipArchive;
+    use homeseek_geometry::procgen::library::FurnitureLibrary;
+    let zip = ZipArchive::from_bytes("good.sh3f", catalogue_bytes().to_vec()).unwrap();
+    let catalog = FurnitureCatalog::from_archive(zip, "good.sh3f").unwrap();
+    let library = SweetHome3d::from_catalogs(vec![catalog], LoadLimits::default()).unwrap();
+    assert_eq!(library.models().len(), 1);
+    let mesh = library.mesh(0).unwrap();
+    assert_eq!((mesh.num_triangles(), mesh.materials.len()), (3, 1));
 }
 
 #[test]
