@@ -65,6 +65,7 @@ fn plane() -> Scene {
             surfaces: Vec::new(),
             triangles,
         }],
+        credits: Vec::new(),
     }
 }
 

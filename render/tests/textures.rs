@@ -180,18 +180,15 @@ fn textured_frames_are_the_same_every_time_and_on_every_thread_count() {
     assert!(a.rgb.iter().any(|p| p[0] > 0), "the quad is in view");
 }
 
-#[test]
-fn occlusion_culling_changes_no_bit_of_a_dense_home() {
+/// Renders four views from the middle of every room of `scene` on `mesh`
+/// with occlusion culling on (one thread and tiled on two) and off, and
+/// asserts the frames are the same bits; returns the labelled pixels seen.
+fn culling_is_exact(scene: &homeseek_geometry::Scene, mesh: &TriMesh, size: (u32, u32)) -> usize {
     use homeseek_render::RasterOptions;
-    // The home subdivided until it has enough clusters to be culled.
-    let scene = generate_home(&HomeParams::default(), 5).unwrap();
-    let mut mesh = scene.mesh.clone();
-    while mesh.num_triangles() < 64 * homeseek_render::OCCLUSION_MIN_CLUSTERS + 1 {
-        mesh = mesh.subdivided();
-    }
-    let on = Rasterizer::new(&mesh);
+    assert!(mesh.num_triangles() > 64 * homeseek_render::OCCLUSION_MIN_CLUSTERS);
+    let on = Rasterizer::new(mesh);
     let off = Rasterizer::with_options(
-        &mesh,
+        mesh,
         RasterOptions {
             occlusion_culling: false,
             ..RasterOptions::default()
@@ -202,33 +199,40 @@ fn occlusion_culling_changes_no_bit_of_a_dense_home() {
     for room in &scene.rooms {
         let c = room.aabb.center();
         for k in 0..4 {
-            let cam = Camera::from_agent(
-                64,
-                48,
-                79.0,
-                Point3::new(c.x, 0.0, c.z),
-                k as f32 * 1.571,
-                -0.1,
-                0.88,
-            )
-            .unwrap();
+            let at = Point3::new(c.x, 0.0, c.z);
+            let cam =
+                Camera::from_agent(size.0, size.1, 79.0, at, k as f32 * 1.571 + 0.3, -0.1, 1.1)
+                    .unwrap();
             let want = one.install(|| off.render(&cam));
+            let (id, view) = (room.id, k);
             assert_eq!(
                 one.install(|| on.render(&cam)),
                 want,
-                "room {} view {k}",
-                room.id
+                "room {id} view {view}"
             );
             assert_eq!(
                 two.install(|| on.render(&cam)),
                 want,
-                "tiled, room {} view {k}",
-                room.id
+                "tiled, room {id} view {view}"
             );
             drawn += want.semantic.iter().filter(|&&i| i != 0).count();
         }
     }
-    assert!(drawn > 1000, "the cameras see the home");
+    drawn
+}
+
+#[test]
+fn occlusion_culling_changes_no_bit_of_a_dense_home() {
+    // The home subdivided until it has enough clusters to be culled.
+    let scene = generate_home(&HomeParams::default(), 5).unwrap();
+    let mut mesh = scene.mesh.clone();
+    while mesh.num_triangles() < 64 * homeseek_render::OCCLUSION_MIN_CLUSTERS + 1 {
+        mesh = mesh.subdivided();
+    }
+    assert!(
+        culling_is_exact(&scene, &mesh, (64, 48)) > 1000,
+        "the cameras see the home"
+    );
 }
 
 /// The same on a home furnished with Debian's Sweet Home 3D models, where
@@ -237,7 +241,6 @@ fn occlusion_culling_changes_no_bit_of_a_dense_home() {
 #[test]
 fn occlusion_culling_changes_no_bit_of_a_furnished_home() {
     use homeseek_geometry::formats::sweethome3d::{DEFAULT_DIR, SweetHome3d};
-    use homeseek_render::RasterOptions;
     if !std::path::Path::new(DEFAULT_DIR).is_dir() {
         assert!(
             std::env::var("CI").is_err(),
@@ -249,51 +252,13 @@ fn occlusion_culling_changes_no_bit_of_a_furnished_home() {
         return;
     }
     let library = SweetHome3d::open_dir(DEFAULT_DIR.as_ref()).unwrap();
-    let scene = homeseek_geometry::procgen::generate_furnished_home(
-        &HomeParams {
-            rooms: 8,
-            ..HomeParams::default()
-        },
-        3,
-        &library,
-    )
-    .unwrap();
-    assert!(scene.mesh.num_triangles() >= 64 * homeseek_render::OCCLUSION_MIN_CLUSTERS);
-    let on = Rasterizer::new(&scene.mesh);
-    let off = Rasterizer::with_options(
-        &scene.mesh,
-        RasterOptions {
-            occlusion_culling: false,
-            ..RasterOptions::default()
-        },
+    let params = HomeParams {
+        rooms: 8,
+        ..HomeParams::default()
+    };
+    let scene = homeseek_geometry::procgen::generate_furnished_home(&params, 3, &library).unwrap();
+    assert!(
+        culling_is_exact(&scene, &scene.mesh, (96, 72)) > 1000,
+        "the cameras see the home"
     );
-    let (one, two) = (pool(1), pool(2));
-    for room in &scene.rooms {
-        let c = room.aabb.center();
-        for k in 0..4 {
-            let cam = Camera::from_agent(
-                96,
-                72,
-                79.0,
-                Point3::new(c.x, 0.0, c.z),
-                k as f32 * 1.571 + 0.3,
-                -0.2,
-                1.2,
-            )
-            .unwrap();
-            let want = one.install(|| off.render(&cam));
-            assert_eq!(
-                one.install(|| on.render(&cam)),
-                want,
-                "room {} view {k}",
-                room.id
-            );
-            assert_eq!(
-                two.install(|| on.render(&cam)),
-                want,
-                "tiled, room {} view {k}",
-                room.id
-            );
-        }
-    }
 }

@@ -124,6 +124,7 @@ pub fn test_room() -> Scene {
             aabb: Aabb::new(Point3::new(-5.0, 0.0, -5.0), Point3::new(5.0, 3.0, 5.0)),
         }],
         objects: vec![floor, wall, table, mug],
+        credits: Vec::new(),
     }
 }
 
