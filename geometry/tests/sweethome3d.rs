@@ -261,6 +261,7 @@ fn a_catalogue_reads_as_the_layout_says() {
     assert!((e - Vector3::new(0.45, 0.9, 0.5)).norm() < 1e-5, "{e:?}");
     assert_eq!(chair.materials.len(), 1);
     assert_eq!(chair.num_triangles(), 12, "the two-corner face is skipped");
+    assert!(cat.load_model(9, &LoadLimits::default()).is_err());
 }
 
 #[test]

@@ -288,7 +288,12 @@ impl FurnitureCatalog {
     /// Reads piece `index`'s model: its OBJ, materials and textures, stood
     /// up by its model rotation, in the catalogue's units (not yet scaled).
     pub fn load_model(&self, index: usize, limits: &LoadLimits) -> Result<TriMesh, FormatError> {
-        let piece = &self.pieces[index];
+        let piece = self.pieces.get(index).ok_or_else(|| {
+            FormatError::new(
+                &self.source,
+                format!("has {} pieces, not a piece {index}", self.pieces.len()),
+            )
+        })?;
         let obj = latin1_to_utf8(self.archive.read(&piece.model, limits)?);
         let dir = piece.model.rsplit_once('/').map_or("", |(d, _)| d);
         let load = |name: &str| {
