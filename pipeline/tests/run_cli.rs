@@ -714,15 +714,7 @@ fn a_tiny_pickplace_run_writes_its_folder_and_reports() {
 /// elsewhere this skips loudly).
 #[test]
 fn a_tiny_run_on_furnished_homes() {
-    let catalogues = homeseek_geometry::formats::sweethome3d::DEFAULT_DIR;
-    if !std::path::Path::new(catalogues).is_dir() {
-        assert!(
-            std::env::var("CI").is_err(),
-            "CI must install sweethome3d-furniture"
-        );
-        eprintln!(
-            "SKIPPED a_tiny_run_on_furnished_homes: {catalogues} is missing (apt-get install sweethome3d-furniture)"
-        );
+    if !sweethome3d_installed("a_tiny_run_on_furnished_homes") {
         return;
     }
     let dir = temp_dir("furnished-run");

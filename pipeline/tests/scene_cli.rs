@@ -285,15 +285,7 @@ fn gen_with_real_furniture_credits_every_model() {
         !ok && err.contains("apt-get install sweethome3d-furniture"),
         "{err}"
     );
-    let catalogues = homeseek_geometry::formats::sweethome3d::DEFAULT_DIR;
-    if !std::path::Path::new(catalogues).is_dir() {
-        assert!(
-            std::env::var("CI").is_err(),
-            "CI must install sweethome3d-furniture"
-        );
-        eprintln!(
-            "SKIPPED the furnished half of gen_with_real_furniture_credits_every_model: {catalogues} is missing (apt-get install sweethome3d-furniture)"
-        );
+    if !sweethome3d_installed("the furnished half of gen_with_real_furniture_credits_every_model") {
         return;
     }
     let (ok, out, err) = homeseek(&[

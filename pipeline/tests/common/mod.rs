@@ -24,6 +24,23 @@ pub fn temp_dir(tag: &str) -> PathBuf {
     d
 }
 
+/// Whether Debian's Sweet Home 3D catalogues are installed. CI installs
+/// them, so there their absence fails the test; elsewhere `what` is
+/// reported as skipped.
+#[allow(dead_code)] // not every test file uses it
+pub fn sweethome3d_installed(what: &str) -> bool {
+    let catalogues = homeseek_geometry::formats::sweethome3d::DEFAULT_DIR;
+    if std::path::Path::new(catalogues).is_dir() {
+        return true;
+    }
+    assert!(
+        std::env::var("CI").is_err(),
+        "CI must install sweethome3d-furniture"
+    );
+    eprintln!("SKIPPED {what}: {catalogues} is missing (apt-get install sweethome3d-furniture)");
+    false
+}
+
 /// A training config for `homeseek train`: the tiny preset's policy on the
 /// demonstrations at `demos` (split `train`) in `scenes`, `epochs` epochs,
 /// written to `out`.
