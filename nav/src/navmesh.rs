@@ -285,12 +285,15 @@ impl NavMesh {
         vertices: &mut [Point3],
         detail: &mut [[Point3; 3]],
     ) {
-        let caster = homeseek_geometry::RayCaster::new(mesh);
         let ch = settings.cell_height;
         let reach = 2.0 * ch + settings.agent_max_climb + 0.05;
+        const LIFT: f32 = 0.02;
+        let origins = vertices.iter().chain(detail.iter().flatten());
+        let reachable = reachable_triangles(mesh, origins, LIFT, reach);
+        let caster = homeseek_geometry::RayCaster::new(&mesh.subset(reachable));
         let down = homeseek_geometry::Vector3::new(0.0, -1.0, 0.0);
         let settle = |p: &mut Point3, extra: f32| {
-            let from = Point3::new(p.x, p.y + 0.02, p.z);
+            let from = Point3::new(p.x, p.y + LIFT, p.z);
             match caster.cast(&from, &down, reach) {
                 Ok(Some(hit)) if hit.front_facing => p.y = hit.point.y,
                 _ => p.y -= extra,
@@ -326,6 +329,78 @@ impl NavMesh {
 
 /// The layers together: the visibility structure's fast paths against the
 /// definitions they stand for.
+/// The triangles that a vertical ray down from `lift` above some origin,
+/// `reach` long, could meet: those whose box holds the ray's column and
+/// overlaps its span. The others cannot be hit, so a BVH over these alone
+/// answers every such cast as one over the whole scene does, and on a
+/// furnished scene it is a small part of it (a scan's ceilings, walls and
+/// upper furniture are out of every ray's reach).
+fn reachable_triangles<'p>(
+    mesh: &TriMesh,
+    origins: impl Iterator<Item = &'p Point3>,
+    lift: f32,
+    reach: f32,
+) -> Vec<usize> {
+    // Boxes grow by a millimetre so that a ray grazing an edge still finds
+    // its triangle: a superset is always safe.
+    const MARGIN: f32 = 1e-3;
+    const CELL: f32 = 0.5;
+    let rays: Vec<(f32, f32, f32, f32)> = origins
+        .map(|p| (p.x, p.z, p.y + lift - reach, p.y + lift))
+        .collect();
+    if rays.is_empty() {
+        return Vec::new();
+    }
+    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    for &(x, z, bottom, top) in &rays {
+        lo = [lo[0].min(x), lo[1].min(bottom), lo[2].min(z)];
+        hi = [hi[0].max(x), hi[1].max(top), hi[2].max(z)];
+    }
+    // The rays' columns binned on a grid over their footprint.
+    let nx = (((hi[0] - lo[0]) / CELL) as usize + 1).min(4096);
+    let nz = (((hi[2] - lo[2]) / CELL) as usize + 1).min(4096);
+    let cell_of = |v: f32, lo: f32, n: usize| (((v - lo) / CELL).max(0.0) as usize).min(n - 1);
+    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); nx * nz];
+    for (r, &(x, z, _, _)) in rays.iter().enumerate() {
+        bins[cell_of(x, lo[0], nx) + nx * cell_of(z, lo[2], nz)].push(r as u32);
+    }
+    (0..mesh.num_triangles())
+        .filter(|&t| {
+            let [a, b, c] = mesh.triangles[t].map(|i| mesh.positions[i as usize]);
+            let min = [
+                a.x.min(b.x).min(c.x),
+                a.y.min(b.y).min(c.y),
+                a.z.min(b.z).min(c.z),
+            ]
+            .map(|v| v - MARGIN);
+            let max = [
+                a.x.max(b.x).max(c.x),
+                a.y.max(b.y).max(c.y),
+                a.z.max(b.z).max(c.z),
+            ]
+            .map(|v| v + MARGIN);
+            // NaN-free by the mesh's validation; a box outside every ray's
+            // reach is out at once.
+            if (0..3).any(|k| max[k] < lo[k] || min[k] > hi[k]) {
+                return false;
+            }
+            let (x0, x1) = (cell_of(min[0], lo[0], nx), cell_of(max[0], lo[0], nx));
+            let (z0, z1) = (cell_of(min[2], lo[2], nz), cell_of(max[2], lo[2], nz));
+            (z0..=z1).any(|cz| {
+                (x0..=x1).any(|cx| {
+                    bins[cx + nx * cz].iter().any(|&r| {
+                        let (x, z, bottom, top) = rays[r as usize];
+                        (min[0]..=max[0]).contains(&x)
+                            && (min[2]..=max[2]).contains(&z)
+                            && max[1] >= bottom
+                            && min[1] <= top
+                    })
+                })
+            })
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -139,7 +139,7 @@ pub(crate) fn rasterize(hf: &mut Heightfield, mesh: &rerecast::TriMesh, merge_th
 
 fn rasterize_triangle(hf: &mut Heightfield, tri: [[f32; 3]; 3], area: AreaType, merge: u16) {
     let (bmin, bmax) = (hf.aabb.min, hf.aabb.max);
-    let (cs, ch) = (hf.cell_size, hf.cell_height);
+    let cs = hf.cell_size;
     let (w, h) = (hf.width as i32, hf.height as i32);
     let lo = [0, 1, 2].map(|k| tri[0][k].min(tri[1][k]).min(tri[2][k]));
     let hi = [0, 1, 2].map(|k| tri[0][k].max(tri[1][k]).max(tri[2][k]));
@@ -152,13 +152,42 @@ fn rasterize_triangle(hf: &mut Heightfield, tri: [[f32; 3]; 3], area: AreaType, 
     {
         return;
     }
-    let (ics, ich) = (1.0 / cs, 1.0 / ch);
-    let by = bmax.y - bmin.y;
+    let ics = 1.0 / cs;
     // Rows the triangle touches; -1 so that the first cut falls at the
     // grid's edge.
     let z0 = (((lo[2] - bmin.z) * ics) as i32).clamp(-1, h - 1);
     let z1 = (((hi[2] - bmin.z) * ics) as i32).clamp(0, h - 1);
-    for_each_strip(&tri, Axis::Z, z0, z1, bmin.z, cs, |z, row| {
+    // A triangle inside one cell (most of a detailed model's) is its own
+    // clipped polygon: clipping would hand back its vertices unchanged, in
+    // order, exactly when none lies past the cell's far edges as `split`
+    // computes them, so the span comes straight from its heights.
+    if z0 == z1 && z0 >= 0 {
+        let x0 = ((lo[0] - bmin.x) * ics) as i32;
+        let x1 = ((hi[0] - bmin.x) * ics) as i32;
+        if x0 == x1 && (0..w).contains(&x0) {
+            let edge_x = bmin.x + x0 as f32 * cs + cs;
+            let edge_z = bmin.z + z0 as f32 * cs + cs;
+            if tri.iter().all(|v| v[0] <= edge_x && v[2] <= edge_z) {
+                add_cell(hf, x0, z0, (lo[1], hi[1]), area, merge);
+                return;
+            }
+        }
+    }
+    rasterize_clipped(hf, &tri, area, merge, (z0, z1));
+}
+
+/// Recast's general case: the triangle cut into rows `z0..=z1`, each row
+/// into cells, a span per piece.
+fn rasterize_clipped(
+    hf: &mut Heightfield,
+    tri: &[[f32; 3]; 3],
+    area: AreaType,
+    merge: u16,
+    (z0, z1): (i32, i32),
+) {
+    let (bmin, cs, w) = (hf.aabb.min, hf.cell_size, hf.width as i32);
+    let ics = 1.0 / cs;
+    for_each_strip(tri, Axis::Z, z0, z1, bmin.z, cs, |z, row| {
         let (min_x, max_x) = extent(row, 0);
         let x0 = ((min_x - bmin.x) * ics) as i32;
         let x1 = ((max_x - bmin.x) * ics) as i32;
@@ -167,24 +196,41 @@ fn rasterize_triangle(hf: &mut Heightfield, tri: [[f32; 3]; 3], area: AreaType, 
         }
         let (x0, x1) = (x0.clamp(-1, w - 1), x1.clamp(0, w - 1));
         for_each_strip(row, Axis::X, x0, x1, bmin.x, cs, |x, cell| {
-            let (smin, smax) = extent(cell, 1);
-            let (smin, smax) = (smin - bmin.y, smax - bmin.y);
-            if smax < 0.0 || smin > by {
-                return;
-            }
-            let (smin, smax) = (smin.max(0.0), smax.min(by));
-            let top = u16::MAX as i32;
-            let min = (libm::floorf(smin * ich) as i32).clamp(0, top);
-            let max = (libm::ceilf(smax * ich) as i32).clamp(min + 1, top);
-            let span = Span {
-                min: min as u16,
-                max: max as u16,
-                area,
-                next: None,
-            };
-            add_span(hf, x as usize, z as usize, span, merge);
+            add_cell(hf, x, z, extent(cell, 1), area, merge);
         });
     });
+}
+
+/// The span of a triangle's piece in cell `(x, z)` whose heights run from
+/// `smin` to `smax` (world metres), rounded outwards to cell heights and
+/// clamped to the field, as Recast does.
+#[inline]
+fn add_cell(
+    hf: &mut Heightfield,
+    x: i32,
+    z: i32,
+    (smin, smax): (f32, f32),
+    area: AreaType,
+    merge: u16,
+) {
+    let (bmin, bmax) = (hf.aabb.min, hf.aabb.max);
+    let ich = 1.0 / hf.cell_height;
+    let by = bmax.y - bmin.y;
+    let (smin, smax) = (smin - bmin.y, smax - bmin.y);
+    if smax < 0.0 || smin > by {
+        return;
+    }
+    let (smin, smax) = (smin.max(0.0), smax.min(by));
+    let top = u16::MAX as i32;
+    let min = (libm::floorf(smin * ich) as i32).clamp(0, top);
+    let max = (libm::ceilf(smax * ich) as i32).clamp(min + 1, top);
+    let span = Span {
+        min: min as u16,
+        max: max as u16,
+        area,
+        next: None,
+    };
+    add_span(hf, x as usize, z as usize, span, merge);
 }
 
 /// Cuts the convex polygon `poly` into the strips `first..=last` along
@@ -289,6 +335,49 @@ mod tests {
         // Off the cell grid, where rerecast's splitter is right.
         let c = || (0u32..1000).prop_map(|k| 0.2 + k as f32 * 0.004_37);
         (c(), 0.0f32..2.5, c()).prop_map(|(x, y, z)| [x, y, z])
+    }
+
+    /// A coordinate in cell `cell` of 5 cm cells: on its near or far edge,
+    /// a few ulps either side of one, or anywhere between.
+    fn in_cell(cell: u32) -> impl Strategy<Value = f32> {
+        let edge = (0u32..2).prop_map(move |k| (cell + k) as f32 * 0.05);
+        let base = cell as f32 * 0.05;
+        prop_oneof![
+            edge.clone(),
+            (edge, -3i32..=3)
+                .prop_map(|(e, ulps)| f32::from_bits((e.to_bits() as i64 + ulps as i64) as u32)),
+            (0.0f32..1.0).prop_map(move |f| base + f * 0.05),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 500, ..ProptestConfig::default() })]
+        /// A triangle inside one cell takes the shortcut; it gives the same
+        /// span as cutting it, down to triangles a hair across an edge.
+        #[test]
+        fn the_one_cell_shortcut_equals_clipping(
+            (corners, walkable) in (40u32..42, 40u32..42).prop_flat_map(|(cx, cz)| (
+                prop::collection::vec((in_cell(cx), 0.0f32..2.5, in_cell(cz)), 3),
+                0u8..2,
+            )),
+        ) {
+            let tri = [0, 1, 2].map(|k| [corners[k].0, corners[k].1, corners[k].2]);
+            let area = AreaType(if walkable == 1 { 63 } else { 0 });
+            let (mut fast, mut clipped) = (field(5.0), field(5.0));
+            // One triangle already in the field, so merging is exercised.
+            let under = [[2.0, 0.3, 2.0], [2.2, 0.3, 2.0], [2.0, 0.3, 2.2]];
+            for hf in [&mut fast, &mut clipped] {
+                rasterize_clipped(hf, &under, AreaType(63), 1, (39, 44));
+            }
+            rasterize_triangle(&mut fast, tri, area, 1);
+            let ics = 1.0 / clipped.cell_size;
+            let lo = tri.iter().map(|v| v[2]).fold(f32::INFINITY, f32::min);
+            let hi = tri.iter().map(|v| v[2]).fold(f32::NEG_INFINITY, f32::max);
+            let z0 = ((lo * ics) as i32).clamp(-1, clipped.height as i32 - 1);
+            let z1 = ((hi * ics) as i32).clamp(0, clipped.height as i32 - 1);
+            rasterize_clipped(&mut clipped, &tri, area, 1, (z0, z1));
+            prop_assert_eq!(spans(&fast), spans(&clipped));
+        }
     }
 
     proptest! {

@@ -22,49 +22,66 @@ pub(crate) struct Home {
     pub(crate) id: String,
 }
 
-/// `count` homes from seed `first` on; the room count cycles through the
-/// config's range with the seed.
-pub(crate) fn make_homes(
-    c: &ExperimentConfig,
-    split: Split,
-    first: u64,
-    count: u64,
-    observer: &dyn Observer,
-) -> Result<Vec<Home>> {
-    let (lo, hi) = c.room_range().map_err(|problem| ExperimentError::Config {
-        what: c.name.clone(),
-        problem,
-    })?;
-    let library =
-        furniture_library(c.furniture, c.furniture_dir.as_deref()).map_err(|problem| {
-            ExperimentError::Config {
-                what: c.name.clone(),
-                problem,
-            }
+/// Makes the experiment's homes: the config's room range and its furniture
+/// library, opened once per run (the Sweet Home 3D catalogues take seconds
+/// to scan) and shared by every split.
+pub(crate) struct HomeMaker<'c> {
+    config: &'c ExperimentConfig,
+    rooms: (usize, usize),
+    library: Option<SweetHome3d>,
+}
+
+impl<'c> HomeMaker<'c> {
+    /// Checks the room range and opens the furniture library.
+    pub(crate) fn new(c: &'c ExperimentConfig) -> Result<Self> {
+        let config_error = |problem| ExperimentError::Config {
+            what: c.name.clone(),
+            problem,
+        };
+        let rooms = c.room_range().map_err(config_error)?;
+        let library =
+            furniture_library(c.furniture, c.furniture_dir.as_deref()).map_err(config_error)?;
+        Ok(HomeMaker {
+            config: c,
+            rooms,
+            library,
+        })
+    }
+
+    /// `count` homes from seed `first` on; the room count cycles through
+    /// the config's range with the seed.
+    pub(crate) fn make(
+        &self,
+        split: Split,
+        first: u64,
+        count: u64,
+        observer: &dyn Observer,
+    ) -> Result<Vec<Home>> {
+        let (lo, hi) = self.rooms;
+        let stage = Stage::Homes(split);
+        observer.observe(Event::Begin {
+            stage,
+            total: count,
+        });
+        // Each home depends on its seed alone: built on every core.
+        let out = map_indices(count as usize, |k| {
+            let seed = first + k as u64;
+            let params = HomeParams {
+                rooms: lo + (seed % (hi - lo + 1) as u64) as usize,
+                ..HomeParams::default()
+            };
+            let scene = match &self.library {
+                None => generate_home(&params, seed)?,
+                Some(l) => generate_furnished_home(&params, seed, l)?,
+            };
+            let id = format!("homeseek/{}.glb", scene.name);
+            let ctx = SceneContext::new(scene, &self.config.task_config())?;
+            observer.observe(Event::Advance { stage });
+            Ok(Home { ctx, id })
         })?;
-    let stage = Stage::Homes(split);
-    observer.observe(Event::Begin {
-        stage,
-        total: count,
-    });
-    // Each home depends on its seed alone: built on every core.
-    let out = map_indices(count as usize, |k| {
-        let seed = first + k as u64;
-        let params = HomeParams {
-            rooms: lo + (seed % (hi - lo + 1) as u64) as usize,
-            ..HomeParams::default()
-        };
-        let scene = match &library {
-            None => generate_home(&params, seed)?,
-            Some(l) => generate_furnished_home(&params, seed, l)?,
-        };
-        let id = format!("homeseek/{}.glb", scene.name);
-        let ctx = SceneContext::new(scene, &c.task_config())?;
-        observer.observe(Event::Advance { stage });
-        Ok(Home { ctx, id })
-    })?;
-    observer.observe(Event::End { stage });
-    Ok(out)
+        observer.observe(Event::End { stage });
+        Ok(out)
+    }
 }
 
 /// The library `furniture` furnishes homes from: none for the built-in

@@ -17,7 +17,7 @@ use crate::config::ExperimentConfig;
 use crate::demos::{HomeDemo, Searcher, demonstrate, demonstrate_humans, steps_of, sweep_subsets};
 use crate::error::Result;
 use crate::evaluate::{BaselinePlayers, eval_homes, eval_policies};
-use crate::homes::{Home, episodes, make_homes};
+use crate::homes::{Home, HomeMaker, episodes};
 use crate::method::{Method, PerMethod};
 use crate::progress::{Event, Observer, Split, Stage};
 use crate::rollout::Rollout;
@@ -210,13 +210,14 @@ fn run_inner(
         observer.observe(Event::Note(&s));
         log.lock().unwrap_or_else(|p| p.into_inner()).push(s);
     };
+    let maker = HomeMaker::new(c)?;
     let train = match human {
         None => {
             note(format!(
                 "generating {} training and {} unseen validation homes",
                 c.train_homes, c.val_homes
             ));
-            make_homes(c, Split::Train, c.train_seed, c.train_homes, observer)?
+            maker.make(Split::Train, c.train_seed, c.train_homes, observer)?
         }
         Some(hd) => {
             note(format!(
@@ -234,12 +235,12 @@ fn run_inner(
             homes
         }
     };
-    let val = make_homes(c, Split::Val, c.val_seed, c.val_homes, observer)?;
+    let val = maker.make(Split::Val, c.val_seed, c.val_homes, observer)?;
     let mut datasets = Vec::new();
     // The checkpoint-selection subset: further unseen homes.
     let mut select: Vec<(Home, ObjectNavDataset)> = Vec::new();
     if c.selects() {
-        let homes = make_homes(c, Split::Select, c.select_seed, c.select_homes, observer)?;
+        let homes = maker.make(Split::Select, c.select_seed, c.select_homes, observer)?;
         for (h, home) in homes.into_iter().enumerate() {
             let d = episodes(
                 c,

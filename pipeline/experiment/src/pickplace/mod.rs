@@ -42,7 +42,7 @@ use crate::artefacts::{PerSource, TrajectoryRecord};
 use crate::config::{ExperimentConfig, Task};
 use crate::demos::fill_round_robin;
 use crate::error::{ExperimentError, Result};
-use crate::homes::{Home, make_homes};
+use crate::homes::{Home, HomeMaker};
 use crate::method::{Method, PerMethod, Source};
 use crate::parallel::map_indices;
 use crate::progress::{Event, Observer, Split, Stage};
@@ -117,8 +117,9 @@ pub fn run_pickplace(c: &ExperimentConfig, observer: &dyn Observer) -> Result<Pi
         "generating {} training homes and {} new homes",
         c.train_homes, c.val_homes
     ));
-    let train = make_homes(c, Split::Train, c.train_seed, c.train_homes, observer)?;
-    let new_homes = make_homes(c, Split::Val, c.val_seed, c.val_homes, observer)?;
+    let maker = HomeMaker::new(c)?;
+    let train = maker.make(Split::Train, c.train_seed, c.train_homes, observer)?;
+    let new_homes = maker.make(Split::Val, c.val_seed, c.val_homes, observer)?;
     let mut datasets = Vec::new();
 
     // Demonstrations: the explorer on the first episodes of each home, its
