@@ -247,19 +247,20 @@ fn for_each_strip(
     cs: f32,
     mut f: impl FnMut(i32, &[[f32; 3]]),
 ) {
-    let mut rest = [[0.0f32; 3]; MAX_VERTICES * 2];
+    let mut buffers = [[[0.0f32; 3]; MAX_VERTICES * 2]; 2];
+    let mut piece = [[0.0f32; 3]; MAX_VERTICES * 2];
+    let [a, b] = &mut buffers;
+    // What is left to cut and where the next cut's remainder goes: two
+    // buffers that trade places by reference, never copied.
+    let (mut rest, mut next) = (a, b);
     rest[..poly.len()].copy_from_slice(poly);
     let mut n_rest = poly.len();
-    let (mut piece, mut next) = (
-        [[0.0f32; 3]; MAX_VERTICES * 2],
-        [[0.0f32; 3]; MAX_VERTICES * 2],
-    );
     for i in first..=last {
         if n_rest == 0 {
             break;
         }
         let edge = origin + i as f32 * cs + cs;
-        let (n_piece, n_next) = split(&rest[..n_rest], &mut piece, &mut next, edge, axis);
+        let (n_piece, n_next) = split(&rest[..n_rest], &mut piece, next, edge, axis);
         core::mem::swap(&mut rest, &mut next);
         n_rest = n_next;
         if n_piece >= 3 && i >= 0 {
