@@ -5,7 +5,8 @@
 //! 1. **Cull and transform.** Triangles are grouped once, in
 //!    [`Rasterizer::new`], into spatially compact clusters of at most
 //!    [`CLUSTER_SIZE`]; a cluster whose box lies outside the view frustum is
-//!    skipped whole. Vertices are moved to camera space and projected once
+//!    skipped whole (and a run of 16 consecutive clusters with one test of
+//!    their common box). Vertices are moved to camera space and projected once
 //!    each.
 //! 2. **Visibility.** Every surviving triangle is clipped against the near
 //!    plane (only when it crosses it), projected, and scanned over the pixel
@@ -130,7 +131,23 @@ pub struct Rasterizer<'a> {
     /// Each cluster's distinct vertices, cluster after cluster.
     cluster_vertices: Vec<u32>,
     clusters: Vec<Cluster>,
+    /// Boxes of runs of [`CLUSTER_GROUP`] consecutive clusters (close in
+    /// space, as the median splits made them): one frustum test can
+    /// reject a whole run.
+    groups: Vec<ClusterGroup>,
     options: RasterOptions,
+}
+
+/// How many consecutive clusters share one [`ClusterGroup`].
+const CLUSTER_GROUP: usize = 16;
+
+/// A box around a run of clusters, `first..last` of [`Rasterizer::clusters`].
+#[derive(Clone, Copy, Debug)]
+struct ClusterGroup {
+    center: [f32; 3],
+    half: [f32; 3],
+    first: u32,
+    last: u32,
 }
 
 /// The light direction of the simple shading (world space, up and aside).
@@ -233,6 +250,28 @@ impl<'a> Rasterizer<'a> {
             }
             cl.vertices = (first as u32, cluster_vertices.len() as u32);
         }
+        let groups = clusters
+            .chunks(CLUSTER_GROUP)
+            .enumerate()
+            .map(|(g, run)| {
+                let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+                for cl in run {
+                    for k in 0..3 {
+                        lo[k] = lo[k].min(cl.center[k] - cl.half[k]);
+                        hi[k] = hi[k].max(cl.center[k] + cl.half[k]);
+                    }
+                }
+                // Grown by a hair, so that rounding can never reject a
+                // group whose cluster the frustum test would keep.
+                let pad = |k: usize| 1e-4 * (1.0 + lo[k].abs().max(hi[k].abs()));
+                ClusterGroup {
+                    center: [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k])),
+                    half: [0, 1, 2].map(|k| 0.5 * (hi[k] - lo[k]) + pad(k)),
+                    first: (g * CLUSTER_GROUP) as u32,
+                    last: (g * CLUSTER_GROUP + run.len()) as u32,
+                }
+            })
+            .collect();
         Rasterizer {
             mesh: held,
             shade,
@@ -240,6 +279,7 @@ impl<'a> Rasterizer<'a> {
             local,
             cluster_vertices,
             clusters,
+            groups,
             options,
         }
     }
@@ -293,8 +333,8 @@ impl<'a> Rasterizer<'a> {
 
     /// Calls `emit` with every screen-space triangle `[x, y, 1/depth]` that
     /// survives culling and clipping and covers a pixel centre's box, with
-    /// its triangle index and depth plane, in submission order, for the
-    /// clusters `clusters`.
+    /// its triangle index and depth plane, in submission order, for
+    /// `clusters` (all in the view frustum: [`Rasterizer::visible_clusters`]).
     fn screen_triangles(
         &self,
         view: &View,
@@ -316,7 +356,7 @@ impl<'a> Rasterizer<'a> {
         let mut cam_v = [[0.0f32; 3]; 3 * CLUSTER_SIZE];
         let mut scr_v = [[0.0f32; 3]; 3 * CLUSTER_SIZE];
         for cl in clusters {
-            if !view.box_visible(cl) || occlusion.is_some_and(|o| o.hides(view, cl)) {
+            if occlusion.is_some_and(|o| o.hides(view, cl)) {
                 continue;
             }
             let verts = &self.cluster_vertices[cl.vertices.0 as usize..cl.vertices.1 as usize];
@@ -373,10 +413,49 @@ impl<'a> Rasterizer<'a> {
         Some(DepthPlane::new(cam, normal, offset))
     }
 
+    /// The clusters whose box meets the view frustum, in order (whole runs
+    /// rejected by their group's box first), and for each group kept, its
+    /// index and where its clusters end in the list.
+    fn visible_clusters(&self, view: &View) -> (Vec<Cluster>, Vec<(u32, u32)>) {
+        let (mut out, mut runs) = (Vec::new(), Vec::new());
+        for (i, g) in self.groups.iter().enumerate() {
+            if !view.box_visible(g.center, g.half) {
+                continue;
+            }
+            out.extend(
+                self.clusters[g.first as usize..g.last as usize]
+                    .iter()
+                    .filter(|cl| view.box_visible(cl.center, cl.half)),
+            );
+            runs.push((i as u32, out.len() as u32));
+        }
+        (out, runs)
+    }
+
+    /// The clusters to draw: those in the frustum, the occlusion map
+    /// built from them, and the groups it hides whole left out (each
+    /// cluster left is tested on its own as it is drawn).
+    fn cull(&self, view: &View) -> (Vec<Cluster>, Option<Occlusion>) {
+        let (visible, runs) = self.visible_clusters(view);
+        let Some(occlusion) = Occlusion::build(self, view, &visible) else {
+            return (visible, None);
+        };
+        let mut kept = Vec::with_capacity(visible.len());
+        let mut start = 0;
+        for (g, end) in runs {
+            let g = &self.groups[g as usize];
+            if !occlusion.hides_box(view, g.center, g.half) {
+                kept.extend_from_slice(&visible[start..end as usize]);
+            }
+            start = end as usize;
+        }
+        (kept, Some(occlusion))
+    }
+
     /// Pass 2 over the whole image on this thread.
     fn visibility(&self, view: &View) -> (Vec<f32>, Vec<u32>) {
-        let occlusion = Occlusion::build(self, view);
-        self.draw(view, &self.clusters, occlusion.as_ref())
+        let (clusters, occlusion) = self.cull(view);
+        self.draw(view, &clusters, occlusion.as_ref())
     }
 
     /// `clusters` drawn over the whole image on this thread: the z-buffer
@@ -410,15 +489,13 @@ impl<'a> Rasterizer<'a> {
         let (w, h) = (view.camera.width, view.camera.height);
         let ts = self.options.tile_size.max(8);
         let (tx, ty) = (w.div_ceil(ts), h.div_ceil(ts));
-        let occlusion = Occlusion::build(self, view);
+        let (visible, occlusion) = self.cull(view);
         // Setup in parallel over runs of clusters, concatenated in order.
-        let per = self
-            .clusters
+        let per = visible
             .len()
             .div_ceil(rayon::current_num_threads() * 4)
             .max(1);
-        let parts: Vec<Vec<ScreenTriangle>> = self
-            .clusters
+        let parts: Vec<Vec<ScreenTriangle>> = visible
             .par_chunks(per)
             .map(|cls| {
                 let mut out = Vec::new();
@@ -686,15 +763,14 @@ struct Occlusion {
 }
 
 impl Occlusion {
-    fn build(raster: &Rasterizer<'_>, view: &View) -> Option<Occlusion> {
+    /// The map from `visible`, the clusters in the frustum.
+    fn build(raster: &Rasterizer<'_>, view: &View, visible: &[Cluster]) -> Option<Occlusion> {
         if !raster.options.occlusion_culling || raster.clusters.len() < OCCLUSION_MIN_CLUSTERS {
             return None;
         }
-        let mut near: Vec<(f32, usize)> = raster
-            .clusters
+        let mut near: Vec<(f32, usize)> = visible
             .iter()
             .enumerate()
-            .filter(|(_, cl)| view.box_visible(cl))
             .map(|(i, cl)| {
                 // The largest on screen first (the box's squared radius over
                 // its squared distance): the clusters that hide the most.
@@ -712,7 +788,7 @@ impl Occlusion {
             near.truncate(OCCLUDER_CLUSTERS);
         }
         near.sort_by_key(|&(_, i)| i);
-        let occluders: Vec<Cluster> = near.iter().map(|&(_, i)| raster.clusters[i]).collect();
+        let occluders: Vec<Cluster> = near.iter().map(|&(_, i)| visible[i]).collect();
         let (z, _) = raster.draw(view, &occluders, None);
         let (w, h) = (view.camera.width, view.camera.height);
         let (tiles_x, tiles_y) = (w.div_ceil(OCCLUSION_TILE), h.div_ceil(OCCLUSION_TILE));
@@ -733,7 +809,12 @@ impl Occlusion {
     /// True when every pixel the cluster could cover already has a nearer
     /// surface in the map.
     fn hides(&self, view: &View, cl: &Cluster) -> bool {
-        let Some((iz_max, [x0, y0, x1, y1])) = view.cluster_screen(cl) else {
+        self.hides_box(view, cl.center, cl.half)
+    }
+
+    /// [`Occlusion::hides`] for any box: a group's hides every cluster in it.
+    fn hides_box(&self, view: &View, center: [f32; 3], half: [f32; 3]) -> bool {
+        let Some((iz_max, [x0, y0, x1, y1])) = view.cluster_screen(center, half) else {
             return false;
         };
         if x0 > x1 || y0 > y1 {
@@ -777,5 +858,43 @@ fn cluster_of(mesh: &TriMesh, tris: &[u32], start: usize, end: usize) -> Cluster
         start: start as u32,
         end: end as u32,
         vertices: (0, 0),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use homeseek_geometry::Point3;
+    use homeseek_geometry::procgen::{HomeParams, generate_home};
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+        /// A group's box test never rejects a cluster its own test keeps,
+        /// so skipping rejected groups changes nothing.
+        #[test]
+        fn a_group_keeps_every_visible_cluster(
+            seed in 0u64..3,
+            (x, y, z) in (-2.0f32..14.0, 0.1f32..2.6, -2.0f32..14.0),
+            (yaw, pitch) in (-3.2f32..3.2, -1.5f32..1.5),
+        ) {
+            let scene = generate_home(&HomeParams::default(), seed).unwrap();
+            let raster = Rasterizer::new(&scene.mesh);
+            let cam = Camera::from_agent(64, 48, 79.0, Point3::new(x, 0.0, z), yaw, pitch, y).unwrap();
+            let view = View::new(&cam);
+            prop_assert!(raster.groups.len() > 1);
+            for g in &raster.groups {
+                if view.box_visible(g.center, g.half) {
+                    continue;
+                }
+                for cl in &raster.clusters[g.first as usize..g.last as usize] {
+                    prop_assert!(!view.box_visible(cl.center, cl.half));
+                }
+            }
+            let (visible, _) = raster.visible_clusters(&view);
+            let each = raster.clusters.iter().filter(|cl| view.box_visible(cl.center, cl.half)).count();
+            prop_assert_eq!(visible.len(), each);
+        }
     }
 }

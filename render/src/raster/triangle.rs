@@ -1,7 +1,6 @@
 //! One triangle at a time: a camera's view (world to camera to screen,
 //! frustum planes), near-plane clipping, the per-pixel depth plane and the
 //! scan conversion over a tile, with the small vector helpers they share.
-use super::Cluster;
 use crate::camera::Camera;
 
 /// A camera's view of the mesh: the world-to-camera transform, every
@@ -58,12 +57,11 @@ impl View {
 
     /// Conservative box-against-frustum test in camera space.
     #[inline]
-    pub(super) fn box_visible(&self, cl: &Cluster) -> bool {
-        let c = self.to_camera(cl.center);
+    pub(super) fn box_visible(&self, center: [f32; 3], half: [f32; 3]) -> bool {
+        let c = self.to_camera(center);
         let r = &self.rot;
-        let ext = |i: usize| {
-            r[i][0].abs() * cl.half[0] + r[i][1].abs() * cl.half[1] + r[i][2].abs() * cl.half[2]
-        };
+        let ext =
+            |i: usize| r[i][0].abs() * half[0] + r[i][1].abs() * half[1] + r[i][2].abs() * half[2];
         let e = [ext(0), ext(1), ext(2)];
         self.planes.iter().all(|p| {
             p[0] * c[0]
@@ -82,13 +80,17 @@ impl View {
     /// reaches the near plane (then nothing is known). The range is empty
     /// (`x0 > x1`) when no pixel centre can be covered.
     #[inline]
-    pub(super) fn cluster_screen(&self, cl: &Cluster) -> Option<(f32, [i64; 4])> {
+    pub(super) fn cluster_screen(
+        &self,
+        center: [f32; 3],
+        half: [f32; 3],
+    ) -> Option<(f32, [i64; 4])> {
         let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
         let mut depth_min = f32::INFINITY;
         for i in 0..8 {
             let corner = [0, 1, 2].map(|k| {
                 let sign = if i & (1 << k) == 0 { -1.0 } else { 1.0 };
-                cl.center[k] + sign * cl.half[k]
+                center[k] + sign * half[k]
             });
             let c = self.to_camera(corner);
             let d = -c[2];
