@@ -173,6 +173,10 @@ pub fn encode_png(texture: &Texture) -> Vec<u8> {
         let mut encoder = png::Encoder::new(&mut out, level.width, level.height);
         encoder.set_color(png::ColorType::Rgba);
         encoder.set_depth(png::BitDepth::Eight);
+        // fdeflate's fast mode: scene files are written once per home and
+        // read many times, and the default level spent most of a
+        // furnished home's `scene gen` compressing its textures.
+        encoder.set_compression(png::Compression::Fast);
         let data: Vec<u8> = level.texels.iter().flatten().copied().collect();
         // Writing to a Vec cannot fail, and the size and data agree.
         let mut writer = encoder
