@@ -289,13 +289,11 @@ impl NavMesh {
         let reach = 2.0 * ch + settings.agent_max_climb + 0.05;
         const LIFT: f32 = 0.02;
         let origins = vertices.iter().chain(detail.iter().flatten());
-        let reachable = reachable_triangles(mesh, origins, LIFT, reach);
-        let caster = homeseek_geometry::RayCaster::new(&mesh.subset(reachable));
-        let down = homeseek_geometry::Vector3::new(0.0, -1.0, 0.0);
+        let caster = DownCaster::new(mesh, reachable_triangles(mesh, origins, LIFT, reach));
         let settle = |p: &mut Point3, extra: f32| {
             let from = Point3::new(p.x, p.y + LIFT, p.z);
-            match caster.cast(&from, &down, reach) {
-                Ok(Some(hit)) if hit.front_facing => p.y = hit.point.y,
+            match caster.first(&from, reach) {
+                Some((y, true)) => p.y = y,
                 _ => p.y -= extra,
             }
         };
@@ -327,8 +325,42 @@ impl NavMesh {
     }
 }
 
-/// The layers together: the visibility structure's fast paths against the
-/// definitions they stand for.
+/// Vertical casts down into some of a mesh's triangles: the first surface
+/// met, where an upward-facing one wins a tie with a downward-facing one at
+/// the same distance (a box's bottom lying on the floor does not hide the
+/// floor), so the answer depends on the surfaces alone, not on how a BVH
+/// orders coincident triangles.
+struct DownCaster {
+    up: homeseek_geometry::RayCaster,
+    rest: homeseek_geometry::RayCaster,
+}
+
+impl DownCaster {
+    fn new(mesh: &TriMesh, triangles: Vec<usize>) -> DownCaster {
+        let (up, rest): (Vec<usize>, Vec<usize>) = triangles
+            .into_iter()
+            .partition(|&t| mesh.face_normal(t).is_some_and(|n| n.y > 0.0));
+        DownCaster {
+            up: homeseek_geometry::RayCaster::new(&mesh.subset(up)),
+            rest: homeseek_geometry::RayCaster::new(&mesh.subset(rest)),
+        }
+    }
+
+    /// The height of the first surface within `reach` below `from`, and
+    /// whether it faces up.
+    fn first(&self, from: &Point3, reach: f32) -> Option<(f32, bool)> {
+        let down = homeseek_geometry::Vector3::new(0.0, -1.0, 0.0);
+        let up = self.up.cast(from, &down, reach).ok().flatten();
+        let rest = self.rest.cast(from, &down, reach).ok().flatten();
+        match (up, rest) {
+            (Some(u), Some(r)) if r.distance < u.distance => Some((r.point.y, false)),
+            (Some(u), _) => Some((u.point.y, true)),
+            (None, Some(r)) => Some((r.point.y, false)),
+            (None, None) => None,
+        }
+    }
+}
+
 /// The triangles that a vertical ray down from `lift` above some origin,
 /// `reach` long, could meet: those whose box holds the ray's column and
 /// overlaps its span. The others cannot be hit, so a BVH over these alone
@@ -401,6 +433,8 @@ fn reachable_triangles<'p>(
         .collect()
 }
 
+/// The layers together: the visibility structure's fast paths against the
+/// definitions they stand for.
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -427,6 +461,36 @@ mod tests {
                     .collect();
                 prop_assert_eq!(got, want);
             }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+        /// A settle ray meets the same surface among the reachable
+        /// triangles as in the whole scene (the navmesh's own corners and
+        /// points anywhere in the home, from the floor to above a table).
+        #[test]
+        fn settle_rays_meet_the_same_surface_in_the_reachable_triangles(
+            seed in 0u64..4,
+            points in prop::collection::vec((-1.0f32..13.0, -0.1f32..1.2, -1.0f32..13.0), 64),
+        ) {
+            let scene = generate_home(&HomeParams { rooms: 6, ..HomeParams::default() }, seed).unwrap();
+            let nav = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
+            let mut origins: Vec<Point3> = nav.mesh.vertices.clone();
+            origins.extend(points.iter().map(|&(x, y, z)| Point3::new(x, y, z)));
+            let (lift, reach) = (0.02, 0.6);
+            let reachable = reachable_triangles(&scene.mesh, origins.iter(), lift, reach);
+            prop_assert!(reachable.len() < scene.mesh.num_triangles());
+            let whole = DownCaster::new(&scene.mesh, (0..scene.mesh.num_triangles()).collect());
+            let part = DownCaster::new(&scene.mesh, reachable);
+            let mut hits = 0;
+            for p in &origins {
+                let from = Point3::new(p.x, p.y + lift, p.z);
+                let a = whole.first(&from, reach);
+                hits += a.is_some() as usize;
+                prop_assert_eq!(a, part.first(&from, reach), "from {:?}", from);
+            }
+            prop_assert!(hits > origins.len() / 4, "{} of {} rays hit", hits, origins.len());
         }
     }
 
