@@ -398,19 +398,9 @@ fn reachable_triangles<'p>(
     }
     (0..mesh.num_triangles())
         .filter(|&t| {
-            let [a, b, c] = mesh.triangles[t].map(|i| mesh.positions[i as usize]);
-            let min = [
-                a.x.min(b.x).min(c.x),
-                a.y.min(b.y).min(c.y),
-                a.z.min(b.z).min(c.z),
-            ]
-            .map(|v| v - MARGIN);
-            let max = [
-                a.x.max(b.x).max(c.x),
-                a.y.max(b.y).max(c.y),
-                a.z.max(b.z).max(c.z),
-            ]
-            .map(|v| v + MARGIN);
+            let b = mesh.triangles_aabb(t..t + 1);
+            let min = [b.min.x, b.min.y, b.min.z].map(|v| v - MARGIN);
+            let max = [b.max.x, b.max.y, b.max.z].map(|v| v + MARGIN);
             // NaN-free by the mesh's validation; a box outside every ray's
             // reach is out at once.
             if (0..3).any(|k| max[k] < lo[k] || min[k] > hi[k]) {
