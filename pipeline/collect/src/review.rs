@@ -296,7 +296,7 @@ impl Store {
             }
         };
         let _w = self.write.lock().await;
-        let mut tx = self.pool.begin().await?;
+        let mut tx = self.write_tx().await?;
         for id in ids {
             let Some(r) = sqlx::query("SELECT validation FROM submissions WHERE recording_id = $1")
                 .bind(id.as_str())

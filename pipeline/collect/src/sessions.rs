@@ -145,7 +145,7 @@ impl Store {
         let session = session_id(study_id, arrival);
         let participant = arrival.participant_key();
         let _w = self.write.lock().await;
-        let mut tx = self.pool.begin().await?;
+        let mut tx = self.write_tx().await?;
         let study = sqlx::query("SELECT 1 FROM studies WHERE study_id = $1")
             .bind(study_id)
             .fetch_optional(&mut *tx)

@@ -69,9 +69,25 @@ pub struct Store {
     /// keeps the read-then-write of a chunk free of races on both backends
     /// (the primary keys stay the last word).
     pub(crate) write: Mutex<()>,
+    sqlite: bool,
 }
 
 impl Store {
+    /// A transaction for writing, begun under [`Store::write`]. On SQLite
+    /// it takes the write lock at `BEGIN IMMEDIATE`, where the busy timeout
+    /// waits for it: a deferred transaction takes it at its first write,
+    /// and there SQLite can refuse at once ("database is locked") instead
+    /// of waiting.
+    pub(crate) async fn write_tx(
+        &self,
+    ) -> Result<sqlx::Transaction<'static, sqlx::Any>, CollectError> {
+        Ok(if self.sqlite {
+            self.pool.begin_with("BEGIN IMMEDIATE").await?
+        } else {
+            self.pool.begin().await?
+        })
+    }
+
     /// Opens (creating if need be) the database at `url`: `sqlite:PATH`
     /// (or a bare path) or `postgres://...`, and brings its schema up to
     /// date. A database at a newer schema is refused.
@@ -95,11 +111,10 @@ impl Store {
             .after_connect(move |conn, _| {
                 Box::pin(async move {
                     if sqlite {
-                        // Readers do not wait for the writer, and a writer
-                        // waits (rather than fails) for another's commit.
-                        sqlx::query("PRAGMA journal_mode = WAL")
-                            .execute(&mut *conn)
-                            .await?;
+                        // A writer waits (rather than fails) for another's
+                        // commit. (WAL is set once below, not here: asking
+                        // for it on a new connection while another writes
+                        // can fail at once, whatever the busy timeout.)
                         sqlx::query("PRAGMA busy_timeout = 10000")
                             .execute(&mut *conn)
                             .await?;
@@ -112,9 +127,18 @@ impl Store {
             })
             .connect(&url)
             .await?;
+        if sqlite {
+            // Readers do not wait for the writer. The mode is kept in the
+            // file, so every later connection opens in it; it is set here,
+            // before anything else uses the pool.
+            sqlx::query("PRAGMA journal_mode = WAL")
+                .execute(&pool)
+                .await?;
+        }
         let store = Store {
             pool,
             write: Mutex::new(()),
+            sqlite,
         };
         store.migrate().await?;
         Ok(store)
@@ -138,7 +162,7 @@ impl Store {
             });
         }
         for (version, statements) in MIGRATIONS.iter().filter(|m| m.0 > found) {
-            let mut tx = self.pool.begin().await?;
+            let mut tx = self.write_tx().await?;
             for s in *statements {
                 sqlx::query(*s).execute(&mut *tx).await?;
             }
@@ -186,7 +210,7 @@ impl Store {
         let header = serde_json::to_string(h).expect("a header serialises");
         let body = serde_json::to_string(chunk).expect("a chunk serialises");
         let _w = self.write.lock().await;
-        let mut tx = self.pool.begin().await?;
+        let mut tx = self.write_tx().await?;
         let row =
             sqlx::query("SELECT header, state, last_seq FROM recordings WHERE recording_id = $1")
                 .bind(id)

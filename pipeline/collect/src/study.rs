@@ -185,7 +185,7 @@ impl Store {
             }
         }
         let _w = self.write.lock().await;
-        let mut tx = self.pool.begin().await?;
+        let mut tx = self.write_tx().await?;
         sqlx::query(
             "INSERT INTO studies (study_id, task, quota, per_day, total, reservation_ms, created_ms, per_session, completion_code, training, consent, instructions, salt) VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13)",
         )
@@ -255,7 +255,7 @@ impl Store {
         now_ms: i64,
     ) -> Result<(), CollectError> {
         let _w = self.write.lock().await;
-        let mut tx = self.pool.begin().await?;
+        let mut tx = self.write_tx().await?;
         upsert_participant(&mut tx, participant, now_ms).await?;
         sqlx::query("UPDATE participants SET blocked = $1, reason = $2 WHERE participant = $3")
             .bind(i64::from(blocked.is_some()))
@@ -291,7 +291,7 @@ impl Store {
         now_ms: i64,
     ) -> Result<Result<Assignment, NoAssignment>, CollectError> {
         let _w = self.write.lock().await;
-        let mut tx = self.pool.begin().await?;
+        let mut tx = self.write_tx().await?;
         let Some(study) = sqlx::query(
             "SELECT quota, per_day, total, reservation_ms FROM studies WHERE study_id = $1",
         )
