@@ -19,18 +19,23 @@
 //!    coordinates found by intersecting the pixel's ray with the triangle
 //!    (exact and perspective-correct, and the same for clipped triangles).
 //!
+//! The z-buffer keeps the nearest `1/depth` at each pixel and, where two
+//! triangles are equally near, the lower index: the frame is a function of
+//! the set of triangles drawn, not of their order.
+//!
 //! On meshes of many clusters (scans, dense homes) pass 2 first draws the
-//! clusters nearest the camera, depth only, and then skips every cluster
-//! whose box lies behind that depth at every pixel it could cover: with the
-//! strict depth test such a cluster could win no pixel, so the frame's bits
-//! do not change (`RasterOptions::occlusion_culling`), only what it costs.
+//! clusters largest on screen, then the others nearest first, and skips
+//! every group or cluster whose box lies behind the depth drawn so far at
+//! every pixel it could cover: such a cluster could win no pixel, not even
+//! a tie, so the frame's bits do not change
+//! (`RasterOptions::occlusion_culling`), only what it costs.
 //!
 //! With the `rayon` feature and more than one thread, pass 2 bins triangles
-//! into screen tiles and rasterizes tiles in parallel, and
-//! [`Rasterizer::render_batch`] spreads cameras over threads. Every pixel is
-//! computed from the triangle and the pixel centre alone, in submission
-//! order, so the threaded frames are bit-identical to the single-threaded
-//! ones.
+//! into screen tiles and rasterizes tiles in parallel (culled against a map
+//! of the largest clusters alone), and [`Rasterizer::render_batch`] spreads
+//! cameras over threads. Every pixel is computed from the triangle and the
+//! pixel centre alone, and its winner does not depend on the order, so the
+//! threaded frames are bit-identical to the single-threaded ones.
 
 use alloc::borrow::Cow;
 use alloc::vec;
@@ -46,8 +51,8 @@ mod triangle;
 #[cfg(feature = "rayon")]
 use triangle::ScreenTriangle;
 use triangle::{
-    DepthPlane, Rect, View, barycentric_vectors, clip_near, cross, dot, pixel_box, raster_triangle,
-    sub,
+    DepthPlane, PixelBox, Rect, View, barycentric_vectors, clip_near, cross, dot, pixel_box,
+    raster_triangle, sub,
 };
 
 /// The most triangles in one culling cluster.
@@ -333,65 +338,76 @@ impl<'a> Rasterizer<'a> {
 
     /// Calls `emit` with every screen-space triangle `[x, y, 1/depth]` that
     /// survives culling and clipping and covers a pixel centre's box, with
-    /// its triangle index and depth plane, in submission order, for
+    /// its triangle index, depth plane and [`PixelBox`], in order, for
     /// `clusters` (all in the view frustum: [`Rasterizer::visible_clusters`]).
     fn screen_triangles(
         &self,
         view: &View,
         clusters: &[Cluster],
         occlusion: Option<&Occlusion>,
-        mut emit: impl FnMut(&[[f32; 3]; 3], u32, &DepthPlane),
+        mut emit: impl FnMut(&[[f32; 3]; 3], u32, &DepthPlane, PixelBox),
     ) {
-        let mesh: &TriMesh = &self.mesh;
-        let cam = &view.camera;
-        let (near, far) = (cam.near, cam.far);
-        let whole = Rect {
-            x0: 0,
-            y0: 0,
-            x1: cam.width,
-            y1: cam.height,
-        };
-        // A cluster's vertices in camera space and on screen: only visible
-        // clusters transform theirs.
-        let mut cam_v = [[0.0f32; 3]; 3 * CLUSTER_SIZE];
-        let mut scr_v = [[0.0f32; 3]; 3 * CLUSTER_SIZE];
+        let mut scratch = Scratch::new();
         for cl in clusters {
             if occlusion.is_some_and(|o| o.hides(view, cl)) {
                 continue;
             }
-            let verts = &self.cluster_vertices[cl.vertices.0 as usize..cl.vertices.1 as usize];
-            for ((&v, c), sc) in verts.iter().zip(cam_v.iter_mut()).zip(scr_v.iter_mut()) {
-                let p = mesh.positions[v as usize];
-                *c = view.to_camera([p.x, p.y, p.z]);
-                *sc = view.project(*c);
-            }
-            let range = cl.start as usize..cl.end as usize;
-            for (&t, local) in self.order[range.clone()].iter().zip(&self.local[range]) {
-                let [i0, i1, i2] = local.map(usize::from);
-                let p = [cam_v[i0], cam_v[i1], cam_v[i2]];
-                let d = [-p[0][2], -p[1][2], -p[2][2]];
-                let in_front = d[0] >= near && d[1] >= near && d[2] >= near;
-                if in_front {
-                    // Most triangles of detailed meshes fall between pixel
-                    // centres: reject them before any other work.
-                    let s = [scr_v[i0], scr_v[i1], scr_v[i2]];
-                    if pixel_box(&s, whole).is_none() || (d[0] > far && d[1] > far && d[2] > far) {
-                        continue;
-                    }
-                    if let Some(plane) = self.plane(cam, &p) {
-                        emit(&s, t, &plane);
-                    }
-                } else if d[0] >= near || d[1] >= near || d[2] >= near {
-                    let Some(plane) = self.plane(cam, &p) else {
-                        continue;
-                    };
-                    let (poly, n) = clip_near(&p, near);
-                    let s = poly.map(|q| view.project(q));
-                    for k in 1..n.saturating_sub(1) {
-                        let sub_tri = [s[0], s[k], s[k + 1]];
-                        if pixel_box(&sub_tri, whole).is_some() {
-                            emit(&sub_tri, t, &plane);
-                        }
+            self.cluster_triangles(view, cl, &mut scratch, &mut emit);
+        }
+    }
+
+    /// [`Rasterizer::screen_triangles`] for one cluster, its vertices
+    /// transformed in `scratch`.
+    #[inline]
+    fn cluster_triangles(
+        &self,
+        view: &View,
+        cl: &Cluster,
+        scratch: &mut Scratch,
+        emit: &mut impl FnMut(&[[f32; 3]; 3], u32, &DepthPlane, PixelBox),
+    ) {
+        let mesh: &TriMesh = &self.mesh;
+        let cam = &view.camera;
+        let (near, far) = (cam.near, cam.far);
+        let whole = Rect::whole(cam.width, cam.height);
+        let Scratch { cam_v, scr_v } = scratch;
+        // A cluster's vertices in camera space and on screen: only visible
+        // clusters transform theirs.
+        let verts = &self.cluster_vertices[cl.vertices.0 as usize..cl.vertices.1 as usize];
+        for ((&v, c), sc) in verts.iter().zip(cam_v.iter_mut()).zip(scr_v.iter_mut()) {
+            let p = mesh.positions[v as usize];
+            *c = view.to_camera([p.x, p.y, p.z]);
+            *sc = view.project(*c);
+        }
+        let range = cl.start as usize..cl.end as usize;
+        for (&t, local) in self.order[range.clone()].iter().zip(&self.local[range]) {
+            let [i0, i1, i2] = local.map(usize::from);
+            let p = [cam_v[i0], cam_v[i1], cam_v[i2]];
+            let d = [-p[0][2], -p[1][2], -p[2][2]];
+            let in_front = d[0] >= near && d[1] >= near && d[2] >= near;
+            if in_front {
+                // Most triangles of detailed meshes fall between pixel
+                // centres: reject them before any other work.
+                let s = [scr_v[i0], scr_v[i1], scr_v[i2]];
+                let Some(bx) = pixel_box(&s, whole) else {
+                    continue;
+                };
+                if d[0] > far && d[1] > far && d[2] > far {
+                    continue;
+                }
+                if let Some(plane) = self.plane(cam, &p) {
+                    emit(&s, t, &plane, bx);
+                }
+            } else if d[0] >= near || d[1] >= near || d[2] >= near {
+                let Some(plane) = self.plane(cam, &p) else {
+                    continue;
+                };
+                let (poly, n) = clip_near(&p, near);
+                let s = poly.map(|q| view.project(q));
+                for k in 1..n.saturating_sub(1) {
+                    let sub_tri = [s[0], s[k], s[k + 1]];
+                    if let Some(bx) = pixel_box(&sub_tri, whole) {
+                        emit(&sub_tri, t, &plane, bx);
                     }
                 }
             }
@@ -435,6 +451,7 @@ impl<'a> Rasterizer<'a> {
     /// The clusters to draw: those in the frustum, the occlusion map
     /// built from them, and the groups it hides whole left out (each
     /// cluster left is tested on its own as it is drawn).
+    #[cfg(feature = "rayon")]
     fn cull(&self, view: &View) -> (Vec<Cluster>, Option<Occlusion>) {
         let (visible, runs) = self.visible_clusters(view);
         let Some(occlusion) = Occlusion::build(self, view, &visible) else {
@@ -452,10 +469,66 @@ impl<'a> Rasterizer<'a> {
         (kept, Some(occlusion))
     }
 
-    /// Pass 2 over the whole image on this thread.
+    /// Pass 2 over the whole image on this thread. On a mesh large enough
+    /// for occlusion culling, the clusters largest on screen are drawn
+    /// first, and then the others, group by group nearest first, each
+    /// group and cluster tested against the depth drawn so far.
     fn visibility(&self, view: &View) -> (Vec<f32>, Vec<u32>) {
-        let (clusters, occlusion) = self.cull(view);
-        self.draw(view, &clusters, occlusion.as_ref())
+        let (visible, runs) = self.visible_clusters(view);
+        if !self.occludes() {
+            return self.draw(view, &visible, None);
+        }
+        let (w, h) = (view.camera.width, view.camera.height);
+        let mut z = vec![0.0f32; (w * h) as usize];
+        let mut ids = vec![0u32; (w * h) as usize];
+        let whole = Rect::whole(w, h);
+        let depth_range = view.depth_range();
+        let mut map = Occlusion::empty(w, h);
+        let mut scratch = Scratch::new();
+        let mut drawn = vec![false; visible.len()];
+        let mut draw = |cl: &Cluster, z: &mut [f32], map: &mut Occlusion| {
+            self.cluster_triangles(view, cl, &mut scratch, &mut |s, t, plane, bx| {
+                raster_triangle(s, plane, t + 1, whole, bx, (z, &mut ids), depth_range);
+                map.touch(bx);
+            });
+        };
+        for i in occluders(view, &visible) {
+            drawn[i] = true;
+            draw(&visible[i], &mut z, &mut map);
+        }
+        // Groups nearest first (ties by index: the order is deterministic,
+        // though the frame does not depend on it).
+        let mut start = 0u32;
+        let mut groups: Vec<(f32, u32, u32, u32)> = runs
+            .iter()
+            .map(|&(g, end)| {
+                let gr = &self.groups[g as usize];
+                let run = (view.nearest_depth(gr.center, gr.half), g, start, end);
+                start = end;
+                run
+            })
+            .collect();
+        groups.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for (_, g, start, end) in groups {
+            let gr = &self.groups[g as usize];
+            if map.hides_box_live(view, gr.center, gr.half, &z) {
+                continue;
+            }
+            for k in start as usize..end as usize {
+                let cl = &visible[k];
+                if drawn[k] || map.hides_box_live(view, cl.center, cl.half, &z) {
+                    continue;
+                }
+                draw(cl, &mut z, &mut map);
+            }
+        }
+        (z, ids)
+    }
+
+    /// Whether this mesh is large enough, and the options allow, to cull
+    /// clusters hidden behind others.
+    fn occludes(&self) -> bool {
+        self.options.occlusion_culling && self.clusters.len() >= OCCLUSION_MIN_CLUSTERS
     }
 
     /// `clusters` drawn over the whole image on this thread: the z-buffer
@@ -476,8 +549,8 @@ impl<'a> Rasterizer<'a> {
             y1: h,
         };
         let depth_range = view.depth_range();
-        self.screen_triangles(view, clusters, occlusion, |s, t, plane| {
-            raster_triangle(s, plane, t + 1, rect, &mut z, &mut ids, depth_range);
+        self.screen_triangles(view, clusters, occlusion, |s, t, plane, bx| {
+            raster_triangle(s, plane, t + 1, rect, bx, (&mut z, &mut ids), depth_range);
         });
         (z, ids)
     }
@@ -499,22 +572,18 @@ impl<'a> Rasterizer<'a> {
             .par_chunks(per)
             .map(|cls| {
                 let mut out = Vec::new();
-                self.screen_triangles(view, cls, occlusion.as_ref(), |s, t, plane| {
-                    if pixel_box(s, Rect::whole(w, h)).is_some() {
-                        out.push((*s, t, *plane));
-                    }
+                self.screen_triangles(view, cls, occlusion.as_ref(), |s, t, plane, bx| {
+                    out.push((*s, t, *plane, bx));
                 });
                 out
             })
             .collect();
         let tris: Vec<ScreenTriangle> = parts.into_iter().flatten().collect();
         let mut bins: Vec<Vec<u32>> = vec![Vec::new(); (tx * ty) as usize];
-        for (k, (s, _, _)) in tris.iter().enumerate() {
-            if let Some((x0, y0, x1, y1)) = pixel_box(s, Rect::whole(w, h)) {
-                for by in y0 / ts..=y1 / ts {
-                    for bx in x0 / ts..=x1 / ts {
-                        bins[(by * tx + bx) as usize].push(k as u32);
-                    }
+        for (k, (_, _, _, (x0, y0, x1, y1))) in tris.iter().enumerate() {
+            for by in y0 / ts..=y1 / ts {
+                for bx in x0 / ts..=x1 / ts {
+                    bins[(by * tx + bx) as usize].push(k as u32);
                 }
             }
         }
@@ -533,8 +602,10 @@ impl<'a> Rasterizer<'a> {
                 let n = ((rect.x1 - rect.x0) * (rect.y1 - rect.y0)) as usize;
                 let (mut z, mut ids) = (vec![0.0f32; n], vec![0u32; n]);
                 for &k in bin {
-                    let (s, t, plane) = &tris[k as usize];
-                    raster_triangle(s, plane, t + 1, rect, &mut z, &mut ids, depth_range);
+                    let (s, t, plane, bx) = &tris[k as usize];
+                    if let Some(bx) = rect.clip(*bx) {
+                        raster_triangle(s, plane, t + 1, rect, bx, (&mut z, &mut ids), depth_range);
+                    }
                 }
                 (rect, z, ids)
             })
@@ -748,62 +819,127 @@ const OCCLUDER_CLUSTERS: usize = 128;
 /// Side in pixels of the occlusion tiles.
 const OCCLUSION_TILE: u32 = 8;
 
-/// A conservative occlusion map: the visible clusters largest on screen
-/// drawn first, depth only, and per screen tile the farthest `1/depth` they leave. Their
-/// `1/depth` never exceeds the frame's (they are part of it), so a cluster
-/// whose nearest point is farther than the map everywhere under it is
-/// behind what will be drawn at every pixel it could cover: with the strict
-/// depth test none of its triangles can win a pixel, and skipping it
-/// changes no bit of the frame, in any order.
+/// A conservative occlusion map: per screen tile, the farthest `1/depth`
+/// of a z-buffer that never exceeds the frame's (it holds part of the
+/// frame's triangles). A cluster whose nearest point is farther than the
+/// map everywhere under it is behind what will be drawn at every pixel it
+/// could cover: none of its triangles can win a pixel (not even a tie), so
+/// skipping it changes no bit of the frame.
+///
+/// Two ways to fill it: [`Occlusion::build`] draws the clusters largest on
+/// screen first (the tiled pass, whose triangles are set up in parallel),
+/// and the single-threaded pass keeps it live over its own z-buffer,
+/// tiles marked by [`Occlusion::touch`] recomputed when next read.
 struct Occlusion {
+    width: u32,
+    height: u32,
     tiles_x: u32,
     tiles_y: u32,
     /// Per tile, the smallest `1/depth` of its pixels (0 where nothing).
     min: Vec<f32>,
+    /// Tiles written since their `min` was computed.
+    dirty: Vec<bool>,
+}
+
+/// The indices, in order, of the [`OCCLUDER_CLUSTERS`] clusters of
+/// `visible` largest on screen (the box's squared radius over its squared
+/// distance): the clusters that hide the most.
+fn occluders(view: &View, visible: &[Cluster]) -> Vec<usize> {
+    let mut near: Vec<(f32, usize)> = visible
+        .iter()
+        .enumerate()
+        .map(|(i, cl)| {
+            let c = view.to_camera(cl.center);
+            let d2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+            let r2 = cl.half[0] * cl.half[0] + cl.half[1] * cl.half[1] + cl.half[2] * cl.half[2];
+            (-(r2 / d2.max(1e-6)), i)
+        })
+        .collect();
+    if near.len() > OCCLUDER_CLUSTERS {
+        near.select_nth_unstable_by(OCCLUDER_CLUSTERS, |a, b| {
+            a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
+        });
+        near.truncate(OCCLUDER_CLUSTERS);
+    }
+    let mut out: Vec<usize> = near.into_iter().map(|(_, i)| i).collect();
+    out.sort_unstable();
+    out
+}
+
+/// Scratch space for one cluster's vertices, in camera space and on screen.
+struct Scratch {
+    cam_v: [[f32; 3]; 3 * CLUSTER_SIZE],
+    scr_v: [[f32; 3]; 3 * CLUSTER_SIZE],
+}
+
+impl Scratch {
+    fn new() -> Scratch {
+        Scratch {
+            cam_v: [[0.0; 3]; 3 * CLUSTER_SIZE],
+            scr_v: [[0.0; 3]; 3 * CLUSTER_SIZE],
+        }
+    }
 }
 
 impl Occlusion {
-    /// The map from `visible`, the clusters in the frustum.
-    fn build(raster: &Rasterizer<'_>, view: &View, visible: &[Cluster]) -> Option<Occlusion> {
-        if !raster.options.occlusion_culling || raster.clusters.len() < OCCLUSION_MIN_CLUSTERS {
-            return None;
-        }
-        let mut near: Vec<(f32, usize)> = visible
-            .iter()
-            .enumerate()
-            .map(|(i, cl)| {
-                // The largest on screen first (the box's squared radius over
-                // its squared distance): the clusters that hide the most.
-                let c = view.to_camera(cl.center);
-                let d2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
-                let r2 =
-                    cl.half[0] * cl.half[0] + cl.half[1] * cl.half[1] + cl.half[2] * cl.half[2];
-                (-(r2 / d2.max(1e-6)), i)
-            })
-            .collect();
-        if near.len() > OCCLUDER_CLUSTERS {
-            near.select_nth_unstable_by(OCCLUDER_CLUSTERS, |a, b| {
-                a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
-            });
-            near.truncate(OCCLUDER_CLUSTERS);
-        }
-        near.sort_by_key(|&(_, i)| i);
-        let occluders: Vec<Cluster> = near.iter().map(|&(_, i)| visible[i]).collect();
-        let (z, _) = raster.draw(view, &occluders, None);
-        let (w, h) = (view.camera.width, view.camera.height);
-        let (tiles_x, tiles_y) = (w.div_ceil(OCCLUSION_TILE), h.div_ceil(OCCLUSION_TILE));
-        let mut min = vec![f32::INFINITY; (tiles_x * tiles_y) as usize];
-        for y in 0..h {
-            for x in 0..w {
-                let t = ((y / OCCLUSION_TILE) * tiles_x + x / OCCLUSION_TILE) as usize;
-                min[t] = min[t].min(z[(y * w + x) as usize]);
-            }
-        }
-        Some(Occlusion {
+    /// A map of an empty `width` x `height` z-buffer: it hides nothing.
+    fn empty(width: u32, height: u32) -> Occlusion {
+        let (tiles_x, tiles_y) = (
+            width.div_ceil(OCCLUSION_TILE),
+            height.div_ceil(OCCLUSION_TILE),
+        );
+        let n = (tiles_x * tiles_y) as usize;
+        Occlusion {
+            width,
+            height,
             tiles_x,
             tiles_y,
-            min,
-        })
+            min: vec![0.0; n],
+            dirty: vec![false; n],
+        }
+    }
+
+    /// The map from `visible`, the clusters in the frustum.
+    #[cfg(feature = "rayon")]
+    fn build(raster: &Rasterizer<'_>, view: &View, visible: &[Cluster]) -> Option<Occlusion> {
+        if !raster.occludes() {
+            return None;
+        }
+        let occluders: Vec<Cluster> = occluders(view, visible)
+            .into_iter()
+            .map(|i| visible[i])
+            .collect();
+        let (z, _) = raster.draw(view, &occluders, None);
+        let mut map = Occlusion::empty(view.camera.width, view.camera.height);
+        for t in 0..map.min.len() {
+            map.min[t] = map.tile_min(t, &z);
+        }
+        Some(map)
+    }
+
+    /// The smallest `1/depth` of tile `t`'s pixels in `z`.
+    fn tile_min(&self, t: usize, z: &[f32]) -> f32 {
+        let (tx, ty) = (t as u32 % self.tiles_x, t as u32 / self.tiles_x);
+        let (x0, y0) = (tx * OCCLUSION_TILE, ty * OCCLUSION_TILE);
+        let x1 = (x0 + OCCLUSION_TILE).min(self.width);
+        let y1 = (y0 + OCCLUSION_TILE).min(self.height);
+        let mut m = f32::INFINITY;
+        for y in y0..y1 {
+            let row = &z[(y * self.width + x0) as usize..(y * self.width + x1) as usize];
+            m = row.iter().fold(m, |m, &v| m.min(v));
+        }
+        m
+    }
+
+    /// Marks the tiles under the inclusive pixel box `(x0, y0, x1, y1)` as
+    /// written.
+    #[inline]
+    fn touch(&mut self, (x0, y0, x1, y1): (u32, u32, u32, u32)) {
+        for ty in y0 / OCCLUSION_TILE..=y1 / OCCLUSION_TILE {
+            for tx in x0 / OCCLUSION_TILE..=x1 / OCCLUSION_TILE {
+                self.dirty[(ty * self.tiles_x + tx) as usize] = true;
+            }
+        }
     }
 
     /// True when every pixel the cluster could cover already has a nearer
@@ -812,22 +948,58 @@ impl Occlusion {
         self.hides_box(view, cl.center, cl.half)
     }
 
-    /// [`Occlusion::hides`] for any box: a group's hides every cluster in it.
-    fn hides_box(&self, view: &View, center: [f32; 3], half: [f32; 3]) -> bool {
-        let Some((iz_max, [x0, y0, x1, y1])) = view.cluster_screen(center, half) else {
-            return false;
-        };
+    /// The tiles under a box's projection, or `None` when the box reaches
+    /// the near plane; an empty range when it covers no pixel centre.
+    fn tiles_under(
+        &self,
+        view: &View,
+        center: [f32; 3],
+        half: [f32; 3],
+    ) -> Option<(f32, [u32; 4])> {
+        let (iz_max, [x0, y0, x1, y1]) = view.cluster_screen(center, half)?;
         if x0 > x1 || y0 > y1 {
-            return true; // it covers no pixel centre at all
+            return Some((iz_max, [1, 1, 0, 0]));
         }
         let t = i64::from(OCCLUSION_TILE);
-        let (tx0, ty0) = ((x0 / t) as u32, (y0 / t) as u32);
-        let (tx1, ty1) = (
-            ((x1 / t) as u32).min(self.tiles_x - 1),
-            ((y1 / t) as u32).min(self.tiles_y - 1),
-        );
+        Some((
+            iz_max,
+            [
+                (x0 / t) as u32,
+                (y0 / t) as u32,
+                ((x1 / t) as u32).min(self.tiles_x - 1),
+                ((y1 / t) as u32).min(self.tiles_y - 1),
+            ],
+        ))
+    }
+
+    /// [`Occlusion::hides`] for any box: a group's hides every cluster in it.
+    fn hides_box(&self, view: &View, center: [f32; 3], half: [f32; 3]) -> bool {
+        let Some((iz_max, [tx0, ty0, tx1, ty1])) = self.tiles_under(view, center, half) else {
+            return false;
+        };
         (ty0..=ty1)
             .all(|ty| (tx0..=tx1).all(|tx| self.min[(ty * self.tiles_x + tx) as usize] > iz_max))
+    }
+
+    /// [`Occlusion::hides_box`] on the map of `z`, the z-buffer being
+    /// drawn: tiles written since they were last read are recomputed first.
+    fn hides_box_live(&mut self, view: &View, center: [f32; 3], half: [f32; 3], z: &[f32]) -> bool {
+        let Some((iz_max, [tx0, ty0, tx1, ty1])) = self.tiles_under(view, center, half) else {
+            return false;
+        };
+        for ty in ty0..=ty1 {
+            for tx in tx0..=tx1 {
+                let t = (ty * self.tiles_x + tx) as usize;
+                if self.dirty[t] {
+                    self.min[t] = self.tile_min(t, z);
+                    self.dirty[t] = false;
+                }
+                if self.min[t] <= iz_max {
+                    return false;
+                }
+            }
+        }
+        true
     }
 }
 

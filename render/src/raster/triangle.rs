@@ -75,6 +75,16 @@ impl View {
         })
     }
 
+    /// The smallest depth (distance along the view axis, negative behind
+    /// the camera) of any point of a box: the order of front-to-back
+    /// drawing.
+    #[inline]
+    pub(super) fn nearest_depth(&self, center: [f32; 3], half: [f32; 3]) -> f32 {
+        let c = self.to_camera(center);
+        let r = &self.rot[2];
+        -c[2] - (r[0].abs() * half[0] + r[1].abs() * half[1] + r[2].abs() * half[2])
+    }
+
     /// A cluster's nearest `1/depth` and the inclusive range of pixels
     /// whose centres its box's projection can cover, or `None` when the box
     /// reaches the near plane (then nothing is known). The range is empty
@@ -124,7 +134,7 @@ impl View {
 
 /// A triangle on screen `[x, y, 1/depth]`, its index and depth plane.
 #[cfg(feature = "rayon")]
-pub(super) type ScreenTriangle = ([[f32; 3]; 3], u32, DepthPlane);
+pub(super) type ScreenTriangle = ([[f32; 3]; 3], u32, DepthPlane, PixelBox);
 
 /// `1/depth` over the screen for a triangle's plane: with the plane
 /// `n·p = k` in camera space and the pixel ray `d = ((x - cx)/fx,
@@ -170,7 +180,21 @@ pub(super) struct Rect {
 }
 
 impl Rect {
+    /// The part of `bx` inside this rectangle: a triangle's [`pixel_box`]
+    /// in the whole image clipped to a tile is its box in the tile.
     #[cfg(feature = "rayon")]
+    #[inline]
+    pub(super) fn clip(&self, (x0, y0, x1, y1): PixelBox) -> Option<PixelBox> {
+        let b = (
+            x0.max(self.x0),
+            y0.max(self.y0),
+            x1.min(self.x1 - 1),
+            y1.min(self.y1 - 1),
+        );
+        (b.0 <= b.2 && b.1 <= b.3).then_some(b)
+    }
+
+    /// The whole `w` x `h` image.
     #[inline]
     pub(super) fn whole(w: u32, h: u32) -> Rect {
         Rect {
@@ -182,20 +206,48 @@ impl Rect {
     }
 }
 
+/// An inclusive range of pixels `(x0, y0, x1, y1)`.
+pub(super) type PixelBox = (u32, u32, u32, u32);
+
 /// The inclusive range of pixels inside `rect` whose centres lie in the
-/// triangle's screen box, or `None` when there are none.
+/// triangle's screen box, or `None` when there are none or a corner is not
+/// finite (such a triangle covers nothing).
+///
+/// Every triangle of a frame passes here, so it avoids `f32::min`'s and
+/// `floor`'s NaN rules: with finite corners, clamping to the rectangle's
+/// integer bounds before rounding gives the same box, and the clamped
+/// values convert to integers exactly.
 #[inline]
-pub(super) fn pixel_box(s: &[[f32; 3]; 3], rect: Rect) -> Option<(u32, u32, u32, u32)> {
-    let min_x = s[0][0].min(s[1][0]).min(s[2][0]);
-    let max_x = s[0][0].max(s[1][0]).max(s[2][0]);
-    let min_y = s[0][1].min(s[1][1]).min(s[2][1]);
-    let max_y = s[0][1].max(s[1][1]).max(s[2][1]);
-    // Pixel px is covered when px + 0.5 lies in [min, max].
-    let x0 = ceil(min_x - 0.5).max(rect.x0 as f32);
-    let x1 = floor(max_x - 0.5).min(rect.x1 as f32 - 1.0);
-    let y0 = ceil(min_y - 0.5).max(rect.y0 as f32);
-    let y1 = floor(max_y - 0.5).min(rect.y1 as f32 - 1.0);
-    // Also false for NaN.
+pub(super) fn pixel_box(s: &[[f32; 3]; 3], rect: Rect) -> Option<PixelBox> {
+    let [a, b, c] = *s;
+    if !(a[0].is_finite()
+        && a[1].is_finite()
+        && b[0].is_finite()
+        && b[1].is_finite()
+        && c[0].is_finite()
+        && c[1].is_finite())
+    {
+        return None;
+    }
+    let lesser = |p: f32, q: f32| if p < q { p } else { q };
+    let greater = |p: f32, q: f32| if p > q { p } else { q };
+    let clamp = |v: f32, lo: f32, hi: f32| lesser(greater(v, lo), hi);
+    // Pixel px is covered when px + 0.5 lies in [min, max]: from
+    // ceil(min - 0.5) to floor(max - 0.5).
+    let first = |min: f32, lo: u32, hi: u32| {
+        let v = clamp(min - 0.5, lo as f32, hi as f32);
+        let t = v as i32;
+        t + i32::from(v > t as f32)
+    };
+    let last = |max: f32, lo: u32, hi: u32| {
+        let v = clamp(max - 0.5, lo as f32 - 1.0, hi as f32 - 1.0);
+        let t = v as i32;
+        t - i32::from(v < t as f32)
+    };
+    let x0 = first(lesser(lesser(a[0], b[0]), c[0]), rect.x0, rect.x1);
+    let x1 = last(greater(greater(a[0], b[0]), c[0]), rect.x0, rect.x1);
+    let y0 = first(lesser(lesser(a[1], b[1]), c[1]), rect.y0, rect.y1);
+    let y1 = last(greater(greater(a[1], b[1]), c[1]), rect.y0, rect.y1);
     if x0 <= x1 && y0 <= y1 {
         Some((x0 as u32, y0 as u32, x1 as u32, y1 as u32))
     } else {
@@ -203,10 +255,11 @@ pub(super) fn pixel_box(s: &[[f32; 3]; 3], rect: Rect) -> Option<(u32, u32, u32,
     }
 }
 
-/// Scans one screen triangle over the pixels of `rect`: the buffers are
-/// `rect`-local, row-major. Keeps the nearest `1/depth` within `range` and
-/// writes `id` where it wins. Each row's span and each pixel's `1/depth`
-/// come from the triangle and the pixel centre alone, so any tiling gives
+/// Scans one screen triangle over the pixels of `rect`, within `bx`, its
+/// [`pixel_box`] in `rect`: the buffers are `rect`-local, row-major. Keeps the nearest `1/depth` within `range` and
+/// writes `id` where it wins (the lower id where two are equally near).
+/// Each row's span and each pixel's `1/depth` come from the triangle and
+/// the pixel centre alone, so any tiling and any order of submission give
 /// the same result.
 #[inline]
 pub(super) fn raster_triangle(
@@ -214,13 +267,10 @@ pub(super) fn raster_triangle(
     plane: &DepthPlane,
     id: u32,
     rect: Rect,
-    z: &mut [f32],
-    ids: &mut [u32],
+    (x0, y0, x1, y1): PixelBox,
+    (z, ids): (&mut [f32], &mut [u32]),
     (far_inv, near_inv): (f32, f32),
 ) {
-    let Some((x0, y0, x1, y1)) = pixel_box(s, rect) else {
-        return;
-    };
     let [a, b, c] = *s;
     let area = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
     if area.abs() <= 1e-12 || area.is_nan() {
@@ -266,7 +316,9 @@ pub(super) fn raster_triangle(
         let is = &mut ids[row + (first - rect.x0) as usize..=row + (last - rect.x0) as usize];
         for (k, (zp, ip)) in zs.iter_mut().zip(is.iter_mut()).enumerate() {
             let iz = base + plane.gx * ((first + k as u32) as f32 + 0.5 - plane.cx);
-            if iz > *zp && iz >= far_inv && iz <= near_inv {
+            // The nearer wins, and the lower id at a tie: the buffer is
+            // a function of the set of triangles, not of their order.
+            if (iz > *zp || (iz == *zp && id < *ip)) && iz >= far_inv && iz <= near_inv {
                 *zp = iz;
                 *ip = id;
             }
@@ -345,4 +397,115 @@ pub(super) fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
         a[2] * b[0] - a[0] * b[2],
         a[0] * b[1] - a[1] * b[0],
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alloc::vec;
+    use alloc::vec::Vec;
+    use homeseek_geometry::Pose;
+    use proptest::prelude::*;
+
+    /// The box by its definition, with `f32` rounding: the oracle.
+    fn pixel_box_by_definition(s: &[[f32; 3]; 3], rect: Rect) -> Option<PixelBox> {
+        let min_x = s[0][0].min(s[1][0]).min(s[2][0]);
+        let max_x = s[0][0].max(s[1][0]).max(s[2][0]);
+        let min_y = s[0][1].min(s[1][1]).min(s[2][1]);
+        let max_y = s[0][1].max(s[1][1]).max(s[2][1]);
+        let x0 = libm::ceilf(min_x - 0.5).max(rect.x0 as f32);
+        let x1 = libm::floorf(max_x - 0.5).min(rect.x1 as f32 - 1.0);
+        let y0 = libm::ceilf(min_y - 0.5).max(rect.y0 as f32);
+        let y1 = libm::floorf(max_y - 0.5).min(rect.y1 as f32 - 1.0);
+        (x0 <= x1 && y0 <= y1).then_some((x0 as u32, y0 as u32, x1 as u32, y1 as u32))
+    }
+
+    /// Screen coordinates around a small image: on pixel centres and
+    /// edges, a few ulps either side of them, far off screen, huge, and
+    /// not finite.
+    fn coordinate() -> impl Strategy<Value = f32> {
+        prop_oneof![
+            -40.0f32..60.0,
+            (-20i32..60, 0u32..2, -3i32..4).prop_map(|(i, half, ulps)| {
+                let v = i as f32 + 0.5 * half as f32;
+                f32::from_bits((v.to_bits() as i32 + ulps) as u32)
+            }),
+            prop_oneof![Just(1e30f32), Just(-1e30), Just(8_388_608.5), Just(-3e9)],
+            prop_oneof![Just(f32::NAN), Just(f32::INFINITY), Just(f32::NEG_INFINITY)],
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 4000, ..ProptestConfig::default() })]
+        /// The fast box is the box by definition for finite corners, and
+        /// none otherwise; in a tile it is the whole image's box clipped.
+        #[test]
+        fn the_pixel_box_is_its_definition(
+            xy in prop::array::uniform6(coordinate()),
+            (rx, ry) in (0u32..30, 0u32..20),
+        ) {
+            let s = [[xy[0], xy[1], 1.0], [xy[2], xy[3], 1.0], [xy[4], xy[5], 1.0]];
+            let whole = Rect::whole(40, 24);
+            let tile = Rect { x0: rx, y0: ry, x1: rx + 10, y1: ry + 4 };
+            for rect in [whole, tile] {
+                let want = if xy.iter().all(|v| v.is_finite()) {
+                    pixel_box_by_definition(&s, rect)
+                } else {
+                    None
+                };
+                prop_assert_eq!(pixel_box(&s, rect), want);
+            }
+            let clipped = pixel_box(&s, whole).and_then(|bx| tile.clip(bx));
+            prop_assert_eq!(clipped, pixel_box(&s, tile));
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+        /// The z-buffer and the winners do not depend on the order the
+        /// triangles come in, even where copies of one triangle tie at
+        /// every pixel.
+        #[test]
+        fn the_winner_of_a_pixel_does_not_depend_on_the_order(
+            tris in prop::collection::vec(
+                (prop::array::uniform3((-1.5f32..1.5, -1.5f32..1.5, -4.0f32..-0.5)), 0usize..3),
+                1..12,
+            ),
+            rotate in 0usize..12,
+        ) {
+            let cam = Camera::new(24, 16, 79.0, Pose::identity()).unwrap();
+            let view = View::new(&cam);
+            let rect = Rect::whole(24, 16);
+            // Each triangle with 0 to 2 extra copies: ties at every pixel.
+            let mut soup = Vec::new();
+            for (p, copies) in &tris {
+                for _ in 0..=*copies {
+                    soup.push(p.map(|(x, y, z)| [x, y, z]));
+                }
+            }
+            let draw = |order: &[usize]| {
+                let (mut z, mut ids) = (vec![0.0f32; 24 * 16], vec![0u32; 24 * 16]);
+                for &i in order {
+                    let p = soup[i];
+                    let normal = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+                    let offset = dot(normal, p[0]);
+                    if offset.abs() <= 1e-30 {
+                        continue;
+                    }
+                    let plane = DepthPlane::new(&cam, normal, offset);
+                    let s = p.map(|q| view.project(q));
+                    if let Some(bx) = pixel_box(&s, rect) {
+                        raster_triangle(&s, &plane, i as u32 + 1, rect, bx, (&mut z, &mut ids), view.depth_range());
+                    }
+                }
+                (z, ids)
+            };
+            let forward: Vec<usize> = (0..soup.len()).collect();
+            let mut other: Vec<usize> = forward.iter().rev().copied().collect();
+            other.rotate_left(rotate % soup.len());
+            let (a, b) = (draw(&forward), draw(&other));
+            prop_assert_eq!(&a.1, &b.1);
+            prop_assert!(a.0.iter().zip(&b.0).all(|(x, y)| x.to_bits() == y.to_bits()));
+        }
+    }
 }
