@@ -1,9 +1,9 @@
-//! PNG figures a reader can read, drawn with plotters and the DejaVu Sans
-//! font the project ships (`pipeline/assets/`, so no system fonts are
-//! needed): grouped bars with axes, a legend and 95% intervals as error
-//! bars; lines with interval bands; top-down maps with the navigable floor,
-//! room outlines and names, the goal instances, every path, a legend and a
-//! scale bar.
+//! Figures a reader can read, drawn with plotters and the DejaVu Sans font
+//! the project ships (`pipeline/assets/`, so no system fonts are needed):
+//! grouped bars with axes, a legend and 95% intervals as error bars; lines
+//! with interval bands (both as PNG and, beside it, SVG for papers); top-down
+//! maps with the navigable floor, room outlines and names, the goal
+//! instances, every path, a legend and a scale bar (PNG).
 
 use std::path::Path;
 use std::sync::OnceLock;
@@ -73,6 +73,31 @@ fn png(
     write_png(path, w, h, png::ColorType::Rgb, png::BitDepth::Eight, &buf)
 }
 
+/// Draws on a white `w × h` canvas and writes it as SVG (text as text, in
+/// the viewer's sans-serif).
+fn svg(
+    path: &Path,
+    (w, h): (u32, u32),
+    draw: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<()>,
+) -> Result<()> {
+    fonts()?;
+    let mut text = String::new();
+    {
+        let root = SVGBackend::with_string(&mut text, (w, h)).into_drawing_area();
+        drawing(root.fill(&WHITE), path)?;
+        draw(&root)?;
+        drawing(root.present(), path)?;
+    }
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| anyhow!("creating {}: {e}", parent.display()))?;
+    }
+    // Written beside and renamed, so that a reader never sees half a file.
+    let part = path.with_extension("svg.part");
+    std::fs::write(&part, text).map_err(|e| anyhow!("writing {}: {e}", part.display()))?;
+    std::fs::rename(&part, path).map_err(|e| anyhow!("writing {}: {e}", path.display()))
+}
+
 /// One series of a bar chart: a bar per group, each with an optional
 /// interval drawn as an error bar.
 pub struct BarSeries {
@@ -101,9 +126,20 @@ pub struct Bars {
 }
 
 impl Bars {
-    /// Draws the chart into `path` (PNG, `size` pixels).
+    /// Draws the chart into `path` (PNG, `size` pixels) and into the same
+    /// name with `.svg`.
     pub fn save(&self, path: &Path, size: (u32, u32)) -> Result<()> {
-        png(path, size, |root| {
+        png(path, size, |root| self.draw(root, path))?;
+        svg(&path.with_extension("svg"), size, |root| {
+            self.draw(root, path)
+        })
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, path: &Path) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        {
             let n = self.groups.len().max(1) as f64;
             let k = self.series.len().max(1) as f64;
             let top = self.y_max.max(1e-9);
@@ -184,7 +220,7 @@ impl Bars {
                 )?;
             }
             Ok(())
-        })
+        }
     }
 }
 
@@ -213,9 +249,20 @@ pub struct Lines {
 }
 
 impl Lines {
-    /// Draws the chart into `path` (PNG, `size` pixels).
+    /// Draws the chart into `path` (PNG, `size` pixels) and into the same
+    /// name with `.svg`.
     pub fn save(&self, path: &Path, size: (u32, u32)) -> Result<()> {
-        png(path, size, |root| {
+        png(path, size, |root| self.draw(root, path))?;
+        svg(&path.with_extension("svg"), size, |root| {
+            self.draw(root, path)
+        })
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, path: &Path) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        {
             let xs = self
                 .series
                 .iter()
@@ -300,7 +347,7 @@ impl Lines {
                 path,
             )?;
             Ok(())
-        })
+        }
     }
 }
 
@@ -492,6 +539,19 @@ mod tests {
         .unwrap();
         let img = read(&path);
         assert_eq!((img.0, img.1), (400, 300));
+        // The SVG beside it: the same chart, its text as text.
+        let svg = std::fs::read_to_string(path.with_extension("svg")).unwrap();
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+        let texts: Vec<&str> = svg
+            .split("<text")
+            .skip(1)
+            .filter_map(|t| t.split_once('>')?.1.split_once("</text>"))
+            .map(|(inner, _)| inner.trim())
+            .collect();
+        for text in ["Success on unseen homes", "SPL", "share", "measure"] {
+            assert!(texts.contains(&text), "no {text:?} among {texts:?}");
+        }
+        assert!(svg.contains("#1F77B4"), "no bar in the series' colour");
         // The title's glyphs: dark pixels in the top band, where nothing
         // but the title is drawn.
         assert!(dark(&img, 0..28) > 50, "no title text");

@@ -159,6 +159,9 @@ fn a_tiny_run_writes_every_artefact() {
     ] {
         let bytes = std::fs::read(rep.join(f)).unwrap();
         assert_eq!(&bytes[1..4], b"PNG", "{f}");
+        // Each chart as SVG beside it.
+        let svg = std::fs::read_to_string(rep.join(f).with_extension("svg")).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("</text>"), "{f}");
     }
     assert!(md.contains("Training demonstrations:") && md.contains("| MOVE_FORWARD |"));
     assert!(md.contains("Checkpoint selection") && md.contains("![top-down map"));
