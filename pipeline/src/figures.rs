@@ -52,24 +52,36 @@ fn drawing<T, E: std::fmt::Display>(r: std::result::Result<T, E>, path: &Path) -
     r.map_err(|e| anyhow!("drawing {}: {e}", path.display()))
 }
 
+/// Fills `backend` white, draws on it and presents it; then makes sure
+/// `path`'s folder exists for the caller to write into.
+fn canvas<DB: DrawingBackend>(
+    backend: DB,
+    path: &Path,
+    draw: impl FnOnce(&DrawingArea<DB, Shift>) -> Result<()>,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    fonts()?;
+    let root = backend.into_drawing_area();
+    drawing(root.fill(&WHITE), path)?;
+    draw(&root)?;
+    drawing(root.present(), path)?;
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| anyhow!("creating {}: {e}", parent.display()))?;
+    }
+    Ok(())
+}
+
 /// Draws on a white `w × h` canvas and writes it as an RGB PNG.
 fn png(
     path: &Path,
     (w, h): (u32, u32),
     draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
 ) -> Result<()> {
-    fonts()?;
     let mut buf = vec![255u8; w as usize * h as usize * 3];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        drawing(root.fill(&WHITE), path)?;
-        draw(&root)?;
-        drawing(root.present(), path)?;
-    }
-    if let Some(parent) = path.parent() {
-        std::fs::create_dir_all(parent)
-            .map_err(|e| anyhow!("creating {}: {e}", parent.display()))?;
-    }
+    canvas(BitMapBackend::with_buffer(&mut buf, (w, h)), path, draw)?;
     write_png(path, w, h, png::ColorType::Rgb, png::BitDepth::Eight, &buf)
 }
 
@@ -80,22 +92,28 @@ fn svg(
     (w, h): (u32, u32),
     draw: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<()>,
 ) -> Result<()> {
-    fonts()?;
     let mut text = String::new();
-    {
-        let root = SVGBackend::with_string(&mut text, (w, h)).into_drawing_area();
-        drawing(root.fill(&WHITE), path)?;
-        draw(&root)?;
-        drawing(root.present(), path)?;
-    }
-    if let Some(parent) = path.parent() {
-        std::fs::create_dir_all(parent)
-            .map_err(|e| anyhow!("creating {}: {e}", parent.display()))?;
-    }
+    canvas(SVGBackend::with_string(&mut text, (w, h)), path, draw)?;
     // Written beside and renamed, so that a reader never sees half a file.
     let part = path.with_extension("svg.part");
     std::fs::write(&part, text).map_err(|e| anyhow!("writing {}: {e}", part.display()))?;
     std::fs::rename(&part, path).map_err(|e| anyhow!("writing {}: {e}", path.display()))
+}
+
+/// A chart drawn the same way on any plotters backend.
+trait Chart {
+    /// Draws on `root`; errors name `path`.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, path: &Path) -> Result<()>
+    where
+        DB::ErrorType: 'static;
+}
+
+/// `chart` as a PNG at `path` and as SVG beside it (`.svg`).
+fn save_chart(chart: &impl Chart, path: &Path, size: (u32, u32)) -> Result<()> {
+    png(path, size, |root| chart.draw(root, path))?;
+    svg(&path.with_extension("svg"), size, |root| {
+        chart.draw(root, path)
+    })
 }
 
 /// One series of a bar chart: a bar per group, each with an optional
@@ -129,12 +147,11 @@ impl Bars {
     /// Draws the chart into `path` (PNG, `size` pixels) and into the same
     /// name with `.svg`.
     pub fn save(&self, path: &Path, size: (u32, u32)) -> Result<()> {
-        png(path, size, |root| self.draw(root, path))?;
-        svg(&path.with_extension("svg"), size, |root| {
-            self.draw(root, path)
-        })
+        save_chart(self, path, size)
     }
+}
 
+impl Chart for Bars {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, path: &Path) -> Result<()>
     where
         DB::ErrorType: 'static,
@@ -252,12 +269,11 @@ impl Lines {
     /// Draws the chart into `path` (PNG, `size` pixels) and into the same
     /// name with `.svg`.
     pub fn save(&self, path: &Path, size: (u32, u32)) -> Result<()> {
-        png(path, size, |root| self.draw(root, path))?;
-        svg(&path.with_extension("svg"), size, |root| {
-            self.draw(root, path)
-        })
+        save_chart(self, path, size)
     }
+}
 
+impl Chart for Lines {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, path: &Path) -> Result<()>
     where
         DB::ErrorType: 'static,
