@@ -934,7 +934,7 @@ impl Occlusion {
     /// Marks the tiles under the inclusive pixel box `(x0, y0, x1, y1)` as
     /// written.
     #[inline]
-    fn touch(&mut self, (x0, y0, x1, y1): (u32, u32, u32, u32)) {
+    fn touch(&mut self, (x0, y0, x1, y1): PixelBox) {
         for ty in y0 / OCCLUSION_TILE..=y1 / OCCLUSION_TILE {
             for tx in x0 / OCCLUSION_TILE..=x1 / OCCLUSION_TILE {
                 self.dirty[(ty * self.tiles_x + tx) as usize] = true;

@@ -112,9 +112,7 @@ impl Store {
                 Box::pin(async move {
                     if sqlite {
                         // A writer waits (rather than fails) for another's
-                        // commit. (WAL is set once below, not here: asking
-                        // for it on a new connection while another writes
-                        // can fail at once, whatever the busy timeout.)
+                        // commit. (WAL is set once, below: the file keeps it.)
                         sqlx::query("PRAGMA busy_timeout = 10000")
                             .execute(&mut *conn)
                             .await?;
