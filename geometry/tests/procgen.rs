@@ -20,7 +20,7 @@ fn foot(b: &homeseek_geometry::Aabb) -> Rect {
 /// Every invariant the generator promises, checked from the finished scene.
 fn check_invariants(scene: &Scene, rooms: usize) {
     scene.validate().unwrap();
-    assert_eq!(scene.rooms.len(), rooms);
+    assert_eq!(scene.rooms.len(), rooms * scene.levels.len());
     let furniture: Vec<_> = scene
         .objects
         .iter()
@@ -126,6 +126,29 @@ fn check_invariants(scene: &Scene, rooms: usize) {
         );
         parent[a] = b;
     }
+    // Stairs join the room they stand in to the room above whose floor
+    // their stairwell is cut from.
+    for st in scene.objects_of(C::Stairs) {
+        let below = st.room.expect("stairs stand in a room") as usize;
+        let above: Vec<usize> = (0..scene.rooms.len())
+            .filter(|&r| {
+                let room = &scene.rooms[r];
+                room.level == st.level + 1
+                    && room.aabb.min.x <= st.aabb.min.x + 1e-3
+                    && room.aabb.max.x >= st.aabb.max.x - 1e-3
+                    && room.aabb.min.z <= st.aabb.min.z + 1e-3
+                    && room.aabb.max.z >= st.aabb.max.z - 1e-3
+            })
+            .collect();
+        assert_eq!(
+            above.len(),
+            1,
+            "stairs {} open into {above:?}",
+            st.instance_id
+        );
+        let (a, b) = (find(&mut parent, below), find(&mut parent, above[0]));
+        parent[a] = b;
+    }
     let roots: BTreeSet<usize> = (0..scene.rooms.len())
         .map(|r| find(&mut parent, r))
         .collect();
@@ -139,29 +162,32 @@ fn check_invariants(scene: &Scene, rooms: usize) {
     // Habitat's default 1.5 m height, stricter than 0.88): one main piece that
     // reaches every room and comes within 1 m of every object. Anything else
     // is a small pocket behind furniture (under 1 m²).
-    let mut grid = WalkGrid::from_scene(scene, 0.1, 0.18, 1.5);
-    let report = grid.report();
-    assert!(
-        report.component_sizes.iter().skip(1).all(|&c| c < 100),
-        "large unreachable floor: {:?}",
-        report.component_sizes
-    );
-    grid.keep_largest_component();
-    for r in &scene.rooms {
+    for level in &scene.levels {
+        let mut grid = WalkGrid::from_scene_level(scene, level.index, 0.1, 0.18, 1.5);
+        let report = grid.report();
         assert!(
-            grid.free_near(&foot(&r.aabb), 0.0),
-            "room {} ({}) has no walkable floor",
-            r.id,
-            r.category
+            report.component_sizes.iter().skip(1).all(|&c| c < 100),
+            "large unreachable floor on level {}: {:?}",
+            level.index,
+            report.component_sizes
         );
-    }
-    for o in &furniture {
-        assert!(
-            grid.free_near(&foot(&o.aabb), 1.0),
-            "no walkable floor within 1 m of {} {}",
-            o.category,
-            o.instance_id
-        );
+        grid.keep_largest_component();
+        for r in scene.rooms.iter().filter(|r| r.level == level.index) {
+            assert!(
+                grid.free_near(&foot(&r.aabb), 0.0),
+                "room {} ({}) has no walkable floor",
+                r.id,
+                r.category
+            );
+        }
+        for o in furniture.iter().filter(|o| o.level == level.index) {
+            assert!(
+                grid.free_near(&foot(&o.aabb), 1.0),
+                "no walkable floor within 1 m of {} {}",
+                o.category,
+                o.instance_id
+            );
+        }
     }
 }
 
@@ -172,6 +198,82 @@ proptest! {
         let params = HomeParams { rooms, clutter, size_scale: size, ..HomeParams::default() };
         let scene = generate_home(&params, seed).unwrap();
         check_invariants(&scene, rooms);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+    #[test]
+    fn homes_of_several_storeys_hold_their_invariants(seed in any::<u64>(), rooms in 3usize..=12, storeys in 2usize..=3, clutter in 0.0f32..=1.0) {
+        // Three storeys take at most 10 rooms each.
+        let rooms = if storeys == 3 { rooms.min(10) } else { rooms };
+        let params = HomeParams { rooms, clutter, storeys, ..HomeParams::default() };
+        let scene = generate_home(&params, seed).unwrap();
+        check_invariants(&scene, rooms);
+        check_storeys(&scene, &params);
+    }
+}
+
+/// What stacking promises: level `k` starts `k` pitches (ceiling height
+/// plus the 0.2 m slab) up and holds its rooms and objects; one flight per
+/// pair of storeys, climbing from one floor to the next in steps an agent
+/// of Habitat's (`agent_max_climb` 0.2 m) can take, with a railing above.
+fn check_storeys(scene: &Scene, params: &HomeParams) {
+    let pitch = params.ceiling_height + 0.2;
+    assert_eq!(scene.levels.len(), params.storeys);
+    for (k, l) in scene.levels.iter().enumerate() {
+        assert!((l.floor_y - k as f32 * pitch).abs() < 1e-4, "{l:?}");
+        assert!((l.ceiling_y - l.floor_y - params.ceiling_height).abs() < 1e-4);
+    }
+    for r in &scene.rooms {
+        assert!((r.aabb.min.y - scene.levels[r.level as usize].floor_y).abs() < 1e-4);
+    }
+    for o in &scene.objects {
+        let l = &scene.levels[o.level as usize];
+        assert!(
+            o.aabb.min.y >= l.floor_y - 0.2 - 1e-4 && o.aabb.max.y <= l.ceiling_y + 0.2 + 1e-4,
+            "{} {} on level {} spans {:?}",
+            o.category,
+            o.instance_id,
+            o.level,
+            o.aabb
+        );
+    }
+    let stairs: Vec<_> = scene.objects_of(C::Stairs).collect();
+    assert_eq!(stairs.len(), params.storeys - 1);
+    for st in &stairs {
+        // The treads: the upward faces inside the flight's footprint, below
+        // the next floor (the lining's tops are at it).
+        let from = scene.levels[st.level as usize].floor_y;
+        let to = scene.levels[st.level as usize + 1].floor_y;
+        let mut heights: Vec<f32> = st
+            .triangles
+            .clone()
+            .filter(|&t| scene.mesh.face_normal(t).is_some_and(|n| n.y > 0.99))
+            .map(|t| scene.mesh.triangle(t)[0].y)
+            .filter(|&y| y < to - 1e-3)
+            .collect();
+        heights.push(from);
+        heights.push(to);
+        heights.sort_by(f32::total_cmp);
+        heights.dedup_by(|a, b| (*a - *b).abs() < 1e-4);
+        assert!(heights.len() > 10, "{heights:?}");
+        for w in heights.windows(2) {
+            assert!(
+                w[1] - w[0] <= 0.2,
+                "a step of {} m in {heights:?}",
+                w[1] - w[0]
+            );
+        }
+        let railings = scene
+            .objects_of(C::Railing)
+            .filter(|r| r.level == st.level + 1 && r.aabb.intersects(&st.aabb.expanded(0.1)))
+            .count();
+        assert_eq!(
+            railings, 1,
+            "stairs {} have {railings} railings",
+            st.instance_id
+        );
     }
 }
 
@@ -206,6 +308,19 @@ fn bad_parameters_are_errors() {
         },
         HomeParams {
             door_height: 3.0,
+            ..HomeParams::default()
+        },
+        HomeParams {
+            storeys: 0,
+            ..HomeParams::default()
+        },
+        HomeParams {
+            storeys: 4,
+            ..HomeParams::default()
+        },
+        HomeParams {
+            storeys: 3,
+            rooms: 11,
             ..HomeParams::default()
         },
     ] {
@@ -427,10 +542,10 @@ fn check_credits(scene: &Scene, library: &dyn FurnitureLibrary) {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
     #[test]
-    fn furnished_homes_hold_every_invariant(seed in any::<u64>(), rooms in 3usize..=12, clutter in 0.0f32..=1.0) {
+    fn furnished_homes_hold_every_invariant(seed in any::<u64>(), rooms in 3usize..=12, clutter in 0.0f32..=1.0, storeys in 1usize..=2) {
         let texture = demo_texture();
         let library = demo_library(&texture);
-        let params = HomeParams { rooms, clutter, ..HomeParams::default() };
+        let params = HomeParams { rooms, clutter, storeys, ..HomeParams::default() };
         let scene = generate_furnished_home(&params, seed, &library).unwrap();
         check_invariants(&scene, rooms);
         check_credits(&scene, &library);

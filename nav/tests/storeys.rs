@@ -386,3 +386,103 @@ proptest! {
         }
     }
 }
+
+/// Generated homes of two and three storeys: Recast walks every flight, so
+/// the storeys are one island reaching every room, and the greedy follower
+/// climbs from the ground floor to the top storey's farthest room.
+#[test]
+fn generated_storeys_are_one_island_joined_by_their_stairs() {
+    use homeseek_geometry::ObjectCategory;
+    use homeseek_geometry::procgen::{HomeParams, generate_home};
+    for (seed, storeys) in [(1u64, 2usize), (2, 2), (3, 3)] {
+        let params = HomeParams {
+            rooms: 5,
+            storeys,
+            ..HomeParams::default()
+        };
+        let scene = generate_home(&params, seed).unwrap();
+        assert_eq!(scene.levels.len(), storeys);
+        assert_eq!(
+            scene.objects_of(ObjectCategory::Stairs).count(),
+            storeys - 1
+        );
+        let nav = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
+        // Every room of every storey has floor on the main island.
+        let on_main = |p: &Point3| {
+            nav.project(p)
+                .unwrap()
+                .filter(|q| (q.point.y - p.y).abs() < 0.05)
+                .is_some_and(|q| nav.polygons()[q.polygon as usize].island == 0)
+        };
+        for r in &scene.rooms {
+            let y = scene.levels[r.level as usize].floor_y;
+            let found = (0..15 * 15).any(|k| {
+                let (i, j) = ((k / 15) as f32 + 0.5, (k % 15) as f32 + 0.5);
+                on_main(&Point3::new(
+                    r.aabb.min.x + (r.aabb.max.x - r.aabb.min.x) * i / 15.0,
+                    y,
+                    r.aabb.min.z + (r.aabb.max.z - r.aabb.min.z) * j / 15.0,
+                ))
+            });
+            assert!(
+                found,
+                "seed {seed}: room {} (level {}) is not on the main island",
+                r.id, r.level
+            );
+        }
+        // From the ground floor's first room to the top storey's room
+        // farthest from it: a path that climbs every flight.
+        let top = (storeys - 1) as u32;
+        let start = scene.rooms.iter().find(|r| r.level == 0).unwrap();
+        let start = nav
+            .snap_point(&Point3::new(
+                start.aabb.center().x,
+                0.0,
+                start.aabb.center().z,
+            ))
+            .unwrap()
+            .unwrap();
+        let goal = scene
+            .rooms
+            .iter()
+            .filter(|r| r.level == top)
+            .filter_map(|r| {
+                let c = r.aabb.center();
+                nav.snap_point(&Point3::new(c.x, scene.levels[top as usize].floor_y, c.z))
+                    .unwrap()
+            })
+            .filter(|p| on_main(p))
+            .max_by(|a, b| {
+                (xz(a) - xz(&start))
+                    .norm()
+                    .total_cmp(&(xz(b) - xz(&start)).norm())
+            })
+            .unwrap();
+        let path = nav
+            .find_path(&start, &goal)
+            .unwrap()
+            .expect("a path upstairs");
+        let climb = goal.y - start.y;
+        assert!(climb > 2.5 * top as f32, "seed {seed}: {climb}");
+        assert!(path.length >= (goal - start).norm() - 1e-3);
+        // The path's corners stay on the walkable surface: the flights'
+        // treads or the floors, never a height in between off the stairs.
+        let stairs: Vec<_> = scene.objects_of(ObjectCategory::Stairs).collect();
+        for p in &path.points {
+            let on_floor = scene.levels.iter().any(|l| (p.y - l.floor_y).abs() < 0.05);
+            let on_stairs = stairs
+                .iter()
+                .any(|s| s.aabb.expanded(0.3).contains_point(p));
+            assert!(on_floor || on_stairs, "seed {seed}: corner {p:?} floats");
+        }
+        let field = nav.geodesic_field(&[goal]).unwrap();
+        let mut f = GreedyGeodesicFollower::default();
+        let walk = common::follow(&nav, &field, &mut f, start, 0.0, 3000);
+        assert!(walk.stopped, "seed {seed}: no STOP, at {:?}", walk.end);
+        assert!(
+            field.distance(&walk.end).unwrap() < f.goal_radius && (walk.end.y - goal.y).abs() < 0.1,
+            "seed {seed}: stopped at {:?} for {goal:?}",
+            walk.end
+        );
+    }
+}

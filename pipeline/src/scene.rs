@@ -43,6 +43,9 @@ pub struct GenArgs {
     /// Room size scale, 0.7-1.6.
     #[arg(long, default_value_t = 1.0)]
     size: f32,
+    /// Storeys, 1-3, each of `--rooms` rooms, joined by flights of stairs.
+    #[arg(long, default_value_t = 1)]
+    storeys: usize,
     /// What to furnish with: the built-in shapes, or real models from Sweet
     /// Home 3D catalogues (`apt-get install sweethome3d-furniture`); each
     /// model's author and licence go in the sidecar's `credits`.
@@ -318,6 +321,7 @@ fn gen_homes(a: GenArgs) -> Result<()> {
             rooms,
             clutter: a.clutter,
             size_scale: a.size,
+            storeys: a.storeys,
             ..HomeParams::default()
         };
         let scene = match &library {

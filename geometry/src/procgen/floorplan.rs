@@ -114,6 +114,17 @@ pub(crate) struct FloorPlan {
     pub(crate) walls: Vec<WallPiece>,
 }
 
+/// The room kinds of an `n`-room storey above the ground floor: bedrooms
+/// and bathrooms first, as upstairs in most homes.
+pub(crate) fn upper_program(n: usize) -> Vec<RoomCategory> {
+    use RoomCategory::*;
+    const ORDER: [RoomCategory; 12] = [
+        Bedroom, Bathroom, Bedroom, Hallway, Office, Bedroom, LivingRoom, Bathroom, Bedroom,
+        Office, Bedroom, Bathroom,
+    ];
+    ORDER[..n].to_vec()
+}
+
 /// The room kinds of an `n`-room home, most important first.
 pub(crate) fn room_program(n: usize) -> Vec<RoomCategory> {
     use RoomCategory::*;
@@ -248,26 +259,11 @@ pub(crate) struct PlanParams {
 /// Lays out rooms, doors and walls, or `None` when no valid layout was found.
 pub(crate) fn plan<R: Rng + ?Sized>(p: &PlanParams, s: &mut Sampler<'_, R>) -> Option<FloorPlan> {
     let program = room_program(p.rooms);
-    let min_shared = p.door_width + p.wall_thickness + 0.3;
     // Search areas, house proportions and orderings; keep the first layout
     // that meets the shape limits and whose door graph is connected. Later
     // tries relax the limits a little.
     for attempt in 0..600 {
-        // Rooms scale with the house but never below a usable size (the
-        // smallest side that furniture and a door approach need).
-        let mut targets: Vec<(RoomCategory, f32)> = program
-            .iter()
-            .map(|&c| {
-                let (lo, hi, side, _) = room_shape(c);
-                let scale = p.size_scale * p.size_scale;
-                (
-                    c,
-                    (s.range(lo, hi) * scale)
-                        .max(side * side * 1.3)
-                        .max(min_area(c)),
-                )
-            })
-            .collect();
+        let mut targets = room_targets(&program, p, s);
         let total: f32 = targets.iter().map(|t| t.1).sum();
         let aspect = s.range(1.0, 1.6);
         let w = libm::sqrtf(total * aspect);
@@ -279,27 +275,88 @@ pub(crate) fn plan<R: Rng + ?Sized>(p: &PlanParams, s: &mut Sampler<'_, R>) -> O
             z1: d * 0.5,
         };
         s.shuffle(&mut targets);
-        let mut rooms = Vec::with_capacity(targets.len());
-        partition(house, &targets, &mut rooms);
         let slack = if attempt < 300 { 1.0 } else { 0.85 };
-        if rooms.iter().any(|(c, r)| shape_penalty(*c, r, slack) > 0.0) {
-            continue;
+        if let Some(plan) = layout(house, &targets, slack, p, s) {
+            return Some(plan);
         }
-        let adj: Vec<Adjacency> = adjacencies(&rooms)
-            .into_iter()
-            .filter(|a| a.hi - a.lo >= min_shared)
-            .collect();
-        let Some(doors) = choose_doors(&rooms, &adj, p, s) else {
-            continue;
-        };
-        let walls = wall_pieces(&rooms, &doors);
-        return Some(FloorPlan {
-            rooms,
-            doors,
-            walls,
-        });
     }
     None
+}
+
+/// Lays out `program`'s rooms inside a given house rectangle (an upper
+/// storey over the one below), or `None` when no valid layout was found.
+/// Target areas are drawn as [`plan`] draws them and scaled to fill `house`.
+pub(crate) fn plan_within<R: Rng + ?Sized>(
+    p: &PlanParams,
+    program: &[RoomCategory],
+    house: Rect,
+    s: &mut Sampler<'_, R>,
+) -> Option<FloorPlan> {
+    for attempt in 0..600 {
+        let mut targets = room_targets(program, p, s);
+        let total: f32 = targets.iter().map(|t| t.1).sum();
+        let k = house.area() / total;
+        for t in &mut targets {
+            t.1 *= k;
+        }
+        s.shuffle(&mut targets);
+        let slack = if attempt < 300 { 1.0 } else { 0.85 };
+        if let Some(plan) = layout(house, &targets, slack, p, s) {
+            return Some(plan);
+        }
+    }
+    None
+}
+
+/// A target area per room: drawn from its kind's range, scaled with the
+/// house, never below a usable size (the smallest side that furniture and
+/// a door approach need).
+fn room_targets<R: Rng + ?Sized>(
+    program: &[RoomCategory],
+    p: &PlanParams,
+    s: &mut Sampler<'_, R>,
+) -> Vec<(RoomCategory, f32)> {
+    program
+        .iter()
+        .map(|&c| {
+            let (lo, hi, side, _) = room_shape(c);
+            let scale = p.size_scale * p.size_scale;
+            (
+                c,
+                (s.range(lo, hi) * scale)
+                    .max(side * side * 1.3)
+                    .max(min_area(c)),
+            )
+        })
+        .collect()
+}
+
+/// Partitions `house` by the (ordered) targets; the plan, when every room
+/// meets its shape limits and doors can join them all.
+fn layout<R: Rng + ?Sized>(
+    house: Rect,
+    targets: &[(RoomCategory, f32)],
+    slack: f32,
+    p: &PlanParams,
+    s: &mut Sampler<'_, R>,
+) -> Option<FloorPlan> {
+    let min_shared = p.door_width + p.wall_thickness + 0.3;
+    let mut rooms = Vec::with_capacity(targets.len());
+    partition(house, targets, &mut rooms);
+    if rooms.iter().any(|(c, r)| shape_penalty(*c, r, slack) > 0.0) {
+        return None;
+    }
+    let adj: Vec<Adjacency> = adjacencies(&rooms)
+        .into_iter()
+        .filter(|a| a.hi - a.lo >= min_shared)
+        .collect();
+    let doors = choose_doors(&rooms, &adj, p, s)?;
+    let walls = wall_pieces(&rooms, &doors);
+    Some(FloorPlan {
+        rooms,
+        doors,
+        walls,
+    })
 }
 
 /// A random spanning tree over the adjacency graph (bathrooms kept as leaves

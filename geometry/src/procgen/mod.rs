@@ -20,8 +20,15 @@
 //! 4. **Small pickable objects** (mugs, cans, books, ...) on receptacles, for
 //!    Pick-and-Place.
 //!
-//! Homes have a single level; the scene model supports several, but stairs are
-//! not generated yet.
+//! Homes have one storey unless [`HomeParams::storeys`] asks for two or
+//! three. Then every storey has `rooms` rooms tiling the same footprint (the
+//! ground floor's program, then bedrooms and bathrooms first above it),
+//! 0.2 m of slab between a ceiling and the floor above, and a straight
+//! flight of stairs from each storey to the next: against an outside wall,
+//! 1 m wide, treads of 0.22 m, rises under 0.19 m (Habitat's agent climbs
+//! 0.2 m), a clear approach and landing, a railing round the stairwell. The
+//! storeys' rooms and objects carry their level; Recast makes them one
+//! island. Every invariant above holds on each storey.
 //!
 //! [`generate_furnished_home`] builds the same kind of home with real models
 //! from a [`library::FurnitureLibrary`] in place of the primitive shapes
@@ -35,6 +42,7 @@ mod placement;
 mod rooms;
 mod sampler;
 mod shapes;
+mod storeys;
 pub mod walkable;
 
 use crate::instance::InstanceId;
@@ -75,6 +83,10 @@ pub struct HomeParams {
     pub door_width: f32,
     /// Door opening height in metres.
     pub door_height: f32,
+    /// Storeys, 1 to 3 (3 with at most 10 rooms each), each of `rooms`
+    /// rooms over the same footprint and joined by straight flights of
+    /// stairs (see [the module docs](self)).
+    pub storeys: usize,
 }
 
 impl Default for HomeParams {
@@ -87,6 +99,7 @@ impl Default for HomeParams {
             wall_thickness: 0.1,
             door_width: 1.0,
             door_height: 2.1,
+            storeys: 1,
         }
     }
 }
@@ -124,6 +137,16 @@ impl HomeParams {
             return bad(format!(
                 "door_width must be 0.8 to 1.6 m, got {}",
                 self.door_width
+            ));
+        }
+        if !(1..=3).contains(&self.storeys) {
+            return bad(format!("storeys must be 1 to 3, got {}", self.storeys));
+        }
+        if self.storeys == 3 && self.rooms > 10 {
+            // Beyond 30 rooms the flights crowd too many bedrooms to furnish.
+            return bad(format!(
+                "a home of 3 storeys has at most 10 rooms a storey, got {}",
+                self.rooms
             ));
         }
         if !within(self.door_height, 1.9, self.ceiling_height - 0.1) {
@@ -217,6 +240,9 @@ fn build<R: Rng + ?Sized>(
 ) -> Result<Scene, GeometryError> {
     params.validate()?;
     let mut s = Sampler::new(rng);
+    if params.storeys > 1 {
+        return storeys::build(params, &mut s, library);
+    }
     let plan_params = PlanParams {
         rooms: params.rooms,
         size_scale: params.size_scale,
@@ -343,6 +369,14 @@ struct Builder<'p> {
     used: Vec<(usize, u32)>,
     /// A library model that could not be loaded: generation stops with it.
     failure: Option<GeometryError>,
+    /// Thickness of the floor slabs under `y = 0`.
+    slab: f32,
+    /// Openings in a room's floor (a stairwell from below), by room index.
+    floor_holes: Vec<(usize, Rect)>,
+    /// Openings in a room's ceiling (the stairwell above its stairs).
+    ceiling_holes: Vec<(usize, Rect)>,
+    /// Floor no furniture may stand on (stairs, their approach and landing).
+    keep_clear: Vec<(usize, Rect)>,
 }
 
 struct Snapshot {
@@ -393,6 +427,10 @@ impl<'p> Builder<'p> {
             library,
             used: Vec::new(),
             failure: None,
+            slab: 0.05,
+            floor_holes: Vec::new(),
+            ceiling_holes: Vec::new(),
+            keep_clear: Vec::new(),
         }
     }
 
@@ -474,17 +512,43 @@ impl<'p> Builder<'p> {
                 RoomCategory::Bedroom => rgb(165, 140, 125),
                 _ => rgb(176, 130, 88),
             };
-            self.slab(
-                [r.x0, -0.05, r.z0],
-                [r.x1, 0.0, r.z1],
-                floor,
+            let holes = |list: &[(usize, Rect)]| -> Vec<Rect> {
+                list.iter()
+                    .filter(|(room, _)| *room == i)
+                    .map(|(_, h)| *h)
+                    .collect()
+            };
+            let mut p = Parts::new();
+            for piece in storeys::cut(r, &holes(&self.floor_holes)) {
+                p.cuboid(
+                    [piece.x0, -self.slab, piece.z0],
+                    [piece.x1, 0.0, piece.z1],
+                    floor,
+                );
+            }
+            let aabb = Aabb::new(
+                Point3::new(r.x0, -self.slab, r.z0),
+                Point3::new(r.x1, 0.0, r.z1),
+            );
+            self.add_object(
+                p.mesh,
                 ObjectCategory::Floor,
+                Obb::from_aabb(&aabb),
                 Some(i as u32),
+                Support::Unknown,
+                false,
+                Vec::new(),
             );
             // The ceiling is a single surface facing down, as in scanned
             // homes: a slab's top would be a walkable roof to Recast.
             let mut p = Parts::new();
-            p.ceiling([r.x0, h, r.z0], [r.x1, h, r.z1], rgb(250, 250, 248));
+            for piece in storeys::cut(r, &holes(&self.ceiling_holes)) {
+                p.ceiling(
+                    [piece.x0, h, piece.z0],
+                    [piece.x1, h, piece.z1],
+                    rgb(250, 250, 248),
+                );
+            }
             let aabb = Aabb::new(Point3::new(r.x0, h, r.z0), Point3::new(r.x1, h, r.z1));
             let obb = Obb::from_aabb(&aabb);
             self.add_object(
@@ -595,24 +659,13 @@ impl<'p> Builder<'p> {
                 .doors
                 .iter()
                 .filter(|d| d.rooms.contains(&i))
-                .map(|d| {
-                    let (lo, hi) = (d.lo() - 0.1, d.hi() + 0.1);
-                    let (a, b) = (d.at - t * 0.5 - 0.9, d.at + t * 0.5 + 0.9);
-                    match d.axis {
-                        Axis::X => Rect {
-                            x0: a,
-                            z0: lo,
-                            x1: b,
-                            z1: hi,
-                        },
-                        Axis::Z => Rect {
-                            x0: lo,
-                            z0: a,
-                            x1: hi,
-                            z1: b,
-                        },
-                    }
-                })
+                .map(|d| door_zone(d, t))
+                .chain(
+                    self.keep_clear
+                        .iter()
+                        .filter(|(room, _)| *room == i)
+                        .map(|(_, r)| *r),
+                )
                 .collect();
             let ctx = RoomCtx {
                 index: i,
@@ -670,6 +723,26 @@ impl<'p> Builder<'p> {
             rooms: self.rooms,
             objects: self.objects,
         }
+    }
+}
+
+/// The floor in front of a door on both sides that furniture keeps clear.
+fn door_zone(d: &floorplan::Door, t: f32) -> Rect {
+    let (lo, hi) = (d.lo() - 0.1, d.hi() + 0.1);
+    let (a, b) = (d.at - t * 0.5 - 0.9, d.at + t * 0.5 + 0.9);
+    match d.axis {
+        Axis::X => Rect {
+            x0: a,
+            z0: lo,
+            x1: b,
+            z1: hi,
+        },
+        Axis::Z => Rect {
+            x0: lo,
+            z0: a,
+            x1: hi,
+            z1: b,
+        },
     }
 }
 

@@ -57,13 +57,41 @@ impl WalkGrid {
         }
     }
 
-    /// Builds the grid of a finished scene's level 0 from its triangles:
-    /// floors are the footprints of `floor` objects; every other triangle
-    /// (ceilings aside) whose height range reaches into `(0.02, agent_height)`
-    /// blocks its footprint. Working from triangles rather than object boxes
-    /// keeps door openings open (a door frame's box spans its opening).
+    /// Builds the grid of a finished scene's level 0 from its triangles
+    /// ([`WalkGrid::from_scene_level`] with level 0).
     pub fn from_scene(scene: &Scene, cell: f32, clearance: f32, agent_height: f32) -> Self {
+        Self::from_scene_level(scene, 0, cell, clearance, agent_height)
+    }
+
+    /// Builds the grid of one level of a finished scene from its
+    /// triangles: floor is under the upward faces of the level's `floor`
+    /// objects (a stairwell cut out of a floor stays open); every other
+    /// triangle (ceilings aside) whose height range reaches into
+    /// `(floor + 0.02, floor + agent_height)` blocks its footprint. Working
+    /// from triangles rather than object boxes keeps door openings open (a
+    /// door frame's box spans its opening).
+    ///
+    /// ```
+    /// use homeseek_geometry::procgen::{generate_home, walkable::WalkGrid, HomeParams};
+    /// let home = generate_home(&HomeParams { storeys: 2, ..HomeParams::default() }, 4).unwrap();
+    /// for level in 0..2 {
+    ///     let grid = WalkGrid::from_scene_level(&home, level, 0.1, 0.18, 1.5);
+    ///     assert!(grid.report().free_cells > 1000);
+    /// }
+    /// ```
+    pub fn from_scene_level(
+        scene: &Scene,
+        level: u32,
+        cell: f32,
+        clearance: f32,
+        agent_height: f32,
+    ) -> Self {
         let b = scene.mesh.aabb();
+        let floor_y = scene
+            .levels
+            .iter()
+            .find(|l| l.index == level)
+            .map_or(0.0, |l| l.floor_y);
         let mut g = WalkGrid::new(
             Rect {
                 x0: b.min.x,
@@ -74,14 +102,23 @@ impl WalkGrid {
             cell,
             clearance,
         );
-        for o in scene.objects_of(ObjectCategory::Floor) {
-            g.add_floor(&Rect {
-                x0: o.aabb.min.x,
-                z0: o.aabb.min.z,
-                x1: o.aabb.max.x,
-                z1: o.aabb.max.z,
-            });
+        for o in scene
+            .objects_of(ObjectCategory::Floor)
+            .filter(|o| o.level == level)
+        {
+            for t in o.triangles.clone() {
+                if scene.mesh.face_normal(t).is_some_and(|n| n.y > 0.99) {
+                    let tb = crate::aabb::Aabb::from_points(scene.mesh.triangle(t).iter());
+                    g.add_floor(&Rect {
+                        x0: tb.min.x,
+                        z0: tb.min.z,
+                        x1: tb.max.x,
+                        z1: tb.max.z,
+                    });
+                }
+            }
         }
+        let (lo, hi) = (floor_y + 0.02, floor_y + agent_height);
         for (t, &id) in scene.mesh.triangle_instances.iter().enumerate() {
             if matches!(
                 scene.category_of(id),
@@ -90,7 +127,7 @@ impl WalkGrid {
                 continue;
             }
             let tb = crate::aabb::Aabb::from_points(scene.mesh.triangle(t).iter());
-            if tb.min.y < agent_height && tb.max.y > 0.02 {
+            if tb.min.y < hi && tb.max.y > lo {
                 g.stamp(
                     &Rect {
                         x0: tb.min.x,
