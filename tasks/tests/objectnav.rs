@@ -79,6 +79,59 @@ fn generated_episodes_follow_the_rules_and_shortest_paths_succeed() {
     assert!(mean >= 0.95, "mean SPL {mean}");
 }
 
+/// A two-storey home: episodes start on both storeys, some goals are only
+/// on the other one, and the shortest-path demonstrator climbs (or comes
+/// down) the stairs to succeed on every episode.
+#[test]
+fn episodes_cross_storeys_and_shortest_paths_climb_the_stairs() {
+    let scene = generate_home(
+        &HomeParams {
+            rooms: 5,
+            storeys: 2,
+            ..HomeParams::default()
+        },
+        4,
+    )
+    .unwrap();
+    let upper = scene.levels[1].floor_y;
+    let ctx = SceneContext::new(scene, &blind()).unwrap();
+    let mut rng = Pcg64Mcg::new(7);
+    let mut dataset = objectnav_dataset(
+        &ctx.scene,
+        &ctx.nav,
+        "homeseek/two_storeys.glb",
+        40,
+        &ObjectNavGenParams::default(),
+        &mut rng,
+    )
+    .unwrap();
+    dataset.resolve_goals().unwrap();
+    let mut env = ObjectNavEnv::new(&ctx, blind()).unwrap();
+    let storey = |y: f32| usize::from(y > upper - 0.5);
+    let (mut starts, mut crossings) = ([0; 2], 0);
+    for e in &dataset.episodes {
+        let (start, _) = e.start().unwrap();
+        starts[storey(start.y)] += 1;
+        let goals: Vec<usize> = e
+            .goals
+            .iter()
+            .flat_map(|g| g.view_points.iter())
+            .map(|v| storey(v.agent_state.position[1]))
+            .collect();
+        let demo = shortest_path_demo(&mut env, e).unwrap();
+        assert_eq!(demo.metrics.success, 1.0, "episode {}", e.episode_id);
+        if goals.iter().all(|&g| g != storey(start.y)) {
+            crossings += 1;
+            // The agent ended on the other storey: it took the stairs.
+            let end = demo.episode.reference_replay.as_ref().unwrap().last().unwrap();
+            let y = end.agent_state.as_ref().unwrap().position[1];
+            assert_ne!(storey(y), storey(start.y), "episode {}", e.episode_id);
+        }
+    }
+    assert!(starts[0] > 5 && starts[1] > 5, "starts per storey {starts:?}");
+    assert!(crossings > 0, "no episode needs the stairs");
+}
+
 #[test]
 fn env_observations_lifecycle_and_bad_actions() {
     let ctx = context(1, 6);
