@@ -494,19 +494,8 @@ pub(crate) fn episode_scene(
         }
         .into());
     }
-    let scene = load_scene(&file, None, &LoadLimits::default())
-        .with_context(|| format!("loading {}", file.display()))?;
-    if scene.levels.len() > 1 {
-        // The top-down map is one floor height's (Habitat's is too): say so
-        // rather than report a ground-floor coverage as the home's.
-        eprintln!(
-            "warning: {} has {} storeys; sight coverage, occupancy and the \
-             explorers' maps cover its ground floor (level 0) only",
-            file.display(),
-            scene.levels.len()
-        );
-    }
-    Ok(scene)
+    load_scene(&file, None, &LoadLimits::default())
+        .with_context(|| format!("loading {}", file.display()))
 }
 
 fn pickplace_demos(a: &DemoArgs, root: &Path, out_root: &Path) -> Result<()> {

@@ -57,52 +57,117 @@ impl Measure for OccupancyCoverage {
     }
 }
 
-/// A top-down grid of the navmesh at one floor height: which cells are
-/// navigable (Habitat's `get_topdown_view`), for sight coverage and maps.
+/// A top-down grid of the navmesh: which cells are navigable (Habitat's
+/// `get_topdown_view`), for sight coverage and maps. A home of several
+/// storeys has one layer of cells per storey: layer `l` holds the surfaces
+/// from half a metre under its floor to half a metre under the next
+/// storey's, so a flight of stairs is in the lower layer up to near its top
+/// and in the upper layer from there; [`TopDownMap::neighbour`] steps
+/// between layers where the surfaces meet.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TopDownMap {
     /// Cell side (metres).
     pub cell: f32,
     /// World x, z of the corner of cell (0, 0).
     pub origin: [f32; 2],
-    /// Columns (along x) and rows (along z).
+    /// Columns (along x) and rows (along z) of one layer.
     pub size: [usize; 2],
-    /// Row-major navigability.
+    /// Navigability, layer after layer, each row-major.
     pub navigable: Vec<bool>,
-    /// How many cells are navigable.
+    /// How many cells are navigable (all layers).
     pub navigable_cells: usize,
+    /// Each layer's floor height.
+    pub floors: Vec<f32>,
+    /// The surface height of each navigable cell (NaN elsewhere); empty
+    /// for a map of one layer, whose cells are all at its floor.
+    pub heights: Vec<f32>,
 }
+
+/// How far apart (metres) two neighbouring cells' surfaces may be for a
+/// walk or a view to pass from one to the other across layers.
+const LAYER_JOIN: f32 = 0.5;
 
 impl TopDownMap {
     /// Samples `nav` at cell centres at height `floor_y` (within 0.5 m, as
-    /// Habitat's map) with cells of `cell` metres.
+    /// Habitat's map) with cells of `cell` metres: one layer.
     pub fn new(nav: &NavMesh, floor_y: f32, cell: f32) -> Result<Self, TaskError> {
+        Self::storeys(nav, &[floor_y], cell)
+    }
+
+    /// One layer per floor height in `floors` (ascending; the storeys'
+    /// floors): layer `l` holds what lies from 0.5 m under `floors[l]` to
+    /// 0.5 m under `floors[l + 1]`. With one floor this is
+    /// [`TopDownMap::new`].
+    pub fn storeys(nav: &NavMesh, floors: &[f32], cell: f32) -> Result<Self, TaskError> {
         if !(cell.is_finite() && cell >= 0.01) {
             return Err(TaskError::Config(format!(
                 "map cell must be >= 0.01 m, got {cell}"
+            )));
+        }
+        if floors.is_empty()
+            || floors.iter().any(|f| !f.is_finite())
+            || floors.windows(2).any(|w| w[1] - w[0] < 2.0 * LAYER_JOIN)
+        {
+            return Err(TaskError::Config(format!(
+                "a top-down map needs finite floor heights at least 1 m apart, \
+                 ascending; got {floors:?}"
             )));
         }
         let b = nav.bounds();
         let origin = [b.min.x - cell, b.min.z - cell];
         let cols = (((b.max.x - b.min.x) / cell).ceil() as usize + 2).max(1);
         let rows = (((b.max.z - b.min.z) / cell).ceil() as usize + 2).max(1);
-        if cols * rows > 16_000_000 {
+        if cols * rows * floors.len() > 16_000_000 {
             return Err(TaskError::Config(format!(
-                "a {cols}x{rows} top-down map is too large; use larger cells"
+                "a {cols}x{rows} top-down map of {} layers is too large; use larger cells",
+                floors.len()
             )));
         }
-        let mut navigable = vec![false; cols * rows];
+        let layered = floors.len() > 1;
+        let mut navigable = vec![false; cols * rows * floors.len()];
+        let mut heights = if layered {
+            vec![f32::NAN; navigable.len()]
+        } else {
+            Vec::new()
+        };
         let mut count = 0;
-        for r in 0..rows {
-            for c in 0..cols {
-                let p = Point3::new(
-                    origin[0] + (c as f32 + 0.5) * cell,
-                    floor_y,
-                    origin[1] + (r as f32 + 0.5) * cell,
-                );
-                if nav.is_navigable(&p, 0.5)? {
-                    navigable[r * cols + c] = true;
-                    count += 1;
+        for (l, &floor_y) in floors.iter().enumerate() {
+            // The heights a layer's surfaces may have, and where to look
+            // for them: from its floor up in 0.4 m steps (each look finds a
+            // surface within 0.5 m of it).
+            let top = floors.get(l + 1).map_or(f32::INFINITY, |f| f - LAYER_JOIN);
+            let band = floor_y - LAYER_JOIN..top;
+            for r in 0..rows {
+                for c in 0..cols {
+                    let (x, z) = (
+                        origin[0] + (c as f32 + 0.5) * cell,
+                        origin[1] + (r as f32 + 0.5) * cell,
+                    );
+                    let k = (l * rows + r) * cols + c;
+                    if !layered {
+                        if nav.is_navigable(&Point3::new(x, floor_y, z), 0.5)? {
+                            navigable[k] = true;
+                            count += 1;
+                        }
+                        continue;
+                    }
+                    // The top layer looks at its floor only, as a one-layer map.
+                    let last = if top.is_finite() { top } else { floor_y };
+                    let mut y = floor_y;
+                    while y <= last {
+                        let p = Point3::new(x, y, z);
+                        if let Some(q) = nav.project(&p)?
+                            && (q.point.y - y).abs() <= 0.5
+                            && band.contains(&q.point.y)
+                            && (q.point.x - x).hypot(q.point.z - z) <= 0.01
+                        {
+                            navigable[k] = true;
+                            heights[k] = q.point.y;
+                            count += 1;
+                            break;
+                        }
+                        y += 0.4;
+                    }
                 }
             }
         }
@@ -112,10 +177,12 @@ impl TopDownMap {
             size: [cols, rows],
             navigable,
             navigable_cells: count,
+            floors: floors.to_vec(),
+            heights,
         })
     }
 
-    /// The cell holding world (x, z), if inside the map.
+    /// The cell holding world (x, z) in the first layer, if inside the map.
     pub fn cell_of(&self, x: f32, z: f32) -> Option<(usize, usize)> {
         let c = libm::floorf((x - self.origin[0]) / self.cell);
         let r = libm::floorf((z - self.origin[1]) / self.cell);
@@ -123,9 +190,125 @@ impl TopDownMap {
             .then_some((c as usize, r as usize))
     }
 
-    /// Whether the cell at (column, row) is navigable.
+    /// Whether the cell at (column, row) of the first layer is navigable.
     pub fn is_navigable(&self, c: usize, r: usize) -> bool {
         self.navigable[r * self.size[0] + c]
+    }
+
+    /// Cells in one layer.
+    fn layer_cells(&self) -> usize {
+        self.size[0] * self.size[1]
+    }
+
+    /// The layer whose heights hold `y` (the storey a point at that height
+    /// is on), from the floors alone.
+    pub fn layer_at_height(&self, y: f32) -> usize {
+        self.floors
+            .iter()
+            .rposition(|&f| y >= f - LAYER_JOIN)
+            .unwrap_or(0)
+    }
+
+    /// The index of cell (column, row) of `layer`.
+    pub fn index(&self, layer: usize, c: usize, r: usize) -> usize {
+        (layer * self.size[1] + r) * self.size[0] + c
+    }
+
+    /// Whether surfaces at heights `a` and `b` in neighbouring cells meet
+    /// (a walk or a view passes between them across layers).
+    pub fn surfaces_meet(a: f32, b: f32) -> bool {
+        (a - b).abs() <= LAYER_JOIN
+    }
+
+    /// The layer, column and row of cell index `k`.
+    pub fn layer_column_row(&self, k: usize) -> (usize, usize, usize) {
+        let (l, i) = (k / self.layer_cells(), k % self.layer_cells());
+        (l, i % self.size[0], i / self.size[0])
+    }
+
+    /// World (x, z) of cell `k`'s centre.
+    pub fn centre_xz(&self, k: usize) -> (f32, f32) {
+        let (_, c, r) = self.layer_column_row(k);
+        (
+            self.origin[0] + (c as f32 + 0.5) * self.cell,
+            self.origin[1] + (r as f32 + 0.5) * self.cell,
+        )
+    }
+
+    /// The surface height of cell `k`: its sampled height on a layered
+    /// map, else `fallback` (a one-layer map's cells are at its floor).
+    pub fn height(&self, k: usize, fallback: f32) -> f32 {
+        match self.heights.get(k) {
+            Some(h) if h.is_finite() => *h,
+            _ => fallback,
+        }
+    }
+
+    /// The cell under `p`: on a layered map the navigable cell at its
+    /// (x, z) whose surface is nearest its height (within 0.5 m), else the
+    /// cell of the layer whose heights hold it.
+    pub fn cell_at(&self, p: &Point3) -> Option<usize> {
+        let (c, r) = self.cell_of(p.x, p.z)?;
+        let i = r * self.size[0] + c;
+        if self.floors.len() < 2 {
+            return Some(i);
+        }
+        let n = self.layer_cells();
+        let nearest = (0..self.floors.len())
+            .map(|l| l * n + i)
+            .filter(|&k| self.navigable[k] && (self.heights[k] - p.y).abs() <= LAYER_JOIN)
+            .min_by(|&a, &b| {
+                (self.heights[a] - p.y)
+                    .abs()
+                    .total_cmp(&(self.heights[b] - p.y).abs())
+            });
+        Some(nearest.unwrap_or_else(|| self.layer_at_height(p.y) * n + i))
+    }
+
+    /// The cell `dc` columns and `dr` rows from cell `k`: in `k`'s layer,
+    /// unless the surface there does not meet `k`'s and the layer above or
+    /// below has one that does (a flight of stairs crossing from one layer
+    /// to the next). `None` off the map. Whether it can be walked or seen
+    /// into from `k` is [`TopDownMap::passable`].
+    pub fn neighbour(&self, k: usize, dc: i64, dr: i64) -> Option<usize> {
+        let (_, c, r) = self.layer_column_row(k);
+        let (nc, nr) = (c as i64 + dc, r as i64 + dr);
+        if nc < 0 || nr < 0 || nc >= self.size[0] as i64 || nr >= self.size[1] as i64 {
+            return None;
+        }
+        Some(self.across(k, nc as usize, nr as usize))
+    }
+
+    /// The cell at world (x, z) seen from cell `k`, as
+    /// [`TopDownMap::neighbour`] chooses it.
+    pub fn step_to(&self, k: usize, x: f32, z: f32) -> Option<usize> {
+        let (c, r) = self.cell_of(x, z)?;
+        Some(self.across(k, c, r))
+    }
+
+    /// Cell (column, row) reached from `k`, as [`TopDownMap::neighbour`].
+    pub fn across(&self, k: usize, c: usize, r: usize) -> usize {
+        let (l, _, _) = self.layer_column_row(k);
+        let same = self.index(l, c, r);
+        if self.floors.len() < 2 || !self.navigable[k] || self.passable(k, same) {
+            return same;
+        }
+        [l.wrapping_sub(1), l + 1]
+            .into_iter()
+            .filter(|&m| m < self.floors.len())
+            .map(|m| self.index(m, c, r))
+            .find(|&j| self.passable(k, j))
+            .unwrap_or(same)
+    }
+
+    /// Whether a walk or a view passes from cell `from` into its neighbour
+    /// `to`: `to` is navigable and, on a map of several storeys, its
+    /// surface meets `from`'s (not the side of a flight of stairs).
+    pub fn passable(&self, from: usize, to: usize) -> bool {
+        self.navigable[to]
+            && (self.floors.len() < 2
+                || !self.navigable[from]
+                || Self::surfaces_meet(self.heights[from], self.heights[to]))
     }
 }
 
@@ -157,7 +340,7 @@ impl<'a> SightCoverage<'a> {
         }
     }
 
-    /// The cells seen (row-major, as the map).
+    /// The cells seen (indexed as the map's).
     pub fn seen(&self) -> &[bool] {
         &self.seen
     }
@@ -172,18 +355,23 @@ impl<'a> SightCoverage<'a> {
         let map = self.map;
         let steps = (self.range / (map.cell * 0.5)).ceil() as usize;
         let rays = ((self.fov * self.range / (map.cell * 0.5)).ceil() as usize).max(2);
-        for i in 0..=rays {
+        // A ray follows the surface from the cell the agent stands in, so
+        // on a stairway it climbs from one layer into the next.
+        let here = map.cell_at(p);
+        for (i, here) in (0..=rays).filter_map(|i| Some((i, here?))) {
             let a = yaw - self.fov * 0.5 + self.fov * i as f32 / rays as f32;
             let (dx, dz) = (-libm::sinf(a), -libm::cosf(a));
+            let mut k = here;
             for s in 0..=steps {
                 let t = s as f32 * map.cell * 0.5;
-                let Some((c, r)) = map.cell_of(p.x + dx * t, p.z + dz * t) else {
+                let Some(next) = map.step_to(k, p.x + dx * t, p.z + dz * t) else {
                     break;
                 };
-                if !map.is_navigable(c, r) {
+                let from = k;
+                k = next;
+                if !map.passable(from, k) {
                     break;
                 }
-                let k = r * map.size[0] + c;
                 if !self.seen[k] {
                     self.seen[k] = true;
                     self.count += 1;

@@ -292,7 +292,8 @@ pub struct SceneContext {
     pub scene: Scene,
     /// Its navmesh.
     pub nav: NavMesh,
-    /// The navigable top-down map at the ground floor (sight coverage).
+    /// The navigable top-down map, a layer per storey (sight coverage, the
+    /// explorers' maps).
     pub map: TopDownMap,
     /// Room boxes (peeks, goal-room time).
     pub rooms: Vec<Aabb>,
@@ -311,8 +312,20 @@ impl SceneContext {
         nav: NavMesh,
         config: &TaskConfig,
     ) -> Result<Self, TaskError> {
-        let floor = scene.levels.first().map_or(0.0, |l| l.floor_y);
-        let map = TopDownMap::new(&nav, floor, config.map_cell)?;
+        // One map layer per storey; levels closer than a metre (a scan's
+        // split landings) share the lower one's layer.
+        let mut floors: Vec<f32> = scene
+            .levels
+            .iter()
+            .map(|l| l.floor_y)
+            .filter(|y| y.is_finite())
+            .collect();
+        floors.sort_by(f32::total_cmp);
+        floors.dedup_by(|above, below| *above - *below < 1.0);
+        if floors.is_empty() {
+            floors.push(0.0);
+        }
+        let map = TopDownMap::storeys(&nav, &floors, config.map_cell)?;
         let rooms = scene.rooms.iter().map(|r| r.aabb).collect();
         Ok(SceneContext {
             scene,

@@ -216,3 +216,99 @@ fn the_imitable_explorer_is_calibrated_to_the_papers_people() {
     assert!((spl - 0.40).abs() <= 0.1, "SPL {spl:.3}");
     assert!(panoramic <= 0.75, "panoramic turns in {panoramic:.3}");
 }
+
+/// Homes of two storeys: the imitable explorer climbs or descends the
+/// stairs to goals that are only on the other storey, knowing only what it
+/// has seen (its map has a layer per storey, and flipping every cell it
+/// never saw, on either storey, changes nothing it does), and what it saw
+/// of the other storey is in that storey's layer.
+#[test]
+fn the_imitable_explorer_searches_across_storeys() {
+    let mut cfg = TaskConfig::objectnav();
+    cfg.sensor.rgb = false;
+    cfg.sensor.depth = false;
+    let imitable = ImitableExplorer::default();
+    let (mut crossing, mut climbed, mut upper_seen) = (0, 0, 0);
+    for seed in [31u64, 32, 33, 34] {
+        let scene = generate_home(
+            &HomeParams {
+                rooms: 5,
+                storeys: 2,
+                ..HomeParams::default()
+            },
+            seed,
+        )
+        .unwrap();
+        let upper = scene.levels[1].floor_y;
+        let ctx = SceneContext::new(scene.clone(), &cfg).unwrap();
+        assert_eq!(ctx.map.floors.len(), 2);
+        let layer = ctx.map.size[0] * ctx.map.size[1];
+        let mut rng = Pcg64Mcg::new(seed as u128);
+        let mut d = objectnav_dataset(
+            &ctx.scene,
+            &ctx.nav,
+            "homeseek/h.glb",
+            30,
+            &ObjectNavGenParams::default(),
+            &mut rng,
+        )
+        .unwrap();
+        d.resolve_goals().unwrap();
+        let mut env = ObjectNavEnv::new(&ctx, cfg.clone()).unwrap();
+        let mut flipped = SceneContext::new(scene.clone(), &cfg).unwrap();
+        let storey = |y: f32| usize::from(y > upper - 0.5);
+        for e in &d.episodes {
+            let (start, _) = e.start().unwrap();
+            let other = e
+                .goals
+                .iter()
+                .flat_map(|g| g.view_points.iter())
+                .all(|v| storey(v.agent_state.position[1]) != storey(start.y));
+            if !other {
+                continue;
+            }
+            crossing += 1;
+            let first = imitable.run(&mut env, e).unwrap();
+            let m = &first.demonstration.metrics;
+            if m.success == 1.0 {
+                climbed += 1;
+                let end = first
+                    .demonstration
+                    .episode
+                    .reference_replay
+                    .as_ref()
+                    .unwrap();
+                let y = end.last().unwrap().agent_state.as_ref().unwrap().position[1];
+                assert_ne!(storey(y), storey(start.y));
+                upper_seen +=
+                    usize::from((layer..2 * layer).any(|k| first.known[k] == Known::Floor));
+            }
+            let unseen: Vec<usize> = (0..first.known.len())
+                .filter(|&k| first.known[k] == Known::Unknown)
+                .collect();
+            for &k in &unseen {
+                flipped.map.navigable[k] = !flipped.map.navigable[k];
+            }
+            let again = imitable
+                .run(&mut ObjectNavEnv::new(&flipped, cfg.clone()).unwrap(), e)
+                .unwrap();
+            assert_eq!(
+                again.demonstration.episode.reference_replay,
+                first.demonstration.episode.reference_replay,
+                "home {seed} episode {}",
+                e.episode_id
+            );
+            for &k in &unseen {
+                flipped.map.navigable[k] = !flipped.map.navigable[k];
+            }
+        }
+    }
+    println!("{climbed} of {crossing} searches on the other storey succeed");
+    assert!(crossing >= 8, "{crossing} episodes cross storeys");
+    // Not yet calibrated across storeys (11 of 21 here, against 85% and
+    // more on one storey): bumps on a flight's narrow navigable width can
+    // block all of it around the agent, and the 500-step budget runs out
+    // on the longer searches.
+    assert!(climbed * 10 >= crossing * 4, "{climbed} of {crossing}");
+    assert_eq!(upper_seen, climbed);
+}

@@ -123,12 +123,21 @@ fn episodes_cross_storeys_and_shortest_paths_climb_the_stairs() {
         if goals.iter().all(|&g| g != storey(start.y)) {
             crossings += 1;
             // The agent ended on the other storey: it took the stairs.
-            let end = demo.episode.reference_replay.as_ref().unwrap().last().unwrap();
+            let end = demo
+                .episode
+                .reference_replay
+                .as_ref()
+                .unwrap()
+                .last()
+                .unwrap();
             let y = end.agent_state.as_ref().unwrap().position[1];
             assert_ne!(storey(y), storey(start.y), "episode {}", e.episode_id);
         }
     }
-    assert!(starts[0] > 5 && starts[1] > 5, "starts per storey {starts:?}");
+    assert!(
+        starts[0] > 5 && starts[1] > 5,
+        "starts per storey {starts:?}"
+    );
     assert!(crossings > 0, "no episode needs the stairs");
 }
 

@@ -103,6 +103,10 @@ pub enum Known {
     Floor,
     /// Seen or bumped into: not floor.
     Blocked,
+    /// Seen to be floor at a height its view came from does not meet
+    /// (the side of a flight of stairs): not walkable from there, and floor
+    /// once seen from a surface it meets.
+    Ledge,
 }
 
 /// The explorer's own map over the home's top-down grid: only cells it has
@@ -123,28 +127,55 @@ impl<'a> KnownMap<'a> {
         }
     }
 
-    /// What is known of each cell (row-major, as the map).
+    /// What is known of each cell (indexed as the map's).
     pub fn cells(&self) -> &[Known] {
         &self.cells
     }
 
     /// Reveals what a view from `p` facing `yaw` shows: rays across `fov`
     /// out to `range`, each marking floor cells until the first cell that
-    /// is not floor, which it marks blocked.
+    /// is not floor, which it marks blocked. Where the floor goes on in the
+    /// storey above or below (a stairway between the map's layers), a ray
+    /// follows it, and has seen that its own layer has no floor there.
     pub fn reveal(&mut self, p: &Point3, yaw: f32, fov: f32, range: f32) {
+        let Some(here) = self.cell_of(p) else {
+            return;
+        };
         let map = self.map;
-        let cells = &mut self.cells;
-        cast_view(map, p, yaw, fov, range, |c, r, k| {
-            if map.is_navigable(c, r) {
-                if cells[k] == Known::Unknown {
-                    cells[k] = Known::Floor;
+        for ray in view_rays(map, yaw, fov, range) {
+            let mut k = here;
+            for (dx, dz) in ray {
+                let Some((c, r)) = map.cell_of(p.x + dx, p.z + dz) else {
+                    break;
+                };
+                let (layer, _, _) = map.layer_column_row(k);
+                let same = map.index(layer, c, r);
+                let next = map.across(k, c, r);
+                if next != same && self.cells[same] == Known::Unknown {
+                    // Seen past: this layer has no floor here that meets.
+                    self.cells[same] = if map.navigable[same] {
+                        Known::Ledge
+                    } else {
+                        Known::Blocked
+                    };
                 }
-                true
-            } else {
-                cells[k] = Known::Blocked;
-                false
+                let from = k;
+                k = next;
+                if map.passable(from, k) {
+                    if matches!(self.cells[k], Known::Unknown | Known::Ledge) {
+                        self.cells[k] = Known::Floor;
+                    }
+                } else if map.navigable[k] {
+                    if self.cells[k] == Known::Unknown {
+                        self.cells[k] = Known::Ledge;
+                    }
+                    break;
+                } else {
+                    self.cells[k] = Known::Blocked;
+                    break;
+                }
             }
-        });
+        }
     }
 
     /// How many cells not yet seen a view from `p` facing `yaw` could show:
@@ -152,24 +183,36 @@ impl<'a> KnownMap<'a> {
     /// cells and stop at the first cell known to be blocked. It reads only
     /// what is known, never the home's map.
     pub fn unseen_in_view(&self, p: &Point3, yaw: f32, fov: f32, range: f32) -> usize {
+        let Some(here) = self.cell_of(p) else {
+            return 0;
+        };
         let mut counted = BTreeSet::new();
-        cast_view(self.map, p, yaw, fov, range, |_, _, k| {
-            match self.cells[k] {
-                Known::Blocked => false,
-                Known::Unknown => {
-                    counted.insert(k);
-                    true
+        for ray in view_rays(self.map, yaw, fov, range) {
+            let mut k = here;
+            for (dx, dz) in ray {
+                let Some(next) = self
+                    .map
+                    .cell_of(p.x + dx, p.z + dz)
+                    .and_then(|(c, r)| self.known_step(k, c, r))
+                else {
+                    break;
+                };
+                k = next;
+                match self.cells[k] {
+                    Known::Blocked | Known::Ledge => break,
+                    Known::Unknown => {
+                        counted.insert(k);
+                    }
+                    Known::Floor => {}
                 }
-                Known::Floor => true,
             }
-        });
+        }
         counted.len()
     }
 
     /// Marks the cells the agent stands on as floor (it stands there).
     pub fn stand(&mut self, p: &Point3) {
-        if let Some((c, r)) = self.map.cell_of(p.x, p.z) {
-            let k = r * self.map.size[0] + c;
+        if let Some(k) = self.cell_of(p) {
             self.cells[k] = Known::Floor;
         }
     }
@@ -179,10 +222,11 @@ impl<'a> KnownMap<'a> {
     pub fn bump(&mut self, p: &Point3, yaw: f32, ahead: f32) {
         let (dx, dz) = (-libm::sinf(yaw), -libm::cosf(yaw));
         let (x, z) = (p.x + dx * ahead, p.z + dz * ahead);
-        if let Some((c, r)) = self.map.cell_of(x, z) {
-            let here = self.map.cell_of(p.x, p.z);
-            if here != Some((c, r)) {
-                self.cells[r * self.map.size[0] + c] = Known::Blocked;
+        if let (Some(here), Some((c, r))) = (self.cell_of(p), self.map.cell_of(x, z)) {
+            let (layer, _, _) = self.map.layer_column_row(here);
+            let k = self.map.index(layer, c, r);
+            if k != here {
+                self.cells[k] = Known::Blocked;
             }
         }
     }
@@ -191,77 +235,153 @@ impl<'a> KnownMap<'a> {
     /// `at` stands in (a step that went nowhere: what it walked into is
     /// about there).
     pub fn block_around(&mut self, p: &Point3, radius: f32, at: &Point3) {
-        let Some((c, r)) = self.map.cell_of(p.x, p.z) else {
+        let Some(centre) = self.cell_of(p) else {
             return;
         };
-        let here = self.map.cell_of(at.x, at.z);
+        let here = self.cell_of(at);
         let n = (radius / self.map.cell).ceil() as i64;
-        let [cols, rows] = self.map.size;
         for dr in -n..=n {
             for dc in -n..=n {
-                let (nc, nr) = (c as i64 + dc, r as i64 + dr);
-                if nc < 0
-                    || nr < 0
-                    || nc >= cols as i64
-                    || nr >= rows as i64
-                    || dc * dc + dr * dr > n * n
-                {
+                if dc * dc + dr * dr > n * n {
                     continue;
                 }
-                if here != Some((nc as usize, nr as usize)) {
-                    self.cells[nr as usize * cols + nc as usize] = Known::Blocked;
+                if let Some(k) = self.in_layer(centre, dc, dr)
+                    && here != Some(k)
+                {
+                    self.cells[k] = Known::Blocked;
                 }
             }
         }
     }
 
-    /// Whether the straight line from `a` to `b` runs over seen floor only.
+    /// Whether the straight line from `a` to `b` runs over seen floor only
+    /// (followed from `a`'s cell, so up or down a seen stairway).
     fn clear_line(&self, a: &Point3, b: &Point3) -> bool {
         let (dx, dz) = (b.x - a.x, b.z - a.z);
         let n = ((dx * dx + dz * dz).sqrt() / (self.map.cell * 0.5)).ceil() as usize;
+        let Some(mut k) = self.cell_of(a) else {
+            return false;
+        };
         (0..=n).all(|i| {
             let t = i as f32 / n.max(1) as f32;
-            let p = Point3::new(a.x + dx * t, a.y, a.z + dz * t);
-            self.cell_of(&p)
-                .is_some_and(|k| self.cells[k] == Known::Floor)
+            match self
+                .map
+                .cell_of(a.x + dx * t, a.z + dz * t)
+                .and_then(|(c, r)| self.known_step(k, c, r))
+            {
+                Some(next) => {
+                    k = next;
+                    self.cells[k] == Known::Floor
+                }
+                None => false,
+            }
         })
     }
 
-    /// Marks the cells within `radius` of cell `k` in `exhausted`.
+    /// Marks the cells within `radius` of cell `k` (in its layer) in
+    /// `exhausted`.
     fn exhaust(&self, exhausted: &mut [bool], k: usize, radius: f32) {
-        let cols = self.map.size[0] as i64;
-        let rows = self.map.size[1] as i64;
-        let (c, r) = (k as i64 % cols, k as i64 / cols);
         let n = (radius / self.map.cell).ceil() as i64;
         for dr in -n..=n {
             for dc in -n..=n {
-                let (nc, nr) = (c + dc, r + dr);
-                if nc >= 0 && nr >= 0 && nc < cols && nr < rows && dc * dc + dr * dr <= n * n {
-                    exhausted[(nr * cols + nc) as usize] = true;
+                if dc * dc + dr * dr <= n * n
+                    && let Some(m) = self.in_layer(k, dc, dr)
+                {
+                    exhausted[m] = true;
                 }
             }
         }
     }
 
+    /// The cell under `p`: at its (x, z), the seen floor whose surface is
+    /// nearest its height (within half a metre), else the cell of the
+    /// layer its height is in.
     fn cell_of(&self, p: &Point3) -> Option<usize> {
-        self.map
-            .cell_of(p.x, p.z)
-            .map(|(c, r)| r * self.map.size[0] + c)
+        let (c, r) = self.map.cell_of(p.x, p.z)?;
+        let band = self.map.index(self.map.layer_at_height(p.y), c, r);
+        if self.map.floors.len() < 2 {
+            return Some(band);
+        }
+        let (layer, _, _) = self.map.layer_column_row(band);
+        let seen = core::iter::once(band)
+            .chain(other_layers(self.map, layer, c, r))
+            .filter(|&k| {
+                self.cells[k] == Known::Floor && TopDownMap::surfaces_meet(self.map.heights[k], p.y)
+            })
+            .min_by(|&a, &b| {
+                (self.map.heights[a] - p.y)
+                    .abs()
+                    .total_cmp(&(self.map.heights[b] - p.y).abs())
+            });
+        Some(seen.unwrap_or(band))
     }
 
+    /// The cell `dc` columns and `dr` rows from `k` in its layer.
+    fn in_layer(&self, k: usize, dc: i64, dr: i64) -> Option<usize> {
+        let (layer, c, r) = self.map.layer_column_row(k);
+        let (nc, nr) = (c as i64 + dc, r as i64 + dr);
+        let [cols, rows] = self.map.size;
+        (nc >= 0 && nr >= 0 && nc < cols as i64 && nr < rows as i64)
+            .then(|| self.map.index(layer, nc as usize, nr as usize))
+    }
+
+    /// The cell `dc` columns and `dr` rows from `k`, as far as is known
+    /// (see [`KnownMap::known_step`]); `None` off the map.
+    fn neighbour(&self, k: usize, dc: i64, dr: i64) -> Option<usize> {
+        let (_, c, r) = self.map.layer_column_row(k);
+        let (nc, nr) = (c as i64 + dc, r as i64 + dr);
+        let [cols, rows] = self.map.size;
+        if nc < 0 || nr < 0 || nc >= cols as i64 || nr >= rows as i64 {
+            return None;
+        }
+        self.known_step(k, nc as usize, nr as usize)
+    }
+
+    /// Cell (column, row) reached from `k` as far as is known: in `k`'s
+    /// layer, unless only the layer above or below is known to have floor
+    /// there that meets `k`'s (a seen stairway). `None` where the floor
+    /// known there does not meet `k`'s (the side of a flight).
+    fn known_step(&self, k: usize, c: usize, r: usize) -> Option<usize> {
+        let map = self.map;
+        let (layer, _, _) = map.layer_column_row(k);
+        let same = map.index(layer, c, r);
+        if map.floors.len() < 2 || self.cells[k] != Known::Floor {
+            return Some(same);
+        }
+        // Heights are read of seen floor only; a cell it stood on off the
+        // sampled grid has none, and meets anything.
+        let meets = |a: usize, b: usize| {
+            let (ha, hb) = (map.heights[a], map.heights[b]);
+            !(ha.is_finite() && hb.is_finite()) || TopDownMap::surfaces_meet(ha, hb)
+        };
+        if self.cells[same] == Known::Floor && meets(k, same) {
+            return Some(same);
+        }
+        let other =
+            other_layers(map, layer, c, r).find(|&j| self.cells[j] == Known::Floor && meets(k, j));
+        match other {
+            Some(j) => Some(j),
+            None if self.cells[same] == Known::Floor => None,
+            None => Some(same),
+        }
+    }
+
+    /// Cell `k`'s centre, at its surface when it is seen floor on a map of
+    /// several storeys (else at `y`).
     fn centre(&self, k: usize, y: f32) -> Point3 {
-        let cols = self.map.size[0];
-        let (c, r) = (k % cols, k / cols);
-        Point3::new(
-            self.map.origin[0] + (c as f32 + 0.5) * self.map.cell,
-            y,
-            self.map.origin[1] + (r as f32 + 0.5) * self.map.cell,
-        )
+        let (x, z) = self.map.centre_xz(k);
+        let y = if self.cells[k] == Known::Floor {
+            self.map.height(k, y)
+        } else {
+            y
+        };
+        Point3::new(x, y, z)
     }
 
     /// Walking distances (metres) over seen floor from `from`'s cell, and
     /// each cell's predecessor on a shortest walk (8-connected, no corner
-    /// cutting past cells not known to be floor).
+    /// cutting past cells not known to be floor; up and down seen
+    /// stairways).
     fn walks(&self, from: &Point3) -> (Vec<f32>, Vec<usize>) {
         let n = self.cells.len();
         let mut dist = vec![f32::INFINITY; n];
@@ -269,23 +389,14 @@ impl<'a> KnownMap<'a> {
         let Some(start) = self.cell_of(from) else {
             return (dist, prev);
         };
-        let [cols, rows] = self.map.size;
         let floor = |k: usize| self.cells[k] == Known::Floor;
         // Cells within 10 cm of anything but seen floor cost three times as
         // much: walks keep off walls and furniture, as people do, so that a
         // step's heading error does not run into them.
         let margin = ((0.1 / self.map.cell).ceil() as i64).max(1);
         let near_edge = |k: usize| {
-            let (c, r) = ((k % cols) as i64, (k / cols) as i64);
             (-margin..=margin).any(|dr| {
-                (-margin..=margin).any(|dc| {
-                    let (nc, nr) = (c + dc, r + dr);
-                    nc < 0
-                        || nr < 0
-                        || nc >= cols as i64
-                        || nr >= rows as i64
-                        || !floor(nr as usize * cols + nc as usize)
-                })
+                (-margin..=margin).any(|dc| self.neighbour(k, dc, dr).is_none_or(|m| !floor(m)))
             })
         };
         dist[start] = 0.0;
@@ -296,7 +407,6 @@ impl<'a> KnownMap<'a> {
             if d > dist[k] {
                 continue;
             }
-            let (c, r) = ((k % cols) as i64, (k / cols) as i64);
             for (dc, dr) in [
                 (-1, 0),
                 (1, 0),
@@ -307,21 +417,16 @@ impl<'a> KnownMap<'a> {
                 (-1, 1),
                 (1, 1),
             ] {
-                let (nc, nr) = (c + dc, r + dr);
-                if nc < 0 || nr < 0 || nc >= cols as i64 || nr >= rows as i64 {
+                let Some(m) = self.neighbour(k, dc, dr) else {
                     continue;
-                }
-                let m = nr as usize * cols + nc as usize;
+                };
                 if !floor(m) {
                     continue;
                 }
                 let step = if dc != 0 && dr != 0 {
                     // Both side cells must be floor: no squeezing past corners.
-                    let (a, b) = (
-                        r as usize * cols + nc as usize,
-                        nr as usize * cols + c as usize,
-                    );
-                    if !floor(a) || !floor(b) {
+                    let sides = [self.neighbour(k, dc, 0), self.neighbour(k, 0, dr)];
+                    if sides.iter().any(|s| s.is_none_or(|s| !floor(s))) {
                         continue;
                     }
                     diag
@@ -338,6 +443,19 @@ impl<'a> KnownMap<'a> {
         }
         (dist, prev)
     }
+}
+
+/// Cell (column, row) in the layers just below and above `layer`.
+fn other_layers(
+    map: &TopDownMap,
+    layer: usize,
+    c: usize,
+    r: usize,
+) -> impl Iterator<Item = usize> + '_ {
+    [layer.wrapping_sub(1), layer + 1]
+        .into_iter()
+        .filter(|&l| l < map.floors.len())
+        .map(move |l| map.index(l, c, r))
 }
 
 /// A Dijkstra queue entry, smallest distance first.
@@ -564,8 +682,12 @@ impl ImitableExplorer {
                 let (mut nearest, mut idle) = (f32::INFINITY, 0);
                 while !walk.done {
                     let pose = walk.pose();
+                    // View points on its own storey: one straight above or
+                    // below is not near.
+                    let level = |v: &&Point3| (v.y - pose.position.y).abs() < 1.0;
                     let d = view_points
                         .iter()
+                        .filter(level)
                         .map(|v| {
                             ((v.x - pose.position.x).powi(2) + (v.z - pose.position.z).powi(2))
                                 .sqrt()
@@ -586,7 +708,7 @@ impl ImitableExplorer {
                         }
                         continue 'episode;
                     }
-                    let at_goal = view_points.iter().any(|v| {
+                    let at_goal = view_points.iter().filter(level).any(|v| {
                         let (dx, dz) = (v.x - pose.position.x, v.z - pose.position.z);
                         (dx * dx + dz * dz).sqrt() <= self.stop_radius
                     });
@@ -665,33 +787,35 @@ impl ImitableExplorer {
         let [cols, rows] = known.map.size;
         let cells = &known.cells;
         let mut best: Option<(f32, usize)> = None;
-        for r in (1..rows.saturating_sub(1)).step_by(2) {
-            for c in (1..cols.saturating_sub(1)).step_by(2) {
-                let k = r * cols + c;
-                if cells[k] != Known::Floor
-                    || exhausted[k]
-                    || !dist[k].is_finite()
-                    || dist[k] < 0.75
-                {
-                    continue;
-                }
-                let open = [k - 1, k + 1, k - cols, k + cols]
-                    .iter()
-                    .any(|&n| cells[n] == Known::Unknown);
-                if !open {
-                    continue;
-                }
-                let bonus =
-                    room_of(&known.centre(k, y)).map_or(0.0, |(_, category)| {
+        for layer in 0..known.map.floors.len() {
+            for r in (1..rows.saturating_sub(1)).step_by(2) {
+                for c in (1..cols.saturating_sub(1)).step_by(2) {
+                    let k = known.map.index(layer, c, r);
+                    if cells[k] != Known::Floor
+                        || exhausted[k]
+                        || !dist[k].is_finite()
+                        || dist[k] < 0.75
+                    {
+                        continue;
+                    }
+                    let open = [(-1, 0), (1, 0), (0, -1), (0, 1)]
+                        .iter()
+                        .filter_map(|&(dc, dr)| known.neighbour(k, dc, dr))
+                        .any(|n| cells[n] == Known::Unknown);
+                    if !open {
+                        continue;
+                    }
+                    let bonus = room_of(&known.centre(k, y)).map_or(0.0, |(_, category)| {
                         match preferred.iter().position(|&p| p == category) {
                             Some(0) => self.prior_weight,
                             Some(_) => self.prior_weight * 0.5,
                             None => 0.0,
                         }
                     });
-                let s = bonus - dist[k];
-                if best.is_none_or(|b| s > b.0) {
-                    best = Some((s, k));
+                    let s = bonus - dist[k];
+                    if best.is_none_or(|b| s > b.0) {
+                        best = Some((s, k));
+                    }
                 }
             }
         }
@@ -730,34 +854,25 @@ fn glance(
     vec![action; count as usize]
 }
 
-/// Casts a view's rays from `p` facing `yaw` across `fov` out to `range`
-/// over `map`'s grid, half a cell at a time, calling `visit(column, row,
-/// index)` for each cell a ray passes; a ray ends where `visit` says false
-/// or it leaves the grid.
-fn cast_view(
+/// A view's rays across `fov` facing `yaw`, each the (x, z) offsets from
+/// the eye of its samples half a cell apart out to `range`.
+fn view_rays(
     map: &TopDownMap,
-    p: &Point3,
     yaw: f32,
     fov: f32,
     range: f32,
-    mut visit: impl FnMut(usize, usize, usize) -> bool,
-) {
+) -> impl Iterator<Item = impl Iterator<Item = (f32, f32)>> {
     let step = map.cell * 0.5;
     let steps = (range / step).ceil() as usize;
     let rays = ((fov * range / step).ceil() as usize).max(2);
-    for i in 0..=rays {
+    (0..=rays).map(move |i| {
         let a = yaw - fov * 0.5 + fov * i as f32 / rays as f32;
         let (dx, dz) = (-libm::sinf(a), -libm::cosf(a));
-        for s in 0..=steps {
+        (0..=steps).map(move |s| {
             let t = s as f32 * step;
-            let Some((c, r)) = map.cell_of(p.x + dx * t, p.z + dz * t) else {
-                break;
-            };
-            if !visit(c, r, r * map.size[0] + c) {
-                break;
-            }
-        }
-    }
+            (dx * t, dz * t)
+        })
+    })
 }
 
 /// The cells from the start to `target` by `prev`.
@@ -786,6 +901,9 @@ fn steer(
     let p = pose.position;
     let d2 = |k: usize| {
         let c = known.centre(k, p.y);
+        if (c.y - p.y).abs() > 1.0 {
+            return f32::INFINITY; // the same spot on another storey
+        }
         (c.x - p.x).powi(2) + (c.z - p.z).powi(2)
     };
     let at = (0..path.len()).min_by(|&a, &b| d2(path[a]).total_cmp(&d2(path[b])))?;

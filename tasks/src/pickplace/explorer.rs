@@ -428,16 +428,21 @@ fn searched_share(ctx: &SceneContext, sight: &SightCoverage<'_>, room: u32) -> f
         return 1.0;
     };
     let seen = sight.seen();
-    let [cols, _] = map.size;
     let (mut n, mut k) = (0usize, 0usize);
     for (i, (&nav, &s)) in map.navigable.iter().zip(seen).enumerate() {
         if !nav {
             continue;
         }
-        let (c, row) = (i % cols, i / cols);
-        let x = map.origin[0] + (c as f32 + 0.5) * map.cell;
-        let z = map.origin[1] + (row as f32 + 0.5) * map.cell;
-        if x >= r.aabb.min.x && x <= r.aabb.max.x && z >= r.aabb.min.z && z <= r.aabb.max.z {
+        let (x, z) = map.centre_xz(i);
+        // The room's own storey: a cell's surface within its height.
+        let y = map.height(i, r.aabb.min.y);
+        if x >= r.aabb.min.x
+            && x <= r.aabb.max.x
+            && z >= r.aabb.min.z
+            && z <= r.aabb.max.z
+            && y >= r.aabb.min.y - 0.5
+            && y <= r.aabb.max.y
+        {
             n += 1;
             k += usize::from(s);
         }
