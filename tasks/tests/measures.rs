@@ -297,6 +297,150 @@ fn sight_coverage_grows_with_a_spin_and_exhaustive_search_needs_075() {
     let _ = Vector3::x();
 }
 
+/// A two-storey home's map: a layer per storey, each cell navigable exactly
+/// where the navmesh has a surface at a height in its layer's band (an
+/// oracle sampling the navmesh densely); a view from the landing down the
+/// flight sees cells of both layers, one from the ground floor none of the
+/// upper storey's floor; bad floor lists are errors.
+#[test]
+fn a_home_of_two_storeys_has_a_map_layer_per_storey() {
+    use homeseek_geometry::ObjectCategory;
+    use homeseek_geometry::procgen::{HomeParams, generate_home};
+    let scene = generate_home(
+        &HomeParams {
+            rooms: 4,
+            storeys: 2,
+            ..HomeParams::default()
+        },
+        8,
+    )
+    .unwrap();
+    let upper = scene.levels[1].floor_y;
+    let mut cfg = TaskConfig::objectnav();
+    cfg.map_cell = 0.1;
+    cfg.sensor.rgb = false;
+    cfg.sensor.depth = false;
+    let ctx = SceneContext::new(scene, &cfg).unwrap();
+    let map = &ctx.map;
+    assert_eq!(map.floors, vec![0.0, upper]);
+    let layer = map.size[0] * map.size[1];
+    assert_eq!(map.navigable.len(), 2 * layer);
+    let bands = [-0.5..upper - 0.5, upper - 0.5..f32::INFINITY];
+    let mut per_layer = [0usize; 2];
+    for k in 0..map.navigable.len() {
+        let (l, _, _) = map.layer_column_row(k);
+        let (x, z) = map.centre_xz(k);
+        // The oracle: any surface under (x, z) in the band, looked for
+        // every 5 cm of height.
+        let sampled = (0..200).any(|i| {
+            let y = bands[l].start + i as f32 * 0.05;
+            y < bands[l].end.min(upper + 0.5)
+                && ctx
+                    .nav
+                    .project(&Point3::new(x, y, z))
+                    .unwrap()
+                    .is_some_and(|q| {
+                        (q.point.x - x).hypot(q.point.z - z) <= 0.01
+                            && (q.point.y - y).abs() <= 0.05
+                            && bands[l].contains(&q.point.y)
+                            && (l == 0 || (q.point.y - upper).abs() <= 0.5)
+                    })
+        });
+        assert_eq!(
+            map.navigable[k], sampled,
+            "cell {k} (layer {l}) at {x}, {z}"
+        );
+        if map.navigable[k] {
+            per_layer[l] += 1;
+            assert!(bands[l].contains(&map.heights[k]));
+        }
+    }
+    assert!(per_layer[0] > 1000 && per_layer[1] > 1000, "{per_layer:?}");
+    assert_eq!(map.navigable_cells, per_layer[0] + per_layer[1]);
+    // From the landing, looking down the flight.
+    let stairs = ctx
+        .scene
+        .objects_of(ObjectCategory::Stairs)
+        .next()
+        .unwrap()
+        .aabb;
+    let railing = ctx
+        .scene
+        .objects_of(ObjectCategory::Railing)
+        .next()
+        .unwrap()
+        .aabb;
+    // The railing's box reaches past the stairs at the flight's bottom end.
+    let along_x = stairs.max.x - stairs.min.x > stairs.max.z - stairs.min.z;
+    let (top, yaw) = if along_x {
+        if railing.min.x < stairs.min.x - 0.01 {
+            (
+                Point3::new(stairs.max.x + 0.4, upper, stairs.center().z),
+                90f32,
+            )
+        } else {
+            (
+                Point3::new(stairs.min.x - 0.4, upper, stairs.center().z),
+                270.0,
+            )
+        }
+    } else if railing.min.z < stairs.min.z - 0.01 {
+        (
+            Point3::new(stairs.center().x, upper, stairs.max.z + 0.4),
+            0.0,
+        )
+    } else {
+        (
+            Point3::new(stairs.center().x, upper, stairs.min.z - 0.4),
+            180.0,
+        )
+    };
+    let top = ctx.nav.snap_point(&top).unwrap().unwrap();
+    assert!((top.y - upper).abs() < 0.05, "the landing at {top:?}");
+    let mut sight = SightCoverage::new(map);
+    let mut s = at(0, None, [top.x, top.y, top.z], 1.0, false);
+    s.yaw = yaw.to_radians();
+    sight.reset(&s);
+    let seen = |l: usize| {
+        (l * layer..(l + 1) * layer)
+            .filter(|&k| sight.seen()[k])
+            .count()
+    };
+    assert!(
+        seen(0) > 20 && seen(1) > 20,
+        "down the flight: {} and {}",
+        seen(0),
+        seen(1)
+    );
+    // From the middle of a ground-floor room, nothing upstairs.
+    let room = ctx.scene.rooms.iter().find(|r| r.level == 0).unwrap();
+    let c = room.aabb.center();
+    let below = ctx
+        .nav
+        .snap_point(&Point3::new(c.x, 0.0, c.z))
+        .unwrap()
+        .unwrap();
+    let mut ground = SightCoverage::new(map);
+    for k in 0..12 {
+        let mut s = at(k, None, [below.x, below.y, below.z], 1.0, false);
+        s.yaw = k as f32 * 30f32.to_radians();
+        if k == 0 {
+            ground.reset(&s);
+        } else {
+            ground.update(&s);
+        }
+    }
+    assert!(ground.seen()[layer..].iter().all(|&v| !v));
+    assert!(ground.value() > 0.0);
+    // Floors must be finite, ascending and a metre apart.
+    for floors in [vec![], vec![0.0, 0.5], vec![2.9, 0.0], vec![f32::NAN]] {
+        let e = TopDownMap::storeys(&ctx.nav, &floors, 0.1)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("floor heights"), "{e}");
+    }
+}
+
 #[test]
 fn locobot_time_matches_the_reference_constants() {
     // ObjectNav: turn 5.7922 s (the notes round it to 5.79), move 1.412 s.
