@@ -114,6 +114,26 @@ pub(crate) struct FloorPlan {
     pub(crate) walls: Vec<WallPiece>,
 }
 
+impl FloorPlan {
+    /// The house rectangle: the union of the rooms.
+    pub(crate) fn bounds(&self) -> Rect {
+        self.rooms.iter().fold(
+            Rect {
+                x0: f32::INFINITY,
+                z0: f32::INFINITY,
+                x1: f32::NEG_INFINITY,
+                z1: f32::NEG_INFINITY,
+            },
+            |a, (_, r)| Rect {
+                x0: a.x0.min(r.x0),
+                z0: a.z0.min(r.z0),
+                x1: a.x1.max(r.x1),
+                z1: a.z1.max(r.z1),
+            },
+        )
+    }
+}
+
 /// The room kinds of an `n`-room storey above the ground floor: bedrooms
 /// and bathrooms first, as upstairs in most homes.
 pub(crate) fn upper_program(n: usize) -> Vec<RoomCategory> {

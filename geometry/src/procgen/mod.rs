@@ -395,20 +395,7 @@ impl<'p> Builder<'p> {
         plan: &FloorPlan,
         library: Option<&'p dyn FurnitureLibrary>,
     ) -> Self {
-        let bounds = plan.rooms.iter().fold(
-            Rect {
-                x0: f32::INFINITY,
-                z0: f32::INFINITY,
-                x1: f32::NEG_INFINITY,
-                z1: f32::NEG_INFINITY,
-            },
-            |a, (_, r)| Rect {
-                x0: a.x0.min(r.x0),
-                z0: a.z0.min(r.z0),
-                x1: a.x1.max(r.x1),
-                z1: a.z1.max(r.z1),
-            },
-        );
+        let bounds = plan.bounds();
         let mut grid = WalkGrid::new(bounds, GRID_CELL, CLEARANCE);
         let mut pockets = WalkGrid::new(bounds, GRID_CELL, POCKET_CLEARANCE);
         for (_, r) in &plan.rooms {

@@ -150,23 +150,6 @@ pub(super) fn cut(r: &Rect, holes: &[Rect]) -> Vec<Rect> {
     pieces
 }
 
-fn bounds(plan: &FloorPlan) -> Rect {
-    plan.rooms.iter().fold(
-        Rect {
-            x0: f32::INFINITY,
-            z0: f32::INFINITY,
-            x1: f32::NEG_INFINITY,
-            z1: f32::NEG_INFINITY,
-        },
-        |a, (_, r)| Rect {
-            x0: a.x0.min(r.x0),
-            z0: a.z0.min(r.z0),
-            x1: a.x1.max(r.x1),
-            z1: a.z1.max(r.z1),
-        },
-    )
-}
-
 /// A room's extent along a side's wall, and its depth in from it; `None`
 /// when the room does not touch that side of the house.
 fn on_side(r: &Rect, house: &Rect, side: Side) -> Option<((f32, f32), f32)> {
@@ -194,7 +177,7 @@ fn place_flights<R: Rng + ?Sized>(
     s: &mut Sampler<'_, R>,
 ) -> Option<Vec<Flight>> {
     let t = params.wall_thickness;
-    let house = bounds(&plans[0]);
+    let house = plans[0].bounds();
     let pitch = params.ceiling_height + SLAB;
     let steps = libm::ceilf(pitch / MAX_RISE) as usize;
     let rise = pitch / steps as f32;
@@ -342,20 +325,7 @@ impl Builder<'_> {
                     p.cuboid([r.x0, h, r.z0], [r.x1, top, r.z1], self.wall_color);
                 }
                 let foot = f.footprint();
-                let aabb = Aabb::new(
-                    Point3::new(foot.x0, 0.0, foot.z0),
-                    Point3::new(foot.x1, top, foot.z1),
-                );
-                self.add_object(
-                    p.mesh,
-                    ObjectCategory::Stairs,
-                    Obb::from_aabb(&aabb),
-                    Some(f.lower_room as u32),
-                    Support::Unknown,
-                    false,
-                    Vec::new(),
-                );
-                self.stamp(&foot, 1);
+                self.add_obstacle(p, ObjectCategory::Stairs, &foot, top, f.lower_room);
             } else if f.below + 1 == storey {
                 let mut p = Parts::new();
                 for r in f.rails() {
@@ -366,22 +336,35 @@ impl Builder<'_> {
                     );
                 }
                 let well = f.above_zones()[0];
-                let aabb = Aabb::new(
-                    Point3::new(well.x0, 0.0, well.z0),
-                    Point3::new(well.x1, RAIL_HEIGHT, well.z1),
-                );
-                self.add_object(
-                    p.mesh,
-                    ObjectCategory::Railing,
-                    Obb::from_aabb(&aabb),
-                    Some(f.upper_room as u32),
-                    Support::Unknown,
-                    false,
-                    Vec::new(),
-                );
-                self.stamp(&well, 1);
+                self.add_obstacle(p, ObjectCategory::Railing, &well, RAIL_HEIGHT, f.upper_room);
             }
         }
+    }
+
+    /// Adds a piece of architecture standing on `foot` up to `top` in
+    /// `room`, and stamps its footprint on the walkability grids.
+    fn add_obstacle(
+        &mut self,
+        parts: Parts,
+        category: ObjectCategory,
+        foot: &Rect,
+        top: f32,
+        room: usize,
+    ) {
+        let aabb = Aabb::new(
+            Point3::new(foot.x0, 0.0, foot.z0),
+            Point3::new(foot.x1, top, foot.z1),
+        );
+        self.add_object(
+            parts.mesh,
+            category,
+            Obb::from_aabb(&aabb),
+            Some(room as u32),
+            Support::Unknown,
+            false,
+            Vec::new(),
+        );
+        self.stamp(foot, 1);
     }
 
     /// True when this storey's free floor is one piece that reaches the
@@ -418,7 +401,7 @@ pub(super) fn build<R: Rng + ?Sized>(
         let Some(ground) = floorplan::plan(&plan_params, s) else {
             continue;
         };
-        let house = bounds(&ground);
+        let house = ground.bounds();
         let mut plans = alloc::vec![ground];
         // Upper storeys are redrawn until the flights find a place.
         let mut flights = None;

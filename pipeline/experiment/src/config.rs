@@ -38,8 +38,13 @@ pub struct ExperimentConfig {
     pub val_homes: u64,
     /// Seed of the first validation home (far from the training seeds).
     pub val_seed: u64,
-    /// Rooms per home, `lo-hi`.
+    /// Rooms per home, `lo-hi` (per storey).
     pub rooms: String,
+    /// Storeys per home, 1 to 3 (joined by flights of stairs; 3 storeys
+    /// take at most 10 rooms each). The imitable explorer is calibrated to
+    /// the paper's people on one storey only.
+    #[serde(default = "one_storey", skip_serializing_if = "is_one_storey")]
+    pub storeys: usize,
     /// Explorer demonstrations per training home.
     pub demos_per_home: usize,
     /// Validation episodes per home.
@@ -320,6 +325,14 @@ impl Preset {
     }
 }
 
+fn one_storey() -> usize {
+    1
+}
+
+fn is_one_storey(storeys: &usize) -> bool {
+    *storeys == 1
+}
+
 impl ExperimentConfig {
     /// A shipped preset (validated when this crate is tested).
     pub fn preset(p: Preset) -> ExperimentConfig {
@@ -402,7 +415,14 @@ impl ExperimentConfig {
                 f.min_geodesic
             )));
         }
-        self.room_range().map_err(&bad)?;
+        let (_, most) = self.room_range().map_err(&bad)?;
+        homeseek_geometry::procgen::HomeParams {
+            rooms: most,
+            storeys: self.storeys,
+            ..Default::default()
+        }
+        .validate()
+        .map_err(|e| bad(e.to_string()))?;
         if self.name.is_empty() || self.name.contains(['/', '\\']) || self.name.starts_with('.') {
             return Err(bad(format!(
                 "name {:?} must be a plain folder name",
@@ -564,5 +584,27 @@ mod tests {
         assert!(c.validate("x").unwrap_err().to_string().contains("repeat"));
         let e = ExperimentConfig::from_toml("name = 3", "y.toml").unwrap_err();
         assert!(e.to_string().starts_with("y.toml: not a valid"), "{e}");
+        let mut c = ExperimentConfig::preset(Preset::Quick);
+        c.storeys = 4;
+        let e = c.validate("x").unwrap_err().to_string();
+        assert!(e.contains("storeys must be 1 to 3"), "{e}");
+        c.storeys = 3;
+        c.rooms = "10-12".into();
+        let e = c.validate("x").unwrap_err().to_string();
+        assert!(e.contains("at most 10 rooms"), "{e}");
+    }
+
+    #[test]
+    fn storeys_default_to_one_and_round_trip() {
+        let c = ExperimentConfig::preset(Preset::Quick);
+        assert_eq!(c.storeys, 1);
+        assert!(!c.to_toml().unwrap().contains("storeys"));
+        let mut two = c.clone();
+        two.storeys = 2;
+        let text = two.to_toml().unwrap();
+        assert!(text.contains("storeys = 2"), "{text}");
+        let again = ExperimentConfig::from_toml(&text, "again").unwrap();
+        assert_eq!(again, two);
+        again.validate("again").unwrap();
     }
 }

@@ -68,6 +68,7 @@ impl<'c> HomeMaker<'c> {
             let seed = first + k as u64;
             let params = HomeParams {
                 rooms: lo + (seed % (hi - lo + 1) as u64) as usize,
+                storeys: self.config.storeys,
                 ..HomeParams::default()
             };
             let scene = match &self.library {
