@@ -54,13 +54,18 @@ fn brute_force(scene: &Scene, o: &Point3, d: &Vector3) -> Option<f32> {
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("procgen");
-    for rooms in [6, 12] {
+    for (rooms, storeys) in [(6, 1), (12, 1), (6, 2)] {
         let params = HomeParams {
             rooms,
+            storeys,
             ..HomeParams::default()
         };
+        let name = match storeys {
+            1 => format!("generate_home_{rooms}_rooms"),
+            n => format!("generate_home_{n}_storeys_of_{rooms}_rooms"),
+        };
         let mut seed = 0;
-        g.bench_function(format!("generate_home_{rooms}_rooms"), |b| {
+        g.bench_function(name, |b| {
             b.iter(|| {
                 seed += 1;
                 black_box(generate_home(&params, seed).unwrap())
