@@ -98,6 +98,24 @@ impl TopDownMap {
     /// floors): layer `l` holds what lies from 0.5 m under `floors[l]` to
     /// 0.5 m under `floors[l + 1]`. With one floor this is
     /// [`TopDownMap::new`].
+    ///
+    /// ```
+    /// use homeseek_geometry::math::Point3;
+    /// use homeseek_geometry::procgen::{generate_home, HomeParams};
+    /// use homeseek_nav::{NavMesh, NavMeshSettings};
+    /// use homeseek_tasks::TopDownMap;
+    /// let params = HomeParams { rooms: 4, storeys: 2, ..HomeParams::default() };
+    /// let home = generate_home(&params, 8).unwrap();
+    /// let nav = NavMesh::build(&home.mesh, &NavMeshSettings::objectnav()).unwrap();
+    /// let floors: Vec<f32> = home.levels.iter().map(|l| l.floor_y).collect();
+    /// let map = TopDownMap::storeys(&nav, &floors, 0.1).unwrap();
+    /// assert_eq!(map.navigable.len(), 2 * map.size[0] * map.size[1]);
+    /// // The middle of a room upstairs is a cell of the upper layer.
+    /// let room = home.rooms.iter().find(|r| r.level == 1).unwrap();
+    /// let c = room.aabb.center();
+    /// let k = map.cell_at(&Point3::new(c.x, floors[1], c.z)).unwrap();
+    /// assert_eq!(map.layer_column_row(k).0, 1);
+    /// ```
     pub fn storeys(nav: &NavMesh, floors: &[f32], cell: f32) -> Result<Self, TaskError> {
         if !(cell.is_finite() && cell >= 0.01) {
             return Err(TaskError::Config(format!(
@@ -287,7 +305,7 @@ impl TopDownMap {
     }
 
     /// Cell (column, row) reached from `k`, as [`TopDownMap::neighbour`].
-    pub fn across(&self, k: usize, c: usize, r: usize) -> usize {
+    pub(crate) fn across(&self, k: usize, c: usize, r: usize) -> usize {
         let (l, _, _) = self.layer_column_row(k);
         let same = self.index(l, c, r);
         if self.floors.len() < 2 || !self.navigable[k] || self.passable(k, same) {
