@@ -69,7 +69,7 @@ use crate::scene::{Level, Room, Scene, SceneObject, Support, Surface};
 /// Parameters of a procedural home.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HomeParams {
-    /// Number of rooms, 3 to 12.
+    /// Number of rooms (of each storey), 3 to 12.
     pub rooms: usize,
     /// Scales every room's side (0.7 to 1.6; 1.0 gives typical room areas).
     pub size_scale: f32,
