@@ -21,18 +21,31 @@ const PATH: [u8; 3] = [37, 99, 235];
 const GOAL: [u8; 3] = [22, 163, 74];
 const AGENT: [u8; 3] = [220, 38, 38];
 
-/// Draws `map` (one pixel per cell, +x right, +z down as Habitat's maps)
-/// with the `goals`, the `path` and the agent at `agent` facing `yaw`.
+/// Draws `map` (one pixel per cell, +x right, +z down as Habitat's maps;
+/// of a map of several storeys, the layer of the agent's) with the
+/// `goals`, the `path` and the agent at `agent` facing `yaw`.
 ///
 /// ```
 /// use homeseek_client::map_image;
 /// use homeseek_geometry::math::Point3;
 /// use homeseek_tasks::TopDownMap;
 /// let map = TopDownMap { cell: 0.1, origin: [0.0, 0.0], size: [20, 10],
-///     navigable: vec![true; 200], navigable_cells: 200 };
+///     navigable: vec![true; 200], navigable_cells: 200, floors: vec![0.0], heights: vec![] };
 /// let img = map_image(&map, &[], &[Point3::new(0.5, 0.0, 0.5)], (Point3::new(1.0, 0.0, 0.5), 0.0));
 /// assert_eq!((img.width, img.height), (20, 10));
 /// assert_eq!(img.rgba.len(), 20 * 10 * 4);
+/// // Two storeys, floor only upstairs: the agent's storey is drawn.
+/// let two = TopDownMap {
+///     navigable: [vec![false; 200], vec![true; 200]].concat(),
+///     floors: vec![0.0, 3.0],
+///     heights: vec![3.0; 400],
+///     ..map.clone()
+/// };
+/// let up = map_image(&two, &[], &[], (Point3::new(1.0, 3.0, 0.5), 0.0));
+/// let down = map_image(&two, &[], &[], (Point3::new(1.0, 0.0, 0.5), 0.0));
+/// assert_eq!((up.rgba.len(), down.rgba.len()), (800, 800));
+/// assert_eq!(up.rgba[..4], img.rgba[..4]);
+/// assert_ne!(up.rgba[..4], down.rgba[..4]);
 /// ```
 pub fn map_image(
     map: &TopDownMap,
@@ -41,8 +54,13 @@ pub fn map_image(
     agent: (Point3, f32),
 ) -> Image {
     let [w, h] = map.size;
-    let mut px: Vec<[u8; 3]> = map
+    // A map of several storeys: the layer of the storey the agent is on.
+    let layer = map.layer_at_height(agent.0.y);
+    let cells = map
         .navigable
+        .get(layer * w * h..(layer + 1) * w * h)
+        .unwrap_or(&map.navigable);
+    let mut px: Vec<[u8; 3]> = cells
         .iter()
         .map(|&n| if n { FLOOR } else { WALL })
         .collect();
