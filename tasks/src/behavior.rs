@@ -311,12 +311,17 @@ impl TopDownMap {
         if self.floors.len() < 2 || !self.navigable[k] || self.passable(k, same) {
             return same;
         }
-        [l.wrapping_sub(1), l + 1]
-            .into_iter()
-            .filter(|&m| m < self.floors.len())
-            .map(|m| self.index(m, c, r))
+        self.beside(l, c, r)
             .find(|&j| self.passable(k, j))
             .unwrap_or(same)
+    }
+
+    /// Cell (column, row) in the layers just below and above `layer`.
+    pub(crate) fn beside(&self, layer: usize, c: usize, r: usize) -> impl Iterator<Item = usize> {
+        [layer.wrapping_sub(1), layer + 1]
+            .into_iter()
+            .filter(|&l| l < self.floors.len())
+            .map(move |l| self.index(l, c, r))
     }
 
     /// Whether a walk or a view passes from cell `from` into its neighbour
@@ -375,24 +380,25 @@ impl<'a> SightCoverage<'a> {
         let rays = ((self.fov * self.range / (map.cell * 0.5)).ceil() as usize).max(2);
         // A ray follows the surface from the cell the agent stands in, so
         // on a stairway it climbs from one layer into the next.
-        let here = map.cell_at(p);
-        for (i, here) in (0..=rays).filter_map(|i| Some((i, here?))) {
-            let a = yaw - self.fov * 0.5 + self.fov * i as f32 / rays as f32;
-            let (dx, dz) = (-libm::sinf(a), -libm::cosf(a));
-            let mut k = here;
-            for s in 0..=steps {
-                let t = s as f32 * map.cell * 0.5;
-                let Some(next) = map.step_to(k, p.x + dx * t, p.z + dz * t) else {
-                    break;
-                };
-                let from = k;
-                k = next;
-                if !map.passable(from, k) {
-                    break;
-                }
-                if !self.seen[k] {
-                    self.seen[k] = true;
-                    self.count += 1;
+        if let Some(here) = map.cell_at(p) {
+            for i in 0..=rays {
+                let a = yaw - self.fov * 0.5 + self.fov * i as f32 / rays as f32;
+                let (dx, dz) = (-libm::sinf(a), -libm::cosf(a));
+                let mut k = here;
+                for s in 0..=steps {
+                    let t = s as f32 * map.cell * 0.5;
+                    let Some(next) = map.step_to(k, p.x + dx * t, p.z + dz * t) else {
+                        break;
+                    };
+                    let from = k;
+                    k = next;
+                    if !map.passable(from, k) {
+                        break;
+                    }
+                    if !self.seen[k] {
+                        self.seen[k] = true;
+                        self.count += 1;
+                    }
                 }
             }
         }

@@ -304,7 +304,7 @@ impl<'a> KnownMap<'a> {
         }
         let (layer, _, _) = self.map.layer_column_row(band);
         let seen = core::iter::once(band)
-            .chain(other_layers(self.map, layer, c, r))
+            .chain(self.map.beside(layer, c, r))
             .filter(|&k| {
                 self.cells[k] == Known::Floor && TopDownMap::surfaces_meet(self.map.heights[k], p.y)
             })
@@ -357,8 +357,9 @@ impl<'a> KnownMap<'a> {
         if self.cells[same] == Known::Floor && meets(k, same) {
             return Some(same);
         }
-        let other =
-            other_layers(map, layer, c, r).find(|&j| self.cells[j] == Known::Floor && meets(k, j));
+        let other = map
+            .beside(layer, c, r)
+            .find(|&j| self.cells[j] == Known::Floor && meets(k, j));
         match other {
             Some(j) => Some(j),
             None if self.cells[same] == Known::Floor => None,
@@ -443,19 +444,6 @@ impl<'a> KnownMap<'a> {
         }
         (dist, prev)
     }
-}
-
-/// Cell (column, row) in the layers just below and above `layer`.
-fn other_layers(
-    map: &TopDownMap,
-    layer: usize,
-    c: usize,
-    r: usize,
-) -> impl Iterator<Item = usize> + '_ {
-    [layer.wrapping_sub(1), layer + 1]
-        .into_iter()
-        .filter(|&l| l < map.floors.len())
-        .map(move |l| map.index(l, c, r))
 }
 
 /// A Dijkstra queue entry, smallest distance first.
