@@ -541,64 +541,92 @@ impl Measure for Peeks {
     }
 }
 
-/// Panoramic turns: runs of consecutive turn actions that sweep at least
-/// `min_sweep` radians in total (240°, the reference's 8 turns of 30°; 48
-/// of Pick-and-Place's 5° turns). Any other action ends a run. A pure spin
-/// counts; so does a look-around to one side and back (the reference's
-/// "≥ 3 left and ≥ 3 right" runs, which sweep as much).
+/// Panoramic turns, as Habitat-Web's `ExplorationMetrics` counts them in
+/// the strict variant its behaviour table reports (`panoramic_turns_strict`):
+/// the agent stands and turns left and right. Within one run of
+/// consecutive turns, every turn taken once the run holds at least
+/// `min_each` left turns, `min_each` right turns and `min_total` turns in
+/// all counts one if it added more than `min_gain` of the map to the sight
+/// coverage. Any other action ends the run. A spin one way round is not a
+/// panoramic turn, however far it goes.
+///
+/// ```
+/// use homeseek_tasks::{Action, PanoramicTurns};
+/// let mut p = PanoramicTurns::default();
+/// // Four left, then four right, each showing 2% more of the home.
+/// for a in [Action::TurnLeft; 4].into_iter().chain([Action::TurnRight; 4]) {
+///     p.step(Some(a), 0.02);
+/// }
+/// assert_eq!(p.count(), 1); // the 8th turn: 3 each way and 8 in all
+/// p.step(Some(Action::MoveForward), 0.0); // a step ends the run
+/// p.step(Some(Action::TurnLeft), 0.02);
+/// assert_eq!(p.count(), 1);
+/// ```
 #[derive(Clone, Debug)]
 pub struct PanoramicTurns {
-    /// One turn action's angle (radians).
-    pub turn: f32,
-    /// Total sweep of a run that counts (radians).
-    pub min_sweep: f32,
-    run: u32,
-    counted: bool,
+    /// Left and right turns a run needs, each (3).
+    pub min_each: u32,
+    /// Turns a run needs in all (8).
+    pub min_total: u32,
+    /// Sight-coverage gain a counted turn must exceed (0.01).
+    pub min_gain: f32,
+    left: u32,
+    right: u32,
     count: u32,
 }
 
-impl PanoramicTurns {
-    /// For turns of `turn` radians.
-    pub fn new(turn: f32) -> Self {
+impl Default for PanoramicTurns {
+    fn default() -> Self {
         PanoramicTurns {
-            turn,
-            min_sweep: 240f32.to_radians(),
-            run: 0,
-            counted: false,
+            min_each: 3,
+            min_total: 8,
+            min_gain: 0.01,
+            left: 0,
+            right: 0,
             count: 0,
         }
     }
 }
 
-impl Measure for PanoramicTurns {
-    fn name(&self) -> &'static str {
-        "panoramic_turns"
-    }
-    fn reset(&mut self, _: &StepInfo) {
-        self.run = 0;
-        self.counted = false;
+impl PanoramicTurns {
+    /// Starts an episode.
+    pub fn reset(&mut self) {
+        self.left = 0;
+        self.right = 0;
         self.count = 0;
     }
-    fn update(&mut self, at: &StepInfo) {
-        if at.action.is_some_and(Action::is_turn) {
-            self.run += 1;
-            if !self.counted && self.run as f32 * self.turn >= self.min_sweep - 1e-4 {
-                self.count += 1;
-                self.counted = true;
+
+    /// Takes one step: `action` (`None` at reset), after which the sight
+    /// coverage rose by `sight_gain` ([`SightCoverage::last_gain`]).
+    pub fn step(&mut self, action: Option<Action>, sight_gain: f32) {
+        match action {
+            Some(Action::TurnLeft) => self.left += 1,
+            Some(Action::TurnRight) => self.right += 1,
+            _ => {
+                self.left = 0;
+                self.right = 0;
+                return;
             }
-        } else {
-            self.run = 0;
-            self.counted = false;
+        }
+        if self.left >= self.min_each
+            && self.right >= self.min_each
+            && self.left + self.right >= self.min_total
+            && sight_gain > self.min_gain
+        {
+            self.count += 1;
         }
     }
-    fn value(&self) -> f32 {
-        self.count as f32
+
+    /// Turns counted so far (an episode has a panoramic turn when above 0).
+    pub fn count(&self) -> u32 {
+        self.count
     }
 }
 
-/// Beeline: the longest run of MOVE_FORWARD within the last 20 actions is at
+/// Beeline: the longest run of MOVE_FORWARD within the last 20 actions (the
+/// final STOP among them, as Habitat-Web's `is_beeline` keeps them) is at
 /// least half of them (1 or 0; the paper counts it for successful episodes
-/// only). The final STOP is not one of the 20.
+/// only).
 #[derive(Clone, Debug, Default)]
 pub struct Beeline {
     recent: Vec<Action>,
@@ -612,9 +640,7 @@ impl Measure for Beeline {
         self.recent.clear();
     }
     fn update(&mut self, at: &StepInfo) {
-        if let Some(a) = at.action
-            && a != Action::Stop
-        {
+        if let Some(a) = at.action {
             self.recent.push(a);
             if self.recent.len() > 20 {
                 self.recent.remove(0);

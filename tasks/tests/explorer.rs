@@ -14,7 +14,7 @@ fn the_explorer_searches_like_a_person() {
     cfg.sensor.depth = false;
     let explorer = Explorer::default();
     let (mut n, mut ex_ok, mut sp_ok) = (0, 0, 0);
-    let mut sums = [[0.0f64; 6]; 2]; // [steps, spl, occupancy, sight, panoramic, peeks]
+    let mut sums = [[0.0f64; 6]; 2]; // [steps, spl, occupancy, sight, spins, peeks]
     for (seed, rooms) in [(11u64, 6usize), (12, 8), (13, 7), (14, 9), (15, 6)] {
         let scene = generate_home(
             &HomeParams {
@@ -43,13 +43,14 @@ fn the_explorer_searches_like_a_person() {
             let ex = explorer.demonstrate(&mut env, e).unwrap();
             sp_ok += (sp.metrics.success > 0.5) as usize;
             ex_ok += (ex.metrics.success > 0.5) as usize;
-            for (k, m) in [&sp.metrics, &ex.metrics].into_iter().enumerate() {
+            for (k, demo) in [&sp, &ex].into_iter().enumerate() {
+                let m = &demo.metrics;
                 let v = [
                     m.steps as f64,
                     m.spl as f64,
                     m.occupancy_coverage as f64,
                     m.sight_coverage as f64,
-                    m.panoramic_turns as f64,
+                    spins(demo.episode.reference_replay.as_deref().unwrap()) as f64,
                     m.peeks as f64,
                 ];
                 for (s, x) in sums[k].iter_mut().zip(v) {
@@ -66,7 +67,7 @@ fn the_explorer_searches_like_a_person() {
     let (sp, ex) = (mean(0), mean(1));
     println!("episodes {n}: success shortest {sp_ok}, explorer {ex_ok}");
     println!(
-        "[steps, spl, occupancy, sight, panoramic, peeks]\n shortest {sp:.3?}\n explorer {ex:.3?}"
+        "[steps, spl, occupancy, sight, spins, peeks]\n shortest {sp:.3?}\n explorer {ex:.3?}"
     );
     assert_eq!(sp_ok, n);
     assert!(ex_ok * 100 >= n * 85, "explorer success {ex_ok}/{n}");
@@ -74,7 +75,24 @@ fn the_explorer_searches_like_a_person() {
     assert!(ex[1] < sp[1], "lower SPL");
     assert!(ex[2] > sp[2], "higher occupancy coverage");
     assert!(ex[3] > sp[3], "higher sight coverage");
-    assert!(ex[4] > sp[4], "more panoramic turns");
+    assert!(ex[4] > sp[4], "more looks all round on the spot");
+}
+
+/// Runs of at least 8 turns on the spot (240° with 30° turns) in a replay.
+fn spins(replay: &[ReplayStep]) -> usize {
+    let mut run = 0;
+    let mut spins = 0;
+    for step in replay {
+        if step.action == "TURN_LEFT" || step.action == "TURN_RIGHT" {
+            run += 1;
+            if run == 8 {
+                spins += 1;
+            }
+        } else {
+            run = 0;
+        }
+    }
+    spins
 }
 
 /// The imitable explorer acts on what it has observed only: in a home whose
@@ -161,8 +179,8 @@ fn the_imitable_explorer_is_calibrated_to_the_papers_people() {
     let explorer = ImitableExplorer::default();
     let sight = Explorer::default();
     let per_home = 5;
-    // [success, spl, sight coverage, panoramic, steps]
-    let (mut n, mut sums) = (0usize, [0.0f64; 5]);
+    // [success, spl, sight coverage, panoramic, steps, exhaustive, peeks, beeline]
+    let (mut n, mut sums) = (0usize, [0.0f64; 8]);
     for seed in 0..16u64 {
         let params = HomeParams {
             rooms: 10 + (seed % 3) as usize,
@@ -198,6 +216,9 @@ fn the_imitable_explorer_is_calibrated_to_the_papers_people() {
                 f64::from(m.sight_coverage),
                 f64::from(u8::from(m.panoramic_turns > 0)),
                 f64::from(m.steps),
+                f64::from(u8::from(m.exhaustive_search)),
+                f64::from(u8::from(m.strict_peeks > 0)),
+                f64::from(u8::from(m.success > 0.5 && m.beeline > 0.5)),
             ];
             for (s, x) in sums.iter_mut().zip(v) {
                 *s += x;
@@ -205,16 +226,30 @@ fn the_imitable_explorer_is_calibrated_to_the_papers_people() {
             n += 1;
         }
     }
-    let [success, spl, sight_coverage, panoramic, steps] = sums.map(|s| s / n as f64);
+    let [
+        success,
+        spl,
+        sight_coverage,
+        panoramic,
+        steps,
+        exhaustive,
+        peeks,
+        beeline,
+    ] = sums.map(|s| s / n as f64);
     println!(
-        "{n} search episodes: success {:.1}% (people 88.9%), SPL {spl:.2} (0.40), sight coverage {sight_coverage:.2} (0.70), panoramic turns in {:.1}% (5.1%), {steps:.0} steps",
+        "{n} search episodes: success {:.1}% (people 88.9%), SPL {spl:.2} (0.40), sight coverage {sight_coverage:.2} (0.70), exhaustive search {:.1}% (52.1%), peeks {:.1}% (13.8%), panoramic turns {:.1}% (5.1%), beelines {:.1}% (23.6%), {steps:.0} steps",
         100.0 * success,
-        100.0 * panoramic
+        100.0 * exhaustive,
+        100.0 * peeks,
+        100.0 * panoramic,
+        100.0 * beeline,
     );
     assert_eq!(n, 80, "too few search episodes");
     assert!(success >= 0.85, "success {success:.3}");
     assert!((spl - 0.40).abs() <= 0.1, "SPL {spl:.3}");
-    assert!(panoramic <= 0.75, "panoramic turns in {panoramic:.3}");
+    // Habitat-Web's count: left and right on the spot, seeing more. A
+    // glance one way into each new room makes few; a spin none.
+    assert!(panoramic <= 0.15, "panoramic turns in {panoramic:.3}");
 }
 
 /// Homes of two storeys: the imitable explorer climbs or descends the

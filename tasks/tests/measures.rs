@@ -158,37 +158,113 @@ fn turns(n: usize, action: Action) -> Vec<Option<Action>> {
     vec![Some(action); n]
 }
 
-fn run_panoramic(actions: &[Option<Action>], turn_deg: f32) -> f32 {
-    let mut p = PanoramicTurns::new(turn_deg.to_radians());
-    let s = at(0, None, [0.0; 3], 1.0, false);
-    p.reset(&s);
-    for (i, a) in actions.iter().enumerate() {
-        p.update(&at(i as u32 + 1, *a, [0.0; 3], 1.0, false));
+/// Panoramic turns counted over `actions`, each step adding `gain` of the
+/// map to the sight coverage.
+fn run_panoramic(actions: &[Option<Action>], gain: f32) -> u32 {
+    let mut p = PanoramicTurns::default();
+    p.reset();
+    for a in actions {
+        p.step(*a, gain);
     }
-    p.value()
+    p.count()
 }
 
 #[test]
-fn a_pure_spin_is_a_panoramic_turn_and_short_turns_are_not() {
-    assert_eq!(run_panoramic(&turns(12, Action::TurnLeft), 30.0), 1.0);
-    assert_eq!(run_panoramic(&turns(8, Action::TurnRight), 30.0), 1.0);
-    assert_eq!(run_panoramic(&turns(7, Action::TurnLeft), 30.0), 0.0);
-    // A look-around: 4 left then 4 right.
+fn a_panoramic_turn_looks_left_and_right_and_sees_more() {
+    // Habitat-Web's strict count: a run of turns with at least 3 left, 3
+    // right and 8 in all; each turn from then on that adds over 1% counts.
     let mut a = turns(4, Action::TurnLeft);
     a.extend(turns(4, Action::TurnRight));
-    assert_eq!(run_panoramic(&a, 30.0), 1.0);
-    // Broken by a move: two runs of 5 are not one.
-    let mut a = turns(5, Action::TurnLeft);
+    assert_eq!(run_panoramic(&a, 0.02), 1, "4 left and 4 right");
+    a.extend(turns(3, Action::TurnRight));
+    assert_eq!(run_panoramic(&a, 0.02), 4, "every further turn counts");
+    // A spin one way round is not a panoramic turn, however long.
+    assert_eq!(run_panoramic(&turns(24, Action::TurnLeft), 0.02), 0);
+    // Nor is a look-around that shows nothing new.
+    let mut a = turns(4, Action::TurnLeft);
+    a.extend(turns(4, Action::TurnRight));
+    assert_eq!(
+        run_panoramic(&a, 0.01),
+        0,
+        "a gain of exactly 1% is not over it"
+    );
+    // 2 left and 6 right: too few to one side.
+    let mut a = turns(2, Action::TurnLeft);
+    a.extend(turns(6, Action::TurnRight));
+    assert_eq!(run_panoramic(&a, 0.02), 0);
+    // 3 left and 3 right: too few in all.
+    let mut a = turns(3, Action::TurnLeft);
+    a.extend(turns(3, Action::TurnRight));
+    assert_eq!(run_panoramic(&a, 0.02), 0);
+    // Any other action ends the run: 4 left, a step, 4 right is two runs.
+    let mut a = turns(4, Action::TurnLeft);
     a.push(Some(Action::MoveForward));
-    a.extend(turns(5, Action::TurnLeft));
-    assert_eq!(run_panoramic(&a, 30.0), 0.0);
-    // Two separate spins count twice; Pick-and-Place's 5° turns need 48.
-    let mut a = turns(12, Action::TurnLeft);
-    a.push(Some(Action::MoveForward));
-    a.extend(turns(12, Action::TurnLeft));
-    assert_eq!(run_panoramic(&a, 30.0), 2.0);
-    assert_eq!(run_panoramic(&turns(47, Action::TurnLeft), 5.0), 0.0);
-    assert_eq!(run_panoramic(&turns(48, Action::TurnLeft), 5.0), 1.0);
+    a.extend(turns(4, Action::TurnRight));
+    assert_eq!(run_panoramic(&a, 0.02), 0);
+    // Left and right may alternate within a run.
+    let a: Vec<_> = (0..8)
+        .map(|i| {
+            Some(if i % 2 == 0 {
+                Action::TurnLeft
+            } else {
+                Action::TurnRight
+            })
+        })
+        .collect();
+    assert_eq!(run_panoramic(&a, 0.02), 1);
+}
+
+#[test]
+fn panoramic_turns_in_an_episode_follow_the_sight_coverage() {
+    // In a real episode the count comes from the env's own sight coverage:
+    // a look left and right on the spot where the view is open counts, a
+    // spin does not.
+    let mut config = TaskConfig::objectnav();
+    config.sensor.rgb = false;
+    config.sensor.depth = false;
+    let scene = homeseek_geometry::procgen::generate_home(
+        &homeseek_geometry::procgen::HomeParams {
+            rooms: 6,
+            ..Default::default()
+        },
+        3,
+    )
+    .unwrap();
+    let ctx = SceneContext::new(scene, &config).unwrap();
+    let mut rng = rand_pcg::Pcg64Mcg::new(3);
+    let mut d = objectnav_dataset(
+        &ctx.scene,
+        &ctx.nav,
+        "homeseek/h.glb",
+        1,
+        &ObjectNavGenParams::default(),
+        &mut rng,
+    )
+    .unwrap();
+    d.resolve_goals().unwrap();
+    let mut env = ObjectNavEnv::new(&ctx, config).unwrap();
+    // Each step's metrics, from the reset on.
+    let play = |env: &mut ObjectNavEnv<'_>, actions: &[Action]| {
+        env.reset(&d.episodes[0]).unwrap();
+        let mut out = vec![env.metrics().unwrap()];
+        for &a in actions {
+            out.push(env.step(a).unwrap().metrics);
+        }
+        out
+    };
+    let spin = play(&mut env, &[Action::TurnLeft; 12]);
+    assert!(spin[12].sight_coverage > spin[1].sight_coverage + 0.05);
+    assert_eq!(spin[12].panoramic_turns, 0, "a spin one way round");
+    // Right to look round, then left, back past the start and on: the 7th
+    // turn on has 3 each way and 8 in all, and counts where it sees more.
+    let mut sweep = vec![Action::TurnRight; 4];
+    sweep.extend([Action::TurnLeft; 8]);
+    let m = play(&mut env, &sweep);
+    let counted = (8..=12)
+        .filter(|&i| m[i].sight_coverage - m[i - 1].sight_coverage > 0.01)
+        .count() as u32;
+    assert!(counted > 0, "this start's left side is open: {m:?}");
+    assert_eq!(m[12].panoramic_turns, counted);
 }
 
 #[test]
@@ -239,7 +315,19 @@ fn beeline_needs_half_of_the_last_twenty_actions_in_one_forward_run() {
         b.update(&at(i, Some(Action::MoveForward), [0.0; 3], 1.0, false));
     }
     b.update(&at(41, Some(Action::Stop), [0.0; 3], 1.0, true));
-    assert_eq!(b.value(), 1.0, "10 of the last 20 (the STOP excluded)");
+    assert_eq!(b.value(), 1.0, "10 of the last 20 (the STOP among them)");
+    // 10 forward, 10 turns, STOP: the STOP pushes the first forward step
+    // out of the last 20.
+    let mut b = Beeline::default();
+    b.reset(&at(0, None, [0.0; 3], 1.0, false));
+    for i in 0..10 {
+        b.update(&at(i, Some(Action::MoveForward), [0.0; 3], 1.0, false));
+    }
+    for i in 10..20 {
+        b.update(&at(i, Some(Action::TurnLeft), [0.0; 3], 1.0, false));
+    }
+    b.update(&at(20, Some(Action::Stop), [0.0; 3], 1.0, true));
+    assert_eq!(b.value(), 0.0, "9 of the last 20");
     let mut b = Beeline::default();
     b.reset(&at(0, None, [0.0; 3], 1.0, false));
     for i in 0..20 {

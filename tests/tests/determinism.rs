@@ -75,7 +75,7 @@ fn native_physics_matches_the_golden_values() {
 
 /// `(seed, episodes, fingerprint)` of `homeseek_objectnav_fingerprint`.
 pub const OBJECTNAV_GOLDEN: [(u64, u32, u64); 2] =
-    [(1, 2, 14922363077891582087), (5, 2, 11777962131647304471)];
+    [(1, 2, 14761077811989904886), (5, 2, 16674663811800487688)];
 
 #[test]
 fn native_objectnav_matches_the_golden_values() {

@@ -11,11 +11,13 @@ use serde::{Deserialize, Serialize};
 /// use homeseek_tasks::EpisodeMetrics;
 ///
 /// let won = EpisodeMetrics { success: 1.0, spl: 0.5, beeline: 1.0, ..Default::default() };
-/// let lost = EpisodeMetrics::default();
+/// let lost = EpisodeMetrics { beeline: 1.0, peeks: 1, ..Default::default() };
 /// let a = Aggregate::of(&[won, lost]);
 /// assert_eq!((a.episodes, a.success, a.spl), (2, 0.5, 0.25));
-/// // Beeline counts successful episodes only.
-/// assert_eq!(a.beeline, 1.0);
+/// // A beeline counts in a successful episode only, over all episodes.
+/// assert_eq!(a.beeline, 0.5);
+/// // Peeks are the strict ones.
+/// assert_eq!(a.peeks, 0.0);
 /// ```
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Aggregate {
@@ -37,11 +39,13 @@ pub struct Aggregate {
     pub exhaustive_search: f64,
     /// Mean goal-room time (steps).
     pub goal_room_time: f64,
-    /// Fraction of episodes with a peek.
+    /// Fraction of episodes with a strict peek (8 to 14 steps in the other
+    /// room: the count Habitat-Web's behaviour table reports).
     pub peeks: f64,
     /// Fraction of episodes with a panoramic turn.
     pub panoramic_turns: f64,
-    /// Fraction of successful episodes that end in a beeline.
+    /// Fraction of episodes that succeed and end in a beeline (Habitat-Web's
+    /// `compute_behavior_metrics`: beelines of successes over all episodes).
     pub beeline: f64,
 }
 
@@ -50,7 +54,6 @@ impl Aggregate {
     pub fn of(ms: &[EpisodeMetrics]) -> Aggregate {
         let n = ms.len().max(1) as f64;
         let mean = |f: &dyn Fn(&EpisodeMetrics) -> f64| ms.iter().map(f).sum::<f64>() / n;
-        let succ: Vec<_> = ms.iter().filter(|m| m.success > 0.5).collect();
         Aggregate {
             episodes: ms.len(),
             success: mean(&|m| m.success as f64),
@@ -61,11 +64,9 @@ impl Aggregate {
             sight_coverage: mean(&|m| m.sight_coverage as f64),
             exhaustive_search: mean(&|m| f64::from(u8::from(m.exhaustive_search))),
             goal_room_time: mean(&|m| m.goal_room_time as f64),
-            peeks: mean(&|m| f64::from(u8::from(m.peeks > 0))),
+            peeks: mean(&|m| f64::from(u8::from(m.strict_peeks > 0))),
             panoramic_turns: mean(&|m| f64::from(u8::from(m.panoramic_turns > 0))),
-            // `+ 0.0`: an empty float sum is -0.0.
-            beeline: succ.iter().map(|m| m.beeline as f64).sum::<f64>() / succ.len().max(1) as f64
-                + 0.0,
+            beeline: mean(&|m| f64::from(u8::from(m.success > 0.5 && m.beeline > 0.5))),
         }
     }
 }

@@ -45,7 +45,8 @@ pub struct EpisodeMetrics {
     pub peeks: u32,
     /// Strict peeks (8 to 14 steps).
     pub strict_peeks: u32,
-    /// Panoramic turns.
+    /// Panoramic turns ([`PanoramicTurns`]: turns left and right on the
+    /// spot that add to the sight coverage).
     pub panoramic_turns: u32,
     /// 1 when the episode ends in a beeline (counted for successes only).
     pub beeline: f32,
@@ -168,7 +169,6 @@ impl Env for ObjectNavEnv<'_> {
         let field = nav.geodesic_field(&view_points)?;
         let agent = AgentRun::new(position, start_rotation);
         let yaw = agent.pose.yaw;
-        let turn = self.config.turn_deg.to_radians();
         let mut run = Running {
             agent,
             field,
@@ -182,7 +182,7 @@ impl Env for ObjectNavEnv<'_> {
             sight: SightCoverage::new(&self.ctx.map),
             goal_room: GoalRoomTime::new(&self.ctx.rooms, &view_points),
             peeks: Peeks::new(&self.ctx.rooms),
-            panoramic: PanoramicTurns::new(turn),
+            panoramic: PanoramicTurns::default(),
             beeline: Beeline::default(),
         };
         let d = run.distance.reset(&run.field, &position)?;
@@ -199,6 +199,7 @@ impl Env for ObjectNavEnv<'_> {
         for m in measures_mut(&mut run).into_iter().take(n) {
             m.reset(&info);
         }
+        run.panoramic.reset();
         self.run = Some(run);
         self.observations()
     }
@@ -229,6 +230,10 @@ impl Env for ObjectNavEnv<'_> {
         let n = measure_count(config);
         for m in measures_mut(run).into_iter().take(n) {
             m.update(&info);
+        }
+        if config.behaviour_metrics {
+            // Counted on the sight coverage this step added.
+            run.panoramic.step(Some(action), run.sight.last_gain());
         }
         let done = run.agent.done(config);
         let metrics = self.metrics().expect("running");
@@ -269,7 +274,7 @@ impl Env for ObjectNavEnv<'_> {
             goal_room_time: r.goal_room.value(),
             peeks: r.peeks.loose,
             strict_peeks: r.peeks.strict,
-            panoramic_turns: r.panoramic.value() as u32,
+            panoramic_turns: r.panoramic.count(),
             beeline: r.beeline.value(),
             locobot_seconds: r.agent.locobot,
             path_length: r.spl.walked(),
@@ -299,7 +304,7 @@ impl Env for ObjectNavEnv<'_> {
 /// How many of [`measures_mut`]'s measures are Habitat's (the rest are the
 /// paper's behaviour metrics), and how many there are.
 const HABITAT_MEASURES: usize = 4;
-const MEASURES: usize = 10;
+const MEASURES: usize = 9;
 
 /// How many of [`measures_mut`]'s measures `config` keeps up to date.
 fn measure_count(config: &TaskConfig) -> usize {
@@ -321,7 +326,6 @@ fn measures_mut<'r, 'a>(run: &'r mut Running<'a>) -> [&'r mut dyn Measure; MEASU
         &mut run.sight,
         &mut run.goal_room,
         &mut run.peeks,
-        &mut run.panoramic,
         &mut run.beeline,
     ]
 }

@@ -50,8 +50,8 @@ pub struct ImitableExplorer {
     /// task's success distance).
     pub stop_radius: f32,
     /// How it looks around on entering a room it has not looked around in
-    /// (a glance: the paper's people made panoramic turns in 5% of
-    /// episodes, a spin in every room makes one in all of them).
+    /// (a glance, as people look into a room: a spin in every room costs 11
+    /// turns a room where a glance costs a few).
     pub look_around: LookAround,
     /// Steps toward a goal it has seen without coming 5 cm nearer before it
     /// gives that goal up as out of reach through what it has seen and
@@ -66,7 +66,7 @@ pub struct ImitableExplorer {
 /// How the imitable explorer looks around in a room new to it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum LookAround {
-    /// A full turn on the spot (a panoramic turn every room).
+    /// A full turn on the spot in every room.
     Spin,
     /// One glance: it turns, the short way round, to the heading whose view
     /// would take in the most cells it has not seen (judged from its own
