@@ -9,7 +9,7 @@ use std::path::Path;
 use std::sync::OnceLock;
 
 use anyhow::{Result, anyhow};
-use homeseek_experiment::{Method, TrajectoryMap};
+use homeseek_experiment::{Method, StoreyView, TrajectoryMap};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -369,106 +369,178 @@ impl Chart for Lines {
 
 /// A top-down map of one episode: the navigable floor (grey), each room's
 /// outline and name, the goals (gold squares, named in the legend by
-/// `goals`), the start (black
-/// circle), every path in its colour (the first widest, under the others),
-/// a legend, axes in metres and a 1 m scale bar.
+/// `goals`), the start (black circle), every path in its colour (the first
+/// widest, under the others), a legend, axes in metres and a 1 m scale bar.
+/// A home of several storeys gets a panel per storey the episode reaches,
+/// the start's first, each with what lies on that storey.
 pub fn top_down_map(
     path: &Path,
     m: &TrajectoryMap,
     paths: &[(Method, [u8; 3])],
     goals: &str,
 ) -> Result<()> {
-    let map = &m.map;
+    let panel = |v: &StoreyView| {
+        let map = &v.map;
+        let (wm, hm) = (map.size[0] as f32 * map.cell, map.size[1] as f32 * map.cell);
+        // Pixels per metre chosen so that the map is about 640 pixels wide.
+        let ppm = (640.0 / wm.max(1.0)).clamp(20.0, 120.0);
+        ((wm * ppm) as u32 + 90, (hm * ppm) as u32 + 110)
+    };
+    let (w, h) = m
+        .storeys
+        .iter()
+        .map(panel)
+        .fold((0, 0), |(a, b), (c, d)| (a.max(c), b.max(d)));
+    let n = m.storeys.len().max(1);
+    // The storey each point is on: the highest floor at most 0.5 m above it.
+    let floors: Vec<f32> = m.storeys.iter().map(|v| v.map.floors[0]).collect();
+    let on = move |y: f32| {
+        (0..floors.len())
+            .filter(|&i| floors[i] - 0.5 <= y)
+            .max_by(|&a, &b| floors[a].total_cmp(&floors[b]))
+            .unwrap_or(0)
+    };
+    png(path, (w * n as u32, h), |root| {
+        for (i, (area, view)) in root.split_evenly((1, n)).iter().zip(&m.storeys).enumerate() {
+            storey_panel(area, m, view, i, &on, paths, goals, path)?;
+        }
+        Ok(())
+    })
+}
+
+/// Panel `index` of [`top_down_map`]: storey `view`, with the points that
+/// `on` puts on it; the legend goes in the start's panel.
+#[allow(clippy::too_many_arguments)]
+fn storey_panel<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    m: &TrajectoryMap,
+    view: &StoreyView,
+    index: usize,
+    on: &dyn Fn(f32) -> usize,
+    paths: &[(Method, [u8; 3])],
+    goals: &str,
+    path: &Path,
+) -> Result<()> {
+    let map = &view.map;
     let [cols, rows] = map.size;
     let (x0, z0) = (map.origin[0], map.origin[1]);
     let (x1, z1) = (x0 + cols as f32 * map.cell, z0 + rows as f32 * map.cell);
-    // Pixels per metre chosen so that the map is about 640 pixels wide.
-    let ppm = (640.0 / (x1 - x0).max(1.0)).clamp(20.0, 120.0);
-    let w = ((x1 - x0) * ppm) as u32 + 90;
-    let h = ((z1 - z0) * ppm) as u32 + 110;
-    png(path, (w, h), |root| {
-        let mut chart = drawing(
-            ChartBuilder::on(root)
-                .caption(format!("{} episode {}", m.scene, m.episode), (SANS, 16))
-                .margin(10)
-                .x_label_area_size(36)
-                .y_label_area_size(44)
-                // z grows downward, as Habitat's top-down maps show it.
-                .build_cartesian_2d(x0..x1, z1..z0),
-            path,
-        )?;
-        drawing(
-            chart
-                .configure_mesh()
-                .disable_mesh()
-                .x_desc("x (m)")
-                .y_desc("z (m)")
-                .label_style((SANS, 11))
-                .axis_desc_style((SANS, 12))
-                .draw(),
-            path,
-        )?;
-        let floor = RGBColor(222, 222, 222);
-        let cells = (0..rows).flat_map(|r| (0..cols).map(move |q| (r, q)));
-        drawing(
-            chart.draw_series(
-                cells
-                    .filter(|&(r, q)| map.navigable[r * cols + q])
-                    .map(|(r, q)| {
-                        let (x, z) = (x0 + q as f32 * map.cell, z0 + r as f32 * map.cell);
-                        Rectangle::new([(x, z), (x + map.cell, z + map.cell)], floor.filled())
-                    }),
-            ),
-            path,
-        )?;
-        let wall = RGBColor(90, 90, 90);
-        drawing(
-            chart.draw_series(m.rooms.iter().map(|room| {
-                Rectangle::new(
-                    [(room.min[0], room.min[1]), (room.max[0], room.max[1])],
-                    wall.stroke_width(2),
-                )
-            })),
-            path,
-        )?;
-        let label = TextStyle::from((SANS, 12).into_font())
-            .color(&RGBColor(70, 70, 70))
-            .pos(Pos::new(HPos::Center, VPos::Center));
-        drawing(
-            chart.draw_series(m.rooms.iter().map(|room| {
-                let c = (
-                    0.5 * (room.min[0] + room.max[0]),
-                    0.5 * (room.min[1] + room.max[1]),
-                );
-                Text::new(room.name.clone(), c, label.clone())
-            })),
-            path,
-        )?;
-        for (k, (method, c)) in paths.iter().enumerate() {
-            let c = rgb(*c);
-            let width = if k == 0 { 5 } else { 2 };
-            drawing(
+    let caption = if m.storeys.len() > 1 {
+        format!(
+            "{} episode {}: {}",
+            m.scene,
+            m.episode,
+            storey_name(view.level)
+        )
+    } else {
+        format!("{} episode {}", m.scene, m.episode)
+    };
+    let mut chart = drawing(
+        ChartBuilder::on(root)
+            .caption(caption, (SANS, 16))
+            .margin(10)
+            .x_label_area_size(36)
+            .y_label_area_size(44)
+            // z grows downward, as Habitat's top-down maps show it.
+            .build_cartesian_2d(x0..x1, z1..z0),
+        path,
+    )?;
+    drawing(
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("x (m)")
+            .y_desc("z (m)")
+            .label_style((SANS, 11))
+            .axis_desc_style((SANS, 12))
+            .draw(),
+        path,
+    )?;
+    let floor = RGBColor(222, 222, 222);
+    let cells = (0..rows).flat_map(|r| (0..cols).map(move |q| (r, q)));
+    drawing(
+        chart.draw_series(
+            cells
+                .filter(|&(r, q)| map.navigable[r * cols + q])
+                .map(|(r, q)| {
+                    let (x, z) = (x0 + q as f32 * map.cell, z0 + r as f32 * map.cell);
+                    Rectangle::new([(x, z), (x + map.cell, z + map.cell)], floor.filled())
+                }),
+        ),
+        path,
+    )?;
+    let wall = RGBColor(90, 90, 90);
+    drawing(
+        chart.draw_series(view.rooms.iter().map(|room| {
+            Rectangle::new(
+                [(room.min[0], room.min[1]), (room.max[0], room.max[1])],
+                wall.stroke_width(2),
+            )
+        })),
+        path,
+    )?;
+    let label = TextStyle::from((SANS, 12).into_font())
+        .color(&RGBColor(70, 70, 70))
+        .pos(Pos::new(HPos::Center, VPos::Center));
+    drawing(
+        chart.draw_series(view.rooms.iter().map(|room| {
+            let c = (
+                0.5 * (room.min[0] + room.max[0]),
+                0.5 * (room.min[1] + room.max[1]),
+            );
+            Text::new(room.name.clone(), c, label.clone())
+        })),
+        path,
+    )?;
+    let legend = index == 0;
+    for (k, (method, c)) in paths.iter().enumerate() {
+        let c = rgb(*c);
+        let width = if k == 0 { 5 } else { 2 };
+        // The path's stretches on this storey, each drawn on its own.
+        let points = &m.paths[*method];
+        let mut runs: Vec<Vec<(f32, f32)>> = Vec::new();
+        let mut was_here = false;
+        for p in points {
+            let here = on(p[1]) == index;
+            if here {
+                if !was_here {
+                    runs.push(Vec::new());
+                }
+                runs.last_mut().expect("pushed").push((p[0], p[2]));
+            }
+            was_here = here;
+        }
+        for (r, run) in runs.into_iter().enumerate() {
+            let series = drawing(
                 chart.draw_series(plotters::series::LineSeries::new(
-                    m.paths[*method].iter().map(|p| (p[0], p[2])),
+                    run,
                     c.stroke_width(width),
                 )),
                 path,
-            )?
-            .label(method.label())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], c.stroke_width(3)));
+            )?;
+            if legend && r == 0 {
+                series.label(method.label()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 14, y)], c.stroke_width(3))
+                });
+            }
         }
-        let gold = RGBColor(230, 180, 0);
-        drawing(
-            chart.draw_series(m.goals.iter().map(|g| {
-                Rectangle::new(
-                    [(g[0] - 0.12, g[2] - 0.12), (g[0] + 0.12, g[2] + 0.12)],
-                    gold.filled(),
-                )
-            })),
-            path,
-        )?
-        .label(goals)
-        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], gold.filled()));
+    }
+    let gold = RGBColor(230, 180, 0);
+    let series = drawing(
+        chart.draw_series(m.goals.iter().filter(|g| on(g[1]) == index).map(|g| {
+            Rectangle::new(
+                [(g[0] - 0.12, g[2] - 0.12), (g[0] + 0.12, g[2] + 0.12)],
+                gold.filled(),
+            )
+        })),
+        path,
+    )?;
+    if legend {
+        series
+            .label(goals)
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], gold.filled()));
+    }
+    if index == 0 {
         drawing(
             chart.draw_series(std::iter::once(Circle::new(
                 (m.start[0], m.start[2]),
@@ -489,28 +561,40 @@ pub fn top_down_map(
                 .draw(),
             path,
         )?;
-        // A 1 m scale bar in the lower left corner.
-        let (bx, bz) = (x0 + 0.3, z1 - 0.3);
-        drawing(
-            chart.draw_series(std::iter::once(PathElement::new(
-                vec![(bx, bz), (bx + 1.0, bz)],
-                BLACK.stroke_width(3),
-            ))),
-            path,
-        )?;
-        let (px, py) = chart.backend_coord(&(bx + 0.5, bz));
-        drawing(
-            root.draw(&Text::new(
-                "1 m",
-                (px, py - 6),
-                TextStyle::from((SANS, 12).into_font())
-                    .color(&BLACK)
-                    .pos(Pos::new(HPos::Center, VPos::Bottom)),
-            )),
-            path,
-        )?;
-        Ok(())
-    })
+    }
+    // A 1 m scale bar in the lower left corner.
+    let (bx, bz) = (x0 + 0.3, z1 - 0.3);
+    drawing(
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(bx, bz), (bx + 1.0, bz)],
+            BLACK.stroke_width(3),
+        ))),
+        path,
+    )?;
+    // The chart's pixel, in the panel's own coordinates.
+    let (px, py) = chart.backend_coord(&(bx + 0.5, bz));
+    let (ox, oy) = root.get_base_pixel();
+    drawing(
+        root.draw(&Text::new(
+            "1 m",
+            (px - ox, py - oy - 6),
+            TextStyle::from((SANS, 12).into_font())
+                .color(&BLACK)
+                .pos(Pos::new(HPos::Center, VPos::Bottom)),
+        )),
+        path,
+    )?;
+    Ok(())
+}
+
+/// "ground floor", "first floor", ... for storey `level`.
+fn storey_name(level: usize) -> String {
+    match level {
+        0 => "ground floor".into(),
+        1 => "first floor".into(),
+        2 => "second floor".into(),
+        n => format!("storey {n}"),
+    }
 }
 
 #[cfg(test)]
@@ -574,6 +658,100 @@ mod tests {
         // The bar's colour fills part of the plot.
         let blue = img.2.chunks(3).filter(|p| *p == [31, 119, 180]).count();
         assert!(blue > 1000, "{blue} blue pixels");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// Pixels of exactly colour `c` in columns `cols`.
+    fn coloured(img: &(usize, usize, Vec<u8>), c: [u8; 3], cols: std::ops::Range<usize>) -> usize {
+        let (w, h, px) = img;
+        (0..*h)
+            .flat_map(|y| cols.clone().map(move |x| (y, x)))
+            .filter(|(y, x)| px[(y * w + x) * 3..][..3] == c)
+            .count()
+    }
+
+    #[test]
+    fn a_map_of_two_storeys_has_a_panel_per_storey_with_what_is_on_it() {
+        use homeseek_experiment::PerMethod;
+        use homeseek_geometry::procgen::{HomeParams, generate_home};
+        use homeseek_tasks::{SceneContext, TaskConfig};
+        let params = HomeParams {
+            rooms: 4,
+            storeys: 2,
+            ..HomeParams::default()
+        };
+        let mut config = TaskConfig::objectnav();
+        config.sensor.rgb = false;
+        config.sensor.depth = false;
+        let ctx = SceneContext::new(generate_home(&params, 8).unwrap(), &config).unwrap();
+        let (down, up) = (ctx.scene.levels[0].floor_y, ctx.scene.levels[1].floor_y);
+        let room = |level: u32| {
+            let r = ctx.scene.rooms.iter().find(|r| r.level == level).unwrap();
+            r.aabb.center()
+        };
+        let (a, b) = (room(0), room(1));
+        // The shortest-path demonstrator's path walks downstairs only, the
+        // explorer's goes on upstairs.
+        let below = vec![[a.x, down, a.z], [a.x + 1.0, down, a.z]];
+        let mut above = below.clone();
+        above.extend([[b.x, up, b.z], [b.x + 1.0, up, b.z + 0.5]]);
+        let paths = PerMethod::from_fn(|m| {
+            if m == Method::ExplorerDemonstrator {
+                above.clone()
+            } else {
+                below.clone()
+            }
+        });
+        let heights = paths.iter().flat_map(|(_, p)| p.iter().map(|q| q[1]));
+        let m = TrajectoryMap {
+            figure: String::new(),
+            scene: "two".into(),
+            episode: "0".into(),
+            storeys: StoreyView::of_episode(&ctx, down, heights).unwrap(),
+            start: [a.x, down, a.z],
+            goals: vec![[b.x, up + 0.5, b.z]],
+            paths,
+        };
+        assert_eq!(
+            m.storeys.iter().map(|v| v.level).collect::<Vec<_>>(),
+            [0, 1]
+        );
+        let dir = std::env::temp_dir().join(format!("homeseek-storeys-{}", std::process::id()));
+        let path = dir.join("map.png");
+        let sp = colour(Method::ShortestPathDemonstrator);
+        let ex = colour(Method::ExplorerDemonstrator);
+        let gold = [230, 180, 0];
+        top_down_map(
+            &path,
+            &m,
+            &[
+                (Method::ShortestPathDemonstrator, sp),
+                (Method::ExplorerDemonstrator, ex),
+            ],
+            "goals",
+        )
+        .unwrap();
+        let img = read(&path);
+        let half = img.0 / 2;
+        // Downstairs: both paths (and the legend); upstairs: the explorer's
+        // path and the goal, never the other path.
+        assert!(coloured(&img, sp, 0..half) > 20);
+        assert_eq!(coloured(&img, sp, half..img.0), 0);
+        assert!(coloured(&img, ex, half..img.0) > 20);
+        assert!(coloured(&img, gold, half..img.0) > 20);
+        // One storey: one panel, half as wide.
+        let one = TrajectoryMap {
+            storeys: StoreyView::of_episode(&ctx, down, std::iter::once(down)).unwrap(),
+            ..m
+        };
+        top_down_map(
+            &path,
+            &one,
+            &[(Method::ShortestPathDemonstrator, sp)],
+            "goals",
+        )
+        .unwrap();
+        assert_eq!(read(&path).0, half);
         std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -83,8 +83,8 @@ pub use rollout::{
     ACTION_NAMES, Rollout, RolloutRecord, evaluate_episode, evaluate_policy, sampling_stream,
 };
 pub use run::{
-    HumanDemonstrations, RoomOutline, RunResults, SceneEpisodes, TrajectoryMap, run,
-    run_with_humans,
+    HumanDemonstrations, RoomOutline, RunResults, SceneEpisodes, StoreyView, TrajectoryMap, run,
+    run_with_humans, storey_of,
 };
 pub use statistics::{
     BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, MIN_HOMES, PairedComparison, SeedOutcomes, SeedTest,

@@ -135,6 +135,9 @@ pub fn explorer_beside_humans(a: &Aggregate) -> String {
     ] {
         out.push_str(&format!("| {name} | {ours} | {theirs} |\n"));
     }
+    out.push_str(
+        "\nBoth count as Habitat-Web's behaviour table does (a panoramic turn looks left and right and sees more; strict peeks; beelines of successful episodes over all). The explorer's sight coverage is the exact share of the navigable floor seen; Habitat-Web's leaves the cells it draws goals and paths on out of the floor but counts them seen, so the people's reads high.\n",
+    );
     out
 }
 

@@ -1,12 +1,13 @@
 //! The experiment from config to results: homes, demonstrations, two
 //! imitators, checkpoint selection, evaluation and the sweep.
 
+use std::collections::BTreeSet;
 use std::sync::Mutex;
 use std::time::Instant;
 
 use homeseek_geometry::Scene;
 use homeseek_learn::Checkpoint;
-use homeseek_tasks::{ObjectNavDataset, RandomWalker, TopDownMap};
+use homeseek_tasks::{ObjectNavDataset, RandomWalker, SceneContext, TopDownMap};
 
 use crate::aggregate::Aggregate;
 use crate::artefacts::{
@@ -87,16 +88,88 @@ pub struct TrajectoryMap {
     pub scene: String,
     /// The episode's id.
     pub episode: String,
-    /// The rooms on the start's level, to outline and name.
-    pub rooms: Vec<RoomOutline>,
-    /// The navigable map at the start's floor (5 cm cells).
-    pub map: TopDownMap,
+    /// The storeys to draw: the start's first, then every other storey a
+    /// goal or a path reaches (one in a home of one storey).
+    pub storeys: Vec<StoreyView>,
     /// The start.
     pub start: [f32; 3],
     /// The goal objects' positions.
     pub goals: Vec<[f32; 3]>,
     /// Each method's feet positions.
     pub paths: PerMethod<Vec<[f32; 3]>>,
+}
+
+/// One storey of an episode's top-down map.
+pub struct StoreyView {
+    /// The storey's index (0 for the ground floor).
+    pub level: usize,
+    /// The navigable map at its floor (5 cm cells).
+    pub map: TopDownMap,
+    /// Its rooms, to outline and name.
+    pub rooms: Vec<RoomOutline>,
+}
+
+impl StoreyView {
+    /// The storeys an episode's figure shows: the one the start is on,
+    /// then, from the ground up, every other storey that one of `heights`
+    /// (the goals' and the paths' points) is on.
+    ///
+    /// ```
+    /// use homeseek_experiment::StoreyView;
+    /// use homeseek_geometry::procgen::{HomeParams, generate_home};
+    /// use homeseek_tasks::{SceneContext, TaskConfig};
+    /// let home = generate_home(&HomeParams { rooms: 4, storeys: 2, ..HomeParams::default() }, 8)?;
+    /// let ctx = SceneContext::new(home, &TaskConfig::objectnav())?;
+    /// let up = ctx.scene.levels[1].floor_y;
+    /// // Starting upstairs, with a path that goes down.
+    /// let views = StoreyView::of_episode(&ctx, up, [up, 1.0, 0.0].into_iter())?;
+    /// assert_eq!(views.iter().map(|v| v.level).collect::<Vec<_>>(), [1, 0]);
+    /// assert!(views[0].rooms.len() >= 4);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn of_episode(
+        ctx: &SceneContext,
+        start_y: f32,
+        heights: impl Iterator<Item = f32>,
+    ) -> Result<Vec<StoreyView>> {
+        let mut floors: Vec<f32> = ctx.scene.levels.iter().map(|l| l.floor_y).collect();
+        if floors.is_empty() {
+            floors.push(start_y);
+        }
+        let start = storey_of(&floors, start_y);
+        let mut levels = BTreeSet::new();
+        levels.extend(heights.map(|y| storey_of(&floors, y)));
+        levels.remove(&start);
+        let mut views = Vec::new();
+        for level in std::iter::once(start).chain(levels) {
+            // The start's own height on its storey, as Habitat's map takes it.
+            let y = if level == start {
+                start_y
+            } else {
+                floors[level]
+            };
+            views.push(StoreyView {
+                level,
+                map: TopDownMap::new(&ctx.nav, y, 0.05)?,
+                rooms: RoomOutline::at_height(&ctx.scene, y),
+            });
+        }
+        Ok(views)
+    }
+}
+
+/// Which storey of `floors` (ascending floor heights) a point at height `y`
+/// is on: the highest whose floor is at most half a metre above it (the
+/// top-down map's rule, so the upper part of a flight is upstairs).
+///
+/// ```
+/// use homeseek_experiment::storey_of;
+/// assert_eq!(storey_of(&[0.0, 3.0], 0.0), 0);
+/// assert_eq!(storey_of(&[0.0, 3.0], 2.6), 1);
+/// assert_eq!(storey_of(&[0.0, 3.0], -1.0), 0);
+/// ```
+pub fn storey_of(floors: &[f32], y: f32) -> usize {
+    floors.iter().rposition(|&f| f - 0.5 <= y).unwrap_or(0)
 }
 
 /// A room's floor-plan box on a top-down map.
@@ -633,7 +706,7 @@ fn trajectory_map(
     episode: &homeseek_tasks::ObjectNavEpisode,
     rollouts: &PerMethod<Rollout>,
 ) -> Result<TrajectoryMap> {
-    let map = TopDownMap::new(&home.ctx.nav, episode.start_position[1], 0.05)?;
+    let goals: Vec<[f32; 3]> = episode.goals.iter().map(|g| g.position).collect();
     let figure = format!(
         "figures/topdown_{}_{}.png",
         home.ctx.scene.name,
@@ -645,10 +718,16 @@ fn trajectory_map(
         figure,
         scene: home.ctx.scene.name.clone(),
         episode: episode.episode_id.clone(),
-        rooms: RoomOutline::at_height(&home.ctx.scene, episode.start_position[1]),
-        map,
+        storeys: StoreyView::of_episode(
+            &home.ctx,
+            episode.start_position[1],
+            goals
+                .iter()
+                .chain(Method::ALL.iter().flat_map(|&m| rollouts[m].path.iter()))
+                .map(|p| p[1]),
+        )?,
         start: episode.start_position,
-        goals: episode.goals.iter().map(|g| g.position).collect(),
+        goals,
         paths: PerMethod::from_fn(|m| rollouts[m].path.clone()),
     })
 }

@@ -24,7 +24,7 @@ use homeseek_geometry::Scene;
 use homeseek_learn::{Checkpoint, Policy};
 use homeseek_tasks::{
     InstructionSet, PickPlaceDataset, PickPlaceDemonstration, PickPlaceEnv, PickPlaceEpisode,
-    PickPlaceExplorer, TopDownMap,
+    PickPlaceExplorer,
 };
 
 pub use episodes::PickPlaceSplit;
@@ -454,7 +454,7 @@ fn trajectory_map(
     episode: &PickPlaceEpisode,
     rollouts: &PerMethod<PickPlaceRollout>,
 ) -> Result<TrajectoryMap> {
-    let map = TopDownMap::new(&home.ctx.nav, episode.start_position[1], 0.05)?;
+    let goals: Vec<[f32; 3]> = episode.objects.iter().map(|o| o.position).collect();
     let figure = format!(
         "figures/topdown_{}_{}.png",
         home.ctx.scene.name,
@@ -466,10 +466,16 @@ fn trajectory_map(
         figure,
         scene: home.ctx.scene.name.clone(),
         episode: episode.episode_id.clone(),
-        rooms: crate::run::RoomOutline::at_height(&home.ctx.scene, episode.start_position[1]),
-        map,
+        storeys: crate::run::StoreyView::of_episode(
+            &home.ctx,
+            episode.start_position[1],
+            goals
+                .iter()
+                .chain(Method::ALL.iter().flat_map(|&m| rollouts[m].path.iter()))
+                .map(|p| p[1]),
+        )?,
         start: episode.start_position,
-        goals: episode.objects.iter().map(|o| o.position).collect(),
+        goals,
         paths: PerMethod::from_fn(|m| rollouts[m].path.clone()),
     })
 }
