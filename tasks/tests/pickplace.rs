@@ -499,3 +499,65 @@ fn randomised_objects_start_where_the_episode_says() {
         "{err}"
     );
 }
+
+/// Homes of two storeys: episodes are generated over both storeys, some
+/// carry the object from one storey to the other, and the shortest-path
+/// demonstrator climbs the stairs with it and places it. The explorer's
+/// share is printed: its frontier search rarely finds the way onto the
+/// other storey yet (it looks at a landing only through the stairwell's
+/// narrow opening).
+#[test]
+fn pick_and_place_crosses_storeys() {
+    let params = HomeParams {
+        rooms: 5,
+        storeys: 2,
+        ..HomeParams::default()
+    };
+    let explorer = PickPlaceExplorer::default();
+    let (mut n, mut across, mut sp_ok, mut sp_across, mut ex_ok) = (0, 0, 0, 0, 0);
+    let mut starts = [0; 2];
+    for seed in [3u64, 4, 5] {
+        let scene = generate_home(&params, seed).unwrap();
+        let ctx = SceneContext::new(scene, &blind()).unwrap();
+        let up = ctx.scene.levels[1].floor_y;
+        let storey = |y: f32| usize::from(y >= up - 0.5);
+        let mut rng = Pcg64Mcg::new(seed as u128 + 5);
+        let d = pickplace_dataset(
+            &ctx.scene,
+            &ctx.nav,
+            "homeseek/h.glb",
+            8,
+            &PickPlaceGenParams::default(),
+            &mut rng,
+        )
+        .unwrap();
+        let mut env = PickPlaceEnv::new(&ctx, blind()).unwrap();
+        for e in &d.episodes {
+            n += 1;
+            starts[storey(e.start_position[1])] += 1;
+            let o = ctx.scene.object(e.object().unwrap().object_id).unwrap();
+            let r = ctx.scene.object(e.receptacle().unwrap().object_id).unwrap();
+            let crosses = storey(o.aabb.min.y) != storey(r.aabb.min.y);
+            across += usize::from(crosses);
+            if let Ok(sp) = pickplace_shortest_path_demo(&mut env, e)
+                && sp.metrics.success > 0.5
+            {
+                sp_ok += 1;
+                sp_across += usize::from(crosses);
+                // It ends where the receptacle is: on the receptacle's storey.
+                let end = env.pose().unwrap().position;
+                assert_eq!(storey(end.y), storey(r.aabb.min.y), "{}", e.episode_id);
+            }
+            let ex = explorer.demonstrate(&mut env, e).unwrap();
+            ex_ok += usize::from(ex.metrics.success > 0.5);
+        }
+    }
+    println!(
+        "{n} episodes ({starts:?} starting on each storey), {across} carrying the object to the \
+         other storey: shortest paths succeed on {sp_ok} ({sp_across} across), the explorer on {ex_ok}"
+    );
+    assert!(starts[0] > 0 && starts[1] > 0, "{starts:?}");
+    assert!(across >= 6, "{across} of {n} cross storeys");
+    assert!(sp_ok * 100 >= n * 85, "{sp_ok}/{n}");
+    assert!(sp_across * 100 >= across * 85, "{sp_across}/{across}");
+}
