@@ -99,6 +99,39 @@ pub struct TrajectoryMap {
     pub paths: PerMethod<Vec<[f32; 3]>>,
 }
 
+impl TrajectoryMap {
+    /// Episode `episode` of `ctx`'s scene from `start`, its goals and each
+    /// method's path, with a [`StoreyView`] of every storey they reach and
+    /// the figure's path (`figures/topdown_<scene>_<episode>.png`).
+    pub fn new(
+        ctx: &SceneContext,
+        episode: &str,
+        start: [f32; 3],
+        goals: Vec<[f32; 3]>,
+        paths: PerMethod<Vec<[f32; 3]>>,
+    ) -> Result<TrajectoryMap> {
+        let heights = goals
+            .iter()
+            .chain(paths.iter().flat_map(|(_, p)| p.iter()))
+            .map(|p| p[1]);
+        let storeys = StoreyView::of_episode(ctx, start[1], heights)?;
+        let figure = format!(
+            "figures/topdown_{}_{}.png",
+            ctx.scene.name,
+            episode.replace(|ch: char| !ch.is_ascii_alphanumeric(), "_")
+        );
+        Ok(TrajectoryMap {
+            figure,
+            scene: ctx.scene.name.clone(),
+            episode: episode.to_string(),
+            storeys,
+            start,
+            goals,
+            paths,
+        })
+    }
+}
+
 /// One storey of an episode's top-down map.
 pub struct StoreyView {
     /// The storey's index (0 for the ground floor).
@@ -706,28 +739,11 @@ fn trajectory_map(
     episode: &homeseek_tasks::ObjectNavEpisode,
     rollouts: &PerMethod<Rollout>,
 ) -> Result<TrajectoryMap> {
-    let goals: Vec<[f32; 3]> = episode.goals.iter().map(|g| g.position).collect();
-    let figure = format!(
-        "figures/topdown_{}_{}.png",
-        home.ctx.scene.name,
-        episode
-            .episode_id
-            .replace(|ch: char| !ch.is_ascii_alphanumeric(), "_")
-    );
-    Ok(TrajectoryMap {
-        figure,
-        scene: home.ctx.scene.name.clone(),
-        episode: episode.episode_id.clone(),
-        storeys: StoreyView::of_episode(
-            &home.ctx,
-            episode.start_position[1],
-            goals
-                .iter()
-                .chain(Method::ALL.iter().flat_map(|&m| rollouts[m].path.iter()))
-                .map(|p| p[1]),
-        )?,
-        start: episode.start_position,
-        goals,
-        paths: PerMethod::from_fn(|m| rollouts[m].path.clone()),
-    })
+    TrajectoryMap::new(
+        &home.ctx,
+        &episode.episode_id,
+        episode.start_position,
+        episode.goals.iter().map(|g| g.position).collect(),
+        PerMethod::from_fn(|m| rollouts[m].path.clone()),
+    )
 }

@@ -454,30 +454,13 @@ fn trajectory_map(
     episode: &PickPlaceEpisode,
     rollouts: &PerMethod<PickPlaceRollout>,
 ) -> Result<TrajectoryMap> {
-    let goals: Vec<[f32; 3]> = episode.objects.iter().map(|o| o.position).collect();
-    let figure = format!(
-        "figures/topdown_{}_{}.png",
-        home.ctx.scene.name,
-        episode
-            .episode_id
-            .replace(|ch: char| !ch.is_ascii_alphanumeric(), "_")
-    );
-    Ok(TrajectoryMap {
-        figure,
-        scene: home.ctx.scene.name.clone(),
-        episode: episode.episode_id.clone(),
-        storeys: crate::run::StoreyView::of_episode(
-            &home.ctx,
-            episode.start_position[1],
-            goals
-                .iter()
-                .chain(Method::ALL.iter().flat_map(|&m| rollouts[m].path.iter()))
-                .map(|p| p[1]),
-        )?,
-        start: episode.start_position,
-        goals,
-        paths: PerMethod::from_fn(|m| rollouts[m].path.clone()),
-    })
+    TrajectoryMap::new(
+        &home.ctx,
+        &episode.episode_id,
+        episode.start_position,
+        episode.objects.iter().map(|o| o.position).collect(),
+        PerMethod::from_fn(|m| rollouts[m].path.clone()),
+    )
 }
 
 /// Mean success, SPL and share of episodes where the object was picked up
