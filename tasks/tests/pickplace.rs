@@ -324,6 +324,7 @@ fn the_explorer_succeeds_like_people() {
     let explorer = PickPlaceExplorer::default();
     let (mut n, mut ok) = (0, 0);
     let (mut ex_steps, mut sp_steps, mut ex_sc, mut sp_sc) = (0u32, 0u32, 0.0, 0.0);
+    let (mut ex_oc, mut sp_oc) = (0.0, 0.0);
     let mut used = std::collections::BTreeSet::new();
     for seed in [1u64, 2, 3, 4] {
         let (ctx, d) = setup_with(seed, 6, &params);
@@ -349,12 +350,15 @@ fn the_explorer_succeeds_like_people() {
                 sp_steps += sp.metrics.steps;
                 ex_sc += m.sight_coverage;
                 sp_sc += sp.metrics.sight_coverage;
+                ex_oc += m.occupancy_coverage;
+                sp_oc += sp.metrics.occupancy_coverage;
             }
         }
     }
     println!(
         "explorer {ok}/{n} succeeded; steps {ex_steps} vs the shortest paths' {sp_steps}; \
-         sight coverage {ex_sc:.2} vs {sp_sc:.2}; actions used {used:?}"
+         sight coverage {ex_sc:.2} vs {sp_sc:.2}; occupancy coverage {ex_oc:.2} vs {sp_oc:.2}; \
+         actions used {used:?}"
     );
     assert!(ok * 100 >= n * 85, "{ok}/{n}");
     assert!(ex_steps > 2 * sp_steps && ex_sc > sp_sc);
@@ -502,10 +506,10 @@ fn randomised_objects_start_where_the_episode_says() {
 
 /// Homes of two storeys: episodes are generated over both storeys, some
 /// carry the object from one storey to the other, and the shortest-path
-/// demonstrator climbs the stairs with it and places it. The explorer's
-/// share is printed: its frontier search rarely finds the way onto the
-/// other storey yet (it looks at a landing only through the stairwell's
-/// narrow opening).
+/// demonstrator climbs the stairs with it and places it. The explorer
+/// goes up or down a flight it has seen when that is nearer than its
+/// frontiers, until it has stood on the storey beyond (15 of 24 succeed, 7
+/// of 13 across).
 #[test]
 fn pick_and_place_crosses_storeys() {
     let params = HomeParams {
@@ -514,7 +518,8 @@ fn pick_and_place_crosses_storeys() {
         ..HomeParams::default()
     };
     let explorer = PickPlaceExplorer::default();
-    let (mut n, mut across, mut sp_ok, mut sp_across, mut ex_ok) = (0, 0, 0, 0, 0);
+    let (mut n, mut across, mut sp_ok, mut sp_across, mut ex_ok, mut ex_across) =
+        (0, 0, 0, 0, 0, 0);
     let mut starts = [0; 2];
     for seed in [3u64, 4, 5] {
         let scene = generate_home(&params, seed).unwrap();
@@ -550,14 +555,22 @@ fn pick_and_place_crosses_storeys() {
             }
             let ex = explorer.demonstrate(&mut env, e).unwrap();
             ex_ok += usize::from(ex.metrics.success > 0.5);
+            ex_across += usize::from(ex.metrics.success > 0.5 && crosses);
         }
     }
     println!(
         "{n} episodes ({starts:?} starting on each storey), {across} carrying the object to the \
-         other storey: shortest paths succeed on {sp_ok} ({sp_across} across), the explorer on {ex_ok}"
+         other storey: shortest paths succeed on {sp_ok} ({sp_across} across), the explorer on {ex_ok} \
+         ({ex_across} across)"
     );
     assert!(starts[0] > 0 && starts[1] > 0, "{starts:?}");
     assert!(across >= 6, "{across} of {n} cross storeys");
     assert!(sp_ok * 100 >= n * 85, "{sp_ok}/{n}");
     assert!(sp_across * 100 >= across * 85, "{sp_across}/{across}");
+    // The explorer finds the other storey by the flights it sees: it
+    // succeeds on at least half the episodes, and on some that cross.
+    assert!(
+        ex_ok * 2 >= n && ex_across * 4 >= across,
+        "{ex_ok}/{n}, {ex_across}/{across}"
+    );
 }

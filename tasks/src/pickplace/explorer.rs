@@ -3,9 +3,11 @@
 //! ObjectNav [`Explorer`](crate::Explorer).
 //!
 //! It does what the paper's people did, qualitatively: it searches for the
-//! object using only what it has seen (a look around on entering a room,
-//! then the nearest frontier of its own fog of war), walks to it once it
-//! shows up in its semantic camera and picks it up, often steps back with
+//! object using only what it has seen (a look around on entering a room
+//! barely seen, then the frontier of its own fog of war nearest in steps,
+//! or a flight of stairs it has seen to a storey it has not stood on),
+//! walks to it once it shows up in its semantic camera and picks it up,
+//! often steps back with
 //! MOVE_BACKWARD (people backtracked instead of turning round), searches
 //! for the receptacle the same way (remembering it if it was seen on the
 //! way), places the object on it, waits for it to settle and stops; now and
@@ -24,7 +26,7 @@ use crate::action::Action;
 use crate::behavior::SightCoverage;
 use crate::env::{Env, SceneContext, SensorConfig};
 use crate::error::TaskError;
-use crate::frontier::best_frontier;
+use crate::frontier::{Storeys, best_frontier};
 use crate::measures::{Measure, StepInfo};
 use crate::pickplace::demo::{Act, grab, release_on};
 use crate::pickplace::{PickPlaceDemonstration, PickPlaceEnv, PickPlaceEpisode, PickPlaceStep};
@@ -65,10 +67,17 @@ pub struct PickPlaceExplorer {
     /// been searched).
     pub searched_range: f32,
     /// A room is looked around in on entering only when less than this
-    /// share of its floor has been searched (0.5).
+    /// share of its floor has been searched (0.15: a room glimpsed on the
+    /// way in has been looked at; a full turn of 5° steps costs 72).
     pub look_around_below: f32,
+    /// A look around ends once this share of the room's floor has been
+    /// searched (0.8), or after a full turn.
+    pub looked_around: f32,
     /// Steps toward one frontier before choosing again (60).
     pub replan_every: u32,
+    /// How near a frontier once reached (and left unseen past) another
+    /// must be to be given up with it (1 m).
+    pub cleared_radius: f32,
     /// Chance of stepping back after a grab (0.6).
     pub backtrack_chance: f32,
     /// MOVE_BACKWARD steps of a backtrack, `lo..=hi` (2 to 6).
@@ -89,8 +98,10 @@ impl Default for PickPlaceExplorer {
             spot_pixels: 2,
             spot_range: 4.0,
             searched_range: 3.0,
-            look_around_below: 0.5,
+            look_around_below: 0.15,
+            looked_around: 0.8,
             replan_every: 60,
+            cleared_radius: 0.5,
             backtrack_chance: 0.6,
             backtrack_steps: [2, 6],
             pause_chance: 0.25,
@@ -119,10 +130,15 @@ impl Choices {
     }
 }
 
-/// What the explorer knows: the cells it has seen and the two instances'
-/// last sightings.
+/// What the explorer knows: the cells it has seen, the storeys it has
+/// stood on and the two instances' last sightings.
 struct Knowledge<'a> {
     sight: SightCoverage<'a>,
+    storeys: Storeys,
+    /// Frontiers walked to whose far side stays out of view from there
+    /// (behind a corner the fog of war cannot see round): given up, so the
+    /// search does not swing back and forth between two of them.
+    cleared: Vec<Point3>,
     object: InstanceId,
     receptacle: InstanceId,
     seen_object: bool,
@@ -140,6 +156,7 @@ impl Knowledge<'_> {
             return Ok(());
         };
         self.sight.update(&info(pose.position, pose.yaw));
+        self.storeys.stand(&env.context().map, &pose.position);
         let obs = env.observations_with(&self.spot)?;
         let (Some(ids), Some(depth)) = (obs.semantic.as_ref(), obs.depth.as_ref()) else {
             return Ok(());
@@ -218,6 +235,8 @@ impl PickPlaceExplorer {
         sight.range = self.searched_range;
         let mut know = Knowledge {
             sight,
+            storeys: Storeys::new(ctx)?,
+            cleared: Vec::new(),
             object,
             receptacle,
             seen_object: false,
@@ -228,6 +247,7 @@ impl PickPlaceExplorer {
         };
         let start = env.pose().expect("running");
         know.sight.reset(&info(start.position, start.yaw));
+        know.storeys.stand(&ctx.map, &start.position);
         know.look(env)?;
         let mut replay = vec![env.record(Action::Stop).expect("running")];
         let know = core::cell::RefCell::new(know);
@@ -331,9 +351,11 @@ impl PickPlaceExplorer {
     }
 
     /// Explores until `target` has been seen: a look around (5° turns) on
-    /// entering a room not looked around in yet, then the nearest frontier
-    /// of the fog of war, replanned every `replan_every` steps or on
-    /// entering a new room; a pause now and then before a new frontier.
+    /// entering a room barely searched yet, then the frontier of the fog
+    /// of war nearest in steps (or the floor past a seen flight of stairs
+    /// to a storey not yet stood on, when nearer), replanned every
+    /// `replan_every` steps or on entering a new room; a pause now and
+    /// then before a new frontier.
     #[allow(clippy::too_many_arguments)]
     fn search(
         &self,
@@ -373,7 +395,7 @@ impl PickPlaceExplorer {
             }
             let searched = room.map_or(1.0, |id| searched_share(ctx, &know.borrow().sight, id));
             if searched < self.look_around_below {
-                for _ in 1..spins {
+                for i in 1..spins {
                     if env.done() {
                         return Ok(Phase::OutOfSteps);
                     }
@@ -381,13 +403,54 @@ impl PickPlaceExplorer {
                     if know.borrow().seen(target) {
                         return Ok(Phase::Done);
                     }
+                    // Round until the room has been seen, not always a full turn.
+                    if i % 6 == 0
+                        && room.is_some_and(|id| {
+                            searched_share(ctx, &know.borrow().sight, id) >= self.looked_around
+                        })
+                    {
+                        break;
+                    }
                 }
             }
             let pose = env.pose().expect("running");
-            let Some(goal) = best_frontier(ctx, &know.borrow().sight, &pose.position, |_, d| -d)?
-            else {
-                return Ok(Phase::GaveUp);
+            let frontier = {
+                let k = know.borrow();
+                // The nearest in steps: walking there and turning to it
+                // (5° turns make what is behind dear).
+                let (hx, hz) = (-libm::sinf(pose.yaw), -libm::cosf(pose.yaw));
+                best_frontier(ctx, &k.sight, &pose.position, |p, d| {
+                    if k.cleared
+                        .iter()
+                        .any(|c| (c - p).norm() < self.cleared_radius)
+                    {
+                        return f32::NEG_INFINITY;
+                    }
+                    let (dx, dz) = (p.x - pose.position.x, p.z - pose.position.z);
+                    let cos = (dx * hx + dz * hz) / dx.hypot(dz).max(1e-6);
+                    -(d / config.forward_step + libm::acosf(cos.clamp(-1.0, 1.0)) / turn)
+                })?
             };
+            let stairs = {
+                let k = know.borrow();
+                k.storeys.unexplored_end(&k.sight, &pose.position)
+            };
+            // A seen flight to a storey not yet stood on is explored as a
+            // frontier is: the nearer of the two first.
+            let to_stairs = match (frontier, stairs) {
+                (Some(f), Some(s)) => {
+                    let here = nav.geodesic_field(&[pose.position])?;
+                    here.distance(&s.0)? < here.distance(&f)?
+                }
+                (_, s) => s.is_some(),
+            };
+            let goal = match (frontier, stairs) {
+                (_, Some((s, _))) if to_stairs => s,
+                (Some(f), _) => f,
+                _ => return Ok(Phase::GaveUp),
+            };
+            // Off the last step and onto the floor beyond it.
+            follower.goal_radius = if to_stairs { 0.2 } else { 0.5 };
             if choices.chance(self.pause_chance) {
                 for _ in 0..choices.between(self.pause_ticks) {
                     if env.done() {
@@ -404,7 +467,15 @@ impl PickPlaceExplorer {
                 }
                 let p = env.pose().expect("running");
                 let a = match follower.next_action(nav, &field, &p.position, p.yaw) {
-                    Ok(FollowerAction::Stop) | Err(_) => break,
+                    Ok(FollowerAction::Stop) | Err(_) => {
+                        let mut k = know.borrow_mut();
+                        match stairs {
+                            Some((_, storey)) if to_stairs => k.storeys.arrive(storey),
+                            // Reached, and the view from here did not clear it.
+                            _ => k.cleared.push(goal),
+                        }
+                        break;
+                    }
                     Ok(FollowerAction::MoveForward) => Action::MoveForward,
                     Ok(FollowerAction::TurnLeft) => Action::TurnLeft,
                     Ok(FollowerAction::TurnRight) => Action::TurnRight,
