@@ -291,18 +291,6 @@ mod tests {
     use crate::measures::{Measure, StepInfo};
     use homeseek_geometry::procgen::{HomeParams, generate_home};
 
-    fn at(position: Point3, yaw: f32) -> StepInfo {
-        StepInfo {
-            step: 0,
-            action: None,
-            position,
-            yaw,
-            collided: false,
-            stop_called: false,
-            distance_to_goal: 0.0,
-        }
-    }
-
     /// A home of two storeys has one flight, whose ends lie on the two
     /// floors; its far end is somewhere to go only once part of the flight
     /// has been seen, and no longer once the storey beyond is stood on.
@@ -339,12 +327,12 @@ mod tests {
         );
         // Standing at the foot looking up the flight.
         let yaw = libm::atan2f(-(head.x - foot.x), -(head.z - foot.z));
-        sight.reset(&at(foot, yaw));
+        sight.reset(&StepInfo::at_rest(foot, yaw));
         assert_eq!(storeys.unexplored_end(&sight, &foot), Some((head, 1)));
         // Looking away from it, from afar, the flight is not seen.
         let mut away = SightCoverage::new(&ctx.map);
         away.range = 0.5;
-        away.reset(&at(foot, yaw + core::f32::consts::PI));
+        away.reset(&StepInfo::at_rest(foot, yaw + core::f32::consts::PI));
         assert_eq!(storeys.unexplored_end(&away, &foot), None);
         // Upstairs once: the flight leads nowhere new.
         storeys.arrive(1);

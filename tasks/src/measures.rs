@@ -26,6 +26,30 @@ pub struct StepInfo {
     pub distance_to_goal: f32,
 }
 
+impl StepInfo {
+    /// An agent standing at `position` facing `yaw` before any action: step
+    /// 0, nothing collided or stopped, no distance to a goal (what a
+    /// coverage measure needs to start, or to take a look from there).
+    ///
+    /// ```
+    /// use homeseek_geometry::math::Point3;
+    /// use homeseek_tasks::StepInfo;
+    /// let at = StepInfo::at_rest(Point3::new(1.0, 0.0, 2.0), 0.5);
+    /// assert_eq!((at.step, at.action, at.yaw), (0, None, 0.5));
+    /// ```
+    pub fn at_rest(position: Point3, yaw: f32) -> StepInfo {
+        StepInfo {
+            step: 0,
+            action: None,
+            position,
+            yaw,
+            collided: false,
+            stop_called: false,
+            distance_to_goal: 0.0,
+        }
+    }
+}
+
 /// One measure with Habitat's `reset_metric` / `update_metric` life cycle.
 pub trait Measure {
     /// Its key in results (`"spl"`, `"soft_spl"`, ...).

@@ -162,15 +162,7 @@ impl Explorer {
         let raster = Rasterizer::new(&ctx.scene.mesh);
         let mut sight = SightCoverage::new(&ctx.map);
         let start = env.pose().expect("running");
-        let info = |p: Point3, yaw: f32| StepInfo {
-            step: 0,
-            action: None,
-            position: p,
-            yaw,
-            collided: false,
-            stop_called: false,
-            distance_to_goal: 0.0,
-        };
+        let info = StepInfo::at_rest;
         sight.reset(&info(start.position, start.yaw));
         let first = AgentStateRecord::new(&start.position, &start.rotation());
         let mut walk = Walk {

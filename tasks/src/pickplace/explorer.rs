@@ -155,7 +155,8 @@ impl Knowledge<'_> {
         let Some(pose) = env.pose() else {
             return Ok(());
         };
-        self.sight.update(&info(pose.position, pose.yaw));
+        self.sight
+            .update(&StepInfo::at_rest(pose.position, pose.yaw));
         self.storeys.stand(&env.context().map, &pose.position);
         let obs = env.observations_with(&self.spot)?;
         let (Some(ids), Some(depth)) = (obs.semantic.as_ref(), obs.depth.as_ref()) else {
@@ -183,18 +184,6 @@ impl Knowledge<'_> {
         } else {
             self.seen_receptacle
         }
-    }
-}
-
-fn info(position: Point3, yaw: f32) -> StepInfo {
-    StepInfo {
-        step: 0,
-        action: None,
-        position,
-        yaw,
-        collided: false,
-        stop_called: false,
-        distance_to_goal: 0.0,
     }
 }
 
@@ -246,7 +235,8 @@ impl PickPlaceExplorer {
             spot_range: self.spot_range,
         };
         let start = env.pose().expect("running");
-        know.sight.reset(&info(start.position, start.yaw));
+        know.sight
+            .reset(&StepInfo::at_rest(start.position, start.yaw));
         know.storeys.stand(&ctx.map, &start.position);
         know.look(env)?;
         let mut replay = vec![env.record(Action::Stop).expect("running")];
