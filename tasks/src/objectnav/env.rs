@@ -187,13 +187,8 @@ impl Env for ObjectNavEnv<'_> {
         };
         let d = run.distance.reset(&run.field, &position)?;
         let info = StepInfo {
-            step: 0,
-            action: None,
-            position,
-            yaw,
-            collided: false,
-            stop_called: false,
             distance_to_goal: d,
+            ..StepInfo::at_rest(position, yaw)
         };
         let n = measure_count(&self.config);
         for m in measures_mut(&mut run).into_iter().take(n) {
