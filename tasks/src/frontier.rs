@@ -2,6 +2,7 @@
 //! next.
 
 use homeseek_geometry::math::Point3;
+use homeseek_nav::GeodesicField;
 
 use crate::behavior::{SightCoverage, TopDownMap};
 use crate::env::SceneContext;
@@ -9,7 +10,8 @@ use crate::error::TaskError;
 
 /// The best-scored frontier cell: a seen navigable cell with an unseen
 /// navigable neighbour (every other cell of the map's grid, layer by layer
-/// in row-major order), at least 0.75 m from `from` by geodesic. `score` takes the cell's
+/// in row-major order), at least 0.75 m from `from` by geodesic (`field`,
+/// the geodesic field from `from`). `score` takes the cell's
 /// centre (at `from`'s height) and its geodesic distance; the highest score
 /// wins, the first of equal ones, and a score of minus infinity leaves the
 /// cell out. `None` when no frontier is reachable.
@@ -17,12 +19,12 @@ pub(crate) fn best_frontier(
     ctx: &SceneContext,
     sight: &SightCoverage<'_>,
     from: &Point3,
+    field: &GeodesicField<'_>,
     score: impl Fn(&Point3, f32) -> f32,
 ) -> Result<Option<Point3>, TaskError> {
     let map = &ctx.map;
     let seen = sight.seen();
     let [cols, rows] = map.size;
-    let field = ctx.nav.geodesic_field(&[*from])?;
     let mut best: Option<(f32, Point3)> = None;
     for layer in 0..map.floors.len() {
         for r in (1..rows.saturating_sub(1)).step_by(2) {

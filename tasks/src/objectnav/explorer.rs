@@ -296,7 +296,8 @@ impl Explorer {
         from: &Point3,
         preferred: &[RoomCategory],
     ) -> Result<Option<Point3>, TaskError> {
-        crate::frontier::best_frontier(ctx, sight, from, |p, d| {
+        let field = ctx.nav.geodesic_field(&[*from])?;
+        crate::frontier::best_frontier(ctx, sight, from, &field, |p, d| {
             let room = ctx.scene.room_at(&Point3::new(p.x, p.y + 0.1, p.z));
             let bonus = room.map_or(0.0, |room| {
                 match preferred.iter().position(|&c| c == room.category) {

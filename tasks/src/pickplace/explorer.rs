@@ -404,12 +404,13 @@ impl PickPlaceExplorer {
                 }
             }
             let pose = env.pose().expect("running");
+            let here = nav.geodesic_field(&[pose.position])?;
             let frontier = {
                 let k = know.borrow();
                 // The nearest in steps: walking there and turning to it
                 // (5° turns make what is behind dear).
                 let (hx, hz) = (-libm::sinf(pose.yaw), -libm::cosf(pose.yaw));
-                best_frontier(ctx, &k.sight, &pose.position, |p, d| {
+                best_frontier(ctx, &k.sight, &pose.position, &here, |p, d| {
                     if k.cleared
                         .iter()
                         .any(|c| (c - p).norm() < self.cleared_radius)
@@ -427,17 +428,11 @@ impl PickPlaceExplorer {
             };
             // A seen flight to a storey not yet stood on is explored as a
             // frontier is: the nearer of the two first.
-            let to_stairs = match (frontier, stairs) {
-                (Some(f), Some(s)) => {
-                    let here = nav.geodesic_field(&[pose.position])?;
-                    here.distance(&s.0)? < here.distance(&f)?
-                }
-                (_, s) => s.is_some(),
-            };
-            let goal = match (frontier, stairs) {
-                (_, Some((s, _))) if to_stairs => s,
-                (Some(f), _) => f,
-                _ => return Ok(Phase::GaveUp),
+            let (goal, to_stairs) = match (frontier, stairs) {
+                (Some(f), Some((s, _))) if here.distance(&s)? < here.distance(&f)? => (s, true),
+                (Some(f), _) => (f, false),
+                (None, Some((s, _))) => (s, true),
+                (None, None) => return Ok(Phase::GaveUp),
             };
             // Off the last step and onto the floor beyond it.
             follower.goal_radius = if to_stairs { 0.2 } else { 0.5 };
