@@ -651,4 +651,39 @@ fn real_sweethome3d_furniture() {
         }
     }
     assert!(dressed.len() >= 10, "only {dressed:?} dressed");
+
+    // The mostly textured models alone: the scan-like benchmark home
+    // (BENCHMARKS.md) holds the real-scene issue's half a million textured
+    // triangles, and every invariant.
+    use homeseek_geometry::procgen::library::TexturedModels;
+    let total = models.len();
+    let textured = TexturedModels::new(library, 0.5).unwrap();
+    assert!(
+        (50..total).contains(&textured.models().len()),
+        "{} of {total} models kept",
+        textured.models().len()
+    );
+    for i in 0..textured.models().len() {
+        let m = textured.mesh(i).unwrap();
+        let n = (0..m.num_triangles())
+            .filter(|&t| m.material_of(t).is_some())
+            .count();
+        assert!(
+            2 * n >= m.num_triangles(),
+            "{}",
+            textured.models()[i].credit.model
+        );
+    }
+    let p = HomeParams {
+        rooms: 12,
+        clutter: 1.0,
+        ..HomeParams::default()
+    };
+    let scene = generate_furnished_home(&p, 10, &textured).unwrap();
+    check_invariants(&scene, 12);
+    check_credits(&scene, &textured);
+    let n = (0..scene.mesh.num_triangles())
+        .filter(|&t| scene.mesh.material_of(t).is_some())
+        .count();
+    assert!(n >= 500_000, "{n} textured triangles");
 }

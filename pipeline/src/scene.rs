@@ -51,7 +51,7 @@ pub struct GenArgs {
     /// model's author and licence go in the sidecar's `credits`.
     #[arg(long, value_enum, default_value = "builtin")]
     furniture: FurnitureArg,
-    /// The folder of `.sh3f` catalogues for `--furniture sweethome3d`.
+    /// The folder of `.sh3f` catalogues for the Sweet Home 3D choices.
     #[arg(long, default_value = homeseek_geometry::formats::sweethome3d::DEFAULT_DIR)]
     furniture_dir: PathBuf,
     /// Output directory.
@@ -69,6 +69,9 @@ pub enum FurnitureArg {
     Builtin,
     /// Sweet Home 3D models.
     Sweethome3d,
+    /// The Sweet Home 3D models of which at least half the triangles are
+    /// textured (pieces none of them fits keep the built-in shapes).
+    Sweethome3dTextured,
 }
 
 impl From<FurnitureArg> for Furniture {
@@ -76,6 +79,7 @@ impl From<FurnitureArg> for Furniture {
         match f {
             FurnitureArg::Builtin => Furniture::Builtin,
             FurnitureArg::Sweethome3d => Furniture::Sweethome3d,
+            FurnitureArg::Sweethome3dTextured => Furniture::Sweethome3dTextured,
         }
     }
 }
@@ -326,7 +330,7 @@ fn gen_homes(a: GenArgs) -> Result<()> {
         };
         let scene = match &library {
             None => generate_home(&params, seed)?,
-            Some(l) => generate_furnished_home(&params, seed, l)?,
+            Some(l) => generate_furnished_home(&params, seed, l.library())?,
         };
         let (glb, json) = save_scene(&scene, &a.out)?;
         let report = SceneReport::new(&scene, Some(glb), Some(json));

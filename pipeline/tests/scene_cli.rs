@@ -325,4 +325,33 @@ fn gen_with_real_furniture_credits_every_model() {
     let info: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(info["credits"].as_array().unwrap().len(), credits.len());
     assert!(info["textures"]["materials"].as_u64().unwrap() > 0);
+
+    // The mostly textured models alone: the same seed's home is textured
+    // on a larger share of its triangles.
+    let share = |info: &serde_json::Value| {
+        info["textures"]["textured_triangles"].as_f64().unwrap()
+            / info["triangles"].as_f64().unwrap()
+    };
+    let (ok, out, err) = homeseek(&[
+        "scene",
+        "gen",
+        "--furniture",
+        "sweethome3d-textured",
+        "--seed",
+        "4",
+        "--rooms",
+        "6",
+        "--out",
+        d,
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let textured: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let textured = &textured[0];
+    assert!(
+        share(textured) > share(&info) && share(textured) > 0.5,
+        "{} against {}",
+        share(textured),
+        share(&info)
+    );
 }

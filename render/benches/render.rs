@@ -17,8 +17,10 @@
 //!   the same run.
 //! - `furnished_home/*`: the 12-room home furnished with Debian's Sweet
 //!   Home 3D models (`apt-get install sweethome3d-furniture`; skipped
-//!   without), RGB + depth + semantic at 128² on one thread from 8 cameras
-//!   at its own navigable points, against the plain home in the same run.
+//!   without), and the scan-like home furnished from their mostly textured
+//!   models alone (at least 500k textured triangles), RGB + depth +
+//!   semantic at 128² on one thread from 8 cameras at each home's own
+//!   navigable points, against the plain home in the same run.
 //! - `peer_room/*`: the render issue's Open3D comparison. Depth only at
 //!   256², HFOV 79°, from (4, 1.25, 4) in 8 level views 45° apart, on the
 //!   102,162-triangle furnished room that
@@ -27,7 +29,10 @@
 //!   peer's `depth_bench.py` run on the same file gives Open3D's figure; if
 //!   `HOMESEEK_PEER_DEPTH` names its `room_100k.obj.depth_view0.npy`, the
 //!   bench prints how our view 0 agrees with Open3D's. `HOMESEEK_PEER_EYE=x,y,z`
-//!   moves the eye, as the peer script's second argument does.
+//!   moves the eye, as the peer script's second argument does. A `.glb`
+//!   keeps its textures, and `cpu_rgbd_128` renders RGB + depth at 128²
+//!   on one thread from the same eye (the peer script at 128² gives the
+//!   figure to compare).
 
 use std::hint::black_box;
 
@@ -201,16 +206,29 @@ fn bench_dense_home(c: &mut Criterion) {
     g.finish();
 }
 
-/// The 12-room home (seed 7) furnished with Debian's Sweet Home 3D models,
-/// and 8 cameras at its navigable points; `None` without the catalogues.
-fn furnished_home() -> Option<(TriMesh, Vec<Point3>)> {
+/// A home furnished with Debian's Sweet Home 3D models, and 8 cameras at
+/// its navigable points; `None` without the catalogues. `Plain`: the
+/// 12-room home of seed 7 from every model; `Textured`: the scan-like one,
+/// the 12-room home of seed 10 at full clutter from the mostly textured
+/// models alone (526,380 of its 605,466 triangles textured).
+fn furnished_home(kind: Furnished) -> Option<(TriMesh, Vec<Point3>)> {
     use homeseek_geometry::formats::sweethome3d::{DEFAULT_DIR, SweetHome3d};
+    use homeseek_geometry::procgen::generate_furnished_home;
+    use homeseek_geometry::procgen::library::TexturedModels;
     let library = SweetHome3d::open_dir(DEFAULT_DIR.as_ref()).ok()?;
-    let params = HomeParams {
+    let mut params = HomeParams {
         rooms: 12,
         ..HomeParams::default()
     };
-    let scene = homeseek_geometry::procgen::generate_furnished_home(&params, 7, &library).unwrap();
+    let scene = match kind {
+        Furnished::Plain => generate_furnished_home(&params, 7, &library),
+        Furnished::Textured => {
+            params.clutter = 1.0;
+            let textured = TexturedModels::new(library, 0.5).unwrap();
+            generate_furnished_home(&params, 10, &textured)
+        }
+    }
+    .unwrap();
     let nav = NavMesh::build(&scene.mesh, &NavMeshSettings::objectnav()).unwrap();
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
     let spots = (0..8)
@@ -219,21 +237,40 @@ fn furnished_home() -> Option<(TriMesh, Vec<Point3>)> {
     Some((scene.mesh, spots))
 }
 
+#[derive(Clone, Copy)]
+enum Furnished {
+    Plain,
+    Textured,
+}
+
+fn textured_triangles(mesh: &TriMesh) -> usize {
+    (0..mesh.num_triangles())
+        .filter(|&t| mesh.material_of(t).is_some())
+        .count()
+}
+
 fn bench_furnished_home(c: &mut Criterion) {
-    let Some((furnished, fspots)) = furnished_home() else {
+    let (Some((furnished, fspots)), Some((textured, tspots))) = (
+        furnished_home(Furnished::Plain),
+        furnished_home(Furnished::Textured),
+    ) else {
         eprintln!("furnished_home SKIPPED: apt-get install sweethome3d-furniture");
         return;
     };
     let (mesh, spots) = home();
-    eprintln!(
-        "furnished home: {} triangles, {} textured (the home: {})",
-        furnished.num_triangles(),
-        (0..furnished.num_triangles())
-            .filter(|&t| furnished.material_of(t).is_some())
-            .count(),
-        mesh.num_triangles()
-    );
-    let (a, b) = (Rasterizer::new(&mesh), Rasterizer::new(&furnished));
+    for (name, m) in [("furnished", &furnished), ("textured furnished", &textured)] {
+        eprintln!(
+            "{name} home: {} triangles, {} textured (the home: {})",
+            m.num_triangles(),
+            textured_triangles(m),
+            mesh.num_triangles()
+        );
+    }
+    let rasters = [
+        Rasterizer::new(&mesh),
+        Rasterizer::new(&furnished),
+        Rasterizer::new(&textured),
+    ];
     let mut g = c.benchmark_group("furnished_home");
     g.sample_size(10);
     g.throughput(Throughput::Elements(8));
@@ -241,19 +278,22 @@ fn bench_furnished_home(c: &mut Criterion) {
     let cams = [
         home_cameras(&spots, 128, 128),
         home_cameras(&fspots, 128, 128),
+        home_cameras(&tspots, 128, 128),
     ];
-    for (k, (name, raster)) in [("home", &a), ("home_furnished_sweethome3d", &b)]
-        .into_iter()
-        .enumerate()
-    {
-        g.bench_function(BenchmarkId::new("cpu_128x128", name), |bch| {
-            p.install(|| bch.iter(|| black_box(raster.render_batch(&cams[k], Outputs::ALL))))
+    let names = [
+        "home",
+        "home_furnished_sweethome3d",
+        "home_furnished_sweethome3d_textured",
+    ];
+    for k in 0..3 {
+        g.bench_function(BenchmarkId::new("cpu_128x128", names[k]), |bch| {
+            p.install(|| bch.iter(|| black_box(rasters[k].render_batch(&cams[k], Outputs::ALL))))
         });
     }
     g.finish();
 }
 
-fn peer_cameras() -> Vec<Camera> {
+fn peer_cameras(side: u32) -> Vec<Camera> {
     // The peer's eye: (4, 1.25, 4) unless HOMESEEK_PEER_EYE gives `x,y,z`
     // (the peer script's second argument).
     let eye: Vec<f32> = std::env::var("HOMESEEK_PEER_EYE")
@@ -267,7 +307,7 @@ fn peer_cameras() -> Vec<Camera> {
         .map(|k| {
             let yaw = std::f32::consts::PI + k as f32 * std::f32::consts::FRAC_PI_4;
             let floor = Point3::new(eye[0], 0.0, eye[2]);
-            Camera::from_agent(256, 256, 79.0, floor, yaw, 0.0, eye[1]).unwrap()
+            Camera::from_agent(side, side, 79.0, floor, yaw, 0.0, eye[1]).unwrap()
         })
         .collect()
 }
@@ -285,17 +325,24 @@ fn bench_peer_room(c: &mut Criterion) {
         eprintln!("peer_room skipped: set HOMESEEK_PEER_ROOM to room_100k.obj");
         return;
     };
+    // A .glb keeps its textures (for the RGB-D figure); the peer reads the
+    // same triangles from an OBJ written from it.
     let bytes = std::fs::read(&path).unwrap();
-    let mesh = import_obj(&bytes, &|_| None, &LoadLimits::default())
-        .unwrap()
-        .mesh;
+    let mesh = if path.ends_with(".glb") {
+        homeseek_geometry::formats::glb::import_glb(&bytes, &LoadLimits::default())
+    } else {
+        import_obj(&bytes, &|_| None, &LoadLimits::default())
+    }
+    .unwrap()
+    .mesh;
     eprintln!(
-        "peer room: {} triangles, {} vertices",
+        "peer room: {} triangles ({} textured), {} vertices",
         mesh.num_triangles(),
+        textured_triangles(&mesh),
         mesh.num_vertices()
     );
     let raster = Rasterizer::new(&mesh);
-    let cams = peer_cameras();
+    let cams = peer_cameras(256);
     if let Ok(npy) = std::env::var("HOMESEEK_PEER_DEPTH") {
         let theirs = read_npy_f32(&std::fs::read(npy).unwrap());
         let ours = raster.render_with(&cams[0], Outputs::DEPTH).depth;
@@ -324,6 +371,13 @@ fn bench_peer_room(c: &mut Criterion) {
             |b| p.install(|| b.iter(|| black_box(raster.render_batch(&cams, Outputs::DEPTH)))),
         );
     }
+    // The real-scene issue's bar: RGB + depth (textured where the mesh
+    // is) at 128² on one core, against the peer's depth at 128².
+    let small = peer_cameras(128);
+    let p = pool(1);
+    g.bench_function(BenchmarkId::new("cpu_rgbd_128", "threads_1"), |b| {
+        p.install(|| b.iter(|| black_box(raster.render_batch(&small, Outputs::RGBD))))
+    });
     // One frame at a time on 2 threads: the tiled path.
     let p = pool(2);
     g.throughput(Throughput::Elements(1));

@@ -38,21 +38,38 @@ fn setup(config: &TaskConfig) -> (SceneContext, ObjectNavDataset) {
     (ctx, d)
 }
 
-/// The benchmark home furnished with Sweet Home 3D models and its episodes;
-/// `None` when the catalogues are not installed.
-fn furnished(config: &TaskConfig) -> Option<(SceneContext, ObjectNavDataset)> {
+/// A home furnished with Sweet Home 3D models and its episodes; `None`
+/// when the catalogues are not installed. Without `textured`: the
+/// benchmark's 8-room home (seed 7) from every model; with it, the
+/// scan-like home: 12 rooms (seed 10) at full clutter from the mostly
+/// textured models alone (526,380 of 605,466 triangles textured).
+fn furnished(config: &TaskConfig, textured: bool) -> Option<(SceneContext, ObjectNavDataset)> {
     use homeseek_geometry::formats::sweethome3d::{DEFAULT_DIR, SweetHome3d};
+    use homeseek_geometry::procgen::generate_furnished_home;
+    use homeseek_geometry::procgen::library::TexturedModels;
     let library = SweetHome3d::open_dir(DEFAULT_DIR.as_ref()).ok()?;
-    let params = HomeParams {
-        rooms: 8,
-        ..HomeParams::default()
-    };
-    let scene = homeseek_geometry::procgen::generate_furnished_home(&params, 7, &library).unwrap();
+    let scene = if textured {
+        let params = HomeParams {
+            rooms: 12,
+            clutter: 1.0,
+            ..HomeParams::default()
+        };
+        let library = TexturedModels::new(library, 0.5).unwrap();
+        generate_furnished_home(&params, 10, &library)
+    } else {
+        let params = HomeParams {
+            rooms: 8,
+            ..HomeParams::default()
+        };
+        generate_furnished_home(&params, 7, &library)
+    }
+    .unwrap();
+    let id = format!("homeseek/{}.glb", scene.name);
     let ctx = SceneContext::new(scene, config).unwrap();
     let mut d = objectnav_dataset(
         &ctx.scene,
         &ctx.nav,
-        "homeseek/home_000007_furnished.glb",
+        &id,
         20,
         &ObjectNavGenParams::default(),
         &mut Pcg64Mcg::new(1),
@@ -130,22 +147,22 @@ fn bench(c: &mut Criterion) {
     });
     drop(env);
     drop(dense_ctx);
-    // The home furnished with Debian's Sweet Home 3D models, when installed:
-    // the real textured scene at several hundred thousand triangles.
-    match furnished(&rgbd) {
-        Some((fctx, fd)) => {
-            eprintln!(
-                "furnished home: {} triangles",
-                fctx.scene.mesh.num_triangles()
-            );
-            let mut env = ObjectNavEnv::new(&fctx, rgbd.clone()).unwrap();
-            g.bench_function("objectnav_step_rgbd_128_furnished", |b| {
-                b.iter_custom(|iters| run(&mut env, &fd.episodes, iters, 1))
-            });
-        }
-        None => eprintln!(
-            "objectnav_step_rgbd_128_furnished SKIPPED: apt-get install sweethome3d-furniture"
-        ),
+    // The homes furnished with Debian's Sweet Home 3D models, when
+    // installed: real scenes at several hundred thousand triangles, the
+    // second textured on most of them.
+    for (textured, name) in [
+        (false, "objectnav_step_rgbd_128_furnished"),
+        (true, "objectnav_step_rgbd_128_furnished_textured"),
+    ] {
+        let Some((fctx, fd)) = furnished(&rgbd, textured) else {
+            eprintln!("{name} SKIPPED: apt-get install sweethome3d-furniture");
+            continue;
+        };
+        eprintln!("{name}: {} triangles", fctx.scene.mesh.num_triangles());
+        let mut env = ObjectNavEnv::new(&fctx, rgbd.clone()).unwrap();
+        g.bench_function(name, |b| {
+            b.iter_custom(|iters| run(&mut env, &fd.episodes, iters, 1))
+        });
     }
     let mut blind = TaskConfig::objectnav();
     blind.sensor.rgb = false;

@@ -150,6 +150,101 @@ impl FurnitureLibrary for ModelSet {
     }
 }
 
+/// The models of another library whose surfaces are mostly textured: the
+/// look of a scanned home, where every surface is a photograph, rather
+/// than of a catalogue's flat material colours. The generator gives the
+/// pieces no such model fits their primitive shapes, as with any library.
+///
+/// Choosing needs each model's mesh, so [`TexturedModels::new`] loads them
+/// all (the inner library's cache keeps them for the generator).
+///
+/// ```
+/// use homeseek_geometry::procgen::library::{FurnitureLibrary, FurnitureModel, ModelSet, TexturedModels};
+/// use homeseek_geometry::texture::{Material, Texture};
+/// use homeseek_geometry::{InstanceId, ModelCredit, ObjectCategory, TriMesh, Vector3};
+/// use std::sync::Arc;
+/// let model = |name: &str| FurnitureModel {
+///     category: ObjectCategory::Chair,
+///     room: None,
+///     size: Vector3::new(0.5, 0.9, 0.5),
+///     drop_height: None,
+///     credit: ModelCredit { name: name.into(), ..ModelCredit::default() },
+/// };
+/// let mut plain = TriMesh::new();
+/// plain.push_cuboid([0.0; 3], [0.5, 0.9, 0.5], [200, 30, 30, 255], InstanceId::NONE);
+/// let mut wood = plain.clone();
+/// let texture = Arc::new(Texture::from_rgba8(1, 1, vec![[150, 100, 60, 255]]).unwrap());
+/// let id = wood.push_material(Material::new(texture));
+/// wood.triangle_materials = vec![id; wood.num_triangles()];
+/// let set = ModelSet::new(vec![(model("plain"), plain), (model("wood"), wood)]).unwrap();
+/// let textured = TexturedModels::new(set, 0.5).unwrap();
+/// assert_eq!(textured.models().len(), 1);
+/// assert_eq!(textured.models()[0].credit.name, "wood");
+/// assert_eq!(textured.mesh(0).unwrap().num_triangles(), 12);
+/// assert_eq!(textured.inner().models().len(), 2);
+/// assert!(TexturedModels::new(textured.inner().clone(), f32::NAN).is_err());
+/// ```
+#[derive(Clone, Debug)]
+pub struct TexturedModels<L> {
+    inner: L,
+    /// The inner library's index of each model kept.
+    kept: Vec<usize>,
+    models: Vec<FurnitureModel>,
+}
+
+impl<L: FurnitureLibrary> TexturedModels<L> {
+    /// Keeps the models of `inner` of whose triangles at least
+    /// `min_share` (0 to 1) are textured; an error names a model that
+    /// cannot be loaded, or a share out of range.
+    pub fn new(inner: L, min_share: f32) -> Result<Self, GeometryError> {
+        if !(0.0..=1.0).contains(&min_share) {
+            return Err(GeometryError::FurnitureModel {
+                model: "textured models".into(),
+                problem: alloc::format!("the textured share must be 0 to 1, got {min_share}"),
+            });
+        }
+        let mut kept = Vec::new();
+        for i in 0..inner.models().len() {
+            let mesh = inner.mesh(i)?;
+            let textured = (0..mesh.num_triangles())
+                .filter(|&t| mesh.material_of(t).is_some())
+                .count();
+            if mesh.num_triangles() > 0
+                && textured as f32 >= min_share * mesh.num_triangles() as f32
+            {
+                kept.push(i);
+            }
+        }
+        let models = kept.iter().map(|&i| inner.models()[i].clone()).collect();
+        Ok(TexturedModels {
+            inner,
+            kept,
+            models,
+        })
+    }
+
+    /// The library the models were chosen from.
+    pub fn inner(&self) -> &L {
+        &self.inner
+    }
+}
+
+impl<L: FurnitureLibrary> FurnitureLibrary for TexturedModels<L> {
+    fn models(&self) -> &[FurnitureModel] {
+        &self.models
+    }
+
+    fn mesh(&self, index: usize) -> Result<Arc<TriMesh>, GeometryError> {
+        match self.kept.get(index) {
+            Some(&i) => self.inner.mesh(i),
+            None => Err(GeometryError::FurnitureModel {
+                model: alloc::format!("#{index}"),
+                problem: alloc::format!("the library has {} models", self.models.len()),
+            }),
+        }
+    }
+}
+
 /// Moves a mesh into the local frame (centred in x and z, bottom at 0) and
 /// scales it to `size`; an error says why it cannot be.
 pub fn fit_to_size(mut mesh: TriMesh, size: Vector3) -> Result<TriMesh, alloc::string::String> {

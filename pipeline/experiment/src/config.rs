@@ -109,11 +109,13 @@ pub struct ExperimentConfig {
     #[serde(default, skip_serializing_if = "ExplorerKind::is_map")]
     pub explorer: ExplorerKind,
     /// What the homes are furnished with: the generator's own shapes
-    /// (`builtin`, the default) or real models from Sweet Home 3D
-    /// catalogues (`sweethome3d`, Debian's `sweethome3d-furniture`).
+    /// (`builtin`, the default), real models from Sweet Home 3D
+    /// catalogues (`sweethome3d`, Debian's `sweethome3d-furniture`), or
+    /// only those of their models that are mostly textured
+    /// (`sweethome3d-textured`).
     #[serde(default, skip_serializing_if = "Furniture::is_builtin")]
     pub furniture: Furniture,
-    /// The folder of `.sh3f` catalogues `sweethome3d` reads (default
+    /// The folder of `.sh3f` catalogues the Sweet Home 3D choices read (default
     /// `/usr/share/sweethome3d/furniture`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub furniture_dir: Option<std::path::PathBuf>,
@@ -125,6 +127,8 @@ pub struct ExperimentConfig {
 /// use homeseek_experiment::Furniture;
 /// assert_eq!(Furniture::default(), Furniture::Builtin);
 /// assert_eq!(Furniture::Sweethome3d.label(), "Sweet Home 3D models");
+/// let f: Furniture = serde_json::from_str("\"sweethome3d-textured\"").unwrap();
+/// assert_eq!(f, Furniture::Sweethome3dTextured);
 /// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -132,10 +136,19 @@ pub enum Furniture {
     /// The generator's primitive shapes: embedded, nothing to install.
     #[default]
     Builtin,
-    /// Real textured models from the Sweet Home 3D catalogues, where one
-    /// fits the piece the room priors drew.
+    /// Real models from the Sweet Home 3D catalogues, where one fits the
+    /// piece the room priors drew.
     Sweethome3d,
+    /// The Sweet Home 3D models of which at least half the triangles are
+    /// textured ([`TEXTURED_SHARE`]): fewer models, most surfaces
+    /// photographs, as in a scanned home.
+    #[serde(rename = "sweethome3d-textured")]
+    Sweethome3dTextured,
 }
+
+/// The share of a model's triangles that must be textured for
+/// [`Furniture::Sweethome3dTextured`] to use it.
+pub const TEXTURED_SHARE: f32 = 0.5;
 
 impl Furniture {
     /// Whether it is the default (left out when written).
@@ -148,6 +161,7 @@ impl Furniture {
         match self {
             Furniture::Builtin => "built-in shapes",
             Furniture::Sweethome3d => "Sweet Home 3D models",
+            Furniture::Sweethome3dTextured => "textured Sweet Home 3D models",
         }
     }
 }

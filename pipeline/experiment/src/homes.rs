@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use homeseek_geometry::formats::sweethome3d::{DEFAULT_DIR, SweetHome3d};
+use homeseek_geometry::procgen::library::{FurnitureLibrary, TexturedModels};
 use homeseek_geometry::procgen::{HomeParams, generate_furnished_home, generate_home};
 use homeseek_tasks::{
     Difficulty, Explorer, ObjectNavDataset, ObjectNavEnv, ObjectNavGenParams, SceneContext,
@@ -10,7 +11,7 @@ use homeseek_tasks::{
 };
 use rand_pcg::Pcg64Mcg;
 
-use crate::config::{ExperimentConfig, Furniture};
+use crate::config::{ExperimentConfig, Furniture, TEXTURED_SHARE};
 use crate::error::{ExperimentError, Result};
 use crate::parallel::map_indices;
 use crate::progress::{Event, Observer, Split, Stage};
@@ -28,7 +29,7 @@ pub(crate) struct Home {
 pub(crate) struct HomeMaker<'c> {
     config: &'c ExperimentConfig,
     rooms: (usize, usize),
-    library: Option<SweetHome3d>,
+    library: Option<Furnishings>,
 }
 
 impl<'c> HomeMaker<'c> {
@@ -73,7 +74,7 @@ impl<'c> HomeMaker<'c> {
             };
             let scene = match &self.library {
                 None => generate_home(&params, seed)?,
-                Some(l) => generate_furnished_home(&params, seed, l)?,
+                Some(l) => generate_furnished_home(&params, seed, l.library())?,
             };
             let id = format!("homeseek/{}.glb", scene.name);
             let ctx = SceneContext::new(scene, &self.config.task_config())?;
@@ -85,9 +86,37 @@ impl<'c> HomeMaker<'c> {
     }
 }
 
+/// The models a run furnishes its homes with, and one line on them.
+pub struct Furnishings {
+    library: Box<dyn FurnitureLibrary + Send + Sync>,
+    description: String,
+}
+
+impl std::fmt::Debug for Furnishings {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Furnishings")
+            .field("description", &self.description)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Furnishings {
+    /// The library, as the generator takes it.
+    pub fn library(&self) -> &dyn FurnitureLibrary {
+        &*self.library
+    }
+
+    /// One line on what the library holds, e.g. `furniture   290 Sweet
+    /// Home 3D models from 5 catalogues`.
+    pub fn describe(&self) -> &str {
+        &self.description
+    }
+}
+
 /// The library `furniture` furnishes homes from: none for the built-in
 /// shapes, or the Sweet Home 3D catalogues in `dir` (default
-/// [`DEFAULT_DIR`]). The error says what is missing and how to install it.
+/// [`DEFAULT_DIR`]), all their models or the mostly textured ones. The
+/// error says what is missing and how to install it.
 ///
 /// ```
 /// use homeseek_experiment::{furniture_library, Furniture};
@@ -98,14 +127,32 @@ impl<'c> HomeMaker<'c> {
 pub fn furniture_library(
     furniture: Furniture,
     dir: Option<&Path>,
-) -> Result<Option<SweetHome3d>, String> {
+) -> Result<Option<Furnishings>, String> {
+    let open = || {
+        SweetHome3d::open_dir(dir.unwrap_or(Path::new(DEFAULT_DIR)))
+            .map_err(|e| format!("Sweet Home 3D furniture: {e}"))
+    };
     match furniture {
         Furniture::Builtin => Ok(None),
         Furniture::Sweethome3d => {
-            let dir = dir.unwrap_or(Path::new(DEFAULT_DIR));
-            SweetHome3d::open_dir(dir)
-                .map(Some)
-                .map_err(|e| format!("Sweet Home 3D furniture: {e}"))
+            let library = open()?;
+            Ok(Some(Furnishings {
+                description: library.describe(),
+                library: Box::new(library),
+            }))
+        }
+        Furniture::Sweethome3dTextured => {
+            let all = open()?;
+            let description = all.describe();
+            let library = TexturedModels::new(all, TEXTURED_SHARE)
+                .map_err(|e| format!("Sweet Home 3D furniture: {e}"))?;
+            Ok(Some(Furnishings {
+                description: format!(
+                    "{description}; {} of them mostly textured, used alone",
+                    library.models().len()
+                ),
+                library: Box::new(library),
+            }))
         }
     }
 }

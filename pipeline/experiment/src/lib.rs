@@ -61,9 +61,11 @@ pub use artefacts::{
     EvalEpisode, EvalMetrics, PerSource, RunMetrics, SecondaryResult, SeedResult, SelectionCurve,
     SelectionPoint, SubsetSize, SweepPoint, TrainMetrics, TrajectoryRecord,
 };
-pub use config::{EpisodeFilter, ExperimentConfig, ExplorerKind, Furniture, Preset, Task};
+pub use config::{
+    EpisodeFilter, ExperimentConfig, ExplorerKind, Furniture, Preset, TEXTURED_SHARE, Task,
+};
 pub use error::{ExperimentError, Result};
-pub use homes::furniture_library;
+pub use homes::{Furnishings, furniture_library};
 pub use imitation::BehaviourCloning;
 pub use method::{Method, PerMethod, Source};
 pub use pickplace::{
