@@ -243,6 +243,14 @@ enum Furnished {
     Textured,
 }
 
+/// Options with levels of detail at `px` pixels.
+fn lod(px: f32) -> homeseek_render::RasterOptions {
+    homeseek_render::RasterOptions {
+        level_of_detail: Some(homeseek_render::LevelOfDetail { max_error_px: px }),
+        ..Default::default()
+    }
+}
+
 fn textured_triangles(mesh: &TriMesh) -> usize {
     (0..mesh.num_triangles())
         .filter(|&t| mesh.material_of(t).is_some())
@@ -266,10 +274,17 @@ fn bench_furnished_home(c: &mut Criterion) {
             mesh.num_triangles()
         );
     }
+    let t0 = std::time::Instant::now();
+    let simplified = Rasterizer::with_options(&textured, lod(1.0));
+    eprintln!(
+        "levels of detail of the textured home built in {:?}",
+        t0.elapsed()
+    );
     let rasters = [
         Rasterizer::new(&mesh),
         Rasterizer::new(&furnished),
         Rasterizer::new(&textured),
+        simplified,
     ];
     let mut g = c.benchmark_group("furnished_home");
     g.sample_size(10);
@@ -279,13 +294,15 @@ fn bench_furnished_home(c: &mut Criterion) {
         home_cameras(&spots, 128, 128),
         home_cameras(&fspots, 128, 128),
         home_cameras(&tspots, 128, 128),
+        home_cameras(&tspots, 128, 128),
     ];
     let names = [
         "home",
         "home_furnished_sweethome3d",
         "home_furnished_sweethome3d_textured",
+        "home_furnished_sweethome3d_textured_lod_1px",
     ];
-    for k in 0..3 {
+    for k in 0..4 {
         g.bench_function(BenchmarkId::new("cpu_128x128", names[k]), |bch| {
             p.install(|| bch.iter(|| black_box(rasters[k].render_batch(&cams[k], Outputs::ALL))))
         });
@@ -378,6 +395,25 @@ fn bench_peer_room(c: &mut Criterion) {
     g.bench_function(BenchmarkId::new("cpu_rgbd_128", "threads_1"), |b| {
         p.install(|| b.iter(|| black_box(raster.render_batch(&small, Outputs::RGBD))))
     });
+    // The same with levels of detail at 1 and 2 pixels.
+    for px in [1.0f32, 2.0] {
+        let simplified = Rasterizer::with_options(&mesh, lod(px));
+        let exact = raster.render_with(&small[0], Outputs::DEPTH).depth;
+        let ours = simplified.render_with(&small[0], Outputs::DEPTH).depth;
+        let close = exact
+            .iter()
+            .zip(&ours)
+            .filter(|(a, b)| (**a - **b).abs() <= 0.01)
+            .count();
+        eprintln!(
+            "levels of detail at {px} px: view 0 within 1 cm of the exact depth at {close}/{} pixels",
+            exact.len()
+        );
+        g.bench_function(
+            BenchmarkId::new(format!("cpu_rgbd_128_lod_{px}px"), "threads_1"),
+            |b| p.install(|| b.iter(|| black_box(simplified.render_batch(&small, Outputs::RGBD)))),
+        );
+    }
     // One frame at a time on 2 threads: the tiled path.
     let p = pool(2);
     g.throughput(Throughput::Elements(1));

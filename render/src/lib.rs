@@ -40,4 +40,4 @@ pub mod raster;
 pub use camera::Camera;
 pub use error::RenderError;
 pub use frame::{Frame, Outputs, normalize_depth};
-pub use raster::{OCCLUSION_MIN_CLUSTERS, RasterOptions, Rasterizer, Renderer};
+pub use raster::{LevelOfDetail, OCCLUSION_MIN_CLUSTERS, RasterOptions, Rasterizer, Renderer};

@@ -47,7 +47,9 @@ use crate::camera::Camera;
 use crate::error::RenderError;
 use crate::frame::{Frame, Outputs};
 
+mod lod;
 mod triangle;
+use lod::Lod;
 #[cfg(feature = "rayon")]
 use triangle::ScreenTriangle;
 use triangle::{
@@ -70,7 +72,7 @@ pub trait Renderer {
 }
 
 /// Options of the CPU rasterizer.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RasterOptions {
     /// Skip triangles seen from behind (counter-clockwise is the front, as
     /// [`TriMesh`] documents). Safe only for closed, consistently wound
@@ -84,6 +86,44 @@ pub struct RasterOptions {
     /// [`OCCLUSION_MIN_CLUSTERS`] clusters). Exact: frames are the same bits
     /// with it off, only slower on large meshes.
     pub occlusion_culling: bool,
+    /// Draw clusters far from the camera simplified, within a tolerance
+    /// on screen ([`LevelOfDetail`]); `None` (the default): every triangle
+    /// as it is.
+    pub level_of_detail: Option<LevelOfDetail>,
+}
+
+/// Simplified geometry where detail is too small to see: a cluster of
+/// triangles far enough from the camera is drawn from a copy simplified by
+/// vertex clustering on a world grid (cells of 1 mm to 64 mm), the
+/// coarsest copy whose vertices each move at most `max_error_px` pixels on
+/// screen. Frames are deterministic, the same with threads and with
+/// occlusion culling, and no longer exact: a surface may shift by up to
+/// the tolerance, and a thin gap of at most that width may open where
+/// neighbouring clusters use different levels. Building the copies takes
+/// time and memory when the rasterizer is made.
+///
+/// ```
+/// use homeseek_geometry::procgen::{generate_home, HomeParams};
+/// use homeseek_geometry::Point3;
+/// use homeseek_render::{Camera, LevelOfDetail, Outputs, RasterOptions, Rasterizer};
+/// let scene = generate_home(&HomeParams::default(), 1).unwrap();
+/// let options = RasterOptions {
+///     level_of_detail: Some(LevelOfDetail { max_error_px: 1.0 }),
+///     ..RasterOptions::default()
+/// };
+/// let raster = Rasterizer::with_options(&scene.mesh, options);
+/// let c = scene.rooms[0].aabb.center();
+/// let cam = Camera::from_agent(64, 64, 79.0, Point3::new(c.x, 0.0, c.z), 0.0, 0.0, 0.88).unwrap();
+/// let exact = Rasterizer::new(&scene.mesh).render_with(&cam, Outputs::DEPTH);
+/// let simplified = raster.render_with(&cam, Outputs::DEPTH);
+/// let close = exact.depth.iter().zip(&simplified.depth).filter(|(a, b)| (*a - *b).abs() < 0.05).count();
+/// assert!(close * 100 >= 95 * exact.depth.len());
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LevelOfDetail {
+    /// The most a vertex in view may move on screen, in pixels (a
+    /// negative or NaN tolerance simplifies nothing).
+    pub max_error_px: f32,
 }
 
 impl Default for RasterOptions {
@@ -92,6 +132,7 @@ impl Default for RasterOptions {
             cull_back_faces: false,
             tile_size: 64,
             occlusion_culling: true,
+            level_of_detail: None,
         }
     }
 }
@@ -105,6 +146,9 @@ struct Cluster {
     end: u32,
     /// Range of [`Rasterizer::cluster_vertices`].
     vertices: (u32, u32),
+    /// Range of its simplified copies in [`Lod::levels`] (empty without
+    /// levels of detail).
+    lods: (u32, u32),
 }
 
 /// Renders a mesh: holds it with per-triangle shading and culling clusters.
@@ -140,6 +184,8 @@ pub struct Rasterizer<'a> {
     /// space, as the median splits made them): one frustum test can
     /// reject a whole run.
     groups: Vec<ClusterGroup>,
+    /// The clusters' simplified copies, with levels of detail on.
+    lod: Option<Lod>,
     options: RasterOptions,
 }
 
@@ -188,7 +234,7 @@ impl<'a> Rasterizer<'a> {
     fn prepare(held: Cow<'a, TriMesh>, options: RasterOptions) -> Self {
         let mesh: &TriMesh = &held;
         let l = light();
-        let shade = (0..mesh.num_triangles())
+        let shade: Vec<f32> = (0..mesh.num_triangles())
             .map(|i| {
                 let n = mesh.face_normal(i).unwrap_or_else(Vector3::zeros);
                 0.55 + 0.45 * n.dot(&l).abs()
@@ -255,6 +301,10 @@ impl<'a> Rasterizer<'a> {
             }
             cl.vertices = (first as u32, cluster_vertices.len() as u32);
         }
+        // Before the groups: the levels grow their clusters' boxes.
+        let lod = options
+            .level_of_detail
+            .map(|_| Lod::build(mesh, &order, &cluster_vertices, &mut clusters, &shade));
         let groups = clusters
             .chunks(CLUSTER_GROUP)
             .enumerate()
@@ -285,6 +335,7 @@ impl<'a> Rasterizer<'a> {
             cluster_vertices,
             clusters,
             groups,
+            lod,
             options,
         }
     }
@@ -366,21 +417,37 @@ impl<'a> Rasterizer<'a> {
         scratch: &mut Scratch,
         emit: &mut impl FnMut(&[[f32; 3]; 3], u32, &DepthPlane, PixelBox),
     ) {
-        let mesh: &TriMesh = &self.mesh;
         let cam = &view.camera;
         let (near, far) = (cam.near, cam.far);
         let whole = Rect::whole(cam.width, cam.height);
         let Scratch { cam_v, scr_v } = scratch;
+        // The cluster as it is, or the simplified copy the view allows.
+        let (mesh, cluster_vertices, order, locals, cl) = match self.level(view, cl) {
+            Some((lod, level)) => (
+                &lod.mesh,
+                &lod.cluster_vertices,
+                &lod.order,
+                &lod.local,
+                level,
+            ),
+            None => (
+                &*self.mesh,
+                &self.cluster_vertices,
+                &self.order,
+                &self.local,
+                cl,
+            ),
+        };
         // A cluster's vertices in camera space and on screen: only visible
         // clusters transform theirs.
-        let verts = &self.cluster_vertices[cl.vertices.0 as usize..cl.vertices.1 as usize];
+        let verts = &cluster_vertices[cl.vertices.0 as usize..cl.vertices.1 as usize];
         for ((&v, c), sc) in verts.iter().zip(cam_v.iter_mut()).zip(scr_v.iter_mut()) {
             let p = mesh.positions[v as usize];
             *c = view.to_camera([p.x, p.y, p.z]);
             *sc = view.project(*c);
         }
         let range = cl.start as usize..cl.end as usize;
-        for (&t, local) in self.order[range.clone()].iter().zip(&self.local[range]) {
+        for (&t, local) in order[range.clone()].iter().zip(&locals[range]) {
             let [i0, i1, i2] = local.map(usize::from);
             let p = [cam_v[i0], cam_v[i1], cam_v[i2]];
             let d = [-p[0][2], -p[1][2], -p[2][2]];
@@ -411,6 +478,43 @@ impl<'a> Rasterizer<'a> {
                     }
                 }
             }
+        }
+    }
+
+    /// The simplified copy of `cl` to draw from `view`: the coarsest whose
+    /// vertices move at most the tolerance on screen. A vertex at depth
+    /// `z` in view, moved by at most `e`, moves at most
+    /// `f (1 + |x/z|) e / (z - e)` pixels along each axis (`f` the focal
+    /// length in pixels, `|x/z|` at most the frustum's half-width over
+    /// `f`: [`View::lod_scale`] is their product), and `z` is at least the
+    /// box's nearest depth.
+    #[inline]
+    fn level<'s>(&'s self, view: &View, cl: &Cluster) -> Option<(&'s Lod, &'s Cluster)> {
+        let lod = self.lod.as_ref()?;
+        let tolerance = self.options.level_of_detail?.max_error_px;
+        if cl.lods.0 == cl.lods.1 {
+            return None;
+        }
+        let z = view.nearest_depth(cl.center, cl.half);
+        if z.is_nan() || z <= view.camera.near {
+            return None;
+        }
+        let allowed = tolerance * z / (view.lod_scale() + tolerance);
+        lod.levels[cl.lods.0 as usize..cl.lods.1 as usize]
+            .iter()
+            .rev()
+            .find(|l| l.error <= allowed)
+            .map(|l| (lod, &l.cluster))
+    }
+
+    /// The mesh holding triangle `t` of a frame (the mesh's own or a
+    /// simplified copy's), its index there and its shading.
+    #[inline]
+    fn source(&self, t: usize) -> (&TriMesh, usize, f32) {
+        let n = self.shade.len();
+        match &self.lod {
+            Some(lod) if t >= n => (&lod.mesh, t - n, lod.shade[t - n]),
+            _ => (&self.mesh, t, self.shade[t]),
         }
     }
 
@@ -625,7 +729,6 @@ impl<'a> Rasterizer<'a> {
 
     /// Pass 3: the visibility buffer to the images asked for.
     fn resolve(&self, view: &View, z: &[f32], ids: &[u32], outputs: Outputs) -> Frame {
-        let mesh: &TriMesh = &self.mesh;
         let cam = &view.camera;
         let depth = if outputs.depth {
             z.iter()
@@ -640,7 +743,8 @@ impl<'a> Rasterizer<'a> {
                     if id == 0 {
                         0
                     } else {
-                        mesh.triangle_instances[(id - 1) as usize].get()
+                        let (mesh, t, _) = self.source((id - 1) as usize);
+                        mesh.triangle_instances[t].get()
                     }
                 })
                 .collect()
@@ -675,7 +779,6 @@ impl Rasterizer<'_> {
     /// coordinates at the rays one pixel right and one pixel down, as a
     /// GPU's derivatives do.
     fn resolve_rgb(&self, view: &View, ids: &[u32]) -> Vec<[u8; 3]> {
-        let mesh: &TriMesh = &self.mesh;
         let cam = &view.camera;
         let mut rgb = vec![[0u8; 3]; ids.len()];
         let w = cam.width as usize;
@@ -693,13 +796,12 @@ impl Rasterizer<'_> {
                     continue;
                 }
                 if id != cached {
-                    let t = (id - 1) as usize;
+                    let (mesh, t, shade) = self.source((id - 1) as usize);
                     let tri = mesh.triangles[t];
                     tri_vecs = barycentric_vectors(tri.map(|v| {
                         let p = mesh.positions[v as usize];
                         view.to_camera([p.x, p.y, p.z])
                     }));
-                    let shade = self.shade[t];
                     let col = tri.map(|v| mesh.colors[v as usize].map(|c| c as f32 * shade));
                     for k in 0..3 {
                         base[k] = col[0][k];
@@ -1030,6 +1132,7 @@ fn cluster_of(mesh: &TriMesh, tris: &[u32], start: usize, end: usize) -> Cluster
         start: start as u32,
         end: end as u32,
         vertices: (0, 0),
+        lods: (0, 0),
     }
 }
 
@@ -1068,5 +1171,115 @@ mod tests {
             let each = raster.clusters.iter().filter(|cl| view.box_visible(cl.center, cl.half)).count();
             prop_assert_eq!(visible.len(), each);
         }
+    }
+
+    /// Every vertex in view that a chosen level moves (to its cell's mean)
+    /// moves at most the tolerance on screen, and the levels are used.
+    #[test]
+    fn a_chosen_level_moves_no_vertex_in_view_beyond_the_tolerance() {
+        use rand_core::{Rng, SeedableRng};
+        let scene = generate_home(&HomeParams::default(), 2).unwrap();
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(2);
+        // Detail that the grids merge: a finely cut, slightly rough ball
+        // of 0.3 m beside the middle of every room.
+        let mut mesh = scene.mesh.clone();
+        for room in &scene.rooms {
+            let c = room.aabb.center();
+            let (rings, segments) = (48u32, 96u32);
+            let first = mesh.num_vertices() as u32;
+            for i in 0..=rings {
+                let theta = core::f32::consts::PI * i as f32 / rings as f32;
+                for j in 0..segments {
+                    let phi = core::f32::consts::TAU * j as f32 / segments as f32;
+                    let r = 0.3 + 0.004 * (rng.next_u32() as f32 / u32::MAX as f32 - 0.5);
+                    let p = Point3::new(
+                        c.x + 1.0 + r * libm::sinf(theta) * libm::cosf(phi),
+                        0.6 + r * libm::cosf(theta),
+                        c.z + r * libm::sinf(theta) * libm::sinf(phi),
+                    );
+                    mesh.push_vertex(p, [200, 120, 60, 255]);
+                }
+            }
+            for i in 0..rings {
+                for j in 0..segments {
+                    let at = |i: u32, j: u32| first + i * segments + j % segments;
+                    let (a, b, c2, d) = (at(i, j), at(i, j + 1), at(i + 1, j), at(i + 1, j + 1));
+                    mesh.push_triangle([a, c2, b], homeseek_geometry::InstanceId::NONE);
+                    mesh.push_triangle([b, c2, d], homeseek_geometry::InstanceId::NONE);
+                }
+            }
+        }
+        let mut grids = alloc::collections::BTreeMap::new();
+        let (mut checked, mut levels_used) = (0usize, alloc::collections::BTreeSet::new());
+        let mut worst = 0.0f32;
+        for tolerance in [0.5f32, 1.0, 3.0] {
+            let raster = Rasterizer::with_options(
+                &mesh,
+                RasterOptions {
+                    level_of_detail: Some(LevelOfDetail {
+                        max_error_px: tolerance,
+                    }),
+                    ..RasterOptions::default()
+                },
+            );
+            for _ in 0..12 {
+                let mut unit = || rng.next_u32() as f32 / u32::MAX as f32;
+                let room =
+                    &scene.rooms[(unit() * scene.rooms.len() as f32) as usize % scene.rooms.len()];
+                let c = room.aabb.center();
+                let (w, h) = [(128, 128), (96, 64), (320, 240)][(unit() * 3.0) as usize % 3];
+                let yaw = unit() * 6.4 - 3.2;
+                let tilt = unit() * 2.0 - 1.0;
+                let cam =
+                    Camera::from_agent(w, h, 79.0, Point3::new(c.x, 0.0, c.z), yaw, tilt, 1.2)
+                        .unwrap();
+                let view = View::new(&cam);
+                let (visible, _) = raster.visible_clusters(&view);
+                for cl in &visible {
+                    let Some((_, level)) = raster.level(&view, cl) else {
+                        continue;
+                    };
+                    let side = raster.lod.as_ref().unwrap().levels
+                        [cl.lods.0 as usize..cl.lods.1 as usize]
+                        .iter()
+                        .find(|l| core::ptr::eq(&l.cluster, level))
+                        .unwrap()
+                        .side;
+                    levels_used.insert(side.to_bits());
+                    let grid = grids
+                        .entry(side.to_bits())
+                        .or_insert_with(|| lod::Grid::new(&mesh, side));
+                    for &v in
+                        &raster.cluster_vertices[cl.vertices.0 as usize..cl.vertices.1 as usize]
+                    {
+                        let p = mesh.positions[v as usize];
+                        let a = view.to_camera([p.x, p.y, p.z]);
+                        let s = view.project(a);
+                        let in_view = -a[2] >= cam.near
+                            && (0.0..=w as f32).contains(&s[0])
+                            && (0.0..=h as f32).contains(&s[1]);
+                        if !in_view {
+                            continue;
+                        }
+                        let b = view
+                            .project(view.to_camera(grid.mean[grid.cell_of[v as usize] as usize]));
+                        let moved = (s[0] - b[0]).abs().max((s[1] - b[1]).abs());
+                        assert!(
+                            moved <= tolerance * 1.001 + 1e-3,
+                            "{moved} px at {tolerance}"
+                        );
+                        worst = worst.max(moved / tolerance);
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        // The bound is not slack beyond reason: some vertex comes near it.
+        assert!(
+            worst > 0.3,
+            "the farthest move was {worst} of the tolerance"
+        );
+        assert!(checked > 10_000, "only {checked} vertices checked");
+        assert!(levels_used.len() >= 3, "levels used: {}", levels_used.len());
     }
 }

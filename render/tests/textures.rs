@@ -6,7 +6,7 @@ use std::sync::Arc;
 use homeseek_geometry::procgen::{HomeParams, generate_home};
 use homeseek_geometry::texture::{Material, MaterialId, Texture, Wrap};
 use homeseek_geometry::{InstanceId, Point3, Pose, TriMesh};
-use homeseek_render::{Camera, Outputs, Rasterizer};
+use homeseek_render::{Camera, LevelOfDetail, Outputs, RasterOptions, Rasterizer};
 
 /// A quad at `z = -1` spanning `[-1, 1]²`, facing the camera at the origin;
 /// `uv (0, 0)` at its top-left corner, as glTF's images are laid out.
@@ -181,17 +181,22 @@ fn textured_frames_are_the_same_every_time_and_on_every_thread_count() {
 }
 
 /// Renders four views from the middle of every room of `scene` on `mesh`
-/// with occlusion culling on (one thread and tiled on two) and off, and
-/// asserts the frames are the same bits; returns the labelled pixels seen.
-fn culling_is_exact(scene: &homeseek_geometry::Scene, mesh: &TriMesh, size: (u32, u32)) -> usize {
-    use homeseek_render::RasterOptions;
+/// with `options` and occlusion culling on (one thread and tiled on two)
+/// and off, and asserts the frames are the same bits; returns the
+/// labelled pixels seen.
+fn culling_is_exact(
+    scene: &homeseek_geometry::Scene,
+    mesh: &TriMesh,
+    size: (u32, u32),
+    options: RasterOptions,
+) -> usize {
     assert!(mesh.num_triangles() > 64 * homeseek_render::OCCLUSION_MIN_CLUSTERS);
-    let on = Rasterizer::new(mesh);
+    let on = Rasterizer::with_options(mesh, options);
     let off = Rasterizer::with_options(
         mesh,
         RasterOptions {
             occlusion_culling: false,
-            ..RasterOptions::default()
+            ..options
         },
     );
     let (one, two) = (pool(1), pool(2));
@@ -230,9 +235,14 @@ fn occlusion_culling_changes_no_bit_of_a_dense_home() {
         mesh = mesh.subdivided();
     }
     assert!(
-        culling_is_exact(&scene, &mesh, (64, 48)) > 1000,
+        culling_is_exact(&scene, &mesh, (64, 48), RasterOptions::default()) > 1000,
         "the cameras see the home"
     );
+    let simplified = RasterOptions {
+        level_of_detail: Some(LevelOfDetail { max_error_px: 2.0 }),
+        ..RasterOptions::default()
+    };
+    assert!(culling_is_exact(&scene, &mesh, (64, 48), simplified) > 1000);
 }
 
 /// The same on a home furnished with Debian's Sweet Home 3D models, where
@@ -258,7 +268,76 @@ fn occlusion_culling_changes_no_bit_of_a_furnished_home() {
     };
     let scene = homeseek_geometry::procgen::generate_furnished_home(&params, 3, &library).unwrap();
     assert!(
-        culling_is_exact(&scene, &scene.mesh, (96, 72)) > 1000,
+        culling_is_exact(&scene, &scene.mesh, (96, 72), RasterOptions::default()) > 1000,
         "the cameras see the home"
     );
+    // With levels of detail, too: which copy a cluster uses depends on the
+    // camera alone, not on what was drawn before it.
+    let simplified = RasterOptions {
+        level_of_detail: Some(LevelOfDetail { max_error_px: 2.0 }),
+        ..RasterOptions::default()
+    };
+    assert!(culling_is_exact(&scene, &scene.mesh, (96, 72), simplified) > 1000);
+    // And the simplified frames stay close to the exact ones: the depth
+    // within 2 cm and the same object at nearly every pixel.
+    let exact = Rasterizer::new(&scene.mesh);
+    let lod = Rasterizer::with_options(&scene.mesh, simplified);
+    let (mut pixels, mut depth_close, mut same_object) = (0, 0, 0);
+    for room in &scene.rooms {
+        let c = room.aabb.center();
+        for k in 0..4 {
+            let at = Point3::new(c.x, 0.0, c.z);
+            let cam =
+                Camera::from_agent(128, 128, 79.0, at, k as f32 * 1.571 + 0.3, -0.1, 1.1).unwrap();
+            let (a, b) = (exact.render(&cam), lod.render(&cam));
+            pixels += a.depth.len();
+            depth_close += a
+                .depth
+                .iter()
+                .zip(&b.depth)
+                .filter(|(x, y)| (**x - **y).abs() <= 0.02)
+                .count();
+            same_object += a
+                .semantic
+                .iter()
+                .zip(&b.semantic)
+                .filter(|(x, y)| x == y)
+                .count();
+        }
+    }
+    assert!(
+        depth_close * 1000 >= 995 * pixels,
+        "{depth_close} of {pixels} within 2 cm"
+    );
+    assert!(
+        same_object * 1000 >= 990 * pixels,
+        "{same_object} of {pixels} the same object"
+    );
+}
+
+#[test]
+fn levels_of_detail_at_no_tolerance_change_no_bit() {
+    let scene = generate_home(&HomeParams::default(), 5).unwrap();
+    let mesh = scene.mesh.subdivided().subdivided().subdivided();
+    let exact = Rasterizer::new(&mesh);
+    for px in [0.0, -1.0, f32::NAN] {
+        let lod = Rasterizer::with_options(
+            &mesh,
+            RasterOptions {
+                level_of_detail: Some(LevelOfDetail { max_error_px: px }),
+                ..RasterOptions::default()
+            },
+        );
+        for room in &scene.rooms {
+            let c = room.aabb.center();
+            let cam = Camera::from_agent(64, 48, 79.0, Point3::new(c.x, 0.0, c.z), 0.3, -0.1, 1.1)
+                .unwrap();
+            assert_eq!(
+                exact.render(&cam),
+                lod.render(&cam),
+                "{px} px, room {}",
+                room.id
+            );
+        }
+    }
 }

@@ -163,6 +163,18 @@ fn bench(c: &mut Criterion) {
         g.bench_function(name, |b| {
             b.iter_custom(|iters| run(&mut env, &fd.episodes, iters, 1))
         });
+        if !textured {
+            continue;
+        }
+        // The same with levels of detail at 1 and 2 pixels.
+        for px in [1.0f32, 2.0] {
+            let mut config = rgbd.clone();
+            config.sensor.level_of_detail_px = Some(px);
+            let mut env = ObjectNavEnv::new(&fctx, config).unwrap();
+            g.bench_function(format!("{name}_lod_{px}px"), |b| {
+                b.iter_custom(|iters| run(&mut env, &fd.episodes, iters, 1))
+            });
+        }
     }
     let mut blind = TaskConfig::objectnav();
     blind.sensor.rgb = false;

@@ -167,6 +167,10 @@ pub struct SensorConfig {
     pub depth_range: [f32; 2],
     /// Map depth to [0, 1] (Habitat's `NORMALIZE_DEPTH`, on).
     pub normalize_depth: bool,
+    /// Draw detail too small to see simplified, each vertex moving at most
+    /// this many pixels ([`homeseek_render::LevelOfDetail`]); `None` (the
+    /// default): every triangle as it is, as habitat-sim draws them.
+    pub level_of_detail_px: Option<f32>,
 }
 
 impl SensorConfig {
@@ -183,6 +187,24 @@ impl SensorConfig {
     /// ```
     pub fn camera_base(&self, pose: &AgentPose) -> Point3 {
         pose.position + pose.rotation() * Vector3::new(self.offset[0], 0.0, self.offset[1])
+    }
+
+    /// The CPU rasterizer's options for this sensor.
+    ///
+    /// ```
+    /// use homeseek_tasks::TaskConfig;
+    /// let mut s = TaskConfig::objectnav().sensor;
+    /// assert!(s.raster_options().level_of_detail.is_none());
+    /// s.level_of_detail_px = Some(1.0);
+    /// assert_eq!(s.raster_options().level_of_detail.unwrap().max_error_px, 1.0);
+    /// ```
+    pub fn raster_options(&self) -> homeseek_render::RasterOptions {
+        homeseek_render::RasterOptions {
+            level_of_detail: self
+                .level_of_detail_px
+                .map(|max_error_px| homeseek_render::LevelOfDetail { max_error_px }),
+            ..homeseek_render::RasterOptions::default()
+        }
     }
 }
 
@@ -246,6 +268,7 @@ impl TaskConfig {
                 semantic: false,
                 depth_range: [0.5, 5.0],
                 normalize_depth: true,
+                level_of_detail_px: None,
             },
             categories: MP3D_OBJECTNAV,
             navmesh: NavMeshSettings::objectnav(),

@@ -125,6 +125,17 @@ impl View {
         ))
     }
 
+    /// Pixels per metre of displacement per metre of depth, at most, for
+    /// a point in view: `max(fx (1 + tx), fy (1 + ty))`, with `tx`, `ty`
+    /// the largest `|x/z|`, `|y/z|` in the frustum.
+    #[inline]
+    pub(super) fn lod_scale(&self) -> f32 {
+        let c = &self.camera;
+        let tx = c.cx.max(c.width as f32 - c.cx) / c.fx;
+        let ty = c.cy.max(c.height as f32 - c.cy) / c.fy;
+        (c.fx * (1.0 + tx)).max(c.fy * (1.0 + ty))
+    }
+
     /// `(1/far, 1/near)`: the accepted range of the z-buffer's `1/depth`.
     #[inline]
     pub(super) fn depth_range(&self) -> (f32, f32) {

@@ -114,10 +114,11 @@ impl<'a> ObjectNavEnv<'a> {
                     .into(),
             ));
         }
+        let options = config.sensor.raster_options();
         Ok(ObjectNavEnv {
             ctx,
             config,
-            raster: Rasterizer::new(&ctx.scene.mesh),
+            raster: Rasterizer::with_options(&ctx.scene.mesh, options),
             run: None,
         })
     }

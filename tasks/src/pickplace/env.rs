@@ -16,7 +16,7 @@ use homeseek_geometry::math::{Point3, Pose, Vector3, yaw_rotation};
 use homeseek_physics::{
     AgentBody, MagicPointer, PhysicsSettings, PhysicsWorld, PointerOutcome, PointerView,
 };
-use homeseek_render::{RasterOptions, Rasterizer};
+use homeseek_render::Rasterizer;
 
 use crate::action::{Action, TaskKind};
 use crate::agent_run::AgentRun;
@@ -233,7 +233,7 @@ impl<'a> PickPlaceEnv<'a> {
             *cache = Some(RenderCache {
                 objects,
                 moved,
-                raster: Rasterizer::owning(mesh, RasterOptions::default()),
+                raster: Rasterizer::owning(mesh, self.config.sensor.raster_options()),
             });
         }
         cache
