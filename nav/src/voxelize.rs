@@ -97,6 +97,16 @@ fn add_span(hf: &mut Heightfield, x: usize, z: usize, mut new: Span, merge_thres
             cur = s.next;
             continue;
         }
+        if s.min <= new.min && new.max <= s.max {
+            // Inside a span (a detailed model's triangles, cell after
+            // cell): the merge below would give back that span with the
+            // higher of the two areas (the merged top is the span's own),
+            // and the spans of a column never touch, so no other span is
+            // reached. Done in place.
+            let area = &mut hf.allocated_spans[key].area;
+            *area = AreaType((**area).max(*new.area));
+            return;
+        }
         new.min = new.min.min(s.min);
         new.max = new.max.max(s.max);
         if (new.max as i32 - s.max as i32).unsigned_abs() <= merge_threshold as u32 {
