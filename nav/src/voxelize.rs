@@ -183,7 +183,33 @@ fn rasterize_triangle(hf: &mut Heightfield, tri: [[f32; 3]; 3], area: AreaType, 
             }
         }
     }
+    if z0 == z1 && z0 >= 0 {
+        // Within one row: cutting the row off would hand the triangle back
+        // unchanged, in order, exactly when no corner lies past its far edge.
+        let edge_z = bmin.z + z0 as f32 * cs + cs;
+        if tri.iter().all(|v| v[2] <= edge_z) {
+            rasterize_row(hf, &tri, area, merge, z0);
+            return;
+        }
+    }
     rasterize_clipped(hf, &tri, area, merge, (z0, z1));
+}
+
+/// The cells of row `z` that the polygon `row` (all of it in that row)
+/// covers, a span per piece.
+fn rasterize_row(hf: &mut Heightfield, row: &[[f32; 3]], area: AreaType, merge: u16, z: i32) {
+    let (bmin, cs, w) = (hf.aabb.min, hf.cell_size, hf.width as i32);
+    let ics = 1.0 / cs;
+    let (min_x, max_x) = extent(row, 0);
+    let x0 = ((min_x - bmin.x) * ics) as i32;
+    let x1 = ((max_x - bmin.x) * ics) as i32;
+    if x1 < 0 || x0 >= w {
+        return;
+    }
+    let (x0, x1) = (x0.clamp(-1, w - 1), x1.clamp(0, w - 1));
+    for_each_strip(row, Axis::X, x0, x1, bmin.x, cs, |x, cell| {
+        add_cell(hf, x, z, extent(cell, 1), area, merge);
+    });
 }
 
 /// Recast's general case: the triangle cut into rows `z0..=z1`, each row
@@ -195,19 +221,9 @@ fn rasterize_clipped(
     merge: u16,
     (z0, z1): (i32, i32),
 ) {
-    let (bmin, cs, w) = (hf.aabb.min, hf.cell_size, hf.width as i32);
-    let ics = 1.0 / cs;
-    for_each_strip(tri, Axis::Z, z0, z1, bmin.z, cs, |z, row| {
-        let (min_x, max_x) = extent(row, 0);
-        let x0 = ((min_x - bmin.x) * ics) as i32;
-        let x1 = ((max_x - bmin.x) * ics) as i32;
-        if x1 < 0 || x0 >= w {
-            return;
-        }
-        let (x0, x1) = (x0.clamp(-1, w - 1), x1.clamp(0, w - 1));
-        for_each_strip(row, Axis::X, x0, x1, bmin.x, cs, |x, cell| {
-            add_cell(hf, x, z, extent(cell, 1), area, merge);
-        });
+    let (origin, cs) = (hf.aabb.min.z, hf.cell_size);
+    for_each_strip(tri, Axis::Z, z0, z1, origin, cs, |z, row| {
+        rasterize_row(hf, row, area, merge, z);
     });
 }
 
@@ -232,8 +248,18 @@ fn add_cell(
     }
     let (smin, smax) = (smin.max(0.0), smax.min(by));
     let top = u16::MAX as i32;
-    let min = (libm::floorf(smin * ich) as i32).clamp(0, top);
-    let max = (libm::ceilf(smax * ich) as i32).clamp(min + 1, top);
+    // Both are at least 0 here, where truncation is the floor (and the
+    // ceiling one more unless exact); `as` saturates, as the clamp would.
+    let (lo, hi) = (smin * ich, smax * ich);
+    let floor = lo as i32;
+    let trunc = hi as i32;
+    let ceil = if (trunc as f32) < hi {
+        trunc.saturating_add(1)
+    } else {
+        trunc
+    };
+    let min = floor.clamp(0, top);
+    let max = ceil.clamp(min + 1, top);
     let span = Span {
         min: min as u16,
         max: max as u16,
