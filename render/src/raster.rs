@@ -30,6 +30,12 @@
 //! a tie, so the frame's bits do not change
 //! (`RasterOptions::occlusion_culling`), only what it costs.
 //!
+//! With `RasterOptions::level_of_detail`, a cluster far enough from the
+//! camera is drawn in pass 2 from a simplified copy of itself (see the
+//! `lod` module): which copy depends on the camera and the cluster alone,
+//! so everything said here about order, culling and threads still holds of
+//! the triangles drawn.
+//!
 //! With the `rayon` feature and more than one thread, pass 2 bins triangles
 //! into screen tiles and rasterizes tiles in parallel (culled against a map
 //! of the largest clusters alone), and [`Rasterizer::render_batch`] spreads
