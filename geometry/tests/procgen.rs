@@ -655,7 +655,18 @@ fn real_sweethome3d_furniture() {
     // The mostly textured models alone: the scan-like benchmark home
     // (BENCHMARKS.md) holds the real-scene issue's half a million textured
     // triangles, and every invariant.
-    use homeseek_geometry::procgen::library::TexturedModels;
+    use homeseek_geometry::procgen::library::{TexturedModels, textured_share};
+    // Counted without keeping the mesh, the share is the kept mesh's.
+    let fresh = SweetHome3d::open_dir(DEFAULT_DIR.as_ref()).unwrap();
+    for i in 0..models.len() {
+        let kept = textured_share(&library.mesh(i).unwrap());
+        assert_eq!(
+            fresh.textured_share(i).unwrap(),
+            kept,
+            "{}",
+            models[i].credit.model
+        );
+    }
     let total = models.len();
     let textured = TexturedModels::new(library, 0.5).unwrap();
     assert!(

@@ -28,7 +28,7 @@ use crate::category::{ObjectCategory, RoomCategory};
 use crate::error::GeometryError;
 use crate::math::{Point3, Vector3};
 use crate::mesh::TriMesh;
-use crate::procgen::library::{FurnitureLibrary, FurnitureModel, fit_to_size};
+use crate::procgen::library::{FurnitureLibrary, FurnitureModel, fit_to_size, textured_share};
 use crate::scene::ModelCredit;
 
 /// Where Debian's `sweethome3d-furniture` package puts its catalogues.
@@ -674,12 +674,10 @@ impl SweetHome3d {
     }
 }
 
-impl FurnitureLibrary for SweetHome3d {
-    fn models(&self) -> &[FurnitureModel] {
-        &self.models
-    }
-
-    fn mesh(&self, index: usize) -> Result<Arc<TriMesh>, GeometryError> {
+impl SweetHome3d {
+    /// Model `index`'s mesh read from its catalogue and fitted to its size,
+    /// not cached.
+    fn load(&self, index: usize) -> Result<TriMesh, GeometryError> {
         let model = self
             .models
             .get(index)
@@ -687,9 +685,6 @@ impl FurnitureLibrary for SweetHome3d {
                 model: format!("#{index}"),
                 problem: format!("the library has {} models", self.models.len()),
             })?;
-        if let Some(m) = self.cache().get(&index) {
-            return Ok(Arc::clone(m));
-        }
         let fail = |problem: String| GeometryError::FurnitureModel {
             model: model.credit.model.clone(),
             problem,
@@ -698,8 +693,31 @@ impl FurnitureLibrary for SweetHome3d {
         let raw = self.catalogs[c]
             .load_model(i, &self.limits)
             .map_err(|e| fail(e.to_string()))?;
-        let mesh = Arc::new(fit_to_size(raw, model.size).map_err(fail)?);
+        fit_to_size(raw, model.size).map_err(fail)
+    }
+}
+
+impl FurnitureLibrary for SweetHome3d {
+    fn models(&self) -> &[FurnitureModel] {
+        &self.models
+    }
+
+    fn mesh(&self, index: usize) -> Result<Arc<TriMesh>, GeometryError> {
+        if let Some(m) = self.cache().get(&index) {
+            return Ok(Arc::clone(m));
+        }
+        let mesh = Arc::new(self.load(index)?);
         self.cache().insert(index, Arc::clone(&mesh));
         Ok(mesh)
+    }
+
+    /// Counted on the model as [`FurnitureLibrary::mesh`] makes it (the
+    /// same errors), without keeping it: choosing among all the models
+    /// would otherwise keep every one.
+    fn textured_share(&self, index: usize) -> Result<f32, GeometryError> {
+        if let Some(m) = self.cache().get(&index) {
+            return Ok(textured_share(m));
+        }
+        Ok(textured_share(&self.load(index)?))
     }
 }

@@ -90,6 +90,32 @@ pub trait FurnitureLibrary {
     /// and z, bottom at `y = 0`, front toward +Z, extents equal to its
     /// [`FurnitureModel::size`]. Its triangles carry no instance.
     fn mesh(&self, index: usize) -> Result<Arc<TriMesh>, GeometryError>;
+
+    /// The share (0 to 1) of model `index`'s triangles that are textured.
+    /// By default its mesh is loaded; a library that keeps the meshes it
+    /// loads may count without keeping this one.
+    fn textured_share(&self, index: usize) -> Result<f32, GeometryError> {
+        Ok(textured_share(&*self.mesh(index)?))
+    }
+}
+
+/// The share (0 to 1) of `mesh`'s triangles that are textured; 0 for a
+/// mesh without triangles.
+///
+/// ```
+/// use homeseek_geometry::procgen::library::textured_share;
+/// use homeseek_geometry::{InstanceId, TriMesh};
+/// let mut m = TriMesh::new();
+/// m.push_cuboid([0.0; 3], [1.0; 3], [200, 30, 30, 255], InstanceId::NONE);
+/// assert_eq!(textured_share(&m), 0.0);
+/// ```
+pub fn textured_share(mesh: &TriMesh) -> f32 {
+    let n = mesh.num_triangles();
+    if n == 0 {
+        return 0.0;
+    }
+    let textured = (0..n).filter(|&t| mesh.material_of(t).is_some()).count();
+    textured as f32 / n as f32
 }
 
 /// A library held in memory.
@@ -155,8 +181,9 @@ impl FurnitureLibrary for ModelSet {
 /// than of a catalogue's flat material colours. The generator gives the
 /// pieces no such model fits their primitive shapes, as with any library.
 ///
-/// Choosing needs each model's mesh, so [`TexturedModels::new`] loads them
-/// all (the inner library's cache keeps them for the generator).
+/// Choosing needs each model's textured share
+/// ([`FurnitureLibrary::textured_share`]), so [`TexturedModels::new`]
+/// loads every model once.
 ///
 /// ```
 /// use homeseek_geometry::procgen::library::{FurnitureLibrary, FurnitureModel, ModelSet, TexturedModels};
@@ -205,13 +232,8 @@ impl<L: FurnitureLibrary> TexturedModels<L> {
         }
         let mut kept = Vec::new();
         for i in 0..inner.models().len() {
-            let mesh = inner.mesh(i)?;
-            let textured = (0..mesh.num_triangles())
-                .filter(|&t| mesh.material_of(t).is_some())
-                .count();
-            if mesh.num_triangles() > 0
-                && textured as f32 >= min_share * mesh.num_triangles() as f32
-            {
+            let share = inner.textured_share(i)?;
+            if share > 0.0 && share >= min_share {
                 kept.push(i);
             }
         }
