@@ -658,14 +658,9 @@ fn real_sweethome3d_furniture() {
     use homeseek_geometry::procgen::library::{TexturedModels, textured_share};
     // Counted without keeping the mesh, the share is the kept mesh's.
     let fresh = SweetHome3d::open_dir(DEFAULT_DIR.as_ref()).unwrap();
-    for i in 0..models.len() {
+    for (i, m) in models.iter().enumerate() {
         let kept = textured_share(&library.mesh(i).unwrap());
-        assert_eq!(
-            fresh.textured_share(i).unwrap(),
-            kept,
-            "{}",
-            models[i].credit.model
-        );
+        assert_eq!(fresh.textured_share(i).unwrap(), kept, "{}", m.credit.model);
     }
     let total = models.len();
     let textured = TexturedModels::new(library, 0.5).unwrap();
