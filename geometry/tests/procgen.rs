@@ -655,7 +655,7 @@ fn real_sweethome3d_furniture() {
     // The mostly textured models alone: the scan-like benchmark home
     // (BENCHMARKS.md) holds the real-scene issue's half a million textured
     // triangles, and every invariant.
-    use homeseek_geometry::procgen::library::{TexturedModels, textured_share};
+    use homeseek_geometry::procgen::library::{MOSTLY_TEXTURED, TexturedModels, textured_share};
     // Counted without keeping the mesh, the share is the kept mesh's.
     let fresh = SweetHome3d::open_dir(DEFAULT_DIR.as_ref()).unwrap();
     for (i, m) in models.iter().enumerate() {
@@ -663,7 +663,7 @@ fn real_sweethome3d_furniture() {
         assert_eq!(fresh.textured_share(i).unwrap(), kept, "{}", m.credit.model);
     }
     let total = models.len();
-    let textured = TexturedModels::new(library, 0.5).unwrap();
+    let textured = TexturedModels::new(library, MOSTLY_TEXTURED).unwrap();
     assert!(
         (50..total).contains(&textured.models().len()),
         "{} of {total} models kept",

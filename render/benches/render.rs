@@ -214,7 +214,7 @@ fn bench_dense_home(c: &mut Criterion) {
 fn furnished_home(kind: Furnished) -> Option<(TriMesh, Vec<Point3>)> {
     use homeseek_geometry::formats::sweethome3d::{DEFAULT_DIR, SweetHome3d};
     use homeseek_geometry::procgen::generate_furnished_home;
-    use homeseek_geometry::procgen::library::TexturedModels;
+    use homeseek_geometry::procgen::library::{MOSTLY_TEXTURED, TexturedModels};
     let library = SweetHome3d::open_dir(DEFAULT_DIR.as_ref()).ok()?;
     let mut params = HomeParams {
         rooms: 12,
@@ -224,7 +224,7 @@ fn furnished_home(kind: Furnished) -> Option<(TriMesh, Vec<Point3>)> {
         Furnished::Plain => generate_furnished_home(&params, 7, &library),
         Furnished::Textured => {
             params.clutter = 1.0;
-            let textured = TexturedModels::new(library, 0.5).unwrap();
+            let textured = TexturedModels::new(library, MOSTLY_TEXTURED).unwrap();
             generate_furnished_home(&params, 10, &textured)
         }
     }

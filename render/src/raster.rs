@@ -492,7 +492,7 @@ impl<'a> Rasterizer<'a> {
     /// `z` in view, moved by at most `e`, moves at most
     /// `f (1 + |x/z|) e / (z - e)` pixels along each axis (`f` the focal
     /// length in pixels, `|x/z|` at most the frustum's half-width over
-    /// `f`: [`View::lod_scale`] is their product), and `z` is at least the
+    /// `f`: `View::lod_scale` is their product), and `z` is at least the
     /// box's nearest depth.
     #[inline]
     fn level<'s>(&'s self, view: &View, cl: &Cluster) -> Option<(&'s Lod, &'s Cluster)> {
@@ -505,7 +505,7 @@ impl<'a> Rasterizer<'a> {
         if z.is_nan() || z <= view.camera.near {
             return None;
         }
-        let allowed = tolerance * z / (view.lod_scale() + tolerance);
+        let allowed = tolerance * z / (view.lod_scale + tolerance);
         lod.levels[cl.lods.0 as usize..cl.lods.1 as usize]
             .iter()
             .rev()

@@ -46,7 +46,7 @@ fn setup(config: &TaskConfig) -> (SceneContext, ObjectNavDataset) {
 fn furnished(config: &TaskConfig, textured: bool) -> Option<(SceneContext, ObjectNavDataset)> {
     use homeseek_geometry::formats::sweethome3d::{DEFAULT_DIR, SweetHome3d};
     use homeseek_geometry::procgen::generate_furnished_home;
-    use homeseek_geometry::procgen::library::TexturedModels;
+    use homeseek_geometry::procgen::library::{MOSTLY_TEXTURED, TexturedModels};
     let library = SweetHome3d::open_dir(DEFAULT_DIR.as_ref()).ok()?;
     let scene = if textured {
         let params = HomeParams {
@@ -54,7 +54,7 @@ fn furnished(config: &TaskConfig, textured: bool) -> Option<(SceneContext, Objec
             clutter: 1.0,
             ..HomeParams::default()
         };
-        let library = TexturedModels::new(library, 0.5).unwrap();
+        let library = TexturedModels::new(library, MOSTLY_TEXTURED).unwrap();
         generate_furnished_home(&params, 10, &library)
     } else {
         let params = HomeParams {

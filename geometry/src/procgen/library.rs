@@ -176,6 +176,9 @@ impl FurnitureLibrary for ModelSet {
     }
 }
 
+/// The share of a model's triangles that "mostly textured" means: half.
+pub const MOSTLY_TEXTURED: f32 = 0.5;
+
 /// The models of another library whose surfaces are mostly textured: the
 /// look of a scanned home, where every surface is a photograph, rather
 /// than of a catalogue's flat material colours. The generator gives the

@@ -148,7 +148,7 @@ pub enum Furniture {
 
 /// The share of a model's triangles that must be textured for
 /// [`Furniture::Sweethome3dTextured`] to use it.
-pub const TEXTURED_SHARE: f32 = 0.5;
+pub const TEXTURED_SHARE: f32 = homeseek_geometry::procgen::library::MOSTLY_TEXTURED;
 
 impl Furniture {
     /// Whether it is the default (left out when written).

@@ -34,6 +34,7 @@ use alloc::vec::Vec;
 use homeseek_geometry::{MaterialId, TriMesh};
 
 use super::Cluster;
+use super::triangle::floor;
 
 /// The side of the finest grid's cells, in metres.
 pub const FINEST_CELL: f32 = 0.001;
@@ -112,12 +113,6 @@ impl Grid {
         }
         Grid { cell_of, mean }
     }
-}
-
-#[inline]
-fn floor(v: f32) -> f32 {
-    let t = v as i64 as f32;
-    if t > v { t - 1.0 } else { t }
 }
 
 impl Lod {

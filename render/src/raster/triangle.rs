@@ -11,6 +11,10 @@ pub(super) struct View {
     pub(super) trans: [f32; 3],
     /// Inward frustum planes `n·p + d >= 0` in camera space.
     pub(super) planes: [[f32; 4]; 6],
+    /// Pixels per metre of displacement per metre of depth, at most, for
+    /// a point in view: `max(fx (1 + tx), fy (1 + ty))`, with `tx`, `ty`
+    /// the largest `|x/z|`, `|y/z|` in the frustum (levels of detail).
+    pub(super) lod_scale: f32,
 }
 
 impl View {
@@ -27,6 +31,7 @@ impl View {
             rot,
             trans,
             planes: [[0.0; 4]; 6],
+            lod_scale: 0.0,
         };
         let c = camera;
         let (w, h) = (c.width as f32, c.height as f32);
@@ -38,6 +43,9 @@ impl View {
             [0.0, -c.fy, -c.cy, 0.0],
             [0.0, c.fy, -(h - c.cy), 0.0],
         ];
+        let tx = c.cx.max(w - c.cx) / c.fx;
+        let ty = c.cy.max(h - c.cy) / c.fy;
+        view.lod_scale = (c.fx * (1.0 + tx)).max(c.fy * (1.0 + ty));
         view
     }
 
@@ -123,17 +131,6 @@ impl View {
             1.0 / depth_min,
             [first(lo[0]), first(lo[1]), last(hi[0], w), last(hi[1], h)],
         ))
-    }
-
-    /// Pixels per metre of displacement per metre of depth, at most, for
-    /// a point in view: `max(fx (1 + tx), fy (1 + ty))`, with `tx`, `ty`
-    /// the largest `|x/z|`, `|y/z|` in the frustum.
-    #[inline]
-    pub(super) fn lod_scale(&self) -> f32 {
-        let c = &self.camera;
-        let tx = c.cx.max(c.width as f32 - c.cx) / c.fx;
-        let ty = c.cy.max(c.height as f32 - c.cy) / c.fy;
-        (c.fx * (1.0 + tx)).max(c.fy * (1.0 + ty))
     }
 
     /// `(1/far, 1/near)`: the accepted range of the z-buffer's `1/depth`.
