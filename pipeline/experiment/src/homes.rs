@@ -106,7 +106,7 @@ impl Furnishings {
         &*self.library
     }
 
-    /// One line on what the library holds, e.g. `furniture   290 Sweet
+    /// One line on what the library holds, e.g. `furniture   266 Sweet
     /// Home 3D models from 5 catalogues`.
     pub fn describe(&self) -> &str {
         &self.description
