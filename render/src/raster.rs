@@ -7,7 +7,10 @@
 //!    [`CLUSTER_SIZE`]; a cluster whose box lies outside the view frustum is
 //!    skipped whole (and a run of 16 consecutive clusters with one test of
 //!    their common box). Vertices are moved to camera space and projected once
-//!    each.
+//!    each, a cluster's together (stored by coordinate, so several at a
+//!    time), with the pixel range each could start or end a triangle's box:
+//!    the test that rejects a triangle between pixel centres is then a few
+//!    comparisons.
 //! 2. **Visibility.** Every surviving triangle is clipped against the near
 //!    plane (only when it crosses it), projected, and scanned over the pixel
 //!    centres of its screen box with edge functions; the z-buffer holds
@@ -26,8 +29,9 @@
 //! On meshes of many clusters (scans, dense homes) pass 2 first draws the
 //! clusters largest on screen, then the others nearest first, and skips
 //! every group or cluster whose box lies behind the depth drawn so far at
-//! every pixel it could cover: such a cluster could win no pixel, not even
-//! a tie, so the frame's bits do not change
+//! every pixel it could cover, and then every triangle whose plane lies
+//! behind it over the triangle's pixel box: such a cluster or triangle could
+//! win no pixel, not even a tie, so the frame's bits do not change
 //! (`RasterOptions::occlusion_culling`), only what it costs.
 //!
 //! With `RasterOptions::level_of_detail`, a cluster far enough from the
@@ -55,13 +59,15 @@ use crate::frame::{Frame, Outputs};
 
 mod lod;
 mod triangle;
+mod vertices;
 use lod::Lod;
 #[cfg(feature = "rayon")]
 use triangle::ScreenTriangle;
 use triangle::{
-    DepthPlane, PixelBox, Rect, View, barycentric_vectors, clip_near, cross, dot, pixel_box,
-    raster_triangle, sub,
+    DepthPlane, PixelBox, Rect, View, barycentric_vectors, clip_near, corner_box, cross, dot,
+    pixel_box, raster_triangle, sub,
 };
+use vertices::{ClusterPoints, Transformed};
 
 /// The most triangles in one culling cluster.
 pub const CLUSTER_SIZE: usize = 64;
@@ -150,7 +156,7 @@ struct Cluster {
     half: [f32; 3],
     start: u32,
     end: u32,
-    /// Range of [`Rasterizer::cluster_vertices`].
+    /// Range of [`Rasterizer::cluster_points`].
     vertices: (u32, u32),
     /// Range of its simplified copies in [`Lod::levels`] (empty without
     /// levels of detail).
@@ -183,8 +189,10 @@ pub struct Rasterizer<'a> {
     /// For each entry of `order`, its corners as indices into its
     /// cluster's vertex list.
     local: Vec<[u8; 3]>,
-    /// Each cluster's distinct vertices, cluster after cluster.
-    cluster_vertices: Vec<u32>,
+    /// Each cluster's distinct vertices, cluster after cluster, copied by
+    /// coordinate: a visible cluster's are read in one run, not gathered
+    /// across the mesh.
+    cluster_points: ClusterPoints,
     clusters: Vec<Cluster>,
     /// Boxes of runs of [`CLUSTER_GROUP`] consecutive clusters (close in
     /// space, as the median splits made them): one frustum test can
@@ -333,12 +341,13 @@ impl<'a> Rasterizer<'a> {
                 }
             })
             .collect();
+        let cluster_points = ClusterPoints::new(&mesh.positions, &cluster_vertices);
         Rasterizer {
             mesh: held,
             shade,
             order,
             local,
-            cluster_vertices,
+            cluster_points,
             clusters,
             groups,
             lod,
@@ -404,7 +413,7 @@ impl<'a> Rasterizer<'a> {
         occlusion: Option<&Occlusion>,
         mut emit: impl FnMut(&[[f32; 3]; 3], u32, &DepthPlane, PixelBox),
     ) {
-        let mut scratch = Scratch::new();
+        let mut scratch = Transformed::new();
         for cl in clusters {
             if occlusion.is_some_and(|o| o.hides(view, cl)) {
                 continue;
@@ -420,58 +429,41 @@ impl<'a> Rasterizer<'a> {
         &self,
         view: &View,
         cl: &Cluster,
-        scratch: &mut Scratch,
+        scratch: &mut Transformed,
         emit: &mut impl FnMut(&[[f32; 3]; 3], u32, &DepthPlane, PixelBox),
     ) {
         let cam = &view.camera;
         let (near, far) = (cam.near, cam.far);
         let whole = Rect::whole(cam.width, cam.height);
-        let Scratch { cam_v, scr_v } = scratch;
         // The cluster as it is, or the simplified copy the view allows.
-        let (mesh, cluster_vertices, order, locals, cl) = match self.level(view, cl) {
-            Some((lod, level)) => (
-                &lod.mesh,
-                &lod.cluster_vertices,
-                &lod.order,
-                &lod.local,
-                level,
-            ),
-            None => (
-                &*self.mesh,
-                &self.cluster_vertices,
-                &self.order,
-                &self.local,
-                cl,
-            ),
+        let (points, order, locals, cl) = match self.level(view, cl) {
+            Some((lod, level)) => (&lod.cluster_points, &lod.order, &lod.local, level),
+            None => (&self.cluster_points, &self.order, &self.local, cl),
         };
-        // A cluster's vertices in camera space and on screen: only visible
-        // clusters transform theirs.
-        let verts = &cluster_vertices[cl.vertices.0 as usize..cl.vertices.1 as usize];
-        for ((&v, c), sc) in verts.iter().zip(cam_v.iter_mut()).zip(scr_v.iter_mut()) {
-            let p = mesh.positions[v as usize];
-            *c = view.to_camera([p.x, p.y, p.z]);
-            *sc = view.project(*c);
-        }
+        // A cluster's vertices in camera space, on screen and as pixel
+        // ranges: only visible clusters transform theirs.
+        let v = scratch;
+        v.of(view, points, cl.vertices, whole);
         let range = cl.start as usize..cl.end as usize;
         for (&t, local) in order[range.clone()].iter().zip(&locals[range]) {
             let [i0, i1, i2] = local.map(usize::from);
-            let p = [cam_v[i0], cam_v[i1], cam_v[i2]];
-            let d = [-p[0][2], -p[1][2], -p[2][2]];
+            let d = [v.depth(i0), v.depth(i1), v.depth(i2)];
             let in_front = d[0] >= near && d[1] >= near && d[2] >= near;
             if in_front {
                 // Most triangles of detailed meshes fall between pixel
                 // centres: reject them before any other work.
-                let s = [scr_v[i0], scr_v[i1], scr_v[i2]];
-                let Some(bx) = pixel_box(&s, whole) else {
+                let Some(bx) = corner_box([v.pixels(i0), v.pixels(i1), v.pixels(i2)]) else {
                     continue;
                 };
                 if d[0] > far && d[1] > far && d[2] > far {
                     continue;
                 }
+                let p = [v.camera(i0), v.camera(i1), v.camera(i2)];
                 if let Some(plane) = self.plane(cam, &p) {
-                    emit(&s, t, &plane, bx);
+                    emit(&[v.screen(i0), v.screen(i1), v.screen(i2)], t, &plane, bx);
                 }
             } else if d[0] >= near || d[1] >= near || d[2] >= near {
+                let p = [v.camera(i0), v.camera(i1), v.camera(i2)];
                 let Some(plane) = self.plane(cam, &p) else {
                     continue;
                 };
@@ -594,10 +586,13 @@ impl<'a> Rasterizer<'a> {
         let whole = Rect::whole(w, h);
         let depth_range = view.depth_range();
         let mut map = Occlusion::empty(w, h);
-        let mut scratch = Scratch::new();
+        let mut scratch = Transformed::new();
         let mut drawn = vec![false; visible.len()];
         let mut draw = |cl: &Cluster, z: &mut [f32], map: &mut Occlusion| {
             self.cluster_triangles(view, cl, &mut scratch, &mut |s, t, plane, bx| {
+                if map.hides_triangle(plane, bx, z) {
+                    return;
+                }
                 raster_triangle(s, plane, t + 1, whole, bx, (z, &mut ids), depth_range);
                 map.touch(bx);
             });
@@ -683,6 +678,9 @@ impl<'a> Rasterizer<'a> {
             .map(|cls| {
                 let mut out = Vec::new();
                 self.screen_triangles(view, cls, occlusion.as_ref(), |s, t, plane, bx| {
+                    if occlusion.as_ref().is_some_and(|o| o.tiles_hide(plane, bx)) {
+                        return;
+                    }
                     out.push((*s, t, *plane, bx));
                 });
                 out
@@ -924,6 +922,10 @@ pub const OCCLUSION_MIN_CLUSTERS: usize = 1024;
 /// How many visible clusters, the largest on screen, make the occluders.
 const OCCLUDER_CLUSTERS: usize = 128;
 
+/// Triangles whose pixel box has at most this many pixels are tested
+/// against the z-buffer itself, larger ones against the tiles.
+const SMALL_BOX: u32 = 16;
+
 /// Side in pixels of the occlusion tiles.
 const OCCLUSION_TILE: u32 = 8;
 
@@ -972,21 +974,6 @@ fn occluders(view: &View, visible: &[Cluster]) -> Vec<usize> {
     let mut out: Vec<usize> = near.into_iter().map(|(_, i)| i).collect();
     out.sort_unstable();
     out
-}
-
-/// Scratch space for one cluster's vertices, in camera space and on screen.
-struct Scratch {
-    cam_v: [[f32; 3]; 3 * CLUSTER_SIZE],
-    scr_v: [[f32; 3]; 3 * CLUSTER_SIZE],
-}
-
-impl Scratch {
-    fn new() -> Scratch {
-        Scratch {
-            cam_v: [[0.0; 3]; 3 * CLUSTER_SIZE],
-            scr_v: [[0.0; 3]; 3 * CLUSTER_SIZE],
-        }
-    }
 }
 
 impl Occlusion {
@@ -1048,6 +1035,37 @@ impl Occlusion {
                 self.dirty[(ty * self.tiles_x + tx) as usize] = true;
             }
         }
+    }
+
+    /// True when every pixel centre of `bx` already holds a nearer surface
+    /// in `z` than the triangle of `plane` can have there (so it could win
+    /// no pixel, not even a tie). Small boxes read `z`; larger ones the
+    /// tiles' minima ([`Occlusion::tiles_hide`]).
+    #[inline]
+    fn hides_triangle(&self, plane: &DepthPlane, bx: PixelBox, z: &[f32]) -> bool {
+        let (x0, y0, x1, y1) = bx;
+        if (x1 - x0 + 1) * (y1 - y0 + 1) > SMALL_BOX {
+            return self.tiles_hide(plane, bx);
+        }
+        let iz_max = plane.max_over(bx);
+        (y0..=y1).all(|y| {
+            let row = (y * self.width) as usize;
+            z[row + x0 as usize..=row + x1 as usize]
+                .iter()
+                .all(|&v| v > iz_max)
+        })
+    }
+
+    /// [`Occlusion::hides_triangle`] by the tiles alone. Their minima may
+    /// be stale: the z-buffer only grows, so a stale minimum is still a
+    /// lower bound.
+    #[inline]
+    fn tiles_hide(&self, plane: &DepthPlane, bx: PixelBox) -> bool {
+        let iz_max = plane.max_over(bx);
+        let (x0, y0, x1, y1) = bx;
+        let (tx0, tx1) = (x0 / OCCLUSION_TILE, x1 / OCCLUSION_TILE);
+        (y0 / OCCLUSION_TILE..=y1 / OCCLUSION_TILE)
+            .all(|ty| (tx0..=tx1).all(|tx| self.min[(ty * self.tiles_x + tx) as usize] > iz_max))
     }
 
     /// True when every pixel the cluster could cover already has a nearer
@@ -1255,9 +1273,10 @@ mod tests {
                     let grid = grids
                         .entry(side.to_bits())
                         .or_insert_with(|| lod::Grid::new(&mesh, side));
-                    for &v in
-                        &raster.cluster_vertices[cl.vertices.0 as usize..cl.vertices.1 as usize]
-                    {
+                    let corners = raster.order[cl.start as usize..cl.end as usize]
+                        .iter()
+                        .flat_map(|&t| mesh.triangles[t as usize]);
+                    for v in corners {
                         let p = mesh.positions[v as usize];
                         let a = view.to_camera([p.x, p.y, p.z]);
                         let s = view.project(a);

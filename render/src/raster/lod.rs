@@ -35,6 +35,7 @@ use homeseek_geometry::{MaterialId, TriMesh};
 
 use super::Cluster;
 use super::triangle::floor;
+use super::vertices::ClusterPoints;
 
 /// The side of the finest grid's cells, in metres.
 pub const FINEST_CELL: f32 = 0.001;
@@ -71,6 +72,8 @@ pub(super) struct Lod {
     pub(super) local: Vec<[u8; 3]>,
     /// Each level's vertices (into `mesh`), level after level.
     pub(super) cluster_vertices: Vec<u32>,
+    /// The positions of `cluster_vertices`, copied (as the rasterizer's).
+    pub(super) cluster_points: ClusterPoints,
     /// The levels, finest first within each cluster (a cluster's
     /// [`Cluster::lods`] range).
     pub(super) levels: Vec<Level>,
@@ -137,6 +140,7 @@ impl Lod {
             order: Vec::new(),
             local: Vec::new(),
             cluster_vertices: Vec::new(),
+            cluster_points: ClusterPoints::default(),
             levels: Vec::new(),
         };
         let grids: Vec<(f32, Grid)> = (0..LEVELS)
@@ -261,6 +265,7 @@ impl Lod {
             cl.center = [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]));
             cl.half = [0, 1, 2].map(|k| 0.5 * (hi[k] - lo[k]));
         }
+        lod.cluster_points = ClusterPoints::new(&lod.mesh.positions, &lod.cluster_vertices);
         lod
     }
 }

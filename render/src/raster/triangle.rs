@@ -176,6 +176,30 @@ impl DepthPlane {
     pub(super) fn row(&self, y: f32) -> f32 {
         self.g0 + self.gy * (y - self.cy)
     }
+
+    /// `1/depth` at the centre of pixel `x` on the row whose
+    /// [`DepthPlane::row`] is `base`, computed as [`raster_triangle`] does.
+    #[inline]
+    pub(super) fn at(&self, base: f32, x: u32) -> f32 {
+        base + self.gx * (x as f32 + 0.5 - self.cx)
+    }
+
+    /// The largest `1/depth` [`raster_triangle`] can compute at a pixel
+    /// centre of `bx`: each step of that computation is monotone in `x`
+    /// and `y`, so the largest is at a corner of the box. NaN when the
+    /// plane is not finite.
+    #[inline]
+    pub(super) fn max_over(&self, (x0, y0, x1, y1): PixelBox) -> f32 {
+        let (top, bottom) = (self.row(y0 as f32 + 0.5), self.row(y1 as f32 + 0.5));
+        let corners = [
+            self.at(top, x0),
+            self.at(top, x1),
+            self.at(bottom, x0),
+            self.at(bottom, x1),
+        ];
+        let max = |a: f32, b: f32| if a > b || a.is_nan() { a } else { b };
+        max(max(corners[0], corners[1]), max(corners[2], corners[3]))
+    }
 }
 
 /// A pixel rectangle `[x0, x1) × [y0, y1)`.
@@ -221,42 +245,122 @@ pub(super) type PixelBox = (u32, u32, u32, u32);
 /// triangle's screen box, or `None` when there are none or a corner is not
 /// finite (such a triangle covers nothing).
 ///
-/// Every triangle of a frame passes here, so it avoids `f32::min`'s and
-/// `floor`'s NaN rules: with finite corners, clamping to the rectangle's
-/// integer bounds before rounding gives the same box, and the clamped
-/// values convert to integers exactly.
+/// Every triangle of a frame passes here (by its corners'
+/// [`CornerPixels`]), so it avoids `f32::min`'s and `floor`'s NaN rules:
+/// with finite corners, clamping to the rectangle's integer bounds before
+/// rounding gives the same box, and the clamped values convert to integers
+/// exactly.
 #[inline]
 pub(super) fn pixel_box(s: &[[f32; 3]; 3], rect: Rect) -> Option<PixelBox> {
-    let [a, b, c] = *s;
-    if !(a[0].is_finite()
-        && a[1].is_finite()
-        && b[0].is_finite()
-        && b[1].is_finite()
-        && c[0].is_finite()
-        && c[1].is_finite())
-    {
-        return None;
+    corner_box(s.map(|v| CornerPixels::new(v, rect)))
+}
+
+/// The pixel range a screen corner starts and ends: a triangle's
+/// [`pixel_box`] is the smallest `first` and the largest `last` of its
+/// corners', because rounding and clamping are monotone and so commute with
+/// the minimum and the maximum. A cluster finds its vertices' once, so
+/// that the test rejecting most triangles (those between pixel centres) is
+/// a few comparisons per triangle. The pixels are whole numbers held as
+/// `f32`, so that a cluster's are found without any conversion to integers.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct CornerPixels {
+    /// `ceil(v - 0.5)` per axis, clamped to the rectangle's `[lo, hi]`.
+    first: [f32; 2],
+    /// `floor(v - 0.5)` per axis, clamped to `[lo - 1, hi - 1]`.
+    last: [f32; 2],
+    finite: bool,
+}
+
+impl CornerPixels {
+    #[inline]
+    pub(super) fn from_parts(first: [f32; 2], last: [f32; 2], finite: bool) -> CornerPixels {
+        CornerPixels {
+            first,
+            last,
+            finite,
+        }
     }
+
+    #[inline]
+    pub(super) fn new(v: [f32; 3], rect: Rect) -> CornerPixels {
+        let (x0, x1, y0, y1) = (
+            rect.x0 as f32,
+            rect.x1 as f32,
+            rect.y0 as f32,
+            rect.y1 as f32,
+        );
+        CornerPixels {
+            first: [first_centre(v[0], x0, x1), first_centre(v[1], y0, y1)],
+            last: [last_centre(v[0], x0, x1), last_centre(v[1], y0, y1)],
+            finite: v[0].is_finite() && v[1].is_finite(),
+        }
+    }
+}
+
+/// The first pixel whose centre `px + 0.5` is at or after `v`,
+/// `ceil(v - 0.5)`, clamped to `[lo, hi]` (the clamp first, so that no
+/// NaN rule of `f32::min` or `floor` is needed).
+#[inline]
+pub(super) fn first_centre(v: f32, lo: f32, hi: f32) -> f32 {
+    ceil(clamp(v - 0.5, lo, hi))
+}
+
+/// The last pixel whose centre is at or before `v`, `floor(v - 0.5)`,
+/// clamped to `[lo - 1, hi - 1]`.
+#[inline]
+pub(super) fn last_centre(v: f32, lo: f32, hi: f32) -> f32 {
+    floor(clamp(v - 0.5, lo - 1.0, hi - 1.0))
+}
+
+/// Rectangles with sides up to this many pixels may use
+/// [`first_centre_small`] and [`last_centre_small`].
+pub(super) const SMALL_RECT: u32 = 1 << 22;
+
+/// [`first_centre`] for bounds within [`SMALL_RECT`], by float operations
+/// alone (so that the compiler can do several at once): the same value
+/// (where that is `-0.0`, this may be `0.0`: the same pixel).
+#[inline]
+pub(super) fn first_centre_small(v: f32, lo: f32, hi: f32) -> f32 {
+    let v = clamp(v - 0.5, lo, hi);
+    let r = round_small(v);
+    if r < v { r + 1.0 } else { r }
+}
+
+/// [`last_centre`] for bounds within [`SMALL_RECT`]: the same value.
+#[inline]
+pub(super) fn last_centre_small(v: f32, lo: f32, hi: f32) -> f32 {
+    let v = clamp(v - 0.5, lo - 1.0, hi - 1.0);
+    let r = round_small(v);
+    if r > v { r - 1.0 } else { r }
+}
+
+/// The nearest integer to `v` (ties to even), exact for `|v| <= 2^22`:
+/// `v + 1.5·2^23` lies in `[2^23, 2^24]`, where `f32` steps by one, so the
+/// addition rounds `v` and the subtraction is exact.
+#[inline]
+fn round_small(v: f32) -> f32 {
+    const SHIFT: f32 = 12_582_912.0;
+    (v + SHIFT) - SHIFT
+}
+
+/// `v` clamped to `[lo, hi]`; NaN gives `lo`.
+#[inline]
+fn clamp(v: f32, lo: f32, hi: f32) -> f32 {
+    let v = if v > lo { v } else { lo };
+    if v < hi { v } else { hi }
+}
+
+/// The [`pixel_box`] of the triangle with these corners.
+#[inline]
+pub(super) fn corner_box([a, b, c]: [CornerPixels; 3]) -> Option<PixelBox> {
+    // No NaN here: the corners' pixels are clamped.
     let lesser = |p: f32, q: f32| if p < q { p } else { q };
     let greater = |p: f32, q: f32| if p > q { p } else { q };
-    let clamp = |v: f32, lo: f32, hi: f32| lesser(greater(v, lo), hi);
-    // Pixel px is covered when px + 0.5 lies in [min, max]: from
-    // ceil(min - 0.5) to floor(max - 0.5).
-    let first = |min: f32, lo: u32, hi: u32| {
-        let v = clamp(min - 0.5, lo as f32, hi as f32);
-        let t = v as i32;
-        t + i32::from(v > t as f32)
-    };
-    let last = |max: f32, lo: u32, hi: u32| {
-        let v = clamp(max - 0.5, lo as f32 - 1.0, hi as f32 - 1.0);
-        let t = v as i32;
-        t - i32::from(v < t as f32)
-    };
-    let x0 = first(lesser(lesser(a[0], b[0]), c[0]), rect.x0, rect.x1);
-    let x1 = last(greater(greater(a[0], b[0]), c[0]), rect.x0, rect.x1);
-    let y0 = first(lesser(lesser(a[1], b[1]), c[1]), rect.y0, rect.y1);
-    let y1 = last(greater(greater(a[1], b[1]), c[1]), rect.y0, rect.y1);
-    if x0 <= x1 && y0 <= y1 {
+    let x0 = lesser(lesser(a.first[0], b.first[0]), c.first[0]);
+    let x1 = greater(greater(a.last[0], b.last[0]), c.last[0]);
+    let y0 = lesser(lesser(a.first[1], b.first[1]), c.first[1]);
+    let y1 = greater(greater(a.last[1], b.last[1]), c.last[1]);
+    if x0 <= x1 && y0 <= y1 && a.finite && b.finite && c.finite {
         Some((x0 as u32, y0 as u32, x1 as u32, y1 as u32))
     } else {
         None
@@ -323,7 +427,7 @@ pub(super) fn raster_triangle(
         let zs = &mut z[row + (first - rect.x0) as usize..=row + (last - rect.x0) as usize];
         let is = &mut ids[row + (first - rect.x0) as usize..=row + (last - rect.x0) as usize];
         for (k, (zp, ip)) in zs.iter_mut().zip(is.iter_mut()).enumerate() {
-            let iz = base + plane.gx * ((first + k as u32) as f32 + 0.5 - plane.cx);
+            let iz = plane.at(base, first + k as u32);
             // The nearer wins, and the lower id at a tie: the buffer is
             // a function of the set of triangles, not of their order.
             if (iz > *zp || (iz == *zp && id < *ip)) && iz >= far_inv && iz <= near_inv {
@@ -466,6 +570,79 @@ mod tests {
             let clipped = pixel_box(&s, whole).and_then(|bx| tile.clip(bx));
             prop_assert_eq!(clipped, pixel_box(&s, tile));
         }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 20000, ..ProptestConfig::default() })]
+        /// The float-only pixel rounding gives the same pixel as `ceil`
+        /// and `floor` for every coordinate, on and beside pixel centres,
+        /// far off screen and not finite, within rectangles up to
+        /// `SMALL_RECT` a side.
+        #[test]
+        fn the_float_only_rounding_is_the_exact_one(
+            v in prop_oneof![
+                coordinate(),
+                (-5_000_000i32..5_000_000, 0u32..2, -3i32..4).prop_map(|(i, half, ulps)| {
+                    let v = i as f32 + 0.5 * half as f32;
+                    f32::from_bits((v.to_bits() as i32 + ulps) as u32)
+                }),
+            ],
+            (lo, side) in (0u32..100, prop_oneof![1u32..300, Just(SMALL_RECT - 100)]),
+        ) {
+            let (lo, hi) = (lo as f32, (lo + side) as f32);
+            // The same pixel (zero's sign aside: both convert to pixel 0).
+            prop_assert_eq!(first_centre_small(v, lo, hi), first_centre(v, lo, hi));
+            prop_assert_eq!(last_centre_small(v, lo, hi), last_centre(v, lo, hi));
+        }
+    }
+
+    /// The largest `1/depth` the scan can write in a box is the plane's
+    /// largest over the box's corners: no pixel of a triangle drawn alone
+    /// exceeds it.
+    #[test]
+    fn no_pixel_of_a_triangle_is_nearer_than_its_box_bound() {
+        let cam = Camera::new(24, 16, 79.0, Pose::identity()).unwrap();
+        let view = View::new(&cam);
+        let rect = Rect::whole(24, 16);
+        let mut checked = 0;
+        for k in 0..400u32 {
+            // A deterministic spread of triangles, tilted every way.
+            let f = |i: u32| ((k * 7919 + i * 104_729) % 1000) as f32 / 1000.0;
+            let p = [0, 1, 2].map(|c| {
+                let i = 3 * c;
+                [
+                    3.0 * f(i) - 1.5,
+                    2.0 * f(i + 1) - 1.0,
+                    -0.5 - 4.0 * f(i + 2),
+                ]
+            });
+            let normal = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+            let offset = dot(normal, p[0]);
+            if offset.abs() <= 1e-30 {
+                continue;
+            }
+            let plane = DepthPlane::new(&cam, normal, offset);
+            let s = p.map(|q| view.project(q));
+            let Some(bx) = pixel_box(&s, rect) else {
+                continue;
+            };
+            let (mut z, mut ids) = (vec![0.0f32; 24 * 16], vec![0u32; 24 * 16]);
+            raster_triangle(
+                &s,
+                &plane,
+                1,
+                rect,
+                bx,
+                (&mut z, &mut ids),
+                (0.0, f32::INFINITY),
+            );
+            let bound = plane.max_over(bx);
+            for &v in &z {
+                assert!(v <= bound, "triangle {k}: {v} above its bound {bound}");
+            }
+            checked += z.iter().filter(|&&v| v > 0.0).count();
+        }
+        assert!(checked > 1000, "only {checked} pixels were drawn");
     }
 
     proptest! {
