@@ -445,8 +445,7 @@ impl<'a> Rasterizer<'a> {
         let v = scratch;
         v.of(view, points, cl.vertices, whole);
         let range = cl.start as usize..cl.end as usize;
-        for (&t, local) in order[range.clone()].iter().zip(&locals[range]) {
-            let [i0, i1, i2] = local.map(usize::from);
+        for (&t, &[i0, i1, i2]) in order[range.clone()].iter().zip(&locals[range]) {
             let d = [v.depth(i0), v.depth(i1), v.depth(i2)];
             let in_front = d[0] >= near && d[1] >= near && d[2] >= near;
             if in_front {

@@ -17,6 +17,11 @@ use super::triangle::{
 /// The most distinct vertices of one cluster.
 pub(super) const MAX_VERTICES: usize = 3 * CLUSTER_SIZE;
 
+/// Room for every vertex a `u8` index can name, so that reading a
+/// triangle's corners needs no bounds check.
+const SLOTS: usize = u8::MAX as usize + 1;
+const _: () = assert!(MAX_VERTICES <= SLOTS);
+
 /// Vertex positions by coordinate, in clusters' vertex-list order.
 #[derive(Default)]
 pub(super) struct ClusterPoints {
@@ -41,22 +46,22 @@ impl ClusterPoints {
 /// `[x, y, 1/depth]` and pixel ranges, by coordinate.
 pub(super) struct Transformed {
     pub(super) len: usize,
-    cam: [[f32; MAX_VERTICES]; 3],
-    screen: [[f32; MAX_VERTICES]; 3],
-    first: [[f32; MAX_VERTICES]; 2],
-    last: [[f32; MAX_VERTICES]; 2],
-    finite: [bool; MAX_VERTICES],
+    cam: [[f32; SLOTS]; 3],
+    screen: [[f32; SLOTS]; 3],
+    first: [[f32; SLOTS]; 2],
+    last: [[f32; SLOTS]; 2],
+    finite: [bool; SLOTS],
 }
 
 impl Transformed {
     pub(super) fn new() -> Transformed {
         Transformed {
             len: 0,
-            cam: [[0.0; MAX_VERTICES]; 3],
-            screen: [[0.0; MAX_VERTICES]; 3],
-            first: [[0.0; MAX_VERTICES]; 2],
-            last: [[0.0; MAX_VERTICES]; 2],
-            finite: [false; MAX_VERTICES],
+            cam: [[0.0; SLOTS]; 3],
+            screen: [[0.0; SLOTS]; 3],
+            first: [[0.0; SLOTS]; 2],
+            last: [[0.0; SLOTS]; 2],
+            finite: [false; SLOTS],
         }
     }
 
@@ -132,25 +137,28 @@ impl Transformed {
 
     /// Vertex `i` in camera space.
     #[inline]
-    pub(super) fn camera(&self, i: usize) -> [f32; 3] {
+    pub(super) fn camera(&self, i: u8) -> [f32; 3] {
+        let i = usize::from(i);
         [self.cam[0][i], self.cam[1][i], self.cam[2][i]]
     }
 
     /// Vertex `i`'s depth along the view axis.
     #[inline]
-    pub(super) fn depth(&self, i: usize) -> f32 {
-        -self.cam[2][i]
+    pub(super) fn depth(&self, i: u8) -> f32 {
+        -self.cam[2][usize::from(i)]
     }
 
     /// Vertex `i` on screen, `[x, y, 1/depth]`.
     #[inline]
-    pub(super) fn screen(&self, i: usize) -> [f32; 3] {
+    pub(super) fn screen(&self, i: u8) -> [f32; 3] {
+        let i = usize::from(i);
         [self.screen[0][i], self.screen[1][i], self.screen[2][i]]
     }
 
     /// Vertex `i`'s pixel ranges.
     #[inline]
-    pub(super) fn pixels(&self, i: usize) -> CornerPixels {
+    pub(super) fn pixels(&self, i: u8) -> CornerPixels {
+        let i = usize::from(i);
         CornerPixels::from_parts(
             [self.first[0][i], self.first[1][i]],
             [self.last[0][i], self.last[1][i]],
@@ -196,6 +204,7 @@ mod tests {
             t.of(&view, &stored, (3, all.len() as u32), rect);
             let bits = |v: [f32; 3]| v.map(f32::to_bits);
             for (i, &v) in list.iter().enumerate() {
+                let i = i as u8;
                 let p = positions[v as usize];
                 let c = view.to_camera([p.x, p.y, p.z]);
                 let s = view.project(c);
