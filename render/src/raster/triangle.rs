@@ -97,36 +97,63 @@ impl View {
     /// whose centres its box's projection can cover, or `None` when the box
     /// reaches the near plane (then nothing is known). The range is empty
     /// (`x0 > x1`) when no pixel centre can be covered.
+    ///
+    /// The corners are the camera-space centre plus or minus the box's
+    /// three rotated half-axes (one transform, not eight). The bound is
+    /// widened past rounding (the depth by a millionth of the sums' terms,
+    /// the range by a thousandth of a pixel), so that no triangle of the
+    /// box can come nearer or reach a pixel outside it however they round.
     #[inline]
     pub(super) fn cluster_screen(
         &self,
         center: [f32; 3],
         half: [f32; 3],
     ) -> Option<(f32, [i64; 4])> {
-        let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
-        let mut depth_min = f32::INFINITY;
+        let c = self.to_camera(center);
+        let r = &self.rot;
+        // Half-axis k in camera space: column k of the rotation, scaled.
+        let axis = |k: usize| [r[0][k] * half[k], r[1][k] * half[k], r[2][k] * half[k]];
+        let (a, b, e) = (axis(0), axis(1), axis(2));
+        let mut xs = [0.0f32; 8];
+        let mut ys = [0.0f32; 8];
+        let mut ds = [0.0f32; 8];
         for i in 0..8 {
-            let corner = [0, 1, 2].map(|k| {
-                let sign = if i & (1 << k) == 0 { -1.0 } else { 1.0 };
-                center[k] + sign * half[k]
-            });
-            let c = self.to_camera(corner);
-            let d = -c[2];
+            let s = |k: usize| if i & (1 << k) == 0 { -1.0f32 } else { 1.0 };
+            let (sa, sb, se) = (s(0), s(1), s(2));
+            xs[i] = c[0] + sa * a[0] + sb * b[0] + se * e[0];
+            ys[i] = c[1] + sa * a[1] + sb * b[1] + se * e[1];
+            ds[i] = -(c[2] + sa * a[2] + sb * b[2] + se * e[2]);
+        }
+        const DEPTH_MARGIN: f32 = 1e-6;
+        const PIXEL_MARGIN: f32 = 1e-3;
+        let mut depth_min = f32::INFINITY;
+        let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
+        let cam = &self.camera;
+        for i in 0..8 {
+            let d = ds[i];
             // Behind the near plane, or not a number: nothing is known.
-            if d < self.camera.near || d.is_nan() {
+            if d < cam.near || d.is_nan() {
                 return None;
             }
             depth_min = depth_min.min(d);
-            let s = self.project(c);
-            for k in 0..2 {
-                lo[k] = lo[k].min(s[k]);
-                hi[k] = hi[k].max(s[k]);
-            }
+            let iz = 1.0 / d;
+            let sx = cam.cx + cam.fx * xs[i] * iz;
+            let sy = cam.cy - cam.fy * ys[i] * iz;
+            lo = [lo[0].min(sx), lo[1].min(sy)];
+            hi = [hi[0].max(sx), hi[1].max(sy)];
+        }
+        // Rounding in these sums, and in moving the triangles' vertices,
+        // is a few units in the last place of the largest term, not of
+        // the (maybe tiny) depth: the margin scales with those terms.
+        let scale = self.trans[2].abs() + c[2].abs() + a[2].abs() + b[2].abs() + e[2].abs();
+        let depth_min = depth_min - DEPTH_MARGIN * (scale + depth_min);
+        if depth_min <= 0.0 {
+            return None;
         }
         // Pixel p is covered only if its centre p + 0.5 lies in [lo, hi].
-        let (w, h) = (i64::from(self.camera.width), i64::from(self.camera.height));
-        let first = |v: f32| (ceil(v - 0.5) as i64).max(0);
-        let last = |v: f32, n: i64| (floor(v - 0.5) as i64).min(n - 1);
+        let (w, h) = (i64::from(cam.width), i64::from(cam.height));
+        let first = |v: f32| (ceil(v - 0.5 - PIXEL_MARGIN) as i64).max(0);
+        let last = |v: f32, n: i64| (floor(v - 0.5 + PIXEL_MARGIN) as i64).min(n - 1);
         Some((
             1.0 / depth_min,
             [first(lo[0]), first(lo[1]), last(hi[0], w), last(hi[1], h)],
@@ -593,6 +620,47 @@ mod tests {
             // The same pixel (zero's sign aside: both convert to pixel 0).
             prop_assert_eq!(first_centre_small(v, lo, hi), first_centre(v, lo, hi));
             prop_assert_eq!(last_centre_small(v, lo, hi), last_centre(v, lo, hi));
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+        /// Every point of a box in front of the camera is no nearer than
+        /// the box's bound, and its projection lies within the box's pixel
+        /// range: the range starts at or before the first pixel centre at or
+        /// after it and ends at or after the last at or before it.
+        #[test]
+        fn a_box_bound_holds_every_point_of_the_box(
+            center in prop::array::uniform3(-4.0f32..4.0),
+            half in prop::array::uniform3(0.0f32..1.5),
+            samples in prop::collection::vec(prop::array::uniform3(-1.0f32..=1.0), 12),
+            (yaw, pitch) in (-3.2f32..3.2, -1.2f32..1.2),
+        ) {
+            let floor_point = homeseek_geometry::Point3::new(0.2, 0.0, -0.3);
+            let cam = Camera::from_agent(40, 24, 79.0, floor_point, yaw, pitch, 1.1).unwrap();
+            let view = View::new(&cam);
+            let Some((iz_max, [x0, y0, x1, y1])) = view.cluster_screen(center, half) else {
+                return Ok(());
+            };
+            // The corners, then points inside.
+            let corners = (0..8).map(|i| [0, 1, 2].map(|k| if i & (1 << k) == 0 { -1.0 } else { 1.0 }));
+            for t in corners.chain(samples) {
+                let p = [0, 1, 2].map(|k| center[k] + t[k] * half[k]);
+                let c = view.to_camera(p);
+                prop_assert!(-c[2] >= cam.near);
+                let s = view.project(c);
+                prop_assert!(s[2] <= iz_max, "1/depth {} beyond the bound {iz_max}", s[2]);
+                let (w, h) = (i64::from(cam.width), i64::from(cam.height));
+                let beside = |v: f32, n: i64| {
+                    let v = v - 0.5;
+                    ((libm::ceilf(v) as i64).max(0), (libm::floorf(v) as i64).min(n - 1))
+                };
+                let ((cx, fx), (cy, fy)) = (beside(s[0], w), beside(s[1], h));
+                if (0.0..=w as f32).contains(&s[0]) && (0.0..=h as f32).contains(&s[1]) {
+                    prop_assert!(x0 <= cx && fx <= x1, "x {} outside {x0}..={x1}", s[0]);
+                    prop_assert!(y0 <= cy && fy <= y1, "y {} outside {y0}..={y1}", s[1]);
+                }
+            }
         }
     }
 
