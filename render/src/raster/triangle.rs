@@ -559,6 +559,18 @@ mod tests {
         (x0 <= x1 && y0 <= y1).then_some((x0 as u32, y0 as u32, x1 as u32, y1 as u32))
     }
 
+    /// A camera-space triangle on screen with its depth plane, or `None`
+    /// when it is seen edge-on.
+    fn on_screen(view: &View, p: [[f32; 3]; 3]) -> Option<([[f32; 3]; 3], DepthPlane)> {
+        let normal = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+        let offset = dot(normal, p[0]);
+        if offset.abs() <= 1e-30 {
+            return None;
+        }
+        let plane = DepthPlane::new(&view.camera, normal, offset);
+        Some((p.map(|q| view.project(q)), plane))
+    }
+
     /// Screen coordinates around a small image: on pixel centres and
     /// edges, a few ulps either side of them, far off screen, huge, and
     /// not finite.
@@ -684,13 +696,9 @@ mod tests {
                     -0.5 - 4.0 * f(i + 2),
                 ]
             });
-            let normal = cross(sub(p[1], p[0]), sub(p[2], p[0]));
-            let offset = dot(normal, p[0]);
-            if offset.abs() <= 1e-30 {
+            let Some((s, plane)) = on_screen(&view, p) else {
                 continue;
-            }
-            let plane = DepthPlane::new(&cam, normal, offset);
-            let s = p.map(|q| view.project(q));
+            };
             let Some(bx) = pixel_box(&s, rect) else {
                 continue;
             };
@@ -739,14 +747,9 @@ mod tests {
             let draw = |order: &[usize]| {
                 let (mut z, mut ids) = (vec![0.0f32; 24 * 16], vec![0u32; 24 * 16]);
                 for &i in order {
-                    let p = soup[i];
-                    let normal = cross(sub(p[1], p[0]), sub(p[2], p[0]));
-                    let offset = dot(normal, p[0]);
-                    if offset.abs() <= 1e-30 {
+                    let Some((s, plane)) = on_screen(&view, soup[i]) else {
                         continue;
-                    }
-                    let plane = DepthPlane::new(&cam, normal, offset);
-                    let s = p.map(|q| view.project(q));
+                    };
                     if let Some(bx) = pixel_box(&s, rect) {
                         raster_triangle(&s, &plane, i as u32 + 1, rect, bx, (&mut z, &mut ids), view.depth_range());
                     }
