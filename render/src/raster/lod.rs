@@ -55,7 +55,7 @@ pub(super) struct Level {
     #[cfg_attr(not(test), allow(dead_code))]
     pub(super) side: f32,
     /// Ranges of [`Lod::order`], [`Lod::local`] and
-    /// [`Lod::cluster_vertices`].
+    /// [`Lod::cluster_points`].
     pub(super) cluster: Cluster,
 }
 
@@ -70,9 +70,8 @@ pub(super) struct Lod {
     pub(super) order: Vec<u32>,
     /// For each entry of `order`, its corners in its level's vertex list.
     pub(super) local: Vec<[u8; 3]>,
-    /// Each level's vertices (into `mesh`), level after level.
-    pub(super) cluster_vertices: Vec<u32>,
-    /// The positions of `cluster_vertices`, copied (as the rasterizer's).
+    /// Each level's vertices, level after level, copied by coordinate (as
+    /// the rasterizer's).
     pub(super) cluster_points: ClusterPoints,
     /// The levels, finest first within each cluster (a cluster's
     /// [`Cluster::lods`] range).
@@ -130,6 +129,9 @@ impl Lod {
         shade: &[f32],
     ) -> Lod {
         let n = mesh.num_triangles() as u32;
+        // Each level's vertices (into the copies' mesh), level after level:
+        // needed only to build the levels and their positions.
+        let mut level_vertices: Vec<u32> = Vec::new();
         let mut lod = Lod {
             mesh: TriMesh {
                 materials: mesh.materials.clone(),
@@ -139,7 +141,6 @@ impl Lod {
             shade: Vec::new(),
             order: Vec::new(),
             local: Vec::new(),
-            cluster_vertices: Vec::new(),
             cluster_points: ClusterPoints::default(),
             levels: Vec::new(),
         };
@@ -191,7 +192,7 @@ impl Lod {
                 }
                 finer = kept.len();
                 let start = lod.order.len();
-                let vfirst = lod.cluster_vertices.len();
+                let vfirst = level_vertices.len();
                 slots.clear();
                 for &(t, cells) in &kept {
                     let m = material(t);
@@ -213,14 +214,14 @@ impl Lod {
                                 if let (Some(out), Some(uvs)) = (&mut lod.mesh.uvs, &mesh.uvs) {
                                     out[new as usize] = uvs[v];
                                 }
-                                let s = (lod.cluster_vertices.len() - vfirst) as u8;
-                                lod.cluster_vertices.push(new);
+                                let s = (level_vertices.len() - vfirst) as u8;
+                                level_vertices.push(new);
                                 slots.push((cells[j], m, s));
                                 s
                             }
                         };
                         local[j] = slot;
-                        corners[j] = lod.cluster_vertices[vfirst + slot as usize];
+                        corners[j] = level_vertices[vfirst + slot as usize];
                     }
                     lod.order.push(n + lod.mesh.num_triangles() as u32);
                     lod.local.push(local);
@@ -256,7 +257,7 @@ impl Lod {
                         half: cl.half,
                         start: start as u32,
                         end: lod.order.len() as u32,
-                        vertices: (vfirst as u32, lod.cluster_vertices.len() as u32),
+                        vertices: (vfirst as u32, level_vertices.len() as u32),
                         lods: (0, 0),
                     },
                 });
@@ -265,7 +266,7 @@ impl Lod {
             cl.center = [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]));
             cl.half = [0, 1, 2].map(|k| 0.5 * (hi[k] - lo[k]));
         }
-        lod.cluster_points = ClusterPoints::new(&lod.mesh.positions, &lod.cluster_vertices);
+        lod.cluster_points = ClusterPoints::new(&lod.mesh.positions, &level_vertices);
         lod
     }
 }
