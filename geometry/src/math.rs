@@ -86,6 +86,27 @@ pub fn quat_from_xyzw(q: [f32; 4]) -> Option<Rotation> {
     )))
 }
 
+/// `floor`, inlined (`libm::floorf` is a call, and grids and texture
+/// lookups run it in their innermost loops): exact for every `f32`, so the
+/// same bits as `floorf` on every target; NaN and infinities pass through.
+///
+/// ```
+/// use homeseek_geometry::math::floor;
+/// for x in [2.5f32, -2.5, -0.0, 1e-30, -1e-30, 8_388_607.5, -8_388_607.5, 1e30, f32::INFINITY] {
+///     assert_eq!(floor(x).to_bits(), libm::floorf(x).to_bits(), "{x}");
+/// }
+/// assert!(floor(f32::NAN).is_nan());
+/// ```
+#[inline]
+pub fn floor(x: f32) -> f32 {
+    // Beyond 2^23 every f32 is an integer; zero keeps its sign.
+    if x.abs() >= 8_388_608.0 || x.is_nan() || x == 0.0 {
+        return x;
+    }
+    let i = x as i32 as f32;
+    if i > x { i - 1.0 } else { i }
+}
+
 /// True when every coordinate is finite.
 pub fn is_finite_point(p: &Point3) -> bool {
     p.x.is_finite() && p.y.is_finite() && p.z.is_finite()

@@ -19,6 +19,7 @@ use alloc::sync::Arc;
 use alloc::vec::Vec;
 
 use crate::error::GeometryError;
+use crate::math::floor;
 use crate::mesh::Rgba;
 
 /// The largest side of a texture, in texels (the most wgpu guarantees).
@@ -189,18 +190,6 @@ fn bilinear(level: &MipLevel, uv: [f32; 2], wrap: [Wrap; 2]) -> [f32; 4] {
         let bottom = f32::from(c[k]) + (f32::from(d[k]) - f32::from(c[k])) * fx;
         top + (bottom - top) * fy
     })
-}
-
-/// `floor`, inlined (libm's is a call, and this runs for every textured
-/// pixel): exact for every `f32`; NaN and infinities pass through.
-#[inline]
-fn floor(x: f32) -> f32 {
-    // Beyond 2^23 every f32 is an integer.
-    if x.abs() >= 8_388_608.0 || x.is_nan() {
-        return x;
-    }
-    let i = x as i32 as f32;
-    if i > x { i - 1.0 } else { i }
 }
 
 /// `log2(x)` for normal `x > 0` to about 1e-4: the exponent's bits plus a

@@ -5,7 +5,7 @@
 use std::collections::BTreeSet;
 
 use homeseek_geometry::Aabb;
-use homeseek_geometry::math::Point3;
+use homeseek_geometry::math::{Point3, floor};
 use homeseek_nav::NavMesh;
 
 use crate::action::Action;
@@ -202,8 +202,8 @@ impl TopDownMap {
 
     /// The cell holding world (x, z) in the first layer, if inside the map.
     pub fn cell_of(&self, x: f32, z: f32) -> Option<(usize, usize)> {
-        let c = libm::floorf((x - self.origin[0]) / self.cell);
-        let r = libm::floorf((z - self.origin[1]) / self.cell);
+        let c = floor((x - self.origin[0]) / self.cell);
+        let r = floor((z - self.origin[1]) / self.cell);
         (c >= 0.0 && r >= 0.0 && (c as usize) < self.size[0] && (r as usize) < self.size[1])
             .then_some((c as usize, r as usize))
     }

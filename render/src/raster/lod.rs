@@ -34,8 +34,8 @@ use alloc::vec::Vec;
 use homeseek_geometry::{MaterialId, TriMesh};
 
 use super::Cluster;
-use super::triangle::floor;
 use super::vertices::ClusterPoints;
+use homeseek_geometry::math::floor;
 
 /// The side of the finest grid's cells, in metres.
 pub const FINEST_CELL: f32 = 0.001;

@@ -2,6 +2,7 @@
 //! frustum planes), near-plane clipping, the per-pixel depth plane and the
 //! scan conversion over a tile, with the small vector helpers they share.
 use crate::camera::Camera;
+use homeseek_geometry::math::floor;
 
 /// A camera's view of the mesh: the world-to-camera transform, every
 /// vertex in camera space and on screen, and the frustum planes.
@@ -502,18 +503,7 @@ pub(super) fn clip_near(v: &[[f32; 3]; 3], near: f32) -> ([[f32; 3]; 4], usize) 
     (out, n)
 }
 
-/// `floor` for the rasterizer's ranges, inlined (libm's is a call):
-/// exact for every f32; NaN and infinities pass through.
-#[inline]
-pub(super) fn floor(x: f32) -> f32 {
-    // Beyond 2^23 every f32 is an integer.
-    if x.abs() >= 8_388_608.0 || x.is_nan() {
-        return x;
-    }
-    let i = x as i32 as f32;
-    if i > x { i - 1.0 } else { i }
-}
-
+/// `ceil`, exact, from the inlined [`floor`].
 #[inline]
 pub(super) fn ceil(x: f32) -> f32 {
     -floor(-x)
