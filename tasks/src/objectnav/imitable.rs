@@ -395,10 +395,17 @@ impl<'a> KnownMap<'a> {
         // much: walks keep off walls and furniture, as people do, so that a
         // step's heading error does not run into them.
         let margin = ((0.1 / self.map.cell).ceil() as i64).max(1);
-        let near_edge = |k: usize| {
-            (-margin..=margin).any(|dr| {
-                (-margin..=margin).any(|dc| self.neighbour(k, dc, dr).is_none_or(|m| !floor(m)))
-            })
+        // Each cell's answer is found once, when first reached (a cell is
+        // reached from up to eight neighbours): 0 not yet known, 1 no, 2 yes.
+        let mut edge = vec![0u8; n];
+        let mut near_edge = |k: usize| {
+            if edge[k] == 0 {
+                let near = (-margin..=margin).any(|dr| {
+                    (-margin..=margin).any(|dc| self.neighbour(k, dc, dr).is_none_or(|m| !floor(m)))
+                });
+                edge[k] = 1 + u8::from(near);
+            }
+            edge[k] == 2
         };
         dist[start] = 0.0;
         let mut heap = BinaryHeap::new();
