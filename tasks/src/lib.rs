@@ -12,6 +12,7 @@ mod behavior;
 mod env;
 mod error;
 mod frontier;
+mod habitat_map;
 mod inflection;
 mod measures;
 pub mod objectnav;
@@ -27,6 +28,7 @@ pub use behavior::{
 };
 pub use env::{AgentPose, Env, Observations, SceneContext, SensorConfig, TaskConfig, TaskEpisode};
 pub use error::TaskError;
+pub use habitat_map::{HABITAT_MAP_RESOLUTION, HabitatDrawing, HabitatSightCoverage};
 pub use inflection::{TrainingSequence, inflection_coefficient, replay_labels, training_sequence};
 pub use measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};
 pub use objectnav::{

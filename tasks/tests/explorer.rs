@@ -179,8 +179,9 @@ fn the_imitable_explorer_is_calibrated_to_the_papers_people() {
     let explorer = ImitableExplorer::default();
     let sight = Explorer::default();
     let per_home = 5;
-    // [success, spl, sight coverage, panoramic, steps, exhaustive, peeks, beeline]
-    let (mut n, mut sums) = (0usize, [0.0f64; 8]);
+    // [success, spl, sight coverage, panoramic, steps, exhaustive, peeks,
+    // beeline, both coverages as Habitat-Web counts them]
+    let (mut n, mut sums) = (0usize, [0.0f64; 10]);
     for seed in 0..16u64 {
         let params = HomeParams {
             rooms: 10 + (seed % 3) as usize,
@@ -219,6 +220,8 @@ fn the_imitable_explorer_is_calibrated_to_the_papers_people() {
                 f64::from(u8::from(m.exhaustive_search)),
                 f64::from(u8::from(m.strict_peeks > 0)),
                 f64::from(u8::from(m.success > 0.5 && m.beeline > 0.5)),
+                f64::from(m.habitat_sight_coverage),
+                f64::from(u8::from(m.habitat_exhaustive_search)),
             ];
             for (s, x) in sums.iter_mut().zip(v) {
                 *s += x;
@@ -235,14 +238,17 @@ fn the_imitable_explorer_is_calibrated_to_the_papers_people() {
         exhaustive,
         peeks,
         beeline,
+        habitat_sight,
+        habitat_exhaustive,
     ] = sums.map(|s| s / n as f64);
     println!(
-        "{n} search episodes: success {:.1}% (people 88.9%), SPL {spl:.2} (0.40), sight coverage {sight_coverage:.2} (0.70), exhaustive search {:.1}% (52.1%), peeks {:.1}% (13.8%), panoramic turns {:.1}% (5.1%), beelines {:.1}% (23.6%), {steps:.0} steps",
+        "{n} search episodes: success {:.1}% (people 88.9%), SPL {spl:.2} (0.40), sight coverage {sight_coverage:.2} (0.70), exhaustive search {:.1}% (52.1%), peeks {:.1}% (13.8%), panoramic turns {:.1}% (5.1%), beelines {:.1}% (23.6%), {steps:.0} steps; as Habitat-Web counts them: sight coverage {habitat_sight:.2} (0.70), exhaustive search {:.1}% (52.1%)",
         100.0 * success,
         100.0 * exhaustive,
         100.0 * peeks,
         100.0 * panoramic,
         100.0 * beeline,
+        100.0 * habitat_exhaustive,
     );
     assert_eq!(n, 80, "too few search episodes");
     assert!(success >= 0.85, "success {success:.3}");
@@ -250,6 +256,11 @@ fn the_imitable_explorer_is_calibrated_to_the_papers_people() {
     // Habitat-Web's count: left and right on the spot, seeing more. A
     // glance one way into each new room makes few; a spin none.
     assert!(panoramic <= 0.15, "panoramic turns in {panoramic:.3}");
+    // Read off Habitat's drawn map, the same views count for more.
+    assert!(
+        habitat_sight > sight_coverage && habitat_exhaustive >= exhaustive,
+        "as Habitat-Web counts them: {habitat_sight:.3}, {habitat_exhaustive:.3}"
+    );
 }
 
 /// Homes of two storeys: the imitable explorer climbs or descends the

@@ -37,6 +37,15 @@ pub struct Aggregate {
     pub sight_coverage: f64,
     /// Fraction with sight coverage > 0.75.
     pub exhaustive_search: f64,
+    /// Mean sight coverage as Habitat-Web counts it
+    /// ([`homeseek_tasks::HabitatSightCoverage`]; none in files written
+    /// before it was measured).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub habitat_sight_coverage: Option<f64>,
+    /// Fraction with that coverage > 0.75: exhaustive search as Habitat-Web
+    /// counts it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub habitat_exhaustive_search: Option<f64>,
     /// Mean goal-room time (steps).
     pub goal_room_time: f64,
     /// Fraction of episodes with a strict peek (8 to 14 steps in the other
@@ -63,6 +72,10 @@ impl Aggregate {
             occupancy_coverage: mean(&|m| m.occupancy_coverage as f64),
             sight_coverage: mean(&|m| m.sight_coverage as f64),
             exhaustive_search: mean(&|m| f64::from(u8::from(m.exhaustive_search))),
+            habitat_sight_coverage: Some(mean(&|m| f64::from(m.habitat_sight_coverage))),
+            habitat_exhaustive_search: Some(mean(&|m| {
+                f64::from(u8::from(m.habitat_exhaustive_search))
+            })),
             goal_room_time: mean(&|m| m.goal_room_time as f64),
             peeks: mean(&|m| f64::from(u8::from(m.strict_peeks > 0))),
             panoramic_turns: mean(&|m| f64::from(u8::from(m.panoramic_turns > 0))),

@@ -110,34 +110,52 @@ pub fn demonstrations_table(d: &PerSource<DemoSummary>) -> String {
 /// use homeseek_experiment::{Aggregate, explorer_beside_humans};
 /// let s = explorer_beside_humans(&Aggregate { success: 0.9, spl: 0.7, ..Aggregate::default() });
 /// assert!(s.contains("| SPL | 0.700 | 0.399 |"), "{s}");
+/// // Runs that measured it add sight coverage as Habitat-Web counts it.
+/// assert!(!s.contains("as Habitat-Web counts it |"));
+/// let a = Aggregate { habitat_sight_coverage: Some(0.6), habitat_exhaustive_search: Some(0.25), ..Aggregate::default() };
+/// assert!(explorer_beside_humans(&a).contains("| exhaustive search, as Habitat-Web counts it | 25.0% | 52.1% |"));
 /// ```
 pub fn explorer_beside_humans(a: &Aggregate) -> String {
     let pct = |x: f64| format!("{:.1}%", 100.0 * x);
     let mut out = String::from(
         "\n### The explorer beside the paper's humans\n\n| measure | explorer (unseen homes) | humans (paper, training split) |\n|---|---|---|\n",
     );
-    for (name, ours, theirs) in [
-        ("success", pct(a.success), "88.9%".to_string()),
-        ("SPL", format!("{:.3}", a.spl), "0.399".to_string()),
-        ("sight coverage", pct(a.sight_coverage), "70.3%".to_string()),
-        (
-            "exhaustive search",
-            pct(a.exhaustive_search),
-            "52.1%".to_string(),
-        ),
-        ("peeks", pct(a.peeks), "13.8%".to_string()),
-        (
-            "panoramic turns",
-            pct(a.panoramic_turns),
-            "5.1%".to_string(),
-        ),
-        ("beeline", pct(a.beeline), "23.6%".to_string()),
-    ] {
+    let mut rows = vec![
+        ("success", pct(a.success), "88.9%"),
+        ("SPL", format!("{:.3}", a.spl), "0.399"),
+        ("sight coverage", pct(a.sight_coverage), "70.3%"),
+        ("exhaustive search", pct(a.exhaustive_search), "52.1%"),
+    ];
+    if let (Some(sight), Some(exhaustive)) = (a.habitat_sight_coverage, a.habitat_exhaustive_search)
+    {
+        rows.push((
+            "sight coverage, as Habitat-Web counts it",
+            pct(sight),
+            "70.3%",
+        ));
+        rows.push((
+            "exhaustive search, as Habitat-Web counts it",
+            pct(exhaustive),
+            "52.1%",
+        ));
+    }
+    rows.extend([
+        ("peeks", pct(a.peeks), "13.8%"),
+        ("panoramic turns", pct(a.panoramic_turns), "5.1%"),
+        ("beeline", pct(a.beeline), "23.6%"),
+    ]);
+    for (name, ours, theirs) in rows {
         out.push_str(&format!("| {name} | {ours} | {theirs} |\n"));
     }
     out.push_str(
-        "\nBoth count as Habitat-Web's behaviour table does (a panoramic turn looks left and right and sees more; strict peeks; beelines of successful episodes over all). The explorer's sight coverage is the exact share of the navigable floor seen; Habitat-Web's leaves the cells it draws goals and paths on out of the floor but counts them seen, so the people's reads high.\n",
+        "\nBoth count as Habitat-Web's behaviour table does (a panoramic turn looks left and right and sees more; strict peeks; beelines of successful episodes over all). The explorer's sight coverage is the exact share of the navigable floor seen. Habitat-Web's is read off Habitat's drawn top-down map: it leaves the border and the squares and lines it draws for the goals, their view points, the start and the shortest path out of the floor, yet counts them once seen, and lets the view through what it paints over walls and objects, so the people's reads high.",
     );
+    if a.habitat_sight_coverage.is_some() {
+        out.push_str(
+            " The rows \"as Habitat-Web counts it\" redraw that map on the same cells (`homeseek_tasks::HabitatSightCoverage`): they are the ones to set beside the people's.",
+        );
+    }
+    out.push('\n');
     out
 }
 
@@ -318,6 +336,27 @@ fn coverage_ratio(m: &RunMetrics, f: impl Fn(&RolloutRecord) -> f32) -> f64 {
     }
 }
 
+/// The explorer's sight coverage over the shortest path's as Habitat-Web
+/// counts both, as a row of the difficulty table; empty for files written
+/// before it was measured.
+fn habitat_coverage_row(m: &RunMetrics) -> String {
+    let measured = m.episodes.iter().all(|e| {
+        [
+            Method::ShortestPathDemonstrator,
+            Method::ExplorerDemonstrator,
+        ]
+        .iter()
+        .all(|&k| e.methods[k].habitat_sight_coverage.is_some())
+    });
+    if !measured || m.episodes.is_empty() {
+        return String::new();
+    }
+    format!(
+        "| the same, as Habitat-Web counts sight coverage | {:.2}x | 2.0x |\n",
+        coverage_ratio(m, |e| e.habitat_sight_coverage.unwrap_or(0.0))
+    )
+}
+
 /// The episodes' difficulty against MP3D's, and every method's success
 /// split by it; empty for files written before difficulty was measured.
 pub fn difficulty_section(m: &RunMetrics) -> String {
@@ -335,7 +374,7 @@ pub fn difficulty_section(m: &RunMetrics) -> String {
     let visible = mean(&|d| f64::from(u8::from(d.visible_from_start)));
     let in_room = mean(&|d| f64::from(u8::from(d.goal_in_start_room)));
     let mut out = format!(
-        "## Difficulty of the unseen episodes\n\n| measure | here | MP3D ObjectNav |\n|---|---|---|\n| mean start-to-goal geodesic | {:.2} m | 6.35 m (val_mini) |\n| mean goal instances | {:.1} | 4.7 (val_mini) |\n| a full turn at the start sees a goal | {:.0}% | |\n| the start's room holds a goal | {:.0}% | |\n| success zone, share of the navigable area | {:.2}% | |\n| the explorer's occupancy coverage over the shortest path's | {:.2}x | 3.9x (the paper's people: 17.9% vs 4.6%) |\n| the explorer's sight coverage over the shortest path's | {:.2}x | 2.0x (67.7% vs 33.2%) |\n\n",
+        "## Difficulty of the unseen episodes\n\n| measure | here | MP3D ObjectNav |\n|---|---|---|\n| mean start-to-goal geodesic | {:.2} m | 6.35 m (val_mini) |\n| mean goal instances | {:.1} | 4.7 (val_mini) |\n| a full turn at the start sees a goal | {:.0}% | |\n| the start's room holds a goal | {:.0}% | |\n| success zone, share of the navigable area | {:.2}% | |\n| the explorer's occupancy coverage over the shortest path's | {:.2}x | 3.9x (the paper's people: 17.9% vs 4.6%) |\n| the explorer's sight coverage over the shortest path's | {:.2}x | 2.0x (67.7% vs 33.2%) |\n{}\n",
         mean(&|d| f64::from(d.geodesic_distance)),
         mean(&|d| d.goal_instances as f64),
         100.0 * visible,
@@ -343,6 +382,7 @@ pub fn difficulty_section(m: &RunMetrics) -> String {
         100.0 * mean(&|d| f64::from(d.success_zone_share)),
         coverage_ratio(m, |e| e.occupancy_coverage),
         coverage_ratio(m, |e| e.sight_coverage),
+        habitat_coverage_row(m),
     );
     if visible > 0.5 {
         out.push_str(&format!(

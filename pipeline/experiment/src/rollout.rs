@@ -92,6 +92,7 @@ impl Rollout {
             distance_to_goal: m.distance_to_goal.is_finite().then_some(m.distance_to_goal),
             occupancy_coverage: m.occupancy_coverage,
             sight_coverage: m.sight_coverage,
+            habitat_sight_coverage: Some(m.habitat_sight_coverage),
             peeks: m.peeks,
             panoramic_turns: m.panoramic_turns,
             beeline: m.beeline,
@@ -117,6 +118,11 @@ pub struct RolloutRecord {
     pub occupancy_coverage: f32,
     /// Fraction of the navigable map seen.
     pub sight_coverage: f32,
+    /// Sight coverage as Habitat-Web counts it
+    /// ([`homeseek_tasks::HabitatSightCoverage`]; none in files written
+    /// before it was measured).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub habitat_sight_coverage: Option<f32>,
     /// Peeks.
     pub peeks: u32,
     /// Panoramic turns.

@@ -1,6 +1,7 @@
 //! The ObjectNav environment: an episode on a scene, its navmesh and the
 //! renderer, stepped as Habitat's `Env` (`reference/habitat.md` §1.2 and §5).
 
+use homeseek_geometry::math::Point3;
 use homeseek_nav::GeodesicField;
 use homeseek_render::Rasterizer;
 
@@ -14,6 +15,7 @@ use crate::env::{
     AgentPose, Env, Observations, SceneContext, SensorConfig, TaskConfig, body_motion,
 };
 use crate::error::TaskError;
+use crate::habitat_map::{HabitatDrawing, HabitatSightCoverage};
 use crate::measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};
 use crate::objectnav::{ObjectNavDataset, ObjectNavEpisode};
 use crate::schema::ReplayStep;
@@ -39,6 +41,12 @@ pub struct EpisodeMetrics {
     pub sight_coverage: f32,
     /// Sight coverage above 0.75.
     pub exhaustive_search: bool,
+    /// Sight coverage as Habitat-Web's behaviour table reads it off
+    /// Habitat's drawn map ([`HabitatSightCoverage`]), for comparing with
+    /// the paper's people.
+    pub habitat_sight_coverage: f32,
+    /// That coverage above 0.75: exhaustive search as Habitat-Web counts it.
+    pub habitat_exhaustive_search: bool,
     /// Steps spent in rooms holding a goal view point.
     pub goal_room_time: f32,
     /// Peeks (visits of at most 10 steps to a room and back).
@@ -80,6 +88,7 @@ struct Running<'a> {
     collisions: Collisions,
     occupancy: OccupancyCoverage,
     sight: SightCoverage<'a>,
+    habitat_sight: HabitatSightCoverage<'a>,
     goal_room: GoalRoomTime,
     peeks: Peeks,
     panoramic: PanoramicTurns,
@@ -133,6 +142,43 @@ impl<'a> ObjectNavEnv<'a> {
     pub fn goal_field(&self) -> Option<&GeodesicField<'a>> {
         self.run.as_ref().map(|r| &r.field)
     }
+
+    /// What Habitat draws on its map for `episode` started at `start`
+    /// (nothing when the behaviour metrics are off).
+    fn habitat_drawing(
+        &self,
+        episode: &ObjectNavEpisode,
+        start: &Point3,
+    ) -> Result<HabitatDrawing, TaskError> {
+        if !self.config.behaviour_metrics {
+            return Ok(HabitatDrawing::default());
+        }
+        let scene = &self.ctx.scene;
+        let shortest_path = match episode.goals.first() {
+            Some(g) => self
+                .ctx
+                .nav
+                .find_path(start, &Point3::from(g.position))?
+                .map(|p| p.points)
+                .unwrap_or_default(),
+            None => Vec::new(),
+        };
+        Ok(HabitatDrawing {
+            view_points: episode.view_points(),
+            goal_positions: episode
+                .goals
+                .iter()
+                .map(|g| Point3::from(g.position))
+                .collect(),
+            goal_boxes: episode
+                .goals
+                .iter()
+                .filter_map(|g| scene.objects.iter().find(|o| o.instance_id == g.object_id))
+                .map(|o| o.aabb)
+                .collect(),
+            shortest_path,
+        })
+    }
 }
 
 impl Env for ObjectNavEnv<'_> {
@@ -181,6 +227,10 @@ impl Env for ObjectNavEnv<'_> {
             collisions: Collisions::default(),
             occupancy: OccupancyCoverage::new(self.config.coverage_cell),
             sight: SightCoverage::new(&self.ctx.map),
+            habitat_sight: HabitatSightCoverage::new(
+                &self.ctx.map,
+                self.habitat_drawing(episode, &position)?,
+            ),
             goal_room: GoalRoomTime::new(&self.ctx.rooms, &view_points),
             peeks: Peeks::new(&self.ctx.rooms),
             panoramic: PanoramicTurns::default(),
@@ -267,6 +317,8 @@ impl Env for ObjectNavEnv<'_> {
             occupancy_coverage: r.occupancy.value(),
             sight_coverage: r.sight.value(),
             exhaustive_search: exhaustive_search(r.sight.value()),
+            habitat_sight_coverage: r.habitat_sight.value(),
+            habitat_exhaustive_search: r.habitat_sight.exhaustive(),
             goal_room_time: r.goal_room.value(),
             peeks: r.peeks.loose,
             strict_peeks: r.peeks.strict,
@@ -300,7 +352,7 @@ impl Env for ObjectNavEnv<'_> {
 /// How many of [`measures_mut`]'s measures are Habitat's (the rest are the
 /// paper's behaviour metrics), and how many there are.
 const HABITAT_MEASURES: usize = 4;
-const MEASURES: usize = 9;
+const MEASURES: usize = 10;
 
 /// How many of [`measures_mut`]'s measures `config` keeps up to date.
 fn measure_count(config: &TaskConfig) -> usize {
@@ -320,6 +372,7 @@ fn measures_mut<'r, 'a>(run: &'r mut Running<'a>) -> [&'r mut dyn Measure; MEASU
         &mut run.collisions,
         &mut run.occupancy,
         &mut run.sight,
+        &mut run.habitat_sight,
         &mut run.goal_room,
         &mut run.peeks,
         &mut run.beeline,

@@ -1,0 +1,139 @@
+//! Sight coverage as Habitat-Web counts it, on maps small enough to count
+//! by hand: the border left out of the floor, the drawn goals and the
+//! trail, and the view through what is painted over a wall.
+
+use homeseek_geometry::Aabb;
+use homeseek_geometry::math::Point3;
+use homeseek_tasks::*;
+
+/// A map of `cols` × `rows` cells of `cell` metres, navigable where `nav`
+/// says (column, row).
+fn map(cols: usize, rows: usize, cell: f32, nav: impl Fn(usize, usize) -> bool) -> TopDownMap {
+    let mut navigable = vec![false; cols * rows];
+    for r in 0..rows {
+        for c in 0..cols {
+            navigable[r * cols + c] = nav(c, r);
+        }
+    }
+    TopDownMap {
+        cell,
+        origin: [0.0, 0.0],
+        size: [cols, rows],
+        navigable_cells: navigable.iter().filter(|&&n| n).count(),
+        navigable,
+        floors: vec![0.0],
+        heights: Vec::new(),
+    }
+}
+
+/// The centre of cell (column, row) of a map of `cell`-metre cells.
+fn centre(c: usize, r: usize, cell: f32) -> Point3 {
+    Point3::new((c as f32 + 0.5) * cell, 0.0, (r as f32 + 0.5) * cell)
+}
+
+/// A corridor 3 cells wide and 20 long: 60 navigable cells, of which the
+/// border (both long sides and both ends) is 42, leaving 18, less the
+/// start's own cell, which Habitat paints: 17. Nothing is painted over a
+/// wall, so both measures see the same cells; only the denominator differs.
+#[test]
+fn the_border_and_the_start_are_left_out_of_the_floor_and_counted_seen() {
+    let m = map(22, 5, 0.5, |c, r| {
+        (1..21).contains(&c) && (1..4).contains(&r)
+    });
+    assert_eq!(m.navigable_cells, 60);
+    let start = StepInfo::at_rest(centre(2, 2, 0.5), -core::f32::consts::FRAC_PI_2);
+    let mut exact = SightCoverage::new(&m);
+    let mut habitat = HabitatSightCoverage::new(&m, HabitatDrawing::default());
+    exact.reset(&start);
+    habitat.reset(&start);
+    assert_eq!(habitat.floor_cells(), 17);
+    let seen = (exact.value() * 60.0).round() as usize;
+    assert!(seen > 17, "the view down the corridor sees {seen} cells");
+    assert_eq!(habitat.seen_cells(), seen);
+    assert_eq!(habitat.value(), 1.0, "{seen} of 17, capped");
+    assert!(habitat.exhaustive() && !exhaustive_search(exact.value()));
+}
+
+/// The trail makes the cells it crosses floor again: a step along the
+/// corridor's edge turns two border cells into trail.
+#[test]
+fn the_trail_counts_the_cells_it_crosses_as_floor() {
+    let m = map(22, 5, 0.5, |c, r| {
+        (1..21).contains(&c) && (1..4).contains(&r)
+    });
+    let mut habitat = HabitatSightCoverage::new(&m, HabitatDrawing::default());
+    // Facing along the corridor, on its edge row.
+    let yaw = -core::f32::consts::FRAC_PI_2;
+    habitat.reset(&StepInfo::at_rest(centre(5, 1, 0.5), yaw));
+    // The start's cell was border, so painting it changed nothing.
+    assert_eq!(habitat.floor_cells(), 18);
+    habitat.update(&StepInfo {
+        step: 1,
+        action: Some(Action::MoveForward),
+        ..StepInfo::at_rest(centre(6, 1, 0.5), yaw)
+    });
+    // Cells (5, 1) and (6, 1) are trail now.
+    assert_eq!(habitat.floor_cells(), 20);
+}
+
+/// A view point is a square of 9 of Habitat's pixels; on a map whose pixel
+/// (the shorter side over 256) is a quarter of a cell, that covers the 3×3
+/// cells around it. One on another storey is not drawn.
+#[test]
+fn view_points_on_the_start_floor_are_squares_left_out_of_the_floor() {
+    // 60 × 60 cells of 0.5 m: the navmesh's span is 58 cells, 29 m, so
+    // Habitat's pixel is 29 / 256 m and 4.5 pixels are 0.51 m: the cells
+    // whose centres lie within it are the 3 × 3 around the view point.
+    let m = map(60, 60, 0.5, |c, r| {
+        (1..59).contains(&c) && (1..59).contains(&r)
+    });
+    let interior = 56 * 56;
+    let start = StepInfo::at_rest(centre(10, 10, 0.5), 0.0);
+    let drawing = HabitatDrawing {
+        view_points: vec![centre(30, 30, 0.5), Point3::new(15.25, 3.0, 15.25)],
+        ..HabitatDrawing::default()
+    };
+    let mut habitat = HabitatSightCoverage::new(&m, drawing);
+    habitat.reset(&start);
+    // The start's square and the view point's, 9 cells each.
+    assert_eq!(habitat.floor_cells(), interior - 9 - 9);
+}
+
+/// Two rooms side by side with a wall between: a goal's box outline drawn
+/// across the wall lets Habitat's fog through it, so it counts cells of the
+/// other room that cannot be seen.
+#[test]
+fn a_box_drawn_over_a_wall_lets_the_view_through() {
+    // Columns 1-9 and 11-19 are floor, column 10 the wall.
+    let m = map(21, 12, 0.5, |c, r| {
+        c != 10 && (1..20).contains(&c) && (1..11).contains(&r)
+    });
+    let yaw = -core::f32::consts::FRAC_PI_2; // facing the wall, +x
+    let start = StepInfo::at_rest(centre(7, 5, 0.5), yaw);
+    let mut exact = SightCoverage::new(&m);
+    exact.reset(&start);
+    let exact_seen = (exact.value() * m.navigable_cells as f32).round() as usize;
+    // A box whose outline runs down the wall's column.
+    let b = Aabb::new(Point3::new(5.25, 0.0, 0.5), Point3::new(8.0, 1.0, 5.5));
+    let drawing = HabitatDrawing {
+        goal_boxes: vec![b],
+        ..HabitatDrawing::default()
+    };
+    let mut habitat = HabitatSightCoverage::new(&m, drawing);
+    habitat.reset(&start);
+    // The first look comes before anything is drawn, as in Habitat.
+    assert_eq!(habitat.seen_cells(), exact_seen);
+    let look = StepInfo {
+        step: 1,
+        action: Some(Action::TurnLeft),
+        ..start
+    };
+    exact.update(&look);
+    habitat.update(&look);
+    let exact_seen = (exact.value() * m.navigable_cells as f32).round() as usize;
+    assert!(
+        habitat.seen_cells() > exact_seen,
+        "through the painted wall: {} against {exact_seen}",
+        habitat.seen_cells()
+    );
+}
