@@ -28,7 +28,7 @@
 //! and reveals the fog with the same 90° cone of 5 m as `SightCoverage`.
 
 use homeseek_geometry::Aabb;
-use homeseek_geometry::math::Point3;
+use homeseek_geometry::math::{Point3, floor};
 
 use crate::behavior::TopDownMap;
 use crate::measures::{Measure, StepInfo};
@@ -68,7 +68,7 @@ pub struct HabitatDrawing {
 /// 2 to 9, capped at 1.
 ///
 /// ```
-/// use homeseek_geometry::math::Point3;
+/// use homeseek_geometry::math::{Point3, floor};
 /// use homeseek_tasks::{HabitatDrawing, HabitatSightCoverage, Measure, SightCoverage, StepInfo, TopDownMap};
 ///
 /// // A 2 m × 2 m room of 5 cm cells, seen whole by a look at each corner.
@@ -206,8 +206,8 @@ impl<'a> HabitatSightCoverage<'a> {
         let m = self.map;
         let cols = m.size[0] as f32;
         let rows = m.size[1] as f32;
-        let first = |v: f32, o: f32, n: f32| ((v - o) / m.cell - 0.5).ceil().clamp(0.0, n);
-        let last = |v: f32, o: f32, n: f32| ((v - o) / m.cell - 0.5).floor().clamp(-1.0, n - 1.0);
+        let first = |v: f32, o: f32, n: f32| (-floor(0.5 - (v - o) / m.cell)).clamp(0.0, n);
+        let last = |v: f32, o: f32, n: f32| floor((v - o) / m.cell - 0.5).clamp(-1.0, n - 1.0);
         let (c0, c1) = (first(x0, m.origin[0], cols), last(x1, m.origin[0], cols));
         let (r0, r1) = (first(z0, m.origin[1], rows), last(z1, m.origin[1], rows));
         if !(c0 <= c1 && r0 <= r1) {
