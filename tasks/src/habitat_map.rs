@@ -25,7 +25,10 @@
 //! [`HabitatSightCoverage`] reproduces them: it keeps the map as Habitat
 //! draws it on the cells of a [`TopDownMap`], with Habitat's pixel sizes in
 //! metres (its pixel is the shorter side of the navmesh's bounds over 256),
-//! and reveals the fog with the same 90° cone of 5 m as `SightCoverage`.
+//! and reveals the fog over a 90° cone of 5 m as Habitat's
+//! `reveal_fog_of_war` does (one supercover line from the agent's cell per
+//! `1 / L` radians, `L` the range in cells), where `SightCoverage` casts
+//! its rays from the agent's point and follows stairways between storeys.
 
 use homeseek_geometry::Aabb;
 use homeseek_geometry::math::{Point3, floor};
@@ -146,9 +149,10 @@ impl<'a> HabitatSightCoverage<'a> {
         self.fogged
     }
 
-    fn layer_index(&self, x: f32, z: f32) -> Option<usize> {
-        let (c, r) = self.map.cell_of(x, z)?;
-        Some(r * self.map.size[0] + c)
+    /// The fog-of-war mask over the storey's cells, row by row (the map's
+    /// layout within a layer): true where revealed.
+    pub fn fog(&self) -> &[bool] {
+        &self.fog
     }
 
     fn paint(&mut self, i: usize, v: u8) {
@@ -220,29 +224,129 @@ impl<'a> HabitatSightCoverage<'a> {
         }
     }
 
-    /// Reveals the 90° cone of 5 m from `p` facing `yaw`: rays half a cell
-    /// apart at their far end, stopping at the first cell of value 0.
+    /// Reveals the 90° cone of 5 m from `p` facing `yaw` as Habitat's
+    /// `reveal_fog_of_war` does: with `L` the range in cells, a ray every
+    /// `1 / L` radians from the cone's right edge up to (not including) its
+    /// left one, each a supercover line of length `L` from the agent's cell
+    /// that stops at the map's edge or at the first cell of value 0.
     fn reveal(&mut self, p: &Point3, yaw: f32) {
-        let step = self.map.cell * 0.5;
-        let steps = (self.range / step).ceil() as usize;
-        let rays = ((self.fov * self.range / step).ceil() as usize).max(2);
-        for i in 0..=rays {
-            let a = yaw - self.fov * 0.5 + self.fov * i as f32 / rays as f32;
-            let (dx, dz) = (-libm::sinf(a), -libm::cosf(a));
-            for s in 0..=steps {
-                let t = s as f32 * step;
-                let Some(k) = self.layer_index(p.x + dx * t, p.z + dz * t) else {
-                    break;
-                };
-                if self.drawn[k] == INVALID {
-                    break;
-                }
-                if !self.fog[k] {
-                    self.fog[k] = true;
-                    self.fogged += 1;
-                }
-            }
+        let Some((c, r)) = self.map.cell_of(p.x, p.z) else {
+            return;
+        };
+        let len = f64::from(self.range) / f64::from(self.map.cell);
+        // The angles as Habitat takes them: `np.arange(-fov / 2, fov / 2,
+        // 1 / L, dtype=np.float32)` about the heading on its map, which is
+        // indexed (row, column), z then x, so that facing -z is `pi`.
+        // Habitat's field of view is whole degrees (`np.deg2rad(90)`), and
+        // NumPy fills a float32 range from its first two values.
+        let degrees = libm::round(f64::from(self.fov).to_degrees() * 1e4) / 1e4;
+        let fov = degrees * (core::f64::consts::PI / 180.0);
+        let first = (-fov * 0.5) as f32;
+        let step = (-fov * 0.5 + 1.0 / len) as f32 - first;
+        let rays = libm::ceil(fov * len).max(1.0) as usize;
+        let heading = f64::from(yaw) + core::f64::consts::PI;
+        for i in 0..rays {
+            let a = heading + f64::from(first + i as f32 * step);
+            // The end point, as Habitat rounds it, less the start.
+            let (r0, c0) = (r as f64, c as f64);
+            let (dr, dc) = (
+                (r0 + len * libm::cos(a)) - r0,
+                (c0 + len * libm::sin(a)) - c0,
+            );
+            self.fog_line(r as i64, c as i64, dr, dc);
         }
+    }
+
+    /// Fogs the cells of Habitat's `bresenham_supercover_line` from cell
+    /// (`x`, `y`) (row, column) by (`dx`, `dy`) cells, in its order, until
+    /// one is off the map or of value 0. As Habitat's, it starts the error
+    /// term at `dx` on both branches (the line it follows is Dedu's with
+    /// that one change), and runs `dx` or `dy` truncated steps.
+    fn fog_line(&mut self, mut x: i64, mut y: i64, dx: f64, dy: f64) {
+        let (xstep, dx) = if dx < 0.0 { (-1, -dx) } else { (1, dx) };
+        let (ystep, dy) = if dy < 0.0 { (-1, -dy) } else { (1, dy) };
+        if !self.fog_cell(x, y) {
+            return;
+        }
+        let (ddx, ddy) = (2.0 * dx, 2.0 * dy);
+        let (mut error, mut errorprev) = (dx, dx);
+        // The major axis is x when `ddx > ddy`; swapping the roles gives
+        // the other branch.
+        let x_major = ddx > ddy;
+        let (steps, d_minor, d_major) = if x_major {
+            (dx, ddy, ddx)
+        } else {
+            (dy, ddx, ddy)
+        };
+        for _ in 0..steps as u64 {
+            // (major, minor) steps and their cells.
+            let corner_fogged = if x_major {
+                x += xstep;
+                error += d_minor;
+                if error > d_major {
+                    y += ystep;
+                    error -= d_major;
+                    let (below, above) = ((x, y - ystep), (x - xstep, y));
+                    self.fog_corner(error + errorprev, d_major, below, above, [above, below])
+                } else {
+                    true
+                }
+            } else {
+                y += ystep;
+                error += d_minor;
+                if error > d_major {
+                    x += xstep;
+                    error -= d_major;
+                    let (below, above) = ((x - xstep, y), (x, y - ystep));
+                    self.fog_corner(error + errorprev, d_major, below, above, [below, above])
+                } else {
+                    true
+                }
+            };
+            if !corner_fogged || !self.fog_cell(x, y) {
+                return;
+            }
+            errorprev = error;
+        }
+    }
+
+    /// The cell a diagonal step passes by: `below` when the line passes
+    /// below the corner (`sum < d`), `above` above it, and through it both,
+    /// in Habitat's order (row back a step first); false once one stops
+    /// the line.
+    fn fog_corner(
+        &mut self,
+        sum: f64,
+        d: f64,
+        below: (i64, i64),
+        above: (i64, i64),
+        both: [(i64, i64); 2],
+    ) -> bool {
+        if sum < d {
+            self.fog_cell(below.0, below.1)
+        } else if sum > d {
+            self.fog_cell(above.0, above.1)
+        } else {
+            both.iter().all(|&(x, y)| self.fog_cell(x, y))
+        }
+    }
+
+    /// Fogs cell (row `x`, column `y`) of the storey; false where the line
+    /// stops (off the map, or of value 0).
+    fn fog_cell(&mut self, x: i64, y: i64) -> bool {
+        let [cols, rows] = self.map.size;
+        if x < 0 || y < 0 || x as usize >= rows || y as usize >= cols {
+            return false;
+        }
+        let k = x as usize * cols + y as usize;
+        if self.drawn[k] == INVALID {
+            return false;
+        }
+        if !self.fog[k] {
+            self.fog[k] = true;
+            self.fogged += 1;
+        }
+        true
     }
 
     /// The trail from the last position to `p`, then the fog from there.

@@ -33,8 +33,9 @@ fn centre(c: usize, r: usize, cell: f32) -> Point3 {
 
 /// A corridor 3 cells wide and 20 long: 60 navigable cells, of which the
 /// border (both long sides and both ends) is 42, leaving 18, less the
-/// start's own cell, which Habitat paints: 17. Nothing is painted over a
-/// wall, so both measures see the same cells; only the denominator differs.
+/// start's own cell, which Habitat paints: 17. The fog sees 29 cells (the
+/// golden value of Habitat's `reveal_fog_of_war` at the same cell and
+/// heading), border cells among them.
 #[test]
 fn the_border_and_the_start_are_left_out_of_the_floor_and_counted_seen() {
     let m = map(22, 5, 0.5, |c, r| {
@@ -47,11 +48,57 @@ fn the_border_and_the_start_are_left_out_of_the_floor_and_counted_seen() {
     exact.reset(&start);
     habitat.reset(&start);
     assert_eq!(habitat.floor_cells(), 17);
-    let seen = (exact.value() * 60.0).round() as usize;
-    assert!(seen > 17, "the view down the corridor sees {seen} cells");
-    assert_eq!(habitat.seen_cells(), seen);
-    assert_eq!(habitat.value(), 1.0, "{seen} of 17, capped");
+    // Rows 1, 2 and 3 from column 3, 2 and 2 to column 11: Habitat's line
+    // starts its error term off the middle, so the two sides differ.
+    assert_eq!(habitat.seen_cells(), 9 + 10 + 10);
+    assert_eq!(habitat.value(), 1.0, "29 of 17, capped");
     assert!(habitat.exhaustive() && !exhaustive_search(exact.value()));
+}
+
+/// The fog of one look, cell by cell, against Habitat's own
+/// `reveal_fog_of_war` (its supercover lines from the agent's cell, a ray
+/// every 1/12 radian for a range of 12 cells) on a room with a pillar and
+/// a post: `#` is not navigable, `o` what Habitat's fog revealed from the
+/// start, row 4, column 16, facing -x.
+#[test]
+fn the_fog_of_one_look_is_habitats_cell_by_cell() {
+    let golden = [
+        "####################",
+        "#....ooooooooo.....#",
+        "#.....ooooooooo....#",
+        "#.......##oooooo...#",
+        "#.......##ooooooo..#",
+        "#......ooooooooo...#",
+        "#....oooooooooo....#",
+        "#....ooooooo#o.....#",
+        "#....ooooo..#......#",
+        "#.....oo...........#",
+        "#..................#",
+        "#..................#",
+        "#..................#",
+        "####################",
+    ];
+    let at = |c: usize, r: usize| golden[r].as_bytes()[c];
+    let m = map(20, 14, 0.25, |c, r| at(c, r) != b'#');
+    let mut habitat = HabitatSightCoverage::new(&m, HabitatDrawing::default());
+    habitat.range = 3.0;
+    habitat.reset(&StepInfo::at_rest(
+        centre(16, 4, 0.25),
+        core::f32::consts::FRAC_PI_2,
+    ));
+    let fog: Vec<String> = (0..14)
+        .map(|r| {
+            (0..20)
+                .map(|c| match (at(c, r), habitat.fog()[r * 20 + c]) {
+                    (b'#', _) => '#',
+                    (_, true) => 'o',
+                    (_, false) => '.',
+                })
+                .collect()
+        })
+        .collect();
+    assert_eq!(fog, golden);
+    assert_eq!(habitat.seen_cells(), 65);
 }
 
 /// The trail makes the cells it crosses floor again: a step along the
@@ -110,9 +157,17 @@ fn a_box_drawn_over_a_wall_lets_the_view_through() {
     });
     let yaw = -core::f32::consts::FRAC_PI_2; // facing the wall, +x
     let start = StepInfo::at_rest(centre(7, 5, 0.5), yaw);
-    let mut exact = SightCoverage::new(&m);
-    exact.reset(&start);
-    let exact_seen = (exact.value() * m.navigable_cells as f32).round() as usize;
+    let look = StepInfo {
+        step: 1,
+        action: Some(Action::TurnLeft),
+        ..start
+    };
+    let beyond_the_wall =
+        |h: &HabitatSightCoverage| (0..12 * 21).filter(|&k| h.fog()[k] && k % 21 > 10).count();
+    let mut plain = HabitatSightCoverage::new(&m, HabitatDrawing::default());
+    plain.reset(&start);
+    plain.update(&look);
+    assert_eq!(beyond_the_wall(&plain), 0);
     // A box whose outline runs down the wall's column.
     let b = Aabb::new(Point3::new(5.25, 0.0, 0.5), Point3::new(8.0, 1.0, 5.5));
     let drawing = HabitatDrawing {
@@ -122,18 +177,65 @@ fn a_box_drawn_over_a_wall_lets_the_view_through() {
     let mut habitat = HabitatSightCoverage::new(&m, drawing);
     habitat.reset(&start);
     // The first look comes before anything is drawn, as in Habitat.
-    assert_eq!(habitat.seen_cells(), exact_seen);
-    let look = StepInfo {
-        step: 1,
-        action: Some(Action::TurnLeft),
-        ..start
-    };
-    exact.update(&look);
+    assert_eq!(beyond_the_wall(&habitat), 0);
     habitat.update(&look);
-    let exact_seen = (exact.value() * m.navigable_cells as f32).round() as usize;
     assert!(
-        habitat.seen_cells() > exact_seen,
-        "through the painted wall: {} against {exact_seen}",
+        beyond_the_wall(&habitat) > 0,
+        "through the painted wall: {} cells",
         habitat.seen_cells()
     );
+}
+
+/// FNV-1a (64 bits) of the indices, each as four little-endian bytes: the
+/// fixture's checksum of a fog mask.
+fn fnv1a(indices: impl Iterator<Item = usize>) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325_u64;
+    for i in indices {
+        for b in (i as u32).to_le_bytes() {
+            h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    h
+}
+
+/// 120 looks over a 60 × 80 map of scattered obstacles and two long walls,
+/// each revealing exactly the cells habitat-lab's own `reveal_fog_of_war`
+/// revealed from the same cell and heading (`tests/data/habitat_fog_golden.txt`
+/// says how it was produced): the count and a checksum of the cells.
+#[test]
+fn the_fog_matches_habitat_lab_on_a_hundred_and_twenty_looks() {
+    let text = include_str!("data/habitat_fog_golden.txt");
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let dims: Vec<usize> = lines
+        .next()
+        .unwrap()
+        .split(' ')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let (rows, cols) = (dims[0], dims[1]);
+    let picture: Vec<&[u8]> = (0..rows)
+        .map(|_| lines.next().unwrap().as_bytes())
+        .collect();
+    let cell = 0.05;
+    let m = map(cols, rows, cell, |c, r| picture[r][c] == b'1');
+    let mut looks = 0;
+    for line in lines {
+        let v: Vec<&str> = line.split(' ').collect();
+        let (r, c): (usize, usize) = (v[0].parse().unwrap(), v[1].parse().unwrap());
+        let yaw = v[2].parse::<f64>().unwrap() as f32;
+        let (count, sum): (usize, u64) = (
+            v[3].parse().unwrap(),
+            u64::from_str_radix(v[4], 16).unwrap(),
+        );
+        let mut habitat = HabitatSightCoverage::new(&m, HabitatDrawing::default());
+        habitat.reset(&StepInfo::at_rest(centre(c, r, cell), yaw));
+        let fogged = || (0..rows * cols).filter(|&k| habitat.fog()[k]);
+        assert_eq!(
+            (fogged().count(), fnv1a(fogged())),
+            (count, sum),
+            "the look from row {r}, column {c}, yaw {yaw}"
+        );
+        looks += 1;
+    }
+    assert_eq!(looks, 120);
 }
