@@ -108,6 +108,8 @@ pub struct HabitatSightCoverage<'a> {
     fogged: usize,
     /// Cells of value 1 or 10 and above.
     floor: usize,
+    /// Cells of value 10 and above: the trail.
+    trail: usize,
     last: Option<(f32, f32)>,
 }
 
@@ -128,6 +130,7 @@ impl<'a> HabitatSightCoverage<'a> {
             fog: Vec::new(),
             fogged: 0,
             floor: 0,
+            trail: 0,
             last: None,
         }
     }
@@ -136,6 +139,16 @@ impl<'a> HabitatSightCoverage<'a> {
     /// counts it (this coverage above 0.75).
     pub fn exhaustive(&self) -> bool {
         crate::behavior::exhaustive_search(self.value())
+    }
+
+    /// Occupancy coverage as Habitat-Web's behaviour table counts it
+    /// (`exploration_metrics.coverage`): the cells the trail has crossed
+    /// over the same floor cells.
+    pub fn occupancy(&self) -> f32 {
+        if self.floor == 0 {
+            return 0.0;
+        }
+        self.trail as f32 / self.floor as f32
     }
 
     /// The denominator: cells of the storey Habitat counts as floor (value
@@ -159,6 +172,7 @@ impl<'a> HabitatSightCoverage<'a> {
         let counted = |d: u8| d == VALID || d >= TRAIL;
         let old = self.drawn[i];
         self.floor = self.floor + usize::from(counted(v)) - usize::from(counted(old));
+        self.trail = self.trail + usize::from(v >= TRAIL) - usize::from(old >= TRAIL);
         self.drawn[i] = v;
     }
 
@@ -397,6 +411,7 @@ impl Measure for HabitatSightCoverage<'_> {
             }
         }
         self.floor = self.drawn.iter().filter(|&&d| d == VALID).count();
+        self.trail = 0;
         self.fog = vec![false; cols * rows];
         self.fogged = 0;
         self.last = Some((at.position.x, at.position.z));

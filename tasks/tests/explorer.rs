@@ -180,8 +180,8 @@ fn the_imitable_explorer_is_calibrated_to_the_papers_people() {
     let sight = Explorer::default();
     let per_home = 5;
     // [success, spl, sight coverage, panoramic, steps, exhaustive, peeks,
-    // beeline, both coverages as Habitat-Web counts them]
-    let (mut n, mut sums) = (0usize, [0.0f64; 10]);
+    // beeline, the three coverages as Habitat-Web counts them]
+    let (mut n, mut sums) = (0usize, [0.0f64; 11]);
     for seed in 0..16u64 {
         let params = HomeParams {
             rooms: 10 + (seed % 3) as usize,
@@ -222,6 +222,7 @@ fn the_imitable_explorer_is_calibrated_to_the_papers_people() {
                 f64::from(u8::from(m.success > 0.5 && m.beeline > 0.5)),
                 f64::from(m.habitat_sight_coverage),
                 f64::from(u8::from(m.habitat_exhaustive_search)),
+                f64::from(m.habitat_occupancy_coverage),
             ];
             for (s, x) in sums.iter_mut().zip(v) {
                 *s += x;
@@ -240,15 +241,17 @@ fn the_imitable_explorer_is_calibrated_to_the_papers_people() {
         beeline,
         habitat_sight,
         habitat_exhaustive,
+        habitat_occupancy,
     ] = sums.map(|s| s / n as f64);
     println!(
-        "{n} search episodes: success {:.1}% (people 88.9%), SPL {spl:.2} (0.40), sight coverage {sight_coverage:.2} (0.70), exhaustive search {:.1}% (52.1%), peeks {:.1}% (13.8%), panoramic turns {:.1}% (5.1%), beelines {:.1}% (23.6%), {steps:.0} steps; as Habitat-Web counts them: sight coverage {habitat_sight:.2} (0.70), exhaustive search {:.1}% (52.1%)",
+        "{n} search episodes: success {:.1}% (people 88.9%), SPL {spl:.2} (0.40), sight coverage {sight_coverage:.2} (0.70), exhaustive search {:.1}% (52.1%), peeks {:.1}% (13.8%), panoramic turns {:.1}% (5.1%), beelines {:.1}% (23.6%), {steps:.0} steps; as Habitat-Web counts them: sight coverage {habitat_sight:.2} (0.70), exhaustive search {:.1}% (52.1%), occupancy coverage {:.1}% (17.9%)",
         100.0 * success,
         100.0 * exhaustive,
         100.0 * peeks,
         100.0 * panoramic,
         100.0 * beeline,
         100.0 * habitat_exhaustive,
+        100.0 * habitat_occupancy,
     );
     assert_eq!(n, 80, "too few search episodes");
     assert!(success >= 0.85, "success {success:.3}");

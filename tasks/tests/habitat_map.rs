@@ -102,7 +102,8 @@ fn the_fog_of_one_look_is_habitats_cell_by_cell() {
 }
 
 /// The trail makes the cells it crosses floor again: a step along the
-/// corridor's edge turns two border cells into trail.
+/// corridor's edge turns two border cells into trail, and those are the
+/// occupancy coverage.
 #[test]
 fn the_trail_counts_the_cells_it_crosses_as_floor() {
     let m = map(22, 5, 0.5, |c, r| {
@@ -114,13 +115,16 @@ fn the_trail_counts_the_cells_it_crosses_as_floor() {
     habitat.reset(&StepInfo::at_rest(centre(5, 1, 0.5), yaw));
     // The start's cell was border, so painting it changed nothing.
     assert_eq!(habitat.floor_cells(), 18);
+    assert_eq!(habitat.occupancy(), 0.0);
     habitat.update(&StepInfo {
         step: 1,
         action: Some(Action::MoveForward),
         ..StepInfo::at_rest(centre(6, 1, 0.5), yaw)
     });
-    // Cells (5, 1) and (6, 1) are trail now.
+    // Cells (5, 1) and (6, 1) are trail now: Habitat-Web's occupancy
+    // coverage is their share of that floor.
     assert_eq!(habitat.floor_cells(), 20);
+    assert_eq!(habitat.occupancy(), 2.0 / 20.0);
 }
 
 /// A view point is a square of 9 of Habitat's pixels; on a map whose pixel

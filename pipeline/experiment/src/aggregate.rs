@@ -46,6 +46,10 @@ pub struct Aggregate {
     /// counts it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub habitat_exhaustive_search: Option<f64>,
+    /// Mean occupancy coverage as Habitat-Web counts it (the trail's share
+    /// of Habitat's drawn map).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub habitat_occupancy_coverage: Option<f64>,
     /// Mean goal-room time (steps).
     pub goal_room_time: f64,
     /// Fraction of episodes with a strict peek (8 to 14 steps in the other
@@ -76,6 +80,7 @@ impl Aggregate {
             habitat_exhaustive_search: Some(mean(&|m| {
                 f64::from(u8::from(m.habitat_exhaustive_search))
             })),
+            habitat_occupancy_coverage: Some(mean(&|m| f64::from(m.habitat_occupancy_coverage))),
             goal_room_time: mean(&|m| m.goal_room_time as f64),
             peeks: mean(&|m| f64::from(u8::from(m.strict_peeks > 0))),
             panoramic_turns: mean(&|m| f64::from(u8::from(m.panoramic_turns > 0))),

@@ -112,8 +112,13 @@ pub fn demonstrations_table(d: &PerSource<DemoSummary>) -> String {
 /// assert!(s.contains("| SPL | 0.700 | 0.399 |"), "{s}");
 /// // Runs that measured it add sight coverage as Habitat-Web counts it.
 /// assert!(!s.contains("as Habitat-Web counts it |"));
-/// let a = Aggregate { habitat_sight_coverage: Some(0.6), habitat_exhaustive_search: Some(0.25), ..Aggregate::default() };
-/// assert!(explorer_beside_humans(&a).contains("| exhaustive search, as Habitat-Web counts it | 25.0% | 52.1% |"));
+/// let a = Aggregate {
+///     habitat_sight_coverage: Some(0.6), habitat_exhaustive_search: Some(0.25),
+///     habitat_occupancy_coverage: Some(0.1), ..Aggregate::default()
+/// };
+/// let s = explorer_beside_humans(&a);
+/// assert!(s.contains("| exhaustive search, as Habitat-Web counts it | 25.0% | 52.1% |"), "{s}");
+/// assert!(s.contains("| occupancy coverage, as Habitat-Web counts it | 10.0% | 17.9% |"), "{s}");
 /// ```
 pub fn explorer_beside_humans(a: &Aggregate) -> String {
     let pct = |x: f64| format!("{:.1}%", 100.0 * x);
@@ -126,6 +131,13 @@ pub fn explorer_beside_humans(a: &Aggregate) -> String {
         ("sight coverage", pct(a.sight_coverage), "70.3%"),
         ("exhaustive search", pct(a.exhaustive_search), "52.1%"),
     ];
+    if let Some(occupancy) = a.habitat_occupancy_coverage {
+        rows.push((
+            "occupancy coverage, as Habitat-Web counts it",
+            pct(occupancy),
+            "17.9%",
+        ));
+    }
     if let (Some(sight), Some(exhaustive)) = (a.habitat_sight_coverage, a.habitat_exhaustive_search)
     {
         rows.push((
@@ -152,7 +164,12 @@ pub fn explorer_beside_humans(a: &Aggregate) -> String {
     );
     if a.habitat_sight_coverage.is_some() {
         out.push_str(
-            " The rows \"as Habitat-Web counts it\" redraw that map on the same cells (`homeseek_tasks::HabitatSightCoverage`): they are the ones to set beside the people's.",
+            " The rows \"as Habitat-Web counts it\" redraw that map on the same cells (`homeseek_tasks::HabitatSightCoverage`), its occupancy coverage the share of that floor the trail crossed: they are the ones to set beside the people's.",
+        );
+    }
+    if a.habitat_occupancy_coverage.is_some() {
+        out.push_str(
+            " Habitat draws the trail 4 of its pixels wide, a pixel being the home's shorter side over 256: wider in metres in MP3D's larger houses than here, so the occupancy share is read best as the ratio over the shortest paths in the difficulty table.",
         );
     }
     out.push('\n');
@@ -336,25 +353,53 @@ fn coverage_ratio(m: &RunMetrics, f: impl Fn(&RolloutRecord) -> f32) -> f64 {
     }
 }
 
-/// The explorer's sight coverage over the shortest path's as Habitat-Web
-/// counts both, as a row of the difficulty table; empty for files written
-/// before it was measured.
-fn habitat_coverage_row(m: &RunMetrics) -> String {
-    let measured = m.episodes.iter().all(|e| {
-        [
-            Method::ShortestPathDemonstrator,
-            Method::ExplorerDemonstrator,
-        ]
-        .iter()
-        .all(|&k| e.methods[k].habitat_sight_coverage.is_some())
-    });
-    if !measured || m.episodes.is_empty() {
-        return String::new();
+/// The explorer's sight and occupancy coverage over the shortest path's
+/// as Habitat-Web counts them, with both means, as rows of the difficulty
+/// table; empty for files written before each was measured.
+fn habitat_coverage_rows(m: &RunMetrics) -> String {
+    let demonstrators = [
+        Method::ShortestPathDemonstrator,
+        Method::ExplorerDemonstrator,
+    ];
+    let measured = |f: fn(&RolloutRecord) -> Option<f32>| {
+        !m.episodes.is_empty()
+            && m.episodes
+                .iter()
+                .all(|e| demonstrators.iter().all(|&k| f(&e.methods[k]).is_some()))
+    };
+    let mean = |method: Method, f: fn(&RolloutRecord) -> Option<f32>| {
+        m.episodes
+            .iter()
+            .map(|e| f64::from(f(&e.methods[method]).unwrap_or(0.0)))
+            .sum::<f64>()
+            / m.episodes.len() as f64
+    };
+    let row = |what: &str, f: fn(&RolloutRecord) -> Option<f32>, paper: &str| {
+        format!(
+            "| {what} | {:.2}x ({:.1}% vs {:.1}%) | {paper} |\n",
+            coverage_ratio(m, |e| f(e).unwrap_or(0.0)),
+            100.0 * mean(Method::ExplorerDemonstrator, f),
+            100.0 * mean(Method::ShortestPathDemonstrator, f),
+        )
+    };
+    let mut out = String::new();
+    let occupancy: fn(&RolloutRecord) -> Option<f32> = |e| e.habitat_occupancy_coverage;
+    let sight: fn(&RolloutRecord) -> Option<f32> = |e| e.habitat_sight_coverage;
+    if measured(occupancy) {
+        out.push_str(&row(
+            "the same, as Habitat-Web counts occupancy coverage (the trail's share of its drawn map)",
+            occupancy,
+            "3.9x (17.9% vs 4.6%)",
+        ));
     }
-    format!(
-        "| the same, as Habitat-Web counts sight coverage | {:.2}x | 2.0x |\n",
-        coverage_ratio(m, |e| e.habitat_sight_coverage.unwrap_or(0.0))
-    )
+    if measured(sight) {
+        out.push_str(&row(
+            "the same, as Habitat-Web counts sight coverage",
+            sight,
+            "2.0x (67.7% vs 33.2%)",
+        ));
+    }
+    out
 }
 
 /// The episodes' difficulty against MP3D's, and every method's success
@@ -382,7 +427,7 @@ pub fn difficulty_section(m: &RunMetrics) -> String {
         100.0 * mean(&|d| f64::from(d.success_zone_share)),
         coverage_ratio(m, |e| e.occupancy_coverage),
         coverage_ratio(m, |e| e.sight_coverage),
-        habitat_coverage_row(m),
+        habitat_coverage_rows(m),
     );
     if visible > 0.5 {
         out.push_str(&format!(

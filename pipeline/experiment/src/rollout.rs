@@ -93,6 +93,7 @@ impl Rollout {
             occupancy_coverage: m.occupancy_coverage,
             sight_coverage: m.sight_coverage,
             habitat_sight_coverage: Some(m.habitat_sight_coverage),
+            habitat_occupancy_coverage: Some(m.habitat_occupancy_coverage),
             peeks: m.peeks,
             panoramic_turns: m.panoramic_turns,
             beeline: m.beeline,
@@ -123,6 +124,10 @@ pub struct RolloutRecord {
     /// before it was measured).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub habitat_sight_coverage: Option<f32>,
+    /// Occupancy coverage as Habitat-Web counts it (the trail's share of
+    /// the same drawn map; none in files written before it was measured).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub habitat_occupancy_coverage: Option<f32>,
     /// Peeks.
     pub peeks: u32,
     /// Panoramic turns.

@@ -47,6 +47,10 @@ pub struct EpisodeMetrics {
     pub habitat_sight_coverage: f32,
     /// That coverage above 0.75: exhaustive search as Habitat-Web counts it.
     pub habitat_exhaustive_search: bool,
+    /// Occupancy coverage as Habitat-Web's behaviour table counts it: the
+    /// share of the same drawn map's floor the trail crossed
+    /// ([`HabitatSightCoverage::occupancy`]).
+    pub habitat_occupancy_coverage: f32,
     /// Steps spent in rooms holding a goal view point.
     pub goal_room_time: f32,
     /// Peeks (visits of at most 10 steps to a room and back).
@@ -319,6 +323,7 @@ impl Env for ObjectNavEnv<'_> {
             exhaustive_search: exhaustive_search(r.sight.value()),
             habitat_sight_coverage: r.habitat_sight.value(),
             habitat_exhaustive_search: r.habitat_sight.exhaustive(),
+            habitat_occupancy_coverage: r.habitat_sight.occupancy(),
             goal_room_time: r.goal_room.value(),
             peeks: r.peeks.loose,
             strict_peeks: r.peeks.strict,
