@@ -95,7 +95,8 @@ enum Command {
     Train(learning::TrainArgs),
     /// Evaluate a checkpoint on an episode dataset (Habitat's measures).
     Eval(learning::EvalArgs),
-    /// Step a demonstration dataset through the Env and report divergences.
+    /// Step a demonstration dataset through the Env: divergences, then its
+    /// behaviour beside the paper's people.
     Replay(tools::ReplayArgs),
     /// The browser client, served locally: play a scene's episodes from
     /// the keyboard, replay recordings beside a top-down map.

@@ -1,5 +1,6 @@
 //! `homeseek replay` (a demonstration dataset stepped through the Env, with
-//! where it diverges) and `homeseek bench` (quick throughput figures as JSON).
+//! where it diverges and its behaviour beside the paper's people) and
+//! `homeseek bench` (quick throughput figures as JSON).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -58,6 +59,7 @@ pub fn replay(a: ReplayArgs) -> Result<()> {
     };
     let mut reports = Vec::new();
     let mut diverged = 0usize;
+    let (mut objectnav, mut pickplace) = (Vec::new(), Vec::new());
     if a.pickplace {
         let files = crate::layout::DatasetLayout::new(&episodes).content_files(&a.split)?;
         let mut cfg = TaskConfig::pickplace();
@@ -84,6 +86,7 @@ pub fn replay(a: ReplayArgs) -> Result<()> {
                     "max_object_error": r.max_object_error, "unplayed": r.unplayed,
                     "success": r.metrics.success,
                 }));
+                pickplace.push(r.metrics);
             }
         }
     } else {
@@ -110,17 +113,24 @@ pub fn replay(a: ReplayArgs) -> Result<()> {
                     "max_position_error": r.max_position_error, "unplayed": r.unplayed,
                     "success": r.metrics.success, "spl": r.metrics.spl,
                 }));
+                objectnav.push(r.metrics);
             }
         }
     }
     if reports.is_empty() {
         bail!("{}: no episodes in split {:?}", episodes.display(), a.split);
     }
+    let behaviour = if a.pickplace {
+        pickplace_behaviour(&pickplace)
+    } else {
+        objectnav_behaviour(&objectnav)
+    };
     if a.json {
         println!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({
                 "episodes": reports.len(), "diverged": diverged, "replays": reports,
+                "behaviour": behaviour.json,
             }))?
         );
     } else {
@@ -135,8 +145,107 @@ pub fn replay(a: ReplayArgs) -> Result<()> {
             reports.len(),
             a.tolerance
         );
+        for line in behaviour.lines {
+            println!("{line}");
+        }
     }
     Ok(())
+}
+
+/// A dataset's measures as the paper's tables give them, beside the
+/// paper's people: lines for the terminal and an object for `--json`.
+struct Behaviour {
+    lines: Vec<String>,
+    json: serde_json::Value,
+}
+
+/// ObjectNav demonstrations as the paper's dataset table and Habitat-Web's
+/// `compute_behavior_metrics` count them (the people's figures in
+/// brackets), with the robot time Habitat-Web's `calculate_iw` prices.
+fn objectnav_behaviour(ms: &[homeseek_tasks::EpisodeMetrics]) -> Behaviour {
+    let a = homeseek_experiment::Aggregate::of(ms);
+    let pct = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{:.1}%", 100.0 * x));
+    let hours = ms.iter().map(|m| f64::from(m.locobot_seconds)).sum::<f64>() / 3600.0;
+    let lines = vec![
+        format!(
+            "behaviour of the {} demonstrations, as the paper counts the people's (theirs in brackets):",
+            a.episodes
+        ),
+        format!(
+            "  success {} (88.9%), SPL {:.3} (0.399), {:.1} steps, {hours:.2} LoCoBot hours",
+            pct(Some(a.success)),
+            a.spl,
+            a.steps
+        ),
+        format!(
+            "  as Habitat-Web reads them off Habitat's map: occupancy coverage {} (17.9%), sight coverage {} (70.3%), exhaustive search {} (52.1%)",
+            pct(a.habitat_occupancy_coverage),
+            pct(a.habitat_sight_coverage),
+            pct(a.habitat_exhaustive_search)
+        ),
+        format!(
+            "  exact shares of the floor: sight coverage {}, exhaustive search {}",
+            pct(Some(a.sight_coverage)),
+            pct(Some(a.exhaustive_search))
+        ),
+        format!(
+            "  peeks {} (13.8%), panoramic turns {} (5.1%), beelines {} (23.6%)",
+            pct(Some(a.peeks)),
+            pct(Some(a.panoramic_turns)),
+            pct(Some(a.beeline))
+        ),
+    ];
+    let mut json = serde_json::to_value(&a).unwrap_or_default();
+    json["locobot_hours"] = serde_json::json!(hours);
+    Behaviour { lines, json }
+}
+
+/// Pick-and-Place demonstrations beside the paper's people (its dataset
+/// table: success 86.3%, SPL 21.2%, sight coverage 70.3% on MP3D), with
+/// the task's phases.
+fn pickplace_behaviour(ms: &[homeseek_tasks::PickPlaceMetrics]) -> Behaviour {
+    let n = ms.len().max(1) as f64;
+    let mean =
+        |f: &dyn Fn(&homeseek_tasks::PickPlaceMetrics) -> f64| ms.iter().map(f).sum::<f64>() / n;
+    let share = |f: &dyn Fn(&homeseek_tasks::PickPlaceMetrics) -> bool| {
+        mean(&|m| f64::from(u8::from(f(m))))
+    };
+    let success = mean(&|m| f64::from(m.success));
+    let spl = mean(&|m| f64::from(m.spl));
+    let steps = mean(&|m| f64::from(m.steps));
+    let sight = mean(&|m| f64::from(m.sight_coverage));
+    let found = share(&|m| m.found);
+    let grabbed = share(&|m| m.grabbed);
+    let reached = share(&|m| m.reached_receptacle);
+    let placed = share(&|m| m.placed);
+    let hours = ms.iter().map(|m| f64::from(m.locobot_seconds)).sum::<f64>() / 3600.0;
+    let lines = vec![
+        format!(
+            "behaviour of the {} demonstrations, as the paper counts the people's (theirs in brackets):",
+            ms.len()
+        ),
+        format!(
+            "  success {:.1}% (86.3%), SPL {spl:.3} (0.212), {steps:.1} steps, {hours:.2} LoCoBot hours",
+            100.0 * success
+        ),
+        format!(
+            "  sight coverage {:.1}% as the exact share of the floor (70.3% as Habitat-Web counted it)",
+            100.0 * sight
+        ),
+        format!(
+            "  phases: found {:.1}%, picked {:.1}%, receptacle reached {:.1}%, placed {:.1}%",
+            100.0 * found,
+            100.0 * grabbed,
+            100.0 * reached,
+            100.0 * placed
+        ),
+    ];
+    let json = serde_json::json!({
+        "episodes": ms.len(), "success": success, "spl": spl, "steps": steps,
+        "sight_coverage": sight, "found": found, "grabbed": grabbed,
+        "reached_receptacle": reached, "placed": placed, "locobot_hours": hours,
+    });
+    Behaviour { lines, json }
 }
 
 /// Replays browser recordings natively through the client's own session

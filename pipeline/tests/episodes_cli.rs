@@ -90,6 +90,52 @@ fn episodes_then_shortest_path_demos() {
     assert!(ex["success_rate"].as_f64().unwrap() >= 0.5, "{ex}");
     assert!(ex["mean_steps"].as_f64().unwrap() > summary["mean_steps"].as_f64().unwrap());
 
+    // Replaying them gives the dataset's behaviour as the paper counts the
+    // people's: the same success, SPL and length as the demonstrator's own.
+    let (ok, out, err) = homeseek(&[
+        "replay",
+        "--episodes",
+        &explored,
+        "--split",
+        "val",
+        "--scenes",
+        &s,
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let r: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(r["diverged"], 0, "{r}");
+    let b = &r["behaviour"];
+    assert_eq!(b["episodes"], ex["episodes"], "{b}");
+    for (ours, theirs) in [
+        ("success", "success_rate"),
+        ("spl", "mean_spl"),
+        ("steps", "mean_steps"),
+    ] {
+        let (x, y) = (b[ours].as_f64().unwrap(), ex[theirs].as_f64().unwrap());
+        assert!((x - y).abs() < 1e-4, "{ours} {x} against {theirs} {y}");
+    }
+    let occupancy = b["habitat_occupancy_coverage"].as_f64().unwrap();
+    let sight = b["habitat_sight_coverage"].as_f64().unwrap();
+    assert!(0.0 < occupancy && occupancy < sight && sight <= 1.0, "{b}");
+    assert!(b["locobot_hours"].as_f64().unwrap() > 0.0, "{b}");
+    let (ok, out, err) = homeseek(&[
+        "replay",
+        "--episodes",
+        &explored,
+        "--split",
+        "val",
+        "--scenes",
+        &s,
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        out.contains(&format!("{} episodes replayed, 0 diverged", ex["episodes"]))
+            && out.contains("occupancy coverage")
+            && out.contains("(17.9%)"),
+        "{out}"
+    );
+
     // Bad input: a missing scene, a corrupt content file.
     let (ok, _, err) = homeseek(&[
         "demos",
@@ -204,6 +250,20 @@ fn pickplace_episodes_then_demos() {
     assert!(ok, "{err}");
     let r: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(r["diverged"], 0, "{r}");
+    // Only successful demonstrations are written, and replayed each one
+    // succeeds again, through every phase.
+    let b = &r["behaviour"];
+    assert_eq!(b["episodes"], r["episodes"], "{b}");
+    for measure in [
+        "success",
+        "found",
+        "grabbed",
+        "reached_receptacle",
+        "placed",
+    ] {
+        assert_eq!(b[measure].as_f64(), Some(1.0), "{measure}: {b}");
+    }
+    assert!(b["spl"].as_f64().unwrap() > 0.5, "{b}");
     let header = std::fs::read(dir.join("pp/val/val.json.gz")).unwrap();
     let h = homeseek_tasks::PickPlaceDataset::from_json_gz(&header, "split").unwrap();
     assert!(
