@@ -92,19 +92,7 @@ fn episodes_then_shortest_path_demos() {
 
     // Replaying them gives the dataset's behaviour as the paper counts the
     // people's: the same success, SPL and length as the demonstrator's own.
-    let (ok, out, err) = homeseek(&[
-        "replay",
-        "--episodes",
-        &explored,
-        "--split",
-        "val",
-        "--scenes",
-        &s,
-        "--json",
-    ]);
-    assert!(ok, "{err}");
-    let r: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert_eq!(r["diverged"], 0, "{r}");
+    let r = replay_without_divergence(&["--episodes", &explored, "--scenes", &s]);
     let b = &r["behaviour"];
     assert_eq!(b["episodes"], ex["episodes"], "{b}");
     for (ours, theirs) in [
@@ -236,20 +224,7 @@ fn pickplace_episodes_then_demos() {
     let d = homeseek_tasks::PickPlaceDataset::from_json_gz(&bytes, "demos").unwrap();
     assert!(d.episodes.iter().all(|e| e.reference_replay.is_some()));
     // Replaying the demonstrations (physics included) reproduces them.
-    let (ok, out, err) = homeseek(&[
-        "replay",
-        "--pickplace",
-        "--episodes",
-        &demos,
-        "--split",
-        "val",
-        "--scenes",
-        &s,
-        "--json",
-    ]);
-    assert!(ok, "{err}");
-    let r: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert_eq!(r["diverged"], 0, "{r}");
+    let r = replay_without_divergence(&["--pickplace", "--episodes", &demos, "--scenes", &s]);
     // Only successful demonstrations are written, and replayed each one
     // succeeds again, through every phase.
     let b = &r["behaviour"];
@@ -326,18 +301,17 @@ fn pickplace_episodes_then_demos() {
     assert!(ok, "{err}");
     let summary: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(summary["episodes"], 4, "{summary}");
-    let (ok, out, err) = homeseek(&[
-        "replay",
-        "--pickplace",
-        "--episodes",
-        &explored,
-        "--split",
-        "val",
-        "--scenes",
-        &s,
-        "--json",
-    ]);
+    replay_without_divergence(&["--pickplace", "--episodes", &explored, "--scenes", &s]);
+}
+
+/// `homeseek replay --split val --json` with `args`, which must succeed
+/// with no demonstration diverging; its report.
+fn replay_without_divergence(args: &[&str]) -> serde_json::Value {
+    let mut all = vec!["replay", "--split", "val", "--json"];
+    all.extend_from_slice(args);
+    let (ok, out, err) = homeseek(&all);
     assert!(ok, "{err}");
     let r: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(r["diverged"], 0, "{r}");
+    r
 }
