@@ -68,7 +68,8 @@ pub struct HabitatDrawing {
 
 /// Sight coverage and exhaustive search as Habitat-Web counts them (see the
 /// module): the fog of war over the cells of the start's storey not painted
-/// 2 to 9, capped at 1.
+/// 2 to 9, capped at 1; and occupancy coverage over the same cells
+/// ([`occupancy`](Self::occupancy)).
 ///
 /// ```
 /// use homeseek_geometry::math::{Point3, floor};
