@@ -280,13 +280,13 @@ impl<'a> HabitatSightCoverage<'a> {
     fn fog_line(&mut self, mut x: i64, mut y: i64, dx: f64, dy: f64) {
         let (xstep, dx) = if dx < 0.0 { (-1, -dx) } else { (1, dx) };
         let (ystep, dy) = if dy < 0.0 { (-1, -dy) } else { (1, dy) };
-        if !self.fog_cell(x, y) {
+        if !self.fog_cell((x, y)) {
             return;
         }
         let (ddx, ddy) = (2.0 * dx, 2.0 * dy);
         let (mut error, mut errorprev) = (dx, dx);
-        // The major axis is x when `ddx > ddy`; swapping the roles gives
-        // the other branch.
+        // The major axis is x when `ddx > ddy`; the two branches of
+        // Habitat's loop differ only in which axis is which.
         let x_major = ddx > ddy;
         let (steps, d_minor, d_major) = if x_major {
             (dx, ddy, ddx)
@@ -294,61 +294,51 @@ impl<'a> HabitatSightCoverage<'a> {
             (dy, ddx, ddy)
         };
         for _ in 0..steps as u64 {
-            // (major, minor) steps and their cells.
-            let corner_fogged = if x_major {
+            if x_major {
                 x += xstep;
-                error += d_minor;
-                if error > d_major {
-                    y += ystep;
-                    error -= d_major;
-                    let (below, above) = ((x, y - ystep), (x - xstep, y));
-                    self.fog_corner(error + errorprev, d_major, below, above, [above, below])
-                } else {
-                    true
-                }
             } else {
                 y += ystep;
-                error += d_minor;
-                if error > d_major {
-                    x += xstep;
-                    error -= d_major;
-                    let (below, above) = ((x - xstep, y), (x, y - ystep));
-                    self.fog_corner(error + errorprev, d_major, below, above, [below, above])
+            }
+            error += d_minor;
+            if error > d_major {
+                if x_major {
+                    y += ystep;
                 } else {
-                    true
+                    x += xstep;
                 }
-            };
-            if !corner_fogged || !self.fog_cell(x, y) {
+                error -= d_major;
+                // The cells beside the corner the line passed: back a row,
+                // back a column. Below the corner it crossed the one back
+                // along the minor axis, above it the other, through it both
+                // (Habitat adds the row's first).
+                let (row_back, column_back) = ((x - xstep, y), (x, y - ystep));
+                let (minor_back, major_back) = if x_major {
+                    (column_back, row_back)
+                } else {
+                    (row_back, column_back)
+                };
+                let sum = error + errorprev;
+                let fogged = if sum < d_major {
+                    self.fog_cell(minor_back)
+                } else if sum > d_major {
+                    self.fog_cell(major_back)
+                } else {
+                    self.fog_cell(row_back) && self.fog_cell(column_back)
+                };
+                if !fogged {
+                    return;
+                }
+            }
+            if !self.fog_cell((x, y)) {
                 return;
             }
             errorprev = error;
         }
     }
 
-    /// The cell a diagonal step passes by: `below` when the line passes
-    /// below the corner (`sum < d`), `above` above it, and through it both,
-    /// in Habitat's order (row back a step first); false once one stops
-    /// the line.
-    fn fog_corner(
-        &mut self,
-        sum: f64,
-        d: f64,
-        below: (i64, i64),
-        above: (i64, i64),
-        both: [(i64, i64); 2],
-    ) -> bool {
-        if sum < d {
-            self.fog_cell(below.0, below.1)
-        } else if sum > d {
-            self.fog_cell(above.0, above.1)
-        } else {
-            both.iter().all(|&(x, y)| self.fog_cell(x, y))
-        }
-    }
-
     /// Fogs cell (row `x`, column `y`) of the storey; false where the line
     /// stops (off the map, or of value 0).
-    fn fog_cell(&mut self, x: i64, y: i64) -> bool {
+    fn fog_cell(&mut self, (x, y): (i64, i64)) -> bool {
         let [cols, rows] = self.map.size;
         if x < 0 || y < 0 || x as usize >= rows || y as usize >= cols {
             return false;
