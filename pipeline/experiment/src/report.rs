@@ -375,11 +375,18 @@ fn habitat_coverage_rows(m: &RunMetrics) -> String {
             / m.episodes.len() as f64
     };
     let row = |what: &str, f: fn(&RolloutRecord) -> Option<f32>, paper: &str| {
+        let explorer = mean(Method::ExplorerDemonstrator, f);
+        let shortest = mean(Method::ShortestPathDemonstrator, f);
+        // Over the same episodes, the ratio of means is `coverage_ratio`'s.
+        let ratio = if shortest > 0.0 {
+            explorer / shortest
+        } else {
+            f64::NAN
+        };
         format!(
-            "| {what} | {:.2}x ({:.1}% vs {:.1}%) | {paper} |\n",
-            coverage_ratio(m, |e| f(e).unwrap_or(0.0)),
-            100.0 * mean(Method::ExplorerDemonstrator, f),
-            100.0 * mean(Method::ShortestPathDemonstrator, f),
+            "| {what} | {ratio:.2}x ({:.1}% vs {:.1}%) | {paper} |\n",
+            100.0 * explorer,
+            100.0 * shortest,
         )
     };
     let mut out = String::new();
