@@ -86,7 +86,16 @@ pub fn replay(a: ReplayArgs) -> Result<()> {
                     "max_object_error": r.max_object_error, "unplayed": r.unplayed,
                     "success": r.metrics.success,
                 }));
-                pickplace.push(r.metrics);
+                // The actions replayed, counted by id as evaluation counts
+                // them (step 0 is the synthetic start).
+                let mut counts = [0u64; 9];
+                for step in e.reference_replay.iter().flatten().skip(1).take(r.steps) {
+                    let id = cfg.kind.id(cfg.kind.action_by_name(&step.action)?)?;
+                    if let Some(c) = counts.get_mut(id as usize) {
+                        *c += 1;
+                    }
+                }
+                pickplace.push((r.metrics, counts));
             }
         }
     } else {
@@ -200,51 +209,42 @@ fn objectnav_behaviour(ms: &[homeseek_tasks::EpisodeMetrics]) -> Behaviour {
     Behaviour { lines, json }
 }
 
-/// Pick-and-Place demonstrations beside the paper's people (its dataset
-/// table: success 86.3%, SPL 21.2%, sight coverage 70.3% on MP3D), with
-/// the task's phases.
-fn pickplace_behaviour(ms: &[homeseek_tasks::PickPlaceMetrics]) -> Behaviour {
-    let n = ms.len().max(1) as f64;
-    let mean =
-        |f: &dyn Fn(&homeseek_tasks::PickPlaceMetrics) -> f64| ms.iter().map(f).sum::<f64>() / n;
-    let share = |f: &dyn Fn(&homeseek_tasks::PickPlaceMetrics) -> bool| {
-        mean(&|m| f64::from(u8::from(f(m))))
-    };
-    let success = mean(&|m| f64::from(m.success));
-    let spl = mean(&|m| f64::from(m.spl));
-    let steps = mean(&|m| f64::from(m.steps));
-    let sight = mean(&|m| f64::from(m.sight_coverage));
-    let found = share(&|m| m.found);
-    let grabbed = share(&|m| m.grabbed);
-    let reached = share(&|m| m.reached_receptacle);
-    let placed = share(&|m| m.placed);
-    let hours = ms.iter().map(|m| f64::from(m.locobot_seconds)).sum::<f64>() / 3600.0;
+/// Pick-and-Place demonstrations (their final measures and action counts)
+/// beside the paper's people (its dataset table: success 86.3%, SPL 21.2%,
+/// sight coverage 70.3% on MP3D), with the task's phases.
+fn pickplace_behaviour(ms: &[(homeseek_tasks::PickPlaceMetrics, [u64; 9])]) -> Behaviour {
+    let (metrics, actions): (Vec<_>, Vec<_>) = ms.iter().cloned().unzip();
+    let a = homeseek_experiment::PickPlaceAggregate::of(&metrics, &actions);
+    let hours = metrics
+        .iter()
+        .map(|m| f64::from(m.locobot_seconds))
+        .sum::<f64>()
+        / 3600.0;
     let lines = vec![
         format!(
             "behaviour of the {} demonstrations, as the paper counts the people's (theirs in brackets):",
-            ms.len()
+            a.episodes
         ),
         format!(
-            "  success {:.1}% (86.3%), SPL {spl:.3} (0.212), {steps:.1} steps, {hours:.2} LoCoBot hours",
-            100.0 * success
+            "  success {:.1}% (86.3%), SPL {:.3} (0.212), {:.1} steps, {hours:.2} LoCoBot hours",
+            100.0 * a.success,
+            a.spl,
+            a.steps
         ),
         format!(
             "  sight coverage {:.1}% as the exact share of the floor (70.3% as Habitat-Web counted it)",
-            100.0 * sight
+            100.0 * a.sight_coverage
         ),
         format!(
             "  phases: found {:.1}%, picked {:.1}%, receptacle reached {:.1}%, placed {:.1}%",
-            100.0 * found,
-            100.0 * grabbed,
-            100.0 * reached,
-            100.0 * placed
+            100.0 * a.found,
+            100.0 * a.picked,
+            100.0 * a.reached_receptacle,
+            100.0 * a.placed
         ),
     ];
-    let json = serde_json::json!({
-        "episodes": ms.len(), "success": success, "spl": spl, "steps": steps,
-        "sight_coverage": sight, "found": found, "grabbed": grabbed,
-        "reached_receptacle": reached, "placed": placed, "locobot_hours": hours,
-    });
+    let mut json = serde_json::to_value(&a).unwrap_or_default();
+    json["locobot_hours"] = serde_json::json!(hours);
     Behaviour { lines, json }
 }
 

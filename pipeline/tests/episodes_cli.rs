@@ -229,13 +229,7 @@ fn pickplace_episodes_then_demos() {
     // succeeds again, through every phase.
     let b = &r["behaviour"];
     assert_eq!(b["episodes"], r["episodes"], "{b}");
-    for measure in [
-        "success",
-        "found",
-        "grabbed",
-        "reached_receptacle",
-        "placed",
-    ] {
+    for measure in ["success", "found", "picked", "reached_receptacle", "placed"] {
         assert_eq!(b[measure].as_f64(), Some(1.0), "{measure}: {b}");
     }
     assert!(b["spl"].as_f64().unwrap() > 0.5, "{b}");
