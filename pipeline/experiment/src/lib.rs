@@ -69,11 +69,12 @@ pub use homes::{Furnishings, furniture_library};
 pub use imitation::BehaviourCloning;
 pub use method::{Method, PerMethod, Source};
 pub use pickplace::{
-    PickPlaceAggregate, PickPlaceDemoSummary, PickPlaceEpisodeRecord, PickPlaceEpisodes,
-    PickPlaceEvalEpisode, PickPlaceEvalMetrics, PickPlaceResults, PickPlaceRollout,
-    PickPlaceRunMetrics, PickPlaceSplit, PickPlaceSplitResult, evaluate_pickplace_episode,
-    evaluate_pickplace_policy, pickplace_demo_trajectory, pickplace_observation_input,
-    pickplace_report, pickplace_table_text, run_pickplace,
+    PickPlaceAggregate, PickPlaceComparison, PickPlaceDemoSummary, PickPlaceEpisodeRecord,
+    PickPlaceEpisodes, PickPlaceEvalEpisode, PickPlaceEvalMetrics, PickPlaceResults,
+    PickPlaceRollout, PickPlaceRunMetrics, PickPlaceSecondary, PickPlaceSeedRow, PickPlaceSplit,
+    PickPlaceSplitResult, evaluate_pickplace_episode, evaluate_pickplace_policy,
+    pickplace_demo_trajectory, pickplace_observation_input, pickplace_report, pickplace_table_text,
+    run_pickplace,
 };
 pub use progress::{Event, Observer, Silent, Split, Stage};
 pub use report::{

@@ -206,21 +206,62 @@ impl PairedComparison {
     /// # Ok::<(), homeseek_experiment::ExperimentError>(())
     /// ```
     pub fn text(&self) -> String {
-        let pct = |x: f64| format!("{:+.1}", 100.0 * x);
         let verdict = match self.verdict {
             Verdict::Holds => {
-                "the paper's finding holds here: IL on explorer demonstrations beats IL on shortest paths"
+                "the paper's finding holds here: IL on explorer demonstrations beats IL on shortest paths".to_string()
             }
             Verdict::Contradicted => {
-                "the paper's finding fails here: IL on shortest paths beats IL on explorer demonstrations"
+                "the paper's finding fails here: IL on shortest paths beats IL on explorer demonstrations".to_string()
             }
-            Verdict::CannotTell if self.homes < MIN_HOMES => {
-                "too few homes for the bootstrap to decide (under 10), so these episodes cannot tell whether the paper's finding holds"
-            }
+            Verdict::CannotTell if self.homes < MIN_HOMES => format!(
+                "{TOO_FEW_HOMES}, so these episodes cannot tell whether the paper's finding holds"
+            ),
             Verdict::CannotTell => {
-                "these episodes cannot tell whether the paper's finding holds: the interval includes no difference"
+                "these episodes cannot tell whether the paper's finding holds: the interval includes no difference".to_string()
             }
         };
+        self.sentence("Success", &verdict)
+    }
+
+    /// The comparison of a share other than success in a sentence, for
+    /// a stage of the task both imitators may reach without succeeding
+    /// (`what` completes "IL on explorer demonstrations ... more often",
+    /// e.g. `"picks the object up"`); `measure` names the share.
+    ///
+    /// ```
+    /// use homeseek_experiment::PairedComparison;
+    ///
+    /// let homes: Vec<String> = (0..20).map(|i| format!("home {}", i / 2)).collect();
+    /// let c = PairedComparison::of(&homes, &[(0, vec![1.0; 20], vec![0.0; 20])], 0.95, 500, 1)?;
+    /// let s = c.text_of("The share of episodes where the object was picked up", "picks the object up");
+    /// assert!(s.starts_with("The share of episodes where the object was picked up of IL on explorer"), "{s}");
+    /// assert!(s.contains("IL on explorer demonstrations picks the object up more often"), "{s}");
+    /// # Ok::<(), homeseek_experiment::ExperimentError>(())
+    /// ```
+    pub fn text_of(&self, measure: &str, what: &str) -> String {
+        let verdict = match self.verdict {
+            Verdict::Holds => {
+                format!("IL on explorer demonstrations {what} more often than IL on shortest paths")
+            }
+            Verdict::Contradicted => {
+                format!("IL on shortest paths {what} more often than IL on explorer demonstrations")
+            }
+            Verdict::CannotTell if self.homes < MIN_HOMES => {
+                format!(
+                    "{TOO_FEW_HOMES}, so these episodes cannot tell which imitator {what} more often"
+                )
+            }
+            Verdict::CannotTell => format!(
+                "these episodes cannot tell which imitator {what} more often: the interval includes no difference"
+            ),
+        };
+        self.sentence(measure, &verdict)
+    }
+
+    /// `measure` of IL on the explorer minus IL on shortest paths, with
+    /// its interval, `verdict`, and the per-seed tests.
+    fn sentence(&self, measure: &str, verdict: &str) -> String {
+        let pct = |x: f64| format!("{:+.1}", 100.0 * x);
         let tests: Vec<String> = self
             .seeds
             .iter()
@@ -232,7 +273,7 @@ impl PairedComparison {
             })
             .collect();
         format!(
-            "Success of IL on explorer demonstrations minus IL on shortest paths, paired on the same {} episodes and averaged over {} training seed{}: \
+            "{measure} of IL on explorer demonstrations minus IL on shortest paths, paired on the same {} episodes and averaged over {} training seed{}: \
              {} points ({:.0}% interval {} to {}, bootstrap over {} homes, {} resamples): {verdict}. \
              McNemar's exact test per seed ({}).",
             self.episodes,
@@ -248,6 +289,9 @@ impl PairedComparison {
         )
     }
 }
+
+/// Why a comparison of fewer than [`MIN_HOMES`] homes decides nothing.
+const TOO_FEW_HOMES: &str = "too few homes for the bootstrap to decide (under 10)";
 
 /// Wilson's score interval of a success share `share` over `n` episodes at
 /// 95% (z = 1.96): an interval that stays inside [0, 1] and is not empty at

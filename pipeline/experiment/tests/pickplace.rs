@@ -106,3 +106,81 @@ fn a_tiny_pickplace_run_writes_every_artefact() {
         }
     }
 }
+
+/// Two training seeds and the secondary mode: every seed's imitators play
+/// the same episodes, the first seed's exactly as a run of that seed
+/// alone; the table pools the seeds; each split pairs them on success and
+/// on the object found and picked up; the report shows it all.
+#[test]
+fn seeds_and_the_secondary_mode_pair_the_imitators_on_the_same_episodes() {
+    let one = ExperimentConfig::preset_for(Task::PickPlace, Preset::Tiny).unwrap();
+    let mut two = one.clone();
+    two.seeds = vec![one.trainer.seed, 7];
+    two.secondary_mode = true;
+    let (a, b) = (
+        run_pickplace(&one, &Silent).unwrap(),
+        run_pickplace(&two, &Silent).unwrap(),
+    );
+    for (alone, s) in a.metrics.splits.iter().zip(&b.metrics.splits) {
+        assert_eq!(s.seeds.len(), 2, "{:?}", s.split);
+        let first = &s.seeds[0];
+        assert_eq!(first.seed, one.trainer.seed);
+        assert_eq!(
+            first.aggregate.shortest_path,
+            alone.table[Method::IlShortestPath]
+        );
+        assert_eq!(first.aggregate.explorer, alone.table[Method::IlExplorer]);
+        // The demonstrators do not depend on the training seed.
+        assert_eq!(
+            s.table[Method::ExplorerDemonstrator],
+            alone.table[Method::ExplorerDemonstrator]
+        );
+        // Pooled over the seeds: twice the episodes, the mean success.
+        let n = alone.table[Method::IlExplorer].episodes;
+        let pooled = &s.table[Method::IlExplorer];
+        assert_eq!(pooled.episodes, 2 * n);
+        let mean =
+            (s.seeds[0].aggregate.explorer.found + s.seeds[1].aggregate.explorer.found) / 2.0;
+        assert!((pooled.found - mean).abs() < 1e-12);
+        // Paired on the split's episodes, one test per seed, counting what the rows count.
+        let cmp = s.comparison.as_ref().unwrap();
+        for (c, measure) in [(&cmp.found, 0), (&cmp.picked, 1), (&cmp.success, 2)] {
+            assert_eq!((c.episodes, c.seeds.len()), (n, 2));
+            for (t, row) in c.seeds.iter().zip(&s.seeds) {
+                let share = |x: &homeseek_experiment::PickPlaceAggregate| {
+                    [x.found, x.picked, x.success][measure] * n as f64
+                };
+                assert_eq!(t.seed, row.seed);
+                assert_eq!(
+                    t.explorer_successes as f64,
+                    share(&row.aggregate.explorer).round()
+                );
+                assert_eq!(
+                    t.shortest_path_successes as f64,
+                    share(&row.aggregate.shortest_path).round()
+                );
+            }
+        }
+        // The other way round: greedy where the primary samples.
+        let sec = s.secondary.as_ref().unwrap();
+        assert_eq!(sec.sampled, !one.sample_actions);
+        assert_eq!(
+            (sec.seeds.len(), sec.aggregate.explorer.episodes),
+            (2, 2 * n)
+        );
+        assert_eq!(sec.comparison.as_ref().unwrap().success.episodes, n);
+    }
+    let back = PickPlaceRunMetrics::from_json(&b.metrics.to_json(), "metrics.json").unwrap();
+    assert_eq!(back, b.metrics);
+    let report = pickplace_report(&two, &b.metrics);
+    for text in [
+        "2 training seeds",
+        "## Each training seed",
+        "| seed 7 |",
+        "## The imitators acting greedily (secondary)",
+        "| new homes | picked up |",
+        "| 1 | 0: 1.000, 7: 1.000 | cannot tell: under 10 homes |",
+    ] {
+        assert!(report.contains(text), "{text}\n{report}");
+    }
+}

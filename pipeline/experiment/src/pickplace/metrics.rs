@@ -9,6 +9,7 @@ use crate::error::Result;
 use crate::method::PerMethod;
 use crate::pickplace::episodes::PickPlaceSplit;
 use crate::pickplace::policy::PickPlaceRollout;
+use crate::statistics::PairedComparison;
 
 /// Pick-and-Place measures over episodes: success, SPL and steps as
 /// Habitat aggregates them, each phase's share of episodes, coverage, and
@@ -88,8 +89,73 @@ impl PickPlaceAggregate {
 pub struct PickPlaceSplitResult {
     /// The split.
     pub split: PickPlaceSplit,
-    /// The four methods on its episodes.
+    /// The four methods on its episodes; the imitators' rows average over
+    /// the training seeds (every seed plays the same episodes).
     pub table: PerMethod<PickPlaceAggregate>,
+    /// Each training seed's imitators on the split.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub seeds: Vec<PickPlaceSeedRow>,
+    /// The imitators paired on the same episodes (absent when the split
+    /// has none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub comparison: Option<PickPlaceComparison>,
+    /// The imitators acting the other way (sampled when the primary
+    /// result is greedy), when the config asks.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub secondary: Option<PickPlaceSecondary>,
+}
+
+/// The two imitators paired on one split's episodes: success, and the
+/// two stages an imitator reaches long before it succeeds (finding the
+/// object, picking it up), so a split where neither succeeds still says
+/// which gets further.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PickPlaceComparison {
+    /// Success.
+    pub success: PairedComparison,
+    /// The object found (in view within the task's range).
+    pub found: PairedComparison,
+    /// The object picked up.
+    pub picked: PairedComparison,
+}
+
+impl PickPlaceComparison {
+    /// The three comparisons in sentences, one per line.
+    pub fn lines(&self) -> [String; 3] {
+        [
+            self.success.text(),
+            self.found.text_of(
+                "The share of episodes where the object was found",
+                "finds the object",
+            ),
+            self.picked.text_of(
+                "The share of episodes where the object was picked up",
+                "picks the object up",
+            ),
+        ]
+    }
+}
+
+/// One training seed's imitators on one split.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PickPlaceSeedRow {
+    /// The training seed.
+    pub seed: u64,
+    /// Both imitators' measures.
+    pub aggregate: PerSource<PickPlaceAggregate>,
+}
+
+/// The imitators of every seed acting the other way on one split.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PickPlaceSecondary {
+    /// Whether they sampled their actions (else greedy).
+    pub sampled: bool,
+    /// Both imitators over every seed.
+    pub aggregate: PerSource<PickPlaceAggregate>,
+    /// Each seed's.
+    pub seeds: Vec<PickPlaceSeedRow>,
+    /// Paired as the primary result is.
+    pub comparison: Option<PickPlaceComparison>,
 }
 
 /// One demonstration set (the paper's dataset table).

@@ -29,8 +29,9 @@ use homeseek_tasks::{
 
 pub use episodes::PickPlaceSplit;
 pub use metrics::{
-    PickPlaceAggregate, PickPlaceDemoSummary, PickPlaceEpisodeRecord, PickPlaceEvalEpisode,
-    PickPlaceEvalMetrics, PickPlaceRunMetrics, PickPlaceSplitResult,
+    PickPlaceAggregate, PickPlaceComparison, PickPlaceDemoSummary, PickPlaceEpisodeRecord,
+    PickPlaceEvalEpisode, PickPlaceEvalMetrics, PickPlaceRunMetrics, PickPlaceSecondary,
+    PickPlaceSeedRow, PickPlaceSplitResult,
 };
 pub use policy::{
     PickPlaceRollout, evaluate_pickplace_episode, evaluate_pickplace_policy,
@@ -48,6 +49,7 @@ use crate::parallel::map_indices;
 use crate::progress::{Event, Observer, Split, Stage};
 use crate::rollout::sampling_stream;
 use crate::run::TrajectoryMap;
+use crate::statistics::{BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, PairedComparison, SeedOutcomes};
 use crate::train::{Score, Trained, train_both, train_rendered};
 use episodes::solvable_episodes;
 
@@ -209,13 +211,19 @@ pub fn run_pickplace(c: &ExperimentConfig, observer: &dyn Observer) -> Result<Pi
         ));
     }
 
-    let [il_sp, il_ex] = train_both(|source| {
-        let demos = match source {
-            Source::ShortestPath => &sp,
-            Source::Explorer => &ex,
-        };
-        train_one(c, &train, demos, &select, source, observer)
-    })?;
+    // Both imitators of one training seed (`None`: the first).
+    let train_pair = |cs: &ExperimentConfig, seed: Option<u64>| {
+        train_both(|source| {
+            let demos = match source {
+                Source::ShortestPath => &sp,
+                Source::Explorer => &ex,
+            };
+            train_one(cs, &train, demos, &select, source, seed, observer)
+        })
+    };
+    let seeds = c.training_seeds();
+    let c0 = c.with_seed(seeds[0]);
+    let [il_sp, il_ex] = train_pair(&c0, None)?;
     note(format!("trained on shortest_path: {}", il_sp.line));
     note(format!("trained on explorer: {}", il_ex.line));
 
@@ -239,7 +247,7 @@ pub fn run_pickplace(c: &ExperimentConfig, observer: &dyn Observer) -> Result<Pi
     // Every home of every split on every core, gathered in job order.
     let results = map_indices(jobs.len(), |k| {
         let (split, h, home) = jobs[k];
-        eval_home(c, split, h, home, policies, explorer, observer)
+        eval_home(&c0, split, h, home, policies, explorer, observer)
     })?;
     observer.observe(Event::End { stage });
 
@@ -248,6 +256,10 @@ pub fn run_pickplace(c: &ExperimentConfig, observer: &dyn Observer) -> Result<Pi
             .iter()
             .map(|&s| (s, PerMethod::default()))
             .collect();
+    // Every evaluation episode's split and home, and the first seed's
+    // imitators on it, in job order.
+    let mut keys: Vec<(PickPlaceSplit, String)> = Vec::new();
+    let mut first: Vec<[PickPlaceRollout; 2]> = Vec::new();
     let mut records = Vec::new();
     let mut eval_datasets = Vec::new();
     let mut maps = Vec::new();
@@ -270,6 +282,8 @@ pub fn run_pickplace(c: &ExperimentConfig, observer: &dyn Observer) -> Result<Pi
             for m in Method::ALL {
                 slot.1[m].push(all[m].clone());
             }
+            keys.push((split, home.id.clone()));
+            first.push([all.il_shortest_path.clone(), all.il_explorer.clone()]);
         }
         if split == PickPlaceSplit::NewHomes
             && let (Some(e), Some(all)) = (r.dataset.episodes.first(), r.rollouts.first())
@@ -289,13 +303,70 @@ pub fn run_pickplace(c: &ExperimentConfig, observer: &dyn Observer) -> Result<Pi
             dataset: r.dataset,
         });
     }
-    let splits: Vec<PickPlaceSplitResult> = per_split
-        .into_iter()
-        .map(|(split, rs)| PickPlaceSplitResult {
-            split,
-            table: PerMethod::from_fn(|m| aggregate(&rs[m])),
-        })
+    // Further training seeds: both imitators again, on the same episodes.
+    let episodes: Vec<(&Home, &PickPlaceDataset)> = jobs
+        .iter()
+        .zip(&eval_datasets)
+        .map(|(&(_, _, home), d)| (home, &d.dataset))
         .collect();
+    let mut plays: Vec<SeedPlay> = vec![(seeds[0], first)];
+    let mut further = Vec::new();
+    for &s in &seeds[1..] {
+        let cs = c.with_seed(s);
+        let [a, b] = train_pair(&cs, Some(s))?;
+        note(format!("seed {s}: trained on shortest_path: {}", a.line));
+        note(format!("seed {s}: trained on explorer: {}", b.line));
+        plays.push((
+            s,
+            play_imitators(&cs, &episodes, [&a.policy, &b.policy], observer)?,
+        ));
+        further.push((s, a, b));
+    }
+    // The imitators of every seed acting the other way, on the same episodes.
+    let secondary = if c.secondary_mode {
+        let mut sec = Vec::new();
+        let all = [(seeds[0], &il_sp, &il_ex)]
+            .into_iter()
+            .chain(further.iter().map(|(s, a, b)| (*s, a, b)));
+        for (s, a, b) in all {
+            let cs = c.other_mode().with_seed(s);
+            sec.push((
+                s,
+                play_imitators(&cs, &episodes, [&a.policy, &b.policy], observer)?,
+            ));
+        }
+        Some(sec)
+    } else {
+        None
+    };
+    let splits = per_split
+        .into_iter()
+        .map(|(split, rs)| {
+            let mut table = PerMethod::from_fn(|m| aggregate(&rs[m]));
+            [table.il_shortest_path, table.il_explorer] = pooled(&keys, split, &plays);
+            Ok(PickPlaceSplitResult {
+                split,
+                table,
+                seeds: seed_rows(&keys, split, &plays),
+                comparison: compare(&keys, split, &plays)?,
+                secondary: match &secondary {
+                    Some(sec) => {
+                        let [shortest_path, explorer] = pooled(&keys, split, sec);
+                        Some(PickPlaceSecondary {
+                            sampled: !c.sample_actions,
+                            aggregate: PerSource {
+                                shortest_path,
+                                explorer,
+                            },
+                            seeds: seed_rows(&keys, split, sec),
+                            comparison: compare(&keys, split, sec)?,
+                        })
+                    }
+                    None => None,
+                },
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
     for s in &splits {
         note(format!(
             "{}: IL on shortest paths {:.1}%, IL on the explorer {:.1}% of {} episodes",
@@ -304,6 +375,9 @@ pub fn run_pickplace(c: &ExperimentConfig, observer: &dyn Observer) -> Result<Pi
             100.0 * s.table.il_explorer.success,
             s.table.il_explorer.episodes
         ));
+        for line in s.comparison.iter().flat_map(PickPlaceComparison::lines) {
+            note(format!("{}: {line}", s.split.label()));
+        }
     }
     note(format!("finished in {:.0} s", t0.elapsed().as_secs_f64()));
 
@@ -367,6 +441,118 @@ pub fn run_pickplace(c: &ExperimentConfig, observer: &dyn Observer) -> Result<Pi
         maps,
         log: log.into_inner().unwrap_or_else(|p| p.into_inner()),
     })
+}
+
+/// One training seed's imitators (`[shortest paths', explorer's]`) on
+/// every evaluation episode, in job order.
+type SeedPlay = (u64, Vec<[PickPlaceRollout; 2]>);
+
+/// Both imitators on every evaluation episode (`episodes`: each job's
+/// home and episodes), a home per core, as `c` says they act.
+fn play_imitators(
+    c: &ExperimentConfig,
+    episodes: &[(&Home, &PickPlaceDataset)],
+    policies: [&Policy<f32>; 2],
+    observer: &dyn Observer,
+) -> Result<Vec<[PickPlaceRollout; 2]>> {
+    let stage = Stage::ImitatorEvaluation {
+        seed: c.trainer.seed,
+        sampled: c.sample_actions,
+    };
+    observer.observe(Event::Begin {
+        stage,
+        total: episodes.len() as u64,
+    });
+    let per_home = map_indices(episodes.len(), |k| -> Result<Vec<[PickPlaceRollout; 2]>> {
+        let (home, d) = episodes[k];
+        let mut env = PickPlaceEnv::new(&home.ctx, c.task_config())?;
+        let mut out = Vec::new();
+        for e in &d.episodes {
+            let mut play = |p: &Policy<f32>| {
+                let mut rng = sampling_stream();
+                evaluate_pickplace_episode(&mut env, p, e, c.sample_actions.then_some(&mut rng))
+            };
+            out.push([play(policies[0])?, play(policies[1])?]);
+        }
+        observer.observe(Event::Advance { stage });
+        Ok(out)
+    })?;
+    observer.observe(Event::End { stage });
+    Ok(per_home.into_iter().flatten().collect())
+}
+
+/// The indices of `split`'s episodes.
+fn of_split(keys: &[(PickPlaceSplit, String)], split: PickPlaceSplit) -> Vec<usize> {
+    (0..keys.len()).filter(|&i| keys[i].0 == split).collect()
+}
+
+/// Both imitators' measures over every seed on `split` (every seed plays
+/// the same episodes, so pooling is averaging).
+fn pooled(
+    keys: &[(PickPlaceSplit, String)],
+    split: PickPlaceSplit,
+    plays: &[SeedPlay],
+) -> [PickPlaceAggregate; 2] {
+    let idx = of_split(keys, split);
+    [0, 1].map(|k| {
+        let rs: Vec<PickPlaceRollout> = plays
+            .iter()
+            .flat_map(|(_, rs)| idx.iter().map(move |&i| rs[i][k].clone()))
+            .collect();
+        aggregate(&rs)
+    })
+}
+
+/// Each seed's imitators on `split`.
+fn seed_rows(
+    keys: &[(PickPlaceSplit, String)],
+    split: PickPlaceSplit,
+    plays: &[SeedPlay],
+) -> Vec<PickPlaceSeedRow> {
+    plays
+        .iter()
+        .map(|play| {
+            let [shortest_path, explorer] = pooled(keys, split, core::slice::from_ref(play));
+            PickPlaceSeedRow {
+                seed: play.0,
+                aggregate: PerSource {
+                    shortest_path,
+                    explorer,
+                },
+            }
+        })
+        .collect()
+}
+
+/// The imitators paired on `split`'s episodes over every seed: success,
+/// the object found and picked up; `None` when the split has no episodes.
+fn compare(
+    keys: &[(PickPlaceSplit, String)],
+    split: PickPlaceSplit,
+    plays: &[SeedPlay],
+) -> Result<Option<PickPlaceComparison>> {
+    let idx = of_split(keys, split);
+    if idx.is_empty() {
+        return Ok(None);
+    }
+    let homes: Vec<&str> = idx.iter().map(|&i| keys[i].1.as_str()).collect();
+    let paired = |reached: fn(&homeseek_tasks::PickPlaceMetrics) -> bool| {
+        let outcome = |rs: &[[PickPlaceRollout; 2]], k: usize| -> Vec<f64> {
+            idx.iter()
+                .map(|&i| f64::from(u8::from(reached(&rs[i][k].metrics))))
+                .collect()
+        };
+        let outcomes: Vec<SeedOutcomes> = plays
+            .iter()
+            .map(|(s, rs)| (*s, outcome(rs, 1), outcome(rs, 0)))
+            .collect();
+        PairedComparison::of(&homes, &outcomes, 0.95, BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED)
+    };
+    Ok(Some(PickPlaceComparison {
+        success: paired(|m| m.success > 0.5)?,
+        found: paired(|m| m.found)?,
+        picked: paired(|m| m.grabbed)?,
+    }))
 }
 
 /// One home's episodes of one split, played by all four methods.
@@ -493,6 +679,7 @@ fn train_one(
     demos: &[HomeDemo],
     select: &[(usize, PickPlaceDataset)],
     source: Source,
+    seed: Option<u64>,
     observer: &dyn Observer,
 ) -> Result<Trained> {
     let cfg = c.policy_config();
@@ -506,7 +693,7 @@ fn train_one(
     let stage = Stage::Training {
         source,
         fraction: None,
-        seed: None,
+        seed,
     };
     train_rendered(c, rendered, stage, observer, selecting.then_some(&score))
 }

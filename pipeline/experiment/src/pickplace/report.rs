@@ -1,11 +1,13 @@
 //! The Pick-and-Place run as Markdown: the three-split table beside the
-//! paper's, the finding per split with its significance, the phases, and
+//! paper's, the imitators paired per split with their intervals, the phases, and
 //! the demonstrators beside the paper's people.
 
+use crate::artefacts::PerSource;
 use crate::config::ExperimentConfig;
 use crate::method::Method;
 use crate::pickplace::episodes::PickPlaceSplit;
-use crate::pickplace::metrics::{PickPlaceAggregate, PickPlaceRunMetrics};
+use crate::pickplace::metrics::{PickPlaceAggregate, PickPlaceComparison, PickPlaceRunMetrics};
+use crate::statistics::{MIN_HOMES, Verdict};
 
 /// The comparison table: a row per split and method, with the paper's
 /// test-split figures beside the imitators' and the demonstrators'.
@@ -64,46 +66,87 @@ fn pp_label(m: Method) -> &'static str {
     }
 }
 
-/// The two-proportion z statistic of `ka` of `na` against `kb` of `nb`.
-fn z_of(ka: f64, na: f64, kb: f64, nb: f64) -> f64 {
-    let pooled = (ka + kb) / (na + nb).max(1.0);
-    let se = (pooled * (1.0 - pooled) * (1.0 / na.max(1.0) + 1.0 / nb.max(1.0))).sqrt();
-    if se > 0.0 {
-        (ka / na.max(1.0) - kb / nb.max(1.0)) / se
-    } else {
-        0.0
+/// The head of the paired comparisons' table.
+const PAIRED_HEAD: &str = "| split | measure | IL on explorer demonstrations | IL on shortest paths | difference (points) | 95% interval | homes | McNemar's p per seed | verdict |\n|---|---|---|---|---|---|---|---|---|\n";
+
+/// The paired comparisons of one split as table rows: success first,
+/// then the object found and picked up, with the paper's success figures
+/// in the verdict's cell.
+fn paired_rows(split: PickPlaceSplit, cmp: Option<&PickPlaceComparison>) -> String {
+    let Some(c) = cmp else {
+        return format!("| {} | no episodes | | | | | | | |\n", split.label());
+    };
+    let paper = split.paper();
+    let mut s = String::new();
+    for (measure, x) in [
+        ("success", &c.success),
+        ("object found", &c.found),
+        ("picked up", &c.picked),
+    ] {
+        let n = x.episodes * x.seeds.len();
+        let share = |k: usize| format!("{:.1}%", 100.0 * k as f64 / n.max(1) as f64);
+        let ex: usize = x.seeds.iter().map(|t| t.explorer_successes).sum();
+        let sp: usize = x.seeds.iter().map(|t| t.shortest_path_successes).sum();
+        let verdict = match (x.verdict, measure) {
+            (Verdict::CannotTell, _) if x.homes < MIN_HOMES => {
+                "cannot tell: under 10 homes".to_string()
+            }
+            (Verdict::CannotTell, _) => "cannot tell".to_string(),
+            (Verdict::Holds, "success") => format!(
+                "the paper's finding holds (paper {:.1}% vs {:.1}%)",
+                paper[1].0, paper[0].0
+            ),
+            (Verdict::Contradicted, "success") => format!(
+                "the paper's finding fails (paper {:.1}% vs {:.1}%)",
+                paper[1].0, paper[0].0
+            ),
+            (Verdict::Holds, _) => "IL on explorer demonstrations more often".to_string(),
+            (Verdict::Contradicted, _) => "IL on shortest paths more often".to_string(),
+        };
+        let p: Vec<String> = x
+            .seeds
+            .iter()
+            .map(|t| format!("{}: {:.3}", t.seed, t.p_value))
+            .collect();
+        s.push_str(&format!(
+            "| {} | {measure} | {} | {} | {:+.1} | {:+.1} to {:+.1} | {} | {} | {verdict} |\n",
+            split.label(),
+            share(ex),
+            share(sp),
+            100.0 * x.difference,
+            100.0 * x.interval[0],
+            100.0 * x.interval[1],
+            x.homes,
+            p.join(", "),
+        ));
     }
+    s
 }
 
-/// Whether the paper's finding holds on one split: IL on the explorer's
-/// demonstrations against IL on shortest paths, with the counts and a
-/// two-proportion z statistic.
-fn finding(split: PickPlaceSplit, ex: &PickPlaceAggregate, sp: &PickPlaceAggregate) -> String {
-    let k = |a: &PickPlaceAggregate| (a.success * a.episodes as f64).round();
-    let (ka, kb) = (k(ex), k(sp));
-    let (na, nb) = (ex.episodes as f64, sp.episodes as f64);
-    let z = z_of(ka, na, kb, nb);
-    let paper = split.paper();
-    let verdict = if ex.success > sp.success {
-        format!(
-            "IL on explorer demonstrations beats IL on shortest paths, as in the paper ({:.1}% vs {:.1}%)",
-            paper[1].0, paper[0].0
-        )
-    } else if ex.success < sp.success {
-        "IL on shortest paths beats IL on explorer demonstrations: the paper's finding is NOT reproduced".into()
-    } else {
-        "both imitators score the same: the paper's finding is neither reproduced nor contradicted"
-            .into()
-    };
-    let strength = if z.abs() >= 1.96 {
-        "significant at the 5% level"
-    } else {
-        "NOT significant at the 5% level, |z| < 1.96: too few episodes to call it"
-    };
-    format!(
-        "- **{}**: {verdict}: {ka} of {na} vs {kb} of {nb} episodes succeed (two-proportion z = {z:.2}; {strength}).\n",
-        split.label()
-    )
+/// One row per split and imitator: success, SPL, steps and the two early
+/// phases.
+fn imitator_rows(rows: &[(PickPlaceSplit, String, &PerSource<PickPlaceAggregate>)]) -> String {
+    let mut s = String::from(
+        "| split | | method | episodes | success | SPL | steps | object found | picked up |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for (split, tag, a) in rows {
+        for (label, x) in [
+            ("IL on shortest paths", &a.shortest_path),
+            ("IL on explorer demonstrations", &a.explorer),
+        ] {
+            s.push_str(&format!(
+                "| {} | {tag} | {label} | {} | {:.1}% | {:.3} | {:.0} | {:.2} | {:.2} |\n",
+                split.label(),
+                x.episodes,
+                100.0 * x.success,
+                x.spl,
+                x.steps,
+                x.found,
+                x.picked
+            ));
+        }
+    }
+    s
 }
 
 /// The run folder's `report.md`.
@@ -112,7 +155,7 @@ pub fn pickplace_report(c: &ExperimentConfig, m: &PickPlaceRunMetrics) -> String
         "# homeseek run: {} (Pick-and-Place)\n\nTraining homes: {} (seeds from {}), new homes: {} (seeds from {}), {} rooms. \
          Objects start at random free spots on receptacles; instructions in {} phrasings, {} and a quarter of the \
          object-receptacle pairs held out for the new-instructions split. Policy input {}×{} RGB-D, GPS+compass, the \
-         instruction (embedding + LSTM), previous action; {} epochs; actions {}.\n\n",
+         instruction (embedding + LSTM), previous action; {} epochs; {} training seed{}; actions {}.\n\n",
         c.name,
         c.train_homes,
         c.train_seed,
@@ -124,6 +167,12 @@ pub fn pickplace_report(c: &ExperimentConfig, m: &PickPlaceRunMetrics) -> String
         c.image_size,
         c.image_size,
         c.epochs,
+        c.training_seeds().len(),
+        if c.training_seeds().len() == 1 {
+            ""
+        } else {
+            "s"
+        },
         if c.sample_actions {
             "sampled"
         } else {
@@ -132,13 +181,59 @@ pub fn pickplace_report(c: &ExperimentConfig, m: &PickPlaceRunMetrics) -> String
     );
     out.push_str("## The three splits, beside the paper's Table \"Pick-and-place results\"\n\n");
     out.push_str(&pickplace_table_text(m));
-    out.push('\n');
+    out.push_str(
+        "\nEach split pairs the two imitators on the same episodes: the difference with a 95% bootstrap interval over homes \
+         and McNemar's exact test per training seed, for success and for the two stages an imitator reaches long before it \
+         succeeds. Too few homes (under 10) decide nothing, whatever the interval.\n\n",
+    );
+    out.push_str(PAIRED_HEAD);
     for r in &m.splits {
-        out.push_str(&finding(
-            r.split,
-            &r.table.il_explorer,
-            &r.table.il_shortest_path,
+        out.push_str(&paired_rows(r.split, r.comparison.as_ref()));
+    }
+    if m.splits.iter().any(|r| r.seeds.len() > 1) {
+        out.push_str("\n## Each training seed\n\n");
+        let rows: Vec<_> = m
+            .splits
+            .iter()
+            .flat_map(|r| {
+                r.seeds
+                    .iter()
+                    .map(move |s| (r.split, format!("seed {}", s.seed), &s.aggregate))
+            })
+            .collect();
+        out.push_str(&imitator_rows(&rows));
+    }
+    if let Some(sampled) = m
+        .splits
+        .iter()
+        .find_map(|r| r.secondary.as_ref().map(|x| x.sampled))
+    {
+        out.push_str(&format!(
+            "\n## The imitators acting {} (secondary)\n\nEvery seed's imitators again on the same episodes, {} instead.\n\n",
+            if sampled { "by sampling" } else { "greedily" },
+            if sampled {
+                "sampling their actions from the policy"
+            } else {
+                "taking the likeliest action (argmax)"
+            }
         ));
+        let rows: Vec<_> = m
+            .splits
+            .iter()
+            .filter_map(|r| {
+                r.secondary
+                    .as_ref()
+                    .map(|x| (r.split, "all seeds".to_string(), &x.aggregate))
+            })
+            .collect();
+        out.push_str(&imitator_rows(&rows));
+        out.push('\n');
+        out.push_str(PAIRED_HEAD);
+        for r in &m.splits {
+            if let Some(x) = &r.secondary {
+                out.push_str(&paired_rows(r.split, x.comparison.as_ref()));
+            }
+        }
     }
     out.push_str(
         "\n## Phases (share of episodes)\n\n| split | method | object found | picked up | receptacle reached | placed | success |\n|---|---|---|---|---|---|---|\n",
