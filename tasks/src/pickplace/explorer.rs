@@ -5,7 +5,9 @@
 //! It does what the paper's people did, qualitatively: it searches for the
 //! object using only what it has seen (a look around on entering a room
 //! barely seen, then the frontier of its own fog of war nearest in steps,
-//! or a flight of stairs it has seen to a storey it has not stood on),
+//! or a flight of stairs it has seen to a storey it has not stood on; a
+//! full turn where nothing open is in view; once the whole house is
+//! searched without a sighting, the search again with a shorter range),
 //! walks to it once it shows up in its semantic camera and picks it up,
 //! often steps back with
 //! MOVE_BACKWARD (people backtracked instead of turning round), searches
@@ -73,6 +75,10 @@ pub struct PickPlaceExplorer {
     /// A look around ends once this share of the room's floor has been
     /// searched (0.8), or after a full turn.
     pub looked_around: f32,
+    /// When no frontier is left and the target has not been seen, the
+    /// search starts over once with its fog of war reset and this shorter
+    /// range (1.5 m), as people walk the house again looking closer.
+    pub rescan_range: f32,
     /// Steps toward one frontier before choosing again (60).
     pub replan_every: u32,
     /// How near a frontier once reached (and left unseen past) another
@@ -100,6 +106,7 @@ impl Default for PickPlaceExplorer {
             searched_range: 3.0,
             look_around_below: 0.15,
             looked_around: 0.8,
+            rescan_range: 1.5,
             replan_every: 60,
             cleared_radius: 0.5,
             backtrack_chance: 0.6,
@@ -372,6 +379,9 @@ impl PickPlaceExplorer {
         follower.forward = config.forward_step;
         follower.turn = turn;
         follower.sliding = config.allow_sliding;
+        // Where the last full turn in place was made: a dead end (a wall
+        // ahead, nothing open in view) is first looked around from.
+        let mut turned_at: Option<Point3> = None;
         'search: loop {
             if know.borrow().seen(target) {
                 return Ok(Phase::Done);
@@ -385,6 +395,7 @@ impl PickPlaceExplorer {
             }
             let searched = room.map_or(1.0, |id| searched_share(ctx, &know.borrow().sight, id));
             if searched < self.look_around_below {
+                turned_at = Some(env.pose().expect("running").position);
                 for i in 1..spins {
                     if env.done() {
                         return Ok(Phase::OutOfSteps);
@@ -432,7 +443,34 @@ impl PickPlaceExplorer {
                 (Some(f), Some((s, _))) if here.distance(&s)? < here.distance(&f)? => (s, true),
                 (Some(f), _) => (f, false),
                 (None, Some((s, _))) => (s, true),
-                (None, None) => return Ok(Phase::GaveUp),
+                (None, None) => {
+                    let p = pose.position;
+                    if turned_at.is_none_or(|t| (t - p).norm() > self.cleared_radius) {
+                        // Nothing open in view from here: look round first.
+                        turned_at = Some(p);
+                        for _ in 1..spins {
+                            if env.done() {
+                                return Ok(Phase::OutOfSteps);
+                            }
+                            act(env, Action::TurnLeft, replay)?;
+                            if know.borrow().seen(target) {
+                                return Ok(Phase::Done);
+                            }
+                        }
+                        continue 'search;
+                    }
+                    let mut k = know.borrow_mut();
+                    if k.sight.range <= self.rescan_range {
+                        return Ok(Phase::GaveUp);
+                    }
+                    // Searched everywhere at the first range: again, closer.
+                    k.sight.range = self.rescan_range;
+                    k.sight.reset(&StepInfo::at_rest(p, pose.yaw));
+                    k.cleared.clear();
+                    visited_rooms.clear();
+                    turned_at = None;
+                    continue 'search;
+                }
             };
             // Off the last step and onto the floor beyond it.
             follower.goal_radius = if to_stairs { 0.2 } else { 0.5 };
