@@ -109,7 +109,8 @@ fn a_tiny_pickplace_run_writes_every_artefact() {
 
 /// Two training seeds and the secondary mode: every seed's imitators play
 /// the same episodes, the first seed's exactly as a run of that seed
-/// alone; the table pools the seeds; each split pairs them on success and
+/// alone, and acting greedily in the secondary mode exactly as a greedy
+/// run's primary; the table pools the seeds; each split pairs them on success and
 /// on the object found and picked up; the report shows it all.
 #[test]
 fn seeds_and_the_secondary_mode_pair_the_imitators_on_the_same_episodes() {
@@ -117,11 +118,25 @@ fn seeds_and_the_secondary_mode_pair_the_imitators_on_the_same_episodes() {
     let mut two = one.clone();
     two.seeds = vec![one.trainer.seed, 7];
     two.secondary_mode = true;
-    let (a, b) = (
+    let mut greedy = one.clone();
+    greedy.sample_actions = false;
+    let (a, b, g) = (
         run_pickplace(&one, &Silent).unwrap(),
         run_pickplace(&two, &Silent).unwrap(),
+        run_pickplace(&greedy, &Silent).unwrap(),
     );
-    for (alone, s) in a.metrics.splits.iter().zip(&b.metrics.splits) {
+    for ((alone, s), g) in a
+        .metrics
+        .splits
+        .iter()
+        .zip(&b.metrics.splits)
+        .zip(&g.metrics.splits)
+    {
+        // The secondary mode replays the episodes the primary played: the
+        // first seed acting greedily there is a greedy run's primary.
+        let sec = &s.secondary.as_ref().unwrap().seeds[0].aggregate;
+        assert_eq!(sec.shortest_path, g.table[Method::IlShortestPath]);
+        assert_eq!(sec.explorer, g.table[Method::IlExplorer]);
         assert_eq!(s.seeds.len(), 2, "{:?}", s.split);
         let first = &s.seeds[0];
         assert_eq!(first.seed, one.trainer.seed);
