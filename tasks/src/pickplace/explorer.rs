@@ -396,22 +396,15 @@ impl PickPlaceExplorer {
             let searched = room.map_or(1.0, |id| searched_share(ctx, &know.borrow().sight, id));
             if searched < self.look_around_below {
                 turned_at = Some(env.pose().expect("running").position);
-                for i in 1..spins {
-                    if env.done() {
-                        return Ok(Phase::OutOfSteps);
-                    }
-                    act(env, Action::TurnLeft, replay)?;
-                    if know.borrow().seen(target) {
-                        return Ok(Phase::Done);
-                    }
+                let seen_room = |i: usize| {
                     // Round until the room has been seen, not always a full turn.
-                    if i % 6 == 0
+                    i.is_multiple_of(6)
                         && room.is_some_and(|id| {
                             searched_share(ctx, &know.borrow().sight, id) >= self.looked_around
                         })
-                    {
-                        break;
-                    }
+                };
+                if let Some(end) = turn_round(env, know, target, spins, replay, act, seen_room)? {
+                    return Ok(end);
                 }
             }
             let pose = env.pose().expect("running");
@@ -448,14 +441,10 @@ impl PickPlaceExplorer {
                     if turned_at.is_none_or(|t| (t - p).norm() > self.cleared_radius) {
                         // Nothing open in view from here: look round first.
                         turned_at = Some(p);
-                        for _ in 1..spins {
-                            if env.done() {
-                                return Ok(Phase::OutOfSteps);
-                            }
-                            act(env, Action::TurnLeft, replay)?;
-                            if know.borrow().seen(target) {
-                                return Ok(Phase::Done);
-                            }
+                        if let Some(end) =
+                            turn_round(env, know, target, spins, replay, act, |_| false)?
+                        {
+                            return Ok(end);
                         }
                         continue 'search;
                     }
@@ -513,6 +502,33 @@ impl PickPlaceExplorer {
             }
         }
     }
+}
+
+/// Turns left in place for up to a full turn (`spins` 5° steps), until
+/// `target` is seen (`Done`), the steps run out (`OutOfSteps`) or `enough`
+/// says so after turn `i` (`None`, as after a whole turn).
+fn turn_round(
+    env: &mut PickPlaceEnv<'_>,
+    know: &core::cell::RefCell<Knowledge<'_>>,
+    target: InstanceId,
+    spins: usize,
+    replay: &mut Vec<ReplayStep>,
+    act: &mut Act<'_>,
+    enough: impl Fn(usize) -> bool,
+) -> Result<Option<Phase>, TaskError> {
+    for i in 1..spins {
+        if env.done() {
+            return Ok(Some(Phase::OutOfSteps));
+        }
+        act(env, Action::TurnLeft, replay)?;
+        if know.borrow().seen(target) {
+            return Ok(Some(Phase::Done));
+        }
+        if enough(i) {
+            break;
+        }
+    }
+    Ok(None)
 }
 
 /// The share of a room's navigable cells the fog of war has uncovered.
