@@ -4,10 +4,14 @@
 //!
 //! [`SightCoverage`](crate::SightCoverage) is the exact share of the
 //! navigable floor seen. Habitat-Web's `ExplorationMetrics` divides the
-//! fog-of-war mask by the map's cells whose value is 1 (navigable) or 10 and
-//! above (the agent's trail), on Habitat's `TopDownMap` with every `DRAW_*`
-//! option on (the defaults of its config, `MAP_RESOLUTION` 256). That map
-//! paints over the floor before and while the agent walks:
+//! fog-of-war mask by the map's pixels whose value is 1 (navigable) or 10
+//! and above (the agent's trail), on Habitat's `TopDownMap` with every
+//! `DRAW_*` option on (the defaults of its config, `MAP_RESOLUTION` 256).
+//! [`HabitatMap`] is that map pixel for pixel: habitat-sim's
+//! `get_topdown_view` at the start's height, its pixel the shorter side of
+//! the navmesh's bounds over 256, sampled at the pixels' corners from the
+//! bounds' lower corner. Habitat paints over the floor before and while
+//! the agent walks:
 //!
 //! - the border (2): navigable pixels beside one that is not;
 //! - each goal's view points (8) and its centre (6) as squares of 9 pixels
@@ -16,29 +20,34 @@
 //!   first goal (7), lines 4 pixels thick;
 //! - the start (4), a square as the goals';
 //! - each step, the trail from the last position (10 and above), 4 pixels
-//!   thick, before that step's fog.
+//!   thick, before that step's fog, except while the agent stands on the
+//!   start's square.
 //!
 //! The fog counts painted pixels once seen, while the denominator leaves
 //! out those painted 2 to 9; and the fog's rays stop only at pixels of value
 //! 0, so painting over a wall or an object lets the view through it. Both
 //! make the people's figure read higher than the exact share, and
-//! [`HabitatSightCoverage`] reproduces them: it keeps the map as Habitat
-//! draws it on the cells of a [`TopDownMap`], with Habitat's pixel sizes in
-//! metres (its pixel is the shorter side of the navmesh's bounds over 256),
-//! and reveals the fog over a 90° cone of 5 m as Habitat's
-//! `reveal_fog_of_war` does (one supercover line from the agent's cell per
-//! `1 / L` radians, `L` the range in cells), where `SightCoverage` casts
-//! its rays from the agent's point and follows stairways between storeys.
+//! [`HabitatSightCoverage`] reproduces them: it places points with
+//! habitat-lab's `to_grid`, draws squares with NumPy's slicing (one that
+//! starts off the map's top or left edge wraps round, as NumPy's negative
+//! indices do), lines as the pixels within half the thickness of the
+//! segment between pixel centres (`cv2.line`, up to its fixed-point edge
+//! rounding), and reveals the fog over a 90° cone of 5 m as Habitat's
+//! `reveal_fog_of_war` does (one supercover line from the agent's pixel per
+//! `1 / L` radians, `L` the range in pixels). [`SightCoverage`] instead
+//! casts its rays from the agent's point on the env's own 5 cm cells and
+//! follows stairways between storeys.
 
 use homeseek_geometry::Aabb;
-use homeseek_geometry::math::{Point3, floor};
+use homeseek_geometry::math::Point3;
+use homeseek_nav::NavMesh;
 
-use crate::behavior::TopDownMap;
+use crate::error::TaskError;
 use crate::measures::{Measure, StepInfo};
 
 /// Habitat's `TOP_DOWN_MAP.MAP_RESOLUTION` in Habitat-Web's config: pixels
 /// along the shorter side of the navmesh's bounds.
-pub const HABITAT_MAP_RESOLUTION: f32 = 256.0;
+pub const HABITAT_MAP_RESOLUTION: u32 = 256;
 
 /// Habitat's map values (`habitat/utils/visualizations/maps.py`).
 const INVALID: u8 = 0;
@@ -52,88 +61,215 @@ const TARGET_BOX: u8 = 9;
 /// The trail's colours start here (10 + the step's share of 245).
 const TRAIL: u8 = 10;
 
+/// Habitat's square padding and line thickness at resolution 256
+/// (`2 * ceil(256 / 128)` and `round(256 * 2 / 128)`).
+const POINT_PADDING: i64 = 4;
+const LINE_THICKNESS: i64 = 4;
+
+/// Habitat's top-down map of one storey, pixel for pixel: what habitat-sim's
+/// `PathFinder.get_topdown_view` returns at Habitat-Web's resolution, with
+/// the bounds habitat-lab's `to_grid` places points by.
+///
+/// ```
+/// use homeseek_geometry::math::Point3;
+/// use homeseek_geometry::procgen::{generate_home, HomeParams};
+/// use homeseek_nav::{NavMesh, NavMeshSettings};
+/// use homeseek_tasks::{HabitatMap, HABITAT_MAP_RESOLUTION};
+/// let home = generate_home(&HomeParams { rooms: 3, ..HomeParams::default() }, 4).unwrap();
+/// let nav = NavMesh::build(&home.mesh, &NavMeshSettings::objectnav()).unwrap();
+/// let map = HabitatMap::new(&nav, home.levels[0].floor_y).unwrap();
+/// // The shorter side has 256 pixels (or 255, as float division rounds).
+/// assert!((255..=256).contains(&(map.size[0].min(map.size[1]) as u32)));
+/// assert_eq!(HABITAT_MAP_RESOLUTION, 256);
+/// // A room's middle is navigable, and `to_grid` finds its pixel.
+/// let c = home.rooms[0].aabb.center();
+/// let (row, column) = map.to_grid(c.x, c.z).unwrap();
+/// assert!(map.navigable[row * map.size[0] + column]);
+/// ```
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct HabitatMap {
+    /// The navmesh's bounds: their lower corner's x and z.
+    pub lower: [f32; 2],
+    /// Their upper corner's x and z.
+    pub upper: [f32; 2],
+    /// Metres per pixel: the bounds' shorter side over the resolution
+    /// (habitat-lab's `calculate_meters_per_pixel`).
+    pub meters_per_pixel: f32,
+    /// Columns (along x) and rows (along z).
+    pub size: [usize; 2],
+    /// Navigability, row-major: pixel (row `r`, column `c`) is the navmesh
+    /// sampled at `lower + (c, r)` pixels, within 0.5 m of the height.
+    pub navigable: Vec<bool>,
+}
+
+impl HabitatMap {
+    /// The map of `nav` at `height` (the agent's at the episode's start), at
+    /// [`HABITAT_MAP_RESOLUTION`].
+    pub fn new(nav: &NavMesh, height: f32) -> Result<Self, TaskError> {
+        Self::with_resolution(nav, height, HABITAT_MAP_RESOLUTION)
+    }
+
+    /// The map at `resolution` pixels along the bounds' shorter side.
+    ///
+    /// As habitat-sim does, in `f32`: the pixel counts are the spans over
+    /// the pixel size, truncated; the sample point walks from the lower
+    /// corner a pixel at a time by addition; each is navigable where
+    /// Habitat's `is_navigable` (within 0.5 m vertically, 1 cm across)
+    /// holds.
+    pub fn with_resolution(nav: &NavMesh, height: f32, resolution: u32) -> Result<Self, TaskError> {
+        let b = nav.bounds();
+        let (xspan, zspan) = ((b.max.x - b.min.x).abs(), (b.max.z - b.min.z).abs());
+        let mpp = xspan.min(zspan) / resolution as f32;
+        if !(height.is_finite() && mpp.is_finite() && mpp > 0.0) {
+            return Err(TaskError::Config(format!(
+                "Habitat's top-down map needs a navmesh with area and a finite height; \
+                 got bounds {xspan} x {zspan} m at resolution {resolution}, height {height}"
+            )));
+        }
+        let (cols, rows) = ((xspan / mpp) as usize, (zspan / mpp) as usize);
+        if cols.saturating_mul(rows) > 16_000_000 {
+            return Err(TaskError::Config(format!(
+                "Habitat's top-down map of {cols}x{rows} pixels is too large (resolution {resolution})"
+            )));
+        }
+        let mut navigable = Vec::with_capacity(cols * rows);
+        let mut z = b.min.z;
+        for _ in 0..rows {
+            let mut x = b.min.x;
+            for _ in 0..cols {
+                navigable.push(nav.is_navigable(&Point3::new(x, height, z), 0.5)?);
+                x += mpp;
+            }
+            z += mpp;
+        }
+        Ok(HabitatMap {
+            lower: [b.min.x, b.min.z],
+            upper: [b.max.x, b.max.z],
+            meters_per_pixel: mpp,
+            size: [cols, rows],
+            navigable,
+        })
+    }
+
+    /// habitat-lab's `to_grid`: the (row, column) of the pixel at world
+    /// `x`, `z`, each the offset from the lower corner over the bounds' span
+    /// per pixel, truncated toward zero (in `f32`, as NumPy computes it);
+    /// `None` off the map.
+    pub fn to_grid(&self, x: f32, z: f32) -> Option<(usize, usize)> {
+        let [cols, rows] = self.size;
+        let (r, c) = self.grid_of(x, z);
+        ((0..rows as i64).contains(&r) && (0..cols as i64).contains(&c))
+            .then_some((r as usize, c as usize))
+    }
+
+    /// `to_grid` on or off the map.
+    fn grid_of(&self, x: f32, z: f32) -> (i64, i64) {
+        let [cols, rows] = self.size;
+        let along = |v: f32, lower: f32, upper: f32, n: usize| {
+            let size = (upper - lower).abs() / n as f32;
+            ((v - lower) / size) as i64
+        };
+        (
+            along(z, self.lower[1], self.upper[1], rows),
+            along(x, self.lower[0], self.upper[0], cols),
+        )
+    }
+}
+
 /// What Habitat draws onto the map when an episode starts: its goals and
 /// the shortest path to the first one.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct HabitatDrawing {
-    /// Every goal's view points (drawn for goals on the start's floor).
-    pub view_points: Vec<Point3>,
-    /// Each goal's position (its box centre).
-    pub goal_positions: Vec<Point3>,
-    /// Each goal object's box (drawn on every floor, as Habitat does).
-    pub goal_boxes: Vec<Aabb>,
+    /// The episode's goals.
+    pub goals: Vec<HabitatGoal>,
     /// The shortest path's corners from the start to the first goal.
     pub shortest_path: Vec<Point3>,
 }
 
+/// One goal as Habitat draws it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct HabitatGoal {
+    /// Its position (the object's box centre): its square, and with its
+    /// view points, drawn when it is on the start's floor.
+    pub position: Point3,
+    /// Its view points.
+    pub view_points: Vec<Point3>,
+    /// The object's box, outlined on every floor (Habitat-Web's
+    /// `_draw_goals_aabb` has no floor test); `None` when the scene has no
+    /// such object.
+    pub aabb: Option<Aabb>,
+}
+
 /// Sight coverage and exhaustive search as Habitat-Web counts them (see the
-/// module): the fog of war over the cells of the start's storey not painted
-/// 2 to 9, capped at 1; and occupancy coverage over the same cells
-/// ([`occupancy`](Self::occupancy)).
+/// module): the fog of war over the pixels of the start's [`HabitatMap`]
+/// not painted 2 to 9, capped at 1; occupancy coverage over the same
+/// pixels ([`occupancy`](Self::occupancy)); and the coverage each step
+/// added, which Habitat-Web's panoramic turns are counted on
+/// ([`last_gain`](Self::last_gain)).
 ///
 /// ```
-/// use homeseek_geometry::math::{Point3, floor};
-/// use homeseek_tasks::{HabitatDrawing, HabitatSightCoverage, Measure, SightCoverage, StepInfo, TopDownMap};
+/// use homeseek_geometry::math::Point3;
+/// use homeseek_tasks::{HabitatDrawing, HabitatMap, HabitatSightCoverage, Measure, StepInfo};
 ///
-/// // A 2 m × 2 m room of 5 cm cells, seen whole by a look at each corner.
-/// let mut map = TopDownMap {
-///     cell: 0.05, origin: [0.0, 0.0], size: [44, 44], navigable: vec![false; 44 * 44],
-///     navigable_cells: 0, floors: vec![0.0], heights: Vec::new(),
+/// // A 4 m × 4 m room of 10 cm pixels inside a map of 44 × 44.
+/// let mut map = HabitatMap {
+///     lower: [0.0, 0.0], upper: [4.4, 4.4], meters_per_pixel: 0.1,
+///     size: [44, 44], navigable: vec![false; 44 * 44],
 /// };
 /// for r in 2..42 { for c in 2..42 { map.navigable[r * 44 + c] = true; } }
-/// map.navigable_cells = 40 * 40;
-/// let mut exact = SightCoverage::new(&map);
-/// let mut habitat = HabitatSightCoverage::new(&map, HabitatDrawing::default());
-/// let start = StepInfo::at_rest(Point3::new(1.1, 0.0, 1.1), 0.0);
-/// exact.reset(&start);
-/// habitat.reset(&start);
-/// // Habitat leaves the border ring (156 cells) out of the floor and counts
-/// // it seen: the same view reads higher.
-/// assert!(habitat.value() > exact.value());
+/// let mut habitat = HabitatSightCoverage::new(map, HabitatDrawing::default());
+/// habitat.reset(&StepInfo::at_rest(Point3::new(2.25, 0.0, 2.25), 0.0));
+/// // The border ring (156 pixels) and the start's square (81) are left
+/// // out of the floor.
+/// assert_eq!(habitat.floor_cells(), 40 * 40 - 156 - 81);
+/// assert!(habitat.value() > 0.0 && habitat.occupancy() == 0.0);
 /// ```
 #[derive(Clone, Debug)]
-pub struct HabitatSightCoverage<'a> {
-    map: &'a TopDownMap,
+pub struct HabitatSightCoverage {
+    map: HabitatMap,
     drawing: HabitatDrawing,
     /// Field of view (radians, 90°).
     pub fov: f32,
     /// Range (metres, 5).
     pub range: f32,
-    /// The storey's layer.
-    layer: usize,
-    /// Habitat's pixel (metres).
-    pixel: f32,
-    /// The map as Habitat has drawn it, over one layer.
+    /// The map as Habitat has drawn it.
     drawn: Vec<u8>,
     fog: Vec<bool>,
     fogged: usize,
-    /// Cells of value 1 or 10 and above.
+    /// Pixels of value 1 or 10 and above.
     floor: usize,
-    /// Cells of value 10 and above: the trail.
+    /// Pixels of value 10 and above: the trail.
     trail: usize,
-    last: Option<(f32, f32)>,
+    /// The agent's last pixel (row, column).
+    last: Option<(usize, usize)>,
+    /// The coverage before the last step and after it (0 before the
+    /// first, as Habitat-Web's `prev_sight_coverage` starts).
+    previous: f32,
+    latest: f32,
 }
 
-impl<'a> HabitatSightCoverage<'a> {
+impl HabitatSightCoverage {
     /// Over `map`, drawing `drawing` at each reset.
-    pub fn new(map: &'a TopDownMap, drawing: HabitatDrawing) -> Self {
-        let [cols, rows] = map.size;
-        // The navmesh's bounds lie a cell inside the map on every side.
-        let span = |n: usize| (n.saturating_sub(2) as f32 * map.cell).max(map.cell);
+    pub fn new(map: HabitatMap, drawing: HabitatDrawing) -> Self {
         HabitatSightCoverage {
             map,
             drawing,
             fov: core::f32::consts::FRAC_PI_2,
             range: 5.0,
-            layer: 0,
-            pixel: span(cols).min(span(rows)) / HABITAT_MAP_RESOLUTION,
             drawn: Vec::new(),
             fog: Vec::new(),
             fogged: 0,
             floor: 0,
             trail: 0,
             last: None,
+            previous: 0.0,
+            latest: 0.0,
         }
+    }
+
+    /// The map it draws on.
+    pub fn map(&self) -> &HabitatMap {
+        &self.map
     }
 
     /// Whether the episode so far is an exhaustive search as Habitat-Web
@@ -143,8 +279,8 @@ impl<'a> HabitatSightCoverage<'a> {
     }
 
     /// Occupancy coverage as Habitat-Web's behaviour table counts it
-    /// (`exploration_metrics.coverage`): the cells the trail has crossed
-    /// over the same floor cells.
+    /// (`exploration_metrics.coverage`): the pixels the trail has crossed
+    /// over the same floor pixels.
     pub fn occupancy(&self) -> f32 {
         if self.floor == 0 {
             return 0.0;
@@ -152,19 +288,26 @@ impl<'a> HabitatSightCoverage<'a> {
         self.trail as f32 / self.floor as f32
     }
 
-    /// The denominator: cells of the storey Habitat counts as floor (value
-    /// 1, or 10 and above where the trail crossed).
+    /// How much the last step raised this coverage (Habitat-Web's
+    /// `delta_sight_coverage`, on which its panoramic turns are counted;
+    /// the first step's is its whole coverage, as there).
+    pub fn last_gain(&self) -> f32 {
+        self.latest - self.previous
+    }
+
+    /// The denominator: pixels Habitat counts as floor (value 1, or 10 and
+    /// above where the trail crossed).
     pub fn floor_cells(&self) -> usize {
         self.floor
     }
 
-    /// The numerator: cells the fog of war has revealed, painted or not.
+    /// The numerator: pixels the fog of war has revealed, painted or not.
     pub fn seen_cells(&self) -> usize {
         self.fogged
     }
 
-    /// The fog-of-war mask over the storey's cells, row by row (the map's
-    /// layout within a layer): true where revealed.
+    /// The fog-of-war mask over the map's pixels, row-major: true where
+    /// revealed.
     pub fn fog(&self) -> &[bool] {
         &self.fog
     }
@@ -177,78 +320,88 @@ impl<'a> HabitatSightCoverage<'a> {
         self.drawn[i] = v;
     }
 
-    /// A square of 9 of Habitat's pixels a side centred on `p`
-    /// (`_draw_point`, padding 4 pixels at resolution 256).
+    /// `_draw_point`: `map[r - 4 : r + 5, c - 4 : c + 5] = v` with NumPy's
+    /// slicing, so a start before the first row or column counts from the
+    /// end, and a slice that then starts after its end is empty.
     fn square(&mut self, p: &Point3, v: u8) {
-        let half = 4.5 * self.pixel;
-        self.cells_within(p.x - half, p.z - half, p.x + half, p.z + half, |s, i| {
-            s.paint(i, v)
-        });
-    }
-
-    /// A line 4 of Habitat's pixels thick from `a` to `b` (`cv2.line`).
-    fn line(&mut self, a: (f32, f32), b: (f32, f32), v: u8) {
-        let half = 2.0 * self.pixel;
-        let (x0, x1) = (a.0.min(b.0) - half, a.0.max(b.0) + half);
-        let (z0, z1) = (a.1.min(b.1) - half, a.1.max(b.1) + half);
-        let (dx, dz) = (b.0 - a.0, b.1 - a.1);
-        let len2 = dx * dx + dz * dz;
-        let cell = self.map.cell;
-        let origin = self.map.origin;
-        let cols = self.map.size[0];
-        self.cells_within(x0, z0, x1, z1, |s, i| {
-            let (c, r) = (i % cols, i / cols);
-            let px = origin[0] + (c as f32 + 0.5) * cell;
-            let pz = origin[1] + (r as f32 + 0.5) * cell;
-            let t = if len2 > 0.0 {
-                (((px - a.0) * dx + (pz - a.1) * dz) / len2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let (qx, qz) = (a.0 + t * dx - px, a.1 + t * dz - pz);
-            // Within half the thickness, and never thinner than a cell.
-            if qx * qx + qz * qz <= half * half + 0.5 * cell * cell {
-                s.paint(i, v);
-            }
-        });
-    }
-
-    /// Calls `f` with every cell of the storey whose centre lies in the box.
-    fn cells_within(
-        &mut self,
-        x0: f32,
-        z0: f32,
-        x1: f32,
-        z1: f32,
-        mut f: impl FnMut(&mut Self, usize),
-    ) {
-        let m = self.map;
-        let cols = m.size[0] as f32;
-        let rows = m.size[1] as f32;
-        let first = |v: f32, o: f32, n: f32| (-floor(0.5 - (v - o) / m.cell)).clamp(0.0, n);
-        let last = |v: f32, o: f32, n: f32| floor((v - o) / m.cell - 0.5).clamp(-1.0, n - 1.0);
-        let (c0, c1) = (first(x0, m.origin[0], cols), last(x1, m.origin[0], cols));
-        let (r0, r1) = (first(z0, m.origin[1], rows), last(z1, m.origin[1], rows));
-        if !(c0 <= c1 && r0 <= r1) {
-            return;
-        }
-        for r in r0 as usize..=r1 as usize {
-            for c in c0 as usize..=c1 as usize {
-                f(self, r * m.size[0] + c);
-            }
-        }
-    }
-
-    /// Reveals the 90° cone of 5 m from `p` facing `yaw` as Habitat's
-    /// `reveal_fog_of_war` does: with `L` the range in cells, a ray every
-    /// `1 / L` radians from the cone's right edge up to (not including) its
-    /// left one, each a supercover line of length `L` from the agent's cell
-    /// that stops at the map's edge or at the first cell of value 0.
-    fn reveal(&mut self, p: &Point3, yaw: f32) {
-        let Some((c, r)) = self.map.cell_of(p.x, p.z) else {
+        let Some((r, c)) = self.map.to_grid(p.x, p.z) else {
             return;
         };
-        let len = f64::from(self.range) / f64::from(self.map.cell);
+        let slice = |centre: usize, n: usize| {
+            let n = n as i64;
+            let (mut start, end) = (
+                centre as i64 - POINT_PADDING,
+                centre as i64 + POINT_PADDING + 1,
+            );
+            if start < 0 {
+                start = (start + n).max(0);
+            }
+            start as usize..end.min(n).max(0) as usize
+        };
+        let [cols, rows] = self.map.size;
+        for r in slice(r, rows) {
+            for c in slice(c, cols) {
+                self.paint(r * cols + c, v);
+            }
+        }
+    }
+
+    /// `cv2.line` 4 pixels thick between pixels `a` and `b` (row, column;
+    /// either may lie off the map): the map's pixels whose centres lie
+    /// within half the thickness of the segment between theirs.
+    fn line(&mut self, a: (i64, i64), b: (i64, i64), v: u8) {
+        let [cols, rows] = self.map.size;
+        // Half the thickness, squared; pixel coordinates are whole, so the
+        // distance test is exact in integers.
+        let half = LINE_THICKNESS / 2;
+        let span = |p: i64, q: i64, n: usize| {
+            p.min(q).saturating_sub(half).max(0)..p.max(q).saturating_add(half + 1).min(n as i64)
+        };
+        // In i128: a corner far off the map must not overflow.
+        let w = |v: i64| i128::from(v);
+        let (dr, dc) = (w(b.0) - w(a.0), w(b.1) - w(a.1));
+        let len2 = dr * dr + dc * dc;
+        let half = w(half);
+        for r in span(a.0, b.0, rows) {
+            for c in span(a.1, b.1, cols) {
+                let (pr, pc) = (w(r) - w(a.0), w(c) - w(a.1));
+                let dot = pr * dr + pc * dc;
+                let within = if dot <= 0 {
+                    pr * pr + pc * pc <= half * half
+                } else if dot >= len2 {
+                    let (qr, qc) = (w(r) - w(b.0), w(c) - w(b.1));
+                    qr * qr + qc * qc <= half * half
+                } else {
+                    // |p - a|² - dot² / len2 <= half², times len2.
+                    (pr * pr + pc * pc) * len2 - dot * dot <= half * half * len2
+                };
+                if within {
+                    self.paint(r as usize * cols + c as usize, v);
+                }
+            }
+        }
+    }
+
+    /// A polyline of world points, each placed as `to_grid` places it, off
+    /// the map or not (`draw_path`; `cv2.line` clips).
+    fn path(&mut self, points: &[(f32, f32)], v: u8) {
+        let pixels: Vec<_> = points
+            .iter()
+            .map(|&(x, z)| self.map.grid_of(x, z))
+            .collect();
+        for w in pixels.windows(2) {
+            self.line(w[0], w[1], v);
+        }
+    }
+
+    /// Reveals the 90° cone of 5 m from pixel `at` facing `yaw` as
+    /// Habitat's `reveal_fog_of_war` does: with `L` the range in pixels, a
+    /// ray every `1 / L` radians from the cone's right edge up to (not
+    /// including) its left one, each a supercover line of length `L` from
+    /// the agent's pixel that stops at the map's edge or at the first pixel
+    /// of value 0.
+    fn reveal(&mut self, (r, c): (usize, usize), yaw: f32) {
+        let len = f64::from(self.range) / f64::from(self.map.meters_per_pixel);
         // The angles as Habitat takes them: `np.arange(-fov / 2, fov / 2,
         // 1 / L, dtype=np.float32)` about the heading on its map, which is
         // indexed (row, column), z then x, so that facing -z is `pi`.
@@ -354,17 +507,24 @@ impl<'a> HabitatSightCoverage<'a> {
         true
     }
 
-    /// The trail from the last position to `p`, then the fog from there.
+    /// The trail from the last pixel to `p`'s (none while the agent stands
+    /// on the start's square), then the fog from there.
     fn walk(&mut self, p: &Point3, yaw: f32) {
-        if let Some(last) = self.last {
-            self.line(last, (p.x, p.z), TRAIL);
+        let Some(at) = self.map.to_grid(p.x, p.z) else {
+            return;
+        };
+        let [cols, _] = self.map.size;
+        if self.drawn[at.0 * cols + at.1] != SOURCE
+            && let Some((r, c)) = self.last
+        {
+            self.line((r as i64, c as i64), (at.0 as i64, at.1 as i64), TRAIL);
         }
-        self.last = Some((p.x, p.z));
-        self.reveal(p, yaw);
+        self.reveal(at, yaw);
+        self.last = Some(at);
     }
 }
 
-impl Measure for HabitatSightCoverage<'_> {
+impl Measure for HabitatSightCoverage {
     fn name(&self) -> &'static str {
         "habitat_sight_coverage"
     }
@@ -372,13 +532,8 @@ impl Measure for HabitatSightCoverage<'_> {
     /// Habitat's `TopDownMap.reset_metric`: the map with its border, the
     /// fog at the start, then the goals, the shortest path and the start.
     fn reset(&mut self, at: &StepInfo) {
-        let map = self.map;
-        let [cols, rows] = map.size;
-        self.layer = map
-            .cell_at(&at.position)
-            .map_or(0, |k| map.layer_column_row(k).0);
-        let base = self.layer * cols * rows;
-        let nav = &map.navigable[base..base + cols * rows];
+        let [cols, rows] = self.map.size;
+        let nav = &self.map.navigable;
         self.drawn = nav
             .iter()
             .map(|&n| if n { VALID } else { INVALID })
@@ -405,35 +560,42 @@ impl Measure for HabitatSightCoverage<'_> {
         self.trail = 0;
         self.fog = vec![false; cols * rows];
         self.fogged = 0;
-        self.last = Some((at.position.x, at.position.z));
-        self.reveal(&at.position, at.yaw);
+        self.last = self.map.to_grid(at.position.x, at.position.z);
+        if let Some(start) = self.last {
+            self.reveal(start, at.yaw);
+        }
         // Goals on the start's floor: from 0.1 m under it to 2 m above
         // (`_is_on_same_floor`, a ceiling of 2 m).
         let floor_y = at.position.y;
         let same_floor = |y: f32| y >= floor_y - 0.1 && y < floor_y + 2.0;
         let drawing = core::mem::take(&mut self.drawing);
-        for v in drawing.view_points.iter().filter(|v| same_floor(v.y)) {
-            self.square(v, VIEW_POINT);
-        }
-        for b in &drawing.goal_boxes {
-            let (x0, z0, x1, z1) = (b.min.x, b.min.z, b.max.x, b.max.z);
-            let corners = [(x0, z0), (x1, z0), (x1, z1), (x0, z1), (x0, z0)];
-            for w in corners.windows(2) {
-                self.line(w[0], w[1], TARGET_BOX);
+        for g in drawing.goals.iter().filter(|g| same_floor(g.position.y)) {
+            for v in &g.view_points {
+                self.square(v, VIEW_POINT);
             }
         }
-        for g in drawing.goal_positions.iter().filter(|g| same_floor(g.y)) {
-            self.square(g, TARGET);
+        for b in drawing.goals.iter().filter_map(|g| g.aabb) {
+            let (x0, z0, x1, z1) = (b.min.x, b.min.z, b.max.x, b.max.z);
+            self.path(
+                &[(x0, z0), (x0, z1), (x1, z1), (x1, z0), (x0, z0)],
+                TARGET_BOX,
+            );
         }
-        for w in drawing.shortest_path.windows(2) {
-            self.line((w[0].x, w[0].z), (w[1].x, w[1].z), SHORTEST_PATH);
+        for g in drawing.goals.iter().filter(|g| same_floor(g.position.y)) {
+            self.square(&g.position, TARGET);
         }
+        let path: Vec<_> = drawing.shortest_path.iter().map(|p| (p.x, p.z)).collect();
+        self.path(&path, SHORTEST_PATH);
         self.drawing = drawing;
         self.square(&at.position, SOURCE);
+        self.previous = 0.0;
+        self.latest = 0.0;
     }
 
     fn update(&mut self, at: &StepInfo) {
         self.walk(&at.position, at.yaw);
+        self.previous = self.latest;
+        self.latest = self.value();
     }
 
     fn value(&self) -> f32 {

@@ -28,7 +28,9 @@ pub use behavior::{
 };
 pub use env::{AgentPose, Env, Observations, SceneContext, SensorConfig, TaskConfig, TaskEpisode};
 pub use error::TaskError;
-pub use habitat_map::{HABITAT_MAP_RESOLUTION, HabitatDrawing, HabitatSightCoverage};
+pub use habitat_map::{
+    HABITAT_MAP_RESOLUTION, HabitatDrawing, HabitatGoal, HabitatMap, HabitatSightCoverage,
+};
 pub use inflection::{TrainingSequence, inflection_coefficient, replay_labels, training_sequence};
 pub use measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};
 pub use objectnav::{

@@ -164,7 +164,7 @@ pub fn explorer_beside_humans(a: &Aggregate) -> String {
     );
     if a.habitat_sight_coverage.is_some() {
         out.push_str(
-            " The rows \"as Habitat-Web counts it\" redraw that map on the same cells (`homeseek_tasks::HabitatSightCoverage`), its occupancy coverage the share of that floor the trail crossed: they are the ones to set beside the people's.",
+            " The rows \"as Habitat-Web counts it\" draw that map pixel for pixel as Habitat does (`homeseek_tasks::HabitatSightCoverage` on a `HabitatMap`), its occupancy coverage the share of that floor the trail crossed: they are the ones to set beside the people's.",
         );
     }
     if a.habitat_occupancy_coverage.is_some() {

@@ -15,7 +15,7 @@ use crate::env::{
     AgentPose, Env, Observations, SceneContext, SensorConfig, TaskConfig, body_motion,
 };
 use crate::error::TaskError;
-use crate::habitat_map::{HabitatDrawing, HabitatSightCoverage};
+use crate::habitat_map::{HabitatDrawing, HabitatGoal, HabitatMap, HabitatSightCoverage};
 use crate::measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};
 use crate::objectnav::{ObjectNavDataset, ObjectNavEpisode};
 use crate::schema::ReplayStep;
@@ -92,7 +92,7 @@ struct Running<'a> {
     collisions: Collisions,
     occupancy: OccupancyCoverage,
     sight: SightCoverage<'a>,
-    habitat_sight: HabitatSightCoverage<'a>,
+    habitat_sight: HabitatSightCoverage,
     goal_room: GoalRoomTime,
     peeks: Peeks,
     panoramic: PanoramicTurns,
@@ -115,6 +115,9 @@ pub struct ObjectNavEnv<'a> {
     config: TaskConfig,
     raster: Rasterizer<'a>,
     run: Option<Running<'a>>,
+    /// Habitat's top-down map at the last start's height (its bits): a
+    /// home's starts share a floor, so it is sampled once per storey.
+    habitat_map: Option<(u32, HabitatMap)>,
 }
 
 impl<'a> ObjectNavEnv<'a> {
@@ -133,6 +136,7 @@ impl<'a> ObjectNavEnv<'a> {
             config,
             raster: Rasterizer::with_options(&ctx.scene.mesh, options),
             run: None,
+            habitat_map: None,
         })
     }
 
@@ -168,20 +172,41 @@ impl<'a> ObjectNavEnv<'a> {
             None => Vec::new(),
         };
         Ok(HabitatDrawing {
-            view_points: episode.view_points(),
-            goal_positions: episode
+            goals: episode
                 .goals
                 .iter()
-                .map(|g| Point3::from(g.position))
-                .collect(),
-            goal_boxes: episode
-                .goals
-                .iter()
-                .filter_map(|g| scene.objects.iter().find(|o| o.instance_id == g.object_id))
-                .map(|o| o.aabb)
+                .map(|g| HabitatGoal {
+                    position: Point3::from(g.position),
+                    view_points: g
+                        .view_points
+                        .iter()
+                        .map(|v| Point3::from(v.agent_state.position))
+                        .collect(),
+                    aabb: scene
+                        .objects
+                        .iter()
+                        .find(|o| o.instance_id == g.object_id)
+                        .map(|o| o.aabb),
+                })
                 .collect(),
             shortest_path,
         })
+    }
+
+    /// Habitat's top-down map at `height` (an empty one when the behaviour
+    /// metrics are off), sampled anew only when the height changes.
+    fn habitat_map(&mut self, height: f32) -> Result<HabitatMap, TaskError> {
+        if !self.config.behaviour_metrics {
+            return Ok(HabitatMap::default());
+        }
+        match &self.habitat_map {
+            Some((bits, map)) if *bits == height.to_bits() => Ok(map.clone()),
+            _ => {
+                let map = HabitatMap::new(&self.ctx.nav, height)?;
+                self.habitat_map = Some((height.to_bits(), map.clone()));
+                Ok(map)
+            }
+        }
     }
 }
 
@@ -217,6 +242,8 @@ impl Env for ObjectNavEnv<'_> {
         let (_, objectgoal) = dataset.category_of(episode, &self.config.categories)?;
         let nav = &self.ctx.nav;
         let position = nav.snap_point(&start)?.unwrap_or(start);
+        let habitat_map = self.habitat_map(position.y)?;
+        let nav = &self.ctx.nav;
         let field = nav.geodesic_field(&view_points)?;
         let agent = AgentRun::new(position, start_rotation);
         let yaw = agent.pose.yaw;
@@ -232,7 +259,7 @@ impl Env for ObjectNavEnv<'_> {
             occupancy: OccupancyCoverage::new(self.config.coverage_cell),
             sight: SightCoverage::new(&self.ctx.map),
             habitat_sight: HabitatSightCoverage::new(
-                &self.ctx.map,
+                habitat_map,
                 self.habitat_drawing(episode, &position)?,
             ),
             goal_room: GoalRoomTime::new(&self.ctx.rooms, &view_points),
@@ -282,8 +309,10 @@ impl Env for ObjectNavEnv<'_> {
             m.update(&info);
         }
         if config.behaviour_metrics {
-            // Counted on the sight coverage this step added.
-            run.panoramic.step(Some(action), run.sight.last_gain());
+            // Counted on the sight coverage this step added, as
+            // Habitat-Web counts it (its `delta_sight_coverage`).
+            run.panoramic
+                .step(Some(action), run.habitat_sight.last_gain());
         }
         let done = run.agent.done(config);
         let metrics = self.metrics().expect("running");
