@@ -5,7 +5,7 @@ use common::*;
 
 use std::path::PathBuf;
 
-fn scene(tag: &str) -> (PathBuf, PathBuf) {
+fn scene(tag: &str) -> (Scratch, PathBuf) {
     let d = temp_dir(&format!("nav-{tag}"));
     let (ok, _, err) = homeseek(&[
         "scene",
@@ -18,7 +18,8 @@ fn scene(tag: &str) -> (PathBuf, PathBuf) {
         d.to_str().unwrap(),
     ]);
     assert!(ok, "{err}");
-    (d.clone(), d.join("home_000002.glb"))
+    let glb = d.join("home_000002.glb");
+    (d, glb)
 }
 
 #[test]

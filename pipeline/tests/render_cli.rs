@@ -4,7 +4,7 @@ mod common;
 use common::*;
 
 /// A generated home (seed 3) in a scratch folder: (folder, its .glb).
-fn home(tag: &str, rooms: &str) -> (std::path::PathBuf, std::path::PathBuf) {
+fn home(tag: &str, rooms: &str) -> (Scratch, std::path::PathBuf) {
     let dir = temp_dir(tag);
     let (ok, _, err) = homeseek(&[
         "scene",

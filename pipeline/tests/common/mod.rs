@@ -16,12 +16,44 @@ pub fn homeseek(args: &[&str]) -> (bool, String, String) {
     )
 }
 
-/// An empty scratch folder unique to this test process and `tag`.
+/// An empty scratch folder unique to this test process and `tag`, removed
+/// when the test ends (kept when it fails, to look into).
 #[allow(dead_code)] // not every test file uses it
-pub fn temp_dir(tag: &str) -> PathBuf {
+pub fn temp_dir(tag: &str) -> Scratch {
     let d = std::env::temp_dir().join(format!("homeseek-cli-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
-    d
+    Scratch(d)
+}
+
+/// A scratch folder: a path, removed on drop unless the thread is
+/// panicking (a failing test keeps what it wrote).
+pub struct Scratch(PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = std::path::Path;
+    fn deref(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl AsRef<std::path::Path> for Scratch {
+    fn as_ref(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl AsRef<std::ffi::OsStr> for Scratch {
+    fn as_ref(&self) -> &std::ffi::OsStr {
+        self.0.as_os_str()
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
 }
 
 /// Whether Debian's Sweet Home 3D catalogues are installed. CI installs
