@@ -1,18 +1,16 @@
 //! Scene files: glTF round trips, OBJ import with a sidecar, hostile input.
 
 use homeseek_geometry::InstanceId;
-use std::path::PathBuf;
 
 use homeseek_geometry::formats::{LoadLimits, glb, load_scene, obj, save_scene, semantic};
 use homeseek_geometry::procgen::{HomeParams, generate_home};
 use homeseek_geometry::{ObjectCategory, Point3, Scene, TriMesh};
 use proptest::prelude::*;
 
-fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("homeseek-formats-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+mod common;
+
+fn temp_dir(tag: &str) -> common::Scratch {
+    common::temp_dir("formats", tag)
 }
 
 fn mesh_strategy() -> impl Strategy<Value = TriMesh> {

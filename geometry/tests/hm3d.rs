@@ -1,7 +1,6 @@
 //! HM3D scenes with semantics (`.glb` + `.semantic.glb` + `.semantic.txt`),
 //! written here from habitat-sim's description of the files.
 
-use std::path::PathBuf;
 use std::sync::Arc;
 
 use homeseek_geometry::formats::{LoadLimits, glb, hm3d, load_scene};
@@ -10,11 +9,10 @@ use homeseek_geometry::{
     HM3D_OBJECTNAV, InstanceId, ObjectCategory, Point3, RoomCategory, Scene, TriMesh,
 };
 
-fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("homeseek-hm3d-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+mod common;
+
+fn temp_dir(tag: &str) -> common::Scratch {
+    common::temp_dir("hm3d", tag)
 }
 
 fn err_of<T: std::fmt::Debug>(r: Result<T, homeseek_geometry::formats::FormatError>) -> String {

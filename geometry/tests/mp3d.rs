@@ -11,11 +11,10 @@ use homeseek_geometry::{
 };
 use proptest::prelude::*;
 
-fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("homeseek-mp3d-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+mod common;
+
+fn temp_dir(tag: &str) -> common::Scratch {
+    common::temp_dir("mp3d", tag)
 }
 
 fn err_of<T: std::fmt::Debug>(r: Result<T, homeseek_geometry::formats::FormatError>) -> String {

@@ -7,11 +7,10 @@ use homeseek_geometry::formats::scene_dataset::{SceneDataset, scene_id};
 use homeseek_geometry::formats::{LoadLimits, glb};
 use homeseek_geometry::{InstanceId, Point3, Scene, TriMesh};
 
-fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("homeseek-dataset-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+mod common;
+
+fn temp_dir(tag: &str) -> common::Scratch {
+    common::temp_dir("dataset", tag)
 }
 
 /// A one-triangle stage whose top corner is 1 m up in a Z-up frame.
@@ -86,11 +85,9 @@ fn stages_are_found_by_their_patterns_and_loaded_y_up() {
         .to_string();
     assert!(e.contains("names no scene \"nope\" (2 scenes)"), "{e}");
     // Without an `up`, Habitat's default (Y-up) leaves the stage as it is.
+    let yup = temp_dir("yup");
     let y = SceneDataset::load(
-        &dataset(
-            &temp_dir("yup"),
-            r#"{"stages": {"paths": {".glb": ["val/*/*.glb"]}}}"#,
-        ),
+        &dataset(&yup, r#"{"stages": {"paths": {".glb": ["val/*/*.glb"]}}}"#),
         &LoadLimits::default(),
     )
     .unwrap();

@@ -2,7 +2,6 @@
 //! transforms, and textured glTF and OBJ files (round trips, sharing, and
 //! hostile or unsupported images).
 
-use std::path::PathBuf;
 use std::sync::Arc;
 
 use homeseek_geometry::formats::image::{decode_texture, encode_png};
@@ -12,11 +11,10 @@ use homeseek_geometry::{InstanceId, Point3, Scene, TriMesh};
 use proptest::prelude::*;
 use serde_json::json;
 
-fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("homeseek-tex-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+mod common;
+
+fn temp_dir(tag: &str) -> common::Scratch {
+    common::temp_dir("tex", tag)
 }
 
 fn texture(w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 4]) -> Texture {

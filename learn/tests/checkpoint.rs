@@ -155,6 +155,8 @@ fn python_reads_ours_and_we_read_pythons() {
     load_safetensors(&std::fs::read(&theirs).unwrap(), &mut head.params_mut()).unwrap();
     assert_eq!(head.weight.value.data()[5], 5.0f32 / 7.0);
     assert!(head.bias.value.data().iter().all(|&b| b == -0.5));
+    // Passed: nothing to look into.
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -256,4 +256,6 @@ async fn the_workers_validate_every_pending_submission_and_store_the_verdicts() 
         "nothing left pending"
     );
     store.close().await;
+    // Passed: nothing to look into.
+    std::fs::remove_dir_all(&dir).unwrap();
 }
