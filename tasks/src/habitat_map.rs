@@ -79,27 +79,21 @@ const LINE_THICKNESS: i64 = 4;
 /// let nav = NavMesh::build(&home.mesh, &NavMeshSettings::objectnav()).unwrap();
 /// let map = HabitatMap::new(&nav, home.levels[0].floor_y).unwrap();
 /// // The shorter side has 256 pixels (or 255, as float division rounds).
-/// assert!((255..=256).contains(&(map.size[0].min(map.size[1]) as u32)));
+/// let [columns, rows] = map.size();
+/// assert!((255..=256).contains(&(columns.min(rows) as u32)));
 /// assert_eq!(HABITAT_MAP_RESOLUTION, 256);
 /// // A room's middle is navigable, and `to_grid` finds its pixel.
 /// let c = home.rooms[0].aabb.center();
 /// let (row, column) = map.to_grid(c.x, c.z).unwrap();
-/// assert!(map.navigable[row * map.size[0] + column]);
+/// assert!(map.navigable()[row * columns + column]);
 /// ```
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct HabitatMap {
-    /// The navmesh's bounds: their lower corner's x and z.
-    pub lower: [f32; 2],
-    /// Their upper corner's x and z.
-    pub upper: [f32; 2],
-    /// Metres per pixel: the bounds' shorter side over the resolution
-    /// (habitat-lab's `calculate_meters_per_pixel`).
-    pub meters_per_pixel: f32,
-    /// Columns (along x) and rows (along z).
-    pub size: [usize; 2],
-    /// Navigability, row-major: pixel (row `r`, column `c`) is the navmesh
-    /// sampled at `lower + (c, r)` pixels, within 0.5 m of the height.
-    pub navigable: Vec<bool>,
+    lower: [f32; 2],
+    upper: [f32; 2],
+    meters_per_pixel: f32,
+    size: [usize; 2],
+    navigable: Vec<bool>,
 }
 
 impl HabitatMap {
@@ -142,13 +136,82 @@ impl HabitatMap {
             }
             z += mpp;
         }
-        Ok(HabitatMap {
-            lower: [b.min.x, b.min.z],
-            upper: [b.max.x, b.max.z],
-            meters_per_pixel: mpp,
-            size: [cols, rows],
+        Self::from_pixels(
+            [b.min.x, b.min.z],
+            [b.max.x, b.max.z],
+            mpp,
+            [cols, rows],
             navigable,
-        })
+        )
+    }
+
+    /// A map from its parts: the bounds' lower and upper corners (x, z),
+    /// the pixel size, the columns and rows, and each pixel's
+    /// navigability, row-major. An error names what does not fit.
+    ///
+    /// ```
+    /// use homeseek_tasks::HabitatMap;
+    /// let map = HabitatMap::from_pixels([0.0, 0.0], [0.3, 0.2], 0.1, [3, 2], vec![true; 6]).unwrap();
+    /// assert_eq!(map.to_grid(0.25, 0.15), Some((1, 2)));
+    /// assert!(HabitatMap::from_pixels([0.0, 0.0], [0.3, 0.2], 0.1, [3, 2], vec![true; 5]).is_err());
+    /// ```
+    pub fn from_pixels(
+        lower: [f32; 2],
+        upper: [f32; 2],
+        meters_per_pixel: f32,
+        size: [usize; 2],
+        navigable: Vec<bool>,
+    ) -> Result<Self, TaskError> {
+        let finite = lower.iter().chain(&upper).all(|v| v.is_finite());
+        let problem = if !finite || upper[0] < lower[0] || upper[1] < lower[1] {
+            Some(format!(
+                "its bounds {lower:?} to {upper:?} are not finite and ordered"
+            ))
+        } else if !(meters_per_pixel.is_finite() && meters_per_pixel > 0.0) {
+            Some(format!("its pixel of {meters_per_pixel} m is not positive"))
+        } else if size[0].checked_mul(size[1]) != Some(navigable.len()) {
+            Some(format!(
+                "{} pixels do not fill {} columns by {} rows",
+                navigable.len(),
+                size[0],
+                size[1]
+            ))
+        } else {
+            None
+        };
+        match problem {
+            Some(p) => Err(TaskError::Config(format!("Habitat's top-down map: {p}"))),
+            None => Ok(HabitatMap {
+                lower,
+                upper,
+                meters_per_pixel,
+                size,
+                navigable,
+            }),
+        }
+    }
+
+    /// Columns (along x) and rows (along z).
+    pub fn size(&self) -> [usize; 2] {
+        self.size
+    }
+
+    /// Metres per pixel: the bounds' shorter side over the resolution
+    /// (habitat-lab's `calculate_meters_per_pixel`).
+    pub fn meters_per_pixel(&self) -> f32 {
+        self.meters_per_pixel
+    }
+
+    /// The navmesh's bounds: their lower and upper corners' x and z.
+    pub fn bounds(&self) -> ([f32; 2], [f32; 2]) {
+        (self.lower, self.upper)
+    }
+
+    /// Navigability, row-major: pixel (row `r`, column `c`) is the navmesh
+    /// sampled at the lower corner plus (`c`, `r`) pixels, within 0.5 m of
+    /// the height.
+    pub fn navigable(&self) -> &[bool] {
+        &self.navigable
     }
 
     /// habitat-lab's `to_grid`: the (row, column) of the pixel at world
@@ -212,11 +275,9 @@ pub struct HabitatGoal {
 /// use homeseek_tasks::{HabitatDrawing, HabitatMap, HabitatSightCoverage, Measure, StepInfo};
 ///
 /// // A 4 m × 4 m room of 10 cm pixels inside a map of 44 × 44.
-/// let mut map = HabitatMap {
-///     lower: [0.0, 0.0], upper: [4.4, 4.4], meters_per_pixel: 0.1,
-///     size: [44, 44], navigable: vec![false; 44 * 44],
-/// };
-/// for r in 2..42 { for c in 2..42 { map.navigable[r * 44 + c] = true; } }
+/// let mut navigable = vec![false; 44 * 44];
+/// for r in 2..42 { for c in 2..42 { navigable[r * 44 + c] = true; } }
+/// let map = HabitatMap::from_pixels([0.0, 0.0], [4.4, 4.4], 0.1, [44, 44], navigable).unwrap();
 /// let mut habitat = HabitatSightCoverage::new(map, HabitatDrawing::default());
 /// habitat.reset(&StepInfo::at_rest(Point3::new(2.25, 0.0, 2.25), 0.0));
 /// // The border ring (156 pixels) and the start's square (81) are left

@@ -15,13 +15,14 @@ fn map(cols: usize, rows: usize, cell: f32, nav: impl Fn(usize, usize) -> bool) 
             navigable[r * cols + c] = nav(c, r);
         }
     }
-    HabitatMap {
-        lower: [0.0, 0.0],
-        upper: [cols as f32 * cell, rows as f32 * cell],
-        meters_per_pixel: cell,
-        size: [cols, rows],
+    HabitatMap::from_pixels(
+        [0.0, 0.0],
+        [cols as f32 * cell, rows as f32 * cell],
+        cell,
+        [cols, rows],
         navigable,
-    }
+    )
+    .unwrap()
 }
 
 /// The centre of pixel (column, row) of a map of `cell`-metre pixels.
@@ -40,7 +41,7 @@ fn the_border_and_the_start_are_left_out_of_the_floor_and_counted_seen() {
     let m = map(30, 11, 0.5, |c, r| {
         (5..25).contains(&c) && (4..7).contains(&r)
     });
-    assert_eq!(m.navigable.iter().filter(|&&n| n).count(), 60);
+    assert_eq!(m.navigable().iter().filter(|&&n| n).count(), 60);
     let start = StepInfo::at_rest(centre(6, 5, 0.5), -core::f32::consts::FRAC_PI_2);
     let mut habitat = HabitatSightCoverage::new(m, HabitatDrawing::default());
     habitat.reset(&start);
@@ -311,27 +312,27 @@ fn the_map_samples_the_navmesh_at_its_pixels_corners() {
     let m = HabitatMap::new(&nav, y).unwrap();
     let b = nav.bounds();
     let (xspan, zspan) = (b.max.x - b.min.x, b.max.z - b.min.z);
-    assert_eq!(m.meters_per_pixel, xspan.min(zspan) / 256.0);
+    assert_eq!(m.meters_per_pixel(), xspan.min(zspan) / 256.0);
     assert_eq!(
-        m.size,
+        m.size(),
         [
-            (xspan / m.meters_per_pixel) as usize,
-            (zspan / m.meters_per_pixel) as usize
+            (xspan / m.meters_per_pixel()) as usize,
+            (zspan / m.meters_per_pixel()) as usize
         ]
     );
-    assert!((255..=256).contains(&m.size[0].min(m.size[1])));
-    let [cols, rows] = m.size;
+    assert!((255..=256).contains(&m.size()[0].min(m.size()[1])));
+    let [cols, rows] = m.size();
     let (mut compared, mut navigable) = (0, 0);
     for r in (0..rows).step_by(3) {
         for c in (0..cols).step_by(3) {
-            let mpp = f64::from(m.meters_per_pixel);
+            let mpp = f64::from(m.meters_per_pixel());
             let x = (f64::from(b.min.x) + c as f64 * mpp) as f32;
             let z = (f64::from(b.min.z) + r as f64 * mpp) as f32;
             let expected = nav.is_navigable(&Point3::new(x, y, z), 0.5).unwrap();
             // The map adds a pixel at a time in f32; on this home the sum
             // and the product fall on the same side of every edge.
             assert_eq!(
-                m.navigable[r * cols + c],
+                m.navigable()[r * cols + c],
                 expected,
                 "pixel ({r}, {c}) at x {x}, z {z}"
             );
@@ -341,7 +342,10 @@ fn the_map_samples_the_navmesh_at_its_pixels_corners() {
             // more than the pixel the samples step by (the count was
             // truncated), so toward the far edges it may place a point a
             // pixel short, as Habitat's does.
-            let inside = (x + 0.5 * m.meters_per_pixel, z + 0.5 * m.meters_per_pixel);
+            let inside = (
+                x + 0.5 * m.meters_per_pixel(),
+                z + 0.5 * m.meters_per_pixel(),
+            );
             let (gr, gc) = m.to_grid(inside.0, inside.1).unwrap();
             assert!(
                 r - gr <= 1 && c - gc <= 1 && gr <= r && gc <= c,
@@ -355,4 +359,18 @@ fn the_map_samples_the_navmesh_at_its_pixels_corners() {
     );
     assert_eq!(m.to_grid(b.min.x - 1.0, b.min.z), None);
     assert!(HabitatMap::new(&nav, f32::NAN).is_err());
+}
+
+/// A map built from parts that do not fit is an error naming the part.
+#[test]
+fn a_map_of_parts_that_do_not_fit_is_an_error() {
+    let err = |lower: [f32; 2], mpp: f32, n: usize| {
+        HabitatMap::from_pixels(lower, [1.0, 1.0], mpp, [2, 2], vec![false; n])
+            .unwrap_err()
+            .to_string()
+    };
+    assert!(err([f32::NAN, 0.0], 0.5, 4).contains("bounds"));
+    assert!(err([2.0, 0.0], 0.5, 4).contains("ordered"));
+    assert!(err([0.0, 0.0], 0.0, 4).contains("pixel of 0 m"));
+    assert!(err([0.0, 0.0], 0.5, 3).contains("3 pixels do not fill 2 columns by 2 rows"));
 }
