@@ -501,6 +501,22 @@ impl ExperimentConfig {
         }
     }
 
+    /// The same task without the behaviour metrics (coverage, peeks,
+    /// panoramic turns, beelines): rendering demonstrations and choosing
+    /// checkpoints read only Habitat's measures, and the two fogs of war
+    /// are most of a step's cost without sensors.
+    ///
+    /// ```
+    /// use homeseek_experiment::{ExperimentConfig, Preset};
+    /// let c = ExperimentConfig::preset(Preset::Quick);
+    /// assert!(c.task_config().behaviour_metrics && !c.lean_task_config().behaviour_metrics);
+    /// ```
+    pub fn lean_task_config(&self) -> TaskConfig {
+        let mut t = self.task_config();
+        t.behaviour_metrics = false;
+        t
+    }
+
     /// The same task without sensors: what the demonstrators need.
     pub fn blind_task_config(&self) -> TaskConfig {
         let mut t = self.task_config();

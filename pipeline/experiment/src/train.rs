@@ -35,7 +35,7 @@ fn selection_score(
 ) -> Result<(f64, f64)> {
     let mut ms = Vec::new();
     for (home, d) in select {
-        let mut env = ObjectNavEnv::new(&home.ctx, c.task_config())?;
+        let mut env = ObjectNavEnv::new(&home.ctx, c.lean_task_config())?;
         for r in evaluate_policy(&mut env, policy, &d.episodes, c.sample_actions)? {
             ms.push(r.metrics);
         }
@@ -57,7 +57,7 @@ pub(crate) fn train_one(
     let policy_cfg = c.policy_config();
     let mut rendered = Vec::new();
     for (h, demo) in demos {
-        let mut env = ObjectNavEnv::new(&homes[*h].ctx, c.task_config())?;
+        let mut env = ObjectNavEnv::new(&homes[*h].ctx, c.lean_task_config())?;
         rendered.push(demo_trajectory(&mut env, &demo.episode, &policy_cfg)?);
     }
     let score = |p: &Policy<f32>| selection_score(c, p, select).map(|(a, b)| (a, b, 0.0));
