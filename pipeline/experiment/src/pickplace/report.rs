@@ -153,8 +153,8 @@ fn imitator_rows(rows: &[(PickPlaceSplit, String, &PerSource<PickPlaceAggregate>
 pub fn pickplace_report(c: &ExperimentConfig, m: &PickPlaceRunMetrics) -> String {
     let mut out = format!(
         "# homeseek run: {} (Pick-and-Place)\n\nTraining homes: {} (seeds from {}), new homes: {} (seeds from {}), {} rooms. \
-         Objects start at random free spots on receptacles; instructions in {} phrasings, {} and a quarter of the \
-         object-receptacle pairs held out for the new-instructions split. Policy input {}×{} RGB-D, GPS+compass, the \
+         Objects start at random free spots on receptacles; instructions in {} phrasings; {} of them and a quarter of the \
+         object-receptacle pairs are held out for the new-instructions split. Policy input {}×{} RGB-D, GPS+compass, the \
          instruction (embedding + LSTM), previous action; {} epochs; {} training seed{}; actions {}.\n\n",
         c.name,
         c.train_homes,
