@@ -412,8 +412,8 @@ impl HabitatSightCoverage {
     /// within half the thickness of the segment between theirs.
     fn line(&mut self, a: (i64, i64), b: (i64, i64), v: u8) {
         let [cols, rows] = self.map.size;
-        // Half the thickness, squared; pixel coordinates are whole, so the
-        // distance test is exact in integers.
+        // Pixel coordinates are whole, so the distance test against half
+        // the thickness is exact in integers.
         let half = LINE_THICKNESS / 2;
         let span = |p: i64, q: i64, n: usize| {
             p.min(q).saturating_sub(half).max(0)..p.max(q).saturating_add(half + 1).min(n as i64)

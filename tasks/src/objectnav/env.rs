@@ -243,7 +243,6 @@ impl Env for ObjectNavEnv<'_> {
         let nav = &self.ctx.nav;
         let position = nav.snap_point(&start)?.unwrap_or(start);
         let habitat_map = self.habitat_map(position.y)?;
-        let nav = &self.ctx.nav;
         let field = nav.geodesic_field(&view_points)?;
         let agent = AgentRun::new(position, start_rotation);
         let yaw = agent.pose.yaw;
