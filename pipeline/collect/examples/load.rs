@@ -41,13 +41,14 @@ async fn main() {
     let h = Arc::new(common::home());
     let eps = common::objectnav_episodes(&h, 51);
     let plays = Arc::new(common::crowd::plays(&h, &eps, looks));
-    for url in common::databases("load").await {
+    let dbs = common::databases("load").await;
+    for url in &dbs.urls {
         let backend = if url.starts_with("sqlite") {
             "SQLite"
         } else {
             "PostgreSQL"
         };
-        let store = Store::open(&url).await.unwrap();
+        let store = Store::open(url).await.unwrap();
         let specs: Vec<EpisodeSpec> = eps[1..].iter().map(|e| e.0.clone()).collect();
         store
             .create_study(

@@ -20,13 +20,14 @@ async fn main() {
     let recordings: Vec<Vec<homeseek_client::Chunk>> = (0..20)
         .map(|r| common::play_looking(&h, spec, actions, &format!("r{r}"), 360))
         .collect();
-    for url in common::databases("store-speed").await {
+    let dbs = common::databases("store-speed").await;
+    for url in &dbs.urls {
         let backend = if url.starts_with("sqlite") {
             "SQLite"
         } else {
             "PostgreSQL"
         };
-        let store = homeseek_collect::Store::open(&url).await.unwrap();
+        let store = homeseek_collect::Store::open(url).await.unwrap();
         let (mut parse, mut middle, mut completing) = (0.0, 0.0, 0.0);
         let (mut n_middle, mut bytes) = (0usize, 0usize);
         for chunks in &recordings {

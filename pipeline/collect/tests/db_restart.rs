@@ -41,12 +41,13 @@ async fn uploads_wait_out_a_database_restart() {
         return;
     }
     let h = Arc::new(home());
-    let url = databases("restart")
-        .await
-        .into_iter()
+    let dbs = databases("restart").await;
+    let url = dbs
+        .urls
+        .iter()
         .find(|u| u.starts_with("postgres"))
         .expect("HOMESEEK_TEST_POSTGRES names the server HOMESEEK_TEST_PG_CTL controls");
-    let store = Store::open(&url).await.unwrap();
+    let store = Store::open(url).await.unwrap();
     let eps = objectnav_episodes(&h, 2);
     let specs: Vec<EpisodeSpec> = eps.iter().map(|e| e.0.clone()).collect();
     store

@@ -55,8 +55,9 @@ async fn until_validated(store: &Store, id: &str) -> homeseek_collect::Validatio
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_participant_from_an_invite_goes_through_the_whole_flow() {
     let h = home();
-    for url in databases("server-flow").await {
-        let store = Store::open(&url).await.unwrap();
+    let dbs = databases("server-flow").await;
+    for url in &dbs.urls {
+        let store = Store::open(url).await.unwrap();
         let eps = study(&store, &h, "pilot", 1).await;
         let srv = Server::start(store, &h, RateLimit::default()).await;
 
@@ -264,8 +265,9 @@ use std::io::Read;
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn writes_are_only_ever_to_ones_own_current_episode() {
     let h = home();
-    for url in databases("server-owner").await {
-        let store = Store::open(&url).await.unwrap();
+    let dbs = databases("server-owner").await;
+    for url in &dbs.urls {
+        let store = Store::open(url).await.unwrap();
         let eps = study(&store, &h, "own", 1).await;
         let srv = Server::start(store, &h, RateLimit::default()).await;
         let arrive = |who: &'static str| {
@@ -376,8 +378,9 @@ async fn writes_are_only_ever_to_ones_own_current_episode() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn hostile_requests_are_refused_with_a_reason() {
     let h = home();
-    let url = databases("server-hostile").await.remove(0);
-    let store = Store::open(&url).await.unwrap();
+    let dbs = databases("server-hostile").await;
+    let url = &dbs.urls[0];
+    let store = Store::open(url).await.unwrap();
     study(&store, &h, "hostile", 1).await;
     let srv = Server::start(
         store,
@@ -474,8 +477,9 @@ async fn hostile_requests_are_refused_with_a_reason() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_crowd_at_once_gets_each_episode_at_most_its_quota_times() {
     let h = Arc::new(home());
-    for url in databases("server-crowd").await {
-        let store = Store::open(&url).await.unwrap();
+    let dbs = databases("server-crowd").await;
+    for url in &dbs.urls {
+        let store = Store::open(url).await.unwrap();
         let eps = objectnav_episodes(&h, 6);
         let spec = StudySpec {
             quota: 2,
@@ -547,8 +551,9 @@ async fn a_crowd_at_once_gets_each_episode_at_most_its_quota_times() {
 async fn damaged_uploads_are_refused_and_store_nothing() {
     use rand_core::Rng;
     let h = home();
-    let url = databases("server-fuzz").await.remove(0);
-    let store = Store::open(&url).await.unwrap();
+    let dbs = databases("server-fuzz").await;
+    let url = &dbs.urls[0];
+    let store = Store::open(url).await.unwrap();
     let eps = study(&store, &h, "fuzz", 1).await;
     let srv = Server::start(
         store,
@@ -631,8 +636,9 @@ async fn damaged_uploads_are_refused_and_store_nothing() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_pick_and_place_study_collects_validates_and_exports() {
     let h = home();
-    let url = databases("server-pp").await.remove(0);
-    let store = Store::open(&url).await.unwrap();
+    let dbs = databases("server-pp").await;
+    let url = &dbs.urls[0];
+    let store = Store::open(url).await.unwrap();
     let (episode, actions) =
         common::pickplace_episode(&h, &format!("homeseek/{}.glb", h.assets.name));
     // No practice episode: the instructions lead straight to the task.

@@ -68,8 +68,9 @@ fn fixture(id: &str) -> Fixture {
 #[tokio::test]
 async fn chunks_in_any_order_commit_once_and_resent_ones_are_acknowledged() {
     let f = fixture("rec-a");
-    for url in common::databases("order").await {
-        let store = Store::open(&url).await.unwrap();
+    let dbs = common::databases("order").await;
+    for url in &dbs.urls {
+        let store = Store::open(url).await.unwrap();
         assert_eq!(store.schema_version().await.unwrap(), 3);
         let n = f.chunks.len();
         for (i, c) in f.chunks.iter().rev().enumerate() {
@@ -124,8 +125,9 @@ async fn chunks_in_any_order_commit_once_and_resent_ones_are_acknowledged() {
 #[tokio::test]
 async fn conflicts_forgeries_and_gaps_store_nothing() {
     let f = fixture("rec-b");
-    for url in common::databases("conflict").await {
-        let store = Store::open(&url).await.unwrap();
+    let dbs = common::databases("conflict").await;
+    for url in &dbs.urls {
+        let store = Store::open(url).await.unwrap();
         store.put_chunk(&f.episode, &f.chunks[0]).await.unwrap();
         // The same number with other content.
         let mut other = f.chunks[0].clone();
@@ -221,16 +223,17 @@ async fn conflicts_forgeries_and_gaps_store_nothing() {
 #[tokio::test]
 async fn a_reopened_store_keeps_every_acknowledged_chunk_and_refuses_a_newer_schema() {
     let f = fixture("rec-c");
-    for url in common::databases("reopen").await {
+    let dbs = common::databases("reopen").await;
+    for url in &dbs.urls {
         let half = f.chunks.len() / 2;
         {
-            let store = Store::open(&url).await.unwrap();
+            let store = Store::open(url).await.unwrap();
             for c in &f.chunks[..half] {
                 store.put_chunk(&f.episode, c).await.unwrap();
             }
             store.close().await;
         }
-        let store = Store::open(&url).await.unwrap();
+        let store = Store::open(url).await.unwrap();
         assert_eq!(
             store.chunks("rec-c").await.unwrap(),
             f.chunks[..half].to_vec()
@@ -260,7 +263,7 @@ async fn a_reopened_store_keeps_every_acknowledged_chunk_and_refuses_a_newer_sch
             .unwrap();
         assert_eq!(v, 99);
         pool.close().await;
-        match Store::open(&url).await {
+        match Store::open(url).await {
             Err(CollectError::NewerSchema {
                 found: 99,
                 known: 3,
@@ -274,8 +277,9 @@ async fn a_reopened_store_keeps_every_acknowledged_chunk_and_refuses_a_newer_sch
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn many_recordings_at_once_are_each_stored_exactly_once() {
     let f = fixture("rec-d");
-    for url in common::databases("many").await {
-        let store = std::sync::Arc::new(Store::open(&url).await.unwrap());
+    let dbs = common::databases("many").await;
+    for url in &dbs.urls {
+        let store = std::sync::Arc::new(Store::open(url).await.unwrap());
         let mut tasks = Vec::new();
         for r in 0..16 {
             let (store, episode) = (store.clone(), f.episode.clone());

@@ -29,8 +29,9 @@ fn spec(id: &str, quota: i64, per_day: i64, total: i64) -> StudySpec {
 
 #[tokio::test]
 async fn quotas_reservations_and_never_the_same_episode_twice() {
-    for url in common::databases("quota").await {
-        let store = Store::open(&url).await.unwrap();
+    let dbs = common::databases("quota").await;
+    for url in &dbs.urls {
+        let store = Store::open(url).await.unwrap();
         let eps: Vec<_> = ["e0", "e1", "e2"].into_iter().map(episode).collect();
         store
             .create_study(&spec("s", 1, 10, 10), &eps)
@@ -94,8 +95,9 @@ async fn quotas_reservations_and_never_the_same_episode_twice() {
 
 #[tokio::test]
 async fn limits_blocks_and_bad_studies() {
-    for url in common::databases("limits").await {
-        let store = Store::open(&url).await.unwrap();
+    let dbs = common::databases("limits").await;
+    for url in &dbs.urls {
+        let store = Store::open(url).await.unwrap();
         let eps: Vec<_> = (0..6).map(|k| episode(&format!("e{k}"))).collect();
         store
             .create_study(&spec("lim", 5, 2, 3), &eps)

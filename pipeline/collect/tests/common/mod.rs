@@ -3,6 +3,7 @@
 
 #![allow(dead_code)] // not every test file uses every helper
 
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicU32, Ordering};
 
 use homeseek_client::SceneAssets;
@@ -12,14 +13,63 @@ use homeseek_tasks::{SceneContext, TaskConfig};
 
 pub static NEXT: AtomicU32 = AtomicU32::new(0);
 
-/// A fresh database URL per backend.
-pub async fn databases(tag: &str) -> Vec<String> {
+/// A test's fresh databases, one per backend: SQLite in a scratch folder,
+/// and PostgreSQL when `HOMESEEK_TEST_POSTGRES` names a server. Both are
+/// removed when the test passes and kept for a look when it fails.
+pub struct Databases {
+    /// Their URLs, SQLite's first.
+    pub urls: Vec<String>,
+    dir: PathBuf,
+    /// The server's admin URL and the database made on it.
+    postgres: Option<(String, String)>,
+}
+
+impl Drop for Databases {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            return;
+        }
+        let _ = std::fs::remove_dir_all(&self.dir);
+        let Some((admin, name)) = self.postgres.take() else {
+            return;
+        };
+        // Drop runs inside the test's runtime, which cannot block on a
+        // future: the database is dropped from a thread of its own. FORCE
+        // closes connections the test's pools have not closed yet.
+        let dropped = std::thread::spawn(move || {
+            let rt = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+                .map_err(|e| e.to_string())?;
+            rt.block_on(async {
+                let mut c = <sqlx::AnyConnection as sqlx::Connection>::connect(&admin).await?;
+                sqlx::query(sqlx::AssertSqlSafe(format!(
+                    "DROP DATABASE IF EXISTS {name} WITH (FORCE)"
+                )))
+                .execute(&mut c)
+                .await
+                .map(|_| ())
+            })
+            .map_err(|e| format!("{name}: {e}"))
+        })
+        .join();
+        match dropped {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => eprintln!("\n!!! could not drop the test database {e}\n"),
+            Err(_) => eprintln!("\n!!! dropping the test database panicked\n"),
+        }
+    }
+}
+
+/// Fresh databases for the test `tag`.
+pub async fn databases(tag: &str) -> Databases {
     let n = NEXT.fetch_add(1, Ordering::Relaxed);
     let dir =
         std::env::temp_dir().join(format!("homeseek-collect-{}-{tag}-{n}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let mut urls = vec![format!("sqlite:{}", dir.join("collect.db").display())];
+    let mut postgres = None;
     match std::env::var("HOMESEEK_TEST_POSTGRES") {
         Ok(admin) => {
             sqlx::any::install_default_drivers();
@@ -43,6 +93,7 @@ pub async fn databases(tag: &str) -> Vec<String> {
                 .unwrap();
             let base = admin.rsplit_once('/').map_or(admin.as_str(), |(b, _)| b);
             urls.push(format!("{base}/{name}"));
+            postgres = Some((admin, name));
         }
         Err(_) if std::env::var("CI").as_deref() == Ok("true") => {
             panic!("CI must run these tests on PostgreSQL: set HOMESEEK_TEST_POSTGRES");
@@ -51,7 +102,11 @@ pub async fn databases(tag: &str) -> Vec<String> {
             "\n!!! SKIPPED the PostgreSQL half of these tests: set HOMESEEK_TEST_POSTGRES=postgres://USER@HOST:PORT/DB\n"
         ),
     }
-    urls
+    Databases {
+        urls,
+        dir,
+        postgres,
+    }
 }
 
 /// The 5-room home of seed 3, its served bytes and its context.
