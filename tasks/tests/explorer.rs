@@ -354,7 +354,7 @@ fn the_imitable_explorer_searches_across_storeys() {
     }
     println!("{climbed} of {crossing} searches on the other storey succeed");
     assert!(crossing >= 8, "{crossing} episodes cross storeys");
-    // Not yet calibrated across storeys (11 of 21 here, against 85% and
+    // Not yet calibrated across storeys (12 of 21 here, against 85% and
     // more on one storey): bumps on a flight's narrow navigable width can
     // block all of it around the agent, and the 500-step budget runs out
     // on the longer searches.

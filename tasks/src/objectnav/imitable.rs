@@ -656,6 +656,17 @@ impl ImitableExplorer {
                         break 'search;
                     }
                     if walk.collided {
+                        if a == Action::MoveForward && !moved(&here, &walk.pose()) {
+                            // Not a centimetre on: the way ahead stays
+                            // within its heading tolerance of the path, so
+                            // a replan would walk into the same spot. It
+                            // turns toward the path's side first.
+                            let side = turn_toward(&known, &path, &here);
+                            seen_goal = act(&mut walk, &mut known, side, &wanted)?;
+                            if seen_goal.is_some() || walk.done {
+                                break 'search;
+                            }
+                        }
                         break; // replan around what it bumped into
                     }
                     let now = walk.pose();
@@ -724,13 +735,17 @@ impl ImitableExplorer {
                             let Some(anchor) = view_points.first() else {
                                 break;
                             };
+                            // On the view point's own storey first: seen
+                            // floor straight above it is not near it.
+                            let d = |k: usize| {
+                                let c = known.centre(k, anchor.y);
+                                let off = (c.x - anchor.x).powi(2) + (c.z - anchor.z).powi(2);
+                                ((c.y - anchor.y).abs() >= 1.0, off)
+                            };
                             match (0..dist.len()).filter(|&k| dist[k].is_finite()).min_by(
                                 |&a, &b| {
-                                    let d = |k: usize| {
-                                        let c = known.centre(k, anchor.y);
-                                        (c.x - anchor.x).powi(2) + (c.z - anchor.z).powi(2)
-                                    };
-                                    d(a).total_cmp(&d(b))
+                                    let (da, db) = (d(a), d(b));
+                                    da.0.cmp(&db.0).then(da.1.total_cmp(&db.1))
                                 },
                             ) {
                                 Some(t) => t,
@@ -746,6 +761,15 @@ impl ImitableExplorer {
                         None => toward(&pose, &known.centre(target, pose.position.y), turn, tol),
                     };
                     act(&mut walk, &mut known, a, &wanted)?;
+                    if walk.collided
+                        && a == Action::MoveForward
+                        && !walk.done
+                        && !moved(&pose, &walk.pose())
+                    {
+                        // As in the search: toward the path's side.
+                        let side = turn_toward(&known, &path, &pose);
+                        act(&mut walk, &mut known, side, &wanted)?;
+                    }
                     stuck = if walk.collided { stuck + 1 } else { 0 };
                     if stuck > 8 {
                         break 'episode;
@@ -917,6 +941,31 @@ fn steer(
     Some(toward(pose, &known.centre(k, pose.position.y), turn, tol))
 }
 
+/// Whether `after` stands at least a centimetre (across) from `before`.
+fn moved(before: &AgentPose, after: &AgentPose) -> bool {
+    let (a, b) = (before.position, after.position);
+    (b.x - a.x).hypot(b.z - a.z) >= 0.01
+}
+
+/// The turn toward the side on which `path` goes on from its cell nearest
+/// `pose` (left when straight ahead or at its end).
+fn turn_toward(known: &KnownMap<'_>, path: &[usize], pose: &AgentPose) -> Action {
+    let p = pose.position;
+    let d2 = |k: usize| {
+        let c = known.centre(k, p.y);
+        (c.x - p.x).powi(2) + (c.z - p.z).powi(2)
+    };
+    let at = (0..path.len()).min_by(|&a, &b| d2(path[a]).total_cmp(&d2(path[b])));
+    let Some(&next) = at.and_then(|at| path.get(at + 1)) else {
+        return Action::TurnLeft;
+    };
+    // Any heading error at all turns (a tolerance of zero).
+    match toward(pose, &known.centre(next, p.y), 1.0, 0.0) {
+        Action::TurnRight => Action::TurnRight,
+        _ => Action::TurnLeft,
+    }
+}
+
 /// Forward when `goal` lies within half a turn of the heading, else the
 /// turn toward it.
 fn toward(pose: &AgentPose, goal: &Point3, turn: f32, tol: f32) -> Action {
@@ -955,5 +1004,58 @@ impl Walk<'_, '_> {
         self.done = r.done;
         self.collided = r.collided;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An open 10 × 10 grid of 0.1 m cells at floor height 0.
+    fn open_map() -> TopDownMap {
+        TopDownMap {
+            cell: 0.1,
+            origin: [0.0, 0.0],
+            size: [10, 10],
+            navigable: vec![true; 100],
+            navigable_cells: 100,
+            floors: vec![0.0],
+            heights: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn a_step_that_went_nowhere_turns_toward_the_paths_side() {
+        let map = open_map();
+        let known = KnownMap::new(&map);
+        let cell = |c: usize, r: usize| r * 10 + c;
+        // Facing -Z (yaw 0) at the centre of cell (5, 5): -X is on its left.
+        let pose = AgentPose {
+            position: Point3::new(0.55, 0.0, 0.55),
+            yaw: 0.0,
+            tilt: 0.0,
+        };
+        let left = [cell(5, 5), cell(4, 4), cell(3, 3)];
+        let right = [cell(5, 5), cell(6, 4), cell(7, 3)];
+        assert_eq!(turn_toward(&known, &left, &pose), Action::TurnLeft);
+        assert_eq!(turn_toward(&known, &right, &pose), Action::TurnRight);
+        // At the path's end, or with no path, it still turns.
+        assert_eq!(turn_toward(&known, &[cell(5, 5)], &pose), Action::TurnLeft);
+        assert_eq!(turn_toward(&known, &[], &pose), Action::TurnLeft);
+        // Behind it, to its right: the short way round.
+        let behind_right = [cell(5, 5), cell(6, 6)];
+        assert_eq!(turn_toward(&known, &behind_right, &pose), Action::TurnRight);
+    }
+
+    #[test]
+    fn moved_counts_a_centimetre_across_not_up() {
+        let at = |x: f32, y: f32| AgentPose {
+            position: Point3::new(x, y, 0.0),
+            yaw: 0.0,
+            tilt: 0.0,
+        };
+        assert!(!moved(&at(0.0, 0.0), &at(0.009, 0.0)));
+        assert!(!moved(&at(0.0, 0.0), &at(0.0, 0.3)));
+        assert!(moved(&at(0.0, 0.0), &at(0.011, 0.0)));
     }
 }
