@@ -99,6 +99,10 @@ struct Running<'a> {
     beeline: Beeline,
 }
 
+/// How many start heights' maps an [`ObjectNavEnv`] keeps (about 100 KB
+/// each on a generated home).
+const HABITAT_MAPS: usize = 8;
+
 /// An ObjectNav environment over one [`SceneContext`].
 ///
 /// ```no_run
@@ -115,9 +119,11 @@ pub struct ObjectNavEnv<'a> {
     config: TaskConfig,
     raster: Rasterizer<'a>,
     run: Option<Running<'a>>,
-    /// Habitat's top-down map at the last start's height (its bits): a
-    /// home's starts share a floor, so it is sampled once per storey.
-    habitat_map: Option<(u32, HabitatMap)>,
+    /// Habitat's top-down maps at the start heights met so far (their
+    /// bits), the latest last. A home's starts share a floor, but snapping
+    /// to it gives heights a few ulps apart (0 and 3e-8 on a generated
+    /// home): keeping one map resampled it at nearly every reset.
+    habitat_maps: Vec<(u32, HabitatMap)>,
 }
 
 impl<'a> ObjectNavEnv<'a> {
@@ -136,7 +142,7 @@ impl<'a> ObjectNavEnv<'a> {
             config,
             raster: Rasterizer::with_options(&ctx.scene.mesh, options),
             run: None,
-            habitat_map: None,
+            habitat_maps: Vec::new(),
         })
     }
 
@@ -194,19 +200,22 @@ impl<'a> ObjectNavEnv<'a> {
     }
 
     /// Habitat's top-down map at `height` (an empty one when the behaviour
-    /// metrics are off), sampled anew only when the height changes.
+    /// metrics are off), sampled only at a height not met in the last
+    /// [`HABITAT_MAPS`] ones.
     fn habitat_map(&mut self, height: f32) -> Result<HabitatMap, TaskError> {
         if !self.config.behaviour_metrics {
             return Ok(HabitatMap::default());
         }
-        match &self.habitat_map {
-            Some((bits, map)) if *bits == height.to_bits() => Ok(map.clone()),
-            _ => {
-                let map = HabitatMap::new(&self.ctx.nav, height)?;
-                self.habitat_map = Some((height.to_bits(), map.clone()));
-                Ok(map)
-            }
+        let bits = height.to_bits();
+        if let Some((_, map)) = self.habitat_maps.iter().find(|(b, _)| *b == bits) {
+            return Ok(map.clone());
         }
+        let map = HabitatMap::new(&self.ctx.nav, height)?;
+        if self.habitat_maps.len() == HABITAT_MAPS {
+            self.habitat_maps.remove(0);
+        }
+        self.habitat_maps.push((bits, map.clone()));
+        Ok(map)
     }
 }
 
