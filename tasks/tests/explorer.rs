@@ -354,10 +354,9 @@ fn the_imitable_explorer_searches_across_storeys() {
     }
     println!("{climbed} of {crossing} searches on the other storey succeed");
     assert!(crossing >= 8, "{crossing} episodes cross storeys");
-    // Not yet calibrated across storeys (12 of 21 here, against 85% and
-    // more on one storey): bumps on a flight's narrow navigable width can
-    // block all of it around the agent, and the 500-step budget runs out
-    // on the longer searches.
-    assert!(climbed * 10 >= crossing * 4, "{climbed} of {crossing}");
+    // Not yet calibrated across storeys (14 of 21 here, against 85% and
+    // more on one storey): the 500-step budget runs out on the longer
+    // searches.
+    assert!(climbed * 10 >= crossing * 6, "{climbed} of {crossing}");
     assert_eq!(upper_seen, climbed);
 }

@@ -116,6 +116,9 @@ pub enum Known {
 pub struct KnownMap<'a> {
     map: &'a TopDownMap,
     cells: Vec<Known>,
+    /// The cells bumps have blocked since they were last forgotten, each
+    /// with what was known of it before.
+    bumped: Vec<(usize, Known)>,
 }
 
 impl<'a> KnownMap<'a> {
@@ -124,6 +127,7 @@ impl<'a> KnownMap<'a> {
         KnownMap {
             map,
             cells: vec![Known::Unknown; map.navigable.len()],
+            bumped: Vec::new(),
         }
     }
 
@@ -226,7 +230,7 @@ impl<'a> KnownMap<'a> {
             let (layer, _, _) = self.map.layer_column_row(here);
             let k = self.map.index(layer, c, r);
             if k != here {
-                self.cells[k] = Known::Blocked;
+                self.block(k);
             }
         }
     }
@@ -248,10 +252,29 @@ impl<'a> KnownMap<'a> {
                 if let Some(k) = self.in_layer(centre, dc, dr)
                     && here != Some(k)
                 {
-                    self.cells[k] = Known::Blocked;
+                    self.block(k);
                 }
             }
         }
+    }
+
+    /// Blocks cell `k` for a bump, noting what was known of it.
+    fn block(&mut self, k: usize) {
+        if self.cells[k] != Known::Blocked {
+            self.bumped.push((k, self.cells[k]));
+            self.cells[k] = Known::Blocked;
+        }
+    }
+
+    /// Forgets what bumps have blocked since it last forgot (a wall seen
+    /// stays a wall): the cells are known as they were before. Whether
+    /// there was any.
+    pub fn forget_bumps(&mut self) -> bool {
+        let any = !self.bumped.is_empty();
+        for (k, was) in self.bumped.drain(..).rev() {
+            self.cells[k] = was;
+        }
+        any
     }
 
     /// Whether the straight line from `a` to `b` runs over seen floor only
@@ -600,6 +623,8 @@ impl ImitableExplorer {
         let mut looked: BTreeSet<Option<u32>> = BTreeSet::new();
         // Where it last looked all round for want of a frontier.
         let mut spun_at: Option<Option<usize>> = None;
+        // How often it has forgotten its bumps for want of a frontier.
+        let mut forgiven = 0;
         'episode: loop {
             'search: while seen_goal.is_none() && !walk.done {
                 let pose = walk.pose();
@@ -631,6 +656,14 @@ impl ImitableExplorer {
                     // up, it looks all round once where it stands.
                     let here = known.cell_of(&pose.position);
                     if spun_at.is_some_and(|c| c == here) {
+                        // Looked all round already. Bumps on a flight's
+                        // narrow width or in a doorway can have closed the
+                        // way on: it forgets them and tries again, twice.
+                        if forgiven < 2 && known.forget_bumps() {
+                            forgiven += 1;
+                            spun_at = None;
+                            continue 'search;
+                        }
                         break;
                     }
                     spun_at = Some(here);
@@ -1045,6 +1078,29 @@ mod tests {
         // Behind it, to its right: the short way round.
         let behind_right = [cell(5, 5), cell(6, 6)];
         assert_eq!(turn_toward(&known, &behind_right, &pose), Action::TurnRight);
+    }
+
+    #[test]
+    fn forgetting_bumps_restores_what_was_known_and_keeps_seen_walls() {
+        let mut map = open_map();
+        // A wall across row 2.
+        for c in 0..10 {
+            map.navigable[20 + c] = false;
+        }
+        let mut known = KnownMap::new(&map);
+        let at = Point3::new(0.55, 0.0, 0.55);
+        // Facing -Z: it sees floor up to the wall.
+        known.reveal(&at, 0.0, 1.5, 1.0);
+        let before = known.cells().to_vec();
+        assert_eq!(before[20 + 5], Known::Blocked, "the wall is seen");
+        assert_eq!(before[40 + 5], Known::Floor);
+        known.bump(&at, 0.0, 0.1);
+        known.block_around(&Point3::new(0.55, 0.0, 0.35), 0.1, &at);
+        assert_eq!(known.cells()[40 + 5], Known::Blocked, "bumped");
+        assert_ne!(known.cells(), &before[..]);
+        assert!(known.forget_bumps());
+        assert_eq!(known.cells(), &before[..]);
+        assert!(!known.forget_bumps(), "nothing left to forget");
     }
 
     #[test]
