@@ -611,6 +611,28 @@ impl ImitableExplorer {
             look(known, &pose);
             spot(&pose, wanted)
         };
+        // After action `a` from `before` along `path`: a forward step that
+        // hit something and moved it less than a centimetre leaves it
+        // within its heading tolerance of the path, so the next step or
+        // replan would walk into the same spot; it turns toward the
+        // path's side. Some(what `act` saw) when it turned.
+        let unstick = |walk: &mut Walk<'_, '_>,
+                       known: &mut KnownMap<'_>,
+                       path: &[usize],
+                       before: &AgentPose,
+                       a: Action,
+                       wanted: &BTreeSet<u32>|
+         -> Result<Option<Option<u32>>, TaskError> {
+            if !walk.collided
+                || walk.done
+                || a != Action::MoveForward
+                || moved(before, &walk.pose())
+            {
+                return Ok(None);
+            }
+            let side = turn_toward(known, path, before);
+            act(walk, known, side, wanted).map(Some)
+        };
         let room_of = |p: &Point3| {
             ctx.scene
                 .room_at(&Point3::new(p.x, p.y + 0.1, p.z))
@@ -689,13 +711,10 @@ impl ImitableExplorer {
                         break 'search;
                     }
                     if walk.collided {
-                        if a == Action::MoveForward && !moved(&here, &walk.pose()) {
-                            // Not a centimetre on: the way ahead stays
-                            // within its heading tolerance of the path, so
-                            // a replan would walk into the same spot. It
-                            // turns toward the path's side first.
-                            let side = turn_toward(&known, &path, &here);
-                            seen_goal = act(&mut walk, &mut known, side, &wanted)?;
+                        if let Some(seen) =
+                            unstick(&mut walk, &mut known, &path, &here, a, &wanted)?
+                        {
+                            seen_goal = seen;
                             if seen_goal.is_some() || walk.done {
                                 break 'search;
                             }
@@ -794,15 +813,7 @@ impl ImitableExplorer {
                         None => toward(&pose, &known.centre(target, pose.position.y), turn, tol),
                     };
                     act(&mut walk, &mut known, a, &wanted)?;
-                    if walk.collided
-                        && a == Action::MoveForward
-                        && !walk.done
-                        && !moved(&pose, &walk.pose())
-                    {
-                        // As in the search: toward the path's side.
-                        let side = turn_toward(&known, &path, &pose);
-                        act(&mut walk, &mut known, side, &wanted)?;
-                    }
+                    unstick(&mut walk, &mut known, &path, &pose, a, &wanted)?;
                     stuck = if walk.collided { stuck + 1 } else { 0 };
                     if stuck > 8 {
                         break 'episode;
@@ -949,16 +960,8 @@ fn steer(
     turn: f32,
     tol: f32,
 ) -> Option<Action> {
-    // Where on the path it is: the nearest path cell (it may have slid off).
-    let p = pose.position;
-    let d2 = |k: usize| {
-        let c = known.centre(k, p.y);
-        if (c.y - p.y).abs() > 1.0 {
-            return f32::INFINITY; // the same spot on another storey
-        }
-        (c.x - p.x).powi(2) + (c.z - p.z).powi(2)
-    };
-    let at = (0..path.len()).min_by(|&a, &b| d2(path[a]).total_cmp(&d2(path[b])))?;
+    let d2 = |k: usize| off_path(known, k, pose);
+    let at = nearest_on_path(known, path, pose)?;
     // The end is within reach of a step: reached.
     if at + 1 >= path.len() || d2(path[path.len() - 1]) < 0.15 * 0.15 {
         return None;
@@ -980,20 +983,34 @@ fn moved(before: &AgentPose, after: &AgentPose) -> bool {
     (b.x - a.x).hypot(b.z - a.z) >= 0.01
 }
 
+/// The squared distance across from `pose` to path cell `k`'s centre;
+/// infinite for a cell more than a metre above or below (the same spot on
+/// another storey).
+fn off_path(known: &KnownMap<'_>, k: usize, pose: &AgentPose) -> f32 {
+    let p = pose.position;
+    let c = known.centre(k, p.y);
+    if (c.y - p.y).abs() > 1.0 {
+        return f32::INFINITY;
+    }
+    (c.x - p.x).powi(2) + (c.z - p.z).powi(2)
+}
+
+/// Where on `path` it is: the index of the path cell nearest `pose` (it
+/// may have slid off); `None` for an empty path.
+fn nearest_on_path(known: &KnownMap<'_>, path: &[usize], pose: &AgentPose) -> Option<usize> {
+    let d2 = |k: usize| off_path(known, k, pose);
+    (0..path.len()).min_by(|&a, &b| d2(path[a]).total_cmp(&d2(path[b])))
+}
+
 /// The turn toward the side on which `path` goes on from its cell nearest
 /// `pose` (left when straight ahead or at its end).
 fn turn_toward(known: &KnownMap<'_>, path: &[usize], pose: &AgentPose) -> Action {
-    let p = pose.position;
-    let d2 = |k: usize| {
-        let c = known.centre(k, p.y);
-        (c.x - p.x).powi(2) + (c.z - p.z).powi(2)
-    };
-    let at = (0..path.len()).min_by(|&a, &b| d2(path[a]).total_cmp(&d2(path[b])));
+    let at = nearest_on_path(known, path, pose);
     let Some(&next) = at.and_then(|at| path.get(at + 1)) else {
         return Action::TurnLeft;
     };
     // Any heading error at all turns (a tolerance of zero).
-    match toward(pose, &known.centre(next, p.y), 1.0, 0.0) {
+    match toward(pose, &known.centre(next, pose.position.y), 1.0, 0.0) {
         Action::TurnRight => Action::TurnRight,
         _ => Action::TurnLeft,
     }
