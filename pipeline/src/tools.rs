@@ -211,7 +211,8 @@ fn objectnav_behaviour(ms: &[homeseek_tasks::EpisodeMetrics]) -> Behaviour {
 
 /// Pick-and-Place demonstrations (their final measures and action counts)
 /// beside the paper's people (its dataset table: success 86.3%, SPL 21.2%,
-/// sight coverage 70.3% on MP3D), with the task's phases.
+/// occupancy coverage 26.5%, sight coverage 70.3% on MP3D), with the task's
+/// phases.
 fn pickplace_behaviour(ms: &[(homeseek_tasks::PickPlaceMetrics, [u64; 9])]) -> Behaviour {
     let (metrics, actions): (Vec<_>, Vec<_>) = ms.iter().cloned().unzip();
     let a = homeseek_experiment::PickPlaceAggregate::of(&metrics, &actions);
@@ -232,7 +233,12 @@ fn pickplace_behaviour(ms: &[(homeseek_tasks::PickPlaceMetrics, [u64; 9])]) -> B
             a.steps
         ),
         format!(
-            "  sight coverage {:.1}% as the exact share of the floor (70.3% as Habitat-Web counted it)",
+            "  as Habitat-Web reads them off Habitat's map: occupancy coverage {:.1}% (26.5%), sight coverage {:.1}% (70.3%)",
+            100.0 * a.habitat_occupancy_coverage,
+            100.0 * a.habitat_sight_coverage
+        ),
+        format!(
+            "  exact share of the floor: sight coverage {:.1}%",
             100.0 * a.sight_coverage
         ),
         format!(

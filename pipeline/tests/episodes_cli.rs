@@ -233,6 +233,12 @@ fn pickplace_episodes_then_demos() {
         assert_eq!(b[measure].as_f64(), Some(1.0), "{measure}: {b}");
     }
     assert!(b["spl"].as_f64().unwrap() > 0.5, "{b}");
+    // Coverage as Habitat-Web counts it comes with them: seen floor, and a
+    // trail walked to the object and on to the receptacle.
+    for measure in ["habitat_sight_coverage", "habitat_occupancy_coverage"] {
+        let v = b[measure].as_f64().unwrap();
+        assert!(v > 0.0 && v <= 1.0, "{measure}: {b}");
+    }
     let header = std::fs::read(dir.join("pp/val/val.json.gz")).unwrap();
     let h = homeseek_tasks::PickPlaceDataset::from_json_gz(&header, "split").unwrap();
     assert!(

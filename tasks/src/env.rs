@@ -237,10 +237,11 @@ pub struct TaskConfig {
     pub map_cell: f32,
     /// Whether ObjectNav keeps the paper's behaviour metrics (occupancy and
     /// sight coverage, goal-room time, peeks, panoramic turns, beeline) up
-    /// to date each step; Habitat's measures (distance, Success, SPL,
-    /// SoftSPL, collisions) are always kept. Sight coverage is most of a
-    /// blind step's time, so a replay that only checks poses (the
-    /// collection server's validation) turns them off; they then read 0.
+    /// to date each step, and Pick-and-Place its coverage as Habitat-Web
+    /// counts it; Habitat's measures (distance, Success, SPL, SoftSPL,
+    /// collisions) are always kept. Sight coverage is most of a blind
+    /// step's time, so a replay that only checks poses (the collection
+    /// server's validation) turns them off; they then read 0.
     pub behaviour_metrics: bool,
 }
 

@@ -239,6 +239,38 @@ impl HabitatMap {
     }
 }
 
+/// How many start heights' maps an env keeps (about 100 KB each on a
+/// generated home).
+const KEPT_MAPS: usize = 8;
+
+/// Habitat's top-down maps of one navmesh at the start heights an env met
+/// last, so that a reset samples the map only at a new height. A home's
+/// starts share a floor, but snapping to it gives heights a few ulps apart
+/// (0 and 3e-8 on a generated home): keeping one map resampled it at
+/// nearly every reset.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct HabitatMaps {
+    /// Each map with its height's bits, the latest last.
+    kept: Vec<(u32, HabitatMap)>,
+}
+
+impl HabitatMaps {
+    /// The map of `nav` at `height`, sampled only when none of the last
+    /// [`KEPT_MAPS`] heights is this one.
+    pub(crate) fn at(&mut self, nav: &NavMesh, height: f32) -> Result<HabitatMap, TaskError> {
+        let bits = height.to_bits();
+        if let Some((_, map)) = self.kept.iter().find(|(b, _)| *b == bits) {
+            return Ok(map.clone());
+        }
+        let map = HabitatMap::new(nav, height)?;
+        if self.kept.len() == KEPT_MAPS {
+            self.kept.remove(0);
+        }
+        self.kept.push((bits, map.clone()));
+        Ok(map)
+    }
+}
+
 /// What Habitat draws onto the map when an episode starts: its goals and
 /// the shortest path to the first one.
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -175,6 +175,64 @@ fn env_rules_and_bad_input() {
     assert!(env.reset(&bad).is_err());
 }
 
+/// The Habitat-Web coverage a Pick-and-Place episode reports is Habitat's
+/// map of the start's storey, with no goals drawn, revealed from every pose
+/// the agent took: an oracle driven beside the env from its poses alone.
+#[test]
+fn habitat_web_coverage_follows_every_pose_on_the_starts_map() {
+    let (ctx, d) = setup(3, 2);
+    let mut env = PickPlaceEnv::new(&ctx, blind()).unwrap();
+    let mut lean = blind();
+    lean.behaviour_metrics = false;
+    let mut lean_env = PickPlaceEnv::new(&ctx, lean).unwrap();
+    let actions = [
+        Action::MoveForward,
+        Action::MoveForward,
+        Action::TurnLeft,
+        Action::MoveForward,
+        Action::MoveBackward,
+        Action::TurnRight,
+        Action::NoOp,
+    ];
+    for e in &d.episodes {
+        env.reset(e).unwrap();
+        lean_env.reset(e).unwrap();
+        let at = |env: &PickPlaceEnv<'_>| {
+            let pose = env.pose().unwrap();
+            StepInfo::at_rest(pose.position, pose.yaw)
+        };
+        let start = at(&env);
+        let map = HabitatMap::new(&ctx.nav, start.position.y).unwrap();
+        let mut oracle = HabitatSightCoverage::new(map, HabitatDrawing::default());
+        oracle.reset(&start);
+        let mut last = 0.0;
+        for (k, a) in actions.iter().cycle().take(120).enumerate() {
+            let m = env.step(*a).unwrap().metrics;
+            oracle.update(&at(&env));
+            assert_eq!(m.habitat_sight_coverage, oracle.value(), "step {k}");
+            assert_eq!(m.habitat_occupancy_coverage, oracle.occupancy(), "step {k}");
+            assert!((0.0..=1.0).contains(&m.habitat_sight_coverage));
+            assert!(m.habitat_sight_coverage >= last, "sight never shrinks");
+            last = m.habitat_sight_coverage;
+            // Off, they read 0 and change nothing else.
+            let off = lean_env.step(*a).unwrap().metrics;
+            assert_eq!(
+                (off.habitat_sight_coverage, off.habitat_occupancy_coverage),
+                (0.0, 0.0)
+            );
+            assert_eq!(
+                (off.sight_coverage, off.steps, off.path_length),
+                (m.sight_coverage, m.steps, m.path_length)
+            );
+        }
+        let m = env.metrics().unwrap();
+        assert!(
+            m.habitat_sight_coverage > 0.0 && m.habitat_occupancy_coverage > 0.0,
+            "{m:?}"
+        );
+    }
+}
+
 #[test]
 fn replaying_a_pickplace_demo_reproduces_every_object_pose() {
     let (ctx, d) = setup(2, 3);

@@ -15,7 +15,9 @@ use crate::env::{
     AgentPose, Env, Observations, SceneContext, SensorConfig, TaskConfig, body_motion,
 };
 use crate::error::TaskError;
-use crate::habitat_map::{HabitatDrawing, HabitatGoal, HabitatMap, HabitatSightCoverage};
+use crate::habitat_map::{
+    HabitatDrawing, HabitatGoal, HabitatMap, HabitatMaps, HabitatSightCoverage,
+};
 use crate::measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};
 use crate::objectnav::{ObjectNavDataset, ObjectNavEpisode};
 use crate::schema::ReplayStep;
@@ -99,10 +101,6 @@ struct Running<'a> {
     beeline: Beeline,
 }
 
-/// How many start heights' maps an [`ObjectNavEnv`] keeps (about 100 KB
-/// each on a generated home).
-const HABITAT_MAPS: usize = 8;
-
 /// An ObjectNav environment over one [`SceneContext`].
 ///
 /// ```no_run
@@ -119,11 +117,8 @@ pub struct ObjectNavEnv<'a> {
     config: TaskConfig,
     raster: Rasterizer<'a>,
     run: Option<Running<'a>>,
-    /// Habitat's top-down maps at the start heights met so far (their
-    /// bits), the latest last. A home's starts share a floor, but snapping
-    /// to it gives heights a few ulps apart (0 and 3e-8 on a generated
-    /// home): keeping one map resampled it at nearly every reset.
-    habitat_maps: Vec<(u32, HabitatMap)>,
+    /// Habitat's top-down maps at the start heights met last.
+    habitat_maps: HabitatMaps,
 }
 
 impl<'a> ObjectNavEnv<'a> {
@@ -142,7 +137,7 @@ impl<'a> ObjectNavEnv<'a> {
             config,
             raster: Rasterizer::with_options(&ctx.scene.mesh, options),
             run: None,
-            habitat_maps: Vec::new(),
+            habitat_maps: HabitatMaps::default(),
         })
     }
 
@@ -200,22 +195,12 @@ impl<'a> ObjectNavEnv<'a> {
     }
 
     /// Habitat's top-down map at `height` (an empty one when the behaviour
-    /// metrics are off), sampled only at a height not met in the last
-    /// [`HABITAT_MAPS`] ones.
+    /// metrics are off).
     fn habitat_map(&mut self, height: f32) -> Result<HabitatMap, TaskError> {
         if !self.config.behaviour_metrics {
             return Ok(HabitatMap::default());
         }
-        let bits = height.to_bits();
-        if let Some((_, map)) = self.habitat_maps.iter().find(|(b, _)| *b == bits) {
-            return Ok(map.clone());
-        }
-        let map = HabitatMap::new(&self.ctx.nav, height)?;
-        if self.habitat_maps.len() == HABITAT_MAPS {
-            self.habitat_maps.remove(0);
-        }
-        self.habitat_maps.push((bits, map.clone()));
-        Ok(map)
+        self.habitat_maps.at(&self.ctx.nav, height)
     }
 }
 

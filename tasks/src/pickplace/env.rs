@@ -25,6 +25,7 @@ use crate::env::{
     AgentPose, Env, Observations, SceneContext, SensorConfig, TaskConfig, body_motion,
 };
 use crate::error::TaskError;
+use crate::habitat_map::{HabitatDrawing, HabitatMaps, HabitatSightCoverage};
 use crate::measures::{Measure, PathRatio, StepInfo};
 use crate::pickplace::PickPlaceEpisode;
 use crate::schema::{ObjectStateRecord, ReplayStep};
@@ -92,6 +93,13 @@ pub struct PickPlaceMetrics {
     pub occupancy_coverage: f32,
     /// Fraction of the navigable map seen (the paper's sight coverage).
     pub sight_coverage: f32,
+    /// Sight coverage as Habitat-Web's behaviour table reads it off
+    /// Habitat's map of the start's storey ([`HabitatSightCoverage`]; the
+    /// paper's people: 70.3%); 0 when the behaviour metrics are off.
+    pub habitat_sight_coverage: f32,
+    /// Occupancy coverage the same way: the map's pixels the trail crossed
+    /// (the paper's people: 26.5%); 0 when the behaviour metrics are off.
+    pub habitat_occupancy_coverage: f32,
 }
 
 /// What one Pick-and-Place step gave.
@@ -113,6 +121,8 @@ struct PpRun<'a> {
     agent: AgentRun,
     occupancy: OccupancyCoverage,
     sight: SightCoverage<'a>,
+    /// `None` when the behaviour metrics are off.
+    habitat_sight: Option<HabitatSightCoverage>,
     receptacle: InstanceId,
     found: bool,
     reached: bool,
@@ -152,6 +162,8 @@ pub struct PickPlaceEnv<'a> {
     object_meshes: BTreeMap<InstanceId, TriMesh>,
     render: RefCell<Option<RenderCache>>,
     run: Option<PpRun<'a>>,
+    /// Habitat's top-down maps at the start heights met last.
+    habitat_maps: HabitatMaps,
 }
 
 impl<'a> PickPlaceEnv<'a> {
@@ -194,6 +206,7 @@ impl<'a> PickPlaceEnv<'a> {
             object_meshes,
             render: RefCell::new(None),
             run: None,
+            habitat_maps: HabitatMaps::default(),
         })
     }
 
@@ -492,10 +505,23 @@ impl Env for PickPlaceEnv<'_> {
         let at_start = step_info(&agent);
         occupancy.reset(&at_start);
         sight.reset(&at_start);
+        // Habitat draws an episode's goals and the shortest path to the
+        // first onto its map; Habitat-Web's Pick-and-Place sources do not
+        // record what its map drew, so this one draws no goals: the border,
+        // the start and the trail, as Habitat draws them for any episode.
+        let habitat_sight = if self.config.behaviour_metrics {
+            let map = self.habitat_maps.at(nav, position.y)?;
+            let mut h = HabitatSightCoverage::new(map, HabitatDrawing::default());
+            h.reset(&at_start);
+            Some(h)
+        } else {
+            None
+        };
         self.run = Some(PpRun {
             agent,
             occupancy,
             sight,
+            habitat_sight,
             receptacle,
             found: false,
             reached: false,
@@ -580,6 +606,9 @@ impl Env for PickPlaceEnv<'_> {
         let info = step_info(&run.agent);
         run.occupancy.update(&info);
         run.sight.update(&info);
+        if let Some(h) = &mut run.habitat_sight {
+            h.update(&info);
+        }
         let done = run.agent.done(&config);
         self.update_phases();
         Ok(PickPlaceStep {
@@ -632,6 +661,8 @@ impl Env for PickPlaceEnv<'_> {
             placed: r.placed,
             occupancy_coverage: r.occupancy.value(),
             sight_coverage: r.sight.value(),
+            habitat_sight_coverage: r.habitat_sight.as_ref().map_or(0.0, |h| h.value()),
+            habitat_occupancy_coverage: r.habitat_sight.as_ref().map_or(0.0, |h| h.occupancy()),
         })
     }
 

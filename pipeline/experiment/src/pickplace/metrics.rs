@@ -21,10 +21,12 @@ use crate::statistics::PairedComparison;
 ///
 /// let won = PickPlaceMetrics { steps: 300, success: 1.0, spl: 0.5, object_to_receptacle: 0.2, holding: false,
 ///     grabbed: true, collisions: 0, path_length: 9.0, locobot_seconds: 0.0, found: true,
-///     reached_receptacle: true, placed: true, occupancy_coverage: 6.0, sight_coverage: 0.5 };
+///     reached_receptacle: true, placed: true, occupancy_coverage: 6.0, sight_coverage: 0.5,
+///     habitat_sight_coverage: 0.6, habitat_occupancy_coverage: 0.2 };
 /// let lost = PickPlaceMetrics { success: 0.0, spl: 0.0, steps: 1500, placed: false, reached_receptacle: false, ..won.clone() };
 /// let a = PickPlaceAggregate::of(&[won, lost], &[[0; 9], [0; 9]]);
 /// assert_eq!((a.episodes, a.success, a.spl, a.picked, a.placed), (2, 0.5, 0.25, 1.0, 0.5));
+/// assert!((a.habitat_sight_coverage - 0.6).abs() < 1e-6);
 /// ```
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PickPlaceAggregate {
@@ -48,6 +50,13 @@ pub struct PickPlaceAggregate {
     pub occupancy_coverage: f64,
     /// Mean sight coverage.
     pub sight_coverage: f64,
+    /// Mean sight coverage as Habitat-Web counts it off Habitat's map (the
+    /// paper's people: 70.3%; 0 in runs from before it was counted).
+    #[serde(default)]
+    pub habitat_sight_coverage: f64,
+    /// Mean occupancy coverage as Habitat-Web counts it (26.5%).
+    #[serde(default)]
+    pub habitat_occupancy_coverage: f64,
     /// Share of episodes that use MOVE_BACKWARD.
     pub backward: f64,
     /// MOVE_BACKWARD as a fraction of all actions.
@@ -77,6 +86,8 @@ impl PickPlaceAggregate {
             placed: share(&|m| m.placed),
             occupancy_coverage: mean(&|m| f64::from(m.occupancy_coverage)),
             sight_coverage: mean(&|m| f64::from(m.sight_coverage)),
+            habitat_sight_coverage: mean(&|m| f64::from(m.habitat_sight_coverage)),
+            habitat_occupancy_coverage: mean(&|m| f64::from(m.habitat_occupancy_coverage)),
             backward: actions.iter().filter(|a| a[7] > 0).count() as f64 / n,
             backward_share: of_all(7),
             no_op_share: of_all(8),

@@ -254,21 +254,34 @@ pub fn pickplace_report(c: &ExperimentConfig, m: &PickPlaceRunMetrics) -> String
     }
     let d = &m.demonstrations;
     out.push_str(
-        "\n## Training demonstrations beside the paper's dataset table\n\n| source | kept / attempted | steps | mean length | success | SPL | OC | SC | uses MOVE_BACKWARD | NO_OP share |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        "\n## Training demonstrations beside the paper's dataset table\n\n\
+         OC and SC as Habitat-Web counts them (the paper's columns): the trail's and the fog of war's pixels of Habitat's 256-pixel map of the start's storey, \
+         no goals drawn; beside them the 2.5 m voxels visited and the exact share of the floor seen.\n\n\
+         | source | kept / attempted | steps | mean length | success | SPL | OC | SC | voxels | SC, exact | uses MOVE_BACKWARD | NO_OP share |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
+    let counted = |x: f64| {
+        if x > 0.0 {
+            format!("{:.1}%", 100.0 * x)
+        } else {
+            "-".to_string()
+        }
+    };
     for (label, s) in [
         ("shortest paths", &d.shortest_path),
         ("explorer", &d.explorer),
     ] {
         let a = &s.aggregate;
         out.push_str(&format!(
-            "| {label} | {} / {} | {} | {:.0} | {:.1}% | {:.3} | {:.2} | {:.3} | {:.2} | {:.3} |\n",
+            "| {label} | {} / {} | {} | {:.0} | {:.1}% | {:.3} | {} | {} | {:.2} | {:.3} | {:.2} | {:.3} |\n",
             s.episodes,
             s.attempted,
             s.steps,
             a.steps,
             100.0 * a.success,
             a.spl,
+            counted(a.habitat_occupancy_coverage),
+            counted(a.habitat_sight_coverage),
             a.occupancy_coverage,
             a.sight_coverage,
             a.backward,
@@ -276,18 +289,28 @@ pub fn pickplace_report(c: &ExperimentConfig, m: &PickPlaceRunMetrics) -> String
         ));
     }
     out.push_str(
-        "| paper: shortest paths | 25,747 | 8.8M | 342 | 100.0% | 0.909 | 9.2% | 0.425 | never | none |\n\
-         | paper: humans | 11,955 | 11.5M | 932 | 86.3% | 0.212 | 26.5% | 0.703 | often | some |\n\n",
+        "| paper: shortest paths | 25,747 | 8.8M | 342 | 100.0% | 0.909 | 9.2% | 42.5% | - | - | never | none |\n\
+         | paper: humans | 11,955 | 11.5M | 932 | 86.3% | 0.212 | 26.5% | 70.3% | - | - | often | some |\n\n",
     );
     let (ex, sp) = (&d.explorer.aggregate, &d.shortest_path.aggregate);
     let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { f64::NAN };
-    out.push_str(&format!(
-        "Explorer against shortest paths: {:.2}x the occupancy coverage, {:.2}x the sight coverage, {:.2}x the episode length \
-         (the paper's humans: 2.9x, 1.65x, 2.7x). Occupancy coverage here counts 2.5 m voxels visited; the paper's is a percentage of the house.\n",
-        ratio(ex.occupancy_coverage, sp.occupancy_coverage),
-        ratio(ex.sight_coverage, sp.sight_coverage),
-        ratio(ex.steps, sp.steps),
-    ));
+    if sp.habitat_sight_coverage > 0.0 && sp.habitat_occupancy_coverage > 0.0 {
+        out.push_str(&format!(
+            "Explorer against shortest paths, as Habitat-Web counts them: {:.2}x the occupancy coverage, {:.2}x the sight coverage, \
+             {:.2}x the episode length (the paper's humans: 2.9x, 1.65x, 2.7x).\n",
+            ratio(ex.habitat_occupancy_coverage, sp.habitat_occupancy_coverage),
+            ratio(ex.habitat_sight_coverage, sp.habitat_sight_coverage),
+            ratio(ex.steps, sp.steps),
+        ));
+    } else {
+        out.push_str(&format!(
+            "Explorer against shortest paths: {:.2}x the 2.5 m voxels visited, {:.2}x the exact sight coverage, {:.2}x the episode length \
+             (the paper's humans: 2.9x, 1.65x, 2.7x, as Habitat-Web counts coverage; this run did not count it so).\n",
+            ratio(ex.occupancy_coverage, sp.occupancy_coverage),
+            ratio(ex.sight_coverage, sp.sight_coverage),
+            ratio(ex.steps, sp.steps),
+        ));
+    }
     let sel = crate::report::selection_rows(&m.selection);
     if !sel.is_empty() {
         out.push_str("\n## Checkpoint selection (held-out episodes of the training homes)\n\nThe best success, then SPL, then the share of episodes where the object was picked up (the tie-break while nothing succeeds yet); ties go to the later epoch.\n\n| policy | epoch | success | SPL | chosen |\n|---|---|---|---|---|\n");
