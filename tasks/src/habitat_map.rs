@@ -30,13 +30,15 @@
 //! [`HabitatSightCoverage`] reproduces them: it places points with
 //! habitat-lab's `to_grid`, draws squares with NumPy's slicing (one that
 //! starts off the map's top or left edge wraps round, as NumPy's negative
-//! indices do), lines as the pixels within half the thickness of the
-//! segment between pixel centres (`cv2.line`, up to its fixed-point edge
-//! rounding), and reveals the fog over a 90° cone of 5 m as Habitat's
+//! indices do), lines as OpenCV 4.5's `cv2.line` paints them 4 pixels
+//! thick (its fixed-point arithmetic, integer for integer: pixel for pixel
+//! the same as OpenCV's own on 240 segments), and reveals the fog over a 90° cone of 5 m as Habitat's
 //! `reveal_fog_of_war` does (one supercover line from the agent's pixel per
 //! `1 / L` radians, `L` the range in pixels). [`SightCoverage`] instead
 //! casts its rays from the agent's point on the env's own 5 cm cells and
 //! follows stairways between storeys.
+
+mod cv_line;
 
 use homeseek_geometry::Aabb;
 use homeseek_geometry::math::Point3;
@@ -440,38 +442,19 @@ impl HabitatSightCoverage {
     }
 
     /// `cv2.line` 4 pixels thick between pixels `a` and `b` (row, column;
-    /// either may lie off the map): the map's pixels whose centres lie
-    /// within half the thickness of the segment between theirs.
+    /// either may lie off the map), as OpenCV 4.5 paints it ([`cv_line`]).
     fn line(&mut self, a: (i64, i64), b: (i64, i64), v: u8) {
         let [cols, rows] = self.map.size;
-        // Pixel coordinates are whole, so the distance test against half
-        // the thickness is exact in integers.
-        let half = LINE_THICKNESS / 2;
-        let span = |p: i64, q: i64, n: usize| {
-            p.min(q).saturating_sub(half).max(0)..p.max(q).saturating_add(half + 1).min(n as i64)
+        let mut pixels = Vec::new();
+        let mut put = |x: i64, y: i64| pixels.push(y as usize * cols + x as usize);
+        let mut canvas = cv_line::Canvas {
+            width: cols as i64,
+            height: rows as i64,
+            put: &mut put,
         };
-        // In i128: a corner far off the map must not overflow.
-        let w = |v: i64| i128::from(v);
-        let (dr, dc) = (w(b.0) - w(a.0), w(b.1) - w(a.1));
-        let len2 = dr * dr + dc * dc;
-        let half = w(half);
-        for r in span(a.0, b.0, rows) {
-            for c in span(a.1, b.1, cols) {
-                let (pr, pc) = (w(r) - w(a.0), w(c) - w(a.1));
-                let dot = pr * dr + pc * dc;
-                let within = if dot <= 0 {
-                    pr * pr + pc * pc <= half * half
-                } else if dot >= len2 {
-                    let (qr, qc) = (w(r) - w(b.0), w(c) - w(b.1));
-                    qr * qr + qc * qc <= half * half
-                } else {
-                    // |p - a|² - dot² / len2 <= half², times len2.
-                    (pr * pr + pc * pc) * len2 - dot * dot <= half * half * len2
-                };
-                if within {
-                    self.paint(r as usize * cols + c as usize, v);
-                }
-            }
+        cv_line::thick_line((a.1, a.0), (b.1, b.0), LINE_THICKNESS, &mut canvas);
+        for k in pixels {
+            self.paint(k, v);
         }
     }
 

@@ -130,8 +130,8 @@ fn the_fog_of_one_look_is_habitats_cell_by_cell() {
     assert_eq!(habitat.seen_cells(), 65);
 }
 
-/// The trail is drawn 4 pixels thick (the pixels within 2 of the segment
-/// between the two pixels), over the start's square once the agent has
+/// The trail is drawn 4 pixels thick (along a row, as OpenCV draws it:
+/// the pixels within 2 of the segment between the two pixels), over the start's square once the agent has
 /// left it, and not while it stands on it; the pixels it paints are floor
 /// again, and they are the occupancy coverage.
 #[test]
