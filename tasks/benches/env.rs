@@ -14,10 +14,13 @@ use homeseek_tasks::*;
 use rand_core::Rng;
 use rand_pcg::Pcg64Mcg;
 
-fn setup(config: &TaskConfig) -> (SceneContext, ObjectNavDataset) {
+/// The home of seed 7 with `rooms` rooms (8: 5,008 triangles; 12: the
+/// 7,440-triangle home the scan-size targets are set against) and its 20
+/// episodes.
+fn setup(config: &TaskConfig, rooms: usize) -> (SceneContext, ObjectNavDataset) {
     let scene = generate_home(
         &HomeParams {
-            rooms: 8,
+            rooms,
             ..HomeParams::default()
         },
         7,
@@ -126,11 +129,24 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("env");
     g.sample_size(10).measurement_time(Duration::from_secs(6));
     let rgbd = TaskConfig::objectnav().with_resolution(128, 128);
-    let (ctx, d) = setup(&rgbd);
+    let (ctx, d) = setup(&rgbd, 8);
     let mut env = ObjectNavEnv::new(&ctx, rgbd.clone()).unwrap();
     g.bench_function("objectnav_step_rgbd_128", |b| {
         b.iter_custom(|iters| run(&mut env, &d.episodes, iters, 1))
     });
+    // The 12-room home: the baseline a scan-sized home's step is held to
+    // (within 2x of the 7,440-triangle home's).
+    {
+        let (ctx12, d12) = setup(&rgbd, 12);
+        eprintln!(
+            "12-room home: {} triangles",
+            ctx12.scene.mesh.num_triangles()
+        );
+        let mut env = ObjectNavEnv::new(&ctx12, rgbd.clone()).unwrap();
+        g.bench_function("objectnav_step_rgbd_128_12_rooms", |b| {
+            b.iter_custom(|iters| run(&mut env, &d12.episodes, iters, 1))
+        });
+    }
     // The same home at a scan's size: every triangle split into 256 (the
     // same surfaces and episodes in 256x the triangles).
     let dense = ctx
