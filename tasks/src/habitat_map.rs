@@ -241,6 +241,53 @@ impl HabitatMap {
     }
 }
 
+/// The pixels Habitat's `cv2.line(map, a, b, color, thickness)` paints on
+/// a map of `size` = [columns, rows], as row-major indices in increasing
+/// order: OpenCV 4.5's line of `thickness` 2 or more (Habitat's 4 at its
+/// map resolution), in its 16.16 fixed point, between pixels `a` and `b`
+/// given as (row, column), either of them on the map or off it. Thinner
+/// lines are drawn another way in OpenCV and give no pixels here.
+///
+/// ```
+/// use homeseek_tasks::habitat_line;
+/// // A point is a disc of radius 2: 13 pixels.
+/// assert_eq!(habitat_line((5, 5), (5, 5), 4, [10, 10]).len(), 13);
+/// // Along a row: 5 rows of 5, and the end discs' 4 pixels beyond them
+/// // at either end.
+/// let along = habitat_line((5, 2), (5, 6), 4, [10, 10]);
+/// assert_eq!(along.len(), 5 * 5 + 2 * 4);
+/// assert!(along.contains(&(5 * 10)) && !along.contains(&(3 * 10 + 1)));
+/// // Far off the map: nothing.
+/// assert!(habitat_line((-50, -50), (-40, -60), 4, [10, 10]).is_empty());
+/// ```
+pub fn habitat_line(a: (i64, i64), b: (i64, i64), thickness: u32, size: [usize; 2]) -> Vec<usize> {
+    let mut pixels = Vec::new();
+    if thickness >= 2 {
+        paint_line(a, b, i64::from(thickness), size, &mut |k| pixels.push(k));
+    }
+    pixels.sort_unstable();
+    pixels.dedup();
+    pixels
+}
+
+/// [`habitat_line`]'s pixels, each handed to `put` as a row-major index,
+/// some more than once; `thickness` at least 2.
+fn paint_line(
+    a: (i64, i64),
+    b: (i64, i64),
+    thickness: i64,
+    [cols, rows]: [usize; 2],
+    put: &mut dyn FnMut(usize),
+) {
+    let mut at = |x: i64, y: i64| put(y as usize * cols + x as usize);
+    let mut canvas = cv_line::Canvas {
+        width: cols as i64,
+        height: rows as i64,
+        put: &mut at,
+    };
+    cv_line::thick_line((a.1, a.0), (b.1, b.0), thickness, &mut canvas);
+}
+
 /// How many start heights' maps an env keeps (about 100 KB each on a
 /// generated home).
 const KEPT_MAPS: usize = 8;
@@ -442,17 +489,11 @@ impl HabitatSightCoverage {
     }
 
     /// `cv2.line` 4 pixels thick between pixels `a` and `b` (row, column;
-    /// either may lie off the map), as OpenCV 4.5 paints it ([`cv_line`]).
+    /// either may lie off the map), as OpenCV 4.5 paints it.
     fn line(&mut self, a: (i64, i64), b: (i64, i64), v: u8) {
-        let [cols, rows] = self.map.size;
         let mut pixels = Vec::new();
-        let mut put = |x: i64, y: i64| pixels.push(y as usize * cols + x as usize);
-        let mut canvas = cv_line::Canvas {
-            width: cols as i64,
-            height: rows as i64,
-            put: &mut put,
-        };
-        cv_line::thick_line((a.1, a.0), (b.1, b.0), LINE_THICKNESS, &mut canvas);
+        paint_line(a, b, LINE_THICKNESS, self.map.size, &mut |k| pixels.push(k));
+        // A pixel painted twice is painted once: `paint` counts changes.
         for k in pixels {
             self.paint(k, v);
         }

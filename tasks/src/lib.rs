@@ -30,6 +30,7 @@ pub use env::{AgentPose, Env, Observations, SceneContext, SensorConfig, TaskConf
 pub use error::TaskError;
 pub use habitat_map::{
     HABITAT_MAP_RESOLUTION, HabitatDrawing, HabitatGoal, HabitatMap, HabitatSightCoverage,
+    habitat_line,
 };
 pub use inflection::{TrainingSequence, inflection_coefficient, replay_labels, training_sequence};
 pub use measures::{Collisions, DistanceToGoal, Measure, SoftSpl, Spl, StepInfo, Success};

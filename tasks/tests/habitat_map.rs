@@ -290,6 +290,41 @@ fn the_fog_matches_habitat_lab_on_a_hundred_and_twenty_looks() {
     assert_eq!(looks, 120);
 }
 
+/// 240 segments (trail steps, long lines, axis-aligned ones, points,
+/// diagonals, ends off the map) paint exactly the pixels OpenCV 4.5's own
+/// `cv2.line` painted 4 pixels thick (`tests/data/cv2_line_golden.txt` says
+/// how it was produced): the count and a checksum of the pixels.
+#[test]
+fn the_lines_are_opencvs_pixel_for_pixel() {
+    let text = include_str!("data/cv2_line_golden.txt");
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let dims: Vec<usize> = lines
+        .next()
+        .unwrap()
+        .split(' ')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let (rows, cols) = (dims[0], dims[1]);
+    let mut segments = 0;
+    for line in lines {
+        let v: Vec<&str> = line.split(' ').collect();
+        let n: Vec<i64> = v[..5].iter().map(|s| s.parse().unwrap()).collect();
+        let sum = u64::from_str_radix(v[5], 16).unwrap();
+        let pixels = habitat_line((n[0], n[1]), (n[2], n[3]), 4, [cols, rows]);
+        assert_eq!(
+            (pixels.len() as i64, fnv1a(pixels.into_iter())),
+            (n[4], sum),
+            "the line from row {}, column {} to row {}, column {}",
+            n[0],
+            n[1],
+            n[2],
+            n[3]
+        );
+        segments += 1;
+    }
+    assert_eq!(segments, 240);
+}
+
 /// `HabitatMap::new` lays the navmesh out as habitat-sim's
 /// `get_topdown_view`: the shorter side 256 pixels, pixel (row, column)
 /// the navmesh sampled at the lower corner plus that many pixels, and

@@ -310,59 +310,6 @@ fn circle(centre: (i64, i64), radius: i64, canvas: &mut Canvas<'_>) {
 mod tests {
     use super::*;
 
-    fn fnv1a(indices: impl Iterator<Item = usize>) -> u64 {
-        let mut h = 0xcbf2_9ce4_8422_2325_u64;
-        for i in indices {
-            for b in (i as u32).to_le_bytes() {
-                h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-            }
-        }
-        h
-    }
-
-    /// 240 segments (trail steps, long lines, axis-aligned ones, points,
-    /// diagonals, ends off the map) paint exactly the pixels OpenCV 4.5's
-    /// own `cv2.line` painted (`tests/data/cv2_line_golden.txt` says how it
-    /// was produced).
-    #[test]
-    fn the_lines_are_opencvs_pixel_for_pixel() {
-        let text = include_str!("../../tests/data/cv2_line_golden.txt");
-        let mut lines = text.lines().filter(|l| !l.starts_with('#'));
-        let dims: Vec<i64> = lines
-            .next()
-            .unwrap()
-            .split(' ')
-            .map(|v| v.parse().unwrap())
-            .collect();
-        let (rows, cols) = (dims[0], dims[1]);
-        let mut segments = 0;
-        for line in lines {
-            let v: Vec<&str> = line.split(' ').collect();
-            let n: Vec<i64> = v[..5].iter().map(|s| s.parse().unwrap()).collect();
-            let sum = u64::from_str_radix(v[5], 16).unwrap();
-            let mut painted = vec![false; (rows * cols) as usize];
-            let mut put = |x: i64, y: i64| painted[(y * cols + x) as usize] = true;
-            let mut canvas = Canvas {
-                width: cols,
-                height: rows,
-                put: &mut put,
-            };
-            thick_line((n[1], n[0]), (n[3], n[2]), 4, &mut canvas);
-            let set = || (0..painted.len()).filter(|&k| painted[k]);
-            assert_eq!(
-                (set().count() as i64, fnv1a(set())),
-                (n[4], sum),
-                "the line from row {}, column {} to row {}, column {}",
-                n[0],
-                n[1],
-                n[2],
-                n[3]
-            );
-            segments += 1;
-        }
-        assert_eq!(segments, 240);
-    }
-
     /// Far off the map in every direction, even at the ends of the 32-bit
     /// range, nothing is painted and nothing overflows.
     #[test]
