@@ -248,13 +248,9 @@ fn fnv1a(indices: impl Iterator<Item = usize>) -> u64 {
     h
 }
 
-/// 120 looks over a 60 × 80 map of scattered obstacles and two long walls,
-/// each revealing exactly the cells habitat-lab's own `reveal_fog_of_war`
-/// revealed from the same cell and heading (`tests/data/habitat_fog_golden.txt`
-/// says how it was produced): the count and a checksum of the cells.
-#[test]
-fn the_fog_matches_habitat_lab_on_a_hundred_and_twenty_looks() {
-    let text = include_str!("data/habitat_fog_golden.txt");
+/// A golden fixture's size line (rows, then columns) and the lines after
+/// it, comments left out.
+fn fixture(text: &str) -> (usize, usize, impl Iterator<Item = &str>) {
     let mut lines = text.lines().filter(|l| !l.starts_with('#'));
     let dims: Vec<usize> = lines
         .next()
@@ -262,7 +258,17 @@ fn the_fog_matches_habitat_lab_on_a_hundred_and_twenty_looks() {
         .split(' ')
         .map(|v| v.parse().unwrap())
         .collect();
-    let (rows, cols) = (dims[0], dims[1]);
+    (dims[0], dims[1], lines)
+}
+
+/// 120 looks over a 60 × 80 map of scattered obstacles and two long walls,
+/// each revealing exactly the cells habitat-lab's own `reveal_fog_of_war`
+/// revealed from the same cell and heading (`tests/data/habitat_fog_golden.txt`
+/// says how it was produced): the count and a checksum of the cells.
+#[test]
+fn the_fog_matches_habitat_lab_on_a_hundred_and_twenty_looks() {
+    let text = include_str!("data/habitat_fog_golden.txt");
+    let (rows, cols, mut lines) = fixture(text);
     let picture: Vec<&[u8]> = (0..rows)
         .map(|_| lines.next().unwrap().as_bytes())
         .collect();
@@ -297,14 +303,7 @@ fn the_fog_matches_habitat_lab_on_a_hundred_and_twenty_looks() {
 #[test]
 fn the_lines_are_opencvs_pixel_for_pixel() {
     let text = include_str!("data/cv2_line_golden.txt");
-    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
-    let dims: Vec<usize> = lines
-        .next()
-        .unwrap()
-        .split(' ')
-        .map(|v| v.parse().unwrap())
-        .collect();
-    let (rows, cols) = (dims[0], dims[1]);
+    let (rows, cols, lines) = fixture(text);
     let mut segments = 0;
     for line in lines {
         let v: Vec<&str> = line.split(' ').collect();
