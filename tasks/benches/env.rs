@@ -14,9 +14,9 @@ use homeseek_tasks::*;
 use rand_core::Rng;
 use rand_pcg::Pcg64Mcg;
 
-/// The home of seed 7 with `rooms` rooms (8: 5,008 triangles; 12: the
-/// 7,440-triangle home the scan-size targets are set against) and its 20
-/// episodes.
+/// The home of seed 7 with `rooms` rooms (8: 5,008 triangles; 12: 6,908,
+/// the 12-room home the scan-size targets are set against, 7,440 triangles
+/// when they were set) and its 20 episodes.
 fn setup(config: &TaskConfig, rooms: usize) -> (SceneContext, ObjectNavDataset) {
     let scene = generate_home(
         &HomeParams {
@@ -135,7 +135,7 @@ fn bench(c: &mut Criterion) {
         b.iter_custom(|iters| run(&mut env, &d.episodes, iters, 1))
     });
     // The 12-room home: the baseline a scan-sized home's step is held to
-    // (within 2x of the 7,440-triangle home's).
+    // (within 2x of the 12-room home's).
     {
         let (ctx12, d12) = setup(&rgbd, 12);
         eprintln!(
