@@ -31,8 +31,9 @@
 //! habitat-lab's `to_grid`, draws squares with NumPy's slicing (one that
 //! starts off the map's top or left edge wraps round, as NumPy's negative
 //! indices do), lines as OpenCV 4.5's `cv2.line` paints them 4 pixels
-//! thick (its fixed-point arithmetic, integer for integer: pixel for pixel
-//! the same as OpenCV's own on 240 segments), and reveals the fog over a 90° cone of 5 m as Habitat's
+//! thick ([`habitat_line`]: its fixed-point arithmetic, integer for
+//! integer, pixel for pixel the same as OpenCV's own on 240 segments), and
+//! reveals the fog over a 90° cone of 5 m as Habitat's
 //! `reveal_fog_of_war` does (one supercover line from the agent's pixel per
 //! `1 / L` radians, `L` the range in pixels). [`SightCoverage`] instead
 //! casts its rays from the agent's point on the env's own 5 cm cells and
