@@ -492,12 +492,9 @@ impl HabitatSightCoverage {
     /// `cv2.line` 4 pixels thick between pixels `a` and `b` (row, column;
     /// either may lie off the map), as OpenCV 4.5 paints it.
     fn line(&mut self, a: (i64, i64), b: (i64, i64), v: u8) {
-        let mut pixels = Vec::new();
-        paint_line(a, b, LINE_THICKNESS, self.map.size, &mut |k| pixels.push(k));
+        let size = self.map.size;
         // A pixel painted twice is painted once: `paint` counts changes.
-        for k in pixels {
-            self.paint(k, v);
-        }
+        paint_line(a, b, LINE_THICKNESS, size, &mut |k| self.paint(k, v));
     }
 
     /// A polyline of world points, each placed as `to_grid` places it, off

@@ -294,23 +294,37 @@ pub fn pickplace_report(c: &ExperimentConfig, m: &PickPlaceRunMetrics) -> String
     );
     let (ex, sp) = (&d.explorer.aggregate, &d.shortest_path.aggregate);
     let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { f64::NAN };
-    if sp.habitat_sight_coverage > 0.0 && sp.habitat_occupancy_coverage > 0.0 {
-        out.push_str(&format!(
-            "Explorer against shortest paths, as Habitat-Web counts them: {:.2}x the occupancy coverage, {:.2}x the sight coverage, \
-             {:.2}x the episode length (the paper's humans: 2.9x, 1.65x, 2.7x).\n",
-            ratio(ex.habitat_occupancy_coverage, sp.habitat_occupancy_coverage),
-            ratio(ex.habitat_sight_coverage, sp.habitat_sight_coverage),
-            ratio(ex.steps, sp.steps),
-        ));
-    } else {
-        out.push_str(&format!(
-            "Explorer against shortest paths: {:.2}x the 2.5 m voxels visited, {:.2}x the exact sight coverage, {:.2}x the episode length \
-             (the paper's humans: 2.9x, 1.65x, 2.7x, as Habitat-Web counts coverage; this run did not count it so).\n",
-            ratio(ex.occupancy_coverage, sp.occupancy_coverage),
-            ratio(ex.sight_coverage, sp.sight_coverage),
-            ratio(ex.steps, sp.steps),
-        ));
-    }
+    // Habitat-Web's counts where the run made them, else the voxels and the
+    // exact share.
+    let (how, [oc, sc], units, note) =
+        if sp.habitat_sight_coverage > 0.0 && sp.habitat_occupancy_coverage > 0.0 {
+            (
+                ", as Habitat-Web counts them",
+                [
+                    ratio(ex.habitat_occupancy_coverage, sp.habitat_occupancy_coverage),
+                    ratio(ex.habitat_sight_coverage, sp.habitat_sight_coverage),
+                ],
+                ["occupancy coverage", "sight coverage"],
+                "",
+            )
+        } else {
+            (
+                "",
+                [
+                    ratio(ex.occupancy_coverage, sp.occupancy_coverage),
+                    ratio(ex.sight_coverage, sp.sight_coverage),
+                ],
+                ["2.5 m voxels visited", "exact sight coverage"],
+                ", as Habitat-Web counts coverage; this run did not count it so",
+            )
+        };
+    out.push_str(&format!(
+        "Explorer against shortest paths{how}: {oc:.2}x the {}, {sc:.2}x the {}, {:.2}x the episode length \
+         (the paper's humans: 2.9x, 1.65x, 2.7x{note}).\n",
+        units[0],
+        units[1],
+        ratio(ex.steps, sp.steps),
+    ));
     let sel = crate::report::selection_rows(&m.selection);
     if !sel.is_empty() {
         out.push_str("\n## Checkpoint selection (held-out episodes of the training homes)\n\nThe best success, then SPL, then the share of episodes where the object was picked up (the tie-break while nothing succeeds yet); ties go to the later epoch.\n\n| policy | epoch | success | SPL | chosen |\n|---|---|---|---|---|\n");
